@@ -1,0 +1,47 @@
+"""The ``contactnet`` command line; subcommands live in :mod:`contactnet._cli`."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import pkgutil
+import sys
+
+from . import __version__, _cli
+from .errors import ContactnetError
+
+__all__ = ["build_parser", "main"]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="contactnet", description="Contact-network analysis of DEM simulations.")
+    p.add_argument("--version", action="version", version=f"contactnet {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    for info in sorted(pkgutil.iter_modules(_cli.__path__), key=lambda m: m.name):
+        if not info.name.startswith("_"):
+            importlib.import_module(f"{_cli.__name__}.{info.name}").register(sub)
+    return p
+
+
+def main(argv=None) -> int:
+    """Run the command line; return the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "command", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except (ContactnetError, FileNotFoundError) as exc:
+        print(f"contactnet {args.command}: error: {exc}", file=sys.stderr)
+        return 1
+    except BrokenPipeError:  # output piped into head and closed early
+        sys.stderr.close()
+        return 0
+    except KeyError as exc:
+        print(f"contactnet {args.command}: error: {exc.args[0] if exc.args else exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

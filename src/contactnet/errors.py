@@ -1,0 +1,63 @@
+"""Exceptions raised by contactnet.
+
+Every exception subclasses both :class:`ContactnetError` and the builtin that
+fits it, so ``except ValueError`` keeps working for users who do not know the
+package's classes.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "ContactnetError",
+    "DumpParseError",
+    "FormatError",
+    "SchemaVersionError",
+    "ValidationError",
+]
+
+
+class ContactnetError(Exception):
+    """Base class of every error contactnet raises on purpose."""
+
+
+class ValidationError(ContactnetError, ValueError):
+    """A table does not satisfy the canonical schema or its invariants.
+
+    Attributes
+    ----------
+    problem : str
+        Short machine-readable name of the broken rule, e.g. ``"duplicate_pairs"``.
+    rows : list
+        The first few offending ids or rows (at most 5).
+    count : int
+        How many rows break the rule.
+    """
+
+    def __init__(self, message: str, *, problem: str = "", rows=(), count: int = 0):
+        super().__init__(message)
+        self.problem = problem
+        self.rows = list(rows)
+        self.count = int(count)
+
+
+class FormatError(ContactnetError, ValueError):
+    """The format of a file is unknown, cannot be detected, or is not supported."""
+
+
+class SchemaVersionError(ContactnetError, ValueError):
+    """A stored dataset was written with a schema this version cannot read."""
+
+
+class DumpParseError(ContactnetError, ValueError):
+    """A dump or export file cannot be parsed.
+
+    The message names the file, the frame (timestep) and line where known, and
+    what was expected, e.g. ``lammps dump local 'contacts.dump', frame 3
+    (timestep 30000), line 4821: expected 9 columns, found 8``.
+    """
+
+    def __init__(self, message: str, *, path=None, line=None, timestep=None):
+        super().__init__(message)
+        self.path = path
+        self.line = line
+        self.timestep = timestep

@@ -1,0 +1,23 @@
+"""Canonical tables: schemas, the simulation box, Snapshot and Dataset.
+
+This layer sits at the bottom of the package: it imports nothing from
+``io``, ``graph``, ``analysis`` or ``plot``.
+"""
+
+from ._box import Box
+from ._dataset import MANIFEST, Dataset, open_dataset
+from ._schema import CONTACTS, FRAMES, PARTICLES, SCHEMA_VERSION, TableSpec
+from ._snapshot import Snapshot
+
+__all__ = [
+    "CONTACTS",
+    "FRAMES",
+    "MANIFEST",
+    "PARTICLES",
+    "SCHEMA_VERSION",
+    "Box",
+    "Dataset",
+    "Snapshot",
+    "TableSpec",
+    "open_dataset",
+]

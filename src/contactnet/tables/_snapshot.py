@@ -1,0 +1,545 @@
+"""One frame of a DEM simulation: particles, contacts, box and walls."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+
+from ..errors import ValidationError
+from ._box import Box
+from ._schema import CONTACTS, PARTICLES
+
+__all__ = ["Snapshot"]
+
+_AXES = "xyz"
+_MAX_SHOWN = 5
+#: |n| must be 1 within this.
+NORMAL_LENGTH_TOL = 1e-6
+#: Angle (rad) allowed between a given normal and the direction of the centres.
+NORMAL_ANGLE_TOL = 1e-3
+
+
+def _fail(problem: str, what: str, rows, count: int, hint: str = "") -> None:
+    rows = list(rows)[:_MAX_SHOWN]
+    shown = ", ".join(str(r) for r in rows)
+    more = ", ..." if count > len(rows) else ""
+    msg = f"{what}: {count} offending row(s), first: [{shown}{more}]."
+    if hint:
+        msg += " " + hint
+    raise ValidationError(msg, problem=problem, rows=rows, count=count)
+
+
+def _pairs(i, j, mask) -> list:
+    return [(int(a), int(b)) for a, b in zip(i[mask][:_MAX_SHOWN], j[mask][:_MAX_SHOWN])]
+
+
+def _coerce_box(box) -> Box:
+    if isinstance(box, Box):
+        return box
+    if isinstance(box, Mapping):
+        dim = int(box.get("dim", 3))
+        return Box.from_dict(box, dim)
+    if isinstance(box, tuple | list) and len(box) in (2, 3, 4):
+        return Box(*box)
+    raise ValidationError(
+        f"The 'box' parameter must be a contactnet.Box, a frames-table row or a (lo, hi, periodic) tuple. Got {type(box).__name__} instead.",
+        problem="box",
+    )
+
+
+class Snapshot:
+    """One frame: the particles and contacts tables, the box and the walls.
+
+    Build one from your own arrays with :meth:`from_pandas`; readers and
+    :class:`Dataset` build them for you.
+
+    Attributes
+    ----------
+    particles : pandas.DataFrame
+        Canonical particles table (DESIGN.md section 2), sorted by ``id``.
+    contacts : pandas.DataFrame
+        Canonical contacts table, ``i < j``, sorted by ``(i, j)``.
+    box : Box
+        The simulation box.
+    frame : int
+        Frame id (the engine's timestep, or a running index).
+    time : float or None
+        Simulation time, when known.
+    source : str
+        Where the frame came from (engine and file).
+    """
+
+    def __init__(self, particles: pd.DataFrame, contacts: pd.DataFrame, box: Box, frame: int = 0,
+                 *, time: float | None = None, source: str = ""):
+        # Trusted constructor: tables must already be canonical. Use from_pandas otherwise.
+        self.particles = particles
+        self.contacts = contacts
+        self.box = box
+        self.frame = int(frame)
+        self.time = None if time is None or (isinstance(time, float) and np.isnan(time)) else float(time)
+        self.source = source
+        self._index_cache = None
+
+    # ------------------------------------------------------------------ build
+    @classmethod
+    def from_pandas(cls, particles: pd.DataFrame, contacts: pd.DataFrame | None, box, frame: int = 0,
+                    *, time: float | None = None, source: str = "user", check_normals: bool = True) -> Snapshot:
+        """Build a validated snapshot from user tables.
+
+        Parameters
+        ----------
+        particles : pandas.DataFrame
+            Columns ``id``, ``x``, ``y`` (and ``z`` in 3-D), and ``radius`` or
+            ``diameter``; optional ``type`` (default 1), ``wall`` (default
+            False), ``vx vy vz fx fy fz``, ``wall_side``. Positions are
+            wrapped into the box along periodic axes.
+        contacts : pandas.DataFrame or None
+            Columns ``i``, ``j``; optional ``nx ny nz`` (unit normal from i to
+            j, computed from the positions through the minimum image when
+            absent), ``fn`` and ``ft`` (force magnitudes, NaN when unknown),
+            ``fx fy fz`` (force on i from j), ``overlap``, ``cx cy cz``.
+            Pairs are reordered to ``i < j``, flipping the normal and the
+            force vector with them.
+        box : Box, mapping or tuple
+            The simulation box, or arguments for :class:`Box`.
+        frame : int
+            Frame id.
+        check_normals : bool
+            Check that given normals agree with the positions within
+            1e-3 rad. Turn it off for virtual wall particles whose position
+            is not the contact geometry.
+
+        Raises
+        ------
+        ValidationError
+            On duplicate particle ids, contacts naming unknown particles,
+            self-contacts, duplicate pairs, non-finite numbers, non-positive
+            radii, normals of length != 1 (1e-6) or disagreeing with the
+            positions (1e-3 rad), negative ``fn``, or a dimension not 2 or 3.
+        """
+        box = _coerce_box(box)
+        dim = box.dim
+        frame = int(frame)
+        parts = _canonical_particles(particles, box, frame)
+        cons = _canonical_contacts(contacts, parts, box, frame, check_normals)
+        return cls(parts, cons, box, frame, time=time, source=source)
+
+    # ------------------------------------------------------------ properties
+    @property
+    def dim(self) -> int:
+        """Number of dimensions, 2 or 3."""
+        return self.box.dim
+
+    @property
+    def n_particles(self) -> int:
+        return len(self.particles)
+
+    @property
+    def n_contacts(self) -> int:
+        return len(self.contacts)
+
+    @property
+    def has_forces(self) -> bool:
+        """Whether the contacts carry normal forces (``fn`` not all NaN)."""
+        fn = self.contacts["fn"].to_numpy()
+        return fn.size > 0 and not np.isnan(fn).all()
+
+    @property
+    def positions(self) -> np.ndarray:
+        """Particle positions, shape (n_particles, dim), in particles-table order."""
+        return self.particles[list(_AXES[: self.dim])].to_numpy(dtype=np.float64)
+
+    @property
+    def normals(self) -> np.ndarray:
+        """Contact normals from i to j, shape (n_contacts, dim)."""
+        return self.contacts[["nx", "ny", "nz"][: self.dim]].to_numpy(dtype=np.float64)
+
+    def contact_index(self) -> tuple[np.ndarray, np.ndarray]:
+        """Rows of ``i`` and ``j`` of every contact in the particles table.
+
+        Returns
+        -------
+        (numpy.ndarray, numpy.ndarray)
+            int64 arrays of particle row positions, one entry per contact.
+        """
+        if self._index_cache is None:
+            ids = self.particles["id"].to_numpy()
+            ci = np.searchsorted(ids, self.contacts["i"].to_numpy())
+            cj = np.searchsorted(ids, self.contacts["j"].to_numpy())
+            self._index_cache = (ci.astype(np.int64), cj.astype(np.int64))
+        return self._index_cache
+
+    def contact_points(self) -> np.ndarray:
+        """Contact positions, shape (n_contacts, dim) (DESIGN.md 3.3).
+
+        The engine's contact point ``cx cy cz`` when the table has one; else the
+        point on the line of centres midway through the overlap,
+        ``x_i + (r_i - overlap/2) n``, with the overlap from the positions when
+        the table has none. Wrapped into the box along periodic axes.
+        """
+        c = self.contacts
+        cols = ["cx", "cy", "cz"][: self.dim]
+        if all(k in c.columns for k in cols):
+            return self.box.wrap(c[cols].to_numpy(dtype=np.float64))
+        ci, cj = self.contact_index()
+        x = self.positions
+        r = self.particles["radius"].to_numpy()
+        n = self.normals
+        if "overlap" in c.columns:
+            ov = c["overlap"].to_numpy(dtype=np.float64)
+        else:
+            dist = np.linalg.norm(self.box.minimum_image(x[cj] - x[ci]), axis=1)
+            ov = r[ci] + r[cj] - dist
+        return self.box.wrap(x[ci] + (r[ci] - ov / 2)[:, None] * n)
+
+    # ----------------------------------------------------------------- walls
+    def wall_sides(self) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+        """Particle ids on the low and high wall of each non-periodic axis.
+
+        Returns
+        -------
+        dict
+            ``axis -> (low_ids, high_ids)`` for every non-periodic axis. When
+            the particles table has a ``wall_side`` column the sides are read
+            from it (bit ``2*axis`` low, ``2*axis+1`` high); otherwise
+            DESIGN.md 3.5 applies: a wall particle belongs to the low wall of
+            an axis when its coordinate is within its own radius of the lowest
+            wall-particle coordinate on that axis (likewise high), so a corner
+            particle belongs to two walls. Axes without wall particles get
+            empty arrays.
+        """
+        p = self.particles
+        ids = p["id"].to_numpy()
+        out = {}
+        if "wall_side" in p.columns:
+            bits = p["wall_side"].to_numpy().astype(np.int64)
+            for ax in range(self.dim):
+                if self.box.periodic[ax]:
+                    continue
+                out[ax] = (ids[(bits >> (2 * ax)) & 1 == 1], ids[(bits >> (2 * ax + 1)) & 1 == 1])
+            return out
+        wall = p["wall"].to_numpy()
+        x = self.positions[wall]
+        r = p["radius"].to_numpy()[wall]
+        wids = ids[wall]
+        for ax in range(self.dim):
+            if self.box.periodic[ax]:
+                continue
+            if wids.size == 0:
+                out[ax] = (wids, wids)
+                continue
+            c = x[:, ax]
+            out[ax] = (wids[c <= c.min() + r], wids[c >= c.max() - r])
+        return out
+
+    def with_wall_sides(self, sides: Mapping[int | str, tuple]) -> Snapshot:
+        """Return a copy with the wall sides given explicitly.
+
+        Parameters
+        ----------
+        sides : mapping
+            ``axis -> (low, high)`` where axis is 0/1/2 or ``"x"/"y"/"z"`` and
+            each of ``low`` and ``high`` is an array of particle ids or a slab
+            ``("slab", lo, hi)`` of coordinates along that axis (for a free
+            surface, e.g. the particles within 1.5 d of the highest one). Axes
+            not named keep the sides they had.
+        """
+        cur = self.wall_sides()
+        p = self.particles.copy()
+        ids = p["id"].to_numpy()
+        bits = np.zeros(len(p), dtype=np.int8)
+        named = {(_AXES.index(k) if isinstance(k, str) else int(k)): v for k, v in sides.items()}
+        for ax, (lo_ids, hi_ids) in cur.items():
+            if ax not in named:
+                bits |= (np.isin(ids, lo_ids) << (2 * ax)).astype(np.int8)
+                bits |= (np.isin(ids, hi_ids) << (2 * ax + 1)).astype(np.int8)
+        for ax, (low, high) in named.items():
+            for side, spec in ((0, low), (1, high)):
+                if isinstance(spec, tuple) and len(spec) == 3 and spec[0] == "slab":
+                    c = p[_AXES[ax]].to_numpy()
+                    mask = (c >= spec[1]) & (c <= spec[2])
+                else:
+                    mask = np.isin(ids, np.asarray(spec, dtype=np.int64))
+                bits |= (mask.astype(np.int8) << (2 * ax + side)).astype(np.int8)
+        p["wall_side"] = bits
+        return Snapshot(p, self.contacts, self.box, self.frame, time=self.time, source=self.source)
+
+    # ------------------------------------------------------------ conversion
+    def frame_row(self) -> dict:
+        """This frame's row of the canonical frames table."""
+        row = {"frame": self.frame, "dim": self.dim, **self.box.to_dict(), "source": self.source}
+        if self.time is not None:
+            row["time"] = self.time
+        return row
+
+    def to_arrow(self) -> tuple[pa.Table, pa.Table]:
+        """The particles and contacts tables as Arrow tables in the canonical schema."""
+        return (_to_arrow(self.particles, PARTICLES), _to_arrow(self.contacts, CONTACTS))
+
+    @classmethod
+    def from_arrow(cls, frame_row: Mapping, particles: pa.Table, contacts: pa.Table) -> Snapshot:
+        """Rebuild a snapshot from a frames-table row and canonical Arrow tables (no validation)."""
+        dim = int(frame_row["dim"])
+        box = Box.from_dict(frame_row, dim)
+        time = frame_row.get("time")
+        return cls(
+            _from_arrow(particles, PARTICLES),
+            _from_arrow(contacts, CONTACTS),
+            box,
+            int(frame_row["frame"]),
+            time=time,
+            source=frame_row.get("source") or "",
+        )
+
+    def validate(self) -> Snapshot:
+        """Run every check of :meth:`from_pandas` on this snapshot; return it."""
+        Snapshot.from_pandas(self.particles, self.contacts, self.box, self.frame)
+        return self
+
+    def equals(self, other: Snapshot) -> bool:
+        """Whether both snapshots have equal tables (values and dtypes), box and metadata."""
+        return (
+            isinstance(other, Snapshot)
+            and self.frame == other.frame
+            and self.box == other.box
+            and self.time == other.time
+            and self.source == other.source
+            and self.particles.equals(other.particles)
+            and list(self.particles.dtypes) == list(other.particles.dtypes)
+            and self.contacts.equals(other.contacts)
+            and list(self.contacts.dtypes) == list(other.contacts.dtypes)
+        )
+
+    def __repr__(self) -> str:
+        per = "".join(a for a, p in zip(_AXES, self.box.periodic) if p) or "none"
+        nw = int(self.particles["wall"].sum())
+        return (
+            f"<Snapshot frame={self.frame} dim={self.dim} particles={self.n_particles} "
+            f"(walls {nw}) contacts={self.n_contacts} periodic={per}>"
+        )
+
+
+# ---------------------------------------------------------------- helpers
+def _to_arrow(df: pd.DataFrame, spec) -> pa.Table:
+    schema = spec.schema([c for c in df.columns if c in spec.optional])
+    return pa.Table.from_pandas(df[schema.names], schema=schema, preserve_index=False)
+
+
+def _from_arrow(table: pa.Table, spec) -> pd.DataFrame:
+    df = table.to_pandas()
+    cols = [c for c in spec.columns if c in df.columns]
+    df = df[cols]
+    for c in cols:
+        want = spec.types[c].to_pandas_dtype()
+        if df[c].dtype != want:
+            df[c] = df[c].astype(want)
+    return df.reset_index(drop=True)
+
+
+def _empty_frame(spec, present=()) -> pd.DataFrame:
+    cols = list(spec.required) + [c for c in spec.optional if c in present]
+    return pd.DataFrame({c: np.empty(0, dtype=spec.types[c].to_pandas_dtype()) for c in cols})
+
+
+def _check_finite(df: pd.DataFrame, cols, key_cols, what: str) -> None:
+    for c in cols:
+        v = df[c].to_numpy(dtype=np.float64)
+        bad = ~np.isfinite(v)
+        if bad.any():
+            keys = df.loc[bad, key_cols].to_numpy()
+            rows = [tuple(int(x) for x in k) if len(k) > 1 else int(k[0]) for k in keys[:_MAX_SHOWN]]
+            _fail("non_finite", f"{what} has non-finite values in column '{c}'", rows, int(bad.sum()),
+                  "Every number must be finite.")
+
+
+def _canonical_particles(particles: pd.DataFrame, box: Box, frame: int) -> pd.DataFrame:
+    if not isinstance(particles, pd.DataFrame):
+        particles = pd.DataFrame(particles)
+    dim = box.dim
+    p = particles
+    need = ["id", *_AXES[:dim]]
+    missing = [c for c in need if c not in p.columns]
+    if "radius" not in p.columns and "diameter" not in p.columns:
+        missing.append("radius (or diameter)")
+    if missing:
+        raise ValidationError(
+            f"The particles table is missing required column(s) {missing}. It has {list(p.columns)}.",
+            problem="missing_columns", rows=missing, count=len(missing),
+        )
+    n = len(p)
+    out = {"frame": np.full(n, frame, dtype=np.int64)}
+    ids = p["id"].to_numpy()
+    if n and not np.issubdtype(ids.dtype, np.integer):
+        idf = ids.astype(np.float64)
+        if not (np.all(np.isfinite(idf)) and np.all(idf == np.round(idf))):
+            bad = ~(np.isfinite(idf) & (idf == np.round(idf)))
+            _fail("non_integer_ids", "The particles table has ids that are not whole numbers",
+                  ids[bad][:_MAX_SHOWN], int(bad.sum()))
+    out["id"] = ids.astype(np.int64)
+    out["type"] = (p["type"].to_numpy() if "type" in p.columns else np.ones(n)).astype(np.int32)
+    for a in _AXES[:dim]:
+        out[a] = p[a].to_numpy(dtype=np.float64)
+    if dim == 2:
+        out["z"] = p["z"].to_numpy(dtype=np.float64) if "z" in p.columns else np.zeros(n)
+    out["radius"] = (p["radius"].to_numpy(dtype=np.float64) if "radius" in p.columns
+                     else p["diameter"].to_numpy(dtype=np.float64) / 2)
+    out["wall"] = p["wall"].to_numpy().astype(bool) if "wall" in p.columns else np.zeros(n, bool)
+    for c in ("vx", "vy", "vz", "fx", "fy", "fz"):
+        if c in p.columns:
+            out[c] = p[c].to_numpy(dtype=np.float64)
+    if "wall_side" in p.columns:
+        out["wall_side"] = p["wall_side"].to_numpy().astype(np.int8)
+    df = pd.DataFrame(out)
+
+    float_cols = [c for c in df.columns if df[c].dtype == np.float64]
+    _check_finite(df, float_cols, ["id"], "The particles table")
+    order = np.argsort(df["id"].to_numpy(), kind="stable")
+    df = df.iloc[order].reset_index(drop=True)
+    sid = df["id"].to_numpy()
+    dup = np.zeros(len(sid), bool)
+    if len(sid) > 1:
+        dup[1:] = sid[1:] == sid[:-1]
+    if dup.any():
+        _fail("duplicate_ids", "The particles table has duplicate ids", np.unique(sid[dup]),
+              int(len(np.unique(sid[dup]))), "Each id must appear once per frame.")
+    rad = df["radius"].to_numpy()
+    bad = rad <= 0
+    if bad.any():
+        _fail("radius", "The particles table has non-positive radii", sid[bad], int(bad.sum()),
+              "Every radius must be > 0.")
+    xyz = df[list(_AXES[:dim])].to_numpy()
+    wrapped = box.wrap(xyz)
+    for k, a in enumerate(_AXES[:dim]):
+        if box.periodic[k] or box.triclinic:
+            df[a] = wrapped[:, k]
+    return df
+
+
+def _canonical_contacts(contacts, parts: pd.DataFrame, box: Box, frame: int, check_normals: bool) -> pd.DataFrame:
+    dim = box.dim
+    if contacts is None:
+        return _empty_frame(CONTACTS)
+    if not isinstance(contacts, pd.DataFrame):
+        contacts = pd.DataFrame(contacts)
+    c = contacts
+    missing = [k for k in ("i", "j") if k not in c.columns]
+    if missing:
+        raise ValidationError(
+            f"The contacts table is missing required column(s) {missing}. It has {list(c.columns)}.",
+            problem="missing_columns", rows=missing, count=len(missing),
+        )
+    m = len(c)
+    present_opt = [k for k in CONTACTS.optional if k in c.columns]
+    if m == 0:
+        return _empty_frame(CONTACTS, present_opt)
+    i = c["i"].to_numpy()
+    j = c["j"].to_numpy()
+    for name, arr in (("i", i), ("j", j)):
+        if not np.issubdtype(arr.dtype, np.integer):
+            f = arr.astype(np.float64)
+            bad = ~(np.isfinite(f) & (f == np.round(f)))
+            if bad.any():
+                _fail("non_integer_ids", f"The contacts table has '{name}' values that are not whole numbers",
+                      arr[bad][:_MAX_SHOWN], int(bad.sum()))
+    i = i.astype(np.int64)
+    j = j.astype(np.int64)
+    ids = parts["id"].to_numpy()
+    pos_i = np.searchsorted(ids, i).clip(0, max(len(ids) - 1, 0))
+    pos_j = np.searchsorted(ids, j).clip(0, max(len(ids) - 1, 0))
+    if len(ids) == 0:
+        unknown = np.ones(m, bool)
+    else:
+        unknown = (ids[pos_i] != i) | (ids[pos_j] != j)
+    if unknown.any():
+        _fail("unknown_particles", "The contacts table names particles that do not exist (i, j)",
+              _pairs(i, j, unknown), int(unknown.sum()),
+              "Every i and j must be an id in the particles table of the same frame.")
+    self_c = i == j
+    if self_c.any():
+        _fail("self_contacts", "The contacts table has self-contacts (i == j)", _pairs(i, j, self_c),
+              int(self_c.sum()), "A particle cannot touch itself.")
+
+    out = {"frame": np.full(m, frame, dtype=np.int64)}
+    flip = i > j
+    out["i"] = np.where(flip, j, i)
+    out["j"] = np.where(flip, i, j)
+    pi = np.where(flip, pos_j, pos_i)
+    pj = np.where(flip, pos_i, pos_j)
+    sign = np.where(flip, -1.0, 1.0)
+
+    x = parts[list(_AXES[:dim])].to_numpy()
+    d = box.minimum_image(x[pj] - x[pi])
+    dist = np.linalg.norm(d, axis=1)
+    ncols = ["nx", "ny", "nz"][:dim]
+    have_n = all(k in c.columns for k in ncols)
+    if have_n:
+        n = c[ncols].to_numpy(dtype=np.float64) * sign[:, None]
+        _check_finite(pd.DataFrame({"i": out["i"], "j": out["j"], **{k: n[:, q] for q, k in enumerate(ncols)}}),
+                      ncols, ["i", "j"], "The contacts table")
+        length = np.linalg.norm(n, axis=1)
+        bad = np.abs(length - 1.0) > NORMAL_LENGTH_TOL
+        if bad.any():
+            _fail("normal_length", "The contacts table has normals whose length is not 1 within 1e-6 (i, j)",
+                  _pairs(out["i"], out["j"], bad), int(bad.sum()), "Normals must be unit vectors from i to j.")
+        if check_normals:
+            with np.errstate(invalid="ignore", divide="ignore"):
+                cosang = np.einsum("ij,ij->i", n, d) / dist
+            ang = np.arccos(np.clip(cosang, -1.0, 1.0))
+            bad = ~(ang <= NORMAL_ANGLE_TOL)
+            if bad.any():
+                _fail("normal_direction",
+                      "The contacts table has normals that disagree with the particle positions by more than 1e-3 rad after minimum image (i, j)",
+                      _pairs(out["i"], out["j"], bad), int(bad.sum()),
+                      "The normal must point from i to j; pass check_normals=False for virtual wall particles.")
+    else:
+        bad = dist == 0
+        if bad.any():
+            _fail("coincident", "The contacts table has pairs at zero distance, whose normal is undefined (i, j)",
+                  _pairs(out["i"], out["j"], bad), int(bad.sum()))
+        n = d / dist[:, None]
+    for q, k in enumerate(["nx", "ny", "nz"]):
+        out[k] = n[:, q] if q < dim else np.zeros(m)
+
+    for k in ("fn", "ft"):
+        out[k] = c[k].to_numpy(dtype=np.float64) if k in c.columns else np.full(m, np.nan)
+    for k in ("fx", "fy", "fz"):
+        if k in c.columns:
+            out[k] = c[k].to_numpy(dtype=np.float64) * sign
+    for k in ("overlap", "cx", "cy", "cz"):
+        if k in c.columns:
+            out[k] = c[k].to_numpy(dtype=np.float64)
+    if "wall_side" in c.columns:
+        out["wall_side"] = c["wall_side"].to_numpy().astype(np.int8)
+    df = pd.DataFrame(out)
+
+    finite_cols = [k for k in df.columns if df[k].dtype == np.float64 and k not in ("fn", "ft")]
+    _check_finite(df, finite_cols, ["i", "j"], "The contacts table")
+    for k in ("fn", "ft"):
+        v = df[k].to_numpy()
+        nan = np.isnan(v)
+        if nan.all():
+            continue  # no forces in this source: documented all-NaN column
+        bad = ~np.isfinite(v)
+        if bad.any():
+            _fail("non_finite", f"The contacts table has non-finite values in column '{k}' (i, j)",
+                  _pairs(df["i"].to_numpy(), df["j"].to_numpy(), bad), int(bad.sum()),
+                  "Forces must be finite in every row, or NaN in every row when unknown.")
+        neg = v < 0
+        if neg.any():
+            _fail("negative_force", f"The contacts table has negative '{k}' (i, j)",
+                  _pairs(df["i"].to_numpy(), df["j"].to_numpy(), neg), int(neg.sum()),
+                  f"'{k}' is a magnitude: compressive normal forces are >= 0.")
+
+    order = np.lexsort((df["j"].to_numpy(), df["i"].to_numpy()))
+    df = df.iloc[order].reset_index(drop=True)
+    si, sj = df["i"].to_numpy(), df["j"].to_numpy()
+    dup = np.zeros(m, bool)
+    dup[1:] = (si[1:] == si[:-1]) & (sj[1:] == sj[:-1])
+    if dup.any():
+        _fail("duplicate_pairs", "The contacts table lists the same pair more than once (i, j)",
+              _pairs(si, sj, dup), int(dup.sum()), "Each contact must appear once, in either order.")
+    return df
+
