@@ -31,10 +31,14 @@ class TableSpec:
         ``"frames"``, ``"particles"`` or ``"contacts"``.
     required, optional : list of (str, pyarrow.DataType)
         Columns in canonical order.
+    nullable : iterable of str
+        Required columns whose values may be null (unknown), e.g. forces of a
+        source that has none.
     """
 
-    def __init__(self, name: str, required, optional):
+    def __init__(self, name: str, required, optional, nullable=()):
         self.name = name
+        self.nullable = frozenset(nullable)
         self.required = dict(required)
         self.optional = dict(optional)
         self.types = {**self.required, **self.optional}
@@ -47,7 +51,7 @@ class TableSpec:
     def schema(self, present=()) -> pa.Schema:
         """Arrow schema with the required columns and the optional ones in ``present``."""
         present = set(present)
-        fields = [pa.field(n, t, nullable=False) for n, t in self.required.items()]
+        fields = [pa.field(n, t, nullable=n in self.nullable) for n, t in self.required.items()]
         fields += [pa.field(n, t) for n, t in self.optional.items() if n in present]
         return pa.schema(fields)
 
@@ -113,4 +117,5 @@ CONTACTS = TableSpec(
         ("cx", _f64), ("cy", _f64), ("cz", _f64),
         ("wall_side", pa.int8()),
     ],
+    nullable=("fn", "ft"),
 )

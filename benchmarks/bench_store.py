@@ -1,0 +1,127 @@
+"""Benchmark the Parquet store: write, read one frame by id, read all frames.
+
+Dataset: 1,000 frames of 2,000 particles and ~4,000 contacts each (a random
+2-D disc packing whose positions and forces are perturbed per frame).
+Baseline, measured in the same run: the same rows written by
+``pyarrow.parquet.write_table`` as one table per kind (frames concatenated)
+and one frame read back with a ``frame == f`` filter — what a user would
+script with pyarrow alone.
+
+Run: ``python benchmarks/bench_store.py [--frames 1000]``. Timings on a
+shared machine are noisy; take the best of ``--repeat`` runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+from scipy.spatial import cKDTree
+
+import contactnet as cn
+
+
+def base_snapshot(n=2000, seed=0) -> cn.Snapshot:
+    rng = np.random.default_rng(seed)
+    L = np.sqrt(n / 0.9)
+    x = rng.uniform(0, L, size=(n, 2))
+    r = rng.uniform(0.4, 0.6, n)
+    pairs = cKDTree(x).query_pairs(1.05, output_type="ndarray")
+    keep = pairs[np.linalg.norm(x[pairs[:, 0]] - x[pairs[:, 1]], axis=1) < 1.05]
+    # thin to ~2 contacts per particle (z = 4)
+    keep = keep[rng.permutation(len(keep))[: 2 * n]]
+    p = pd.DataFrame({"id": np.arange(1, n + 1), "x": x[:, 0], "y": x[:, 1], "radius": r,
+                      "vx": rng.normal(size=n), "vy": rng.normal(size=n)})
+    c = pd.DataFrame({"i": keep[:, 0] + 1, "j": keep[:, 1] + 1, "fn": rng.exponential(1.0, len(keep)),
+                      "ft": rng.exponential(0.2, len(keep))})
+    return cn.Snapshot.from_pandas(p, c, cn.Box([0, 0], [L, L], [True, True]))
+
+
+def frames(base: cn.Snapshot, n_frames: int):
+    rng = np.random.default_rng(1)
+    p0, c0 = base.particles, base.contacts
+    for f in range(n_frames):
+        p = p0.assign(frame=f, x=p0.x + rng.normal(0, 1e-3, len(p0)))
+        c = c0.assign(frame=f, fn=c0.fn * rng.uniform(0.9, 1.1, len(c0)))
+        yield cn.Snapshot(p, c, base.box, frame=f)
+
+
+def dir_size(path: Path) -> int:
+    return sum(f.stat().st_size for f in path.rglob("*") if f.is_file())
+
+
+def best(fn, repeat):
+    times = []
+    out = None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t)
+    return min(times), out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--frames", type=int, default=1000)
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args()
+    base = base_snapshot()
+    nf = args.frames
+    tmp = Path(tempfile.mkdtemp(prefix="cn-bench-store-"))
+    try:
+        t_write, _ = best(lambda: cn.Dataset.from_snapshots(frames(base, nf), path=tmp / "ds", overwrite=True), 1)
+        size = dir_size(tmp / "ds")
+        ds = cn.open(tmp / "ds")
+        target = nf // 2
+        t_one, snap = best(lambda: cn.open(tmp / "ds").frame(target), args.repeat)
+        assert snap.frame == target
+        t_all, n_read = best(lambda: sum(1 for _ in ds), 1)
+        assert n_read == nf
+
+        # baseline: plain pyarrow, all frames in one table per kind
+        def write_plain():
+            ps, cs = [], []
+            for s in frames(base, nf):
+                pt, ct = s.to_arrow()
+                ps.append(pt)
+                cs.append(ct)
+            pq.write_table(pa.concat_tables(ps), tmp / "plain_particles.parquet", compression="zstd")
+            pq.write_table(pa.concat_tables(cs), tmp / "plain_contacts.parquet", compression="zstd")
+
+        t_write_plain, _ = best(write_plain, 1)
+        size_plain = (tmp / "plain_particles.parquet").stat().st_size + (tmp / "plain_contacts.parquet").stat().st_size
+
+        def read_plain_one():
+            a = pq.read_table(tmp / "plain_particles.parquet", filters=[("frame", "=", target)])
+            b = pq.read_table(tmp / "plain_contacts.parquet", filters=[("frame", "=", target)])
+            return a.num_rows + b.num_rows
+
+        t_one_plain, _ = best(read_plain_one, args.repeat)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+    print(f"contactnet store benchmark: {nf} frames x {base.n_particles} particles, {base.n_contacts} contacts "
+          f"(shared 2-core machine; best of {args.repeat} for reads)")
+    rows = [
+        ("size on disk (MB)", size / 1e6, size_plain / 1e6),
+        ("write all frames (s)", t_write, t_write_plain),
+        ("read one frame by id (ms)", 1e3 * t_one, 1e3 * t_one_plain),
+        ("read all frames (s)", t_all, float("nan")),
+    ]
+    print(f"{'':28} {'contactnet':>12} {'pyarrow plain':>14} {'ratio':>8}")
+    for name, a, b in rows:
+        ratio = b / a if np.isfinite(b) and a > 0 else float("nan")
+        print(f"{name:28} {a:12.3f} {b:14.3f} {ratio:8.2f}")
+    print("ratio = baseline / contactnet (> 1: contactnet faster or smaller)")
+    print(f"read all: {nf / t_all:.0f} frames/s, {(base.n_particles + base.n_contacts) * nf / t_all / 1e6:.2f} M rows/s")
+
+
+if __name__ == "__main__":
+    main()

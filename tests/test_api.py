@@ -1,0 +1,34 @@
+"""Pin the public names, so that a change to the surface is a deliberate one."""
+
+import contactnet
+import contactnet.io
+import contactnet.tables
+
+TOP = {
+    "Box", "ContactnetError", "Dataset", "DumpParseError", "FormatError", "SchemaVersionError",
+    "Snapshot", "ValidationError", "__version__", "datasets", "iter_read", "open", "read",
+}
+
+
+def test_top_level_names():
+    assert set(contactnet.__all__) == TOP
+    for name in TOP:
+        assert hasattr(contactnet, name), name
+
+
+def test_tables_names():
+    assert set(contactnet.tables.__all__) == {
+        "CONTACTS", "FRAMES", "MANIFEST", "PARTICLES", "SCHEMA_VERSION", "Box", "Dataset", "Snapshot",
+        "TableSpec", "open_dataset",
+    }
+
+
+def test_io_names_include_read_and_registry():
+    assert {"read", "iter_read", "FORMATS", "register_format", "ReaderFormat"} <= set(contactnet.io.__all__)
+    assert "parquet" in contactnet.io.FORMATS
+
+
+def test_datasets_accessor():
+    assert set(contactnet.datasets.__all__) == {"describe", "load", "names", "options", "path"}
+    assert "lattice-2d" in contactnet.datasets.names()
+    assert contactnet.datasets.path("lattice-2d").is_dir()
