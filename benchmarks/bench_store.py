@@ -48,8 +48,11 @@ def frames(base: cn.Snapshot, n_frames: int):
     rng = np.random.default_rng(1)
     p0, c0 = base.particles, base.contacts
     for f in range(n_frames):
-        p = p0.assign(frame=f, x=p0.x + rng.normal(0, 1e-3, len(p0)))
-        c = c0.assign(frame=f, fn=c0.fn * rng.uniform(0.9, 1.1, len(c0)))
+        # every float column changes from frame to frame, as in a real run
+        n, m = len(p0), len(c0)
+        p = p0.assign(frame=f, x=p0.x + rng.normal(0, 1e-3, n), y=p0.y + rng.normal(0, 1e-3, n),
+                      vx=rng.normal(size=n), vy=rng.normal(size=n))
+        c = c0.assign(frame=f, fn=rng.exponential(1.0, m), ft=rng.exponential(0.2, m))
         yield cn.Snapshot(p, c, base.box, frame=f)
 
 
@@ -104,6 +107,13 @@ def main() -> None:
             return a.num_rows + b.num_rows
 
         t_one_plain, _ = best(read_plain_one, args.repeat)
+
+        def read_plain_all():
+            a = pq.read_table(tmp / "plain_particles.parquet").to_pandas()
+            b = pq.read_table(tmp / "plain_contacts.parquet").to_pandas()
+            return len(a) + len(b)
+
+        t_all_plain, _ = best(read_plain_all, 1)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
@@ -113,13 +123,14 @@ def main() -> None:
         ("size on disk (MB)", size / 1e6, size_plain / 1e6),
         ("write all frames (s)", t_write, t_write_plain),
         ("read one frame by id (ms)", 1e3 * t_one, 1e3 * t_one_plain),
-        ("read all frames (s)", t_all, float("nan")),
+        ("read all frames (s)", t_all, t_all_plain),
     ]
     print(f"{'':28} {'contactnet':>12} {'pyarrow plain':>14} {'ratio':>8}")
     for name, a, b in rows:
         ratio = b / a if np.isfinite(b) and a > 0 else float("nan")
         print(f"{name:28} {a:12.3f} {b:14.3f} {ratio:8.2f}")
-    print("ratio = baseline / contactnet (> 1: contactnet faster or smaller)")
+    print("ratio = baseline / contactnet (> 1: contactnet faster or smaller). The baseline reads all frames")
+    print("into memory at once; contactnet streams Snapshots one frame at a time.")
     print(f"read all: {nf / t_all:.0f} frames/s, {(base.n_particles + base.n_contacts) * nf / t_all / 1e6:.2f} M rows/s")
 
 
