@@ -329,14 +329,16 @@ def _to_arrow(df: pd.DataFrame, spec) -> pa.Table:
 
 
 def _from_arrow(table: pa.Table, spec) -> pd.DataFrame:
+    names = table.column_names
+    cols = [c for c in spec.columns if c in names]
+    if cols != names:
+        table = table.select(cols)
     df = table.to_pandas()
-    cols = [c for c in spec.columns if c in df.columns]
-    df = df[cols]
-    for c in cols:
-        want = spec.types[c].to_pandas_dtype()
-        if df[c].dtype != want:
-            df[c] = df[c].astype(want)
-    return df.reset_index(drop=True)
+    # Arrow nulls in an all-null float column, or an empty table, can come back with
+    # other dtypes; cast only the columns that differ (checking dtypes in one pass).
+    wrong = {c: spec.types[c].to_pandas_dtype() for c, d in df.dtypes.items()
+             if d != spec.types[c].to_pandas_dtype()}
+    return df.astype(wrong) if wrong else df
 
 
 def _empty_frame(spec, present=()) -> pd.DataFrame:
