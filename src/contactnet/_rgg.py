@@ -1,0 +1,230 @@
+"""Random geometric graphs (RGG) as contact networks (Supplement section 4).
+
+A random geometric graph is ``N`` points uniform in a box, two points joined
+when they are at most the connection distance ``R`` apart. The paper uses it
+as a control: linearity percolation appears in an RGG with no forces, no
+friction and no mechanical equilibrium, so it comes from the topology of the
+contact network. :func:`rgg` returns one such graph as a :class:`Snapshot`
+so that the whole engine (linearity network, percolation, clusters) runs on
+it unchanged.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+from scipy.spatial import cKDTree
+
+from .tables import Box, Snapshot
+
+__all__ = ["connection_distance", "expected_mean_degree", "rgg"]
+
+_AXES = "xyz"
+
+
+def _unit_ball_volume(dim: int) -> float:
+    return math.pi if dim == 2 else 4.0 * math.pi / 3.0
+
+
+def connection_distance(density: float, mean_degree: float, dim: int = 2) -> float:
+    """Connection distance ``R`` that gives ``mean_degree`` at ``density``.
+
+    Solves ``<k> = rho pi R^2`` (2-D, the paper's eq. S16) or
+    ``<k> = rho (4/3) pi R^3`` (3-D), the mean degree of an infinite (or
+    periodic) Poisson RGG.
+
+    Parameters
+    ----------
+    density : float
+        Number density ``rho`` of points, per unit area (2-D) or volume (3-D)
+        of the length unit the coordinates are in.
+    mean_degree : float
+        Mean number of connections per point, ``<k>``.
+    dim : {2, 3}
+
+    Returns
+    -------
+    float
+        ``R`` in the length unit of ``density``.
+
+    Examples
+    --------
+    >>> round(connection_distance(0.6363, 6.0), 4)
+    1.7325
+    """
+    return (mean_degree / (density * _unit_ball_volume(dim))) ** (1.0 / dim)
+
+
+def _pair_probability(r: float, dim: int) -> float:
+    # Probability that two independent uniform points of the unit square
+    # (cube) are at most r <= 1 apart: the integral over the ball of radius r
+    # of the product of the triangular densities (1 - |u_i|) of the
+    # coordinate differences.
+    if dim == 2:
+        return math.pi * r**2 - 8.0 / 3.0 * r**3 + 0.5 * r**4
+    return (4.0 * math.pi / 3.0 * r**3 - 1.5 * math.pi * r**4 + 1.6 * r**5 - r**6 / 6.0)
+
+
+def expected_mean_degree(L: float, *, mean_degree: float = 6.0, density: float = 0.6363,
+                         periodic: bool | Sequence[bool] = False, dim: int = 2,
+                         n_points: int | None = None) -> float:
+    """Expected mean degree of a fixed-``N`` RGG from :func:`rgg`.
+
+    With ``N`` points uniform in a box of side ``L R`` the expected degree of
+    a point is ``(N - 1) p``, ``p`` the probability that two uniform points are
+    within ``R``. Periodic along every axis, ``p = <k> / (rho (L R)^d)``;
+    with no periodic axis, ``p`` is the exact square (cube) result
+    ``pi t^2 - 8/3 t^3 + t^4/2`` (2-D) or
+    ``4/3 pi t^3 - 3/2 pi t^4 + 8/5 t^5 - t^6/6`` (3-D) with ``t = 1/L``,
+    smaller because points near the edges lose neighbours. Mixed periodicity
+    is not covered.
+
+    Parameters
+    ----------
+    L : float
+        Box side in units of ``R``; ``L >= 1`` when not periodic.
+    mean_degree, density, periodic, dim
+        As for :func:`rgg`.
+    n_points : int, optional
+        Number of points; default ``round(density (L R)^d)`` as in :func:`rgg`.
+
+    Returns
+    -------
+    float
+        Expected mean degree (connections per point).
+    """
+    per = np.broadcast_to(np.asarray(periodic, dtype=bool), (dim,))
+    R = connection_distance(density, mean_degree, dim)
+    n = round(density * (L * R) ** dim) if n_points is None else int(n_points)
+    if per.all():
+        p = _unit_ball_volume(dim) / L**dim
+    elif not per.any():
+        if L < 1:
+            raise ValueError(f"The 'L' parameter of expected_mean_degree must be >= 1 without periodic axes. Got {L} instead.")
+        p = _pair_probability(1.0 / L, dim)
+    else:
+        raise ValueError("expected_mean_degree covers fully periodic or fully non-periodic boxes only.")
+    return (n - 1) * p
+
+
+def rgg(L: float, *, density: float = 0.6363, mean_degree: float = 6.0,
+        periodic: bool | Sequence[bool] = False, dim: int = 2, seed=None,
+        boundary: float = 1.0, n_points: str = "fixed", frame: int = 0) -> Snapshot:
+    """A random geometric graph as a contact-network snapshot.
+
+    ``N`` points are placed uniformly at random in a square (``dim=2``) or
+    cube (``dim=3``) of side ``L R``; every pair at distance ``<= R`` is a
+    contact. ``R`` solves ``mean_degree = density pi R^2`` (2-D, the paper's
+    eq. S16) or ``mean_degree = density 4/3 pi R^3`` (3-D).
+
+    Parameters
+    ----------
+    L : float
+        Side of the box in units of the connection distance ``R`` (the
+        paper's Fig. S4 sizes: 10, 20, 40, 80, ...).
+    density : float
+        Number density ``rho`` of points (the paper's 0.6363). It sets the
+        length unit of the coordinates (``R = 1.7325`` for the defaults);
+        the graph's statistics depend on ``L`` and ``mean_degree`` only,
+        since ``rho R^d`` is fixed by ``mean_degree``.
+    mean_degree : float
+        Mean number of connections per point ``<k>`` of the infinite graph
+        (the paper's 6). A finite non-periodic box has a slightly smaller
+        mean degree (points near its edges lose neighbours); see
+        :func:`expected_mean_degree`.
+    periodic : bool or sequence of bool
+        Periodicity per axis (a bool applies to every axis). Pairs are then
+        found through the minimum image. Spanning is defined only along
+        non-periodic axes, so a percolation study needs at least one; e.g.
+        ``periodic=(True, False)`` spans along y with x periodic.
+    dim : {2, 3}
+        Dimension.
+    seed : int, numpy.random.Generator or None
+        Random seed; the same seed gives the same graph.
+    boundary : float
+        Thickness of the boundary layers, in units of ``R``. On every
+        non-periodic axis the points within ``boundary * R`` of the low face
+        form the low wall side, those within it of the high face the high
+        side (stored in the ``wall_side`` column, bit ``2*axis`` low and
+        ``2*axis + 1`` high, see :meth:`Snapshot.wall_sides`); a point in a
+        corner belongs to both of its faces. The default 1 takes the points
+        whose connection disc crosses the face, i.e. that would be connected
+        to a point just outside: the RGG analogue of a grain touching a
+        wall. A cluster spans when it has a contact with an endpoint on each
+        side. The points stay ``wall=False`` so that no connection of the
+        graph is dropped (the engine ignores wall-wall contacts).
+    n_points : {"fixed", "poisson"}
+        ``"fixed"`` (default): ``N = round(density (L R)^d)``, the paper's
+        "number of points ... found using the values of rho and the area".
+        ``"poisson"``: ``N`` drawn from a Poisson law of that mean (a
+        Poisson point process).
+    frame : int
+        Frame id of the snapshot.
+
+    Returns
+    -------
+    Snapshot
+        Particles ``id = 0 .. N-1`` at the points, each with radius ``R/2``
+        (so two particles touch exactly when their points are connected, the
+        overlap is ``R - distance >= 0`` and the contact point, midway through
+        the overlap, is the midpoint of the pair); contacts are the
+        connections, with unit normals from the positions and ``fn`` / ``ft``
+        NaN (an RGG has no forces). ``source`` records the parameters.
+
+    Raises
+    ------
+    ValueError
+        On a non-positive ``L``, ``density``, ``mean_degree`` or ``boundary``,
+        ``dim`` not 2 or 3, or an unknown ``n_points``.
+
+    Examples
+    --------
+    >>> g = rgg(10, seed=1)
+    >>> g.n_particles
+    191
+    >>> sorted(g.wall_sides())
+    [0, 1]
+    """
+    if dim not in (2, 3):
+        raise ValueError(f"The 'dim' parameter of rgg must be 2 or 3. Got {dim!r} instead.")
+    for name, v in (("L", L), ("density", density), ("mean_degree", mean_degree), ("boundary", boundary)):
+        if not (np.isfinite(v) and v > 0):
+            raise ValueError(f"The '{name}' parameter of rgg must be a positive number. Got {v!r} instead.")
+    if n_points not in ("fixed", "poisson"):
+        raise ValueError(f"The 'n_points' parameter of rgg must be 'fixed' or 'poisson'. Got {n_points!r} instead.")
+    per = np.broadcast_to(np.asarray(periodic, dtype=bool), (dim,)).copy()
+    rng = np.random.default_rng(seed)
+    R = connection_distance(density, mean_degree, dim)
+    side = float(L) * R
+    mean_n = density * side**dim
+    n = round(mean_n) if n_points == "fixed" else int(rng.poisson(mean_n))
+
+    x = rng.random((n, dim)) * side
+    # cKDTree's torus needs coordinates in [0, side); rounding of u * side can
+    # reach side itself.
+    x = np.minimum(x, np.nextafter(side, 0.0))
+    tree = cKDTree(x, boxsize=np.where(per, side, np.inf)) if per.any() else cKDTree(x)
+    pairs = tree.query_pairs(R, output_type="ndarray")
+
+    ids = np.arange(n, dtype=np.int64)
+    parts = {"id": ids}
+    for k in range(dim):
+        parts[_AXES[k]] = x[:, k]
+    parts["radius"] = np.full(n, R / 2.0)
+    bits = np.zeros(n, dtype=np.int8)
+    width = boundary * R
+    for ax in range(dim):
+        if per[ax]:
+            continue
+        bits |= ((x[:, ax] <= width).astype(np.int8) << (2 * ax)).astype(np.int8)
+        bits |= ((x[:, ax] >= side - width).astype(np.int8) << (2 * ax + 1)).astype(np.int8)
+    parts["wall_side"] = bits
+    particles = pd.DataFrame(parts)
+    contacts = pd.DataFrame({"i": pairs[:, 0].astype(np.int64), "j": pairs[:, 1].astype(np.int64)})
+    box = Box(np.zeros(dim), np.full(dim, side), per)
+    source = (f"rgg(L={L:g}, density={density:g}, mean_degree={mean_degree:g}, dim={dim}, "
+              f"periodic={per.tolist()}, boundary={boundary:g}, n_points={n_points}, seed={seed!r})")
+    return Snapshot.from_pandas(particles, contacts, box, frame, source=source)
