@@ -1,0 +1,648 @@
+"""Finite-size scaling of linearity percolation (DESIGN.md 3.11, Supplement 2.2).
+
+From percolation results at several system sizes ``L`` this estimates the
+critical linearity ``r_c`` and the exponents ``nu`` and ``phi`` the way
+Rintoul & Torquato (J. Phys. A 30, L585, 1997) and Pathak et al. do for
+continuum percolation:
+
+* the *effective threshold* ``r_c^eff(L)``: where the exact percolation
+  probability ``P_L(r)`` (the fraction of configurations whose threshold
+  ``r* >= r``) crosses 1/2;
+* the *width* ``Delta(L)`` of the transition, the standard deviation of the
+  per-configuration thresholds, which scales as ``L^(-1/nu)`` and gives
+  ``nu`` from a straight line in log-log;
+* ``r_c`` as the intercept of ``r_c^eff(L) = r_c + a L^(-1/nu)``, a straight
+  line in ``L^(-1/nu)``;
+* ``phi`` from ``S(r_c) ~ N^phi``, ``N`` the number of particles;
+* the collapse of ``P_L(r)`` against ``(r - r_c) N^(1/(d nu))`` and its
+  quality, and the ``(r_c, nu)`` that make it best.
+
+Every estimate gets a bootstrap confidence interval: the configurations of
+each size are resampled with replacement and the whole chain (effective
+thresholds, widths, fits, ``S`` at the replicate's ``r_c``) is recomputed.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+from scipy import optimize, stats
+
+__all__ = ["ScalingResult", "finite_size_scaling"]
+
+
+# ------------------------------------------------------------------ inputs
+@dataclass
+class _Size:
+    """What the estimators need of one system size."""
+
+    L: float
+    N: float  # particles per configuration (mean)
+    dim: int
+    thresholds: np.ndarray  # r* per configuration, -inf when it never spans
+    r: np.ndarray | None = None  # r grid of the sampled statistics, increasing
+    S: dict | None = None  # name -> (numerator, denominator), each (n_configs, n_r)
+
+    @property
+    def n(self) -> int:
+        return self.thresholds.size
+
+
+def _pooled(num: np.ndarray, den: np.ndarray) -> np.ndarray:
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return num / den
+
+
+def _size_from_frame(L, df: pd.DataFrame, dim, N) -> _Size:
+    # One row per configuration (r_star) or per configuration and r (r_star
+    # repeated, S columns per r): the concatenation of per-configuration
+    # tables with an L column.
+    need = {"config", "r_star"}
+    missing = need - set(df.columns)
+    if missing:
+        raise ValueError(f"The tidy frame given to finite_size_scaling is missing column(s) {sorted(missing)}.")
+    first = df.drop_duplicates("config").sort_values("config")
+    t = first["r_star"].to_numpy(dtype=np.float64)
+    if N is None:
+        if "n_particles" not in df.columns:
+            raise ValueError("finite_size_scaling needs the number of particles per configuration: "
+                             "an 'n_particles' column or the 'n_particles' parameter.")
+        N = float(first["n_particles"].mean())
+    r = S = None
+    if "r" in df.columns and ("S" in df.columns or "S_num" in df.columns):
+        configs = first["config"].to_numpy()
+        r = np.unique(df["r"].to_numpy(dtype=np.float64))
+        S = {}
+        for name in ("S", "S_site"):
+            cols = _moment_columns(df, name)
+            if cols is None:
+                continue
+            mats = []
+            for c in cols:
+                wide = df.pivot_table(index="config", columns="r", values=c, aggfunc="first")
+                wide = wide.reindex(index=configs, columns=r)
+                mats.append(wide.to_numpy(dtype=np.float64))
+            num, den = mats if len(mats) == 2 else (mats[0], np.isfinite(mats[0]).astype(np.float64))
+            # A configuration without clusters at some r contributes nothing.
+            bad = ~np.isfinite(num) | ~np.isfinite(den)
+            num = np.where(bad, 0.0, num * (den if len(mats) == 1 else 1.0))
+            den = np.where(bad, 0.0, den)
+            S[name] = (num, den)
+    return _Size(float(L), float(N), int(dim), t, r, S)
+
+
+def _moment_columns(df, name):
+    # Either the two sums whose ratio is S (pooled over configurations), or
+    # the per-configuration value alone (then averaged over configurations).
+    if f"{name}_num" in df.columns and f"{name}_den" in df.columns:
+        return [f"{name}_num", f"{name}_den"]
+    if name in df.columns:
+        return [name]
+    return None
+
+
+def _size_from_result(L, res, dim, N) -> _Size:
+    pc = getattr(res, "per_config", None)
+    if not isinstance(pc, pd.DataFrame):
+        raise TypeError(f"finite_size_scaling got a {type(res).__name__} for L={L}; expected a "
+                        "PercolationResult (with .per_config and .thresholds) or a tidy DataFrame.")
+    df = pc.copy()
+    if "r_star" not in df.columns:
+        th = res.thresholds
+        if isinstance(th, pd.DataFrame):
+            th = th.set_index("config")[[c for c in th.columns if c != "config"][0]]
+        th = pd.Series(np.asarray(th, dtype=np.float64) if not isinstance(th, pd.Series) else th)
+        df["r_star"] = df["config"].map(th).to_numpy(dtype=np.float64)
+    if dim is None:
+        dim = getattr(res, "dim", None)
+    return _size_from_frame(L, df, dim, N)
+
+
+def _collect(results_by_size, dim, n_particles) -> list[_Size]:
+    if isinstance(results_by_size, pd.DataFrame):
+        if "L" not in results_by_size.columns:
+            raise ValueError("A tidy frame given to finite_size_scaling needs an 'L' column.")
+        groups = list(results_by_size.groupby("L", sort=True))
+    elif isinstance(results_by_size, Mapping):
+        groups = sorted(results_by_size.items(), key=lambda kv: float(kv[0]))
+    else:
+        raise TypeError("finite_size_scaling takes a mapping L -> PercolationResult or a tidy "
+                        f"DataFrame with an 'L' column. Got {type(results_by_size).__name__} instead.")
+    if len(groups) < 3:
+        raise ValueError(f"finite_size_scaling needs at least 3 system sizes. Got {len(groups)} instead.")
+    sizes = []
+    for L, item in groups:
+        N = None if n_particles is None else (n_particles[L] if isinstance(n_particles, Mapping) else None)
+        if isinstance(item, pd.DataFrame):
+            d = dim if dim is not None else (int(item["dim"].iloc[0]) if "dim" in item.columns else None)
+            if d is None:
+                raise ValueError("finite_size_scaling needs the dimension: a 'dim' column or the 'dim' parameter.")
+            sizes.append(_size_from_frame(L, item, d, N))
+        else:
+            sizes.append(_size_from_result(L, item, dim, N))
+    for s in sizes:
+        if s.dim not in (2, 3):
+            raise ValueError(f"finite_size_scaling needs dim 2 or 3. Got {s.dim!r} for L={s.L:g}.")
+        if np.isfinite(s.thresholds).sum() < 2:
+            raise ValueError(f"Size L={s.L:g} has fewer than 2 configurations with a spanning path.")
+    return sizes
+
+
+# -------------------------------------------------------------- estimators
+def _crossing(t: np.ndarray, axis: int = -1) -> np.ndarray:
+    """r where the exact P_L(r) crosses 1/2.
+
+    P_L(r) = #(r* >= r) / n drops by 1/n at each sorted threshold; joining
+    the mid-heights of its steps, (t_(k), (k - 1/2) / n) for t in decreasing
+    order, by straight lines and solving P = 1/2 gives exactly the sample
+    median of r* (the middle value, or the mean of the two middle values).
+    """
+    return np.median(t, axis=axis)
+
+
+def _width(t: np.ndarray, axis: int = -1) -> np.ndarray:
+    # Configurations that never span (r* = -inf) sit outside the transition;
+    # the width is the spread of the finite thresholds.
+    f = np.where(np.isfinite(t), t, np.nan)
+    return np.nanstd(f, axis=axis, ddof=1)
+
+
+def _finite_mean(t: np.ndarray, axis: int = -1) -> np.ndarray:
+    f = np.where(np.isfinite(t), t, np.nan)
+    return np.nanmean(f, axis=axis)
+
+
+def _wls_line(x, y, w):
+    """Weighted least-squares line y = a + b x; rows are replicates.
+
+    Returns (a, b) with the shape of ``x[..., 0]``.
+    """
+    sw = w.sum(-1)
+    mx = (w * x).sum(-1) / sw
+    my = (w * y).sum(-1) / sw
+    b = (w * (x - mx[..., None]) * (y - my[..., None])).sum(-1) / (w * (x - mx[..., None]) ** 2).sum(-1)
+    return my - b * mx, b
+
+
+def _wls_ci(x, y, w, level):
+    # Classical confidence interval of intercept and slope (the paper's
+    # "confidence interval bounds from regression analysis"), residual
+    # variance from the fit, t quantile with n - 2 degrees of freedom.
+    x, y, w = (np.asarray(v, dtype=np.float64) for v in (x, y, w))
+    n = x.size
+    if n < 3:
+        return (np.nan, np.nan), (np.nan, np.nan)
+    X = np.column_stack([np.ones(n), x])
+    W = np.diag(w)
+    cov = np.linalg.inv(X.T @ W @ X)
+    beta = cov @ X.T @ W @ y
+    res = y - X @ beta
+    s2 = (w * res**2).sum() / (n - 2)
+    se = np.sqrt(np.diag(cov) * s2)
+    q = stats.t.ppf(0.5 + level / 2, n - 2)
+    return (beta[0] - q * se[0], beta[0] + q * se[0]), (beta[1] - q * se[1], beta[1] + q * se[1])
+
+
+def _three_param(L, reff, sig):
+    # r_eff(L) = r_c + a L^(-1/nu), all three free (Supplement eq. S11).
+    def f(Lv, rc, a, nu):
+        return rc + a * Lv ** (-1.0 / nu)
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            p, _ = optimize.curve_fit(f, L, reff, p0=(reff[-1], (reff[0] - reff[-1]) * L[0], 1.0),
+                                      sigma=sig, absolute_sigma=False,
+                                      bounds=([-np.inf, -np.inf, 0.05], [np.inf, np.inf, 20.0]),
+                                      maxfev=2000)
+        return p[0], p[2]
+    except (RuntimeError, ValueError, np.linalg.LinAlgError):
+        return np.nan, np.nan
+
+
+def _p_steps(sorted_t: np.ndarray, n_total: int):
+    """Mid-heights of the steps of the exact P_L at its finite thresholds.
+
+    ``sorted_t`` holds the finite thresholds in increasing order; the
+    ``n_total - sorted_t.size`` configurations that never span sit below all
+    of them. At the k-th smallest threshold P drops by 1/n_total; the
+    piecewise-linear P used for crossings and collapses joins the middles of
+    those drops. Returns the heights and P below the lowest finite threshold.
+    """
+    nf = sorted_t.size
+    n_inf = n_total - nf
+    return 1.0 - (n_inf + np.arange(1, nf + 1) - 0.5) / n_total, nf / n_total
+
+
+def _transition_range(sorted_t, n_total, q=(0.1, 0.9)):
+    # The thresholds between which P_L falls from 1 - q[0] to 1 - q[1]: the
+    # (n_total - nf) configurations that never span sit below every finite
+    # one, and a quantile falling among them is clipped to the lowest finite
+    # threshold.
+    n_inf = n_total - sorted_t.size
+    pos = np.asarray(q) * (n_total - 1) - n_inf
+    return np.interp(pos, np.arange(sorted_t.size), sorted_t)
+
+
+def _collapse_quality(sorted_t, steps, ranges, Ns, dim, rc, nu, n_grid=41):
+    """RMS spread between sizes of P_L at equal x = (r - r_c) N^(1/(d nu)).
+
+    Each P_L is the exact step function joined through the mid-heights of
+    its steps. The comparison runs over the x range where every size has
+    0.1 <= P <= 0.9 (the transition, away from the flat tails that agree
+    trivially); the quality is the root mean square over that range of the
+    standard deviation across sizes. 0 is a perfect collapse; sampling noise
+    alone gives about sqrt(P (1 - P) / n_configs).
+    """
+    if not (np.isfinite(nu) and nu > 0):
+        return np.inf
+    scale = Ns ** (1.0 / (dim * nu))
+    lo = max((rg[0] - rc) * c for rg, c in zip(ranges, scale))
+    hi = min((rg[1] - rc) * c for rg, c in zip(ranges, scale))
+    if not hi > lo:
+        return np.inf
+    grid = np.linspace(lo, hi, n_grid)
+    P = np.array([np.interp(grid, (t - rc) * c, h, left=left, right=0.0)
+                  for t, (h, left), c in zip(sorted_t, steps, scale)])
+    return float(np.sqrt(np.mean(P.var(axis=0, ddof=1))))
+
+
+def _best_collapse(sorted_t, steps, ranges, Ns, dim, rc0, nu0):
+    def q(p):
+        return _collapse_quality(sorted_t, steps, ranges, Ns, dim, p[0], p[1])
+
+    if not (np.isfinite(rc0) and np.isfinite(nu0) and nu0 > 0):
+        return np.nan, np.nan, np.nan
+    res = optimize.minimize(q, x0=(rc0, nu0), method="Nelder-Mead",
+                            options={"xatol": 1e-5, "fatol": 1e-7, "initial_simplex":
+                                     [(rc0, nu0), (rc0 + 0.01, nu0), (rc0, nu0 * 1.2)]})
+    return float(res.x[0]), float(res.x[1]), float(res.fun)
+
+
+# ----------------------------------------------------------------- result
+class ScalingResult:
+    """Finite-size-scaling estimates and the data behind them.
+
+    Attributes
+    ----------
+    estimates : pandas.DataFrame
+        One row per estimate: ``quantity`` (``r_c``, ``nu``, ``phi``,
+        ``phi_site``, ``r_c_mean``, ``r_c_fit3``, ``nu_fit3``,
+        ``r_c_collapse``, ``nu_collapse``, ``collapse_quality``), ``value``,
+        bootstrap ``se``, ``ci_low`` / ``ci_high`` (percentile interval at
+        ``level``), ``reg_low`` / ``reg_high`` (classical regression
+        interval where the estimate is a straight-line fit, NaN elsewhere),
+        ``n_boot_ok`` (replicates where it was defined) and ``method``.
+    sizes : pandas.DataFrame
+        One row per size: ``L``, ``N`` (particles), ``n_configs``,
+        ``n_no_span`` (configurations with no spanning path), ``r_eff``
+        (P = 1/2) and its bootstrap ``r_eff_se``, ``r_mean`` and ``r_mean_se``
+        (mean finite threshold), ``width`` (std of the thresholds) and
+        ``width_se``, ``S_rc`` / ``S_site_rc`` (S at the estimated r_c, when
+        sampled statistics were given).
+    collapse : pandas.DataFrame
+        Data for the collapse plots: ``L``, ``N``, ``r``, ``P`` (exact, at
+        every threshold step and at the sampled r grid), ``x = (r - r_c)
+        N^(1/(d nu))``, and where sampled statistics exist ``S`` and
+        ``y = S N^(-phi)`` (NaN on rows without them).
+    replicates : pandas.DataFrame
+        The bootstrap replicates of every estimate (one row each).
+    level : float
+        Confidence level of the intervals.
+    """
+
+    def __init__(self, estimates, sizes, collapse, replicates, level, dim):
+        self.estimates = estimates
+        self.sizes = sizes
+        self.collapse = collapse
+        self.replicates = replicates
+        self.level = level
+        self.dim = dim
+
+    def __getitem__(self, quantity: str) -> float:
+        """The point estimate of ``quantity`` (e.g. ``res["r_c"]``)."""
+        row = self.estimates.loc[self.estimates["quantity"] == quantity]
+        if row.empty:
+            raise KeyError(quantity)
+        return float(row["value"].iloc[0])
+
+    def ci(self, quantity: str) -> tuple[float, float]:
+        """The bootstrap confidence interval of ``quantity``."""
+        row = self.estimates.loc[self.estimates["quantity"] == quantity]
+        if row.empty:
+            raise KeyError(quantity)
+        return float(row["ci_low"].iloc[0]), float(row["ci_high"].iloc[0])
+
+    def to_frame(self) -> pd.DataFrame:
+        """The table of estimates."""
+        return self.estimates.copy()
+
+    def plot(self, kind: str = "collapse", ax=None):
+        """Plot ``P`` against ``r`` (``"P"``), its collapse (``"collapse"``),
+        ``S N^-phi`` against x (``"S"``), or ``r_eff`` against ``L^(-1/nu)``
+        (``"r_eff"``). Returns the Axes."""
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots()
+        c = self.collapse
+        if kind in ("P", "collapse", "S"):
+            for L, g in c.groupby("L", sort=True):
+                g = g.sort_values("r")
+                if kind == "S":
+                    g = g.dropna(subset=["y"])
+                    ax.plot(g["x"], g["y"], ".-", label=f"L = {L:g}")
+                else:
+                    g = g.drop_duplicates("r")
+                    ax.plot(g["r"] if kind == "P" else g["x"], g["P"], "-", label=f"L = {L:g}")
+            ax.set_xlabel("r" if kind == "P" else r"$(r - r_c) N^{1/(d\nu)}$")
+            ax.set_ylabel("P(r)" if kind != "S" else r"$S N^{-\varphi}$")
+        elif kind == "r_eff":
+            nu = self["nu"]
+            s = self.sizes
+            ax.errorbar(s["L"] ** (-1 / nu), s["r_eff"], yerr=s["r_eff_se"], fmt="o")
+            xs = np.linspace(0, float((s["L"] ** (-1 / nu)).max()), 50)
+            rc = self["r_c"]
+            a = float(np.polyfit(s["L"] ** (-1 / nu), s["r_eff"], 1)[0])
+            ax.plot(xs, rc + a * xs, "-")
+            ax.set_xlabel(r"$L^{-1/\nu}$")
+            ax.set_ylabel(r"$r_c^{\mathrm{eff}}(L)$")
+        else:
+            raise ValueError(f"The 'kind' parameter of ScalingResult.plot must be 'P', 'collapse', 'S' or 'r_eff'. Got {kind!r} instead.")
+        ax.legend()
+        return ax
+
+    def __repr__(self) -> str:
+        rows = [f"  {q}: {v:.4g} [{lo:.4g}, {hi:.4g}]" for q, v, lo, hi in
+                self.estimates[["quantity", "value", "ci_low", "ci_high"]].itertuples(index=False)]
+        return "<ScalingResult sizes=" + ",".join(f"{L:g}" for L in self.sizes["L"]) + "\n" + "\n".join(rows) + ">"
+
+
+# --------------------------------------------------------------- the chain
+def _estimate(sizes: list[_Size], t_by_size, S_by_size, dim, w_reff, w_width, collapse):
+    """Every estimate from one (original or resampled) set of configurations.
+
+    ``t_by_size``: list of threshold arrays; ``S_by_size``: list of dicts
+    name -> pooled S curve on that size's r grid (or None).
+    """
+    L = np.array([s.L for s in sizes])
+    N = np.array([s.N for s in sizes])
+    reff = np.array([_crossing(t) for t in t_by_size])
+    rmean = np.array([_finite_mean(t) for t in t_by_size])
+    width = np.array([_width(t) for t in t_by_size])
+    out = {}
+    _, slope = _wls_line(np.log(L), np.log(width), w_width)
+    nu = -1.0 / slope if slope < 0 else np.nan
+    out["nu"] = nu
+    if np.isfinite(nu):
+        x = L ** (-1.0 / nu)
+        out["r_c"] = _wls_line(x, reff, w_reff)[0]
+        out["r_c_mean"] = _wls_line(x, rmean, w_reff)[0]
+    else:
+        out["r_c"] = out["r_c_mean"] = np.nan
+    out["r_c_fit3"], out["nu_fit3"] = _three_param(L, reff, 1.0 / np.sqrt(w_reff))
+    rc = out["r_c"]
+    S_rc = {}
+    for name in ("S", "S_site"):
+        vals = []
+        for s, Sd in zip(sizes, S_by_size):
+            if Sd is None or name not in Sd or not np.isfinite(rc):
+                vals.append(np.nan)
+                continue
+            curve = Sd[name]
+            ok = np.isfinite(curve) & (curve > 0)
+            if ok.sum() < 2 or not (s.r[ok][0] <= rc <= s.r[ok][-1]):
+                vals.append(np.nan)
+                continue
+            # S grows steeply near r_c: interpolate log S, not S.
+            vals.append(math.exp(np.interp(rc, s.r[ok], np.log(curve[ok]))))
+        vals = np.array(vals)
+        S_rc[name] = vals
+    sorted_t = [np.sort(t[np.isfinite(t)]) for t in t_by_size]
+    n_tot = [t.size for t in t_by_size]
+    ranges = [_transition_range(t, n) for t, n in zip(sorted_t, n_tot)]
+    steps = [_p_steps(t, n) for t, n in zip(sorted_t, n_tot)]
+    if np.isfinite(rc) and np.isfinite(nu):
+        out["collapse_quality"] = _collapse_quality(sorted_t, steps, ranges, N, dim, rc, nu)
+    else:
+        out["collapse_quality"] = np.nan
+    if collapse:
+        out["r_c_collapse"], out["nu_collapse"], _ = _best_collapse(sorted_t, steps, ranges, N, dim, rc, nu)
+    return out, dict(reff=reff, rmean=rmean, width=width, S_rc=S_rc)
+
+
+_METHOD = {
+    "r_c": "intercept of r_eff(L) (P = 1/2) against L^(-1/nu), nu from the width",
+    "nu": "width of the transition (std of r*) ~ L^(-1/nu), log-log line",
+    "phi": "S(r_c) ~ N^phi, log-log line, S = sum s^2 n_s / sum s n_s",
+    "phi_site": "S_site(r_c) ~ N^phi, log-log line, S_site = mean cluster size per seed",
+    "r_c_mean": "intercept of the mean threshold against L^(-1/nu)",
+    "r_c_fit3": "3-parameter fit r_eff(L) = r_c + a L^(-1/nu)",
+    "nu_fit3": "3-parameter fit r_eff(L) = r_c + a L^(-1/nu)",
+    "collapse_quality": "RMS spread between sizes of P at equal (r - r_c) N^(1/(d nu)), 0.1 <= P <= 0.9",
+    "r_c_collapse": "r_c minimising the collapse spread",
+    "nu_collapse": "nu minimising the collapse spread",
+}
+
+
+def finite_size_scaling(results_by_size, *, dim: int | None = None, n_particles: Mapping | None = None,
+                        n_boot: int = 1000, level: float = 0.95, seed=0, collapse: bool = True,
+                        progress=None) -> ScalingResult:
+    """Critical linearity and exponents from percolation at several sizes.
+
+    Parameters
+    ----------
+    results_by_size : mapping or pandas.DataFrame
+        ``L -> PercolationResult`` (at least 3 sizes), or a tidy frame with
+        columns ``L``, ``config``, ``r_star`` (the configuration's exact
+        threshold, ``-inf`` when it never spans), ``n_particles`` and
+        ``dim``, one row per configuration; for ``phi`` also ``r`` and ``S``
+        (and ``S_site``), one row per configuration and ``r``, where ``S``
+        is either the configuration's value (then averaged over
+        configurations) or given as the sums ``S_num = sum s^2 n_s`` and
+        ``S_den = sum s n_s`` (then pooled, ``S = sum S_num / sum S_den``).
+    dim : int, optional
+        Dimension ``d`` (taken from the results when omitted).
+    n_particles : mapping, optional
+        ``L -> N`` particles per configuration (taken from the results when
+        omitted).
+    n_boot : int
+        Bootstrap replicates: configurations of each size are resampled with
+        replacement and every estimate recomputed.
+    level : float
+        Confidence level of the intervals (the paper uses 95 %).
+    seed : int
+        Seed of the bootstrap.
+    collapse : bool
+        Also find the ``(r_c, nu)`` that minimise the collapse spread (one
+        Nelder-Mead minimisation per replicate).
+    progress : bool or None
+        Progress bar over the replicates.
+
+    Returns
+    -------
+    ScalingResult
+        ``.estimates`` (the table), ``.sizes`` (per-size effective
+        thresholds, widths, ``S(r_c)``), ``.collapse`` (plot data),
+        ``.replicates``.
+
+    Notes
+    -----
+    ``r_c^eff(L)`` interpolates the exact ``P_L(r)`` linearly through the
+    mid-heights of its steps, which makes it the median of the
+    per-configuration thresholds. ``nu`` comes from the width
+    ``Delta(L) = std(r*) ~ L^(-1/nu)`` (Rintoul & Torquato), ``r_c`` from
+    the straight line ``r_c^eff(L) = r_c + a L^(-1/nu)`` at that ``nu``;
+    ``r_c_fit3`` / ``nu_fit3`` fit all three of ``r_c, a, nu`` to the
+    effective thresholds at once (the paper's eq. S11) and are less stable
+    with few sizes. Straight-line fits weight each size by the inverse
+    bootstrap variance of its ordinate. ``phi`` refers to the paper's
+    ``S = sum s^2 n_s / sum s n_s`` over non-spanning sampled clusters,
+    ``phi_site`` to the per-seed mean ``S_site``; ``N`` is the number of
+    particles.
+    """
+    if not (0 < level < 1):
+        raise ValueError(f"The 'level' parameter of finite_size_scaling must be in (0, 1). Got {level!r} instead.")
+    if int(n_boot) < 10:
+        raise ValueError(f"The 'n_boot' parameter of finite_size_scaling must be >= 10. Got {n_boot!r} instead.")
+    from .._progress import progress_bar
+
+    sizes = _collect(results_by_size, dim, n_particles)
+    dim = sizes[0].dim
+    rng = np.random.default_rng(seed)
+    n_boot = int(n_boot)
+
+    def pooled(s, counts=None):
+        if s.S is None:
+            return None
+        out = {}
+        for name, (num, den) in s.S.items():
+            if counts is None:
+                out[name] = _pooled(num.sum(0), den.sum(0))
+            else:
+                out[name] = _pooled(counts @ num, counts @ den)
+        return out
+
+    # Bootstrap resamples, drawn once: thresholds per replicate and the
+    # resampling counts that pool S the same way.
+    boot_t, boot_S = [], []
+    for s in sizes:
+        idx = rng.integers(0, s.n, size=(n_boot, s.n))
+        boot_t.append(s.thresholds[idx])
+        if s.S is not None:
+            counts = np.zeros((n_boot, s.n))
+            np.add.at(counts, (np.repeat(np.arange(n_boot), s.n), idx.ravel()), 1.0)
+            boot_S.append(pooled(s, counts))
+        else:
+            boot_S.append(None)
+
+    # Weights of the straight-line fits: inverse bootstrap variances.
+    def inv_var(a):
+        v = np.nanvar(a, axis=1, ddof=1)
+        v = np.where(v > 0, v, np.nanmin(v[v > 0]) if np.any(v > 0) else 1.0)
+        return 1.0 / v
+
+    reff_b = np.array([_crossing(t, axis=1) for t in boot_t])
+    width_b = np.array([_width(t, axis=1) for t in boot_t])
+    rmean_b = np.array([_finite_mean(t, axis=1) for t in boot_t])
+    w_reff = inv_var(reff_b)
+    w_width = inv_var(np.log(width_b))
+    S0 = [pooled(s) for s in sizes]
+    est, per = _estimate(sizes, [s.thresholds for s in sizes], S0, dim, w_reff, w_width, collapse)
+
+    reps = []
+    for b in progress_bar(range(n_boot), progress=progress, total=n_boot, desc="bootstrap", unit="rep"):
+        Sb = [None if d is None else {k: v[b] for k, v in d.items()} for d in boot_S]
+        e, p = _estimate(sizes, [t[b] for t in boot_t], Sb, dim, w_reff, w_width, collapse)
+        e["_S_rc"] = p["S_rc"]
+        reps.append(e)
+    # phi: log-log line of S(r_c) against N, each size weighted by the
+    # inverse bootstrap variance of its log S(r_c).
+    Nv = np.array([s.N for s in sizes])
+    phi_w = {}
+    for name, key in (("S", "phi"), ("S_site", "phi_site")):
+        ls = np.log(np.array([r["_S_rc"][name] for r in reps]))
+        ls = np.where(np.isfinite(ls), ls, np.nan)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns: no S at that size
+            v = np.nanvar(ls, axis=0, ddof=1)
+        good = np.isfinite(v) & (v > 0)
+        w = np.where(good, 1.0 / np.where(good, v, 1.0), 0.0)
+        phi_w[name] = w
+
+        def phi_of(vals, w=w):
+            g = np.isfinite(vals) & (w > 0)
+            return _wls_line(np.log(Nv[g]), np.log(vals[g]), w[g])[1] if g.sum() >= 2 else np.nan
+
+        est[key] = phi_of(per["S_rc"][name])
+        for r in reps:
+            r[key] = phi_of(r["_S_rc"][name])
+    for r in reps:
+        r.pop("_S_rc")
+    rep = pd.DataFrame(reps)
+
+    # Regression intervals for the straight-line estimates.
+    L = np.array([s.L for s in sizes])
+    N = np.array([s.N for s in sizes])
+    reg = {}
+    width = per["width"]
+    _, (sl_lo, sl_hi) = _wls_ci(np.log(L), np.log(width), w_width, level)
+    reg["nu"] = tuple(sorted((-1 / sl_lo, -1 / sl_hi))) if sl_hi < 0 else (np.nan, np.nan)
+    if np.isfinite(est["nu"]):
+        reg["r_c"] = _wls_ci(L ** (-1 / est["nu"]), per["reff"], w_reff, level)[0]
+    if np.isfinite(per["S_rc"]["S"]).sum() >= 3:
+        g = np.isfinite(per["S_rc"]["S"])
+        reg["phi"] = _wls_ci(np.log(N[g]), np.log(per["S_rc"]["S"][g]), phi_w["S"][g], level)[1]
+
+    a = (1 - level) / 2
+    rows = []
+    for q in ("r_c", "nu", "phi", "phi_site", "r_c_mean", "r_c_fit3", "nu_fit3",
+              "r_c_collapse", "nu_collapse", "collapse_quality"):
+        if q not in est:
+            continue
+        v = rep[q].to_numpy(dtype=np.float64)
+        ok = np.isfinite(v)
+        if not np.isfinite(est[q]) and not ok.any():
+            continue
+        lo, hi = (np.quantile(v[ok], [a, 1 - a]) if ok.sum() >= 2 else (np.nan, np.nan))
+        rl, rh = reg.get(q, (np.nan, np.nan))
+        rows.append({"quantity": q, "value": float(est[q]), "se": float(np.std(v[ok], ddof=1)) if ok.sum() > 1 else np.nan,
+                     "ci_low": float(lo), "ci_high": float(hi), "reg_low": float(rl), "reg_high": float(rh),
+                     "n_boot_ok": int(ok.sum()), "method": _METHOD[q]})
+    estimates = pd.DataFrame(rows)
+
+    size_rows = []
+    for k, s in enumerate(sizes):
+        size_rows.append({
+            "L": s.L, "N": s.N, "n_configs": s.n, "n_no_span": int((~np.isfinite(s.thresholds)).sum()),
+            "r_eff": per["reff"][k], "r_eff_se": float(np.nanstd(reff_b[k], ddof=1)),
+            "r_mean": per["rmean"][k], "r_mean_se": float(np.nanstd(rmean_b[k], ddof=1)),
+            "width": per["width"][k], "width_se": float(np.nanstd(width_b[k], ddof=1)),
+            "S_rc": per["S_rc"]["S"][k], "S_site_rc": per["S_rc"]["S_site"][k],
+        })
+    sizes_df = pd.DataFrame(size_rows)
+    collapse_df = _collapse_frame(sizes, S0, est, dim)
+    return ScalingResult(estimates, sizes_df, collapse_df, rep, level, dim)
+
+
+def _collapse_frame(sizes, S0, est, dim) -> pd.DataFrame:
+    rc, nu, phi = est.get("r_c", np.nan), est.get("nu", np.nan), est.get("phi", np.nan)
+    parts = []
+    for s, Sd in zip(sizes, S0):
+        t = np.sort(s.thresholds[np.isfinite(s.thresholds)])
+        r = t if s.r is None else np.union1d(t, s.r)
+        P = (s.thresholds[None, :] >= r[:, None]).mean(axis=1)
+        S = np.full(r.size, np.nan)
+        if Sd is not None and "S" in Sd:
+            at = np.searchsorted(r, s.r)
+            S[at] = Sd["S"]
+        scale = s.N ** (1.0 / (dim * nu)) if np.isfinite(nu) and nu > 0 else np.nan
+        parts.append(pd.DataFrame({"L": s.L, "N": s.N, "r": r, "P": P, "x": (r - rc) * scale,
+                                   "S": S, "y": S * s.N ** (-phi) if np.isfinite(phi) else np.nan}))
+    return pd.concat(parts, ignore_index=True)
+

@@ -1,0 +1,177 @@
+"""Finite-size scaling (contactnet.analysis._scaling) on synthetic data with known r_c, nu, phi."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import optimize
+
+from contactnet.analysis._scaling import finite_size_scaling
+
+RC, NU, PHI = 0.646, 0.98, 1.42
+SIZES = (10, 20, 40, 80)
+
+
+def _density():
+    return 6.0 / math.pi  # points per R^2 at <k> = 6
+
+
+def synthetic(rc=RC, nu=NU, phi=PHI, *, sizes=SIZES, n=300, a=0.3, b=0.25, seed=1,
+              r_grid=None, noise=0.3, n_inf=0):
+    """Per-configuration thresholds and S(r) from a known scaling form.
+
+    r* ~ Normal(rc + a L^(-1/nu), b L^(-1/nu)), so P_L(r) = 1 - Phi((r - r_eff) / Delta)
+    with r_eff - rc and Delta both ~ L^(-1/nu); S_k(r) = N^phi g((r - rc) N^(1/(2 nu)))
+    times per-configuration log-normal noise, g(x) = 1 / (1 + x^2).
+    """
+    rng = np.random.default_rng(seed)
+    if r_grid is None:
+        r_grid = np.round(np.arange(0.60, 0.70001, 0.002), 6)
+    parts = []
+    for L in sizes:
+        N = _density() * L**2
+        t = rng.normal(rc + a * L ** (-1 / nu), b * L ** (-1 / nu), n)
+        t[:n_inf] = -np.inf
+        x = (r_grid - rc) * N ** (1 / (2 * nu))
+        S = N**phi / (1 + x[None, :] ** 2) * np.exp(rng.normal(0, noise, (n, 1)))
+        parts.append(pd.DataFrame({
+            "L": L, "config": np.repeat(np.arange(n), r_grid.size), "r_star": np.repeat(t, r_grid.size),
+            "n_particles": N, "dim": 2, "r": np.tile(r_grid, n), "S": S.ravel(),
+        }))
+    return pd.concat(parts, ignore_index=True)
+
+
+@pytest.fixture(scope="module")
+def fss():
+    return finite_size_scaling(synthetic(), n_boot=300, seed=0)
+
+
+def test_recovers_rc_and_nu_within_ci(fss):
+    for q, true in (("r_c", RC), ("nu", NU)):
+        lo, hi = fss.ci(q)
+        assert lo <= true <= hi, (q, fss[q], lo, hi)
+    # The cross-check estimators: within 3 bootstrap standard errors (seven
+    # correlated 95 % intervals would miss one now and then by chance).
+    est = fss.estimates.set_index("quantity")
+    for q, true in (("r_c_collapse", RC), ("nu_collapse", NU), ("r_c_fit3", RC),
+                    ("nu_fit3", NU), ("r_c_mean", RC)):
+        assert abs(est.loc[q, "value"] - true) < 3 * est.loc[q, "se"], q
+    # The intervals are informative, not vacuous.
+    lo, hi = fss.ci("r_c")
+    assert hi - lo < 0.005
+    lo, hi = fss.ci("nu")
+    assert hi - lo < 0.2
+
+
+def test_recovers_phi_within_ci(fss):
+    lo, hi = fss.ci("phi")
+    assert lo <= PHI <= hi
+    assert hi - lo < 0.1
+    # S(r_c) per size is N^phi g(~0) up to the noise.
+    s = fss.sizes
+    assert np.allclose(np.log(s["S_rc"]), PHI * np.log(s["N"]), atol=0.1)
+
+
+def test_effective_threshold_is_where_interpolated_exact_p_is_half():
+    df = synthetic(n=101, seed=5)
+    res = finite_size_scaling(df, n_boot=20, collapse=False)
+    for L, g in df.groupby("L"):
+        t = g.drop_duplicates("config")["r_star"].to_numpy()
+        # Exact P(r) = fraction with r* >= r: a step at each threshold; join
+        # the middles of the steps and solve P = 1/2 by root finding.
+        ts = np.sort(t)[::-1]
+        heights = (np.arange(1, ts.size + 1) - 0.5) / ts.size
+
+        def p(r):
+            return np.interp(-r, -ts, heights) - 0.5
+
+        root = optimize.brentq(p, ts[-1], ts[0])
+        got = res.sizes.loc[res.sizes["L"] == L, "r_eff"].iloc[0]
+        assert got == pytest.approx(root, abs=1e-12)
+        assert got == pytest.approx(np.median(t), abs=1e-12)
+
+
+def test_width_is_std_of_thresholds_and_gives_nu():
+    df = synthetic(n=200, seed=2)
+    res = finite_size_scaling(df, n_boot=50, collapse=False)
+    for L, g in df.groupby("L"):
+        t = g.drop_duplicates("config")["r_star"].to_numpy()
+        assert res.sizes.loc[res.sizes["L"] == L, "width"].iloc[0] == pytest.approx(t.std(ddof=1))
+    # Width ~ b L^(-1/nu) with the generating b = 0.25.
+    w = res.sizes["width"].to_numpy()
+    assert np.allclose(w, 0.25 * res.sizes["L"].to_numpy() ** (-1 / NU), rtol=0.15)
+
+
+def test_collapse_is_best_near_true_parameters(fss):
+    c = fss.collapse
+    assert {"L", "N", "r", "P", "x", "S", "y"} <= set(c.columns)
+    q_true = fss["collapse_quality"]
+    # A collapse with a wrong exponent is visibly worse.
+    from contactnet.analysis._scaling import _collapse_quality, _p_steps, _transition_range
+
+    df = synthetic()
+    ts, steps, ranges, Ns = [], [], [], []
+    for _, g in df.groupby("L"):
+        t = np.sort(g.drop_duplicates("config")["r_star"].to_numpy())
+        ts.append(t)
+        steps.append(_p_steps(t, t.size))
+        ranges.append(_transition_range(t, t.size))
+        Ns.append(g["n_particles"].iloc[0])
+    Ns = np.array(Ns)
+    bad = _collapse_quality(ts, steps, ranges, Ns, 2, RC, 2 * NU)
+    good = _collapse_quality(ts, steps, ranges, Ns, 2, RC, NU)
+    assert good < 0.5 * bad
+    assert q_true < 0.5 * bad
+    # Sampling noise alone is about sqrt(P (1 - P) / n) <= 0.5 / sqrt(300).
+    assert good < 2 * 0.5 / math.sqrt(300)
+    # On the collapse axis, P = 1/2 sits at the same x for every size.
+    half = [np.interp(0.5, g.sort_values("x")["P"].to_numpy()[::-1], g.sort_values("x")["x"].to_numpy()[::-1])
+            for _, g in c.groupby("L")]
+    assert np.ptp(half) < 0.1 * np.ptp(c["x"].quantile([0.25, 0.75]))
+
+
+def test_configurations_that_never_span():
+    # 20 of 300 configurations per size never span: P never reaches 1, the
+    # crossing is still the median over all configurations.
+    df = synthetic(n=300, n_inf=20, seed=3)
+    res = finite_size_scaling(df, n_boot=100)
+    assert (res.sizes["n_no_span"] == 20).all()
+    for L, g in df.groupby("L"):
+        t = g.drop_duplicates("config")["r_star"].to_numpy()
+        assert res.sizes.loc[res.sizes["L"] == L, "r_eff"].iloc[0] == pytest.approx(np.median(t))
+    assert abs(res["nu"] - NU) < 0.2
+
+
+def test_pooled_sums_and_mapping_input():
+    df = synthetic(n=100, seed=4)
+    # S given as the two sums of the paper's ratio pools over configurations.
+    df2 = df.rename(columns={"S": "S_num"}).assign(S_den=2.0)
+    df2["S_num"] *= 2.0
+    by = {L: g.drop(columns="L") for L, g in df2.groupby("L")}
+    a = finite_size_scaling(df, n_boot=30, collapse=False, seed=9)
+    b = finite_size_scaling(by, n_boot=30, collapse=False, seed=9)
+    assert np.allclose(a.sizes["S_rc"], b.sizes["S_rc"])
+    assert a["phi"] == pytest.approx(b["phi"])
+    assert a["r_c"] == pytest.approx(b["r_c"])
+
+
+def test_same_seed_same_intervals():
+    df = synthetic(n=60, seed=6)
+    a = finite_size_scaling(df, n_boot=40, seed=1)
+    b = finite_size_scaling(df, n_boot=40, seed=1)
+    pd.testing.assert_frame_equal(a.estimates, b.estimates)
+
+
+def test_bad_input():
+    df = synthetic(n=20)
+    with pytest.raises(ValueError, match="at least 3"):
+        finite_size_scaling(df[df["L"] <= 20], n_boot=20)
+    with pytest.raises(ValueError, match="r_star"):
+        finite_size_scaling(df.drop(columns="r_star"), n_boot=20)
+    with pytest.raises(ValueError, match="'L'"):
+        finite_size_scaling(df.drop(columns="L"), n_boot=20)
+    with pytest.raises(ValueError, match="level"):
+        finite_size_scaling(df, level=95)
+    with pytest.raises(TypeError):
+        finite_size_scaling([1, 2, 3])
