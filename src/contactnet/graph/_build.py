@@ -58,7 +58,9 @@ def build_arrays(snapshot, rows: np.ndarray, *, keep_nonpositive: bool = False) 
 
     For directed contacts ``a -> b`` and ``b -> c`` with ``c != a`` there is an
     edge ``a->b => b->c`` of weight ``n(a->b) . n(b->c)``. Edges with weight
-    ``<= 0`` are dropped unless ``keep_nonpositive``. Fully vectorised: the
+    ``< 0`` are dropped unless ``keep_nonpositive`` (they never matter for
+    ``r >= 0``); weight-0 edges are kept so that ``r = 0`` is exact under the
+    inclusive rule ``r_t >= r`` (square lattices have exact right angles). Fully vectorised: the
     out-contacts of every particle are found through a CSR index by tail
     particle, and each directed contact is paired with every out-contact of
     its head in one ``np.repeat``.
@@ -97,7 +99,7 @@ def build_arrays(snapshot, rows: np.ndarray, *, keep_nonpositive: bool = False) 
     src, dst = src[keep], dst[keep]
     w = np.einsum("ij,ij->i", direction[src], direction[dst])
     if not keep_nonpositive:
-        pos = w > 0
+        pos = w >= 0
         src, dst, w = src[pos], dst[pos], w[pos]
     indptr = np.zeros(nv + 1, np.int64)
     np.cumsum(np.bincount(src, minlength=nv), out=indptr[1:])

@@ -280,7 +280,7 @@ def cluster_levels(indptr, dst, level, n_levels, seeds, head, disp, pos, unwrap,
                         nxt[npool] = bucket[nl]
                         bucket[nl] = npool
                         npool += 1
-        out_hit[si] = h
+        out_hit[si] = min(h, seedlev)  # a seed that is in the giant itself: h = K
         # ---- per-contact and per-particle levels in the found part
         nc = 0
         npt = 0

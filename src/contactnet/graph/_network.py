@@ -39,9 +39,10 @@ class LinearityNetwork:
         rows, or row indices) become vertices; default all. Contacts between
         two wall particles are always excluded.
     keep_nonpositive : bool
-        Keep triplet edges with ``r_t <= 0`` (the maximal-linearity path can
+        Keep triplet edges with ``r_t < 0`` (the maximal-linearity path can
         have ``r_m <= 0``); by default they are dropped, since they never
-        matter for ``r > 0``.
+        matter for ``r >= 0`` (edges with ``r_t == 0`` are always kept, so
+        ``r = 0`` is exact). Without it, linearities ``r < 0`` are refused.
 
     Attributes
     ----------
@@ -202,6 +203,15 @@ class LinearityNetwork:
             return sorted(self._wall_contact_masks)
         return [_axis_index(axis, self.snapshot.dim)]
 
+    def _check_r(self, r) -> None:
+        r = np.asarray(r, dtype=np.float64)
+        if r.size and not np.all(np.isfinite(r)):
+            raise ValueError("The linearity values 'r' must be finite.")
+        if r.size and not self.keep_nonpositive and r.min() < 0:
+            raise ValueError(
+                f"Linearity r < 0 needs LinearityNetwork(..., keep_nonpositive=True) (edges with r_t < 0 are dropped). Got r = {r.min()!r}."
+            )
+
     # ------------------------------------------------------------- subnetwork
     def subnetwork_contacts(self, r: float) -> np.ndarray:
         """Rows of ``snapshot.contacts`` in at least one triplet with ``r_t >= r`` (DESIGN.md 3.3)."""
@@ -220,6 +230,7 @@ class LinearityNetwork:
         both directions of the seed, as undirected contacts; empty when the
         seed has no kept triplet (it is then no cluster).
         """
+        self._check_r(r)
         q = self._position_of_row(seed_row)
         if not self._contact_level[q] >= r:
             return np.zeros(0, np.int64)
@@ -402,6 +413,7 @@ class LinearityNetwork:
         snap = self.snapshot
         bg = self._built
         r_grid = np.asarray(r_grid, dtype=np.float64)
+        self._check_r(r_grid)
         K = r_grid.size
         dim = snap.dim
         nv = self.n_vertices

@@ -1,0 +1,111 @@
+"""Map a per-configuration function over an ensemble: in-process, local processes or Dask.
+
+The one piece of map/reduce machinery of the analyses (DESIGN.md section 1):
+a per-configuration function ``func(index, snapshot)`` and a reduction over
+its results in configuration order. Configurations given as zero-argument
+callables are called inside the worker, so they are generated there and
+never shipped. Any randomness must be derived from ``index`` (e.g.
+``numpy.random.SeedSequence([seed, index])``) so that every backend gives the
+same numbers.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Iterable
+from typing import Any
+
+from .._progress import progress_bar
+
+__all__ = ["iter_configs", "map_configs", "resolve_config"]
+
+
+def iter_configs(data) -> Iterable:
+    """The configurations of ``data``: a Snapshot, a Dataset, or an iterable of
+    Snapshots or of zero-argument callables returning a Snapshot."""
+    from ..tables import Snapshot
+
+    if isinstance(data, Snapshot) or callable(data) and not hasattr(data, "__iter__"):
+        return [data]
+    if hasattr(data, "__iter__"):
+        return data
+    raise TypeError(
+        f"The 'data' parameter must be a Snapshot, a Dataset or an iterable of Snapshots or of callables returning one. Got {type(data).__name__} instead."
+    )
+
+
+def resolve_config(item):
+    """A Snapshot from an ensemble item (calls a zero-argument callable)."""
+    from ..tables import Snapshot
+
+    snap = item() if callable(item) and not isinstance(item, Snapshot) else item
+    if not isinstance(snap, Snapshot):
+        raise TypeError(f"An ensemble item must be a Snapshot or a callable returning one. Got {type(snap).__name__} instead.")
+    return snap
+
+
+def _call(func, index, item):
+    return func(index, resolve_config(item))
+
+
+def map_configs(func: Callable[[int, Any], Any], items, *, n_jobs: int | None = None, client=None,
+                progress=None, desc: str | None = None) -> list:
+    """``[func(k, snapshot_k) for k, item in enumerate(items)]`` on the chosen backend.
+
+    Parameters
+    ----------
+    func : callable
+        ``func(index, snapshot) -> result``; must be picklable (a module-level
+        function or a ``functools.partial`` of one) for ``n_jobs`` or ``client``.
+    items : Snapshot, Dataset or iterable
+        Snapshots, or zero-argument picklable callables returning one (called
+        in the worker).
+    n_jobs : int or None
+        ``None`` or 1: in this process. ``k > 1``: ``k`` local processes
+        (``spawn`` start method, so it is safe next to threads); ``-1``: one
+        per CPU.
+    client : dask.distributed.Client, optional
+        Run on this Dask cluster instead (``n_jobs`` is then ignored).
+    progress : bool or None
+        Progress bar (see :func:`contactnet._progress.progress_bar`).
+
+    Returns
+    -------
+    list
+        The results in configuration order, identical for every backend.
+    """
+    items = iter_configs(items)
+    total = len(items) if hasattr(items, "__len__") else None
+    if client is not None:
+        seq = list(items)
+        futures = client.map(_call, [func] * len(seq), list(range(len(seq))), seq, pure=False)
+        try:
+            from dask.distributed import as_completed
+
+            for _ in progress_bar(as_completed(futures), progress=progress, total=len(seq), desc=desc, unit="config"):
+                pass
+        except ImportError:  # pragma: no cover - dask is installed with distributed
+            pass
+        return client.gather(futures)
+    if n_jobs == -1:
+        n_jobs = os.cpu_count() or 1
+    if n_jobs is None or int(n_jobs) <= 1:
+        out = []
+        for k, item in enumerate(progress_bar(items, progress=progress, total=total, desc=desc, unit="config")):
+            out.append(_call(func, k, item))
+        return out
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    seq = list(items)
+    with ProcessPoolExecutor(max_workers=int(n_jobs), mp_context=mp.get_context("spawn")) as ex:
+        futs = [ex.submit(_call, func, k, item) for k, item in enumerate(seq)]
+        for _ in progress_bar(_as_done(futs), progress=progress, total=len(futs), desc=desc, unit="config"):
+            pass
+        return [f.result() for f in futs]
+
+
+def _as_done(futs):
+    from concurrent.futures import as_completed
+
+    return as_completed(futs)

@@ -1,0 +1,246 @@
+"""Linearity percolation statistics over an ensemble (DESIGN.md 3.6, 3.7)."""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pandas as pd
+
+from ..graph import LinearityNetwork
+from ._ensemble import map_configs
+
+__all__ = ["PercolationResult", "percolation"]
+
+_AXES = "xyz"
+
+
+def _one_config(index: int, snap, *, r, seeds, seed_fraction, seed, axis) -> dict:
+    """Everything percolation needs from one configuration (small arrays only)."""
+    net = LinearityNetwork(snap)
+    per_axis = net.thresholds("path")
+    axes = sorted(per_axis) if axis is None else [_axis(axis, snap.dim)]
+    r_star = max([per_axis.get(a, -np.inf) for a in axes], default=-np.inf)
+    rs = np.random.default_rng(np.random.SeedSequence([int(seed), int(index)]))
+    q = net._seed_positions(seeds, seed_fraction, rs)
+    st = net._level_stats(r, q)
+    span = st["span"][:, :, axes].any(axis=2) if axes else np.zeros_like(st["is_cluster"])
+    ok = st["is_cluster"] & ~span
+    size = np.where(ok, st["size"], 0).astype(np.float64)
+    out = {
+        "frame": snap.frame,
+        "r_star": float(r_star),
+        "r_star_axes": {_AXES[a]: float(v) for a, v in per_axis.items()},
+        "n_seeds": int(q.size),
+        "n_clusters": ok.sum(axis=0),
+        "n_spanning": (st["is_cluster"] & span).sum(axis=0),
+        "sum_s": size.sum(axis=0),
+        "sum_s2": (size**2).sum(axis=0),
+        "sum_rg": np.where(ok, st["rg"], 0.0).sum(axis=0),
+        "N": st["union_particles"],
+        "fn_sum": st["union_fn"],
+        "fn_count": st["union_contacts"],
+    }
+    has_f = snap.has_forces
+    if has_f:
+        if isinstance(seeds, str) and seeds == "strong":
+            st2 = st
+        else:
+            st2 = net._level_stats(r, net._seed_positions("strong"))
+        out["fn_sum_strong"], out["fn_count_strong"] = st2["union_fn"], st2["union_contacts"]
+    else:
+        out["fn_sum"] = np.full(r.size, np.nan)
+        out["fn_sum_strong"] = np.full(r.size, np.nan)
+        out["fn_count_strong"] = np.zeros(r.size, np.int64)
+    return out
+
+
+def _axis(axis, dim):
+    from ..graph._network import _axis_index
+
+    return _axis_index(axis, dim)
+
+
+def _ratio(num: np.ndarray, den: np.ndarray):
+    """Pooled ratio sum(num)/sum(den) over configurations (axis 0) and its standard error.
+
+    The error is the usual linearised (delta-method) estimate for a ratio of
+    means, ``sqrt(sum((num - R den)^2) / (n (n - 1))) / mean(den)``; NaN with
+    fewer than two configurations or a zero denominator.
+    """
+    n = num.shape[0]
+    sn, sd = num.sum(axis=0), den.sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        R = np.where(sd > 0, sn / np.where(sd > 0, sd, 1), np.nan)
+        if n < 2:
+            return R, np.full_like(R, np.nan)
+        resid = num - R[None, :] * den
+        se = np.sqrt((resid**2).sum(axis=0) / (n * (n - 1))) / (sd / n)
+    return R, np.where(sd > 0, se, np.nan)
+
+
+class PercolationResult:
+    """Result of :func:`percolation`.
+
+    Attributes
+    ----------
+    r : ndarray
+        The linearities (ascending).
+    per_config : pandas.DataFrame
+        One row per configuration and r: ``config``, ``frame``, ``r``,
+        ``r_star``, ``P`` (1.0 when ``r_star >= r``), ``n_seeds``,
+        ``n_clusters`` (non-spanning sampled clusters), ``n_spanning``,
+        ``sum_s``, ``sum_s2``, ``S``, ``S_site``, ``N``, ``sum_rg``, ``Rg``,
+        ``fn_sum``, ``fn_count``, ``fn_mean``, ``fn_sum_strong``,
+        ``fn_count_strong``, ``fn_mean_strong``.
+    thresholds : ndarray
+        r* of each configuration (path criterion, best over the requested
+        axes; ``-inf`` where nothing spans).
+    threshold_table : pandas.DataFrame
+        ``config``, ``frame``, ``r_star`` and ``r_star_<axis>`` per
+        non-periodic axis.
+    """
+
+    def __init__(self, r, per_config: pd.DataFrame, threshold_table: pd.DataFrame, params: dict):
+        self.r = np.asarray(r)
+        self.per_config = per_config
+        self.threshold_table = threshold_table
+        self.thresholds = threshold_table["r_star"].to_numpy()
+        self.params = params
+
+    @property
+    def n_configs(self) -> int:
+        return len(self.thresholds)
+
+    def to_frame(self) -> pd.DataFrame:
+        """Statistics per r aggregated over configurations, with standard errors.
+
+        Columns ``r``, ``P`` (fraction of configurations with ``r* >= r``;
+        error ``sqrt(P(1-P)/n)``), ``S`` (``sum s^2 n_s / sum s n_s`` over the
+        non-spanning sampled clusters pooled over configurations), ``S_site``
+        (mean ``s`` over those clusters), ``N`` (mean over configurations of
+        the number of distinct particles in the union of all sampled
+        clusters), ``Rg`` (mean radius of gyration of the non-spanning
+        clusters), ``fn_mean`` / ``fn_mean_strong`` (mean ``fn`` over the
+        distinct contacts of the union of all clusters of the random / strong
+        seeds, pooled over configurations), ``n_clusters`` (mean number of
+        non-spanning clusters per configuration), each with ``<name>_err``,
+        and ``n_configs``.
+        """
+        pc = self.per_config
+        K = self.r.size
+        n = self.n_configs
+
+        def mat(col):
+            return pc[col].to_numpy(dtype=np.float64).reshape(n, K)
+
+        out = {"r": self.r}
+        P = mat("P").mean(axis=0)
+        out["P"], out["P_err"] = P, np.sqrt(P * (1 - P) / n)
+        out["S"], out["S_err"] = _ratio(mat("sum_s2"), mat("sum_s"))
+        out["S_site"], out["S_site_err"] = _ratio(mat("sum_s"), mat("n_clusters"))
+        Nm = mat("N")
+        out["N"] = Nm.mean(axis=0)
+        out["N_err"] = Nm.std(axis=0, ddof=1) / np.sqrt(n) if n > 1 else np.full(K, np.nan)
+        out["Rg"], out["Rg_err"] = _ratio(mat("sum_rg"), mat("n_clusters"))
+        out["fn_mean"], out["fn_mean_err"] = _ratio(mat("fn_sum"), mat("fn_count"))
+        out["fn_mean_strong"], out["fn_mean_strong_err"] = _ratio(mat("fn_sum_strong"), mat("fn_count_strong"))
+        nc = mat("n_clusters")
+        out["n_clusters"] = nc.mean(axis=0)
+        out["n_clusters_err"] = nc.std(axis=0, ddof=1) / np.sqrt(n) if n > 1 else np.full(K, np.nan)
+        out["n_configs"] = np.full(K, n, np.int64)
+        return pd.DataFrame(out)
+
+    def __repr__(self) -> str:
+        return f"<PercolationResult configs={self.n_configs} r={self.r.size} values>"
+
+
+def percolation(data, r=None, *, seeds="random", seed_fraction: float = 0.1, seed: int = 0,
+                axis=None, progress=None, n_jobs: int | None = None, client=None) -> PercolationResult:
+    """Linearity percolation probability and cluster statistics (DESIGN.md 3.6, 3.7).
+
+    Parameters
+    ----------
+    data : Snapshot, Dataset or iterable
+        Configurations: Snapshots, or zero-argument picklable callables that
+        return one (called inside the worker, e.g.
+        ``functools.partial(rgg, L, seed=s)``).
+    r : array_like of float, optional
+        Linearities in [0, 1]; default 101 values ``numpy.linspace(0, 1, 101)``.
+        Sorted and made unique.
+    seeds : {"random", "strong", "walls"} or array_like
+        Seed contacts of the sampled statistics (see
+        :meth:`LinearityNetwork.clusters`). ``fn_mean_strong`` always uses
+        the strong seeds.
+    seed_fraction : float
+        Fraction of contacts drawn as random seeds, in (0, 1].
+    seed : int
+        Random seed; configuration ``k`` draws from
+        ``numpy.random.SeedSequence([seed, k])``, so serial, ``n_jobs`` and
+        Dask runs give the same numbers.
+    axis : int, str or None
+        Axis whose spanning counts; ``None``: any non-periodic axis.
+    progress : bool or None
+        Progress bar over configurations.
+    n_jobs : int, optional
+        Local worker processes (see :func:`map_configs`).
+    client : dask.distributed.Client, optional
+        Run on a Dask cluster.
+
+    Returns
+    -------
+    PercolationResult
+
+    Notes
+    -----
+    P(r) is exact for every r: it is the fraction of configurations whose
+    threshold r* (the widest low-wall -> high-wall path, the paper's
+    wall-seeded subgraphs) is ``>= r``. The sampled statistics (S, S_site,
+    Rg, n_clusters) exclude clusters spanning the chosen axes; N and the
+    mean forces use the union of all sampled clusters.
+    """
+    if r is None:
+        r = np.linspace(0.0, 1.0, 101)
+    r = np.unique(np.asarray(r, dtype=np.float64).ravel())
+    if r.size == 0 or not np.all(np.isfinite(r)) or r.min() < 0 or r.max() > 1:
+        raise ValueError(f"The 'r' parameter of percolation must be non-empty finite values in [0, 1]. Got {r!r} instead.")
+    if isinstance(seeds, str) and seeds == "random" and not 0 < seed_fraction <= 1:
+        raise ValueError(f"The 'seed_fraction' parameter of percolation must be in (0, 1]. Got {seed_fraction!r} instead.")
+    func = functools.partial(_one_config, r=r, seeds=seeds, seed_fraction=seed_fraction, seed=seed, axis=axis)
+    results = map_configs(func, data, n_jobs=n_jobs, client=client, progress=progress, desc="percolation")
+    if not results:
+        raise ValueError("The 'data' parameter of percolation holds no configurations.")
+    K = r.size
+    blocks, trows = [], []
+    for k, res in enumerate(results):
+        with np.errstate(invalid="ignore", divide="ignore"):
+            b = {
+                "config": np.full(K, k, np.int64),
+                "frame": np.full(K, res["frame"], np.int64),
+                "r": r,
+                "r_star": np.full(K, res["r_star"]),
+                "P": (res["r_star"] >= r).astype(np.float64),
+                "n_seeds": np.full(K, res["n_seeds"], np.int64),
+                "n_clusters": res["n_clusters"].astype(np.int64),
+                "n_spanning": res["n_spanning"].astype(np.int64),
+                "sum_s": res["sum_s"],
+                "sum_s2": res["sum_s2"],
+                "S": np.where(res["sum_s"] > 0, res["sum_s2"] / res["sum_s"], np.nan),
+                "S_site": np.where(res["n_clusters"] > 0, res["sum_s"] / res["n_clusters"], np.nan),
+                "N": res["N"].astype(np.int64),
+                "sum_rg": res["sum_rg"],
+                "Rg": np.where(res["n_clusters"] > 0, res["sum_rg"] / res["n_clusters"], np.nan),
+                "fn_sum": res["fn_sum"],
+                "fn_count": res["fn_count"].astype(np.int64),
+                "fn_mean": np.where(res["fn_count"] > 0, res["fn_sum"] / res["fn_count"], np.nan),
+                "fn_sum_strong": res["fn_sum_strong"],
+                "fn_count_strong": res["fn_count_strong"].astype(np.int64),
+                "fn_mean_strong": np.where(res["fn_count_strong"] > 0,
+                                           res["fn_sum_strong"] / res["fn_count_strong"], np.nan),
+            }
+        blocks.append(pd.DataFrame(b))
+        trows.append({"config": k, "frame": res["frame"], "r_star": res["r_star"],
+                      **{f"r_star_{a}": v for a, v in res["r_star_axes"].items()}})
+    params = {"seeds": seeds if isinstance(seeds, str) else "explicit", "seed_fraction": seed_fraction,
+              "seed": seed, "axis": axis}
+    return PercolationResult(r, pd.concat(blocks, ignore_index=True), pd.DataFrame(trows), params)
