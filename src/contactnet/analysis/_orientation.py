@@ -1,0 +1,388 @@
+r"""Orientation of linearity clusters, and the wall profile of silos (DESIGN.md 3.9; Fig. 4).
+
+``cluster_orientation``
+    P_cl(θ, r): the distribution of the directions of the vectors from a seed
+    contact to every other contact of its cluster (Supplement 2.4, Fig.
+    S2.3a), beside the distribution of the pair contact normals.
+``wall_profile``
+    For a silo or column: the mean angle θ(z) of the critical clusters
+    seeded at a wall's contacts (Supplement eq. S12, Fig. S2.3b) beside the
+    wall shear stress σ_yz(z) from the wall particles' contact forces (eq.
+    S15).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from ._forces import _check_r, _frame_rng, _contact_force_vectors, _network, _network_mask, _snapshots
+
+__all__ = ["cluster_orientation", "cluster_vectors", "direction_angles", "wall_profile"]
+
+_AXES = "xyz"
+
+
+# ================================================================= angles
+def direction_angles(v, *, polar_axis: int = 2) -> dict[str, np.ndarray]:
+    """Angles of undirected directions (``v`` and ``-v`` are the same direction).
+
+    Parameters
+    ----------
+    v : array_like, shape (n, dim)
+        Non-zero vectors.
+    polar_axis : int
+        3-D only: the axis the polar angle is measured from (default z).
+
+    Returns
+    -------
+    dict
+        2-D: ``{"theta": θ}`` with ``θ = atan2(v_y, v_x)`` folded into
+        ``[0, π)`` (counter-clockwise from +x). 3-D: each vector is first
+        flipped into the hemisphere ``v[polar_axis] >= 0``; ``"theta"`` is the
+        polar angle from ``+polar_axis`` in ``[0, π/2]`` and ``"phi"`` the
+        azimuth in ``[0, 2π)`` of the other two axes in cyclic order (x, y
+        for a z polar axis). All in radians.
+    """
+    v = np.asarray(v, dtype=np.float64)
+    if v.shape[1] == 2:
+        return {"theta": np.mod(np.arctan2(v[:, 1], v[:, 0]), np.pi)}
+    a, b = (polar_axis + 1) % 3, (polar_axis + 2) % 3
+    s = np.where(v[:, polar_axis] < 0, -1.0, 1.0)
+    w = v * s[:, None]
+    nrm = np.linalg.norm(w, axis=1)
+    theta = np.arccos(np.clip(w[:, polar_axis] / nrm, -1.0, 1.0))
+    phi = np.mod(np.arctan2(w[:, b], w[:, a]), 2 * np.pi)
+    return {"theta": theta, "phi": phi}
+
+
+def _angle_edges(dim: int, bins) -> dict[str, np.ndarray]:
+    nb = 36 if bins is None else bins
+    if np.ndim(nb) == 0:
+        nb = int(nb)
+        if nb < 1:
+            raise ValueError(f"The 'bins' parameter must be a positive number of bins. Got {bins!r} instead.")
+        if dim == 2:
+            return {"theta": np.linspace(0, np.pi, nb + 1)}
+        return {"theta": np.linspace(0, np.pi / 2, nb + 1), "phi": np.linspace(0, 2 * np.pi, 2 * nb + 1)}
+    e = np.asarray(nb, dtype=np.float64)
+    if dim == 2:
+        return {"theta": e}
+    return {"theta": e, "phi": np.linspace(0, 2 * np.pi, 2 * (e.size - 1) + 1)}
+
+
+def _iso_density(name: str, dim: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Bin-averaged density of isotropic directions under the folding of :func:`direction_angles`."""
+    if dim == 2:
+        return np.full(lo.size, 1 / np.pi)
+    if name == "theta":
+        return (np.cos(lo) - np.cos(hi)) / (hi - lo)
+    return np.full(lo.size, 1 / (2 * np.pi))
+
+
+def cluster_vectors(snap, net, r, *, seeds="random", seed_fraction=0.1, seed=0):
+    """Yield ``(seed_row, vectors)`` for every sampled cluster at linearity ``r``.
+
+    ``vectors`` has shape (k, dim): the minimum-image vectors from the seed's
+    contact point to each other contact point of its cluster (DESIGN.md 3.3
+    positions), zero vectors dropped. The minimum image is exact for clusters
+    shorter than half the box along each periodic axis; larger (percolating)
+    clusters have some vectors folded back into the box.
+    """
+    pts = snap.contact_points()
+    cl = net.clusters(r, seeds=seeds, seed_fraction=seed_fraction, seed=seed)
+    for s in cl["seed_row"].to_numpy():
+        mem = np.asarray(net.cluster_members(int(s), r), dtype=np.int64)
+        mem = mem[mem != s]
+        if mem.size == 0:
+            continue
+        v = snap.box.minimum_image(pts[mem] - pts[s])
+        v = v[np.linalg.norm(v, axis=1) > 0]
+        if v.size:
+            yield int(s), v
+
+
+def cluster_orientation(data, r, bins=None, *, seeds="random", seed_fraction=0.1, seed=0,
+                        polar_axis="z", progress=None) -> pd.DataFrame:
+    r"""Orientation distribution of linearity clusters, P_cl(θ, r), and of the contact normals.
+
+    For each sampled seed contact, the cluster at linearity r is grown
+    (DESIGN.md 3.4) and the direction of the vector from the seed's contact
+    point to every other contact of the cluster is recorded (Supplement 2.4,
+    Fig. S2.3a); the counts are pooled over seeds and frames. Beside it, the
+    distribution of the pair contact normals ``n`` of every network contact
+    (wall-wall pairs excluded) is reported (the classical fabric).
+
+    Directions are undirected (see :func:`direction_angles`): in 2-D the
+    angle θ counter-clockwise from +x in ``[0, π)``; in 3-D the polar angle
+    θ from ``polar_axis`` in ``[0, π/2]`` and the azimuth φ in ``[0, 2π)``.
+    An isotropic distribution is flat in 2-D, ``∝ sin θ`` for the 3-D polar
+    angle (see column ``P_iso``).
+
+    Parameters
+    ----------
+    data : Snapshot, Dataset or sequence of Snapshots
+    r : float or sequence of float
+        Linearities in (0, 1].
+    bins : int or array_like, optional
+        Number of θ bins (default 36; the 3-D azimuth gets twice as many) or
+        the θ edges in radians.
+    seeds, seed_fraction, seed
+        Seed options of ``LinearityNetwork.clusters`` (default 10 % random
+        contacts, ``numpy.random.SeedSequence([seed, k])`` for frame ``k``, as :func:`percolation`).
+    polar_axis : str or int
+        3-D polar axis (default ``"z"``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per kind, r, angle and bin: ``kind`` (``"cluster"`` or
+        ``"contacts"``), ``r`` (NaN for contacts), ``angle`` (``"theta"`` or
+        ``"phi"``), ``lo``, ``hi``, ``mid`` (radians), ``P`` (probability
+        density per radian), ``P_iso`` (the isotropic density), ``count``,
+        ``n`` (vectors counted).
+    """
+    rs = [float(r)] if np.ndim(r) == 0 else [float(v) for v in r]
+    for v in rs:
+        _check_r(v, "cluster_orientation")
+    pax = _AXES.index(polar_axis) if isinstance(polar_axis, str) else int(polar_axis)
+    edges = None
+    dim = None
+    counts = {}
+    for k, snap in enumerate(_snapshots(data, progress=progress, desc="cluster_orientation")):
+        if edges is None:
+            dim = snap.dim
+            edges = _angle_edges(dim, bins)
+            counts = {(kind, v, name): np.zeros(e.size - 1)
+                      for kind, v in [("contacts", None)] + [("cluster", v) for v in rs]
+                      for name, e in edges.items()}
+        n = snap.normals[_network_mask(snap)]
+        for name, a in direction_angles(n, polar_axis=pax).items():
+            counts[("contacts", None, name)] += np.histogram(a, bins=edges[name])[0]
+        totals_key = ("contacts", None)
+        counts.setdefault(("n",) + totals_key, 0)
+        counts[("n",) + totals_key] += n.shape[0]
+        net = _network(snap)
+        for v in rs:
+            counts.setdefault(("n", "cluster", v), 0)
+            for _, vec in cluster_vectors(snap, net, v, seeds=seeds, seed_fraction=seed_fraction, seed=_frame_rng(seed, k)):
+                for name, a in direction_angles(vec, polar_axis=pax).items():
+                    counts[("cluster", v, name)] += np.histogram(a, bins=edges[name])[0]
+                counts[("n", "cluster", v)] += vec.shape[0]
+    if edges is None:
+        raise ValueError("cluster_orientation got no frames.")
+    out = []
+    for kind, v in [("contacts", None)] + [("cluster", v) for v in rs]:
+        total = counts[("n", kind, v)]
+        for name, e in edges.items():
+            c = counts[(kind, v, name)]
+            lo, hi = e[:-1], e[1:]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                P = c / (total * (hi - lo)) if total else np.full(c.size, np.nan)
+            out.append(pd.DataFrame({"kind": kind, "r": np.nan if v is None else v, "angle": name,
+                                     "lo": lo, "hi": hi, "mid": 0.5 * (lo + hi), "P": P,
+                                     "P_iso": _iso_density(name, dim, lo, hi),
+                                     "count": c.astype(np.int64), "n": int(total)}))
+    return pd.concat(out, ignore_index=True)
+
+
+# ============================================================= wall profile
+def _parse_wall(wall, dim: int) -> tuple[int, int]:
+    if isinstance(wall, str):
+        w = wall.replace("_", "-").replace(" ", "-").lower()
+        parts = w.split("-")
+        if len(parts) == 2 and parts[0] in _AXES[:dim] and parts[1] in ("low", "high", "lo", "hi"):
+            return _AXES.index(parts[0]), 0 if parts[1] in ("low", "lo") else 1
+    elif isinstance(wall, tuple | list) and len(wall) == 2:
+        ax = _AXES.index(wall[0]) if isinstance(wall[0], str) else int(wall[0])
+        if 0 <= ax < dim and wall[1] in ("low", "high", "lo", "hi", 0, 1):
+            return ax, 0 if wall[1] in ("low", "lo", 0) else 1
+    raise ValueError(
+        f"The 'wall' parameter of wall_profile must name a wall as 'x-low', 'x-high', ... or (axis, 'low'|'high'). Got {wall!r} instead."
+    )
+
+
+def wall_profile(data, wall="x-low", r=0.6, dz=None, *, vertical=None, bins=None, width=None,
+                 seed_fraction=1.0, seed=0, progress=None) -> pd.DataFrame:
+    r"""Mean cluster angle θ(z) at a silo wall beside the wall shear stress σ_yz(z).
+
+    Picture (2-D silo, left wall shown; ``up`` is ``+vertical``, gravity
+    points down; ``in`` is the horizontal direction from the wall into the
+    grains)::
+
+            up
+            ^        o  particle i of a cluster, above j: θ_i > 0
+            |      /
+          | W |  /  θ_i
+          | W |o - - - - -> in
+          | W |   \
+          | W |     o        particle below j: θ_i < 0
+           wall particle j
+
+    * θ_i = ``atan2(d·up, d·in)`` with ``d`` the minimum-image vector from
+      the wall particle j to a particle i of the clusters of linearity r
+      seeded at j's contacts (radians; positive when i is above j). For the
+      paper's right-hand (stationary) wall this is the clockwise angle from
+      the horizontal of Fig. S2.3b; for a left wall it is the
+      counter-clockwise one, so that the sign means the same at both walls.
+    * θ(z) (eq. S12): for each wall particle j in the height bin with at
+      least one cluster, the mean of θ_i over the N_c distinct non-wall
+      particles of its clusters; then the mean over those N_w wall
+      particles, pooled over frames.
+    * σ_yz(z) (eq. S15): ``Σ_j F_down^j / (L Δz)`` over the wall particles
+      of the bin, ``F_down^j = -F^j · up`` the downward component of the total
+      force the grains exert on wall particle j (contacts with other wall
+      particles excluded), ``Δz`` the bin width and ``L`` the wall's width
+      along the third axis (3-D; 1 in 2-D, a force per unit length). Positive
+      when the grains drag the wall down, i.e. the wall carries part of
+      their weight (Janssen): the paper's σ_yz > 0 of a static column. A
+      compressive chain rising from the wall into the bulk pushes the wall
+      down, so θ > 0 goes with σ_yz > 0.
+
+    Parameters
+    ----------
+    data : Snapshot, Dataset or sequence of Snapshots
+    wall : str or tuple
+        ``"x-low"``, ``"x-high"``, ``"y-low"``, ... or ``(axis, "low"|"high")``:
+        the wall particles of that side (``Snapshot.wall_sides``).
+    r : float
+        Linearity of the clusters (the critical linearity r_c).
+    dz : float, optional
+        Bin width along the vertical; default 11 mean grain diameters (the
+        paper's Δz ≈ 11 d_p). Bins start at the lowest wall particle of the
+        first frame.
+    vertical : int or str, optional
+        The up axis (against gravity); default the last axis (y in 2-D, z in
+        3-D).
+    bins : array_like, optional
+        Explicit bin edges along the vertical (overrides ``dz``).
+    width : float, optional
+        ``L`` of eq. S15; default the box length along the third axis (3-D)
+        or 1 (2-D).
+    seed_fraction, seed
+        Fraction of each wall particle's contacts used as seeds (default all),
+        drawn from ``numpy.random.SeedSequence([seed, k])`` in frame ``k``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per height bin: ``z_lo, z_hi, z`` (bin centre, length units),
+        ``depth`` (mean over frames of the free-surface height, the top of
+        the highest grain, minus ``z``), ``theta`` (radians), ``theta_deg``,
+        ``theta_sem`` (standard error over the N_w wall particles), ``n_wall``
+        (N_w, pooled), ``n_wall_particles`` (wall particles in the bin, pooled),
+        ``sigma`` (σ_yz, force per area in 3-D, per length in 2-D, mean over
+        frames), ``sigma_sem``, ``n_frames``.
+    """
+    _check_r(float(r), "wall_profile")
+    if not 0 < seed_fraction <= 1:
+        raise ValueError(f"The 'seed_fraction' parameter of wall_profile must be in (0, 1]. Got {seed_fraction!r} instead.")
+    edges = None
+    theta_rec, sigma_rec, tops = [], [], []
+    nwp = None
+    for k, snap in enumerate(_snapshots(data, progress=progress, desc="wall_profile")):
+        dim = snap.dim
+        ax, side = _parse_wall(wall, dim)
+        up_ax = dim - 1 if vertical is None else (_AXES.index(vertical) if isinstance(vertical, str) else int(vertical))
+        if up_ax == ax:
+            raise ValueError("The wall's axis and the vertical axis of wall_profile must differ.")
+        sides = snap.wall_sides()
+        if ax not in sides or len(sides[ax][side]) == 0:
+            raise ValueError(f"wall_profile: frame {snap.frame} has no wall particles on side {wall!r}.")
+        p = snap.particles
+        ids = p["id"].to_numpy()
+        x = snap.positions
+        iswall = p["wall"].to_numpy(dtype=bool)
+        rad = p["radius"].to_numpy()
+        w_rows = np.searchsorted(ids, np.asarray(sides[ax][side], dtype=np.int64))
+        grains = ~iswall
+        tops.append(float((x[grains, up_ax] + rad[grains]).max()) if grains.any() else np.nan)
+        if edges is None:
+            if bins is not None:
+                edges = np.asarray(bins, dtype=np.float64)
+            else:
+                step = float(dz) if dz is not None else 11.0 * 2.0 * float(rad[grains].mean())
+                if not step > 0:
+                    raise ValueError(f"The 'dz' parameter of wall_profile must be > 0. Got {dz!r} instead.")
+                zw = x[w_rows, up_ax]
+                nb = max(1, int(np.ceil((zw.max() - zw.min()) / step + 1e-9)))
+                edges = zw.min() + step * np.arange(nb + 1)
+                edges[-1] = max(edges[-1], zw.max() + 1e-9 * step)
+            nwp = np.zeros(edges.size - 1, np.int64)
+            if width is not None:
+                L = float(width)
+            elif dim == 3:
+                L = float(snap.box.lengths[3 - ax - up_ax])
+            else:
+                L = 1.0
+        up = np.zeros(dim)
+        up[up_ax] = 1.0
+        inward = np.zeros(dim)
+        inward[ax] = 1.0 if side == 0 else -1.0
+        zbin = np.searchsorted(edges, x[w_rows, up_ax], side="right") - 1
+        inside = (zbin >= 0) & (zbin < edges.size - 1)
+        bin_of_row = np.full(snap.n_particles, -1, np.int64)
+        bin_of_row[w_rows] = zbin
+        nwp += np.bincount(zbin[inside], minlength=edges.size - 1)
+
+        # Wall shear stress (S15): force on each wall particle from the grains.
+        ci, cj = snap.contact_index()
+        f = _contact_force_vectors(snap)  # on i from j
+        onwall = np.zeros(snap.n_particles, bool)
+        onwall[w_rows] = True
+        gi, gj = ~iswall[ci], ~iswall[cj]
+        F = np.zeros((snap.n_particles, dim))
+        sel = onwall[ci] & gj
+        np.add.at(F, ci[sel], f[sel])
+        sel = onwall[cj] & gi
+        np.add.at(F, cj[sel], -f[sel])
+        fdown = -(F[w_rows] @ up)
+        s = np.bincount(zbin[inside], weights=fdown[inside], minlength=edges.size - 1)
+        sigma_rec.append(s / (L * np.diff(edges)))
+
+        # Cluster angles (S12): clusters seeded at each wall particle's grain contacts.
+        net = _network(snap)
+        rng = _frame_rng(seed, k)
+        wall_contact = (onwall[ci] & gj) | (onwall[cj] & gi)
+        rows = np.flatnonzero(wall_contact)
+        if seed_fraction < 1 and rows.size:
+            keep = rng.random(rows.size) < seed_fraction
+            rows = rows[keep]
+        owner = np.where(onwall[ci[rows]], ci[rows], cj[rows])
+        if rows.size:
+            cl = net.clusters(float(r), seeds=rows)
+            is_cl = np.isin(rows, cl["seed_row"].to_numpy())
+            rows, owner = rows[is_cl], owner[is_cl]
+        for wrow in np.unique(owner):
+            b = bin_of_row[wrow]
+            if not 0 <= b < edges.size - 1:
+                continue
+            mem = np.unique(np.concatenate([net.cluster_members(int(s_), float(r)) for s_ in rows[owner == wrow]]))
+            parts = np.unique(np.concatenate([ci[mem], cj[mem]]))
+            parts = parts[~iswall[parts]]
+            if parts.size == 0:
+                continue
+            d = snap.box.minimum_image(x[parts] - x[wrow])
+            th = np.arctan2(d @ up, d @ inward)
+            theta_rec.append((b, float(th.mean())))
+    if edges is None:
+        raise ValueError("wall_profile got no frames.")
+    nb = edges.size - 1
+    th = np.array(theta_rec, dtype=np.float64).reshape(-1, 2)
+    tb = th[:, 0].astype(np.int64)
+    nw = np.bincount(tb, minlength=nb)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        tmean = np.bincount(tb, weights=th[:, 1], minlength=nb) / nw
+        tsq = np.bincount(tb, weights=th[:, 1] ** 2, minlength=nb) / nw
+        tsem = np.sqrt(np.clip(tsq - tmean**2, 0, None) * nw / np.maximum(nw - 1, 1) / nw)
+    sig = np.vstack(sigma_rec)
+    nf = sig.shape[0]
+    smean = sig.mean(axis=0)
+    ssem = sig.std(axis=0, ddof=1) / np.sqrt(nf) if nf > 1 else np.full(nb, np.nan)
+    zmid = 0.5 * (edges[:-1] + edges[1:])
+    return pd.DataFrame({
+        "z_lo": edges[:-1], "z_hi": edges[1:], "z": zmid, "depth": float(np.nanmean(tops)) - zmid,
+        "theta": tmean, "theta_deg": np.degrees(tmean), "theta_sem": np.where(nw > 1, tsem, np.nan),
+        "n_wall": nw.astype(np.int64), "n_wall_particles": nwp, "sigma": smean, "sigma_sem": ssem,
+        "n_frames": nf,
+    })

@@ -1,0 +1,250 @@
+"""Force percolation and the maximal-linearity path (DESIGN.md 3.10; Supplement 2.3, Fig. S2.2).
+
+``force_percolation``
+    P_F(F): do the particles linked by contacts with ``fn >= F`` connect the
+    low and the high wall? Computed exactly for every F at once: the largest
+    F at which a frame spans, ``F*``, is the bottleneck (maximin) value of
+    the wall-to-wall path in a maximum spanning tree of the particle graph
+    weighted by ``fn``.
+``max_linearity_path``
+    r_m(F): the widest-path linearity between opposite walls in the
+    linearity network restricted to contacts with ``fn >= F``, the same
+    search as the percolation threshold (``LinearityNetwork.threshold``),
+    with triplets of ``r_t <= 0`` kept since r_m can be 0 or below.
+
+Both take thresholds on one axis of ``F / <fn>`` (``<fn>``: mean over the
+network contacts of each frame, wall-wall pairs excluded).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from ._forces import _mean_fn, _network, _network_mask, _snapshots
+
+__all__ = ["ForcePaths", "force_percolation", "force_threshold", "max_linearity_path"]
+
+_AXES = "xyz"
+
+
+def _axis_list(snap, axis) -> list[int]:
+    sides = snap.wall_sides()
+    if axis is None:
+        axes = [ax for ax, (lo, hi) in sides.items() if len(lo) and len(hi)]
+    else:
+        ax = _AXES.index(axis) if isinstance(axis, str) else int(axis)
+        if not 0 <= ax < snap.dim:
+            raise ValueError(f"The 'axis' parameter must be one of {list(_AXES[: snap.dim])} or 0..{snap.dim - 1}. Got {axis!r} instead.")
+        axes = [ax]
+    return axes
+
+
+def force_threshold(snapshot, axis=None) -> float:
+    """Largest ``F`` at which contacts with ``fn >= F`` link the low and the high wall.
+
+    Parameters
+    ----------
+    snapshot : Snapshot
+        One frame with normal forces and wall particles.
+    axis : int, str or None
+        The axis whose two walls must be linked; ``None`` takes the best over
+        the non-periodic axes with walls on both sides (DESIGN.md 3.5).
+
+    Returns
+    -------
+    float
+        ``F*`` in force units: the maximum over particle paths from a
+        low-wall particle to a high-wall particle (wall-wall contacts never
+        count) of the minimum ``fn`` along the path. ``-inf`` when no path
+        exists at all; ``+inf`` when one particle belongs to both walls.
+
+    Notes
+    -----
+    The bottleneck value between two vertices is the smallest weight on their
+    path in a maximum spanning tree (a cut argument), so one
+    ``scipy.sparse.csgraph.minimum_spanning_tree`` on rank-transformed
+    weights (exact ties, no float arithmetic on fn) answers every F at once.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import breadth_first_order, minimum_spanning_tree
+
+    fn, _ = _mean_fn(snapshot, "force_percolation")
+    mask = _network_mask(snapshot)
+    ci, cj = snapshot.contact_index()
+    ci, cj, f = ci[mask], cj[mask], fn[mask]
+    levels, inv = np.unique(f, return_inverse=True)
+    # Rank weights: the strongest contact gets 2, the weakest 2 + (n_levels - 1);
+    # virtual wall edges get 1, lighter than any contact.
+    w_c = 2.0 + (levels.size - 1 - inv)
+    n = snapshot.n_particles
+    low_node, high_node = n, n + 1
+    ids = snapshot.particles["id"].to_numpy()
+    sides = snapshot.wall_sides()
+    best = -np.inf
+    for ax in _axis_list(snapshot, axis):
+        lo_ids, hi_ids = sides.get(ax, (np.zeros(0), np.zeros(0)))
+        lo = np.searchsorted(ids, np.asarray(lo_ids, dtype=np.int64))
+        hi = np.searchsorted(ids, np.asarray(hi_ids, dtype=np.int64))
+        if lo.size == 0 or hi.size == 0:
+            continue
+        if np.intersect1d(lo, hi).size:
+            return float("inf")
+        rows = np.concatenate([ci, np.full(lo.size, low_node), np.full(hi.size, high_node)])
+        cols = np.concatenate([cj, lo, hi])
+        data = np.concatenate([w_c, np.ones(lo.size + hi.size)])
+        g = coo_matrix((data, (rows, cols)), shape=(n + 2, n + 2)).tocsr()
+        tree = minimum_spanning_tree(g)
+        sym = (tree + tree.T).tocsr()
+        _, pred = breadth_first_order(sym, low_node, directed=False, return_predecessors=True)
+        if pred[high_node] < 0:
+            continue
+        # Walk the tree path high -> low (its length is at most n).
+        p = pred.tolist()
+        path = [high_node]
+        while path[-1] != low_node:
+            path.append(p[path[-1]])
+        path = np.asarray(path)
+        wts = np.asarray(sym[path[:-1], path[1:]]).ravel()
+        real = wts[wts >= 2.0]
+        if real.size == 0:
+            return float("inf")
+        rank = int(round(real.max())) - 2  # the weakest contact on the path
+        best = max(best, float(levels[levels.size - 1 - rank]))
+    return float(best)
+
+
+def _thresholds(fn_thresholds) -> np.ndarray:
+    t = np.linspace(0.0, 2.5, 51) if fn_thresholds is None else np.atleast_1d(np.asarray(fn_thresholds, dtype=np.float64))
+    if t.ndim != 1 or t.size == 0 or not np.all(np.isfinite(t)):
+        raise ValueError(f"The 'fn_thresholds' parameter must be a 1-D array of finite F / <fn> values. Got {fn_thresholds!r} instead.")
+    return t
+
+
+class ForcePaths:
+    """Result of :func:`force_percolation` and :func:`max_linearity_path`.
+
+    Attributes
+    ----------
+    per_frame : pandas.DataFrame
+        One row per frame and threshold: ``frame``, ``F_rel`` (``F / <fn>``),
+        ``F`` (force units), ``spans`` (bool), and for
+        :func:`max_linearity_path` ``r_m`` (NaN where no path spans).
+    frame_thresholds : pandas.DataFrame
+        One row per frame: ``frame``, ``fn_mean``, ``F_star`` (force units)
+        and ``F_star_rel`` (``F* / <fn>``), the largest spanning threshold.
+    """
+
+    def __init__(self, per_frame: pd.DataFrame, frame_thresholds: pd.DataFrame):
+        self.per_frame = per_frame
+        self.frame_thresholds = frame_thresholds
+
+    def to_frame(self) -> pd.DataFrame:
+        """One row per threshold ``F_rel``: ``F_rel``, ``F`` (mean over frames),
+        ``P_F`` (fraction of frames that span), ``n_frames``, and with
+        ``r_m``: ``r_m`` (mean over the frames with a spanning path),
+        ``r_m_std``, ``n_paths``."""
+        g = self.per_frame.groupby("F_rel", sort=True)
+        out = pd.DataFrame({"F_rel": g["F_rel"].first(), "F": g["F"].mean(),
+                            "P_F": g["spans"].mean(), "n_frames": g.size()})
+        if "r_m" in self.per_frame.columns:
+            out["r_m"] = g["r_m"].mean()
+            out["r_m_std"] = g["r_m"].std(ddof=1)
+            out["n_paths"] = g["r_m"].count()
+        return out.reset_index(drop=True)
+
+    def plot(self, ax=None):
+        """r_m and P_F against F / <fn> (Fig. S2.2); return the Axes."""
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots()
+        t = self.to_frame()
+        ax.plot(t["F_rel"], t["P_F"], "s-", ms=3, label=r"$P_F$")
+        if "r_m" in t.columns:
+            ax.plot(t["F_rel"], t["r_m"], "o-", ms=3, label=r"$r_m$")
+        ax.set_xlabel(r"$F_n / \langle F_n \rangle$")
+        ax.legend()
+        return ax
+
+
+def _run(data, fn_thresholds, axis, with_rm: bool, progress) -> ForcePaths:
+    t = _thresholds(fn_thresholds)
+    rows, frows = [], []
+    who = "max_linearity_path" if with_rm else "force_percolation"
+    for k, snap in enumerate(_snapshots(data, progress=progress, desc=who)):
+        fn, mean = _mean_fn(snap, who)
+        if not _axis_list(snap, axis):
+            raise ValueError(
+                f"{who} needs wall particles on both sides of a non-periodic axis; frame {snap.frame} has none"
+                + ("." if axis is None else f" on axis {axis!r}.")
+            )
+        fstar = force_threshold(snap, axis)
+        frows.append({"frame": snap.frame, "fn_mean": mean, "F_star": fstar, "F_star_rel": fstar / mean})
+        F = t * mean
+        spans = F <= fstar
+        rec = {"frame": np.full(t.size, snap.frame), "F_rel": t, "F": F, "spans": spans}
+        if with_rm:
+            rm = np.full(t.size, np.nan)
+            # Above F* no path exists (r_m undefined): no network to build.
+            for q in np.flatnonzero(spans):
+                net = _network(snap, contacts=fn >= F[q], keep_nonpositive=True)
+                v = net.threshold(axis)
+                rm[q] = v if np.isfinite(v) else np.nan
+            rec["r_m"] = rm
+        rows.append(pd.DataFrame(rec))
+    if not rows:
+        raise ValueError(f"{who} got no frames.")
+    return ForcePaths(pd.concat(rows, ignore_index=True), pd.DataFrame(frows))
+
+
+def force_percolation(data, fn_thresholds=None, *, axis=None, progress=None) -> ForcePaths:
+    """Plain force-percolation probability P_F(F) (Supplement 2.3, Fig. S2.2).
+
+    A frame percolates at ``F`` when the particles linked by contacts with
+    ``fn >= F`` (wall-wall contacts excluded, inclusive threshold) connect a
+    particle of the low wall to one of the high wall of ``axis``.
+
+    Parameters
+    ----------
+    data : Snapshot, Dataset or sequence of Snapshots
+    fn_thresholds : array_like, optional
+        Thresholds in units of each frame's ``<fn>``; default
+        ``0, 0.05, ..., 2.5``.
+    axis : int, str or None
+        Axis to span; ``None``: any non-periodic axis with walls (DESIGN.md
+        3.5, isotropic systems).
+
+    Returns
+    -------
+    ForcePaths
+        ``.to_frame()``: ``F_rel, F, P_F, n_frames``; ``.frame_thresholds``:
+        each frame's exact ``F*``.
+    """
+    return _run(data, fn_thresholds, axis, False, progress)
+
+
+def max_linearity_path(data, fn_thresholds=None, *, axis=None, progress=None) -> ForcePaths:
+    """Maximal linearity r_m(F) of the force-percolated subnetworks (Supplement 2.3).
+
+    ``r_m(F)`` is the widest-path value between the low-wall and the
+    high-wall contacts (the maximum over directed contact paths of the
+    minimum triplet linearity on the path) in the linearity network of the
+    contacts with ``fn >= F``; the search is
+    ``LinearityNetwork(snapshot, contacts=fn >= F, keep_nonpositive=True).threshold(axis)``,
+    the same algorithm as the percolation threshold (DESIGN.md 3.6, 3.10).
+    r_m is dimensionless in [-1, 1] and non-increasing in F; it is undefined
+    (NaN) where no path spans, which is exactly where P_F = 0 for that frame.
+
+    Parameters
+    ----------
+    data, fn_thresholds, axis
+        As in :func:`force_percolation`.
+
+    Returns
+    -------
+    ForcePaths
+        ``.to_frame()``: ``F_rel, F, P_F, n_frames, r_m, r_m_std, n_paths``
+        (``r_m`` averaged over the frames with a spanning path).
+    """
+    return _run(data, fn_thresholds, axis, True, progress)

@@ -1,0 +1,138 @@
+"""Force statistics: C_F pair sums against a plain double loop, fits, ΔF_n matching, F̄n maximum."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from contactnet import Box, Snapshot
+from contactnet.analysis._forces import (
+    fit_correlation,
+    force_response,
+    match_contacts,
+    smoothed_maximum,
+    weighted_pair_sums,
+)
+
+
+def _brute_pairs(x, w, edges, box):
+    """Every unordered pair i < j, minimum image written out per axis."""
+    m = len(w)
+    nb = len(edges) - 1
+    n, s1, s2 = np.zeros(nb), np.zeros(nb), np.zeros(nb)
+    L = box.lengths
+    for i in range(m):
+        for j in range(i + 1, m):
+            d = x[j] - x[i]
+            for a in range(box.dim):
+                if box.periodic[a]:
+                    d[a] -= L[a] * round(d[a] / L[a])
+            dist = float(np.sqrt((d**2).sum()))
+            for k in range(nb):
+                if edges[k] < dist <= edges[k + 1]:
+                    n[k] += 1
+                    s1[k] += w[i] * w[j]
+                    s2[k] += (w[i] * w[j]) ** 2
+    return n, s1, s2
+
+
+@pytest.mark.parametrize("periodic", [[False, False], [True, True], [True, False], [False, True, True]])
+def test_pair_sums_match_double_loop(periodic):
+    rng = np.random.default_rng(len(periodic) * 10 + sum(periodic))
+    dim = len(periodic)
+    lo, hi = np.full(dim, -1.0), np.array([6.0, 5.0, 4.0][:dim])
+    box = Box(lo, hi, periodic)
+    x = lo + rng.random((120, dim)) * (hi - lo)
+    w = rng.normal(size=120)
+    edges = np.linspace(0, 2.4, 13)
+    got = weighted_pair_sums(x, w, edges, box)
+    want = _brute_pairs(x, w, edges, box)
+    for g, e in zip(got, want):
+        np.testing.assert_allclose(g, e, rtol=1e-10, atol=1e-10)
+
+
+def test_pair_sums_points_on_the_periodic_face():
+    # A point exactly on hi wraps to lo; the tree must accept it and still pair it.
+    box = Box([0, 0], [6, 6], [True, True])
+    x = np.array([[0.0, 1.0], [6.0 - 1e-15, 1.0], [2.0, 2.0]])
+    n, s1, _ = weighted_pair_sums(x, np.array([1.0, 2.0, 3.0]), [0, 0.5, 3], box)
+    np.testing.assert_array_equal(n, [1, 2])
+    np.testing.assert_allclose(s1, [2.0, 3.0 + 6.0])
+
+
+def test_pair_sums_warns_past_half_box():
+    box = Box([0, 0], [4, 4], [True, True])
+    with pytest.warns(RuntimeWarning, match="half the shortest periodic length"):
+        weighted_pair_sums(np.random.default_rng(0).random((5, 2)), np.ones(5), [0, 3], box)
+
+
+def test_fits_recover_power_and_exponential():
+    l = np.linspace(1, 20, 25)
+    f = fit_correlation(l, 0.11 * l**-0.65)
+    p = dict(zip(f[f.model == "power"].parameter, f[f.model == "power"].value))
+    assert p["a"] == pytest.approx(0.11, rel=1e-6) and p["b"] == pytest.approx(-0.65, rel=1e-6)
+    f = fit_correlation(l, 2.0 * np.exp(-l / 3.0), C_err=np.full(l.size, 1e-3))
+    p = dict(zip(f[f.model == "exponential"].parameter, f[f.model == "exponential"].value))
+    assert p["a"] == pytest.approx(2.0, rel=1e-6) and p["xi"] == pytest.approx(3.0, rel=1e-6)
+    # Non-positive C cannot enter either model; too few points give NaN.
+    f = fit_correlation([1, 2, 3], [-1, 0.5, -2])
+    assert f["value"].isna().all() and (f["n_points"] == 1).all()
+
+
+def test_smoothed_maximum_of_noisy_parabola():
+    r = np.linspace(0.3, 0.9, 31)
+    rng = np.random.default_rng(1)
+    y = 1 - 20 * (r - 0.61) ** 2 + rng.normal(scale=0.002, size=r.size)
+    rc, sm = smoothed_maximum(r, y, window=7)
+    assert rc == pytest.approx(0.61, abs=0.01)
+    assert np.all(np.isfinite(sm))
+    # Maximum at the end of the range: no refinement outside the data.
+    rc, _ = smoothed_maximum(r, r)
+    assert rc == pytest.approx(0.9)
+
+
+def _pair_of_snapshots():
+    """Four discs in a row plus one above; the 'after' state adds a load on top."""
+    parts = pd.DataFrame({"id": [1, 2, 3, 4, 5], "x": [0.0, 1.0, 2.0, 3.0, 1.5],
+                          "y": [0.0, 0.0, 0.0, 0.0, 0.866], "radius": 0.5})
+    box = Box([-1, -1], [5, 3], False)
+    before = Snapshot.from_pandas(parts, pd.DataFrame({
+        "i": [1, 2, 3, 2, 3], "j": [2, 3, 4, 5, 5], "fn": [1.0, 2.0, 1.0, 0.5, 0.5]}), box)
+    # Contact (3, 4) listed as (4, 3): matching must use the canonical pair.
+    # (1, 2) loses force, (2, 3) gains 1.5, (3, 4) gains 0.25, (2, 5) unchanged,
+    # (3, 5) gains 2, (1, 5) is new... not touching: it is absent, (4, 5) absent.
+    after = Snapshot.from_pandas(parts, pd.DataFrame({
+        "i": [1, 2, 4, 2, 5], "j": [2, 3, 3, 5, 3], "fn": [0.5, 3.5, 1.25, 0.5, 2.5]}), box)
+    return before, after
+
+
+def test_match_contacts_by_pair():
+    before, after = _pair_of_snapshots()
+    m = match_contacts(before, after)
+    got = {(int(a), int(b)): d for a, b, d in zip(m.i, m.j, m.dfn)}
+    assert got == {(1, 2): -0.5, (2, 3): 1.5, (2, 5): 0.0, (3, 4): 0.25, (3, 5): 2.0}
+
+
+def test_force_response_keeps_only_positive_increments():
+    before, after = _pair_of_snapshots()
+    res = force_response(before, after, bins=[0, 1, 2, 3])
+    kept = sorted(zip(res.contacts.i, res.contacts.j, res.contacts.dfn))
+    assert kept == [(2, 3, 1.5), (3, 4, 0.25), (3, 5, 2.0)]
+    d = res.to_frame()
+    np.testing.assert_array_equal(d["count"], [1, 1, 1])
+    np.testing.assert_allclose(d["P"], [1 / 3, 1 / 3, 1 / 3])
+    assert d["r"].isna().all() and (d["n"] == 3).all()
+    # Scaling by F_L = 2 halves every increment.
+    d2 = force_response(before, after, bins=[0, 0.2, 1.5], scale=2.0).to_frame()
+    np.testing.assert_array_equal(d2["count"], [1, 2])
+    # Paired Datasets (sequences) pool the two pairs.
+    d3 = force_response([before, before], [after, after], bins=[0, 1, 2, 3]).to_frame()
+    np.testing.assert_array_equal(d3["count"], [2, 2, 2])
+
+
+def test_force_response_new_contacts():
+    before, after = _pair_of_snapshots()
+    b2 = Snapshot.from_pandas(before.particles, before.contacts[before.contacts.j != 5], before.box)
+    m = match_contacts(b2, after, include_new=True)
+    new = m[m.new]
+    assert sorted(zip(new.i, new.j, new.dfn)) == [(2, 5, 0.5), (3, 5, 2.5)]
+    assert len(match_contacts(b2, after)) == 3
