@@ -1,0 +1,573 @@
+"""The loading protocols of Supplement section 3, each returning a :class:`~contactnet.Dataset`.
+
+Units: d_p = m_p = g = 1 (time sqrt(d_p/g), force m_p g, stress m_p g/d_p^2
+in 2-D, m_p g/d_p^2 per unit depth in 3-D). Paper values of long times and
+thresholds are module constants (``PAPER_*``); the defaults are scaled down
+so the functions run in seconds, and are documented as such.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._progress import progress_bar
+from ..errors import ValidationError
+from ..tables import Dataset
+from ._build import loose_packing, mean_grain_volume, polydisperse_radii, wall_line, wall_plane
+from ._model import ContactModel
+from ._system import System
+
+__all__ = [
+    "PAPER_KE_THRESHOLD",
+    "PAPER_RAMP_TIME",
+    "isotropic_compression",
+    "packing_fraction",
+    "plane_shear",
+    "point_force",
+    "silo",
+    "uniaxial_compression",
+]
+
+#: Ramp time of the wall force in compression (sqrt(d_p/g)), Supplement 3.1-3.2.
+PAPER_RAMP_TIME = 940.0
+#: Ramp time of the normal force in plane shear, Supplement 3.3.
+PAPER_SHEAR_RAMP_TIME = 1880.0
+#: Kinetic energy per particle that ends a compression (m_p g d_p), Supplement 3.1.
+PAPER_KE_THRESHOLD = 1e-11
+#: Kinetic energy per particle that ends a silo fill or point-force run, Supplement 3.4.
+PAPER_SILO_KE_THRESHOLD = 1e-12
+#: Kinetic energy per grain (m_p g d_p) below which a requested settling drag is switched on.
+DRAG_ONSET_KE = 1e-4
+#: Margin (d_p) by which walls overhang the box so that perpendicular walls cross at corners.
+_MARGIN = 2.0
+
+
+def _check(name: str, value, ok: bool, want: str):
+    if not ok:
+        raise ValidationError(f"The '{name}' parameter must be {want}. Got {value!r} instead.", problem=name)
+
+
+def _check_common(n_particles, dim):
+    _check("n_particles", n_particles, isinstance(n_particles, int | np.integer) and n_particles >= 2,
+           "an integer >= 2")
+    _check("dim", dim, dim in (2, 3), "2 or 3")
+
+
+class _Box:
+    """A box with particle walls on its bounded axes (one force-controllable group per side)."""
+
+    def __init__(self, system: System, size, periodic):
+        self.s = system
+        self.size = np.asarray(size, float)
+        self.periodic = np.asarray(periodic, bool)
+        self.dim = system.dim
+        self.walls = {}
+        for ax in range(self.dim):
+            if self.periodic[ax]:
+                continue
+            for side in (0, 1):
+                wg = system.add_wall_group(side=(ax, side))
+                coord = -0.5 if side == 0 else self.size[ax] + 0.5
+                system.add_particles(self._wall_points(ax, coord), 0.5, wall=wg)
+                self.walls[(ax, side)] = wg
+
+    def _range(self, ax):
+        if self.periodic[ax]:
+            return (0.0, self.size[ax])
+        return (-_MARGIN, self.size[ax] + _MARGIN)
+
+    def _wall_points(self, ax, coord):
+        others = [a for a in range(self.dim) if a != ax]
+        if self.dim == 2:
+            o = others[0]
+            r = self._range(o)
+            return wall_line(ax, coord, o, r[0], r[1], periodic=bool(self.periodic[o]))
+        p, q = others
+        return wall_plane(ax, coord, p, self._range(p), q, self._range(q),
+                          p_periodic=bool(self.periodic[p]), q_periodic=bool(self.periodic[q]))
+
+    def span(self, ax) -> float:
+        """Distance between the wall surfaces (or the period) along ``ax``."""
+        if self.periodic[ax]:
+            return float(self.s.length[ax])
+        lo = self.walls[(ax, 0)].position(ax) + 0.5
+        hi = self.walls[(ax, 1)].position(ax) - 0.5
+        return hi - lo
+
+    def inner_volume(self) -> float:
+        return float(np.prod([self.span(a) for a in range(self.dim)]))
+
+    def face_area(self, ax) -> float:
+        return float(np.prod([self.span(a) for a in range(self.dim) if a != ax]))
+
+    def set_pressure(self, p, axes=None) -> None:
+        """Push every wall on ``axes`` inward with force ``p`` times its face area."""
+        for (ax, side), wg in self.walls.items():
+            if axes is not None and ax not in axes:
+                continue
+            wg.control[ax] = True
+            wg.force[ax] = (1.0 if side == 0 else -1.0) * p * self.face_area(ax)
+
+
+def packing_fraction(system: System, box: _Box) -> float:
+    """Grain area (2-D, pi R^2) or volume (3-D) over the space between the wall surfaces."""
+    g = system.grains
+    r = system.radius[g]
+    vol = np.sum(math.pi * r ** 2) if system.dim == 2 else np.sum(4.0 / 3.0 * math.pi * r ** 3)
+    return float(vol / box.inner_volume())
+
+
+def _new_system(dim, size, periodic, model, gravity=None, dt=None):
+    s = System(dim, np.zeros(dim), np.asarray(size, float), periodic, model=model, gravity=gravity, dt=dt)
+    return s
+
+
+def _add_grains(system, rng, n, lo, hi):
+    dim = system.dim
+    r = polydisperse_radii(rng, n)
+    x = loose_packing(rng, n, lo, hi)
+    return system.add_particles(x, r)
+
+
+def _run_until(system, t_end, *, chunk, ke_threshold=None, t_min=0.0, on_chunk=None, frames=None,
+               frame_times=(), progress=None, desc="dem"):
+    """Step in chunks until time ``t_end`` or, after ``t_min``, until KE per grain < ``ke_threshold``.
+
+    Returns True when the kinetic-energy criterion stopped the run.
+    """
+    pending = sorted(t for t in frame_times if t > system.time)
+    total = max(int(round((t_end - system.time) / system.dt)), 0)
+    bar = progress_bar(total=total, progress=progress, desc=desc, unit="step")
+    stopped = False
+    try:
+        while system.time < t_end - 0.5 * system.dt:
+            if on_chunk is not None:
+                on_chunk(system)
+            n = min(chunk, int(round((t_end - system.time) / system.dt)))
+            if pending:
+                n = max(min(n, int(round((pending[0] - system.time) / system.dt))), 1)
+            system.run(n)
+            bar.update(n)
+            if pending and system.time >= pending[0] - 0.5 * system.dt and frames is not None:
+                frames.append(system.snapshot())
+                pending.pop(0)
+            if (ke_threshold is not None and system.time >= t_min
+                    and system.kinetic_energy() < ke_threshold):
+                stopped = True
+                break
+    finally:
+        bar.close()
+    return stopped
+
+
+def _dataset(snaps, protocol, params, extra=None):
+    prov = {"engine": "contactnet.dem", "protocol": protocol, "units": "d_p = m_p = g = 1",
+            "parameters": {k: (v if isinstance(v, int | float | str | bool | type(None) | list) else repr(v))
+                           for k, v in params.items()}}
+    if extra:
+        prov.update(extra)
+    return Dataset(snaps, provenance=prov)
+
+
+def _model_params(model: ContactModel) -> dict:
+    return {"kn": model.kn, "kt": model.k_t, "gamma_n": model.gamma_n, "gamma_t": model.g_t, "mu": model.mu}
+
+
+def _compress(system, box, stress, ramp_time, max_time, ke_threshold, chunk, progress, axes=None,
+              stop_fraction=None, frames=None, frame_interval=None, drag=0.0):
+    """Ramp the wall pressure linearly to ``stress`` over ``ramp_time``, then hold until static."""
+    state = {"reached": False}
+
+    def on_chunk(s):
+        frac = min(s.time / ramp_time, 1.0) if ramp_time > 0 else 1.0
+        box.set_pressure(stress * frac, axes)
+        # the drag must not slow the closing of the walls: it starts once the
+        # packing has jammed (ramp over, little kinetic energy left) and stays on
+        if drag and not state.get("drag") and s.time >= ramp_time and s.kinetic_energy() < DRAG_ONSET_KE:
+            state["drag"] = True
+            s.drag = drag
+        if stop_fraction is not None and packing_fraction(s, box) >= stop_fraction:
+            state["reached"] = True
+
+    times = ()
+    if frame_interval:
+        times = list(np.arange(frame_interval, max_time + 1e-9, frame_interval))
+    if stop_fraction is not None:
+        t = system.time
+        while t < max_time and not state["reached"]:
+            t = min(t + chunk * system.dt, max_time)
+            _run_until(system, t, chunk=chunk, on_chunk=on_chunk, progress=False)
+        return state["reached"]
+    return _run_until(system, max_time, chunk=chunk, ke_threshold=ke_threshold, t_min=ramp_time,
+                      on_chunk=on_chunk, frames=frames, frame_times=times, progress=progress,
+                      desc="compression")
+
+
+def isotropic_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *, settle_drag: float = 0.0, stress: float = 2.45,
+                          ramp_time: float = 10.0, max_time: float = 40.0, ke_threshold: float = 1e-9,
+                          initial_fraction: float = 0.1, model: ContactModel | None = None,
+                          dt: float | None = None, frame_interval: float | None = None,
+                          chunk: int = 500, progress=None) -> Dataset:
+    """Isotropic compression of a loose polydisperse packing by walls of particles (Supplement 3.1).
+
+    ``n_particles`` grains (diameters uniform in [0.8, 1.2] d_p) start in a
+    square (cube) at packing fraction ``initial_fraction`` with centres at
+    least 1.5 d_p apart. Each of the 2 dim walls, a close-packed line (2-D) or
+    triangular lattice (3-D) of unit spheres overhanging the box so that
+    perpendicular walls cross at the corners, is a piston pushed inward with
+    ``F = sigma(t) A`` where A is the current wall length (2-D, times d_p) or
+    area (3-D) between the other walls, and ``sigma`` rises linearly from 0
+    to ``stress`` in ``ramp_time``; then the stress is held until the
+    translational kinetic energy per grain falls below ``ke_threshold`` or
+    ``max_time`` is reached.
+
+    Parameters
+    ----------
+    n_particles, dim, seed
+        Number of grains, 2 or 3, and the random seed (same seed, same result).
+    stress : float
+        Final wall stress sigma (m_p g/d_p^2); the paper's 2.45 (its
+        ``F_max/(L d_p)`` at the final size, which this controls directly).
+    ramp_time : float
+        sqrt(d_p/g); the paper used ``PAPER_RAMP_TIME`` = 940.
+    max_time, ke_threshold
+        Stopping: the paper ran until KE/particle ~ ``PAPER_KE_THRESHOLD`` (1e-11).
+    frame_interval : float, optional
+        Also store frames every this much time; by default only the final state.
+    settle_drag : float
+        Viscous drag rate (1/sqrt(d_p/g)) on the grains (force
+        ``-settle_drag m v``), switched on in the hold phase once the kinetic
+        energy per grain is below ``DRAG_ONSET_KE`` (1e-4: jammed, only rattlers
+        and creep left). 0, the paper's model, leaves rattlers to lose energy by
+        collisions alone, which takes very long (KE ~ 1/t^2); the drag brings
+        the jammed packing to rest quickly.
+
+    Returns
+    -------
+    Dataset
+        Frames (``frame`` = time step); provenance holds the parameters,
+        ``packing_fraction``, ``kinetic_energy`` and ``static`` (whether the
+        kinetic-energy criterion was met).
+
+    Examples
+    --------
+    >>> from contactnet.dem import isotropic_compression
+    >>> ds = isotropic_compression(60, seed=1, ramp_time=2.0, max_time=4.0)  # doctest: +SKIP
+    """
+    _check_common(n_particles, dim)
+    model = model or ContactModel()
+    rng = np.random.default_rng(seed)
+    vol = n_particles * mean_grain_volume(dim) / initial_fraction
+    size = np.full(dim, vol ** (1.0 / dim))
+    system = _new_system(dim, size, False, model, dt=dt)
+    box = _Box(system, size, np.zeros(dim, bool))
+    _add_grains(system, rng, n_particles, np.zeros(dim), size)
+    frames = []
+    static = _compress(system, box, stress, ramp_time, max_time, ke_threshold, chunk, progress,
+                       frames=frames, frame_interval=frame_interval, drag=settle_drag)
+    if not frames or frames[-1].frame != system.step:
+        frames.append(system.snapshot())
+    params = dict(n_particles=n_particles, dim=dim, seed=seed, stress=stress, ramp_time=ramp_time,
+                  max_time=max_time, ke_threshold=ke_threshold, initial_fraction=initial_fraction,
+                  settle_drag=settle_drag, dt=system.dt, **_model_params(model))
+    return _dataset(frames, "isotropic_compression", params,
+                    {"packing_fraction": packing_fraction(system, box), "static": bool(static),
+                     "kinetic_energy": system.kinetic_energy(), "time": system.time})
+
+
+def _periodic_box_size(n_particles, dim, final_fraction, initial_fraction, length=None):
+    """Lateral (periodic) lengths for a roughly cubic final state, and the initial wall gap."""
+    vol_final = n_particles * mean_grain_volume(dim) / final_fraction
+    lat = length if length is not None else vol_final ** (1.0 / dim)
+    lat_area = lat ** (dim - 1)
+    h0 = n_particles * mean_grain_volume(dim) / (initial_fraction * lat_area)
+    size = np.full(dim, float(lat))
+    if dim == 3:
+        # a periodic z that the wall's triangular lattice (rows sqrt(3)/2 apart) closes on
+        rows = max(2 * int(round(lat / math.sqrt(3))), 2)
+        size[2] = rows * math.sqrt(3) / 2
+    size[1] = h0
+    return size
+
+
+def uniaxial_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *, settle_drag: float = 0.0, stress: float = 0.75,
+                         ramp_time: float = 10.0, max_time: float = 40.0, ke_threshold: float = 1e-9,
+                         initial_fraction: float = 0.1, length: float | None = None,
+                         model: ContactModel | None = None, dt: float | None = None,
+                         frame_interval: float | None = None, chunk: int = 500, progress=None) -> Dataset:
+    """Uniaxial compression between two particle walls, periodic across (Supplement 3.2).
+
+    Periodic in x (and z in 3-D) with period ``length`` (default: the side of a
+    square/cube at packing fraction 0.81); walls normal to y pushed with
+    ``sigma(t) L_x d_p`` (2-D) or ``sigma(t) L_x L_z`` (3-D), ramped to ``stress``
+    (the paper's 0.75 m_p g/d_p^2) over ``ramp_time``, then held until the
+    kinetic energy per grain is below ``ke_threshold``. Returns a Dataset like
+    :func:`isotropic_compression`.
+    """
+    _check_common(n_particles, dim)
+    model = model or ContactModel()
+    rng = np.random.default_rng(seed)
+    size = _periodic_box_size(n_particles, dim, 0.81, initial_fraction, length)
+    periodic = np.ones(dim, bool)
+    periodic[1] = False
+    system = _new_system(dim, size, periodic, model, dt=dt)
+    box = _Box(system, size, periodic)
+    _add_grains(system, rng, n_particles, np.zeros(dim), size)
+    frames = []
+    static = _compress(system, box, stress, ramp_time, max_time, ke_threshold, chunk, progress,
+                       frames=frames, frame_interval=frame_interval, drag=settle_drag)
+    if not frames or frames[-1].frame != system.step:
+        frames.append(system.snapshot())
+    params = dict(n_particles=n_particles, dim=dim, seed=seed, stress=stress, ramp_time=ramp_time,
+                  max_time=max_time, ke_threshold=ke_threshold, initial_fraction=initial_fraction,
+                  length=float(size[0]), settle_drag=settle_drag, dt=system.dt, **_model_params(model))
+    return _dataset(frames, "uniaxial_compression", params,
+                    {"packing_fraction": packing_fraction(system, box), "static": bool(static),
+                     "kinetic_energy": system.kinetic_energy(), "time": system.time})
+
+
+def plane_shear(n_particles: int = 200, dim: int = 2, seed: int = 0, *, stress: float = 0.75,
+                wall_velocity: float = 0.5, ramp_time: float = 10.0, strain: float = 2.0,
+                n_frames: int = 4, target_fraction: float = 0.595, initial_fraction: float = 0.1,
+                length: float | None = None, model: ContactModel | None = None, dt: float | None = None,
+                chunk: int = 500, progress=None) -> Dataset:
+    """Plane shear between two particle walls moving at +-V_w along x (Supplement 3.3).
+
+    2-D: periodic in x; the walls (normal to y) are pushed together with a
+    normal stress ramped to ``stress`` over ``ramp_time`` while moving at
+    ``+wall_velocity`` (top) and ``-wall_velocity`` (bottom); the shear then
+    continues at constant normal stress until the shear strain
+    ``gamma = 2 V_w t / L_y`` (counted from the end of the ramp) reaches
+    ``strain``. 3-D: periodic in x and z; the loose packing is compressed
+    (stress ramp) until the volume fraction reaches ``target_fraction``
+    (the paper's 0.595), the wall positions are then fixed (constant volume)
+    and the walls sheared at +-V_w. ``n_frames`` frames are stored evenly over
+    the second half of the strain (the steady state in the paper's runs,
+    gamma ~ 30 (2-D) and 100 (3-D); these defaults are far shorter).
+    """
+    _check_common(n_particles, dim)
+    _check("strain", strain, strain > 0, "> 0")
+    _check("n_frames", n_frames, isinstance(n_frames, int) and n_frames >= 1, "an integer >= 1")
+    model = model or ContactModel()
+    rng = np.random.default_rng(seed)
+    size = _periodic_box_size(n_particles, dim, 0.81 if dim == 2 else target_fraction, initial_fraction, length)
+    periodic = np.ones(dim, bool)
+    periodic[1] = False
+    system = _new_system(dim, size, periodic, model, dt=dt)
+    box = _Box(system, size, periodic)
+    _add_grains(system, rng, n_particles, np.zeros(dim), size)
+    bottom, top = box.walls[(1, 0)], box.walls[(1, 1)]
+    if dim == 2:
+        bottom.velocity[0] = -wall_velocity
+        top.velocity[0] = wall_velocity
+
+        def on_chunk(s):
+            frac = min(s.time / ramp_time, 1.0) if ramp_time > 0 else 1.0
+            box.set_pressure(stress * frac)
+
+        _run_until(system, ramp_time, chunk=chunk, on_chunk=on_chunk, progress=progress, desc="shear ramp")
+    else:
+        max_compress = 50.0 * max(ramp_time, 1.0)
+        _compress(system, box, stress, ramp_time, system.time + max_compress, None, chunk, False,
+                  stop_fraction=target_fraction)
+        for wg in (bottom, top):
+            wg.control[:] = False
+            wg.velocity[:] = 0.0
+        bottom.velocity[0] = -wall_velocity
+        top.velocity[0] = wall_velocity
+
+        def on_chunk(s):
+            pass
+    gap = box.span(1)
+    t0 = system.time
+    t_end = t0 + strain * gap / (2.0 * wall_velocity)
+    times = list(t0 + (t_end - t0) * (0.5 + 0.5 * np.arange(1, n_frames + 1) / n_frames))
+    frames = []
+    _run_until(system, t_end, chunk=chunk, on_chunk=on_chunk, frames=frames, frame_times=times,
+               progress=progress, desc="shear")
+    if not frames or frames[-1].frame != system.step:
+        frames.append(system.snapshot())
+    params = dict(n_particles=n_particles, dim=dim, seed=seed, stress=stress, wall_velocity=wall_velocity,
+                  ramp_time=ramp_time, strain=strain, n_frames=n_frames, target_fraction=target_fraction,
+                  initial_fraction=initial_fraction, length=float(size[0]), dt=system.dt,
+                  **_model_params(model))
+    return _dataset(frames, "plane_shear", params,
+                    {"packing_fraction": packing_fraction(system, box), "gap": box.span(1),
+                     "savage_number": (2 * wall_velocity / box.span(1)) ** 2 * (6 / math.pi) / stress})
+
+
+def _silo_system(n_particles, dim, rng, width, depth, model, dt, fill_fraction=0.8):
+    """A container open at the top: walls left/right (and periodic x in 3-D) and a base."""
+    grav = np.zeros(dim)
+    up = dim - 1
+    grav[up] = -1.0
+    fill_h = n_particles * mean_grain_volume(dim) / (fill_fraction * width * (depth if dim == 3 else 1.0))
+    height = fill_h + 10.0
+    if dim == 2:
+        size = np.array([width, height])
+        periodic = np.array([False, False])
+    else:
+        rows = max(2 * int(round(depth / math.sqrt(3))), 2)
+        size = np.array([rows * math.sqrt(3) / 2, width, height])
+        periodic = np.array([True, False, False])
+    system = _new_system(dim, size, periodic, model, gravity=grav, dt=dt)
+    wall_ax = 0 if dim == 2 else 1
+    walls = {}
+    for side in (0, 1):
+        wg = system.add_wall_group(side=(wall_ax, side))
+        coord = -0.5 if side == 0 else width + 0.5
+        if dim == 2:
+            pts = wall_line(wall_ax, coord, up, -0.5, height)
+        else:
+            pts = wall_plane(wall_ax, coord, 0, (0.0, size[0]), up, (-0.5, height), p_periodic=True)
+        system.add_particles(pts, 0.5, wall=wg)
+        walls[(wall_ax, side)] = wg
+    wg = system.add_wall_group(side=(up, 0))
+    if dim == 2:
+        pts = wall_line(up, -0.5, 0, -0.5, width + 0.5)
+    else:
+        pts = wall_plane(up, -0.5, 0, (0.0, size[0]), 1, (-0.5, width + 0.5), p_periodic=True)
+    system.add_particles(pts, 0.5, wall=wg)
+    walls[(up, 0)] = wg
+    return system, walls, size, height
+
+
+def _rain(system, rng, n_particles, size, height, *, pour_fraction, pour_height, gap, chunk, max_time,
+          progress):
+    """Create grains batch by batch in a pouring region above the free surface; let them fall."""
+    dim = system.dim
+    up = dim - 1
+    lat_lo = np.zeros(dim - 1)
+    lat_hi = np.array(size[: dim - 1], float)
+    lat_lo = lat_lo + 0.5
+    lat_hi = lat_hi - 0.5
+    area = float(np.prod(lat_hi - lat_lo))
+    per_batch = max(int(pour_fraction * area * pour_height / mean_grain_volume(dim)), 1)
+    placed = 0
+    bar = progress_bar(total=n_particles, progress=progress, desc="raining", unit="grain")
+    try:
+        while placed < n_particles:
+            g = system.grains
+            surface = float(np.max(system.x[g, up] + system.radius[g])) if g.any() else 0.0
+            base = surface + gap
+            k = min(per_batch, n_particles - placed)
+            lo = np.concatenate([lat_lo, [base]])
+            hi = np.concatenate([lat_hi, [base + pour_height]])
+            x = loose_packing(rng, k, lo, hi, min_distance=1.5)
+            system.add_particles(x, polydisperse_radii(rng, k))
+            placed += k
+            bar.update(k)
+            # wait until the batch has left the pouring region
+            while system.time < max_time:
+                system.run(chunk)
+                new = np.arange(system.n - k, system.n)
+                if float(np.min(system.x[new, up])) < base - 1.0 or float(np.max(system.x[new, up])) < base:
+                    break
+    finally:
+        bar.close()
+    _ = height
+
+
+def silo(n_particles: int = 300, dim: int = 2, seed: int = 0, *, width: float = 10.0, depth: float = 6.0,
+         pour_fraction: float = 0.05, pour_height: float = 20.0, gap: float = 5.0,
+         max_time: float = 200.0, ke_threshold: float = 1e-7, settle_drag: float = 0.0,
+         model: ContactModel | None = None, dt: float | None = None, chunk: int = 500,
+         progress=None) -> Dataset:
+    """Fill a container by raining grains under gravity, then let it come to rest (Supplement 3.4).
+
+    2-D: side walls (vertical lines of unit spheres) ``width`` (2W) apart and a
+    base, gravity along -y. 3-D: walls normal to y ``width`` apart, periodic in
+    x with period ~``depth`` (L), a base, gravity along -z. Grains are created
+    in batches at packing fraction ``pour_fraction`` (paper: 0.01) in a
+    pouring region of height ``pour_height`` whose base is ``gap`` above the
+    free surface; a new batch is created when the last one has fallen out of
+    it. The run ends when the kinetic energy per grain drops below
+    ``ke_threshold`` (paper: ``PAPER_SILO_KE_THRESHOLD`` = 1e-12) or at
+    ``max_time``. The paper's 2-D silo is 2W = 40, H = 490; 3-D 2W = 20, L = 25,
+    H = 265. Returns one frame (the settled state); the side walls carry
+    ``wall_side`` bits of their axis, the base the low side of the vertical axis;
+    provenance says whether the kinetic-energy criterion was met (``static``).
+    ``settle_drag`` (default 0, the paper's model) adds a viscous drag on the
+    grains once all have been poured, to reach rest sooner.
+    """
+    return _make_silo(n_particles, dim, seed, width=width, depth=depth, pour_fraction=pour_fraction,
+                      pour_height=pour_height, gap=gap, max_time=max_time, ke_threshold=ke_threshold,
+                      settle_drag=settle_drag, model=model, dt=dt, chunk=chunk, progress=progress)[0]
+
+
+def _make_silo(n_particles, dim, seed, *, width, depth, pour_fraction=0.05, pour_height=20.0, gap=5.0,
+               max_time, ke_threshold, settle_drag=0.0, model, dt, chunk, progress):
+    _check_common(n_particles, dim)
+    model = model or ContactModel()
+    rng = np.random.default_rng(seed)
+    system, _walls, size, height = _silo_system(n_particles, dim, rng, width, depth, model, dt)
+    _rain(system, rng, n_particles, size, height, pour_fraction=pour_fraction, pour_height=pour_height,
+          gap=gap, chunk=chunk, max_time=max_time, progress=progress)
+    system.drag = settle_drag
+    static = _run_until(system, max_time, chunk=chunk, ke_threshold=ke_threshold, progress=progress,
+                        desc="settling")
+    params = dict(n_particles=n_particles, dim=dim, seed=seed, width=width, depth=float(size[0]) if dim == 3 else None,
+                  pour_fraction=pour_fraction, pour_height=pour_height, gap=gap, max_time=max_time,
+                  ke_threshold=ke_threshold, settle_drag=settle_drag, dt=system.dt, **_model_params(model))
+    return _dataset([system.snapshot()], "silo", params,
+                    {"static": bool(static), "kinetic_energy": system.kinetic_energy(), "time": system.time}), system
+
+
+def surface_particle_nearest_axis(system: System) -> int:
+    """Index of the free-surface grain closest to the vertical mid-plane of a 2-D bed.
+
+    A grain is on the free surface when no other grain overlaps its column
+    (horizontal distance < R_i + R_j) higher up.
+    """
+    up = system.dim - 1
+    g = np.flatnonzero(system.grains)
+    x = system.x[g]
+    r = system.radius[g]
+    lat = x[:, :up]
+    mid = np.array([0.5 * (float(np.min(lat[:, a])) + float(np.max(lat[:, a]))) for a in range(up)])
+    order = np.argsort(np.linalg.norm(lat - mid, axis=1), kind="stable")
+    for k in order:
+        dl = np.linalg.norm(lat - lat[k], axis=1)
+        above = (x[:, up] > x[k, up]) & (dl < r + r[k])
+        if not above.any():
+            return int(g[k])
+    return int(g[order[0]])
+
+
+def point_force(n_particles: int = 300, dim: int = 2, seed: int = 0, *, width: float = 20.0,
+                force: float = 1.0, depth: float = 6.0, max_time: float = 200.0, load_time: float = 50.0,
+                ke_threshold: float = 1e-7, model: ContactModel | None = None, dt: float | None = None,
+                chunk: int = 500, progress=None, **silo_kw) -> Dataset:
+    """A static bed under gravity, then a point force on the surface grain nearest the axis (Supplement 3.4).
+
+    The bed is made by :func:`silo` (``width`` = 2W; the paper's 2-D bed is
+    2W = 100, H = 50). A downward force ``force`` (F_L, paper m_p g = 1) is
+    then applied to the free-surface grain nearest the vertical mid-line and
+    the run continued for at most ``load_time`` until the kinetic energy per
+    grain is below ``ke_threshold`` (paper 1e-12).
+
+    Returns
+    -------
+    Dataset
+        Two frames: 0, the bed before loading, and 1, after; provenance holds
+        ``loaded_id`` (particle id with the force) and the force vector. The
+        response analysis takes Delta F_n = fn(frame 1) - fn(frame 0) per contact.
+    """
+    ds, system = _make_silo(n_particles, dim, seed, width=width, depth=depth, max_time=max_time,
+                      ke_threshold=ke_threshold, model=model, dt=dt, chunk=chunk, progress=progress, **silo_kw)
+    before = system.snapshot(frame=0)
+    k = surface_particle_nearest_axis(system)
+    fvec = np.zeros(dim)
+    fvec[dim - 1] = -float(force)
+    system.set_extra_force(k, fvec)
+    static = _run_until(system, system.time + load_time, chunk=chunk, ke_threshold=ke_threshold,
+                        progress=progress, desc="point force")
+    after = system.snapshot(frame=1)
+    prov = dict(ds.provenance)
+    prov["protocol"] = "point_force"
+    prov["parameters"] = dict(prov.get("parameters", {}), force=force, load_time=load_time)
+    prov.update({"loaded_id": int(k + 1), "point_force": fvec.tolist(), "static_after": bool(static),
+                 "kinetic_energy_after": system.kinetic_energy()})
+    return Dataset([before, after], provenance=prov)
