@@ -305,7 +305,7 @@ def wall_profile(data, wall="x-low", r=0.6, dz=None, *, vertical=None, bins=None
                 if not step > 0:
                     raise ValueError(f"The 'dz' parameter of wall_profile must be > 0. Got {dz!r} instead.")
                 zw = x[w_rows, up_ax]
-                nb = max(1, int(np.ceil((zw.max() - zw.min()) / step + 1e-9)))
+                nb = max(1, int(np.ceil((zw.max() - zw.min()) / step - 1e-9)))
                 edges = zw.min() + step * np.arange(nb + 1)
                 edges[-1] = max(edges[-1], zw.max() + 1e-9 * step)
             nwp = np.zeros(edges.size - 1, np.int64)
