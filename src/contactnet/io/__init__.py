@@ -1,7 +1,9 @@
 """Reading engine output into canonical tables.
 
 ``read`` and ``iter_read`` dispatch through the plain registry in
-:mod:`contactnet.io._registry`; engine modules register themselves here.
+:mod:`contactnet.io._registry`; engine modules (``lammps``, ``liggghts``,
+``yade``) are imported only when used. ``write_lammps`` writes LAMMPS-style
+dumps that the ``lammps`` reader reads back.
 """
 
 from __future__ import annotations
@@ -10,9 +12,28 @@ from pathlib import Path
 
 from ..tables import Dataset, open_dataset
 from ._parquet import sniff_parquet
-from ._registry import FORMATS, ReaderFormat, get_reader, register_format, sniff_format
+from ._registry import FORMATS, ReaderFormat, get_reader, read_head, register_format, sniff_format
 
-__all__ = ["FORMATS", "ReaderFormat", "iter_read", "read", "register_format"]
+__all__ = ["FORMATS", "ReaderFormat", "iter_read", "read", "register_format", "write_lammps"]
+
+
+def _sniff_lammps(path: Path, head: bytes) -> bool:
+    return path.is_file() and head.lstrip().startswith(b"ITEM: TIMESTEP")
+
+
+def _sniff_never(path: Path, head: bytes) -> bool:
+    # LIGGGHTS dumps have the same header as LAMMPS ones; format='liggghts' or a LIGGGHTS script/log decides.
+    return False
+
+
+def _sniff_yade(path: Path, head: bytes) -> bool:
+    if not path.is_file():
+        return False
+    h = head.lstrip()
+    return (h.startswith(b"# contactnet-yade-interactions") or h.startswith(b"#format x_y_z_r")
+            or (h.startswith(b"# vtk DataFile") and (b"-intrs-" in path.name.encode() or b"LINES" in head
+                                                    or b"-spheres-" in path.name.encode())))
+
 
 register_format(ReaderFormat(
     name="parquet",
@@ -21,37 +42,105 @@ register_format(ReaderFormat(
     sniff=sniff_parquet,
     engine="contactnet",
 ))
+register_format(ReaderFormat(
+    name="yade",
+    description="YADE export: interactions CSV (docs snippet) or VTKExporter intrs, with particles= textExt/VTK spheres",
+    target="contactnet.io.yade:iter_read_yade",
+    sniff=_sniff_yade,
+    engine="yade",
+))
+register_format(ReaderFormat(
+    name="lammps",
+    description="LAMMPS dump local (compute pair/local + property/local) with particles= dump custom",
+    target="contactnet.io.lammps:iter_read_lammps",
+    sniff=_sniff_lammps,
+    engine="lammps",
+))
+register_format(ReaderFormat(
+    name="liggghts",
+    description="LIGGGHTS dump local of compute pair/gran/local (+ wall_contacts=), particles= dump custom",
+    target="contactnet.io.liggghts:iter_read_liggghts",
+    sniff=_sniff_never,
+    engine="liggghts",
+))
 
 
-def _resolve(path, format):
-    return get_reader(format) if format is not None else sniff_format(path)
+def _first_path(path):
+    if isinstance(path, list | tuple):
+        path = path[0]
+    p = str(path)
+    if "*" in p or "?" in p:
+        from ._scan import expand_paths
+
+        p = expand_paths(p)[0]
+    return Path(p)
 
 
-def iter_read(path, format: str | None = None, **options):
-    """Yield the snapshots in ``path`` one at a time.
+def _resolve(path, format, input_script=None):
+    if format is not None:
+        return get_reader(format)
+    first = _first_path(path)
+    fmt = sniff_format(first)
+    if fmt.name == "lammps" and input_script:
+        # a dump header cannot tell LIGGGHTS from LAMMPS; its script or log can
+        head = read_head(Path(input_script), 1 << 16)
+        if b"LIGGGHTS" in head or b"pair/gran/local" in head or b"wall/gran/local" in head:
+            return get_reader("liggghts")
+    return fmt
+
+
+def _options(particles, columns, walls, input_script, frames, options):
+    out = dict(options)
+    for k, v in (("particles", particles), ("columns", columns), ("walls", walls),
+                 ("input_script", input_script), ("frames", frames)):
+        if v is not None:
+            out[k] = v
+    return out
+
+
+def iter_read(path, format: str | None = None, *, particles=None, columns=None, walls=None,
+              input_script=None, frames=None, **options):
+    """Yield the snapshots in ``path`` one at a time (one frame in memory).
 
     Parameters
     ----------
-    path : str or path-like
-        A dump file, an engine export or a contactnet dataset directory.
+    path : str, path-like, list or glob pattern
+        The contact file (LAMMPS/LIGGGHTS ``dump local``, a YADE interactions
+        export) or a contactnet dataset directory. A ``*`` pattern is a
+        ``dump.*`` series, sorted numerically; ``.gz`` is read transparently.
     format : str, optional
-        A name from ``contactnet.io.FORMATS``; detected from the file when
-        omitted.
+        A name from ``contactnet.io.FORMATS`` (``lammps``, ``liggghts``,
+        ``yade``, ``parquet``); detected from the file when omitted (a
+        LIGGGHTS dump is recognised from its ``input_script``).
+    particles : str, path-like, list or glob pattern, optional
+        The per-particle file(s): ``dump custom`` or YADE spheres export.
+    columns : dict or list, optional
+        Meaning of anonymous ``c_ID[k]`` columns (see the engine readers).
+    walls : None, "auto" or dict, optional
+        Wall particles: ``{"types": [...]}``, ``{"ids": [...]}`` or ``"auto"``
+        (see :mod:`contactnet.io._walls`).
+    input_script : str or path-like, optional
+        The engine input script or log; ``compute`` lines name the columns.
+    frames : iterable of int, optional
+        Frame ids (timesteps / iterations) to read.
     **options
-        Passed to the format's reader (e.g. ``particles=``, ``columns=``,
-        ``walls=``, ``input_script=``, ``frames=``).
+        Engine-specific options (``dim``, LIGGGHTS ``wall_contacts``, YADE ``box``).
 
     Raises
     ------
     FormatError
         When the format is unknown or cannot be detected; the message lists
         the known formats.
+    DumpParseError
+        When a file is malformed (file, frame, line and what was expected).
     """
-    fmt = _resolve(path, format)
-    yield from fmt.load()(path, **options)
+    fmt = _resolve(path, format, input_script)
+    opts = _options(particles, columns, walls, input_script, frames, options)
+    yield from fmt.load()(path, **opts)
 
 
-def read(path, format: str | None = None, **options) -> Dataset:
+def read(path, format: str | None = None, *, particles=None, columns=None, walls=None, input_script=None,
+         frames=None, **options) -> Dataset:
     """Read ``path`` into a :class:`~contactnet.Dataset`.
 
     A contactnet Parquet dataset is opened lazily (no frame is read until
@@ -67,13 +156,27 @@ def read(path, format: str | None = None, **options) -> Dataset:
     >>> ds = cn.read(cn.datasets.path("lattice-2d"))
     >>> ds[0].dim
     2
+    >>> ds = cn.datasets.load("lammps-compress-2d")
+    >>> ds[0].dim, bool(ds[0].particles["wall"].any())
+    (2, True)
     """
-    fmt = _resolve(path, format)
-    if fmt.name == "parquet" and not options:
+    fmt = _resolve(path, format, input_script)
+    opts = _options(particles, columns, walls, input_script, frames, options)
+    if fmt.name == "parquet" and not opts:
         return open_dataset(path)
-    p = Path(path)
-    prov = {"engine": fmt.engine or fmt.name, "format": fmt.name, "source_files": [str(p)]}
-    for key in ("particles", "input_script"):
-        if options.get(key):
-            prov["source_files"].append(str(options[key]))
-    return Dataset(fmt.load()(path, **options), provenance=prov)
+    first = _first_path(path)
+    prov = {"engine": fmt.engine or fmt.name, "format": fmt.name, "source_files": [str(first)]}
+    for key in ("particles", "input_script", "wall_contacts"):
+        if opts.get(key):
+            prov["source_files"].append(str(opts[key]))
+    return Dataset(list(fmt.load()(path, **opts)), provenance=prov)
+
+
+def write_lammps(data, particles_path, contacts_path, **kwargs) -> None:
+    """Write a Snapshot or Dataset as LAMMPS ``dump custom`` + ``dump local`` text.
+
+    See :func:`contactnet.io.lammps.write_lammps`.
+    """
+    from .lammps import write_lammps as _w
+
+    _w(data, particles_path, contacts_path, **kwargs)

@@ -1,0 +1,454 @@
+"""The shared ``ITEM:`` block scanner for LAMMPS and LIGGGHTS text dumps.
+
+Both engines write frames as ``ITEM:`` blocks::
+
+    ITEM: TIMESTEP            (required, starts a frame)
+    ITEM: TIME / ITEM: UNITS  (optional, ``dump_modify time/units yes``)
+    ITEM: NUMBER OF ATOMS     (or NUMBER OF ENTRIES for ``dump local``)
+    ITEM: BOX BOUNDS [xy xz yz] xx yy zz
+    ITEM: ATOMS col ...       (or ENTRIES col ... for ``dump local``)
+    <rows>
+
+Frames are found by the text, never by a fixed number of lines per frame: the
+rows of a frame are the bytes between the end of its ``ATOMS``/``ENTRIES``
+line and the next line that starts with ``ITEM:`` (or the end of the file),
+and their count must equal the header's. Each numeric block is parsed in one
+vectorised call (``pyarrow.csv`` with a NumPy fallback for irregular
+whitespace). Files are read in chunks and frames are yielded one at a time,
+so memory holds one frame; gzip is read transparently; a ``dump.*`` series is
+sorted by the number in place of ``*``.
+"""
+
+from __future__ import annotations
+
+import glob
+import gzip
+import io
+import re
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import DumpParseError
+
+__all__ = ["Block", "BoxInfo", "expand_paths", "iter_blocks", "parse_numeric"]
+
+_CHUNK = 1 << 22
+_ITEM = b"ITEM:"
+
+
+@dataclass
+class BoxInfo:
+    """Box of one frame as written in ``ITEM: BOX BOUNDS``.
+
+    ``lo``/``hi`` are the bounds of the un-tilted edges (the bound extension of
+    a triclinic LAMMPS box is removed), ``periodic`` the ``pp`` flags, ``tilt``
+    ``(xy, xz, yz)`` or None.
+    """
+
+    lo: np.ndarray
+    hi: np.ndarray
+    periodic: np.ndarray
+    tilt: tuple | None = None
+
+
+@dataclass
+class Block:
+    """One frame of a dump: header items and the raw bytes of its rows."""
+
+    path: str
+    kind: str  # "atoms" or "entries"
+    timestep: int
+    index: int  # running frame index in the file (0-based)
+    n: int
+    columns: list[str]
+    box: BoxInfo
+    data: bytes
+    data_line: int  # 1-based line number of the first row
+    time: float | None = None
+    units: str | None = None
+    extra: dict = field(default_factory=dict)
+
+    def where(self, line: int | None = None) -> str:
+        w = f"'{self.path}', frame {self.index} (timestep {self.timestep})"
+        return w + (f", line {line}" if line is not None else "")
+
+    def error(self, what: str, line: int | None = None, fmt: str = "dump") -> DumpParseError:
+        return DumpParseError(f"{fmt} {self.where(line)}: {what}", path=self.path, line=line,
+                              timestep=self.timestep)
+
+
+def _num_key(path: str, pattern: str) -> tuple:
+    # Sort a dump.* series by the number that replaced '*' (dump.1000 after dump.200).
+    rx = "^" + re.escape(pattern).replace(r"\*", "(.*?)") + "$"
+    m = re.match(rx, path)
+    parts = m.groups() if m else (path,)
+    key = []
+    for p in parts:
+        nums = re.findall(r"\d+", p)
+        key.append((int(nums[0]) if nums else float("inf"), p))
+    return tuple(key)
+
+
+def expand_paths(path) -> list[str]:
+    """One path, a list of paths, or a glob pattern with ``*`` (sorted numerically)."""
+    if isinstance(path, list | tuple):
+        out = []
+        for p in path:
+            out.extend(expand_paths(p))
+        return out
+    p = str(path)
+    if "*" in p or "?" in p:
+        found = glob.glob(p)
+        if not found:
+            raise FileNotFoundError(f"No files match the pattern '{p}'.")
+        return sorted(found, key=lambda s: _num_key(s, p))
+    if not Path(p).exists():
+        raise FileNotFoundError(f"No such file: '{p}'")
+    return [p]
+
+
+def open_binary(path: str):
+    """Open a file for reading bytes, decompressing gzip transparently."""
+    f = open(path, "rb")
+    magic = f.read(2)
+    f.seek(0)
+    if magic == b"\x1f\x8b":
+        f.close()
+        return gzip.open(path, "rb")
+    return f
+
+
+class _Stream:
+    """Chunked byte reader that tracks line numbers and finds ``ITEM:`` lines."""
+
+    def __init__(self, path: str, fmt: str):
+        self.path = path
+        self.fmt = fmt
+        self.f = open_binary(path)
+        self.buf = bytearray()
+        self.cur = 0
+        self.line = 1
+        self.eof = False
+        self.bytes_read = 0
+
+    def close(self):
+        self.f.close()
+
+    def _fill(self) -> bool:
+        """Append a chunk, dropping consumed bytes (so ``cur`` becomes 0)."""
+        if self.eof:
+            return False
+        try:
+            data = self.f.read(_CHUNK)
+        except (OSError, EOFError) as e:
+            raise DumpParseError(f"{self.fmt} '{self.path}', line {self.line}: the file cannot be read "
+                                 f"({e}); a truncated or corrupt gzip file?", path=self.path,
+                                 line=self.line) from None
+        if not data:
+            self.eof = True
+            return False
+        self.bytes_read += len(data)
+        if self.cur:
+            del self.buf[:self.cur]
+            self.cur = 0
+        self.buf += data
+        return True
+
+    def readline(self) -> bytes | None:
+        """Next line without its newline; None at end of file."""
+        while True:
+            k = self.buf.find(b"\n", self.cur)
+            if k >= 0:
+                out = bytes(self.buf[self.cur:k])
+                self.cur = k + 1
+                self.line += 1
+                return out.rstrip(b"\r")
+            if len(self.buf) - self.cur > 1 << 20:
+                raise DumpParseError(f"{self.fmt} '{self.path}', line {self.line}: a header line longer "
+                                     "than 1 MB; expected a text dump (is this a binary file?)",
+                                     path=self.path, line=self.line)
+            if not self._fill():
+                if self.cur < len(self.buf):
+                    out = bytes(self.buf[self.cur:])
+                    self.cur = len(self.buf)
+                    self.line += 1
+                    return out.rstrip(b"\r")
+                return None
+
+    def read_rows(self) -> bytes:
+        """Bytes from here up to the next line starting with ``ITEM:`` (exclusive) or EOF."""
+        while len(self.buf) - self.cur < len(_ITEM) and self._fill():
+            pass
+        if self.buf.startswith(_ITEM, self.cur):
+            return b""
+        searched = self.cur
+        while True:
+            k = self.buf.find(b"\n" + _ITEM, searched)
+            if k >= 0:
+                out = bytes(self.buf[self.cur:k + 1])
+                self.cur = k + 1
+                self.line += out.count(b"\n")
+                return out
+            rel = max(0, len(self.buf) - self.cur - len(_ITEM))
+            if not self._fill():
+                out = bytes(self.buf[self.cur:])
+                self.cur = len(self.buf)
+                self.line += out.count(b"\n")
+                return out
+            searched = rel
+
+    @property
+    def exhausted(self) -> bool:
+        return self.eof and self.cur >= len(self.buf)
+
+
+def _parse_box(stream: _Stream, header: bytes, where, fmt) -> BoxInfo:
+    words = header.decode("ascii", "replace").split()[3:]
+    tilt_names = [w for w in words if w in ("xy", "xz", "yz")]
+    flags = [w for w in words if w not in ("xy", "xz", "yz")]
+    periodic = np.array([f == "pp" for f in flags] + [False] * (3 - len(flags)))[:3]
+    vals = []
+    for _ in range(3):
+        ln = stream.line
+        line = stream.readline()
+        if line is None:
+            raise DumpParseError(f"{fmt} {where(ln)}: the file ends inside ITEM: BOX BOUNDS; "
+                                 "expected 3 lines of bounds", path=stream.path, line=ln)
+        try:
+            v = [float(x) for x in line.split()]
+        except ValueError:
+            raise DumpParseError(f"{fmt} {where(ln)}: expected numeric box bounds, found "
+                                 f"{line[:80]!r}", path=stream.path, line=ln) from None
+        need = 3 if tilt_names else 2
+        if len(v) < need or not all(np.isfinite(v)):
+            raise DumpParseError(f"{fmt} {where(ln)}: expected {need} finite numbers in a box bounds "
+                                 f"line, found {line[:80]!r}", path=stream.path, line=ln)
+        vals.append(v)
+    lo = np.array([v[0] for v in vals])
+    hi = np.array([v[1] for v in vals])
+    tilt = None
+    if tilt_names:
+        xy, xz, yz = vals[0][2], vals[1][2], vals[2][2]
+        # ITEM: BOX BOUNDS of a triclinic box holds the bounding box; remove the extension.
+        lo[0] -= min(0.0, xy, xz, xy + xz)
+        hi[0] -= max(0.0, xy, xz, xy + xz)
+        lo[1] -= min(0.0, yz)
+        hi[1] -= max(0.0, yz)
+        tilt = (xy, xz, yz)
+    return BoxInfo(lo, hi, periodic, tilt)
+
+
+def iter_blocks(path: str, *, fmt: str = "dump", kind: str | None = None) -> Iterator[Block]:
+    """Yield the frames of one dump file in order, rows unparsed.
+
+    Parameters
+    ----------
+    path : str
+        A LAMMPS/LIGGGHTS text dump, possibly gzip-compressed.
+    fmt : str
+        Name used in error messages, e.g. ``"lammps dump local"``.
+    kind : {"atoms", "entries"}, optional
+        Require this kind of block.
+
+    Raises
+    ------
+    DumpParseError
+        On a missing or malformed header item, a row count that disagrees with
+        the header, or a truncated file; the message names file, frame
+        (timestep), line and what was expected.
+    """
+    s = _Stream(path, fmt)
+    try:
+        index = 0
+        while True:
+            ln = s.line
+            line = s.readline()
+            while line is not None and not line.strip():
+                ln = s.line
+                line = s.readline()
+            if line is None:
+                if index == 0:
+                    raise DumpParseError(f"{fmt} '{path}': the file is empty or has no ITEM: TIMESTEP; "
+                                         "expected a LAMMPS-style text dump", path=path, line=1)
+                return
+            if not line.startswith(b"ITEM: TIMESTEP"):
+                what = "ITEM: TIMESTEP" if index == 0 else "ITEM: TIMESTEP after the rows of the previous frame"
+                raise DumpParseError(f"{fmt} '{path}', frame {index}, line {ln}: expected {what}, found "
+                                     f"{line[:60]!r}", path=path, line=ln)
+            ln = s.line
+            tline = s.readline()
+            try:
+                timestep = int(tline.split()[0]) if tline is not None else None
+            except (ValueError, IndexError):
+                timestep = None
+            if timestep is None:
+                raise DumpParseError(f"{fmt} '{path}', frame {index}, line {ln}: expected an integer "
+                                     f"timestep, found {tline!r}", path=path, line=ln)
+
+            def where(lno, _t=timestep, _i=index):
+                return f"'{path}', frame {_i} (timestep {_t}), line {lno}"
+
+            time = units = None
+            n = None
+            box = None
+            columns = None
+            bkind = None
+            while columns is None:
+                ln = s.line
+                h = s.readline()
+                if h is None:
+                    raise DumpParseError(f"{fmt} {where(ln)}: the file ends inside the frame header; "
+                                         "expected ITEM: ATOMS or ITEM: ENTRIES", path=path, line=ln,
+                                         timestep=timestep)
+                if not h.startswith(_ITEM):
+                    raise DumpParseError(f"{fmt} {where(ln)}: expected an ITEM: line of the frame header, "
+                                         f"found {h[:60]!r}", path=path, line=ln, timestep=timestep)
+                if h.startswith(b"ITEM: NUMBER OF"):
+                    ln = s.line
+                    v = s.readline()
+                    try:
+                        n = int(v.strip())
+                    except (ValueError, AttributeError):
+                        n = -1
+                    if n < 0:
+                        raise DumpParseError(f"{fmt} {where(ln)}: expected a non-negative integer count, "
+                                             f"found {v!r}", path=path, line=ln, timestep=timestep)
+                elif h.startswith(b"ITEM: BOX BOUNDS"):
+                    box = _parse_box(s, h, where, fmt)
+                elif h.startswith(b"ITEM: TIME"):
+                    ln = s.line
+                    v = s.readline()
+                    try:
+                        time = float(v.strip())
+                    except (ValueError, AttributeError):
+                        raise DumpParseError(f"{fmt} {where(ln)}: expected a number after ITEM: TIME, "
+                                             f"found {v!r}", path=path, line=ln, timestep=timestep) from None
+                elif h.startswith(b"ITEM: UNITS"):
+                    v = s.readline()
+                    units = (v or b"").decode("ascii", "replace").strip()
+                elif h.startswith(b"ITEM: ATOMS") or h.startswith(b"ITEM: ENTRIES"):
+                    bkind = "atoms" if h.startswith(b"ITEM: ATOMS") else "entries"
+                    columns = h.decode("ascii", "replace").split()[2:]
+                else:
+                    raise DumpParseError(f"{fmt} {where(ln)}: unknown header item {h[:60]!r}; expected "
+                                         "NUMBER OF ATOMS/ENTRIES, BOX BOUNDS, TIME, UNITS, ATOMS or ENTRIES",
+                                         path=path, line=ln, timestep=timestep)
+            if n is None or box is None:
+                missing = [k for k, v in (("NUMBER OF", n), ("BOX BOUNDS", box)) if v is None]
+                raise DumpParseError(f"{fmt} {where(ln)}: the frame header lacks ITEM: {', '.join(missing)}",
+                                     path=path, line=ln, timestep=timestep)
+            if kind is not None and bkind != kind:
+                want = "ITEM: ATOMS (a dump custom/atom file)" if kind == "atoms" else \
+                    "ITEM: ENTRIES (a dump local file)"
+                raise DumpParseError(f"{fmt} {where(ln)}: expected {want}, found ITEM: {bkind.upper()}",
+                                     path=path, line=ln, timestep=timestep)
+            if not columns:
+                raise DumpParseError(f"{fmt} {where(ln)}: the ITEM: {bkind.upper()} line names no columns",
+                                     path=path, line=ln, timestep=timestep)
+            first = s.line
+            data = s.read_rows()
+            if n == 0 and not data.strip():
+                data = b""
+            nrows = data.count(b"\n") + (1 if data and not data.endswith(b"\n") else 0)
+            if nrows != n:
+                # blank lines (e.g. a trailing empty line) are not rows
+                nrows -= len(re.findall(rb"(?m)^[ \t\r]*(?:\n|\Z)", data)) if data else 0
+            if nrows != n:
+                if nrows < n:
+                    what = (f"the header says {n} rows but only {nrows} follow before "
+                            + ("the end of the file (truncated?)" if s.exhausted else "the next ITEM: line"))
+                    lno = first + nrows
+                else:
+                    what = f"the header says {n} rows but {nrows} follow"
+                    lno = first + n
+                raise DumpParseError(f"{fmt} {where(lno)}: {what}", path=path, line=lno, timestep=timestep)
+            yield Block(path=path, kind=bkind, timestep=timestep, index=index, n=n, columns=columns,
+                        box=box, data=data, data_line=first, time=time, units=units,
+                        extra={"bytes_read": s.bytes_read})
+            index += 1
+    finally:
+        s.close()
+
+
+def _first_bad_line(block: Block, ncols: int, fmt: str) -> DumpParseError:
+    # Slow path, only when the vectorised parse failed: find the offending row for the message.
+    for k, raw in enumerate(block.data.splitlines()):
+        words = raw.split()
+        if not words:
+            continue
+        if len(words) != ncols:
+            return block.error(f"expected {ncols} columns ({' '.join(block.columns)}), found {len(words)}",
+                               block.data_line + k, fmt)
+        for w in words:
+            try:
+                float(w)
+            except ValueError:
+                return block.error(f"expected a number, found {w[:40]!r}", block.data_line + k, fmt)
+    return block.error("the rows cannot be parsed as numbers", block.data_line, fmt)
+
+
+def parse_numeric(block: Block, fmt: str = "dump") -> np.ndarray:
+    """Parse the rows of ``block`` into a float64 array of shape (n, ncols).
+
+    Uses ``pyarrow.csv`` on the byte range (single-space delimited, as the
+    engines write, with the trailing space LAMMPS leaves), falling back to a
+    NumPy split for other whitespace. Non-numeric fields and wrong column
+    counts raise :class:`DumpParseError` with the offending line.
+    """
+    ncols = len(block.columns)
+    if block.n == 0:
+        return np.empty((0, ncols))
+    arr = _parse_pyarrow(block.data, ncols)
+    if arr is None:
+        arr = _parse_split(block.data, ncols)
+    if arr is None:
+        raise _first_bad_line(block, ncols, fmt)
+    return arr
+
+
+def _parse_pyarrow(data: bytes, ncols: int):
+    import pyarrow as pa
+    import pyarrow.csv as pcsv
+
+    names = [f"c{k}" for k in range(ncols)]
+    trailing = data[:data.find(b"\n")].endswith(b" ") if b"\n" in data else data.endswith(b" ")
+    if trailing:
+        names.append("_trailing")
+    try:
+        t = pcsv.read_csv(
+            io.BytesIO(data),
+            read_options=pcsv.ReadOptions(column_names=names, use_threads=True, block_size=1 << 24),
+            parse_options=pcsv.ParseOptions(delimiter=" ", quote_char=False, ignore_empty_lines=True),
+            convert_options=pcsv.ConvertOptions(column_types={n: pa.float64() for n in names[:ncols]},
+                                                strings_can_be_null=False, quoted_strings_can_be_null=False),
+        )
+    except (pa.ArrowInvalid, pa.ArrowTypeError, pa.ArrowNotImplementedError, pa.ArrowKeyError,
+            UnicodeDecodeError, OverflowError):
+        return None
+    if trailing and t.column("_trailing").null_count != t.num_rows:
+        return None
+    cols = []
+    for n in names[:ncols]:
+        c = t.column(n)
+        if c.null_count:
+            return None
+        cols.append(c.to_numpy())
+    return np.column_stack(cols) if cols else np.empty((t.num_rows, 0))
+
+
+def _parse_split(data: bytes, ncols: int):
+    words = data.split()
+    if len(words) % ncols:
+        return None
+    # a row-by-row check of the count per line happens only on failure
+    lines = [ln for ln in data.splitlines() if ln.strip()]
+    if len(words) != ncols * len(lines):
+        return None
+    try:
+        arr = np.array(words).astype(np.float64)
+    except (ValueError, OverflowError):
+        return None
+    return arr.reshape(len(lines), ncols)

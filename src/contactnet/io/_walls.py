@@ -1,0 +1,139 @@
+"""Which particles are walls: the ``walls=`` option of every reader.
+
+``walls`` may be
+
+* ``None`` — no wall particles, unless the source itself marks fixed bodies
+  (YADE's ``dynamic`` flag);
+* ``{"types": [...]}`` and/or ``{"ids": [...]}`` — those particles;
+* ``"auto"`` — detected, in this order of evidence:
+
+  1. a fixed flag in the source (YADE ``dynamic == 0``), used alone when present;
+  2. otherwise a particle is a wall when every velocity component it has in
+     the frame is exactly 0 (engines do not integrate fixed particles, so
+     their velocity stays exactly 0; a moving particle is never exactly 0 in
+     all components) **and**, when the particle file holds two or more
+     frames, its position is identical in all of them;
+  3. with neither velocities nor two frames, a particle is a wall when it
+     touches a non-periodic face of the box (centre within its radius of the
+     face), which suits shrink-wrapped boxes.
+
+  Limits: walls that move (a compressing piston) are not "auto" walls: name
+  them by type or id. A packing frozen in every dumped frame (no velocities)
+  would be all walls: give the types.
+
+Wall sides follow DESIGN.md 3.5 in :meth:`Snapshot.wall_sides`; readers only
+add an explicit ``wall_side`` for virtual walls (LIGGGHTS meshes).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+__all__ = ["check_walls_spec", "static_ids", "wall_mask"]
+
+
+def check_walls_spec(walls) -> None:
+    """Raise ValueError for a ``walls=`` value that is none of the documented forms."""
+    if walls is None or walls == "auto":
+        return
+    if isinstance(walls, Mapping) and walls and set(walls) <= {"types", "ids"}:
+        for k, v in walls.items():
+            try:
+                np.asarray(list(v), dtype=np.int64)
+            except (TypeError, ValueError):
+                raise ValueError(f"The 'walls' parameter's '{k}' must be a list of integers. Got {v!r} instead.") from None
+        return
+    raise ValueError(
+        "The 'walls' parameter must be None, 'auto', or a dict with 'types' and/or 'ids' lists "
+        f"(e.g. walls={{'types': [2]}}). Got {walls!r} instead."
+    )
+
+
+def static_ids(position_frames) -> np.ndarray | None:
+    """Ids whose position is identical in every frame of ``position_frames``.
+
+    Parameters
+    ----------
+    position_frames : iterable of (ids, positions)
+        One entry per frame.
+
+    Returns
+    -------
+    numpy.ndarray or None
+        Sorted ids present and unmoved in all frames; None with fewer than two frames.
+    """
+    ref_ids = ref_x = None
+    still = None
+    nframes = 0
+    for ids, x in position_frames:
+        order = np.argsort(ids, kind="stable")
+        ids, x = np.asarray(ids)[order], np.asarray(x)[order]
+        nframes += 1
+        if ref_ids is None:
+            ref_ids, ref_x = ids, x
+            still = np.ones(len(ids), bool)
+            continue
+        pos = np.searchsorted(ids, ref_ids).clip(0, max(len(ids) - 1, 0))
+        found = (ids[pos] == ref_ids) if len(ids) else np.zeros(len(ref_ids), bool)
+        same = found.copy()
+        same[found] = np.all(x[pos[found]] == ref_x[found], axis=1)
+        still &= same
+    if nframes < 2:
+        return None
+    return ref_ids[still]
+
+
+def wall_mask(walls, parts: Mapping, box_lo, box_hi, periodic, *, fixed=None, static=None) -> np.ndarray:
+    """Boolean wall flag per particle row.
+
+    Parameters
+    ----------
+    walls : None, "auto" or dict
+        See the module docstring.
+    parts : mapping of column -> array
+        At least ``id``, ``type``, positions ``x y z``, ``radius``; velocities
+        ``vx vy vz`` when the source has them.
+    box_lo, box_hi, periodic : array_like
+        The box, per axis of the dimension used.
+    fixed : numpy.ndarray of bool, optional
+        The source's own fixed flag (YADE).
+    static : numpy.ndarray, optional
+        Ids that never move between frames (from :func:`static_ids`).
+    """
+    ids = np.asarray(parts["id"])
+    n = len(ids)
+    if walls is None:
+        return np.asarray(fixed, bool) if fixed is not None else np.zeros(n, bool)
+    if isinstance(walls, Mapping):
+        m = np.zeros(n, bool)
+        if "types" in walls:
+            m |= np.isin(np.asarray(parts["type"]), np.asarray(list(walls["types"]), dtype=np.int64))
+        if "ids" in walls:
+            m |= np.isin(ids, np.asarray(list(walls["ids"]), dtype=np.int64))
+        return m
+    # "auto"
+    if fixed is not None:
+        return np.asarray(fixed, bool)
+    vel = [parts[k] for k in ("vx", "vy", "vz") if k in parts]
+    have_evidence = False
+    m = np.ones(n, bool)
+    if vel:
+        have_evidence = True
+        for v in vel:
+            m &= np.asarray(v) == 0
+    if static is not None:
+        have_evidence = True
+        m &= np.isin(ids, static)
+    if have_evidence:
+        return m
+    lo, hi = np.asarray(box_lo), np.asarray(box_hi)
+    r = np.asarray(parts["radius"])
+    m = np.zeros(n, bool)
+    for ax, a in enumerate("xyz"[: len(lo)]):
+        if periodic[ax]:
+            continue
+        c = np.asarray(parts[a])
+        m |= (c - lo[ax] <= r * (1 + 1e-9)) | (hi[ax] - c <= r * (1 + 1e-9))
+    return m

@@ -1,0 +1,377 @@
+"""LIGGGHTS: ``dump custom`` particles + ``compute pair/gran/local`` (+ ``wall/gran/local``).
+
+Conventions (from LIGGGHTS-PUBLIC 3.8 ``compute_pair_gran_local.cpp`` and
+checked on the bundled real dumps, ``data_samples/liggghts/``):
+
+* The columns come in an order fixed by the code, not by the keyword order:
+  ``pos`` (6: x_i, x_j, both wrapped into the box), ``vel`` (6), ``id`` (3:
+  i, j written as floats, and a periodic flag), ``force`` (3: total force on
+  i), ``force_normal`` (3), ``force_tangential`` (3), ``torque`` (3),
+  ``history`` (pair-style dependent), ``contactArea``, ``delta`` (overlap),
+  ``contactPoint`` (3), ``heatFlux``. Which blocks are present depends on
+  the keywords; with none, ``pos vel id force torque history contactArea``.
+  The keyword list comes from ``columns=`` or the script/log.
+* Only touching pairs are listed. The normal is computed from the particle
+  positions through the minimum image (pairs across a periodic boundary carry
+  positions a box length apart). ``fn = max(-F.n, 0)`` with ``F`` the force
+  on i and ``n`` from i to j; ``ft = |F - (F.n) n|``.
+* ``compute wall/gran/local`` (mesh walls): ``pos`` is the contact point then
+  the particle position, ``id`` is (mesh index, triangle id, particle id),
+  ``force`` the force on the particle, ``delta`` its overlap. Each face of a
+  mesh (contacts grouped by mesh and by the dominant axis and sign of the
+  direction from particle to contact point) becomes one virtual wall
+  particle: id ``max particle id + 1 + 6*mesh + 2*axis + (direction > 0)``,
+  type 0, at the mean contact point, radius the mean radius of the particles
+  touching it, ``wall_side`` low when the wall lies below its particles along
+  that axis, high otherwise. The contact normal is the engine's geometry
+  (particle to contact point), not the virtual particle's position.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+
+from ..tables import Snapshot
+from ._scan import Block, expand_paths, parse_numeric
+from ._script import parse_script
+from ._walls import check_walls_spec, wall_mask
+from .lammps import (
+    FMT_ATOMS,
+    FrameMatcher,
+    _check_finite,
+    _int_column,
+    _static_from_blocks,
+    build_snapshot,
+    iter_series,
+    read_particle_block,
+)
+
+__all__ = ["iter_read_liggghts", "sniff_liggghts"]
+
+FMT_PAIR = "liggghts pair/gran/local"
+FMT_WALL = "liggghts wall/gran/local"
+
+_BLOCKS = [("pos", 6), ("vel", 6), ("id", 3), ("force", 3), ("force_normal", 3), ("force_tangential", 3),
+           ("torque", 3), ("history", None), ("contactArea", 1), ("delta", 1), ("contactPoint", 3),
+           ("heatFlux", 1)]
+_DEFAULT = ["pos", "vel", "id", "force", "torque", "history", "contactArea"]
+_NAMES_PAIR = {
+    "pos": ["x1", "y1", "z1", "x2", "y2", "z2"], "vel": ["vx1", "vy1", "vz1", "vx2", "vy2", "vz2"],
+    "id": ["id1", "id2", "periodic"], "force": ["fx", "fy", "fz"], "force_normal": ["fnx", "fny", "fnz"],
+    "force_tangential": ["ftx", "fty", "ftz"], "torque": ["tx", "ty", "tz"], "contactArea": ["area"],
+    "delta": ["delta"], "contactPoint": ["cx", "cy", "cz"], "heatFlux": ["heatflux"],
+}
+_NAMES_WALL = dict(_NAMES_PAIR, pos=["cx", "cy", "cz", "x1", "y1", "z1"],
+                   vel=["wvx", "wvy", "wvz", "vx1", "vy1", "vz1"], id=["mesh", "tri", "id1"])
+_WALL_SIDE_BITS = {"low": 0, "high": 1}
+
+
+def sniff_liggghts(path, head: bytes) -> bool:
+    # The header cannot tell LIGGGHTS from LAMMPS; only a log beside the dump can.
+    return False
+
+
+def expand_keywords(keywords: list[str], ncols: int, names: dict, where: str) -> list[str]:
+    """Column names of a pair/wall gran local compute, in the code's fixed block order.
+
+    ``ncols`` (the largest ``c_ID[k]`` of the dump) sizes the ``history`` block.
+    """
+    kws = [k for k in keywords if k in names or k == "history" or k == "ms_id"]
+    if not kws:
+        kws = list(_DEFAULT)
+    present = set(kws)
+    unknown = [k for k in keywords if k not in names and k not in ("history", "ms_id")]
+    if unknown:
+        raise ValueError(f"{where}: unknown pair/gran/local keyword(s) {unknown}; known: "
+                         f"{[b for b, _ in _BLOCKS]}.")
+    fixed = sum(n for b, n in _BLOCKS if b in present and n is not None)
+    out = []
+    for b, _n in _BLOCKS:
+        if b not in present:
+            continue
+        if b == "history":
+            nh = ncols - fixed
+            if nh < 0:
+                raise ValueError(f"{where}: the keywords {kws} need at least {fixed} columns, the dump has {ncols}.")
+            out += [f"h{k + 1}" for k in range(nh)]
+        else:
+            out += names[b]
+    return out
+
+
+def _column_map(block: Block, keywords, names, fmt) -> dict:
+    ids = set()
+    ks = []
+    for c in block.columns:
+        m = re.fullmatch(r"c_([A-Za-z0-9_\-]+)\[(\d+)\]", c)
+        if not m:
+            raise block.error(f"expected columns named c_ID[k] (a compute {fmt.split()[1]} array), found '{c}'",
+                              block.data_line - 1, fmt)
+        ids.add(m.group(1))
+        ks.append(int(m.group(2)))
+    if len(ids) != 1:
+        raise block.error(f"expected the columns of one compute, found computes {sorted(ids)}", block.data_line - 1, fmt)
+    cid = ids.pop()
+    kw = keywords.get(cid) if isinstance(keywords, dict) else keywords
+    if kw is None:
+        raise block.error(
+            f"the meaning of the columns of compute '{cid}' is unknown; pass input_script= (the script or log "
+            f"with `compute {cid} ... {fmt.split()[1]} <keywords>`) or columns=[<keywords>] "
+            "(e.g. ['pos', 'id', 'force', 'delta'])", block.data_line - 1, fmt)
+    try:
+        full = expand_keywords(list(kw), max(ks), names, f"{fmt} {block.where()}")
+    except ValueError as e:
+        raise block.error(str(e).split(": ", 1)[-1], block.data_line - 1, fmt) from None
+    out = {}
+    for q, k in enumerate(ks):
+        if k > len(full):
+            raise block.error(f"column c_{cid}[{k}] does not exist: the keywords {list(kw)} give {len(full)} "
+                              "columns", block.data_line - 1, fmt)
+        out[full[k - 1]] = q
+    return out
+
+
+def _pair_frame(block, col, parts, box, fmt=FMT_PAIR) -> dict:
+    arr = parse_numeric(block, fmt)
+    _check_finite(block, arr, fmt)
+    if "id1" not in col or "id2" not in col:
+        raise block.error("the compute has no 'id' keyword: the pair ids are needed", block.data_line - 1, fmt)
+    i = _int_column(block, arr, col["id1"], fmt, "particle id")
+    j = _int_column(block, arr, col["id2"], fmt, "particle id")
+    dim = box.dim
+    ri, rj = _rows(block, parts, i, j, fmt)
+    x = np.column_stack([parts[a] for a in "xyz"[:dim]])
+    d = box.minimum_image(x[rj] - x[ri]) if len(i) else np.zeros((0, dim))
+    dist = np.linalg.norm(d, axis=1)
+    bad = dist == 0
+    if bad.any():
+        r = int(np.flatnonzero(bad)[0])
+        raise block.error(f"particles {i[r]} and {j[r]} are at the same position", block.data_line + r, fmt)
+    n = d / dist[:, None]
+    out = {"i": i, "j": j}
+    for q, a in enumerate("xyz"[:dim]):
+        out[f"n{a}"] = n[:, q]
+    if dim == 2:
+        out["nz"] = np.zeros(len(i))
+    _forces(out, arr, col, n, dim, "f")
+    if "delta" in col:
+        out["overlap"] = arr[:, col["delta"]]
+    if all(k in col for k in ("cx", "cy", "cz")):
+        for a in "xyz":
+            out[f"c{a}"] = arr[:, col[f"c{a}"]]
+    return out
+
+
+def _forces(out, arr, col, n, dim, pre):
+    m = len(n)
+    if all(k in col for k in ("fx", "fy", "fz")):
+        F = np.column_stack([arr[:, col[k]] for k in ("fx", "fy", "fz")])[:, :dim]
+    elif all(k in col for k in ("fnx", "fny", "fnz", "ftx", "fty", "ftz")):
+        F = np.column_stack([arr[:, col[a]] + arr[:, col[b]] for a, b in
+                             (("fnx", "ftx"), ("fny", "fty"), ("fnz", "ftz"))])[:, :dim]
+    else:
+        return
+    fdotn = np.einsum("ij,ij->i", F, n)
+    out["fn"] = np.maximum(-fdotn, 0.0)
+    out["ft"] = np.linalg.norm(F - fdotn[:, None] * n, axis=1)
+    for q, a in enumerate("xyz"[:dim]):
+        out[f"f{a}"] = F[:, q]
+    if dim == 2:
+        out["fz"] = np.zeros(m)
+
+
+def _rows(block, parts, i, j, fmt):
+    ids = parts["id"]
+    order = np.argsort(ids, kind="stable")
+    sid = ids[order]
+    out = []
+    for v in (i, j):
+        if v is None:
+            continue
+        p = np.searchsorted(sid, v).clip(0, max(len(sid) - 1, 0))
+        unknown = sid[p] != v if len(sid) else np.ones(len(v), bool)
+        if unknown.any():
+            r = int(np.flatnonzero(unknown)[0])
+            raise block.error(f"the contact names particle {v[r]}, which is not in the particles frame of the "
+                              "same timestep", block.data_line + r, fmt)
+        out.append(order[p])
+    return out
+
+
+def _wall_frame(block, col, parts, box, base_id, fmt=FMT_WALL):
+    """Particle-mesh contacts and their virtual wall particles."""
+    arr = parse_numeric(block, fmt)
+    _check_finite(block, arr, fmt)
+    dim = box.dim
+    need = [k for k in ("id1", "cx", "cy", "cz") if k not in col]
+    if need:
+        raise block.error("wall/gran/local needs the 'pos' and 'id' keywords (contact point and particle id)",
+                          block.data_line - 1, fmt)
+    pid = _int_column(block, arr, col["id1"], fmt, "particle id")
+    mesh = _int_column(block, arr, col["mesh"], fmt, "mesh index") if "mesh" in col else np.zeros(len(pid), np.int64)
+    (rp,) = _rows(block, parts, pid, None, fmt)
+    x = np.column_stack([parts[a] for a in "xyz"[:dim]])
+    cp = np.column_stack([arr[:, col[f"c{a}"]] for a in "xyz"])
+    d = box.minimum_image(cp[:, :dim] - x[rp]) if len(pid) else np.zeros((0, dim))
+    dist = np.linalg.norm(d, axis=1)
+    if (dist == 0).any():
+        r = int(np.flatnonzero(dist == 0)[0])
+        raise block.error("a wall contact point coincides with the particle centre", block.data_line + r, fmt)
+    n = d / dist[:, None]
+    axis = np.abs(n).argmax(axis=1)
+    side = (n[np.arange(len(n)), axis] > 0).astype(np.int64)
+    wid = base_id + 6 * mesh + 2 * axis + side
+    out = {"i": pid, "j": wid}
+    for q, a in enumerate("xyz"[:dim]):
+        out[f"n{a}"] = n[:, q]
+    if dim == 2:
+        out["nz"] = np.zeros(len(pid))
+    _forces(out, arr, col, n, dim, "f")
+    if "delta" in col:
+        out["overlap"] = arr[:, col["delta"]]
+    for a in "xyz":
+        out[f"c{a}"] = cp[:, "xyz".index(a)]
+    # one virtual particle per face
+    uw, inv = np.unique(wid, return_inverse=True)
+    rad = parts["radius"][rp]
+    virt = {"id": uw, "type": np.zeros(len(uw), np.int64), "radius": np.bincount(inv, rad) / np.bincount(inv),
+            "wall": np.ones(len(uw), bool)}
+    for q, a in enumerate("xyz"):
+        virt[a] = np.bincount(inv, cp[:, q]) / np.bincount(inv) if len(uw) else np.zeros(0)
+    ax = (uw - base_id) % 6 // 2
+    sd = (uw - base_id) % 2
+    # the wall lies in direction +axis from its particles (sd == 1): it is the high wall
+    virt["wall_side"] = (1 << (2 * ax + sd)).astype(np.int8)
+    return out, virt
+
+
+def _virtual_motion(virt, wcons, wcol, block, parts, dim):
+    """Velocity and force columns of virtual walls, where the particles table has them.
+
+    The force on a face is minus the sum of the forces its particles receive
+    (Newton's third law); its velocity is the mean wall velocity of its
+    contacts when the compute has ``vel``, else 0 (a mesh at rest).
+    """
+    n = len(virt["id"])
+    if not n:
+        return
+    inv = np.searchsorted(virt["id"], wcons["j"])
+    for a in "xyz":
+        if f"f{a}" in parts:
+            f = wcons.get(f"f{a}")
+            virt[f"f{a}"] = -np.bincount(inv, f, minlength=n) if f is not None else np.zeros(n)
+        if f"v{a}" in parts:
+            if f"wv{a}" in wcol:
+                arr = parse_numeric(block, FMT_WALL)[:, wcol[f"wv{a}"]]
+                virt[f"v{a}"] = np.bincount(inv, arr, minlength=n) / np.bincount(inv, minlength=n)
+            else:
+                virt[f"v{a}"] = np.zeros(n)
+
+
+def _real_wall_sides(parts, wall, box) -> np.ndarray:
+    # DESIGN.md 3.5 for the fixed-particle walls, needed once wall_side is explicit
+    bits = np.zeros(len(wall), np.int8)
+    if not wall.any():
+        return bits
+    r = parts["radius"]
+    for ax, a in enumerate("xyz"[: box.dim]):
+        if box.periodic[ax]:
+            continue
+        c = parts[a]
+        lo, hi = c[wall].min(), c[wall].max()
+        bits |= ((wall & (c <= lo + r)).astype(np.int8) << (2 * ax)).astype(np.int8)
+        bits |= ((wall & (c >= hi - r)).astype(np.int8) << (2 * ax + 1)).astype(np.int8)
+    return bits
+
+
+def _script_keywords(script, style):
+    return {cid: kws for cid, (st, kws) in script.computes.items() if st == style} if script else {}
+
+
+def iter_read_liggghts(path, *, particles=None, columns=None, walls=None, input_script=None, frames=None,
+                       wall_contacts=None, wall_columns=None, dim: int | None = None,
+                       progress_callback=None) -> Iterator[Snapshot]:
+    """Yield one Snapshot per frame of a LIGGGHTS ``compute pair/gran/local`` dump.
+
+    Parameters
+    ----------
+    path : str, path-like, list or glob pattern
+        ``dump local`` file(s) of ``compute pair/gran/local``.
+    particles : str, path-like, list or glob pattern
+        ``dump custom`` file(s) with id, positions and radius (see the LAMMPS reader).
+    columns : list of str or dict, optional
+        The compute's keywords (``["pos", "id", "force", "delta"]``), or
+        ``{compute ID: keywords}``; read from ``input_script`` when omitted.
+    walls : None, "auto" or dict
+        Wall particles (see :mod:`contactnet.io._walls`).
+    input_script : str or path-like, optional
+        Input script or log with the ``compute`` lines.
+    frames : iterable of int, optional
+        Timesteps to read.
+    wall_contacts : str, path-like, list or glob pattern, optional
+        ``dump local`` file(s) of ``compute wall/gran/local``; mesh faces become
+        virtual wall particles (see the module docstring).
+    wall_columns : list of str or dict, optional
+        Keywords of the wall compute (default: from ``input_script``).
+    dim : {2, 3}, optional
+        Override the dimension.
+    """
+    check_walls_spec(walls)
+    if particles is None:
+        raise ValueError("The 'particles' parameter of the liggghts reader is required: the dump custom file "
+                         "with id, positions and radius. Got None instead.")
+    cpaths, ppaths = expand_paths(path), expand_paths(particles)
+    wpaths = None
+    if wall_contacts is not None:
+        try:
+            wpaths = expand_paths(wall_contacts)
+        except FileNotFoundError:
+            # a relative name (e.g. from a samples.json) is looked up beside the contact dump
+            wpaths = expand_paths(str(Path(cpaths[0]).parent / str(wall_contacts)))
+    script = parse_script(input_script) if input_script else None
+    if dim is None and script is not None and script.is_2d:
+        dim = 2
+    pair_kw = columns if columns is not None else _script_keywords(script, "pair/gran/local")
+    wall_kw = wall_columns if wall_columns is not None else _script_keywords(script, "wall/gran/local")
+    if isinstance(pair_kw, dict) and not pair_kw:
+        pair_kw = None
+    if isinstance(wall_kw, dict) and not wall_kw:
+        wall_kw = None
+    want = None if frames is None else {int(f) for f in frames}
+    static = _static_from_blocks(ppaths, dim) if walls == "auto" else None
+    pm = FrameMatcher(iter_series(ppaths, FMT_ATOMS, "atoms"), FMT_PAIR, cpaths[0], ", ".join(ppaths))
+    wm = (FrameMatcher(iter_series(wpaths, FMT_WALL, "entries"), FMT_PAIR, cpaths[0], ", ".join(wpaths))
+          if wpaths else None)
+    for cb in iter_series(cpaths, FMT_PAIR):
+        if cb.kind == "atoms":
+            raise cb.error("this is a per-atom dump (ITEM: ATOMS); expected the pair/gran/local dump local "
+                           "as path and this file as particles=", cb.data_line - 1, FMT_PAIR)
+        if progress_callback is not None:
+            progress_callback(cb.extra["bytes_read"])
+        if want is not None and cb.timestep not in want:
+            continue
+        pb = pm.get(cb)
+        parts, box, _ = read_particle_block(pb, dim)
+        col = _column_map(cb, pair_kw, _NAMES_PAIR, FMT_PAIR)
+        cons = _pair_frame(cb, col, parts, box)
+        src = f"liggghts {os.path.basename(cb.path)}"
+        if wm is None:
+            yield build_snapshot(parts, cons, box, cb, walls=walls, static=static, source=src, fmt=FMT_PAIR)
+            continue
+        wb = wm.get(cb)
+        wcol = _column_map(wb, wall_kw, _NAMES_WALL, FMT_WALL)
+        base = int(parts["id"].max()) + 1 if len(parts["id"]) else 1
+        wcons, virt = _wall_frame(wb, wcol, parts, box, base)
+        p = dict(parts)
+        wall = wall_mask(walls, p, box.lo, box.hi, box.periodic, static=static)
+        p["wall_side"] = _real_wall_sides(p, wall, box)
+        _virtual_motion(virt, wcons, wcol, wb, parts, dim=box.dim)
+        merged = {k: np.concatenate([cons[k], wcons[k]]) for k in cons if k in wcons}
+        yield build_snapshot(p, merged, box, cb, walls=walls, static=static, source=src, fmt=FMT_PAIR,
+                             check_normals=False, extra_parts=virt)
+

@@ -1,0 +1,449 @@
+"""YADE exports -> canonical tables.
+
+YADE writes no dump; users export from their script (docs/reading.md has the
+snippet, ``data_samples/yade/contactnet_export.py``). Readable here:
+
+* spheres: ``yade.export.textExt`` files (``#format x_y_z_r``,
+  ``x_y_z_r_matId``, ``id_x_y_z_r_matId`` or ``x_y_z_r_attrs`` whose header
+  comment names ``id``, ``dynamic``, ``vx vy vz``), or ``VTKExporter``
+  ``*-spheres-*.vtk`` files (with ``what=dict(id='b.id', dynamic='b.dynamic',
+  vel='b.state.vel')``). Without an ``id`` column the row index is the body
+  id, which holds when every body is a sphere.
+* interactions: the snippet's CSV (``# contactnet-yade-interactions 1``), or
+  ``VTKExporter.exportInteractions`` files whose ``what`` holds at least
+  ``id1='i.id1', id2='i.id2'`` (and ``normal``, ``normalForce``,
+  ``shearForce``, ``penetrationDepth``, ``contactPoint`` for the geometry and
+  forces).
+
+Conventions (YADE ``ScGeom``/``FrictPhys``, checked on the bundled real
+exports by force balance): the normal points from id1 to id2; ``normalForce``
+and ``shearForce`` are the force on id2 (id1 receives the opposite), so the
+canonical force on i = id1 is ``-(normalForce + shearForce)`` and ``fn =
+max(normalForce . n, 0)``; body positions are unwrapped in periodic cells,
+``cellDist`` giving the image of id2; bodies with ``dynamic == 0`` are fixed
+and are the wall particles by default; fixed bodies have interactions among
+themselves (kept; the network ignores wall-wall contacts).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import DumpParseError
+from ..tables import Box, Snapshot
+from ._scan import Block, BoxInfo, _parse_split, expand_paths, open_binary
+from ._walls import check_walls_spec, static_ids
+from .lammps import build_snapshot
+
+__all__ = ["iter_read_yade", "read_interactions", "read_spheres"]
+
+FMT = "yade export"
+
+
+def _read_text(path: str) -> bytes:
+    with open_binary(path) as f:
+        return f.read()
+
+
+def _err(path, what, line=None, frame=None):
+    where = f"'{path}'" + (f", frame (iteration {frame})" if frame is not None else "") + \
+        (f", line {line}" if line is not None else "")
+    return DumpParseError(f"{FMT} {where}: {what}", path=path, line=line, timestep=frame)
+
+
+def _numeric(path, data: bytes, ncols: int, first_line: int, frame=None, sep=None) -> np.ndarray:
+    if sep is not None:
+        data = data.replace(sep, b" ")
+    if not data.strip():
+        return np.empty((0, ncols))
+    arr = _parse_split(data, ncols)
+    if arr is None:
+        for k, line in enumerate(data.splitlines()):
+            w = line.split()
+            if not w:
+                continue
+            if len(w) != ncols:
+                raise _err(path, f"expected {ncols} fields, found {len(w)}", first_line + k, frame)
+            for x in w:
+                try:
+                    float(x)
+                except ValueError:
+                    raise _err(path, f"expected a number, found {x[:40]!r}", first_line + k, frame) from None
+        raise _err(path, "the rows cannot be parsed as numbers", first_line, frame)
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        r = int(np.argwhere(bad)[0][0])
+        raise _err(path, "expected finite numbers, found nan or inf", first_line + r, frame)
+    return arr
+
+
+# ------------------------------------------------------------------ spheres
+_TEXTEXT = {
+    "x_y_z_r": ["x", "y", "z", "radius"],
+    "x_y_z_r_matId": ["x", "y", "z", "radius", "type"],
+    "id_x_y_z_r_matId": ["id", "x", "y", "z", "radius", "type"],
+}
+
+
+def _ids(path, v, first_line, frame=None):
+    bad = v != np.round(v)
+    if bad.any():
+        r = int(np.flatnonzero(bad)[0])
+        raise _err(path, f"expected an integer body id, found {v[r]}", first_line + r, frame)
+    if v.size and np.abs(v).max() >= 1_000_000:
+        raise _err(path, "body ids of 10^6 and more are written with 6 significant digits (%g) and are "
+                   "ambiguous; export them with '%d' (the contactnet snippet does)", first_line, frame)
+    return v.astype(np.int64)
+
+
+def read_spheres(path: str) -> dict:
+    """Particle columns from a textExt or VTK spheres file (``fixed`` from ``dynamic``)."""
+    raw = _read_text(path)
+    if raw.lstrip().startswith(b"# vtk DataFile"):
+        return _vtk_spheres(path, raw)
+    lines = raw.split(b"\n")
+    if not lines or not lines[0].startswith(b"#format"):
+        raise _err(path, "expected a yade.export.textExt file starting with '#format ...' or a VTK spheres file", 1)
+    fmt = lines[0].split()[1].decode("ascii", "replace") if len(lines[0].split()) > 1 else ""
+    k = 1
+    comments = []
+    while k < len(lines) and lines[k].startswith(b"#"):
+        comments.append(lines[k][1:].decode("ascii", "replace").split())
+        k += 1
+    if fmt == "x_y_z_r_attrs":
+        if not comments or comments[-1][:4] != ["x", "y", "z", "r"]:
+            raise _err(path, "an x_y_z_r_attrs export needs the column names in its comment "
+                       "(comment='id dynamic vx vy vz', see docs/reading.md)", 2)
+        names = ["x", "y", "z", "radius", *comments[-1][4:]]
+    elif fmt in _TEXTEXT:
+        names = _TEXTEXT[fmt]
+    else:
+        raise _err(path, f"unsupported textExt format {fmt!r}; expected one of "
+                   f"{[*_TEXTEXT, 'x_y_z_r_attrs']}", 1)
+    arr = _numeric(path, b"\n".join(lines[k:]), len(names), k + 1)
+    cols = {n: arr[:, q] for q, n in enumerate(names)}
+    return _sphere_columns(path, cols, k + 1)
+
+
+def _sphere_columns(path, cols, first_line) -> dict:
+    n = len(cols["x"])
+    out = {"id": _ids(path, cols["id"], first_line) if "id" in cols else np.arange(n, dtype=np.int64)}
+    out["type"] = cols["type"].astype(np.int64) if "type" in cols else np.ones(n, np.int64)
+    for a in "xyz":
+        out[a] = cols[a]
+    out["radius"] = cols["radius"]
+    for a in ("vx", "vy", "vz"):
+        if a in cols:
+            out[a] = cols[a]
+    if "dynamic" in cols:
+        out["fixed"] = cols["dynamic"] == 0
+    return out
+
+
+def _vtk_sections(path, raw: bytes):
+    """Legacy ASCII VTK: POINTS, LINES and named SCALARS/VECTORS arrays, with line numbers."""
+    lines = raw.split(b"\n")
+    out = {"fields": {}}
+    k = 0
+    n_lines = len(lines)
+
+    def take(count, start):
+        data = b"\n".join(lines[start:start + count])
+        return data
+
+    while k < n_lines:
+        w = lines[k].split()
+        if not w:
+            k += 1
+            continue
+        head = w[0]
+        if head == b"POINTS":
+            try:
+                n = int(w[1])
+            except (IndexError, ValueError):
+                raise _err(path, "expected 'POINTS <n> double'", k + 1) from None
+            if n > len(lines):
+                raise _err(path, f"POINTS claims {n} points but the file has only {len(lines)} lines", k + 1)
+            out["points"] = _numeric(path, take(n, k + 1), 3, k + 2)
+            out["points_line"] = k + 2
+            k += n + 1
+        elif head == b"LINES":
+            try:
+                n = int(w[1])
+            except (IndexError, ValueError):
+                raise _err(path, "expected 'LINES <n> <size>'", k + 1) from None
+            k += n + 1
+        elif head in (b"SCALARS", b"VECTORS", b"TENSORS"):
+            name = w[1].decode("ascii", "replace") if len(w) > 1 else ""
+            count = out.get("count")
+            if count is None:
+                raise _err(path, f"{head.decode()} {name} before POINT_DATA/CELL_DATA", k + 1)
+            if head == b"SCALARS":
+                k += 1
+                if k < n_lines and lines[k].startswith(b"LOOKUP_TABLE"):
+                    k += 1
+                out["fields"][name] = (_numeric(path, take(count, k), 1, k + 1)[:, 0], k + 1)
+                k += count
+            elif head == b"VECTORS":
+                k += 1
+                out["fields"][name] = (_numeric(path, take(count, k), 3, k + 1), k + 1)
+                k += count
+            else:
+                k += 1 + 4 * count
+        elif head in (b"POINT_DATA", b"CELL_DATA"):
+            try:
+                out["count"] = int(w[1])
+            except (IndexError, ValueError):
+                raise _err(path, f"expected '{head.decode()} <n>'", k + 1) from None
+            if out["count"] > len(lines):
+                raise _err(path, f"{head.decode()} claims {out['count']} values but the file has only "
+                           f"{len(lines)} lines", k + 1)
+            k += 1
+        else:
+            k += 1
+    return out
+
+
+def _vtk_spheres(path, raw) -> dict:
+    sec = _vtk_sections(path, raw)
+    if "points" not in sec or "radius" not in sec["fields"]:
+        raise _err(path, "expected a VTKExporter spheres file with POINTS and a 'radius' array")
+    x = sec["points"]
+    cols = {"x": x[:, 0], "y": x[:, 1], "z": x[:, 2], "radius": sec["fields"]["radius"][0]}
+    for name, (v, _) in sec["fields"].items():
+        if name in ("id", "dynamic") and v.ndim == 1:
+            cols[name] = v
+        elif name in ("vel", "velocity") and v.ndim == 2:
+            cols["vx"], cols["vy"], cols["vz"] = v[:, 0], v[:, 1], v[:, 2]
+    for k, v in cols.items():
+        if len(v) != len(x):
+            raise _err(path, f"array '{k}' has {len(v)} values for {len(x)} points")
+    return _sphere_columns(path, cols, sec.get("points_line", 1))
+
+
+# ------------------------------------------------------------- interactions
+_CSV_COLS = ["id1", "id2", "nx", "ny", "nz", "cx", "cy", "cz", "penetrationDepth", "fnx", "fny", "fnz",
+             "fsx", "fsy", "fsz", "cdx", "cdy", "cdz"]
+
+
+def read_interactions(path: str) -> tuple[dict, dict]:
+    """Interaction columns and header facts (iter, time, periodic, hSize) of a CSV or VTK export."""
+    raw = _read_text(path)
+    if raw.lstrip().startswith(b"# vtk DataFile"):
+        return _vtk_interactions(path, raw)
+    lines = raw.split(b"\n")
+    if not lines[0].startswith(b"# contactnet-yade-interactions"):
+        raise _err(path, "expected the contactnet YADE interactions CSV ('# contactnet-yade-interactions 1' "
+                   "first line, see docs/reading.md) or a VTKExporter interactions file", 1)
+    meta = {}
+    k = 1
+    while k < len(lines) and lines[k].startswith(b"#"):
+        for m in re.finditer(rb"(\w+)=((?:[-+0-9.eE]+ ?)+)", lines[k]):
+            meta[m.group(1).decode()] = [float(v) for v in m.group(2).split()]
+        k += 1
+    if k >= len(lines) or lines[k].strip().split(b",") != [c.encode() for c in _CSV_COLS]:
+        raise _err(path, f"expected the column line {','.join(_CSV_COLS)}", k + 1)
+    frame = int(meta["iter"][0]) if "iter" in meta else None
+    arr = _numeric(path, b"\n".join(lines[k + 1:]), len(_CSV_COLS), k + 2, frame, sep=b",")
+    cols = {c: arr[:, q] for q, c in enumerate(_CSV_COLS)}
+    cols["_line"] = k + 2
+    return cols, meta
+
+
+def _vtk_interactions(path, raw) -> tuple[dict, dict]:
+    sec = _vtk_sections(path, raw)
+    f = sec["fields"]
+    if "id1" not in f or "id2" not in f:
+        raise _err(path, "a VTKExporter interactions file needs the body ids: export with "
+                   "what=dict(id1='i.id1', id2='i.id2', normal='i.geom.normal', normalForce='i.phys.normalForce', "
+                   "shearForce='i.phys.shearForce', penetrationDepth='i.geom.penetrationDepth', "
+                   "contactPoint='i.geom.contactPoint')")
+    cols = {"id1": f["id1"][0], "id2": f["id2"][0], "_line": f["id1"][1]}
+    for name, keys in (("normal", ("nx", "ny", "nz")), ("contactPoint", ("cx", "cy", "cz")),
+                       ("normalForce", ("fnx", "fny", "fnz")), ("shearForce", ("fsx", "fsy", "fsz"))):
+        if name in f and f[name][0].ndim == 2:
+            for q, kk in enumerate(keys):
+                cols[kk] = f[name][0][:, q]
+    if "penetrationDepth" in f:
+        cols["penetrationDepth"] = f["penetrationDepth"][0]
+    if "points" in sec and len(sec["points"]) == 2 * len(cols["id1"]):
+        # second endpoint = pos(id2) + hSize.cellDist: its offset from pos(id2) gives the image
+        cols["_p1"], cols["_p2"] = sec["points"][0::2], sec["points"][1::2]
+    m = re.search(r"-(\d+)\.vtk$", Path(path).name)
+    meta = {"iter": [float(m.group(1))]} if m else {}
+    return cols, meta
+
+
+# ------------------------------------------------------------------- reader
+def _box(meta, parts, dim, box_opt, path):
+    if box_opt is not None:
+        if not isinstance(box_opt, Box):
+            box_opt = Box(*box_opt)
+        return box_opt
+    if meta.get("periodic", [0])[0] and "hSize" in meta:
+        h = np.array(meta["hSize"]).reshape(3, 3)
+        if np.any(np.tril(h, -1) != 0):
+            raise _err(path, "the periodic cell is not upper triangular (a rotated cell); pass box= explicitly")
+        tilt = None
+        if np.any(np.triu(h, 1) != 0):
+            tilt = (h[0, 1],) if dim == 2 else (h[0, 1], h[0, 2], h[1, 2])
+        return Box(np.zeros(dim), np.diag(h)[:dim], True, tilt=tilt)
+    x = np.column_stack([parts[a] for a in "xyz"[:dim]])
+    r = parts["radius"][:, None]
+    if len(x) == 0:
+        raise _err(path, "no spheres, and no box to put them in; pass box=")
+    lo, hi = (x - r).min(axis=0), (x + r).max(axis=0)
+    return Box(lo, hi, False)
+
+
+def iter_read_yade(path, *, particles=None, columns=None, walls=None, input_script=None, frames=None,
+                   box=None, dim: int | None = None, progress_callback=None) -> Iterator[Snapshot]:
+    """Yield one Snapshot per YADE export (interactions file + spheres file).
+
+    Parameters
+    ----------
+    path : str, path-like, list or glob pattern
+        Interactions export(s): the snippet's CSV or VTKExporter ``-intrs-``
+        files. A pattern is sorted numerically.
+    particles : str, path-like, list or glob pattern
+        Spheres export(s), one per interactions file, in the same sorted order.
+    walls : None, "auto" or dict
+        Default None: the fixed bodies (``dynamic == 0``) when the export has
+        the flag, else no walls.
+    frames : iterable of int, optional
+        Iterations to read.
+    box : Box or (lo, hi, periodic), optional
+        The box; default: the periodic cell from the CSV header, else the
+        bounding box of the spheres (non-periodic).
+    dim : {2, 3}, optional
+        Default 2 when every z is equal.
+    """
+    check_walls_spec(walls)
+    if columns is not None or input_script is not None:
+        raise ValueError("The yade reader takes neither columns= nor input_script=: exports name their columns.")
+    if particles is None:
+        raise ValueError("The 'particles' parameter of the yade reader is required: the spheres export "
+                         "(textExt or VTK). Got None instead.")
+    ipaths, ppaths = expand_paths(path), expand_paths(particles)
+    if len(ipaths) != len(ppaths):
+        raise ValueError(f"{len(ipaths)} interactions files but {len(ppaths)} spheres files; expected one "
+                         "spheres export per interactions export.")
+    want = None if frames is None else {int(f) for f in frames}
+    static = None
+    if walls == "auto" and len(ppaths) > 1:
+        def pos():
+            for p in ppaths:
+                s = read_spheres(p)
+                yield s["id"], np.column_stack([s["x"], s["y"], s["z"]])
+        static = static_ids(pos())
+    done = 0
+    for k, (ip, pp) in enumerate(zip(ipaths, ppaths, strict=False)):
+        cons_raw, meta = read_interactions(ip)
+        frame = int(meta["iter"][0]) if "iter" in meta else k
+        done += os.path.getsize(ip)
+        if progress_callback is not None:
+            progress_callback(done)
+        if want is not None and frame not in want:
+            continue
+        parts = read_spheres(pp)
+        d = dim
+        if d is None:
+            z = parts["z"]
+            d = 2 if len(z) > 1 and np.all(z == z[0]) else 3
+        bx = _box(meta, parts, d, box, ip)
+        t = meta.get("time", [None])[0]
+        block = Block(path=ip, kind="entries", timestep=frame, index=k, n=len(cons_raw["id1"]), columns=[],
+                      box=BoxInfo(np.zeros(3), np.ones(3), np.zeros(3, bool)), data=b"",
+                      data_line=cons_raw["_line"], time=t)
+        cons = _canonical(block, cons_raw, parts, bx, d)
+        fixed = parts.pop("fixed", None)
+        if d == 2:
+            parts.pop("vz", None)
+        # ScGeom.normal is computed before NewtonIntegrator moves the bodies, so an export
+        # lags the positions by one step (v dt / d rad): check loosely here, not at 1e-3 rad.
+        _check_normals_loose(block, cons, parts, bx, d)
+        yield build_snapshot(parts, cons, bx, block, walls=walls, static=static, fixed=fixed,
+                             source=f"yade {os.path.basename(ip)}", fmt=FMT, check_normals=False)
+
+
+#: Largest angle (rad) allowed between an exported normal and the centres' direction.
+NORMAL_LAG_TOL = 0.05
+
+
+def _check_normals_loose(block, cons, parts, box, dim) -> None:
+    if "nx" not in cons or not len(cons["i"]):
+        return
+    ids = parts["id"]
+    order = np.argsort(ids, kind="stable")
+    ri = order[np.searchsorted(ids[order], cons["i"])]
+    rj = order[np.searchsorted(ids[order], cons["j"])]
+    x = np.column_stack([parts[a] for a in "xyz"[:dim]])
+    d = box.minimum_image(x[rj] - x[ri])
+    n = np.column_stack([cons[f"n{a}"] for a in "xyz"[:dim]])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cos = np.einsum("ij,ij->i", n, d) / np.linalg.norm(d, axis=1)
+    bad = ~(cos >= np.cos(NORMAL_LAG_TOL))
+    if bad.any():
+        r = int(np.flatnonzero(bad)[0])
+        raise _err(block.path, f"the normal of interaction ({cons['i'][r]}, {cons['j'][r]}) is "
+                   f"{np.degrees(np.arccos(np.clip(cos[r], -1, 1))):.3g} degrees off the line from id1 to id2; "
+                   "expected ScGeom.normal (from id1 to id2)", block.data_line + r, block.timestep)
+
+
+def _canonical(block, c, parts, box, dim) -> dict:
+    i = _ids(block.path, c["id1"], block.data_line, block.timestep)
+    j = _ids(block.path, c["id2"], block.data_line, block.timestep)
+    ids = parts["id"]
+    order = np.argsort(ids, kind="stable")
+    sid = ids[order]
+    for v in (i, j):
+        p = np.searchsorted(sid, v).clip(0, max(len(sid) - 1, 0))
+        bad = sid[p] != v if len(sid) else np.ones(len(v), bool)
+        if bad.any():
+            r = int(np.flatnonzero(bad)[0])
+            raise _err(block.path, f"interaction ({i[r]}, {j[r]}) names body {v[r]}, which is not a sphere of the "
+                       "spheres export (non-spherical bodies such as facets and boxes are not supported yet)",
+                       block.data_line + r, block.timestep)
+    out = {"i": i, "j": j}
+    m = len(i)
+    have_n = all(k in c for k in ("nx", "ny", "nz"))
+    if have_n:
+        n = np.column_stack([c["nx"], c["ny"], c["nz"]])
+        # VTK writes %g: renormalise, or a 6-digit unit vector reads as a 1e-3 rad tilt
+        length = np.linalg.norm(n, axis=1)
+        if np.any(np.abs(length - 1) > 1e-4):
+            r = int(np.flatnonzero(np.abs(length - 1) > 1e-4)[0])
+            raise _err(block.path, f"the normal of interaction ({i[r]}, {j[r]}) has length {length[r]:.6g}; "
+                       "expected a unit vector", block.data_line + r, block.timestep)
+        n = n / length[:, None]
+        for q, a in enumerate("xyz"[:dim]):
+            out[f"n{a}"] = n[:, q]
+        if dim == 2:
+            out["nz"] = np.zeros(m)
+        n = n[:, :dim]
+    if "penetrationDepth" in c:
+        out["overlap"] = c["penetrationDepth"]
+    if all(k in c for k in ("cx", "cy", "cz")):
+        for a in "xyz":
+            out[f"c{a}"] = c[f"c{a}"]
+    if all(k in c for k in ("fnx", "fny", "fnz")):
+        FN = np.column_stack([c["fnx"], c["fny"], c["fnz"]])[:, :dim]
+        FS = (np.column_stack([c["fsx"], c["fsy"], c["fsz"]])[:, :dim]
+              if all(k in c for k in ("fsx", "fsy", "fsz")) else None)
+        if have_n:
+            out["fn"] = np.maximum(np.einsum("ij,ij->i", FN, n), 0.0)
+        else:
+            out["fn"] = np.linalg.norm(FN, axis=1)
+        if FS is not None:
+            out["ft"] = np.linalg.norm(FS, axis=1)
+            tot = -(FN + FS)  # the stored forces act on id2; i = id1 gets the opposite
+            for q, a in enumerate("xyz"[:dim]):
+                out[f"f{a}"] = tot[:, q]
+            if dim == 2:
+                out["fz"] = np.zeros(m)
+    return out
