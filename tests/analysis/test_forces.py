@@ -136,3 +136,124 @@ def test_force_response_new_contacts():
     new = m[m.new]
     assert sorted(zip(new.i, new.j, new.dfn)) == [(2, 5, 0.5), (3, 5, 2.5)]
     assert len(match_contacts(b2, after)) == 3
+
+
+# ------------------------------------------------- with the linearity network
+
+import contactnet as cn  # noqa: E402
+from contactnet._rgg import rgg  # noqa: E402
+from contactnet.analysis._forces import force_correlation, force_distribution, mean_force  # noqa: E402
+
+
+def _brute_subnetwork(snap, r):
+    """Contacts in at least one triplet a->m->b (b != a) with n(a->m).n(m->b) >= r; plain loops.
+
+    Returns the subnetwork rows and the network rows (wall-wall contacts excluded).
+    """
+    p = snap.particles
+    wall = dict(zip(p.id, p.wall))
+    c = snap.contacts
+    pos = {int(i): np.array(row) for i, row in zip(p.id, p[["x", "y", "z"][: snap.dim]].to_numpy())}
+    net = [k for k in range(len(c)) if not (wall[c.i[k]] and wall[c.j[k]])]
+    unit, at = {}, {}
+    for k in net:
+        i, j = int(c.i[k]), int(c.j[k])
+        d = snap.box.minimum_image(pos[j] - pos[i])
+        unit[k] = d / np.linalg.norm(d)
+        at.setdefault(i, []).append(k)
+        at.setdefault(j, []).append(k)
+    keep = set()
+    for m, ks in at.items():
+        for a in ks:
+            into = unit[a] if int(c.j[a]) == m else -unit[a]
+            for b in ks:
+                out = unit[b] if int(c.i[b]) == m else -unit[b]
+                if a != b and into @ out >= r:
+                    keep.update((a, b))
+    return np.array(sorted(keep), dtype=np.int64), np.array(net)
+
+
+def _with_random_forces(snap, seed):
+    c = snap.contacts.copy()
+    c["fn"] = np.random.default_rng(seed).exponential(size=len(c))
+    return Snapshot.from_pandas(snap.particles, c, snap.box)
+
+
+def _jittered_lattice(seed=0):
+    base = cn.datasets.load("lattice-2d")[0]
+    rng = np.random.default_rng(seed)
+    p = base.particles.copy()
+    g = ~p["wall"].to_numpy()
+    p.loc[g, "x"] += rng.normal(scale=0.04, size=g.sum())
+    p.loc[g, "y"] += rng.normal(scale=0.04, size=g.sum())
+    c = base.contacts[["i", "j"]].copy()
+    c["fn"] = rng.exponential(size=len(c))
+    return Snapshot.from_pandas(p, c, base.box)
+
+
+@pytest.mark.parametrize("which", ["lattice", "periodic_rgg"])
+def test_force_correlation_matches_double_loop(which):
+    snap = _jittered_lattice(1) if which == "lattice" else _with_random_forces(rgg(6, periodic=True, seed=2), 2)
+    r = 0.7
+    edges = np.linspace(0, 0.5 * snap.box.lengths.min(), 7)
+    res = force_correlation(snap, r, bins=edges)
+    rows, net = _brute_subnetwork(snap, r)
+    fn = snap.contacts.fn.to_numpy()
+    w = fn - fn[net].mean()
+    n, s1, s2 = _brute_pairs(snap.contact_points()[rows], w[rows], edges, snap.box)
+    t = res.to_frame()
+    np.testing.assert_array_equal(t["pairs"], n)
+    np.testing.assert_allclose(t["C"], np.where(n > 0, s1 / np.maximum(n, 1), np.nan), rtol=1e-10, atol=1e-12)
+    assert (t["n_contacts"] == rows.size).all()
+    assert set(res.fits["model"]) == {"power", "exponential"}
+
+
+def test_force_distribution_in_subnetworks():
+    snap = _jittered_lattice(2)
+    edges = np.linspace(0, 5, 11)
+    d = force_distribution(snap, [None, 0.8], bins=edges)
+    fn = snap.contacts.fn.to_numpy()
+    rows, net = _brute_subnetwork(snap, 0.8)
+    mean = fn[net].mean()
+    for r, sel in ((np.nan, net), (0.8, rows)):
+        g = d[d.r.isna()] if np.isnan(r) else d[d.r == r]
+        np.testing.assert_array_equal(g["count"], np.histogram(fn[sel] / mean, bins=edges)[0])
+        assert (g["n"] == sel.size).all()
+    # Density over all counted contacts, including those past the last edge.
+    g = d[d.r.isna()]
+    assert (g["P"] * 0.5).sum() == pytest.approx((fn[net] / mean <= 5).mean())
+
+
+def test_force_response_by_linearity():
+    before = _jittered_lattice(3)
+    c = before.contacts.copy()
+    c["fn"] = c["fn"] + np.random.default_rng(4).normal(scale=0.5, size=len(c))
+    c["fn"] = c["fn"].clip(lower=0)
+    after = Snapshot.from_pandas(before.particles, c, before.box)
+    res = force_response(before, after, r=[0.8], bins=[0, 0.5, 1, 2])
+    rows, _ = _brute_subnetwork(after, 0.8)
+    dfn = c.fn.to_numpy() - before.contacts.fn.to_numpy()
+    keep = np.flatnonzero(dfn > 0)
+    assert len(res.contacts) == keep.size
+    want_in = np.isin(keep, rows)
+    np.testing.assert_array_equal(res.contacts["in_r=0.8"].to_numpy(), want_in)
+    g = res.to_frame()
+    np.testing.assert_array_equal(g[g.r == 0.8]["count"], np.histogram(dfn[keep][want_in], bins=[0, 0.5, 1, 2])[0])
+
+
+def test_mean_force_is_percolation_fn_mean():
+    from contactnet.analysis._percolation import percolation
+
+    frames = [_jittered_lattice(s) for s in range(3)]
+    r = np.linspace(0.1, 0.9, 9)
+    mf = mean_force(frames, r, seed=4)
+    p = percolation(frames, r, seed=4).to_frame()
+    t = mf.to_frame()
+    np.testing.assert_allclose(t["fn_mean"], p["fn_mean"])
+    np.testing.assert_allclose(t["fn_mean_strong"], p["fn_mean_strong"])
+    wall = [f.particles.set_index("id").wall for f in frames]
+    allfn = np.concatenate([f.contacts.fn.to_numpy()[~(w[f.contacts.i].to_numpy() & w[f.contacts.j].to_numpy())]
+                            for f, w in zip(frames, wall)])
+    assert mf.fn_all == pytest.approx(allfn.mean())
+    assert mf.r_c == pytest.approx(smoothed_maximum(r, t["fn_mean"])[0])
+    assert 0.1 <= mf.r_c <= 0.9
