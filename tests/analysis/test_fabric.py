@@ -195,3 +195,26 @@ def test_cluster_fabric_reproducible_and_pooled():
     assert np.trace(f1.tensor) == pytest.approx(1.0)
     with pytest.raises(ValueError, match="needs the linearity"):
         fabric_tensor(ds, "clusters")
+
+
+def test_stress_matches_lammps_pressure_of_bundled_sample():
+    # LAMMPS's thermo Press (2-D, static, T ~ 0) is the pair virial over the box area,
+    # every pair counted (wall-wall too): -trace(sum f (x) l) / (2 A).
+    ds = cn.datasets.load("lammps-compress-2d")
+    log = (cn.datasets.path("lammps-compress-2d").parent / "log.compress2d").read_text().splitlines()
+    press = {}
+    for k, line in enumerate(log):
+        if line.split()[:1] == ["Step"] and "Press" in line:
+            col = line.split().index("Press")
+            for row in log[k + 1:]:
+                f = row.split()
+                if not f or not f[0].isdigit():
+                    break
+                press[int(f[0])] = float(f[col])
+    checked = 0
+    for snap in ds:
+        if snap.frame in press:
+            s = stress_tensor(snap, include_wall_wall=True, volume=snap.box.volume).to_numpy()
+            assert np.trace(s) / 2 == pytest.approx(press[snap.frame], rel=1e-6)
+            checked += 1
+    assert checked >= 1
