@@ -282,6 +282,12 @@ class FrameMatcher:
         self.pending = None
         self.seen = []
 
+    def close(self) -> None:
+        """Close the particle stream now (its file), not whenever the generator is collected."""
+        close = getattr(self.it, "close", None)
+        if close is not None:
+            close()
+
     def get(self, cb: Block) -> Block:
         while True:
             pb = self.pending if self.pending is not None else next(self.it, None)
@@ -393,7 +399,17 @@ def iter_read_lammps(path, *, particles=None, columns=None, walls=None, input_sc
     want = None if frames is None else {int(f) for f in frames}
     static = _static_from_blocks(ppaths, dim) if walls == "auto" else None
     matcher = FrameMatcher(iter_series(ppaths, FMT_ATOMS, "atoms"), FMT_LOCAL, cpaths[0], ", ".join(ppaths))
-    for cb in iter_series(cpaths, FMT_LOCAL):
+    blocks = iter_series(cpaths, FMT_LOCAL)
+    try:
+        yield from _lammps_frames(blocks, matcher, want, dim, columns, script, granular, walls, static,
+                                  progress_callback)
+    finally:
+        matcher.close()
+        blocks.close()
+
+
+def _lammps_frames(blocks, matcher, want, dim, columns, script, granular, walls, static, progress_callback):
+    for cb in blocks:
         if cb.kind == "atoms":
             raise cb.error("this is a per-atom dump (ITEM: ATOMS); expected the contact dump local "
                            "(ITEM: ENTRIES) as path and this file as particles=", cb.data_line - 1, FMT_LOCAL)

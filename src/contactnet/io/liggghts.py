@@ -347,7 +347,18 @@ def iter_read_liggghts(path, *, particles=None, columns=None, walls=None, input_
     pm = FrameMatcher(iter_series(ppaths, FMT_ATOMS, "atoms"), FMT_PAIR, cpaths[0], ", ".join(ppaths))
     wm = (FrameMatcher(iter_series(wpaths, FMT_WALL, "entries"), FMT_PAIR, cpaths[0], ", ".join(wpaths))
           if wpaths else None)
-    for cb in iter_series(cpaths, FMT_PAIR):
+    blocks = iter_series(cpaths, FMT_PAIR)
+    try:
+        yield from _liggghts_frames(blocks, pm, wm, want, dim, pair_kw, wall_kw, walls, static,
+                                    progress_callback)
+    finally:
+        for it in (pm, wm, blocks):
+            if it is not None:
+                it.close()
+
+
+def _liggghts_frames(blocks, pm, wm, want, dim, pair_kw, wall_kw, walls, static, progress_callback):
+    for cb in blocks:
         if cb.kind == "atoms":
             raise cb.error("this is a per-atom dump (ITEM: ATOMS); expected the pair/gran/local dump local "
                            "as path and this file as particles=", cb.data_line - 1, FMT_PAIR)
