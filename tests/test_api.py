@@ -5,8 +5,16 @@ import contactnet.io
 import contactnet.tables
 
 TOP = {
-    "Box", "ContactnetError", "Dataset", "DumpParseError", "FormatError", "SchemaVersionError",
-    "Snapshot", "ValidationError", "__version__", "datasets", "iter_read", "open", "read",
+    # data and I/O
+    "Box", "Dataset", "Snapshot", "datasets", "iter_read", "open", "read", "write_lammps", "to_vtk",
+    # errors
+    "ContactnetError", "DumpParseError", "FormatError", "SchemaVersionError", "ValidationError",
+    # the network and analyses
+    "LinearityNetwork", "PercolationResult", "percolation", "mean_force", "force_correlation",
+    "force_distribution", "force_response", "cluster_orientation", "wall_profile",
+    "max_linearity_path", "force_percolation", "stress_tensor", "fabric_tensor", "alignment",
+    "finite_size_scaling", "rgg",
+    "__version__",
 }
 
 
@@ -32,3 +40,9 @@ def test_datasets_accessor():
     assert set(contactnet.datasets.__all__) == {"describe", "load", "names", "options", "path"}
     assert "lattice-2d" in contactnet.datasets.names()
     assert contactnet.datasets.path("lattice-2d").is_dir()
+
+
+def test_analysis_names_match_the_top_level():
+    import contactnet.analysis
+
+    assert set(contactnet.analysis.__all__) <= TOP

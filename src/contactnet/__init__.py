@@ -14,9 +14,28 @@ finite-size scaling and random-geometric-graph controls.
 import logging as _logging
 
 from . import datasets
+from ._export import to_vtk
+from ._rgg import rgg
 from ._version import __version__
+from .analysis import (
+    PercolationResult,
+    alignment,
+    cluster_orientation,
+    fabric_tensor,
+    finite_size_scaling,
+    force_correlation,
+    force_distribution,
+    force_percolation,
+    force_response,
+    max_linearity_path,
+    mean_force,
+    percolation,
+    stress_tensor,
+    wall_profile,
+)
 from .errors import ContactnetError, DumpParseError, FormatError, SchemaVersionError, ValidationError
-from .io import iter_read, read
+from .graph import LinearityNetwork
+from .io import iter_read, read, write_lammps
 from .tables import Box, Dataset, Snapshot
 from .tables import open_dataset as open
 
@@ -28,12 +47,30 @@ __all__ = [
     "Dataset",
     "DumpParseError",
     "FormatError",
+    "LinearityNetwork",
+    "PercolationResult",
     "SchemaVersionError",
     "Snapshot",
     "ValidationError",
     "__version__",
+    "alignment",
+    "cluster_orientation",
     "datasets",
+    "fabric_tensor",
+    "finite_size_scaling",
+    "force_correlation",
+    "force_distribution",
+    "force_percolation",
+    "force_response",
     "iter_read",
+    "max_linearity_path",
+    "mean_force",
     "open",
+    "percolation",
     "read",
+    "rgg",
+    "stress_tensor",
+    "to_vtk",
+    "wall_profile",
+    "write_lammps",
 ]
