@@ -271,7 +271,7 @@ def iter_blocks(path: str, *, fmt: str = "dump", kind: str | None = None) -> Ite
                 line = s.readline()
             if line is None:
                 if index == 0:
-                    raise DumpParseError(f"{fmt} '{path}': the file is empty or has no ITEM: TIMESTEP; "
+                    raise DumpParseError(f"{fmt} '{path}', line {ln}: the file is empty or has no ITEM: TIMESTEP; "
                                          "expected a LAMMPS-style text dump", path=path, line=1)
                 return
             if not line.startswith(b"ITEM: TIMESTEP"):

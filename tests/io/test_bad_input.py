@@ -1,0 +1,141 @@
+"""Bad input: a DumpParseError naming file, frame (timestep), line and what was expected;
+no absurd allocation; no dataset left behind by ``contactnet ingest``."""
+
+from __future__ import annotations
+
+import gzip
+import tracemalloc
+
+import pytest
+
+import contactnet as cn
+from contactnet.cli import main
+from contactnet.errors import DumpParseError
+
+from ._independent import SAMPLES
+
+D = SAMPLES / "lammps"
+SCRIPT = D / "in.compress2d"
+
+
+def _first_frame(path) -> str:
+    text = path.read_text()
+    k = text.index("ITEM: TIMESTEP", 10)
+    return text[:k]
+
+
+@pytest.fixture(scope="module")
+def texts():
+    return _first_frame(D / "contacts2d.dump"), _first_frame(D / "particles2d.dump")
+
+
+def _write(tmp_path, contacts, particles):
+    c, p = tmp_path / "c.dump", tmp_path / "p.dump"
+    c.write_text(contacts) if isinstance(contacts, str) else c.write_bytes(contacts)
+    p.write_text(particles) if isinstance(particles, str) else p.write_bytes(particles)
+    return c, p
+
+
+def _read(c, p):
+    return cn.read(c, format="lammps", particles=p, input_script=SCRIPT)
+
+
+def _line_of(text: str, needle: str) -> int:
+    return text[: text.index(needle)].count("\n") + 1
+
+
+def _mutations(contacts: str, particles: str):
+    lines = contacts.splitlines(keepends=True)
+    row = 20  # a data row (0-based line index) of the contact frame
+    plines = particles.splitlines(keepends=True)
+    yield "truncated", contacts[: len(contacts) // 2], particles, "truncated", None
+    yield "count", contacts.replace("ITEM: NUMBER OF ENTRIES\n853", "ITEM: NUMBER OF ENTRIES\n860"), \
+        particles, "860 rows", None
+    bad = lines[row].split()
+    bad[4] = "abc"
+    yield "non-numeric", "".join([*lines[:row], " ".join(bad) + " \n", *lines[row + 1:]]), particles, \
+        "expected a number", row + 1
+    bad = lines[row].split()
+    bad[5] = "nan"
+    yield "nan", "".join([*lines[:row], " ".join(bad) + " \n", *lines[row + 1:]]), particles, "finite", row + 1
+    bad = lines[row].split()
+    bad[6] = "inf"
+    yield "inf", "".join([*lines[:row], " ".join(bad) + " \n", *lines[row + 1:]]), particles, "finite", row + 1
+    bad = lines[row].split()
+    bad[1] = "99999"
+    yield "unknown", "".join([*lines[:row], " ".join(bad) + " \n", *lines[row + 1:]]), particles, \
+        "not in the particles frame", row + 1
+    yield "columns", contacts, particles.replace(" radius ", " rad "), "radius (or diameter)", 9
+    short = lines[row].split()[:-2]
+    yield "short-row", "".join([*lines[:row], " ".join(short) + "\n", *lines[row + 1:]]), particles, \
+        "expected 12 columns", row + 1
+    yield "empty", "", particles, "empty", 1
+    yield "binary", bytes(range(256)) * 40, particles, "ITEM: TIMESTEP", 1
+    huge = contacts.replace("ITEM: NUMBER OF ENTRIES\n853", "ITEM: NUMBER OF ENTRIES\n1000000000000")
+    yield "huge", huge, particles, "1000000000000 rows", None
+    yield "particles-truncated", contacts, "".join(plines[:40]), "truncated", None
+
+
+CASES = ["truncated", "count", "non-numeric", "nan", "inf", "unknown", "columns", "short-row", "empty",
+         "binary", "huge", "particles-truncated"]
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_bad_input_raises_dump_parse_error(case, texts, tmp_path):
+    contacts, particles = texts
+    cases = {m[0]: m[1:] for m in _mutations(contacts, particles)}
+    ctext, ptext, expect, line = cases[case]
+    c, p = _write(tmp_path, ctext, ptext)
+    tracemalloc.start()
+    try:
+        with pytest.raises(DumpParseError) as e:
+            _read(c, p)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    msg = str(e.value)
+    assert expect in msg
+    assert peak < 50e6  # a header claiming 10^12 rows allocates nothing of that size
+    assert e.value.path is not None and str(e.value.path) in msg
+    if case not in ("empty", "binary", "columns", "particles-truncated"):
+        assert e.value.timestep == 176000 and "timestep 176000" in msg
+    if line is not None:
+        assert e.value.line == line and f"line {line}" in msg
+    else:
+        assert e.value.line is not None and "line " in msg
+
+
+def test_truncated_gzip(texts, tmp_path):
+    contacts, particles = texts
+    data = gzip.compress(contacts.encode())
+    c, p = _write(tmp_path, data[: len(data) // 2], particles)
+    c = c.rename(tmp_path / "c.dump.gz")
+    with pytest.raises(DumpParseError, match="gzip|truncated"):
+        _read(c, p)
+
+
+def test_ingest_leaves_no_dataset_behind(texts, tmp_path, capsys):
+    contacts, particles = texts
+    two = contacts + contacts.replace("TIMESTEP\n176000", "TIMESTEP\n180000")[:-200]
+    c, p = _write(tmp_path, two, particles + particles.replace("TIMESTEP\n176000", "TIMESTEP\n180000"))
+    out = tmp_path / "out"
+    rc = main(["ingest", str(c), "--particles", str(p), "--input-script", str(SCRIPT), "-o", str(out),
+               "--no-progress"])
+    assert rc == 1
+    assert "timestep 180000" in capsys.readouterr().err
+    assert not out.exists()
+    assert [q.name for q in tmp_path.iterdir()] == sorted(["c.dump", "p.dump"]) or \
+        sorted(q.name for q in tmp_path.iterdir()) == ["c.dump", "p.dump"]
+
+
+def test_ingest_writes_a_dataset_equal_to_read(tmp_path, capsys):
+    out = tmp_path / "ds"
+    rc = main(["ingest", str(D / "contacts2d.dump"), "--particles", str(D / "particles2d.dump"),
+               "--input-script", str(SCRIPT), "--walls", "types:2", "-o", str(out), "--no-progress"])
+    assert rc == 0 and "wrote 2 frame(s)" in capsys.readouterr().out
+    ds = cn.open(out)
+    ref = cn.datasets.load("lammps-compress-2d")
+    assert len(ds) == 2
+    for a, b in zip(ds, ref, strict=True):
+        assert a.particles.equals(b.particles) and a.contacts.equals(b.contacts)
+    assert ds.provenance["engine"] == "lammps"
