@@ -18,7 +18,7 @@ SAMPLES = Path(__file__).resolve().parents[2] / "src" / "contactnet" / "data_sam
 def frames_of(path) -> list[dict]:
     """Every frame of a LAMMPS/LIGGGHTS text dump: timestep, box, columns, rows (float array)."""
     path = Path(path)
-    with (gzip.open(path, "rt") if path.suffix == ".gz" else open(path)) as f:
+    with gzip.open(path, "rt") if path.suffix == ".gz" else open(path) as f:
         text = f.read()
     out = []
     lines = text.splitlines()
@@ -30,10 +30,17 @@ def frames_of(path) -> list[dict]:
         flags = lines[k + 4].split()[3:]
         bounds = [list(map(float, lines[k + 5 + q].split())) for q in range(3)]
         cols = lines[k + 8].split()[2:]
-        rows = [list(map(float, ln.split())) for ln in lines[k + 9:k + 9 + n]]
-        out.append({"timestep": step, "periodic": [f == "pp" for f in flags],
-                    "lo": np.array([b[0] for b in bounds]), "hi": np.array([b[1] for b in bounds]),
-                    "columns": cols, "rows": np.array(rows).reshape(n, len(cols))})
+        rows = [list(map(float, ln.split())) for ln in lines[k + 9 : k + 9 + n]]
+        out.append(
+            {
+                "timestep": step,
+                "periodic": [f == "pp" for f in flags],
+                "lo": np.array([b[0] for b in bounds]),
+                "hi": np.array([b[1] for b in bounds]),
+                "columns": cols,
+                "rows": np.array(rows).reshape(n, len(cols)),
+            }
+        )
         k += 9 + n
     return out
 
@@ -53,12 +60,12 @@ def touching_pairs(ids, x, r, lo, hi, periodic, slack=0.0) -> set:
     out = set()
     n = len(ids)
     for a in range(n):
-        d = x[a + 1:] - x[a]
+        d = x[a + 1 :] - x[a]
         for q in range(x.shape[1]):
             if periodic[q]:
                 d[:, q] -= L[q] * np.round(d[:, q] / L[q])
-        dist = np.sqrt((d ** 2).sum(axis=1))
-        for b in np.flatnonzero(dist < r[a] + r[a + 1:] - slack):
+        dist = np.sqrt((d**2).sum(axis=1))
+        for b in np.flatnonzero(dist < r[a] + r[a + 1 :] - slack):
             p, q = int(ids[a]), int(ids[a + 1 + b])
             out.add((min(p, q), max(p, q)))
     return out

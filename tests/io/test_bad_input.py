@@ -49,35 +49,81 @@ def _mutations(contacts: str, particles: str):
     row = 20  # a data row (0-based line index) of the contact frame
     plines = particles.splitlines(keepends=True)
     yield "truncated", contacts[: len(contacts) // 2], particles, "truncated", None
-    yield "count", contacts.replace("ITEM: NUMBER OF ENTRIES\n853", "ITEM: NUMBER OF ENTRIES\n860"), \
-        particles, "860 rows", None
+    yield (
+        "count",
+        contacts.replace("ITEM: NUMBER OF ENTRIES\n853", "ITEM: NUMBER OF ENTRIES\n860"),
+        particles,
+        "860 rows",
+        None,
+    )
     bad = lines[row].split()
     bad[4] = "abc"
-    yield "non-numeric", "".join([*lines[:row], " ".join(bad) + " \n", *lines[row + 1:]]), particles, \
-        "expected a number", row + 1
+    yield (
+        "non-numeric",
+        "".join([*lines[:row], " ".join(bad) + " \n", *lines[row + 1 :]]),
+        particles,
+        "expected a number",
+        row + 1,
+    )
     bad = lines[row].split()
     bad[5] = "nan"
-    yield "nan", "".join([*lines[:row], " ".join(bad) + " \n", *lines[row + 1:]]), particles, "finite", row + 1
+    yield (
+        "nan",
+        "".join([*lines[:row], " ".join(bad) + " \n", *lines[row + 1 :]]),
+        particles,
+        "finite",
+        row + 1,
+    )
     bad = lines[row].split()
     bad[6] = "inf"
-    yield "inf", "".join([*lines[:row], " ".join(bad) + " \n", *lines[row + 1:]]), particles, "finite", row + 1
+    yield (
+        "inf",
+        "".join([*lines[:row], " ".join(bad) + " \n", *lines[row + 1 :]]),
+        particles,
+        "finite",
+        row + 1,
+    )
     bad = lines[row].split()
     bad[1] = "99999"
-    yield "unknown", "".join([*lines[:row], " ".join(bad) + " \n", *lines[row + 1:]]), particles, \
-        "not in the particles frame", row + 1
+    yield (
+        "unknown",
+        "".join([*lines[:row], " ".join(bad) + " \n", *lines[row + 1 :]]),
+        particles,
+        "not in the particles frame",
+        row + 1,
+    )
     yield "columns", contacts, particles.replace(" radius ", " rad "), "radius (or diameter)", 9
     short = lines[row].split()[:-2]
-    yield "short-row", "".join([*lines[:row], " ".join(short) + "\n", *lines[row + 1:]]), particles, \
-        "expected 12 columns", row + 1
+    yield (
+        "short-row",
+        "".join([*lines[:row], " ".join(short) + "\n", *lines[row + 1 :]]),
+        particles,
+        "expected 12 columns",
+        row + 1,
+    )
     yield "empty", "", particles, "empty", 1
     yield "binary", bytes(range(256)) * 40, particles, "ITEM: TIMESTEP", 1
-    huge = contacts.replace("ITEM: NUMBER OF ENTRIES\n853", "ITEM: NUMBER OF ENTRIES\n1000000000000")
+    huge = contacts.replace(
+        "ITEM: NUMBER OF ENTRIES\n853", "ITEM: NUMBER OF ENTRIES\n1000000000000"
+    )
     yield "huge", huge, particles, "1000000000000 rows", None
     yield "particles-truncated", contacts, "".join(plines[:40]), "truncated", None
 
 
-CASES = ["truncated", "count", "non-numeric", "nan", "inf", "unknown", "columns", "short-row", "empty",
-         "binary", "huge", "particles-truncated"]
+CASES = [
+    "truncated",
+    "count",
+    "non-numeric",
+    "nan",
+    "inf",
+    "unknown",
+    "columns",
+    "short-row",
+    "empty",
+    "binary",
+    "huge",
+    "particles-truncated",
+]
 
 
 @pytest.mark.parametrize("case", CASES)
@@ -110,28 +156,55 @@ def test_truncated_gzip(texts, tmp_path):
     data = gzip.compress(contacts.encode())
     c, p = _write(tmp_path, data[: len(data) // 2], particles)
     c = c.rename(tmp_path / "c.dump.gz")
-    with pytest.raises(DumpParseError, match="gzip|truncated"):
+    with pytest.raises(DumpParseError, match=r"gzip|truncated"):
         _read(c, p)
 
 
 def test_ingest_leaves_no_dataset_behind(texts, tmp_path, capsys):
     contacts, particles = texts
     two = contacts + contacts.replace("TIMESTEP\n176000", "TIMESTEP\n180000")[:-200]
-    c, p = _write(tmp_path, two, particles + particles.replace("TIMESTEP\n176000", "TIMESTEP\n180000"))
+    c, p = _write(
+        tmp_path, two, particles + particles.replace("TIMESTEP\n176000", "TIMESTEP\n180000")
+    )
     out = tmp_path / "out"
-    rc = main(["ingest", str(c), "--particles", str(p), "--input-script", str(SCRIPT), "-o", str(out),
-               "--no-progress"])
+    rc = main(
+        [
+            "ingest",
+            str(c),
+            "--particles",
+            str(p),
+            "--input-script",
+            str(SCRIPT),
+            "-o",
+            str(out),
+            "--no-progress",
+        ]
+    )
     assert rc == 1
     assert "timestep 180000" in capsys.readouterr().err
     assert not out.exists()
-    assert [q.name for q in tmp_path.iterdir()] == sorted(["c.dump", "p.dump"]) or \
-        sorted(q.name for q in tmp_path.iterdir()) == ["c.dump", "p.dump"]
+    assert [q.name for q in tmp_path.iterdir()] == sorted(["c.dump", "p.dump"]) or sorted(
+        q.name for q in tmp_path.iterdir()
+    ) == ["c.dump", "p.dump"]
 
 
 def test_ingest_writes_a_dataset_equal_to_read(tmp_path, capsys):
     out = tmp_path / "ds"
-    rc = main(["ingest", str(D / "contacts2d.dump"), "--particles", str(D / "particles2d.dump"),
-               "--input-script", str(SCRIPT), "--walls", "types:2", "-o", str(out), "--no-progress"])
+    rc = main(
+        [
+            "ingest",
+            str(D / "contacts2d.dump"),
+            "--particles",
+            str(D / "particles2d.dump"),
+            "--input-script",
+            str(SCRIPT),
+            "--walls",
+            "types:2",
+            "-o",
+            str(out),
+            "--no-progress",
+        ]
+    )
     assert rc == 0 and "wrote 2 frame(s)" in capsys.readouterr().out
     ds = cn.open(out)
     ref = cn.datasets.load("lammps-compress-2d")

@@ -9,8 +9,9 @@ import pytest
 import contactnet as cn
 from contactnet.tables import CONTACTS, PARTICLES
 
-ENGINE_SAMPLES = [n for n in cn.datasets.names()
-                  if n.split("-")[0] in ("lammps", "liggghts", "yade")]
+ENGINE_SAMPLES = [
+    n for n in cn.datasets.names() if n.split("-")[0] in ("lammps", "liggghts", "yade")
+]
 #: Normal vs centre direction, rad. YADE's exported normal lags the positions by one step.
 ANGLE_TOL = {"lammps": 1e-3, "liggghts": 1e-3, "yade": 0.05}
 
@@ -63,7 +64,7 @@ def test_normals_unit_and_from_i_to_j(sample):
         assert np.allclose(np.linalg.norm(n, axis=1), 1.0, atol=1e-6)
         p = s.particles
         ci, cj = s.contact_index()
-        real = (p["type"].to_numpy()[cj] != 0)  # virtual mesh walls have type 0
+        real = p["type"].to_numpy()[cj] != 0  # virtual mesh walls have type 0
         x = s.positions
         d = x[cj] - x[ci]
         L = s.box.lengths

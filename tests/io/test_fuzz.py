@@ -32,10 +32,16 @@ SOURCES = {
     "yade-p": (sorted(Y.glob("yade2d.*.spheres.txt"))[0].read_bytes(), "particles"),
 }
 PARTNER = {
-    "lammps": (_head(L / "contacts2d.dump"), _head(L / "particles2d.dump"),
-               {"format": "lammps", "input_script": str(L / "in.compress2d"), "walls": {"types": [2]}}),
-    "liggghts": (_head(G / "contacts2d.dump"), _head(G / "particles2d.dump"),
-                 {"format": "liggghts", "input_script": str(G / "in.compress2d")}),
+    "lammps": (
+        _head(L / "contacts2d.dump"),
+        _head(L / "particles2d.dump"),
+        {"format": "lammps", "input_script": str(L / "in.compress2d"), "walls": {"types": [2]}},
+    ),
+    "liggghts": (
+        _head(G / "contacts2d.dump"),
+        _head(G / "particles2d.dump"),
+        {"format": "liggghts", "input_script": str(G / "in.compress2d")},
+    ),
     "yade": (SOURCES["yade-c"][0], SOURCES["yade-p"][0], {"format": "yade"}),
 }
 
@@ -66,10 +72,14 @@ def _run(tmp_path, key, mutated):
     _check(snaps)
 
 
-byte_edits = st.lists(st.tuples(st.floats(0, 1, exclude_max=True), st.integers(0, 255)), min_size=1, max_size=8)
+byte_edits = st.lists(
+    st.tuples(st.floats(0, 1, exclude_max=True), st.integers(0, 255)), min_size=1, max_size=8
+)
 
 
-@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 @given(key=st.sampled_from(sorted(SOURCES)), edits=byte_edits)
 def test_byte_mutations(tmp_path, key, edits):
     data = bytearray(SOURCES[key][0])
@@ -78,9 +88,15 @@ def test_byte_mutations(tmp_path, key, edits):
     _run(tmp_path, key, bytes(data))
 
 
-@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(key=st.sampled_from(sorted(SOURCES)), op=st.sampled_from(["drop", "dup", "swap", "cut", "blank"]),
-       where=st.floats(0, 1, exclude_max=True), other=st.floats(0, 1, exclude_max=True))
+@settings(
+    max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    key=st.sampled_from(sorted(SOURCES)),
+    op=st.sampled_from(["drop", "dup", "swap", "cut", "blank"]),
+    where=st.floats(0, 1, exclude_max=True),
+    other=st.floats(0, 1, exclude_max=True),
+)
 def test_line_mutations(tmp_path, key, op, where, other):
     lines = SOURCES[key][0].split(b"\n")
     a, b = int(where * len(lines)), int(other * len(lines))

@@ -32,8 +32,12 @@ def test_contacts_are_the_overlapping_pairs_2d(ds2d):
     for fr, snap in zip(frames_of(D / "particles2d.dump"), ds2d, strict=True):
         ids, r = col(fr, "id"), col(fr, "radius")
         x = np.column_stack([col(fr, "x"), col(fr, "y")])
-        sure = touching_pairs(ids, x, r, fr["lo"][:2], fr["hi"][:2], fr["periodic"][:2], slack=1e-4)
-        maybe = touching_pairs(ids, x, r, fr["lo"][:2], fr["hi"][:2], fr["periodic"][:2], slack=-1e-4)
+        sure = touching_pairs(
+            ids, x, r, fr["lo"][:2], fr["hi"][:2], fr["periodic"][:2], slack=1e-4
+        )
+        maybe = touching_pairs(
+            ids, x, r, fr["lo"][:2], fr["hi"][:2], fr["periodic"][:2], slack=-1e-4
+        )
         got = _pairs(snap)
         # 6-digit positions decide only pairs within 1e-4 of touching
         assert sure <= got <= maybe
@@ -96,8 +100,12 @@ def test_wall_wall_contacts_are_kept(ds3d):
 
 
 def test_walls_auto_equals_the_fixed_type(ds2d):
-    auto = cn.read(D / "contacts2d.dump", particles=D / "particles2d.dump",
-                   input_script=D / "in.compress2d", walls="auto")
+    auto = cn.read(
+        D / "contacts2d.dump",
+        particles=D / "particles2d.dump",
+        input_script=D / "in.compress2d",
+        walls="auto",
+    )
     for a, b in zip(auto, ds2d, strict=True):
         assert np.array_equal(a.particles["wall"].to_numpy(), b.particles["wall"].to_numpy())
     assert int(ds2d[0].particles["wall"].sum()) == 92
@@ -105,12 +113,21 @@ def test_walls_auto_equals_the_fixed_type(ds2d):
 
 def test_columns_option_equals_input_script(ds2d):
     kw = ["index", "patom1", "patom2", "dist", "force", "fx", "fy", "fz", "p1", "p2", "p3", "p4"]
-    by_cols = cn.read(D / "contacts2d.dump", format="lammps", particles=D / "particles2d.dump",
-                      columns=kw, walls={"types": [2]})
+    by_cols = cn.read(
+        D / "contacts2d.dump",
+        format="lammps",
+        particles=D / "particles2d.dump",
+        columns=kw,
+        walls={"types": [2]},
+    )
     assert by_cols[0].dim == 2  # all z equal
     assert by_cols[0].equals(ds2d[0])
-    by_log = cn.read(D / "contacts2d.dump", particles=D / "particles2d.dump",
-                     input_script=D / "log.compress2d", walls={"types": [2]})
+    by_log = cn.read(
+        D / "contacts2d.dump",
+        particles=D / "particles2d.dump",
+        input_script=D / "log.compress2d",
+        walls={"types": [2]},
+    )
     assert by_log[-1].equals(ds2d[-1])
 
 
@@ -137,8 +154,12 @@ def test_write_lammps_round_trip(ds2d, ds3d, tmp_path):
             assert a.frame == b.frame and a.box == b.box and a.dim == b.dim
             assert a.particles[["id", "type", "wall"]].equals(b.particles[["id", "type", "wall"]])
             # 17 digits are exact; Box.wrap's (x - lo) / L * L + lo on periodic axes is not
-            assert np.allclose(a.particles[["x", "y", "z", "radius"]].to_numpy(),
-                               b.particles[["x", "y", "z", "radius"]].to_numpy(), rtol=1e-14, atol=1e-14)
+            assert np.allclose(
+                a.particles[["x", "y", "z", "radius"]].to_numpy(),
+                b.particles[["x", "y", "z", "radius"]].to_numpy(),
+                rtol=1e-14,
+                atol=1e-14,
+            )
             assert a.contacts[["i", "j"]].equals(b.contacts[["i", "j"]])
             for k in ("nx", "ny", "fn", "ft", "fx", "fy", "fz", "overlap"):
                 assert np.allclose(a.contacts[k], b.contacts[k], rtol=1e-12, atol=1e-12), k

@@ -31,9 +31,14 @@ def test_block_order_is_the_codes_not_the_keywords(ds2d):
     assert rows.shape[1] == 19
     f, fnv, ftv = rows[:, 9:12], rows[:, 12:15], rows[:, 15:18]
     assert np.allclose(f, fnv + ftv, atol=1e-3 * np.abs(f).max())
-    same = cn.read(D / "contacts2d.dump", format="liggghts", particles=D / "particles2d.dump",
-                   columns=["force_normal", "pos", "delta", "id", "force", "force_tangential"],
-                   walls={"types": [2]}, dim=2)
+    same = cn.read(
+        D / "contacts2d.dump",
+        format="liggghts",
+        particles=D / "particles2d.dump",
+        columns=["force_normal", "pos", "delta", "id", "force", "force_tangential"],
+        walls={"types": [2]},
+        dim=2,
+    )
     assert same[-1].equals(ds2d[-1])
 
 
@@ -72,8 +77,9 @@ def test_force_is_on_the_first_particle(ds2d):
 
 
 def test_mesh_floor_is_one_virtual_wall_particle(ds3d):
-    for fr, wfr, snap in zip(frames_of(D / "particles3d.dump"), frames_of(D / "walls3d.dump"), ds3d,
-                             strict=True):
+    for fr, wfr, snap in zip(
+        frames_of(D / "particles3d.dump"), frames_of(D / "walls3d.dump"), ds3d, strict=True
+    ):
         # by hand: a particle touches the floor plane z = 0 when z < r
         touching = set(col(fr, "id")[col(fr, "z") < col(fr, "radius")].astype(int).tolist())
         virtual = snap.particles[snap.particles["type"] == 0]
@@ -108,5 +114,7 @@ def test_columns_needed_without_script():
 
 
 def test_log_file_selects_the_liggghts_reader():
-    ds = cn.read(D / "contacts2d.dump", particles=D / "particles2d.dump", input_script=D / "log.compress2d")
+    ds = cn.read(
+        D / "contacts2d.dump", particles=D / "particles2d.dump", input_script=D / "log.compress2d"
+    )
     assert ds.provenance["format"] == "liggghts" and ds[0].dim == 2

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -37,7 +39,9 @@ def test_every_interaction_row_is_a_contact_and_fixed_bodies_are_walls(csv2d):
         assert s.n_contacts == len(rows)
         sph = np.loadtxt(str(f).replace("intrs.csv", "spheres.txt"), comments="#")
         fixed = set(sph[sph[:, 5] == 0, 4].astype(int).tolist())
-        assert set(s.particles.loc[s.particles["wall"], "id"].tolist()) == fixed and len(fixed) == 92
+        assert (
+            set(s.particles.loc[s.particles["wall"], "id"].tolist()) == fixed and len(fixed) == 92
+        )
         both = [(int(a) in fixed and int(b) in fixed) for a, b in rows[:, :2]]
         assert sum(both) > 0  # fixed bodies interact among themselves
 
@@ -49,10 +53,13 @@ def test_normal_from_id1_to_id2_and_force_on_id2(csv2d):
     pos = {int(r[4]): r[:3] for r in sph}
     d = np.array([pos[int(b)] - pos[int(a)] for a, b in rows[:, :2]])
     n = rows[:, 2:5]
-    assert np.all(np.sum(n * d, axis=1) > 0)          # normal: id1 -> id2
+    assert np.all(np.sum(n * d, axis=1) > 0)  # normal: id1 -> id2
     assert np.all(np.sum(rows[:, 9:12] * n, axis=1) >= 0)  # normalForce pushes id2 away
     s = csv2d[0]
-    assert np.abs(force_sums(s)[~s.particles["wall"].to_numpy()]).max() < 1e-6 * s.contacts["fn"].mean()
+    assert (
+        np.abs(force_sums(s)[~s.particles["wall"].to_numpy()]).max()
+        < 1e-6 * s.contacts["fn"].mean()
+    )
 
 
 def test_contacts_are_the_overlapping_pairs(csv2d):
@@ -80,7 +87,9 @@ def test_vtk_interactions_need_ids(tmp_path):
     src = sorted(D.glob("yade2d-intrs-*.vtk"))[0].read_text()
     cut = src.index("SCALARS id1")
     end = src.index("SCALARS id2")
-    (tmp_path / "x-intrs-1.vtk").write_text(src[:cut] + src[end:].replace("SCALARS id2", "SCALARS idB", 1))
+    (tmp_path / "x-intrs-1.vtk").write_text(
+        src[:cut] + src[end:].replace("SCALARS id2", "SCALARS idB", 1)
+    )
     sph = sorted(D.glob("yade2d-spheres-*.vtk"))[0]
-    with pytest.raises(DumpParseError, match="id1='i.id1'"):
+    with pytest.raises(DumpParseError, match=re.escape("id1='i.id1'")):
         cn.read(tmp_path / "x-intrs-1.vtk", particles=sph)

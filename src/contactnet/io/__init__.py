@@ -30,39 +30,56 @@ def _sniff_yade(path: Path, head: bytes) -> bool:
     if not path.is_file():
         return False
     h = head.lstrip()
-    return (h.startswith(b"# contactnet-yade-interactions") or h.startswith(b"#format x_y_z_r")
-            or (h.startswith(b"# vtk DataFile") and (b"-intrs-" in path.name.encode() or b"LINES" in head
-                                                    or b"-spheres-" in path.name.encode())))
+    return (
+        h.startswith(b"# contactnet-yade-interactions")
+        or h.startswith(b"#format x_y_z_r")
+        or (
+            h.startswith(b"# vtk DataFile")
+            and (
+                b"-intrs-" in path.name.encode()
+                or b"LINES" in head
+                or b"-spheres-" in path.name.encode()
+            )
+        )
+    )
 
 
-register_format(ReaderFormat(
-    name="parquet",
-    description="contactnet Parquet dataset directory (written by to_parquet / contactnet ingest)",
-    target="contactnet.io._parquet:iter_read_parquet",
-    sniff=sniff_parquet,
-    engine="contactnet",
-))
-register_format(ReaderFormat(
-    name="yade",
-    description="YADE export: interactions CSV (docs snippet) or VTKExporter intrs, with particles= textExt/VTK spheres",
-    target="contactnet.io.yade:iter_read_yade",
-    sniff=_sniff_yade,
-    engine="yade",
-))
-register_format(ReaderFormat(
-    name="lammps",
-    description="LAMMPS dump local (compute pair/local + property/local) with particles= dump custom",
-    target="contactnet.io.lammps:iter_read_lammps",
-    sniff=_sniff_lammps,
-    engine="lammps",
-))
-register_format(ReaderFormat(
-    name="liggghts",
-    description="LIGGGHTS dump local of compute pair/gran/local (+ wall_contacts=), particles= dump custom",
-    target="contactnet.io.liggghts:iter_read_liggghts",
-    sniff=_sniff_never,
-    engine="liggghts",
-))
+register_format(
+    ReaderFormat(
+        name="parquet",
+        description="contactnet Parquet dataset directory (written by to_parquet / contactnet ingest)",
+        target="contactnet.io._parquet:iter_read_parquet",
+        sniff=sniff_parquet,
+        engine="contactnet",
+    )
+)
+register_format(
+    ReaderFormat(
+        name="yade",
+        description="YADE export: interactions CSV (docs snippet) or VTKExporter intrs, with particles= textExt/VTK spheres",
+        target="contactnet.io.yade:iter_read_yade",
+        sniff=_sniff_yade,
+        engine="yade",
+    )
+)
+register_format(
+    ReaderFormat(
+        name="lammps",
+        description="LAMMPS dump local (compute pair/local + property/local) with particles= dump custom",
+        target="contactnet.io.lammps:iter_read_lammps",
+        sniff=_sniff_lammps,
+        engine="lammps",
+    )
+)
+register_format(
+    ReaderFormat(
+        name="liggghts",
+        description="LIGGGHTS dump local of compute pair/gran/local (+ wall_contacts=), particles= dump custom",
+        target="contactnet.io.liggghts:iter_read_liggghts",
+        sniff=_sniff_never,
+        engine="liggghts",
+    )
+)
 
 
 def _first_path(path):
@@ -91,15 +108,29 @@ def _resolve(path, format, input_script=None):
 
 def _options(particles, columns, walls, input_script, frames, options):
     out = dict(options)
-    for k, v in (("particles", particles), ("columns", columns), ("walls", walls),
-                 ("input_script", input_script), ("frames", frames)):
+    for k, v in (
+        ("particles", particles),
+        ("columns", columns),
+        ("walls", walls),
+        ("input_script", input_script),
+        ("frames", frames),
+    ):
         if v is not None:
             out[k] = v
     return out
 
 
-def iter_read(path, format: str | None = None, *, particles=None, columns=None, walls=None,
-              input_script=None, frames=None, **options):
+def iter_read(
+    path,
+    format: str | None = None,
+    *,
+    particles=None,
+    columns=None,
+    walls=None,
+    input_script=None,
+    frames=None,
+    **options,
+):
     """Yield the snapshots in ``path`` one at a time (one frame in memory).
 
     Parameters
@@ -139,8 +170,17 @@ def iter_read(path, format: str | None = None, *, particles=None, columns=None, 
     yield from fmt.load()(path, **opts)
 
 
-def read(path, format: str | None = None, *, particles=None, columns=None, walls=None, input_script=None,
-         frames=None, **options) -> Dataset:
+def read(
+    path,
+    format: str | None = None,
+    *,
+    particles=None,
+    columns=None,
+    walls=None,
+    input_script=None,
+    frames=None,
+    **options,
+) -> Dataset:
     """Read ``path`` into a :class:`~contactnet.Dataset`.
 
     A contactnet Parquet dataset is opened lazily (no frame is read until

@@ -16,7 +16,9 @@ def sniff_parquet(path: Path, head: bytes) -> bool:
 def iter_read_parquet(path, frames=None, **options):
     """Yield the snapshots of a contactnet Parquet dataset, optionally only ``frames`` (ids)."""
     if options:
-        raise TypeError(f"The parquet format takes no options besides frames=. Got {sorted(options)} instead.")
+        raise TypeError(
+            f"The parquet format takes no options besides frames=. Got {sorted(options)} instead."
+        )
     ds = open_dataset(path)
     if frames is None:
         yield from ds

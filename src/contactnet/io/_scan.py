@@ -76,8 +76,9 @@ class Block:
         return w + (f", line {line}" if line is not None else "")
 
     def error(self, what: str, line: int | None = None, fmt: str = "dump") -> DumpParseError:
-        return DumpParseError(f"{fmt} {self.where(line)}: {what}", path=self.path, line=line,
-                              timestep=self.timestep)
+        return DumpParseError(
+            f"{fmt} {self.where(line)}: {what}", path=self.path, line=line, timestep=self.timestep
+        )
 
 
 def _num_key(path: str, pattern: str) -> tuple:
@@ -144,15 +145,18 @@ class _Stream:
         try:
             data = self.f.read(_CHUNK)
         except (OSError, EOFError) as e:
-            raise DumpParseError(f"{self.fmt} '{self.path}', line {self.line}: the file cannot be read "
-                                 f"({e}); a truncated or corrupt gzip file?", path=self.path,
-                                 line=self.line) from None
+            raise DumpParseError(
+                f"{self.fmt} '{self.path}', line {self.line}: the file cannot be read "
+                f"({e}); a truncated or corrupt gzip file?",
+                path=self.path,
+                line=self.line,
+            ) from None
         if not data:
             self.eof = True
             return False
         self.bytes_read += len(data)
         if self.cur:
-            del self.buf[:self.cur]
+            del self.buf[: self.cur]
             self.cur = 0
         self.buf += data
         return True
@@ -162,17 +166,20 @@ class _Stream:
         while True:
             k = self.buf.find(b"\n", self.cur)
             if k >= 0:
-                out = bytes(self.buf[self.cur:k])
+                out = bytes(self.buf[self.cur : k])
                 self.cur = k + 1
                 self.line += 1
                 return out.rstrip(b"\r")
             if len(self.buf) - self.cur > 1 << 20:
-                raise DumpParseError(f"{self.fmt} '{self.path}', line {self.line}: a header line longer "
-                                     "than 1 MB; expected a text dump (is this a binary file?)",
-                                     path=self.path, line=self.line)
+                raise DumpParseError(
+                    f"{self.fmt} '{self.path}', line {self.line}: a header line longer "
+                    "than 1 MB; expected a text dump (is this a binary file?)",
+                    path=self.path,
+                    line=self.line,
+                )
             if not self._fill():
                 if self.cur < len(self.buf):
-                    out = bytes(self.buf[self.cur:])
+                    out = bytes(self.buf[self.cur :])
                     self.cur = len(self.buf)
                     self.line += 1
                     return out.rstrip(b"\r")
@@ -188,13 +195,13 @@ class _Stream:
         while True:
             k = self.buf.find(b"\n" + _ITEM, searched)
             if k >= 0:
-                out = bytes(self.buf[self.cur:k + 1])
+                out = bytes(self.buf[self.cur : k + 1])
                 self.cur = k + 1
                 self.line += out.count(b"\n")
                 return out
             rel = max(0, len(self.buf) - self.cur - len(_ITEM))
             if not self._fill():
-                out = bytes(self.buf[self.cur:])
+                out = bytes(self.buf[self.cur :])
                 self.cur = len(self.buf)
                 self.line += out.count(b"\n")
                 return out
@@ -215,17 +222,28 @@ def _parse_box(stream: _Stream, header: bytes, where, fmt) -> BoxInfo:
         ln = stream.line
         line = stream.readline()
         if line is None:
-            raise DumpParseError(f"{fmt} {where(ln)}: the file ends inside ITEM: BOX BOUNDS; "
-                                 "expected 3 lines of bounds", path=stream.path, line=ln)
+            raise DumpParseError(
+                f"{fmt} {where(ln)}: the file ends inside ITEM: BOX BOUNDS; "
+                "expected 3 lines of bounds",
+                path=stream.path,
+                line=ln,
+            )
         try:
             v = [float(x) for x in line.split()]
         except ValueError:
-            raise DumpParseError(f"{fmt} {where(ln)}: expected numeric box bounds, found "
-                                 f"{line[:80]!r}", path=stream.path, line=ln) from None
+            raise DumpParseError(
+                f"{fmt} {where(ln)}: expected numeric box bounds, found {line[:80]!r}",
+                path=stream.path,
+                line=ln,
+            ) from None
         need = 3 if tilt_names else 2
         if len(v) < need or not all(np.isfinite(v)):
-            raise DumpParseError(f"{fmt} {where(ln)}: expected {need} finite numbers in a box bounds "
-                                 f"line, found {line[:80]!r}", path=stream.path, line=ln)
+            raise DumpParseError(
+                f"{fmt} {where(ln)}: expected {need} finite numbers in a box bounds "
+                f"line, found {line[:80]!r}",
+                path=stream.path,
+                line=ln,
+            )
         vals.append(v)
     lo = np.array([v[0] for v in vals])
     hi = np.array([v[1] for v in vals])
@@ -271,13 +289,25 @@ def iter_blocks(path: str, *, fmt: str = "dump", kind: str | None = None) -> Ite
                 line = s.readline()
             if line is None:
                 if index == 0:
-                    raise DumpParseError(f"{fmt} '{path}', line {ln}: the file is empty or has no ITEM: TIMESTEP; "
-                                         "expected a LAMMPS-style text dump", path=path, line=1)
+                    raise DumpParseError(
+                        f"{fmt} '{path}', line {ln}: the file is empty or has no ITEM: TIMESTEP; "
+                        "expected a LAMMPS-style text dump",
+                        path=path,
+                        line=1,
+                    )
                 return
             if not line.startswith(b"ITEM: TIMESTEP"):
-                what = "ITEM: TIMESTEP" if index == 0 else "ITEM: TIMESTEP after the rows of the previous frame"
-                raise DumpParseError(f"{fmt} '{path}', frame {index}, line {ln}: expected {what}, found "
-                                     f"{line[:60]!r}", path=path, line=ln)
+                what = (
+                    "ITEM: TIMESTEP"
+                    if index == 0
+                    else "ITEM: TIMESTEP after the rows of the previous frame"
+                )
+                raise DumpParseError(
+                    f"{fmt} '{path}', frame {index}, line {ln}: expected {what}, found "
+                    f"{line[:60]!r}",
+                    path=path,
+                    line=ln,
+                )
             ln = s.line
             tline = s.readline()
             try:
@@ -285,8 +315,12 @@ def iter_blocks(path: str, *, fmt: str = "dump", kind: str | None = None) -> Ite
             except (ValueError, IndexError):
                 timestep = None
             if timestep is None:
-                raise DumpParseError(f"{fmt} '{path}', frame {index}, line {ln}: expected an integer "
-                                     f"timestep, found {tline!r}", path=path, line=ln)
+                raise DumpParseError(
+                    f"{fmt} '{path}', frame {index}, line {ln}: expected an integer "
+                    f"timestep, found {tline!r}",
+                    path=path,
+                    line=ln,
+                )
 
             def where(lno, _t=timestep, _i=index):
                 return f"'{path}', frame {_i} (timestep {_t}), line {lno}"
@@ -300,12 +334,21 @@ def iter_blocks(path: str, *, fmt: str = "dump", kind: str | None = None) -> Ite
                 ln = s.line
                 h = s.readline()
                 if h is None:
-                    raise DumpParseError(f"{fmt} {where(ln)}: the file ends inside the frame header; "
-                                         "expected ITEM: ATOMS or ITEM: ENTRIES", path=path, line=ln,
-                                         timestep=timestep)
+                    raise DumpParseError(
+                        f"{fmt} {where(ln)}: the file ends inside the frame header; "
+                        "expected ITEM: ATOMS or ITEM: ENTRIES",
+                        path=path,
+                        line=ln,
+                        timestep=timestep,
+                    )
                 if not h.startswith(_ITEM):
-                    raise DumpParseError(f"{fmt} {where(ln)}: expected an ITEM: line of the frame header, "
-                                         f"found {h[:60]!r}", path=path, line=ln, timestep=timestep)
+                    raise DumpParseError(
+                        f"{fmt} {where(ln)}: expected an ITEM: line of the frame header, "
+                        f"found {h[:60]!r}",
+                        path=path,
+                        line=ln,
+                        timestep=timestep,
+                    )
                 if h.startswith(b"ITEM: NUMBER OF"):
                     ln = s.line
                     v = s.readline()
@@ -314,8 +357,13 @@ def iter_blocks(path: str, *, fmt: str = "dump", kind: str | None = None) -> Ite
                     except (ValueError, AttributeError):
                         n = -1
                     if n < 0:
-                        raise DumpParseError(f"{fmt} {where(ln)}: expected a non-negative integer count, "
-                                             f"found {v!r}", path=path, line=ln, timestep=timestep)
+                        raise DumpParseError(
+                            f"{fmt} {where(ln)}: expected a non-negative integer count, "
+                            f"found {v!r}",
+                            path=path,
+                            line=ln,
+                            timestep=timestep,
+                        )
                 elif h.startswith(b"ITEM: BOX BOUNDS"):
                     box = _parse_box(s, h, where, fmt)
                 elif h.startswith(b"ITEM: TIME"):
@@ -324,8 +372,12 @@ def iter_blocks(path: str, *, fmt: str = "dump", kind: str | None = None) -> Ite
                     try:
                         time = float(v.strip())
                     except (ValueError, AttributeError):
-                        raise DumpParseError(f"{fmt} {where(ln)}: expected a number after ITEM: TIME, "
-                                             f"found {v!r}", path=path, line=ln, timestep=timestep) from None
+                        raise DumpParseError(
+                            f"{fmt} {where(ln)}: expected a number after ITEM: TIME, found {v!r}",
+                            path=path,
+                            line=ln,
+                            timestep=timestep,
+                        ) from None
                 elif h.startswith(b"ITEM: UNITS"):
                     v = s.readline()
                     units = (v or b"").decode("ascii", "replace").strip()
@@ -333,21 +385,40 @@ def iter_blocks(path: str, *, fmt: str = "dump", kind: str | None = None) -> Ite
                     bkind = "atoms" if h.startswith(b"ITEM: ATOMS") else "entries"
                     columns = h.decode("ascii", "replace").split()[2:]
                 else:
-                    raise DumpParseError(f"{fmt} {where(ln)}: unknown header item {h[:60]!r}; expected "
-                                         "NUMBER OF ATOMS/ENTRIES, BOX BOUNDS, TIME, UNITS, ATOMS or ENTRIES",
-                                         path=path, line=ln, timestep=timestep)
+                    raise DumpParseError(
+                        f"{fmt} {where(ln)}: unknown header item {h[:60]!r}; expected "
+                        "NUMBER OF ATOMS/ENTRIES, BOX BOUNDS, TIME, UNITS, ATOMS or ENTRIES",
+                        path=path,
+                        line=ln,
+                        timestep=timestep,
+                    )
             if n is None or box is None:
                 missing = [k for k, v in (("NUMBER OF", n), ("BOX BOUNDS", box)) if v is None]
-                raise DumpParseError(f"{fmt} {where(ln)}: the frame header lacks ITEM: {', '.join(missing)}",
-                                     path=path, line=ln, timestep=timestep)
+                raise DumpParseError(
+                    f"{fmt} {where(ln)}: the frame header lacks ITEM: {', '.join(missing)}",
+                    path=path,
+                    line=ln,
+                    timestep=timestep,
+                )
             if kind is not None and bkind != kind:
-                want = "ITEM: ATOMS (a dump custom/atom file)" if kind == "atoms" else \
-                    "ITEM: ENTRIES (a dump local file)"
-                raise DumpParseError(f"{fmt} {where(ln)}: expected {want}, found ITEM: {bkind.upper()}",
-                                     path=path, line=ln, timestep=timestep)
+                want = (
+                    "ITEM: ATOMS (a dump custom/atom file)"
+                    if kind == "atoms"
+                    else "ITEM: ENTRIES (a dump local file)"
+                )
+                raise DumpParseError(
+                    f"{fmt} {where(ln)}: expected {want}, found ITEM: {bkind.upper()}",
+                    path=path,
+                    line=ln,
+                    timestep=timestep,
+                )
             if not columns:
-                raise DumpParseError(f"{fmt} {where(ln)}: the ITEM: {bkind.upper()} line names no columns",
-                                     path=path, line=ln, timestep=timestep)
+                raise DumpParseError(
+                    f"{fmt} {where(ln)}: the ITEM: {bkind.upper()} line names no columns",
+                    path=path,
+                    line=ln,
+                    timestep=timestep,
+                )
             first = s.line
             data = s.read_rows()
             if n == 0 and not data.strip():
@@ -358,16 +429,32 @@ def iter_blocks(path: str, *, fmt: str = "dump", kind: str | None = None) -> Ite
                 nrows -= len(re.findall(rb"(?m)^[ \t\r]*(?:\n|\Z)", data)) if data else 0
             if nrows != n:
                 if nrows < n:
-                    what = (f"the header says {n} rows but only {nrows} follow before "
-                            + ("the end of the file (truncated?)" if s.exhausted else "the next ITEM: line"))
+                    what = f"the header says {n} rows but only {nrows} follow before " + (
+                        "the end of the file (truncated?)"
+                        if s.exhausted
+                        else "the next ITEM: line"
+                    )
                     lno = first + nrows
                 else:
                     what = f"the header says {n} rows but {nrows} follow"
                     lno = first + n
-                raise DumpParseError(f"{fmt} {where(lno)}: {what}", path=path, line=lno, timestep=timestep)
-            yield Block(path=path, kind=bkind, timestep=timestep, index=index, n=n, columns=columns,
-                        box=box, data=data, data_line=first, time=time, units=units,
-                        extra={"bytes_read": s.bytes_read})
+                raise DumpParseError(
+                    f"{fmt} {where(lno)}: {what}", path=path, line=lno, timestep=timestep
+                )
+            yield Block(
+                path=path,
+                kind=bkind,
+                timestep=timestep,
+                index=index,
+                n=n,
+                columns=columns,
+                box=box,
+                data=data,
+                data_line=first,
+                time=time,
+                units=units,
+                extra={"bytes_read": s.bytes_read},
+            )
             index += 1
     finally:
         s.close()
@@ -380,13 +467,18 @@ def _first_bad_line(block: Block, ncols: int, fmt: str) -> DumpParseError:
         if not words:
             continue
         if len(words) != ncols:
-            return block.error(f"expected {ncols} columns ({' '.join(block.columns)}), found {len(words)}",
-                               block.data_line + k, fmt)
+            return block.error(
+                f"expected {ncols} columns ({' '.join(block.columns)}), found {len(words)}",
+                block.data_line + k,
+                fmt,
+            )
         for w in words:
             try:
                 float(w)
             except ValueError:
-                return block.error(f"expected a number, found {w[:40]!r}", block.data_line + k, fmt)
+                return block.error(
+                    f"expected a number, found {w[:40]!r}", block.data_line + k, fmt
+                )
     return block.error("the rows cannot be parsed as numbers", block.data_line, fmt)
 
 
@@ -414,19 +506,32 @@ def _parse_pyarrow(data: bytes, ncols: int):
     import pyarrow.csv as pcsv
 
     names = [f"c{k}" for k in range(ncols)]
-    trailing = data[:data.find(b"\n")].endswith(b" ") if b"\n" in data else data.endswith(b" ")
+    trailing = data[: data.find(b"\n")].endswith(b" ") if b"\n" in data else data.endswith(b" ")
     if trailing:
         names.append("_trailing")
     try:
         t = pcsv.read_csv(
             io.BytesIO(data),
-            read_options=pcsv.ReadOptions(column_names=names, use_threads=True, block_size=1 << 24),
-            parse_options=pcsv.ParseOptions(delimiter=" ", quote_char=False, ignore_empty_lines=True),
-            convert_options=pcsv.ConvertOptions(column_types={n: pa.float64() for n in names[:ncols]},
-                                                strings_can_be_null=False, quoted_strings_can_be_null=False),
+            read_options=pcsv.ReadOptions(
+                column_names=names, use_threads=True, block_size=1 << 24
+            ),
+            parse_options=pcsv.ParseOptions(
+                delimiter=" ", quote_char=False, ignore_empty_lines=True
+            ),
+            convert_options=pcsv.ConvertOptions(
+                column_types={n: pa.float64() for n in names[:ncols]},
+                strings_can_be_null=False,
+                quoted_strings_can_be_null=False,
+            ),
         )
-    except (pa.ArrowInvalid, pa.ArrowTypeError, pa.ArrowNotImplementedError, pa.ArrowKeyError,
-            UnicodeDecodeError, OverflowError):
+    except (
+        pa.ArrowInvalid,
+        pa.ArrowTypeError,
+        pa.ArrowNotImplementedError,
+        pa.ArrowKeyError,
+        UnicodeDecodeError,
+        OverflowError,
+    ):
         return None
     if trailing and t.column("_trailing").null_count != t.num_rows:
         return None

@@ -43,7 +43,9 @@ def check_walls_spec(walls) -> None:
             try:
                 np.asarray(list(v), dtype=np.int64)
             except (TypeError, ValueError):
-                raise ValueError(f"The 'walls' parameter's '{k}' must be a list of integers. Got {v!r} instead.") from None
+                raise ValueError(
+                    f"The 'walls' parameter's '{k}' must be a list of integers. Got {v!r} instead."
+                ) from None
         return
     raise ValueError(
         "The 'walls' parameter must be None, 'auto', or a dict with 'types' and/or 'ids' lists "
@@ -85,7 +87,9 @@ def static_ids(position_frames) -> np.ndarray | None:
     return ref_ids[still]
 
 
-def wall_mask(walls, parts: Mapping, box_lo, box_hi, periodic, *, fixed=None, static=None) -> np.ndarray:
+def wall_mask(
+    walls, parts: Mapping, box_lo, box_hi, periodic, *, fixed=None, static=None
+) -> np.ndarray:
     """Boolean wall flag per particle row.
 
     Parameters
@@ -109,7 +113,9 @@ def wall_mask(walls, parts: Mapping, box_lo, box_hi, periodic, *, fixed=None, st
     if isinstance(walls, Mapping):
         m = np.zeros(n, bool)
         if "types" in walls:
-            m |= np.isin(np.asarray(parts["type"]), np.asarray(list(walls["types"]), dtype=np.int64))
+            m |= np.isin(
+                np.asarray(parts["type"]), np.asarray(list(walls["types"]), dtype=np.int64)
+            )
         if "ids" in walls:
             m |= np.isin(ids, np.asarray(list(walls["ids"]), dtype=np.int64))
         return m

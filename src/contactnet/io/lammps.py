@@ -47,8 +47,23 @@ FMT_ATOMS = "lammps dump custom"
 #: Pair styles whose compute pair/local p1..p3 are the tangential force on i.
 GRANULAR_STYLES = ("gran/hooke", "gran/hooke/history", "gran/hertz/history", "granular")
 
-_LOCAL_KEYWORDS = {"index", "patom1", "patom2", "natom1", "natom2", "ptype1", "ptype2", "ntype1", "ntype2",
-                   "dist", "eng", "force", "fx", "fy", "fz"} | {f"p{k}" for k in range(1, 21)}
+_LOCAL_KEYWORDS = {
+    "index",
+    "patom1",
+    "patom2",
+    "natom1",
+    "natom2",
+    "ptype1",
+    "ptype2",
+    "ntype1",
+    "ntype2",
+    "dist",
+    "eng",
+    "force",
+    "fx",
+    "fy",
+    "fz",
+} | {f"p{k}" for k in range(1, 21)}
 
 _ID_EXACT_LIMIT = 1_000_000
 
@@ -69,8 +84,11 @@ def _check_finite(block: Block, arr: np.ndarray, fmt: str) -> None:
     bad = ~np.isfinite(arr)
     if bad.any():
         r, c = np.argwhere(bad)[0]
-        raise block.error(f"expected finite numbers, found {arr[r, c]} in column '{block.columns[c]}'",
-                          block.data_line + int(r), fmt)
+        raise block.error(
+            f"expected finite numbers, found {arr[r, c]} in column '{block.columns[c]}'",
+            block.data_line + int(r),
+            fmt,
+        )
 
 
 def _int_column(block: Block, arr: np.ndarray, k: int, fmt: str, what: str) -> np.ndarray:
@@ -78,8 +96,11 @@ def _int_column(block: Block, arr: np.ndarray, k: int, fmt: str, what: str) -> n
     bad = v != np.round(v)
     if bad.any():
         r = int(np.flatnonzero(bad)[0])
-        raise block.error(f"expected an integer {what} in column '{block.columns[k]}', found {v[r]!r}",
-                          block.data_line + r, fmt)
+        raise block.error(
+            f"expected an integer {what} in column '{block.columns[k]}', found {v[r]!r}",
+            block.data_line + r,
+            fmt,
+        )
     if v.size and np.abs(v).max() >= _ID_EXACT_LIMIT:
         # %g (6 significant digits, the engines' default) turns 1234567 into 1.23457e+06
         rows = block.data.splitlines()
@@ -90,7 +111,9 @@ def _int_column(block: Block, arr: np.ndarray, k: int, fmt: str, what: str) -> n
                     f"the {what} {words[k].decode()!r} in column '{block.columns[k]}' is written with 6 "
                     "significant digits (%g), so ids of 10^6 and more are ambiguous; write them exactly, "
                     "e.g. `dump_modify <dump-ID> format float %.15g` (LAMMPS) or `format line` with %d",
-                    block.data_line + r, fmt)
+                    block.data_line + r,
+                    fmt,
+                )
     return v.astype(np.int64)
 
 
@@ -126,13 +149,19 @@ def read_particle_block(block: Block, dim: int | None, fmt: str = FMT_ATOMS):
     if "radius" not in cols and "diameter" not in cols:
         missing.append("radius (or diameter)")
     if missing:
-        raise block.error(f"missing required column(s) {', '.join(missing)}; the header has "
-                          f"{' '.join(block.columns)}. Add them to the dump custom command.",
-                          block.data_line - 1, fmt)
+        raise block.error(
+            f"missing required column(s) {', '.join(missing)}; the header has "
+            f"{' '.join(block.columns)}. Add them to the dump custom command.",
+            block.data_line - 1,
+            fmt,
+        )
     out = {"id": _int_column(block, arr, cols["id"], fmt, "atom id")}
     n = len(out["id"])
-    out["type"] = (_int_column(block, arr, cols["type"], fmt, "atom type") if "type" in cols
-                   else np.ones(n, np.int64))
+    out["type"] = (
+        _int_column(block, arr, cols["type"], fmt, "atom type")
+        if "type" in cols
+        else np.ones(n, np.int64)
+    )
     z_name = f"z{pos_kind}"
     has_z = z_name in cols
     s = np.zeros((n, 3))
@@ -162,8 +191,12 @@ def read_particle_block(block: Block, dim: int | None, fmt: str = FMT_ATOMS):
 
 
 # ------------------------------------------------------------------ contacts
-def resolve_local_columns(header: list[str], columns=None, script: ScriptInfo | None = None,
-                          dump_keywords=frozenset(_LOCAL_KEYWORDS)) -> list[str | None]:
+def resolve_local_columns(
+    header: list[str],
+    columns=None,
+    script: ScriptInfo | None = None,
+    dump_keywords=frozenset(_LOCAL_KEYWORDS),
+) -> list[str | None]:
     """Map each dump-local header column to a compute keyword (None when unknown).
 
     ``columns`` wins: a mapping ``{header name: keyword}`` or a list of
@@ -179,8 +212,10 @@ def resolve_local_columns(header: list[str], columns=None, script: ScriptInfo | 
         else:
             columns = list(columns)
             if len(columns) != len(header):
-                raise ValueError(f"The 'columns' parameter lists {len(columns)} names but the dump has "
-                                 f"{len(header)} columns ({' '.join(header)}).")
+                raise ValueError(
+                    f"The 'columns' parameter lists {len(columns)} names but the dump has "
+                    f"{len(header)} columns ({' '.join(header)})."
+                )
             return [c if c else None for c in columns]
     for k, h in enumerate(header):
         if out[k] is None and h in dump_keywords:
@@ -190,7 +225,9 @@ def resolve_local_columns(header: list[str], columns=None, script: ScriptInfo | 
     return out
 
 
-def _local_frame(block: Block, kw: list, parts: dict, box: Box, granular: bool, fmt=FMT_LOCAL) -> dict:
+def _local_frame(
+    block: Block, kw: list, parts: dict, box: Box, granular: bool, fmt=FMT_LOCAL
+) -> dict:
     arr = parse_numeric(block, fmt)
     _check_finite(block, arr, fmt)
     col = {k: q for q, k in enumerate(kw) if k is not None}
@@ -204,9 +241,12 @@ def _local_frame(block: Block, kw: list, parts: dict, box: Box, granular: bool, 
     unknown = (sid[pi] != i) | (sid[pj] != j) if len(sid) else np.ones(len(i), bool)
     if unknown.any():
         r = int(np.flatnonzero(unknown)[0])
-        raise block.error(f"the contact ({i[r]}, {j[r]}) names a particle that is not in the particles "
-                          "frame of the same timestep; expected every patom1/patom2 id to be an atom id",
-                          block.data_line + r, fmt)
+        raise block.error(
+            f"the contact ({i[r]}, {j[r]}) names a particle that is not in the particles "
+            "frame of the same timestep; expected every patom1/patom2 id to be an atom id",
+            block.data_line + r,
+            fmt,
+        )
     ri, rj = order[pi], order[pj]
     rad = parts["radius"]
     radsum = rad[ri] + rad[rj]
@@ -263,18 +303,24 @@ def _ensure_required(block: Block, kw: list, header_hint: str) -> None:
         raise block.error(
             f"cannot tell which columns hold {', '.join(missing)} (the pair's atom ids). The header has "
             f"{' '.join(block.columns)}; unresolved: {' '.join(unknown) or 'none'}. {header_hint}",
-            block.data_line - 1, FMT_LOCAL)
+            block.data_line - 1,
+            FMT_LOCAL,
+        )
 
 
-_HINT = ("Pass input_script= (the input script or log.lammps with the compute lines), or columns= "
-         "mapping each c_ID[k] to its keyword, e.g. columns={'c_prop[1]': 'patom1', 'c_prop[2]': 'patom2', "
-         "'c_pl[1]': 'dist', ...}.")
+_HINT = (
+    "Pass input_script= (the input script or log.lammps with the compute lines), or columns= "
+    "mapping each c_ID[k] to its keyword, e.g. columns={'c_prop[1]': 'patom1', 'c_prop[2]': 'patom2', "
+    "'c_pl[1]': 'dist', ...}."
+)
 
 
 class FrameMatcher:
     """Pairs contact frames with particle frames of the same timestep, streaming both."""
 
-    def __init__(self, particle_blocks: Iterator[Block], fmt: str, contact_path: str, particle_path: str):
+    def __init__(
+        self, particle_blocks: Iterator[Block], fmt: str, contact_path: str, particle_path: str
+    ):
         self.it = particle_blocks
         self.fmt = fmt
         self.cpath = contact_path
@@ -297,7 +343,10 @@ class FrameMatcher:
                     f"{self.fmt} {cb.where()}: no particle frame with timestep {cb.timestep} in '{self.ppath}' "
                     f"(particle timesteps read: {_fmt_steps(self.seen)}); expected the particle and contact "
                     "dumps to be written at the same timesteps (same dump interval).",
-                    path=cb.path, timestep=cb.timestep, line=cb.data_line - 9)
+                    path=cb.path,
+                    timestep=cb.timestep,
+                    line=cb.data_line - 9,
+                )
             self.seen.append(pb.timestep)
             if pb.timestep == cb.timestep:
                 return pb
@@ -307,7 +356,10 @@ class FrameMatcher:
                     f"{self.fmt} {cb.where()}: the particles file '{self.ppath}' has no frame with timestep "
                     f"{cb.timestep} (next particle timestep {pb.timestep}; read so far: "
                     f"{_fmt_steps(self.seen)}); expected matching timesteps.",
-                    path=cb.path, timestep=cb.timestep, line=cb.data_line - 9)
+                    path=cb.path,
+                    timestep=cb.timestep,
+                    line=cb.data_line - 9,
+                )
 
 
 def _fmt_steps(s: list) -> str:
@@ -324,11 +376,24 @@ def _static_from_blocks(paths: list[str], dim_hint) -> np.ndarray | None:
         for b in iter_series(paths, FMT_ATOMS, "atoms"):
             parts, _box, _ = read_particle_block(b, dim_hint)
             yield parts["id"], np.column_stack([parts["x"], parts["y"], parts["z"]])
+
     return static_ids(frames())
 
 
-def build_snapshot(parts: dict, cons: dict | None, box: Box, block: Block, *, walls, static, fixed=None,
-                   source: str, fmt: str, check_normals: bool = True, extra_parts=None) -> Snapshot:
+def build_snapshot(
+    parts: dict,
+    cons: dict | None,
+    box: Box,
+    block: Block,
+    *,
+    walls,
+    static,
+    fixed=None,
+    source: str,
+    fmt: str,
+    check_normals: bool = True,
+    extra_parts=None,
+) -> Snapshot:
     """Wall flags + validation; a ValidationError becomes a DumpParseError naming file and frame."""
     p = dict(parts)
     p["wall"] = wall_mask(walls, p, box.lo, box.hi, box.periodic, fixed=fixed, static=static)
@@ -338,14 +403,32 @@ def build_snapshot(parts: dict, cons: dict | None, box: Box, block: Block, *, wa
         pdf = pd.concat([pdf, pd.DataFrame(extra_parts)], ignore_index=True)
     cdf = pd.DataFrame(cons) if cons is not None else None
     try:
-        return Snapshot.from_pandas(pdf, cdf, box, frame=block.timestep, time=block.time, source=source,
-                                    check_normals=check_normals)
+        return Snapshot.from_pandas(
+            pdf,
+            cdf,
+            box,
+            frame=block.timestep,
+            time=block.time,
+            source=source,
+            check_normals=check_normals,
+        )
     except ValidationError as e:
-        raise DumpParseError(f"{fmt} {block.where()}: {e}", path=block.path, timestep=block.timestep) from e
+        raise DumpParseError(
+            f"{fmt} {block.where()}: {e}", path=block.path, timestep=block.timestep
+        ) from e
 
 
-def iter_read_lammps(path, *, particles=None, columns=None, walls=None, input_script=None, frames=None,
-                     dim: int | None = None, progress_callback=None) -> Iterator[Snapshot]:
+def iter_read_lammps(
+    path,
+    *,
+    particles=None,
+    columns=None,
+    walls=None,
+    input_script=None,
+    frames=None,
+    dim: int | None = None,
+    progress_callback=None,
+) -> Iterator[Snapshot]:
     """Yield one Snapshot per frame of a LAMMPS ``dump local`` contact dump.
 
     Parameters
@@ -386,8 +469,10 @@ def iter_read_lammps(path, *, particles=None, columns=None, walls=None, input_sc
     """
     check_walls_spec(walls)
     if particles is None:
-        raise ValueError("The 'particles' parameter of the lammps reader is required: the dump custom file "
-                         "with id, positions and radius (the dump local has no positions). Got None instead.")
+        raise ValueError(
+            "The 'particles' parameter of the lammps reader is required: the dump custom file "
+            "with id, positions and radius (the dump local has no positions). Got None instead."
+        )
     cpaths = expand_paths(path)
     ppaths = expand_paths(particles)
     script = parse_script(input_script) if input_script else None
@@ -395,24 +480,36 @@ def iter_read_lammps(path, *, particles=None, columns=None, walls=None, input_sc
         dim = 2
     granular = True
     if script is not None and script.pair_style is not None:
-        granular = any(script.pair_style.startswith(s) or s in script.pair_style.split() for s in GRANULAR_STYLES)
+        granular = any(
+            script.pair_style.startswith(s) or s in script.pair_style.split()
+            for s in GRANULAR_STYLES
+        )
     want = None if frames is None else {int(f) for f in frames}
     static = _static_from_blocks(ppaths, dim) if walls == "auto" else None
-    matcher = FrameMatcher(iter_series(ppaths, FMT_ATOMS, "atoms"), FMT_LOCAL, cpaths[0], ", ".join(ppaths))
+    matcher = FrameMatcher(
+        iter_series(ppaths, FMT_ATOMS, "atoms"), FMT_LOCAL, cpaths[0], ", ".join(ppaths)
+    )
     blocks = iter_series(cpaths, FMT_LOCAL)
     try:
-        yield from _lammps_frames(blocks, matcher, want, dim, columns, script, granular, walls, static,
-                                  progress_callback)
+        yield from _lammps_frames(
+            blocks, matcher, want, dim, columns, script, granular, walls, static, progress_callback
+        )
     finally:
         matcher.close()
         blocks.close()
 
 
-def _lammps_frames(blocks, matcher, want, dim, columns, script, granular, walls, static, progress_callback):
+def _lammps_frames(
+    blocks, matcher, want, dim, columns, script, granular, walls, static, progress_callback
+):
     for cb in blocks:
         if cb.kind == "atoms":
-            raise cb.error("this is a per-atom dump (ITEM: ATOMS); expected the contact dump local "
-                           "(ITEM: ENTRIES) as path and this file as particles=", cb.data_line - 1, FMT_LOCAL)
+            raise cb.error(
+                "this is a per-atom dump (ITEM: ATOMS); expected the contact dump local "
+                "(ITEM: ENTRIES) as path and this file as particles=",
+                cb.data_line - 1,
+                FMT_LOCAL,
+            )
         if progress_callback is not None:
             progress_callback(cb.extra["bytes_read"])
         if want is not None and cb.timestep not in want:
@@ -423,7 +520,9 @@ def _lammps_frames(blocks, matcher, want, dim, columns, script, granular, walls,
         _ensure_required(cb, kw, _HINT)
         cons = _local_frame(cb, kw, parts, box, granular)
         src = f"lammps {os.path.basename(cb.path)}"
-        yield build_snapshot(parts, cons, box, cb, walls=walls, static=static, source=src, fmt=FMT_LOCAL)
+        yield build_snapshot(
+            parts, cons, box, cb, walls=walls, static=static, source=src, fmt=FMT_LOCAL
+        )
 
 
 # -------------------------------------------------------------------- writer
@@ -496,9 +595,13 @@ def _write_frame(s: Snapshot, fp, fc) -> None:
         bounds = "".join(f"{lo[k]:.17g} {hi[k]:.17g}\n" for k in range(3))
         bhead = f"ITEM: BOX BOUNDS {flags}\n"
     p = s.particles
-    pcols = ["id", "type", "x", "y", "z", "radius"] + [c for c in ("vx", "vy", "vz", "fx", "fy", "fz") if c in p.columns]
-    fp.write(f"ITEM: TIMESTEP\n{s.frame}\nITEM: NUMBER OF ATOMS\n{len(p)}\n{bhead}{bounds}"
-             f"ITEM: ATOMS {' '.join(pcols)}\n")
+    pcols = ["id", "type", "x", "y", "z", "radius"] + [
+        c for c in ("vx", "vy", "vz", "fx", "fy", "fz") if c in p.columns
+    ]
+    fp.write(
+        f"ITEM: TIMESTEP\n{s.frame}\nITEM: NUMBER OF ATOMS\n{len(p)}\n{bhead}{bounds}"
+        f"ITEM: ATOMS {' '.join(pcols)}\n"
+    )
     if len(p):
         parts = [p["id"].to_numpy().astype(str), p["type"].to_numpy().astype(str)]
         parts += [_g(p[c].to_numpy()) for c in pcols[2:]]
@@ -518,8 +621,13 @@ def _write_frame(s: Snapshot, fp, fc) -> None:
         n[:, : box.dim] = s.normals
         fn = c["fn"].to_numpy()
         fnorm = -fn[:, None] * n  # normal force on i points away from j
-        vals = [np.arange(1, m + 1).astype(str), c["i"].to_numpy().astype(str), c["j"].to_numpy().astype(str),
-                _g(dist), _g(fn)]
+        vals = [
+            np.arange(1, m + 1).astype(str),
+            c["i"].to_numpy().astype(str),
+            c["j"].to_numpy().astype(str),
+            _g(dist),
+            _g(fn),
+        ]
         vals += [_g(fnorm[:, q]) for q in range(3)]
         ccols += ["fx", "fy", "fz"]
         if all(k in c.columns for k in ("fx", "fy", "fz")):
@@ -531,7 +639,9 @@ def _write_frame(s: Snapshot, fp, fc) -> None:
         ccols.append("p4")
     else:
         ccols += ["fx", "fy", "fz", "p1", "p2", "p3", "p4"]
-    fc.write(f"ITEM: TIMESTEP\n{s.frame}\nITEM: NUMBER OF ENTRIES\n{m}\n{bhead}{bounds}"
-             f"ITEM: ENTRIES {' '.join(ccols)}\n")
+    fc.write(
+        f"ITEM: TIMESTEP\n{s.frame}\nITEM: NUMBER OF ENTRIES\n{m}\n{bhead}{bounds}"
+        f"ITEM: ENTRIES {' '.join(ccols)}\n"
+    )
     if m:
         fc.write("\n".join(" ".join(r) for r in zip(*vals, strict=False)) + "\n")

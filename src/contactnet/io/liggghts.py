@@ -56,18 +56,40 @@ __all__ = ["iter_read_liggghts", "sniff_liggghts"]
 FMT_PAIR = "liggghts pair/gran/local"
 FMT_WALL = "liggghts wall/gran/local"
 
-_BLOCKS = [("pos", 6), ("vel", 6), ("id", 3), ("force", 3), ("force_normal", 3), ("force_tangential", 3),
-           ("torque", 3), ("history", None), ("contactArea", 1), ("delta", 1), ("contactPoint", 3),
-           ("heatFlux", 1)]
+_BLOCKS = [
+    ("pos", 6),
+    ("vel", 6),
+    ("id", 3),
+    ("force", 3),
+    ("force_normal", 3),
+    ("force_tangential", 3),
+    ("torque", 3),
+    ("history", None),
+    ("contactArea", 1),
+    ("delta", 1),
+    ("contactPoint", 3),
+    ("heatFlux", 1),
+]
 _DEFAULT = ["pos", "vel", "id", "force", "torque", "history", "contactArea"]
 _NAMES_PAIR = {
-    "pos": ["x1", "y1", "z1", "x2", "y2", "z2"], "vel": ["vx1", "vy1", "vz1", "vx2", "vy2", "vz2"],
-    "id": ["id1", "id2", "periodic"], "force": ["fx", "fy", "fz"], "force_normal": ["fnx", "fny", "fnz"],
-    "force_tangential": ["ftx", "fty", "ftz"], "torque": ["tx", "ty", "tz"], "contactArea": ["area"],
-    "delta": ["delta"], "contactPoint": ["cx", "cy", "cz"], "heatFlux": ["heatflux"],
+    "pos": ["x1", "y1", "z1", "x2", "y2", "z2"],
+    "vel": ["vx1", "vy1", "vz1", "vx2", "vy2", "vz2"],
+    "id": ["id1", "id2", "periodic"],
+    "force": ["fx", "fy", "fz"],
+    "force_normal": ["fnx", "fny", "fnz"],
+    "force_tangential": ["ftx", "fty", "ftz"],
+    "torque": ["tx", "ty", "tz"],
+    "contactArea": ["area"],
+    "delta": ["delta"],
+    "contactPoint": ["cx", "cy", "cz"],
+    "heatFlux": ["heatflux"],
 }
-_NAMES_WALL = dict(_NAMES_PAIR, pos=["cx", "cy", "cz", "x1", "y1", "z1"],
-                   vel=["wvx", "wvy", "wvz", "vx1", "vy1", "vz1"], id=["mesh", "tri", "id1"])
+_NAMES_WALL = dict(
+    _NAMES_PAIR,
+    pos=["cx", "cy", "cz", "x1", "y1", "z1"],
+    vel=["wvx", "wvy", "wvz", "vx1", "vy1", "vz1"],
+    id=["mesh", "tri", "id1"],
+)
 _WALL_SIDE_BITS = {"low": 0, "high": 1}
 
 
@@ -87,8 +109,10 @@ def expand_keywords(keywords: list[str], ncols: int, names: dict, where: str) ->
     present = set(kws)
     unknown = [k for k in keywords if k not in names and k not in ("history", "ms_id")]
     if unknown:
-        raise ValueError(f"{where}: unknown pair/gran/local keyword(s) {unknown}; known: "
-                         f"{[b for b, _ in _BLOCKS]}.")
+        raise ValueError(
+            f"{where}: unknown pair/gran/local keyword(s) {unknown}; known: "
+            f"{[b for b, _ in _BLOCKS]}."
+        )
     fixed = sum(n for b, n in _BLOCKS if b in present and n is not None)
     out = []
     for b, _n in _BLOCKS:
@@ -97,7 +121,9 @@ def expand_keywords(keywords: list[str], ncols: int, names: dict, where: str) ->
         if b == "history":
             nh = ncols - fixed
             if nh < 0:
-                raise ValueError(f"{where}: the keywords {kws} need at least {fixed} columns, the dump has {ncols}.")
+                raise ValueError(
+                    f"{where}: the keywords {kws} need at least {fixed} columns, the dump has {ncols}."
+                )
             out += [f"h{k + 1}" for k in range(nh)]
         else:
             out += names[b]
@@ -110,19 +136,29 @@ def _column_map(block: Block, keywords, names, fmt) -> dict:
     for c in block.columns:
         m = re.fullmatch(r"c_([A-Za-z0-9_\-]+)\[(\d+)\]", c)
         if not m:
-            raise block.error(f"expected columns named c_ID[k] (a compute {fmt.split()[1]} array), found '{c}'",
-                              block.data_line - 1, fmt)
+            raise block.error(
+                f"expected columns named c_ID[k] (a compute {fmt.split()[1]} array), found '{c}'",
+                block.data_line - 1,
+                fmt,
+            )
         ids.add(m.group(1))
         ks.append(int(m.group(2)))
     if len(ids) != 1:
-        raise block.error(f"expected the columns of one compute, found computes {sorted(ids)}", block.data_line - 1, fmt)
+        raise block.error(
+            f"expected the columns of one compute, found computes {sorted(ids)}",
+            block.data_line - 1,
+            fmt,
+        )
     cid = ids.pop()
     kw = keywords.get(cid) if isinstance(keywords, dict) else keywords
     if kw is None:
         raise block.error(
             f"the meaning of the columns of compute '{cid}' is unknown; pass input_script= (the script or log "
             f"with `compute {cid} ... {fmt.split()[1]} <keywords>`) or columns=[<keywords>] "
-            "(e.g. ['pos', 'id', 'force', 'delta'])", block.data_line - 1, fmt)
+            "(e.g. ['pos', 'id', 'force', 'delta'])",
+            block.data_line - 1,
+            fmt,
+        )
     try:
         full = expand_keywords(list(kw), max(ks), names, f"{fmt} {block.where()}")
     except ValueError as e:
@@ -130,8 +166,12 @@ def _column_map(block: Block, keywords, names, fmt) -> dict:
     out = {}
     for q, k in enumerate(ks):
         if k > len(full):
-            raise block.error(f"column c_{cid}[{k}] does not exist: the keywords {list(kw)} give {len(full)} "
-                              "columns", block.data_line - 1, fmt)
+            raise block.error(
+                f"column c_{cid}[{k}] does not exist: the keywords {list(kw)} give {len(full)} "
+                "columns",
+                block.data_line - 1,
+                fmt,
+            )
         out[full[k - 1]] = q
     return out
 
@@ -140,7 +180,9 @@ def _pair_frame(block, col, parts, box, fmt=FMT_PAIR) -> dict:
     arr = parse_numeric(block, fmt)
     _check_finite(block, arr, fmt)
     if "id1" not in col or "id2" not in col:
-        raise block.error("the compute has no 'id' keyword: the pair ids are needed", block.data_line - 1, fmt)
+        raise block.error(
+            "the compute has no 'id' keyword: the pair ids are needed", block.data_line - 1, fmt
+        )
     i = _int_column(block, arr, col["id1"], fmt, "particle id")
     j = _int_column(block, arr, col["id2"], fmt, "particle id")
     dim = box.dim
@@ -151,7 +193,9 @@ def _pair_frame(block, col, parts, box, fmt=FMT_PAIR) -> dict:
     bad = dist == 0
     if bad.any():
         r = int(np.flatnonzero(bad)[0])
-        raise block.error(f"particles {i[r]} and {j[r]} are at the same position", block.data_line + r, fmt)
+        raise block.error(
+            f"particles {i[r]} and {j[r]} are at the same position", block.data_line + r, fmt
+        )
     n = d / dist[:, None]
     out = {"i": i, "j": j}
     for q, a in enumerate("xyz"[:dim]):
@@ -172,8 +216,12 @@ def _forces(out, arr, col, n, dim, pre):
     if all(k in col for k in ("fx", "fy", "fz")):
         F = np.column_stack([arr[:, col[k]] for k in ("fx", "fy", "fz")])[:, :dim]
     elif all(k in col for k in ("fnx", "fny", "fnz", "ftx", "fty", "ftz")):
-        F = np.column_stack([arr[:, col[a]] + arr[:, col[b]] for a, b in
-                             (("fnx", "ftx"), ("fny", "fty"), ("fnz", "ftz"))])[:, :dim]
+        F = np.column_stack(
+            [
+                arr[:, col[a]] + arr[:, col[b]]
+                for a, b in (("fnx", "ftx"), ("fny", "fty"), ("fnz", "ftz"))
+            ]
+        )[:, :dim]
     else:
         return
     fdotn = np.einsum("ij,ij->i", F, n)
@@ -197,8 +245,12 @@ def _rows(block, parts, i, j, fmt):
         unknown = sid[p] != v if len(sid) else np.ones(len(v), bool)
         if unknown.any():
             r = int(np.flatnonzero(unknown)[0])
-            raise block.error(f"the contact names particle {v[r]}, which is not in the particles frame of the "
-                              "same timestep", block.data_line + r, fmt)
+            raise block.error(
+                f"the contact names particle {v[r]}, which is not in the particles frame of the "
+                "same timestep",
+                block.data_line + r,
+                fmt,
+            )
         out.append(order[p])
     return out
 
@@ -210,10 +262,17 @@ def _wall_frame(block, col, parts, box, base_id, fmt=FMT_WALL):
     dim = box.dim
     need = [k for k in ("id1", "cx", "cy", "cz") if k not in col]
     if need:
-        raise block.error("wall/gran/local needs the 'pos' and 'id' keywords (contact point and particle id)",
-                          block.data_line - 1, fmt)
+        raise block.error(
+            "wall/gran/local needs the 'pos' and 'id' keywords (contact point and particle id)",
+            block.data_line - 1,
+            fmt,
+        )
     pid = _int_column(block, arr, col["id1"], fmt, "particle id")
-    mesh = _int_column(block, arr, col["mesh"], fmt, "mesh index") if "mesh" in col else np.zeros(len(pid), np.int64)
+    mesh = (
+        _int_column(block, arr, col["mesh"], fmt, "mesh index")
+        if "mesh" in col
+        else np.zeros(len(pid), np.int64)
+    )
     (rp,) = _rows(block, parts, pid, None, fmt)
     x = np.column_stack([parts[a] for a in "xyz"[:dim]])
     cp = np.column_stack([arr[:, col[f"c{a}"]] for a in "xyz"])
@@ -221,7 +280,9 @@ def _wall_frame(block, col, parts, box, base_id, fmt=FMT_WALL):
     dist = np.linalg.norm(d, axis=1)
     if (dist == 0).any():
         r = int(np.flatnonzero(dist == 0)[0])
-        raise block.error("a wall contact point coincides with the particle centre", block.data_line + r, fmt)
+        raise block.error(
+            "a wall contact point coincides with the particle centre", block.data_line + r, fmt
+        )
     n = d / dist[:, None]
     axis = np.abs(n).argmax(axis=1)
     side = (n[np.arange(len(n)), axis] > 0).astype(np.int64)
@@ -239,8 +300,12 @@ def _wall_frame(block, col, parts, box, base_id, fmt=FMT_WALL):
     # one virtual particle per face
     uw, inv = np.unique(wid, return_inverse=True)
     rad = parts["radius"][rp]
-    virt = {"id": uw, "type": np.zeros(len(uw), np.int64), "radius": np.bincount(inv, rad) / np.bincount(inv),
-            "wall": np.ones(len(uw), bool)}
+    virt = {
+        "id": uw,
+        "type": np.zeros(len(uw), np.int64),
+        "radius": np.bincount(inv, rad) / np.bincount(inv),
+        "wall": np.ones(len(uw), bool),
+    }
     for q, a in enumerate("xyz"):
         virt[a] = np.bincount(inv, cp[:, q]) / np.bincount(inv) if len(uw) else np.zeros(0)
     ax = (uw - base_id) % 6 // 2
@@ -290,12 +355,24 @@ def _real_wall_sides(parts, wall, box) -> np.ndarray:
 
 
 def _script_keywords(script, style):
-    return {cid: kws for cid, (st, kws) in script.computes.items() if st == style} if script else {}
+    return (
+        {cid: kws for cid, (st, kws) in script.computes.items() if st == style} if script else {}
+    )
 
 
-def iter_read_liggghts(path, *, particles=None, columns=None, walls=None, input_script=None, frames=None,
-                       wall_contacts=None, wall_columns=None, dim: int | None = None,
-                       progress_callback=None) -> Iterator[Snapshot]:
+def iter_read_liggghts(
+    path,
+    *,
+    particles=None,
+    columns=None,
+    walls=None,
+    input_script=None,
+    frames=None,
+    wall_contacts=None,
+    wall_columns=None,
+    dim: int | None = None,
+    progress_callback=None,
+) -> Iterator[Snapshot]:
     """Yield one Snapshot per frame of a LIGGGHTS ``compute pair/gran/local`` dump.
 
     Parameters
@@ -323,8 +400,10 @@ def iter_read_liggghts(path, *, particles=None, columns=None, walls=None, input_
     """
     check_walls_spec(walls)
     if particles is None:
-        raise ValueError("The 'particles' parameter of the liggghts reader is required: the dump custom file "
-                         "with id, positions and radius. Got None instead.")
+        raise ValueError(
+            "The 'particles' parameter of the liggghts reader is required: the dump custom file "
+            "with id, positions and radius. Got None instead."
+        )
     cpaths, ppaths = expand_paths(path), expand_paths(particles)
     wpaths = None
     if wall_contacts is not None:
@@ -337,31 +416,47 @@ def iter_read_liggghts(path, *, particles=None, columns=None, walls=None, input_
     if dim is None and script is not None and script.is_2d:
         dim = 2
     pair_kw = columns if columns is not None else _script_keywords(script, "pair/gran/local")
-    wall_kw = wall_columns if wall_columns is not None else _script_keywords(script, "wall/gran/local")
+    wall_kw = (
+        wall_columns if wall_columns is not None else _script_keywords(script, "wall/gran/local")
+    )
     if isinstance(pair_kw, dict) and not pair_kw:
         pair_kw = None
     if isinstance(wall_kw, dict) and not wall_kw:
         wall_kw = None
     want = None if frames is None else {int(f) for f in frames}
     static = _static_from_blocks(ppaths, dim) if walls == "auto" else None
-    pm = FrameMatcher(iter_series(ppaths, FMT_ATOMS, "atoms"), FMT_PAIR, cpaths[0], ", ".join(ppaths))
-    wm = (FrameMatcher(iter_series(wpaths, FMT_WALL, "entries"), FMT_PAIR, cpaths[0], ", ".join(wpaths))
-          if wpaths else None)
+    pm = FrameMatcher(
+        iter_series(ppaths, FMT_ATOMS, "atoms"), FMT_PAIR, cpaths[0], ", ".join(ppaths)
+    )
+    wm = (
+        FrameMatcher(
+            iter_series(wpaths, FMT_WALL, "entries"), FMT_PAIR, cpaths[0], ", ".join(wpaths)
+        )
+        if wpaths
+        else None
+    )
     blocks = iter_series(cpaths, FMT_PAIR)
     try:
-        yield from _liggghts_frames(blocks, pm, wm, want, dim, pair_kw, wall_kw, walls, static,
-                                    progress_callback)
+        yield from _liggghts_frames(
+            blocks, pm, wm, want, dim, pair_kw, wall_kw, walls, static, progress_callback
+        )
     finally:
         for it in (pm, wm, blocks):
             if it is not None:
                 it.close()
 
 
-def _liggghts_frames(blocks, pm, wm, want, dim, pair_kw, wall_kw, walls, static, progress_callback):
+def _liggghts_frames(
+    blocks, pm, wm, want, dim, pair_kw, wall_kw, walls, static, progress_callback
+):
     for cb in blocks:
         if cb.kind == "atoms":
-            raise cb.error("this is a per-atom dump (ITEM: ATOMS); expected the pair/gran/local dump local "
-                           "as path and this file as particles=", cb.data_line - 1, FMT_PAIR)
+            raise cb.error(
+                "this is a per-atom dump (ITEM: ATOMS); expected the pair/gran/local dump local "
+                "as path and this file as particles=",
+                cb.data_line - 1,
+                FMT_PAIR,
+            )
         if progress_callback is not None:
             progress_callback(cb.extra["bytes_read"])
         if want is not None and cb.timestep not in want:
@@ -372,7 +467,9 @@ def _liggghts_frames(blocks, pm, wm, want, dim, pair_kw, wall_kw, walls, static,
         cons = _pair_frame(cb, col, parts, box)
         src = f"liggghts {os.path.basename(cb.path)}"
         if wm is None:
-            yield build_snapshot(parts, cons, box, cb, walls=walls, static=static, source=src, fmt=FMT_PAIR)
+            yield build_snapshot(
+                parts, cons, box, cb, walls=walls, static=static, source=src, fmt=FMT_PAIR
+            )
             continue
         wb = wm.get(cb)
         wcol = _column_map(wb, wall_kw, _NAMES_WALL, FMT_WALL)
@@ -383,6 +480,15 @@ def _liggghts_frames(blocks, pm, wm, want, dim, pair_kw, wall_kw, walls, static,
         p["wall_side"] = _real_wall_sides(p, wall, box)
         _virtual_motion(virt, wcons, wcol, wb, parts, dim=box.dim)
         merged = {k: np.concatenate([cons[k], wcons[k]]) for k in cons if k in wcons}
-        yield build_snapshot(p, merged, box, cb, walls=walls, static=static, source=src, fmt=FMT_PAIR,
-                             check_normals=False, extra_parts=virt)
-
+        yield build_snapshot(
+            p,
+            merged,
+            box,
+            cb,
+            walls=walls,
+            static=static,
+            source=src,
+            fmt=FMT_PAIR,
+            check_normals=False,
+            extra_parts=virt,
+        )

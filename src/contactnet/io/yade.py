@@ -51,8 +51,11 @@ def _read_text(path: str) -> bytes:
 
 
 def _err(path, what, line=None, frame=None):
-    where = f"'{path}'" + (f", frame (iteration {frame})" if frame is not None else "") + \
-        (f", line {line}" if line is not None else "")
+    where = (
+        f"'{path}'"
+        + (f", frame (iteration {frame})" if frame is not None else "")
+        + (f", line {line}" if line is not None else "")
+    )
     return DumpParseError(f"{FMT} {where}: {what}", path=path, line=line, timestep=frame)
 
 
@@ -73,7 +76,9 @@ def _numeric(path, data: bytes, ncols: int, first_line: int, frame=None, sep=Non
                 try:
                     float(x)
                 except ValueError:
-                    raise _err(path, f"expected a number, found {x[:40]!r}", first_line + k, frame) from None
+                    raise _err(
+                        path, f"expected a number, found {x[:40]!r}", first_line + k, frame
+                    ) from None
         raise _err(path, "the rows cannot be parsed as numbers", first_line, frame)
     bad = ~np.isfinite(arr)
     if bad.any():
@@ -96,8 +101,13 @@ def _ids(path, v, first_line, frame=None):
         r = int(np.flatnonzero(bad)[0])
         raise _err(path, f"expected an integer body id, found {v[r]}", first_line + r, frame)
     if v.size and np.abs(v).max() >= 1_000_000:
-        raise _err(path, "body ids of 10^6 and more are written with 6 significant digits (%g) and are "
-                   "ambiguous; export them with '%d' (the contactnet snippet does)", first_line, frame)
+        raise _err(
+            path,
+            "body ids of 10^6 and more are written with 6 significant digits (%g) and are "
+            "ambiguous; export them with '%d' (the contactnet snippet does)",
+            first_line,
+            frame,
+        )
     return v.astype(np.int64)
 
 
@@ -108,7 +118,11 @@ def read_spheres(path: str) -> dict:
         return _vtk_spheres(path, raw)
     lines = raw.split(b"\n")
     if not lines or not lines[0].startswith(b"#format"):
-        raise _err(path, "expected a yade.export.textExt file starting with '#format ...' or a VTK spheres file", 1)
+        raise _err(
+            path,
+            "expected a yade.export.textExt file starting with '#format ...' or a VTK spheres file",
+            1,
+        )
     fmt = lines[0].split()[1].decode("ascii", "replace") if len(lines[0].split()) > 1 else ""
     k = 1
     comments = []
@@ -117,14 +131,21 @@ def read_spheres(path: str) -> dict:
         k += 1
     if fmt == "x_y_z_r_attrs":
         if not comments or comments[-1][:4] != ["x", "y", "z", "r"]:
-            raise _err(path, "an x_y_z_r_attrs export needs the column names in its comment "
-                       "(comment='id dynamic vx vy vz', see docs/reading.md)", 2)
+            raise _err(
+                path,
+                "an x_y_z_r_attrs export needs the column names in its comment "
+                "(comment='id dynamic vx vy vz', see docs/reading.md)",
+                2,
+            )
         names = ["x", "y", "z", "radius", *comments[-1][4:]]
     elif fmt in _TEXTEXT:
         names = _TEXTEXT[fmt]
     else:
-        raise _err(path, f"unsupported textExt format {fmt!r}; expected one of "
-                   f"{[*_TEXTEXT, 'x_y_z_r_attrs']}", 1)
+        raise _err(
+            path,
+            f"unsupported textExt format {fmt!r}; expected one of {[*_TEXTEXT, 'x_y_z_r_attrs']}",
+            1,
+        )
     arr = _numeric(path, b"\n".join(lines[k:]), len(names), k + 1)
     cols = {n: arr[:, q] for q, n in enumerate(names)}
     return _sphere_columns(path, cols, k + 1)
@@ -132,7 +153,9 @@ def read_spheres(path: str) -> dict:
 
 def _sphere_columns(path, cols, first_line) -> dict:
     n = len(cols["x"])
-    out = {"id": _ids(path, cols["id"], first_line) if "id" in cols else np.arange(n, dtype=np.int64)}
+    out = {
+        "id": _ids(path, cols["id"], first_line) if "id" in cols else np.arange(n, dtype=np.int64)
+    }
     out["type"] = cols["type"].astype(np.int64) if "type" in cols else np.ones(n, np.int64)
     for a in "xyz":
         out[a] = cols[a]
@@ -153,7 +176,7 @@ def _vtk_sections(path, raw: bytes):
     n_lines = len(lines)
 
     def take(count, start):
-        data = b"\n".join(lines[start:start + count])
+        data = b"\n".join(lines[start : start + count])
         return data
 
     while k < n_lines:
@@ -168,7 +191,11 @@ def _vtk_sections(path, raw: bytes):
             except (IndexError, ValueError):
                 raise _err(path, "expected 'POINTS <n> double'", k + 1) from None
             if n > len(lines):
-                raise _err(path, f"POINTS claims {n} points but the file has only {len(lines)} lines", k + 1)
+                raise _err(
+                    path,
+                    f"POINTS claims {n} points but the file has only {len(lines)} lines",
+                    k + 1,
+                )
             out["points"] = _numeric(path, take(n, k + 1), 3, k + 2)
             out["points_line"] = k + 2
             k += n + 1
@@ -201,8 +228,12 @@ def _vtk_sections(path, raw: bytes):
             except (IndexError, ValueError):
                 raise _err(path, f"expected '{head.decode()} <n>'", k + 1) from None
             if out["count"] > len(lines):
-                raise _err(path, f"{head.decode()} claims {out['count']} values but the file has only "
-                           f"{len(lines)} lines", k + 1)
+                raise _err(
+                    path,
+                    f"{head.decode()} claims {out['count']} values but the file has only "
+                    f"{len(lines)} lines",
+                    k + 1,
+                )
             k += 1
         else:
             k += 1
@@ -227,8 +258,26 @@ def _vtk_spheres(path, raw) -> dict:
 
 
 # ------------------------------------------------------------- interactions
-_CSV_COLS = ["id1", "id2", "nx", "ny", "nz", "cx", "cy", "cz", "penetrationDepth", "fnx", "fny", "fnz",
-             "fsx", "fsy", "fsz", "cdx", "cdy", "cdz"]
+_CSV_COLS = [
+    "id1",
+    "id2",
+    "nx",
+    "ny",
+    "nz",
+    "cx",
+    "cy",
+    "cz",
+    "penetrationDepth",
+    "fnx",
+    "fny",
+    "fnz",
+    "fsx",
+    "fsy",
+    "fsz",
+    "cdx",
+    "cdy",
+    "cdz",
+]
 
 
 def read_interactions(path: str) -> tuple[dict, dict]:
@@ -238,8 +287,12 @@ def read_interactions(path: str) -> tuple[dict, dict]:
         return _vtk_interactions(path, raw)
     lines = raw.split(b"\n")
     if not lines[0].startswith(b"# contactnet-yade-interactions"):
-        raise _err(path, "expected the contactnet YADE interactions CSV ('# contactnet-yade-interactions 1' "
-                   "first line, see docs/reading.md) or a VTKExporter interactions file", 1)
+        raise _err(
+            path,
+            "expected the contactnet YADE interactions CSV ('# contactnet-yade-interactions 1' "
+            "first line, see docs/reading.md) or a VTKExporter interactions file",
+            1,
+        )
     meta = {}
     k = 1
     while k < len(lines) and lines[k].startswith(b"#"):
@@ -249,7 +302,7 @@ def read_interactions(path: str) -> tuple[dict, dict]:
     if k >= len(lines) or lines[k].strip().split(b",") != [c.encode() for c in _CSV_COLS]:
         raise _err(path, f"expected the column line {','.join(_CSV_COLS)}", k + 1)
     frame = int(meta["iter"][0]) if "iter" in meta else None
-    arr = _numeric(path, b"\n".join(lines[k + 1:]), len(_CSV_COLS), k + 2, frame, sep=b",")
+    arr = _numeric(path, b"\n".join(lines[k + 1 :]), len(_CSV_COLS), k + 2, frame, sep=b",")
     cols = {c: arr[:, q] for q, c in enumerate(_CSV_COLS)}
     cols["_line"] = k + 2
     return cols, meta
@@ -259,13 +312,20 @@ def _vtk_interactions(path, raw) -> tuple[dict, dict]:
     sec = _vtk_sections(path, raw)
     f = sec["fields"]
     if "id1" not in f or "id2" not in f:
-        raise _err(path, "a VTKExporter interactions file needs the body ids: export with "
-                   "what=dict(id1='i.id1', id2='i.id2', normal='i.geom.normal', normalForce='i.phys.normalForce', "
-                   "shearForce='i.phys.shearForce', penetrationDepth='i.geom.penetrationDepth', "
-                   "contactPoint='i.geom.contactPoint')")
+        raise _err(
+            path,
+            "a VTKExporter interactions file needs the body ids: export with "
+            "what=dict(id1='i.id1', id2='i.id2', normal='i.geom.normal', normalForce='i.phys.normalForce', "
+            "shearForce='i.phys.shearForce', penetrationDepth='i.geom.penetrationDepth', "
+            "contactPoint='i.geom.contactPoint')",
+        )
     cols = {"id1": f["id1"][0], "id2": f["id2"][0], "_line": f["id1"][1]}
-    for name, keys in (("normal", ("nx", "ny", "nz")), ("contactPoint", ("cx", "cy", "cz")),
-                       ("normalForce", ("fnx", "fny", "fnz")), ("shearForce", ("fsx", "fsy", "fsz"))):
+    for name, keys in (
+        ("normal", ("nx", "ny", "nz")),
+        ("contactPoint", ("cx", "cy", "cz")),
+        ("normalForce", ("fnx", "fny", "fnz")),
+        ("shearForce", ("fsx", "fsy", "fsz")),
+    ):
         if name in f and f[name][0].ndim == 2:
             for q, kk in enumerate(keys):
                 cols[kk] = f[name][0][:, q]
@@ -288,7 +348,10 @@ def _box(meta, parts, dim, box_opt, path):
     if meta.get("periodic", [0])[0] and "hSize" in meta:
         h = np.array(meta["hSize"]).reshape(3, 3)
         if np.any(np.tril(h, -1) != 0):
-            raise _err(path, "the periodic cell is not upper triangular (a rotated cell); pass box= explicitly")
+            raise _err(
+                path,
+                "the periodic cell is not upper triangular (a rotated cell); pass box= explicitly",
+            )
         tilt = None
         if np.any(np.triu(h, 1) != 0):
             tilt = (h[0, 1],) if dim == 2 else (h[0, 1], h[0, 2], h[1, 2])
@@ -301,8 +364,18 @@ def _box(meta, parts, dim, box_opt, path):
     return Box(lo, hi, False)
 
 
-def iter_read_yade(path, *, particles=None, columns=None, walls=None, input_script=None, frames=None,
-                   box=None, dim: int | None = None, progress_callback=None) -> Iterator[Snapshot]:
+def iter_read_yade(
+    path,
+    *,
+    particles=None,
+    columns=None,
+    walls=None,
+    input_script=None,
+    frames=None,
+    box=None,
+    dim: int | None = None,
+    progress_callback=None,
+) -> Iterator[Snapshot]:
     """Yield one Snapshot per YADE export (interactions file + spheres file).
 
     Parameters
@@ -325,21 +398,29 @@ def iter_read_yade(path, *, particles=None, columns=None, walls=None, input_scri
     """
     check_walls_spec(walls)
     if columns is not None or input_script is not None:
-        raise ValueError("The yade reader takes neither columns= nor input_script=: exports name their columns.")
+        raise ValueError(
+            "The yade reader takes neither columns= nor input_script=: exports name their columns."
+        )
     if particles is None:
-        raise ValueError("The 'particles' parameter of the yade reader is required: the spheres export "
-                         "(textExt or VTK). Got None instead.")
+        raise ValueError(
+            "The 'particles' parameter of the yade reader is required: the spheres export "
+            "(textExt or VTK). Got None instead."
+        )
     ipaths, ppaths = expand_paths(path), expand_paths(particles)
     if len(ipaths) != len(ppaths):
-        raise ValueError(f"{len(ipaths)} interactions files but {len(ppaths)} spheres files; expected one "
-                         "spheres export per interactions export.")
+        raise ValueError(
+            f"{len(ipaths)} interactions files but {len(ppaths)} spheres files; expected one "
+            "spheres export per interactions export."
+        )
     want = None if frames is None else {int(f) for f in frames}
     static = None
     if walls == "auto" and len(ppaths) > 1:
+
         def pos():
             for p in ppaths:
                 s = read_spheres(p)
                 yield s["id"], np.column_stack([s["x"], s["y"], s["z"]])
+
         static = static_ids(pos())
     done = 0
     for k, (ip, pp) in enumerate(zip(ipaths, ppaths, strict=False)):
@@ -357,9 +438,18 @@ def iter_read_yade(path, *, particles=None, columns=None, walls=None, input_scri
             d = 2 if len(z) > 1 and np.all(z == z[0]) else 3
         bx = _box(meta, parts, d, box, ip)
         t = meta.get("time", [None])[0]
-        block = Block(path=ip, kind="entries", timestep=frame, index=k, n=len(cons_raw["id1"]), columns=[],
-                      box=BoxInfo(np.zeros(3), np.ones(3), np.zeros(3, bool)), data=b"",
-                      data_line=cons_raw["_line"], time=t)
+        block = Block(
+            path=ip,
+            kind="entries",
+            timestep=frame,
+            index=k,
+            n=len(cons_raw["id1"]),
+            columns=[],
+            box=BoxInfo(np.zeros(3), np.ones(3), np.zeros(3, bool)),
+            data=b"",
+            data_line=cons_raw["_line"],
+            time=t,
+        )
         cons = _canonical(block, cons_raw, parts, bx, d)
         fixed = parts.pop("fixed", None)
         if d == 2:
@@ -367,8 +457,18 @@ def iter_read_yade(path, *, particles=None, columns=None, walls=None, input_scri
         # ScGeom.normal is computed before NewtonIntegrator moves the bodies, so an export
         # lags the positions by one step (v dt / d rad): check loosely here, not at 1e-3 rad.
         _check_normals_loose(block, cons, parts, bx, d)
-        yield build_snapshot(parts, cons, bx, block, walls=walls, static=static, fixed=fixed,
-                             source=f"yade {os.path.basename(ip)}", fmt=FMT, check_normals=False)
+        yield build_snapshot(
+            parts,
+            cons,
+            bx,
+            block,
+            walls=walls,
+            static=static,
+            fixed=fixed,
+            source=f"yade {os.path.basename(ip)}",
+            fmt=FMT,
+            check_normals=False,
+        )
 
 
 #: Largest angle (rad) allowed between an exported normal and the centres' direction.
@@ -390,9 +490,14 @@ def _check_normals_loose(block, cons, parts, box, dim) -> None:
     bad = ~(cos >= np.cos(NORMAL_LAG_TOL))
     if bad.any():
         r = int(np.flatnonzero(bad)[0])
-        raise _err(block.path, f"the normal of interaction ({cons['i'][r]}, {cons['j'][r]}) is "
-                   f"{np.degrees(np.arccos(np.clip(cos[r], -1, 1))):.3g} degrees off the line from id1 to id2; "
-                   "expected ScGeom.normal (from id1 to id2)", block.data_line + r, block.timestep)
+        raise _err(
+            block.path,
+            f"the normal of interaction ({cons['i'][r]}, {cons['j'][r]}) is "
+            f"{np.degrees(np.arccos(np.clip(cos[r], -1, 1))):.3g} degrees off the line from id1 to id2; "
+            "expected ScGeom.normal (from id1 to id2)",
+            block.data_line + r,
+            block.timestep,
+        )
 
 
 def _canonical(block, c, parts, box, dim) -> dict:
@@ -406,9 +511,13 @@ def _canonical(block, c, parts, box, dim) -> dict:
         bad = sid[p] != v if len(sid) else np.ones(len(v), bool)
         if bad.any():
             r = int(np.flatnonzero(bad)[0])
-            raise _err(block.path, f"interaction ({i[r]}, {j[r]}) names body {v[r]}, which is not a sphere of the "
-                       "spheres export (non-spherical bodies such as facets and boxes are not supported yet)",
-                       block.data_line + r, block.timestep)
+            raise _err(
+                block.path,
+                f"interaction ({i[r]}, {j[r]}) names body {v[r]}, which is not a sphere of the "
+                "spheres export (non-spherical bodies such as facets and boxes are not supported yet)",
+                block.data_line + r,
+                block.timestep,
+            )
     out = {"i": i, "j": j}
     m = len(i)
     have_n = all(k in c for k in ("nx", "ny", "nz"))
@@ -418,8 +527,13 @@ def _canonical(block, c, parts, box, dim) -> dict:
         length = np.linalg.norm(n, axis=1)
         if np.any(np.abs(length - 1) > 1e-4):
             r = int(np.flatnonzero(np.abs(length - 1) > 1e-4)[0])
-            raise _err(block.path, f"the normal of interaction ({i[r]}, {j[r]}) has length {length[r]:.6g}; "
-                       "expected a unit vector", block.data_line + r, block.timestep)
+            raise _err(
+                block.path,
+                f"the normal of interaction ({i[r]}, {j[r]}) has length {length[r]:.6g}; "
+                "expected a unit vector",
+                block.data_line + r,
+                block.timestep,
+            )
         n = n / length[:, None]
         for q, a in enumerate("xyz"[:dim]):
             out[f"n{a}"] = n[:, q]
@@ -433,8 +547,11 @@ def _canonical(block, c, parts, box, dim) -> dict:
             out[f"c{a}"] = c[f"c{a}"]
     if all(k in c for k in ("fnx", "fny", "fnz")):
         FN = np.column_stack([c["fnx"], c["fny"], c["fnz"]])[:, :dim]
-        FS = (np.column_stack([c["fsx"], c["fsy"], c["fsz"]])[:, :dim]
-              if all(k in c for k in ("fsx", "fsy", "fsz")) else None)
+        FS = (
+            np.column_stack([c["fsx"], c["fsy"], c["fsz"]])[:, :dim]
+            if all(k in c for k in ("fsx", "fsy", "fsz"))
+            else None
+        )
         if have_n:
             out["fn"] = np.maximum(np.einsum("ij,ij->i", FN, n), 0.0)
         else:
