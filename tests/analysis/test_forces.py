@@ -257,3 +257,15 @@ def test_mean_force_is_percolation_fn_mean():
     assert mf.fn_all == pytest.approx(allfn.mean())
     assert mf.r_c == pytest.approx(smoothed_maximum(r, t["fn_mean"])[0])
     assert 0.1 <= mf.r_c <= 0.9
+
+
+def test_force_correlation_default_bins_and_no_errors():
+    snap = _jittered_lattice(5)
+    a = force_correlation(snap, 0.6).to_frame()
+    b = force_correlation(snap, 0.6, errors=False).to_frame()
+    assert len(a) == 20 and a["l_lo"].iloc[0] == 0.0
+    assert a["l_hi"].iloc[0] == pytest.approx(snap.particles.radius.mean())
+    assert a["l_hi"].iloc[-1] == pytest.approx(snap.box.lengths.min() / 2)
+    np.testing.assert_allclose(np.diff(np.log(a["l_hi"])), np.log(a["l_hi"]).diff().iloc[1], rtol=1e-9)
+    np.testing.assert_array_equal(a["C"], b["C"])
+    assert b["C_err"].isna().all() and a["C_err"].notna().any()

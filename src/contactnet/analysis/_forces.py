@@ -169,7 +169,7 @@ def _tree_points(points: np.ndarray, box) -> tuple[np.ndarray, np.ndarray | None
     return x, np.where(per, L, 0.0)
 
 
-def weighted_pair_sums(points, weights, edges, box) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def weighted_pair_sums(points, weights, edges, box, *, errors: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Pair counts and sums of ``w_i w_j`` and ``(w_i w_j)^2`` per distance bin.
 
     Parameters
@@ -183,6 +183,8 @@ def weighted_pair_sums(points, weights, edges, box) -> tuple[np.ndarray, np.ndar
         holds pairs with ``l_k < d <= l_{k+1}`` (half-open, as the tree counts).
     box : Box
         Distances use the minimum image along its periodic axes.
+    errors : bool
+        Also compute ``s2`` (one more traversal); NaN otherwise.
 
     Returns
     -------
@@ -225,8 +227,11 @@ def weighted_pair_sums(points, weights, edges, box) -> tuple[np.ndarray, np.ndar
     # Non-cumulative counts: entry 0 is d <= edges[0], entry k is edges[k-1] < d <= edges[k].
     n = tree.count_neighbors(tree, edges, cumulative=False)[1:].astype(np.float64)
     s1 = tree.count_neighbors(tree, edges, weights=w, cumulative=False)[1:]
-    s2 = tree.count_neighbors(tree, edges, weights=w * w, cumulative=False)[1:]
-    return n / 2.0, np.asarray(s1) / 2.0, np.asarray(s2) / 2.0
+    if errors:
+        s2 = np.asarray(tree.count_neighbors(tree, edges, weights=w * w, cumulative=False)[1:]) / 2.0
+    else:
+        s2 = np.full(nb, np.nan)
+    return n / 2.0, np.asarray(s1) / 2.0, s2
 
 
 def _powerlaw(l, a, b):
@@ -246,8 +251,8 @@ def fit_correlation(l, C, C_err=None) -> pd.DataFrame:
         Bin centres and correlation values; only points with ``C > 0`` and
         finite values enter (both models are positive).
     C_err : array_like, optional
-        Standard errors used as ``sigma`` in the least squares; ignored where
-        not positive and finite.
+        Standard errors used as ``sigma`` in the least squares; the fit is
+        unweighted unless every fitted point has a positive finite error.
 
     Returns
     -------
@@ -265,9 +270,10 @@ def fit_correlation(l, C, C_err=None) -> pd.DataFrame:
     ok = np.isfinite(l) & np.isfinite(C) & (C > 0) & (l > 0)
     sigma = None
     if C_err is not None:
-        e = np.asarray(C_err, dtype=np.float64)
-        ok &= np.isfinite(e) & (e > 0)
-        sigma = e[ok]
+        e = np.asarray(C_err, dtype=np.float64)[ok]
+        # Weighted only when every fitted point has a usable error.
+        if e.size and np.all(np.isfinite(e) & (e > 0)):
+            sigma = e
     lx, cy = l[ok], C[ok]
     rows = []
     specs = (("power", _powerlaw, ("a", "b")), ("exponential", _exponential, ("a", "xi")))
@@ -354,17 +360,19 @@ class ForceCorrelation:
 
 
 def _default_edges(snap: Snapshot, bins) -> np.ndarray:
+    """Bin edges ``0, l_1, ..., L/2`` with ``l_1..`` log-spaced from the mean radius to half the shortest box length."""
     if bins is None or np.ndim(bins) == 0:
-        nb = 30 if bins is None else int(bins)
+        nb = 20 if bins is None else int(bins)
         if nb < 1:
             raise ValueError(f"The 'bins' parameter must be a positive count or an array of edges. Got {bins!r} instead.")
         lmax = 0.5 * float(np.min(snap.box.lengths))
-        return np.linspace(0.0, lmax, nb + 1)
+        lmin = min(float(snap.particles["radius"].mean()), lmax / 2)
+        return np.r_[0.0, np.geomspace(lmin, lmax, nb)]
     return np.asarray(bins, dtype=np.float64)
 
 
 def force_correlation(data, r, bins=None, *, seeds=None, seed_fraction=0.1, seed=0,
-                      fit_range=None, progress=None) -> ForceCorrelation:
+                      fit_range=None, errors: bool = True, progress=None) -> ForceCorrelation:
     """Spatial correlation of the normal force in the subnetwork of linearity r.
 
     ``C_F(l) = <F'_i F'_j>`` over unordered pairs of distinct contacts of the
@@ -382,8 +390,11 @@ def force_correlation(data, r, bins=None, *, seeds=None, seed_fraction=0.1, seed
     r : float or sequence of float
         Linearity in (0, 1]; one curve per value.
     bins : int or array_like, optional
-        Number of equal bins from 0 to half the shortest box length
-        (default 30), or the bin edges in length units.
+        The bin edges in length units, or a number ``n`` (default 20) of
+        edges log-spaced from the mean particle radius to half the shortest
+        box length, after a first bin from 0 (log bins suit the power-law
+        fit and keep the tree traversals cheap: their cost grows with the
+        largest edge and the number of edges).
     seeds : None or a seed option of ``LinearityNetwork.clusters``
         ``None`` (default) uses the whole subnetwork (contacts in at least one
         triplet with ``r_t >= r``); ``"random"``, ``"strong"``, ``"walls"``,
@@ -392,6 +403,9 @@ def force_correlation(data, r, bins=None, *, seeds=None, seed_fraction=0.1, seed
         Passed to ``clusters`` when ``seeds`` is not None.
     fit_range : (float, float), optional
         Range of bin centres ``l`` used by the fits (default: all bins).
+    errors : bool
+        Compute ``C_err`` (one more tree traversal, a third of the cost);
+        without it ``C_err`` is NaN and the fits are unweighted.
     progress : bool, optional
         Progress bar over frames.
 
@@ -426,7 +440,7 @@ def force_correlation(data, r, bins=None, *, seeds=None, seed_fraction=0.1, seed
         pts = snap.contact_points()
         for v in rs:
             rows = _selected_rows(net, v, seeds=seeds, seed_fraction=seed_fraction, seed=_frame_rng(seed, k))
-            n, s1, s2 = weighted_pair_sums(pts[rows], fn[rows] - mean, edges, snap.box)
+            n, s1, s2 = weighted_pair_sums(pts[rows], fn[rows] - mean, edges, snap.box, errors=errors)
             a = acc[v]
             a[0] += rows.size
             a[1] += n
@@ -449,7 +463,7 @@ def force_correlation(data, r, bins=None, *, seeds=None, seed_fraction=0.1, seed
         sel = np.ones(mid.size, bool)
         if fit_range is not None:
             sel = (mid >= fit_range[0]) & (mid <= fit_range[1])
-        f = fit_correlation(mid[sel], C[sel], err[sel])
+        f = fit_correlation(mid[sel], C[sel], err[sel] if errors else None)
         f.insert(0, "r", v)
         fits.append(f)
     return ForceCorrelation(pd.concat(frames, ignore_index=True), pd.concat(fits, ignore_index=True))
