@@ -398,13 +398,17 @@ def plane_shear(n_particles: int = 200, dim: int = 2, seed: int = 0, *, stress: 
                      "savage_number": (2 * wall_velocity / box.span(1)) ** 2 * (6 / math.pi) / stress})
 
 
-def _silo_system(n_particles, dim, rng, width, depth, model, dt, fill_fraction=0.8):
-    """A container open at the top: walls left/right (and periodic x in 3-D) and a base."""
+def _silo_system(n_particles, dim, rng, width, depth, model, dt, pour_top, fill_fraction=0.75):
+    """A container open at the top: walls left/right (and periodic x in 3-D) and a base.
+
+    The side walls reach ``pour_top`` above the expected fill height, so that
+    the pouring region always lies between them.
+    """
     grav = np.zeros(dim)
     up = dim - 1
     grav[up] = -1.0
     fill_h = n_particles * mean_grain_volume(dim) / (fill_fraction * width * (depth if dim == 3 else 1.0))
-    height = fill_h + 10.0
+    height = fill_h + pour_top
     if dim == 2:
         size = np.array([width, height])
         periodic = np.array([False, False])
@@ -449,9 +453,14 @@ def _rain(system, rng, n_particles, size, height, *, pour_fraction, pour_height,
     bar = progress_bar(total=n_particles, progress=progress, desc="raining", unit="grain")
     try:
         while placed < n_particles:
-            g = system.grains
+            # the free surface is the top of the grains at rest on the pile, not of
+            # the ones still falling
+            g = system.grains & (np.linalg.norm(system.v, axis=1) < 0.3)
             surface = float(np.max(system.x[g, up] + system.radius[g])) if g.any() else 0.0
-            base = surface + gap
+            # and the new batch must clear every grain still in the air
+            g = system.grains
+            highest = float(np.max(system.x[g, up] + system.radius[g])) if g.any() else 0.0
+            base = max(surface + gap, highest + 0.5)
             k = min(per_batch, n_particles - placed)
             lo = np.concatenate([lat_lo, [base]])
             hi = np.concatenate([lat_hi, [base + pour_height]])
@@ -460,10 +469,17 @@ def _rain(system, rng, n_particles, size, height, *, pour_fraction, pour_height,
             placed += k
             bar.update(k)
             # wait until the batch has left the pouring region
-            while system.time < max_time:
+            t_stop = system.time + max_time
+            t_in = system.time
+            t_fall = math.sqrt(2.0 * (pour_height + gap))
+            while system.time < t_stop:
                 system.run(chunk)
                 new = np.arange(system.n - k, system.n)
-                if float(np.min(system.x[new, up])) < base - 1.0 or float(np.max(system.x[new, up])) < base:
+                if float(np.max(system.x[new, up])) < base - 1.0:
+                    break
+                # a batch that landed on a pile reaching into the pouring region
+                if (system.time - t_in > t_fall
+                        and float(np.max(np.linalg.norm(system.v[new], axis=1))) < 0.5):
                     break
     finally:
         bar.close()
@@ -483,9 +499,9 @@ def silo(n_particles: int = 300, dim: int = 2, seed: int = 0, *, width: float = 
     in batches at packing fraction ``pour_fraction`` (paper: 0.01) in a
     pouring region of height ``pour_height`` whose base is ``gap`` above the
     free surface; a new batch is created when the last one has fallen out of
-    it. The run ends when the kinetic energy per grain drops below
-    ``ke_threshold`` (paper: ``PAPER_SILO_KE_THRESHOLD`` = 1e-12) or at
-    ``max_time``. The paper's 2-D silo is 2W = 40, H = 490; 3-D 2W = 20, L = 25,
+    it. Once all are poured the run ends when the kinetic energy per grain
+    drops below ``ke_threshold`` (paper: ``PAPER_SILO_KE_THRESHOLD`` = 1e-12)
+    or after ``max_time`` more. The paper's 2-D silo is 2W = 40, H = 490; 3-D 2W = 20, L = 25,
     H = 265. Returns one frame (the settled state); the side walls carry
     ``wall_side`` bits of their axis, the base the low side of the vertical axis;
     provenance says whether the kinetic-energy criterion was met (``static``).
@@ -502,11 +518,12 @@ def _make_silo(n_particles, dim, seed, *, width, depth, pour_fraction=0.05, pour
     _check_common(n_particles, dim)
     model = model or ContactModel()
     rng = np.random.default_rng(seed)
-    system, _walls, size, height = _silo_system(n_particles, dim, rng, width, depth, model, dt)
+    system, _walls, size, height = _silo_system(n_particles, dim, rng, width, depth, model, dt,
+                                                pour_top=gap + pour_height + 5.0)
     _rain(system, rng, n_particles, size, height, pour_fraction=pour_fraction, pour_height=pour_height,
           gap=gap, chunk=chunk, max_time=max_time, progress=progress)
     system.drag = settle_drag
-    static = _run_until(system, max_time, chunk=chunk, ke_threshold=ke_threshold, progress=progress,
+    static = _run_until(system, system.time + max_time, chunk=chunk, ke_threshold=ke_threshold, progress=progress,
                         desc="settling")
     params = dict(n_particles=n_particles, dim=dim, seed=seed, width=width, depth=float(size[0]) if dim == 3 else None,
                   pour_fraction=pour_fraction, pour_height=pour_height, gap=gap, max_time=max_time,

@@ -1,0 +1,235 @@
+"""Many-particle physics of the DEM: energy, equilibrium, packing fraction, Janssen, determinism."""
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from contactnet.dem import ContactModel, System, isotropic_compression, silo, uniaxial_compression
+
+
+@pytest.fixture(scope="module")
+def packing():
+    """A 2-D isotropic compression at the paper's stress, brought to rest."""
+    ds = isotropic_compression(200, dim=2, seed=3, stress=2.45, ramp_time=10.0, max_time=60.0,
+                               ke_threshold=1e-14, settle_drag=2.0, progress=False)
+    return ds
+
+
+def _gas(seed, gravity, n=40, friction=True):
+    rng = np.random.default_rng(seed)
+    model = ContactModel(mu=0.5 if friction else 0.0)
+    s = System(2, [0, 0], [12, 12], model=model, gravity=gravity)
+    for side, (ax, c) in enumerate([(0, -0.5), (0, 12.5), (1, -0.5), (1, 12.5)]):
+        g = s.add_wall_group()
+        t = np.arange(-1.0, 14.0, 1.0)
+        pts = np.zeros((t.size, 2))
+        pts[:, ax] = c
+        pts[:, 1 - ax] = t
+        s.add_particles(pts, 0.5, wall=g)
+    grid = np.stack(np.meshgrid(np.arange(1.0, 11.5, 1.6), np.arange(1.0, 11.5, 1.6)), -1).reshape(-1, 2)
+    x = grid[rng.choice(len(grid), n, replace=False)]
+    s.add_particles(x, rng.uniform(0.4, 0.6, n), v=rng.normal(0, 3.0, (n, 2)))
+    return s
+
+
+def _energy(s):
+    return s.kinetic_energy(per_particle=False, rotational=True) + s.potential_energy()
+
+
+@pytest.mark.parametrize("gravity", [None, [0.0, -1.0]])
+def test_energy_never_increases_without_forcing(gravity):
+    s = _gas(1, gravity)
+    e0 = _energy(s)
+    energies = [e0]
+    for _ in range(150):
+        s.run(20)
+        energies.append(_energy(s))
+    e = np.array(energies)
+    rises = np.diff(e)
+    # Velocity Verlet conserves a shadow energy: the sampled energy of a
+    # spring of frequency w wobbles by ~ (w dt)^2 / 8 ~ 5e-4 of the energy in
+    # contact (w dt = pi/50 at the paper's step), far below the total. Any real
+    # energy source would show up as a systematic rise.
+    assert rises.max() < 1e-3 * e0
+    assert e[-1] < 0.9 * e0  # and the dashpots and sliders did dissipate
+
+
+def test_frictionless_elastic_limit_conserves_energy():
+    # gamma = 0, mu = 0: a conservative system; the energy must stay constant (Verlet, bounded error)
+    rng = np.random.default_rng(0)
+    s = System(2, [0, 0], [10, 10], periodic=True, model=ContactModel(gamma_n=0.0, mu=0.0))
+    grid = np.stack(np.meshgrid(np.arange(0.5, 10, 1.25), np.arange(0.5, 10, 1.25)), -1).reshape(-1, 2)
+    s.add_particles(grid, 0.5, v=rng.normal(0, 1.0, grid.shape))
+    e0 = _energy(s)
+    es = []
+    for _ in range(100):
+        s.run(20)
+        es.append(_energy(s))
+    assert np.max(np.abs(np.array(es) / e0 - 1)) < 2e-3
+
+
+def _residuals(snap):
+    """Net contact force and torque on every particle, from the contacts table alone."""
+    p, c = snap.particles, snap.contacts
+    ci, cj = snap.contact_index()
+    f = c[["fx", "fy", "fz"]].to_numpy()
+    n = c[["nx", "ny", "nz"]].to_numpy()
+    r = p["radius"].to_numpy()
+    ov = c["overlap"].to_numpy()
+    force = np.zeros((len(p), 3))
+    np.add.at(force, ci, f)
+    np.add.at(force, cj, -f)
+    # contact point on the line of centres; torque = lever arm x force
+    torque = np.zeros((len(p), 3))
+    np.add.at(torque, ci, np.cross((r[ci] - ov / 2)[:, None] * n, f))
+    np.add.at(torque, cj, np.cross(-(r[cj] - ov / 2)[:, None] * n, -f))
+    return force, torque
+
+
+def test_static_packing_force_and_torque_balance(packing):
+    assert packing.provenance["static"]
+    snap = packing[len(packing) - 1]
+    c = snap.contacts
+    grains = ~snap.particles["wall"].to_numpy()
+    force, torque = _residuals(snap)
+    fmean = c["fn"].mean()
+    assert np.abs(force[grains]).max() / fmean < 1e-3
+    rmean = snap.particles["radius"][grains].mean()
+    assert np.abs(torque[grains]).max() / (fmean * rmean) < 1e-3
+    # table consistency: fn and ft are the normal and tangential parts of (fx, fy, fz)
+    f = c[["fx", "fy", "fz"]].to_numpy()
+    n = c[["nx", "ny", "nz"]].to_numpy()
+    fn = -np.einsum("ij,ij->i", f, n)  # force on i points away from j when compressive
+    np.testing.assert_allclose(np.maximum(fn, 0), c["fn"], atol=1e-9 * fmean)
+    np.testing.assert_allclose(np.linalg.norm(f + fn[:, None] * n, axis=1), c["ft"], atol=1e-9 * fmean)
+    assert np.all(c["ft"] <= 0.5 * c["fn"] + 1e-9 * fmean)  # Coulomb in the table
+
+
+def _interior_area_fraction(snap, margin):
+    """Covered fraction of a grid over the box interior, ``margin`` d_p inside the wall surfaces."""
+    p = snap.particles
+    walls = p["wall"].to_numpy()
+    x = p[["x", "y"]].to_numpy()
+    r = p["radius"].to_numpy()
+    lo = np.empty(2)
+    hi = np.empty(2)
+    g = ~walls
+    for a in range(2):
+        # wall particles of the two walls normal to this axis: the ones beyond the grains
+        lo[a] = x[g, a].min() - r[g].max()
+        hi[a] = x[g, a].max() + r[g].max()
+    h = 0.02
+    gx, gy = np.meshgrid(np.arange(lo[0] + margin, hi[0] - margin, h), np.arange(lo[1] + margin, hi[1] - margin, h))
+    pts = np.column_stack([gx.ravel(), gy.ravel()])
+    tree = cKDTree(x[g])
+    d, k = tree.query(pts, k=4)
+    covered = np.any(d < r[g][k], axis=1)
+    return covered.mean(), pts.shape[0] * h * h
+
+
+def test_isotropic_compression_area_fraction_near_paper(packing):
+    # The paper reports 0.8132 for 12,500 grains (L = 100 d_p) at sigma = 2.45.
+    # With 200 grains (L ~ 15 d_p) the grains next to the bumpy walls pack
+    # less densely, so the whole-box fraction is lower (0.79 here; 1000
+    # grains give 0.809): measure the interior, two grain diameters inside
+    # the walls, where the bulk value should hold. Its statistical spread:
+    # ~ 120 grains in the window give sqrt(120) ~ 11 grains' worth of number
+    # fluctuation at most, ~ 1 % of the area, so allow +-0.02.
+    phi_box = packing.provenance["packing_fraction"]
+    snap = packing[len(packing) - 1]
+    phi_in, area = _interior_area_fraction(snap, 2.0)
+    assert area > 80
+    assert 0.77 < phi_box < 0.83
+    assert abs(phi_in - 0.8132) < 0.02
+
+
+def _force_on(snap, ids):
+    """Total contact force (x, y, z) on the particles ``ids``, from the contacts table."""
+    c = snap.contacts
+    f = c[["fx", "fy", "fz"]].to_numpy()  # force on i from j
+    on_i = np.isin(c["i"].to_numpy(), ids)
+    on_j = np.isin(c["j"].to_numpy(), ids)
+    return f[on_i].sum(axis=0) - f[on_j].sum(axis=0)
+
+
+def test_compression_wall_stress_matches_target(packing):
+    # at rest the grains push each wall with sigma times the span of the packing across it
+    snap = packing[len(packing) - 1]
+    p = snap.particles
+    grains = ~p["wall"].to_numpy()
+    xg = p[["x", "y"]].to_numpy()[grains]
+    for ax, (low, high) in snap.wall_sides().items():
+        other = 1 - ax
+        span = xg[:, other].max() - xg[:, other].min() + 1.0  # centres to surfaces, ~ one diameter
+        for ids, sign in ((low, -1.0), (high, 1.0)):
+            sigma = sign * _force_on(snap, ids)[ax] / span
+            assert sigma == pytest.approx(2.45, rel=0.05)
+
+
+def test_same_seed_same_result():
+    kw = dict(n_particles=40, dim=2, ramp_time=1.0, max_time=1.5, progress=False)
+    a = uniaxial_compression(seed=5, **kw)
+    b = uniaxial_compression(seed=5, **kw)
+    c = uniaxial_compression(seed=6, **kw)
+    assert a[0].equals(b[0])
+    assert not a[0].particles.equals(c[0].particles)
+
+
+def test_neighbour_list_finds_every_contact_periodic():
+    # dense random discs in a periodic box with only 2 cells along x: compare with brute force
+    rng = np.random.default_rng(2)
+    n = 300
+    s = System(2, [0, 0], [3.0, 60.0], periodic=[True, True], model=ContactModel())
+    x = rng.uniform([0, 0], [3.0, 60.0], (n, 2))
+    r = rng.uniform(0.3, 0.5, n)
+    s.add_particles(x, r)
+    c = s.contact_arrays()
+    got = set(zip(c["i"].tolist(), c["j"].tolist()))
+    want = set()
+    for i in range(n):
+        d = x[i] - x[i + 1:]
+        d -= np.array([3.0, 60.0]) * np.round(d / np.array([3.0, 60.0]))
+        hit = np.flatnonzero(np.linalg.norm(d, axis=1) < r[i] + r[i + 1:])
+        want |= {(i, i + 1 + k) for k in hit}
+    assert got == want and len(want) > 100
+
+
+def test_silo_janssen_saturation():
+    # A column 6 d_p wide filled ~ 5.5 widths high: friction on the side walls
+    # carries part of the weight, so the load transmitted through a horizontal
+    # cut, L(z) = weight above z - wall friction above z, grows ever more
+    # slowly with depth (Janssen: L -> const beyond a few widths).
+    ds = silo(200, dim=2, seed=2, width=6.0, pour_fraction=0.3, pour_height=8.0, gap=3.0, max_time=30.0,
+              ke_threshold=1e-10, settle_drag=2.0, progress=False)
+    assert ds.provenance["static"]
+    snap = ds[0]
+    p, c = snap.particles, snap.contacts
+    ids = p["id"].to_numpy()
+    walls = p["wall"].to_numpy()
+    y = p["y"].to_numpy()
+    x = p["x"].to_numpy()
+    mass = (2 * p["radius"].to_numpy()) ** 3
+    grains = ~walls
+    side_ids = ids[walls & ((x < 0) | (x > 6.0))]
+    base_ids = ids[walls & (y < 0) & (x >= 0) & (x <= 6.0)]
+    f = c[["fx", "fy"]].to_numpy()  # force on i from j
+    ci, cj = snap.contact_index()
+    on_side_i = np.isin(c["i"].to_numpy(), side_ids)
+    on_side_j = np.isin(c["j"].to_numpy(), side_ids)
+    # vertical force on the side walls at each grain-wall contact, and the grain's height
+    fy_side = np.concatenate([f[on_side_i, 1], -f[on_side_j, 1]])
+    z_side = np.concatenate([y[cj[on_side_i]], y[ci[on_side_j]]])
+    weight = mass[grains].sum()
+    w_side = -fy_side.sum()  # friction: the grains drag the walls down
+    w_base = -_force_on(snap, base_ids)[1]
+    # static: the walls carry the whole weight
+    assert w_side + w_base == pytest.approx(weight, rel=1e-3)
+    assert 0.05 * weight < w_side < 0.95 * weight
+    top = y[grains].max()
+    zs = np.linspace(0.0, top, 5)  # cuts at the quarters of the fill height
+    load = np.array([mass[grains & (y > z)].sum() + fy_side[z_side > z].sum() for z in zs])
+    load = load[::-1]  # from the surface down
+    # Hydrostatic (no wall friction) would add the same weight per quarter;
+    # Janssen bends the profile over: the bottom quarter adds much less than the top one.
+    assert load[-1] - load[-2] < 0.5 * (load[1] - load[0])
+    assert w_base < 0.8 * weight
