@@ -421,9 +421,10 @@ def iter_blocks(path: str, *, fmt: str = "dump", kind: str | None = None) -> Ite
                 )
             first = s.line
             data = s.read_rows()
+            # read_rows advanced the line counter by the newlines it consumed
+            nrows = (s.line - first) + (1 if data and not data.endswith(b"\n") else 0)
             if n == 0 and not data.strip():
-                data = b""
-            nrows = data.count(b"\n") + (1 if data and not data.endswith(b"\n") else 0)
+                data, nrows = b"", 0
             if nrows != n:
                 # blank lines (e.g. a trailing empty line) are not rows
                 nrows -= len(re.findall(rb"(?m)^[ \t\r]*(?:\n|\Z)", data)) if data else 0
@@ -513,7 +514,7 @@ def _parse_pyarrow(data: bytes, ncols: int):
         t = pcsv.read_csv(
             io.BytesIO(data),
             read_options=pcsv.ReadOptions(
-                column_names=names, use_threads=True, block_size=1 << 24
+                column_names=names, use_threads=True, block_size=1 << 20
             ),
             parse_options=pcsv.ParseOptions(
                 delimiter=" ", quote_char=False, ignore_empty_lines=True

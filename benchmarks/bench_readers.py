@@ -1,0 +1,176 @@
+"""Reader throughput: contactnet vs pyarrow.csv vs a line-by-line parser, and streaming memory.
+
+Builds (in a temporary directory, deleted at the end) a multi-frame LAMMPS
+``dump local`` of at least ``--mb`` MB from the bundled real 2-D sample: each
+frame tiles the 372-disc packing ``--tile`` x ``--tile`` times (ids offset per
+copy) and perturbs every float by a relative 1e-6 so no two frames are equal;
+a matching ``dump custom`` particles file is written beside it.
+
+Reports MB/s of the contact file for ``contactnet.read``, ``contactnet.iter_read``
+(streaming, nothing kept), ``pyarrow.csv.read_csv`` of exactly the same numeric
+rows (headers stripped; the practical limit for text parsing), and a plain
+Python line parser (timed on the first 20 MB), plus the peak RSS of a
+streaming pass in a fresh process.
+
+Run: ``python benchmarks/bench_readers.py [--mb 200] [--tile 12]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+import contactnet as cn
+from contactnet.io._scan import iter_blocks, parse_numeric
+
+SAMPLE = Path(cn.datasets.path("lammps-compress-2d")).parent
+
+
+def _fmt(a: np.ndarray, int_cols) -> list[str]:
+    cols = []
+    for k in range(a.shape[1]):
+        cols.append(a[:, k].astype(np.int64).astype(str) if k in int_cols else np.char.mod("%g", a[:, k]))
+    return [" ".join(r) for r in zip(*cols, strict=True)]
+
+
+def build(tmp: Path, target_mb: float, tile: int, seed: int = 0) -> tuple[Path, Path, Path]:
+    """Write contacts.dump, particles.dump and rows.csv (the contact rows only)."""
+    rng = np.random.default_rng(seed)
+    cb = next(iter_blocks(str(SAMPLE / "contacts2d.dump")))
+    pb = next(iter_blocks(str(SAMPLE / "particles2d.dump")))
+    c0, p0 = parse_numeric(cb), parse_numeric(pb)
+    n_atoms = len(p0)
+    W = pb.box.hi - pb.box.lo
+    cpath, ppath, rpath = tmp / "contacts.dump", tmp / "particles.dump", tmp / "rows.csv"
+    with open(cpath, "w") as fc, open(ppath, "w") as fp, open(rpath, "w") as fr:
+        step = 0
+        while cpath.stat().st_size < target_mb * 1e6 if cpath.exists() else True:
+            step += 1000
+            crow, prow = [], []
+            for a in range(tile):
+                for b in range(tile):
+                    k = a * tile + b
+                    c = c0.copy()
+                    c[:, 1:3] += k * n_atoms
+                    c[:, 3:] *= 1 + 1e-6 * rng.standard_normal(c[:, 3:].shape)
+                    c[:, 0] = np.arange(1, len(c) + 1) + k * len(c)
+                    crow.append(c)
+                    p = p0.copy()
+                    p[:, 0] += k * n_atoms
+                    p[:, 2] += a * W[0]
+                    p[:, 3] += b * W[1]
+                    prow.append(p)
+            C, P = np.vstack(crow), np.vstack(prow)
+            lo, hi = pb.box.lo, pb.box.lo + np.array([tile * W[0], tile * W[1], W[2]])
+            box = "".join(f"{lo[q]:.16e} {hi[q]:.16e}\n" for q in range(3))
+            lines = _fmt(C, {0, 1, 2})
+            fc.write(f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ENTRIES\n{len(C)}\nITEM: BOX BOUNDS ff ff pp\n{box}"
+                     f"ITEM: ENTRIES {' '.join(cb.columns)} \n")
+            body = " \n".join(lines) + " \n"
+            fc.write(body)
+            fr.write(body)
+            fp.write(f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ATOMS\n{len(P)}\nITEM: BOX BOUNDS ff ff pp\n{box}"
+                     f"ITEM: ATOMS {' '.join(pb.columns)}\n")
+            fp.write("\n".join(_fmt(P, {0, 1})) + "\n")
+            fc.flush()
+    return cpath, ppath, rpath
+
+
+def line_parser(path: Path, limit: int) -> tuple[int, float]:
+    """A straightforward reader: one Python split and float() per line."""
+    t = time.perf_counter()
+    n = 0
+    rows = []
+    with open(path) as f:
+        for line in f:
+            n += len(line)
+            if line.startswith("ITEM:"):
+                continue
+            w = line.split()
+            if len(w) > 3:
+                rows.append([float(x) for x in w])
+            if n > limit:
+                break
+    return n, time.perf_counter() - t
+
+
+STREAM = """
+import resource, sys, contactnet as cn
+n = 0
+for s in cn.iter_read(sys.argv[1], particles=sys.argv[2], input_script=sys.argv[3], walls={'types': [2]}):
+    n += s.n_contacts
+print(n, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
+"""
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--mb", type=float, default=200.0)
+    ap.add_argument("--tile", type=int, default=12)
+    args = ap.parse_args(argv)
+    import pyarrow as pa
+    import pyarrow.csv as pcsv
+
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        t = time.perf_counter()
+        cpath, ppath, rpath = build(tmp, args.mb, args.tile)
+        mb = cpath.stat().st_size / 1e6
+        print(f"built {mb:.0f} MB contacts + {ppath.stat().st_size / 1e6:.0f} MB particles "
+              f"in {time.perf_counter() - t:.0f} s")
+        script = SAMPLE / "in.compress2d"
+        res = {}
+
+        t = time.perf_counter()
+        ds = cn.read(cpath, particles=ppath, input_script=script, walls={"types": [2]})
+        res["contactnet.read"] = time.perf_counter() - t
+        frames, contacts = len(ds), sum(s.n_contacts for s in ds)
+        del ds
+
+        t = time.perf_counter()
+        for _s in cn.iter_read(cpath, particles=ppath, input_script=script, walls={"types": [2]}):
+            pass
+        res["contactnet.iter_read"] = time.perf_counter() - t
+
+        t = time.perf_counter()
+        names = [f"c{k}" for k in range(12)] + ["_"]
+        tab = pcsv.read_csv(rpath, read_options=pcsv.ReadOptions(column_names=names),
+                            parse_options=pcsv.ParseOptions(delimiter=" "),
+                            convert_options=pcsv.ConvertOptions(column_types={n: pa.float64() for n in names[:12]}))
+        res["pyarrow.csv.read_csv (rows only)"] = time.perf_counter() - t
+        rows_mb = rpath.stat().st_size / 1e6
+        del tab
+
+        n, dt = line_parser(cpath, 20_000_000)
+        line_rate = n / 1e6 / dt
+
+        out = subprocess.run([sys.executable, "-c", STREAM, str(cpath), str(ppath), str(script)],
+                             capture_output=True, text=True, check=True).stdout.split()
+        peak = float(out[1])
+        frame_mb = mb / frames
+
+    print(f"{frames} frames, {contacts} contacts, {mb / frames:.1f} MB per contact frame\n")
+    print(f"| reader | MB/s (contact file) |")
+    print("|---|---|")
+    for k, v in res.items():
+        size = rows_mb if k.startswith("pyarrow") else mb
+        print(f"| {k} | {size / v:.0f} |")
+    print(f"| line-by-line Python (first 20 MB) | {line_rate:.1f} |")
+    arrow = rows_mb / res["pyarrow.csv.read_csv (rows only)"]
+    it = mb / res["contactnet.iter_read"]
+    print(f"\niter_read / pyarrow.csv = {it / arrow:.2f}   iter_read / line parser = {it / line_rate:.0f}x")
+    print(f"streaming peak RSS: {peak:.0f} MB (one contact frame is {frame_mb:.1f} MB of text; "
+          f"particles and contacts frames together {frame_mb * 1.5:.0f} MB)")
+    print("note: contactnet times include parsing the particles file and validating every frame")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
