@@ -269,3 +269,23 @@ def test_force_correlation_default_bins_and_no_errors():
     np.testing.assert_allclose(np.diff(np.log(a["l_hi"])), np.log(a["l_hi"]).diff().iloc[1], rtol=1e-9)
     np.testing.assert_array_equal(a["C"], b["C"])
     assert b["C_err"].isna().all() and a["C_err"].notna().any()
+
+
+def test_result_plots_return_axes():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from contactnet.analysis._paths import max_linearity_path
+
+    snap = _jittered_lattice(6)
+    c = snap.contacts.copy()
+    c["fn"] = c["fn"] * 1.5
+    after = Snapshot.from_pandas(snap.particles, c, snap.box)
+    for res in (force_correlation(snap, [0.5, 0.8]), mean_force(snap, np.linspace(0.2, 0.9, 8)),
+                force_response(snap, after, r=[0.6]), max_linearity_path(snap, [0.0, 0.5, 1.0])):
+        ax = res.plot()
+        assert ax.figure is not None
+        plt.close(ax.figure)
+    assert "ForceCorrelation" in repr(force_correlation(snap, 0.5))
