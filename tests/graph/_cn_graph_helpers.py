@@ -43,3 +43,29 @@ def rgg_snapshot(n: int, *, dim: int = 2, degree: float = 6.0, periodic=False, s
         con["fn"] = rng.exponential(1.0, size=len(con))
     box = Box(np.zeros(dim), np.full(dim, L), per)
     return Snapshot.from_pandas(parts, con, box)
+
+
+def packing_snapshot(nx: int, ny: int, *, seed=0, jitter=0.08, reach=1.12, periodic_x=False) -> Snapshot:
+    """Jittered, slightly polydisperse triangular packing (2-D) with wall rows at the
+    bottom and top: near-straight chains, 60-degree turns and near-ties."""
+    rng = np.random.default_rng(seed)
+    pts = []
+    for y in range(ny):
+        for x in range(nx):
+            pts.append((x + 0.5 * (y % 2) + 0.25, y * np.sqrt(3) / 2 + 0.5))
+    x = np.array(pts) + rng.normal(0, jitter, size=(len(pts), 2))
+    Lx, Ly = nx, ny * np.sqrt(3) / 2 + 0.5
+    x[:, 1] = np.clip(x[:, 1], 0.01, Ly - 0.01)
+    if periodic_x:
+        x[:, 0] %= Lx
+        tree = cKDTree(np.column_stack([x[:, 0], x[:, 1]]), boxsize=[Lx, 1e9])
+    else:
+        tree = cKDTree(x)
+    pairs = tree.query_pairs(reach, output_type="ndarray")
+    rows = np.repeat(np.arange(ny), nx)
+    parts = pd.DataFrame({"id": np.arange(len(x)), "x": x[:, 0], "y": x[:, 1],
+                          "radius": rng.uniform(0.45, 0.55, len(x)),
+                          "wall": (rows == 0) | (rows == ny - 1)})
+    con = pd.DataFrame({"i": pairs[:, 0], "j": pairs[:, 1], "fn": rng.gamma(2.0, 0.5, len(pairs))})
+    box = Box([0.0, 0.0], [float(Lx), float(Ly)], [bool(periodic_x), False])
+    return Snapshot.from_pandas(parts, con, box)

@@ -25,7 +25,7 @@ def iter_configs(data) -> Iterable:
     Snapshots or of zero-argument callables returning a Snapshot."""
     from ..tables import Snapshot
 
-    if isinstance(data, Snapshot) or callable(data) and not hasattr(data, "__iter__"):
+    if isinstance(data, Snapshot) or (callable(data) and not hasattr(data, "__iter__")):
         return [data]
     if hasattr(data, "__iter__"):
         return data

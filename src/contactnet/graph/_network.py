@@ -14,6 +14,10 @@ __all__ = ["LinearityNetwork"]
 
 _log = logging.getLogger(__name__)
 _AXES = "xyz"
+#: Smallest strongly connected component worth sharing across seeds (also
+#: at least 1 % of the vertices). Tests lower it to exercise the shortcut on
+#: small graphs.
+GIANT_MIN_VERTICES = 64
 
 
 def _axis_index(axis, dim: int) -> int:
@@ -369,14 +373,14 @@ class LinearityNetwork:
 
         z is a vertex of the largest strongly connected component at the
         highest grid level where that component has at least
-        ``max(64, n_vertices / 100)`` vertices (largest-SCC size only grows as
+        ``max(GIANT_MIN_VERTICES, n_vertices / 100)`` vertices (largest-SCC size only grows as
         r decreases, so this is a bisection over the levels).
         """
         from scipy.sparse import csr_matrix
         from scipy.sparse.csgraph import connected_components
 
         nv = self.n_vertices
-        need = max(64, nv // 100)
+        need = max(GIANT_MIN_VERTICES, nv // 100)
         if nv < need:
             return -1
         src = np.repeat(np.arange(nv), np.diff(indptr))

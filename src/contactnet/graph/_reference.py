@@ -13,9 +13,24 @@ import numpy as np
 __all__ = ["reference_cluster", "reference_threshold"]
 
 
-def _out_edges(net):
-    bg = net._built
-    return bg.indptr, bg.dst, bg.weight
+def _plain(net) -> dict:
+    """The network as Python lists (built once per network and kept on it)."""
+    cache = getattr(net, "_reference_cache", None)
+    if cache is None:
+        bg = net._built
+        snap = net.snapshot
+        cache = {
+            "indptr": bg.indptr.tolist(),
+            "dst": bg.dst.tolist(),
+            "weight": bg.weight.tolist(),
+            "tail": bg.tail.tolist(),
+            "head": bg.head.tolist(),
+            "disp": bg.disp,
+            "x": snap.positions,
+            "fn": snap.contacts["fn"].to_numpy(),
+        }
+        net._reference_cache = cache
+    return cache
 
 
 def reference_cluster(net, seed_row: int, r: float) -> dict | None:
@@ -30,7 +45,8 @@ def reference_cluster(net, seed_row: int, r: float) -> dict | None:
     unwrapped positions and radius of gyration depend on the unwrapping
     tree).
     """
-    indptr, dst, weight = _out_edges(net)
+    g = _plain(net)
+    indptr, dst, weight, tail, head = g["indptr"], g["dst"], g["weight"], g["tail"], g["head"]
     q = net._position_of_row(seed_row)
     sources = [2 * q, 2 * q + 1]
     if not any(weight[e] >= r for s in sources for e in range(indptr[s], indptr[s + 1])):
@@ -40,40 +56,43 @@ def reference_cluster(net, seed_row: int, r: float) -> dict | None:
     while queue:
         v = queue.popleft()
         for e in range(indptr[v], indptr[v + 1]):
-            u = int(dst[e])
+            u = dst[e]
             if weight[e] >= r and u not in seen:
                 seen.add(u)
                 queue.append(u)
     qs = sorted({v // 2 for v in seen})
-    rows = net._built.rows[qs]
     bg = net._built
-    tails = bg.tail[[2 * c for c in qs]]
-    heads = bg.head[[2 * c for c in qs]]
-    particles = sorted(set(tails.tolist()) | set(heads.tolist()))
-    # Unwrap particle positions by BFS over the cluster's contacts from the seed's i.
-    x = net.snapshot.positions
+    rows = bg.rows[qs]
+    particles = sorted({tail[2 * c] for c in qs} | {head[2 * c] for c in qs})
+    x = g["x"]
     box = net.snapshot.box
-    nbrs: dict[int, list[tuple[int, np.ndarray]]] = {}
-    for c in qs:
-        a, bb = int(bg.tail[2 * c]), int(bg.head[2 * c])
-        d = bg.disp[2 * c]
-        nbrs.setdefault(a, []).append((bb, d))
-        nbrs.setdefault(bb, []).append((a, -d))
-    start = int(bg.tail[2 * q])
-    un = {start: x[start].copy()}
-    dq = deque([start])
-    while dq:
-        a = dq.popleft()
-        for bb, d in nbrs[a]:
-            if bb not in un:
-                un[bb] = un[a] + d
-                dq.append(bb)
     wraps = False
-    for c in qs:
-        a, bb = int(bg.tail[2 * c]), int(bg.head[2 * c])
-        if np.abs(un[bb] - un[a] - bg.disp[2 * c]).max() > 1e-6 * max(1.0, box.lengths.max()):
-            wraps = True
-    pts = np.array([un[p] for p in particles])
+    if not box.periodic.any():
+        pts = x[particles]  # no periodic axis: positions are already unwrapped
+    else:
+        # Unwrap particle positions by BFS over the cluster's contacts from the seed's i.
+        nbrs: dict[int, list[tuple[int, np.ndarray]]] = {}
+        for c in qs:
+            a, bb = tail[2 * c], head[2 * c]
+            d = g["disp"][2 * c]
+            nbrs.setdefault(a, []).append((bb, d))
+            nbrs.setdefault(bb, []).append((a, -d))
+        start = tail[2 * q]
+        un = {start: x[start].copy()}
+        dq = deque([start])
+        while dq:
+            a = dq.popleft()
+            for bb, d in nbrs[a]:
+                if bb not in un:
+                    un[bb] = un[a] + d
+                    dq.append(bb)
+        tol = 1e-6 * max(1.0, float(box.lengths.max()))
+        for c in qs:
+            a, bb = tail[2 * c], head[2 * c]
+            if np.abs(un[bb] - un[a] - g["disp"][2 * c]).max() > tol:
+                wraps = True
+                break
+        pts = np.array([un[p] for p in particles])
     rg = float(np.sqrt(((pts - pts.mean(axis=0)) ** 2).sum(axis=1).mean()))
     spans = []
     for ax in range(net.snapshot.dim):
@@ -82,7 +101,7 @@ def reference_cluster(net, seed_row: int, r: float) -> dict | None:
             spans.append(False)
         else:
             spans.append(bool(lo[qs].any() and hi[qs].any()))
-    fn = net.snapshot.contacts["fn"].to_numpy()[rows]
+    fn = g["fn"][rows]
     return {
         "contacts": np.sort(rows),
         "particles": np.array(particles, dtype=np.int64),

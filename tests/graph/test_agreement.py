@@ -1,0 +1,178 @@
+"""The fast all-r kernels against the plain BFS reference, on hundreds of random instances.
+
+Every seed (every contact) and every r of a grid that also holds exact edge
+weights of the instance (ties with the inclusive rule r_t >= r).
+"""
+
+import math
+
+import numpy as np
+import pytest
+from _cn_graph_helpers import packing_snapshot, rgg_snapshot
+
+from contactnet.graph import LinearityNetwork
+from contactnet.graph import _network as network_mod
+from contactnet.graph._reference import reference_cluster, reference_threshold
+
+# (generator, kwargs) families; each test case draws several instances.
+FAMILIES = {
+    "rgg2d": lambda s: rgg_snapshot(int(20 + s % 25), seed=s),
+    "rgg2d_periodic": lambda s: rgg_snapshot(int(16 + s % 12), periodic=True, seed=s),
+    "rgg2d_periodic_x": lambda s: rgg_snapshot(int(18 + s % 15), periodic=[True, False], seed=s),
+    "rgg3d": lambda s: rgg_snapshot(int(20 + s % 25), dim=3, degree=7.0, seed=s),
+    "rgg3d_periodic": lambda s: rgg_snapshot(int(20 + s % 10), dim=3, degree=6.0, periodic=[False, True, True], seed=s),
+    "packing": lambda s: packing_snapshot(4 + s % 2, 5, seed=s),
+    "packing_periodic": lambda s: packing_snapshot(4, 5, seed=s, periodic_x=True),
+}
+N_INSTANCES = {"rgg2d": 40, "rgg2d_periodic": 20, "rgg2d_periodic_x": 20, "rgg3d": 35,
+               "rgg3d_periodic": 15, "packing": 35, "packing_periodic": 15}  # 180 instances
+
+
+def r_values(net, rng):
+    grid = list(np.linspace(0.0, 1.0, 11))
+    w = net.edges[2]
+    if w.size:
+        grid += list(rng.choice(w, size=min(4, w.size), replace=False))  # exact ties
+    return np.unique(np.asarray(grid))
+
+
+def check_instance(snap, rng, giant):
+    net = LinearityNetwork(snap)
+    r = r_values(net, rng)
+    q = np.arange(net.contact_rows.size)
+    st = net._level_stats(r, q, giant=giant)
+    n_compared = 0
+    for k, rv in enumerate(r):
+        union_c, union_p, union_fn = set(), set(), 0.0
+        for si, row in enumerate(net.contact_rows):
+            ref = reference_cluster(net, int(row), float(rv))
+            if ref is None:
+                assert not st["is_cluster"][si, k]
+                continue
+            n_compared += 1
+            assert st["is_cluster"][si, k]
+            assert st["size"][si, k] == ref["size"]
+            assert st["n_particles"][si, k] == ref["n_particles"]
+            assert tuple(st["span"][si, k]) == ref["spans"]
+            assert math.isclose(st["fn_mean"][si, k], ref["fn_mean"], rel_tol=1e-9, abs_tol=1e-12)
+            if not ref["wraps"]:  # a wrapping cluster's unwrapping (and rg) depends on the tree
+                assert math.isclose(st["rg"][si, k], ref["rg"], rel_tol=1e-7, abs_tol=1e-9)
+            union_c |= set(ref["contacts"].tolist())
+            union_p |= set(ref["particles"].tolist())
+        fn = snap.contacts["fn"].to_numpy()
+        union_fn = fn[sorted(union_c)].sum() if union_c else 0.0
+        assert st["union_contacts"][k] == len(union_c)
+        assert st["union_particles"][k] == len(union_p)
+        assert st["union_fn"][k] == pytest.approx(union_fn, rel=1e-9, abs=1e-12)
+    return n_compared, st["giant_root"]
+
+
+@pytest.mark.parametrize("family", sorted(FAMILIES))
+def test_fast_clusters_equal_reference_bfs(family, monkeypatch):
+    # A low bar for the shared giant reach, so that the shortcut runs on these small graphs.
+    monkeypatch.setattr(network_mod, "GIANT_MIN_VERTICES", 8)
+    rng = np.random.default_rng(1234)
+    total, with_giant = 0, 0
+    for s in range(N_INSTANCES[family]):
+        snap = FAMILIES[family](1000 + s)
+        n, z = check_instance(snap, rng, giant=None)
+        total += n
+        with_giant += z >= 0
+    assert total > 200 * N_INSTANCES[family] // 10
+    if "periodic" not in family:
+        assert with_giant > 0  # the shortcut was exercised
+
+
+def test_giant_shortcut_off_gives_same_numbers(monkeypatch):
+    monkeypatch.setattr(network_mod, "GIANT_MIN_VERTICES", 8)
+    snap = rgg_snapshot(400, seed=77)
+    net = LinearityNetwork(snap)
+    r = np.linspace(0, 1, 41)
+    q = np.arange(net.contact_rows.size)
+    a = net._level_stats(r, q, giant=True)
+    b = net._level_stats(r, q, giant=False)
+    assert a["giant_root"] >= 0 and b["giant_root"] == -1
+    for key in ("size", "n_particles", "span", "is_cluster", "union_contacts", "union_particles"):
+        assert np.array_equal(a[key], b[key]), key
+    for key in ("rg", "fn_mean", "union_fn"):
+        assert np.allclose(a[key], b[key], rtol=1e-9, equal_nan=True), key
+
+
+@pytest.mark.parametrize("family", ["rgg2d", "rgg3d", "packing", "rgg2d_periodic_x"])
+def test_threshold_equals_brute_force_sweep(family):
+    n_checked = 0
+    for s in range(12):
+        snap = FAMILIES[family](2000 + s)
+        net = LinearityNetwork(snap)
+        w = np.unique(net.edges[2])
+        for ax in net.wall_axes:
+            fast = net.threshold(ax)
+            # r* is one of the edge weights (or -inf): sweep them all, highest first
+            brute = reference_threshold(net, ax, w)
+            assert fast == brute
+            n_checked += 1
+            if np.isfinite(fast):
+                # the spanning path is a low-to-high wall path whose weakest triplet is r*
+                path = net.spanning_path(ax)
+                lo, hi = net._wall_contact_masks[ax]
+                pos = net._row_pos[path]
+                assert lo[pos[0]] and hi[pos[-1]]
+                if path.size > 1:
+                    src, dst, wt = net.edges
+                    lookup = {(int(a) >> 1, int(b) >> 1): 0.0 for a, b in zip(src, dst, strict=True)}
+                    for a, b, x in zip(src, dst, wt, strict=True):
+                        key = (int(a) >> 1, int(b) >> 1)
+                        lookup[key] = max(lookup[key], x)
+                    steps = [lookup[(int(pos[i]), int(pos[i + 1]))] for i in range(pos.size - 1)]
+                    assert min(steps) >= fast
+    assert n_checked >= 10
+
+
+@pytest.mark.parametrize("family", ["rgg2d", "packing", "rgg3d"])
+def test_wall_seeded_clusters_span_exactly_below_threshold(family):
+    for s in range(10):
+        snap = FAMILIES[family](3000 + s)
+        net = LinearityNetwork(snap)
+        for ax in net.wall_axes:
+            rstar = net.threshold(ax)
+            col = f"spans_{'xyz'[ax]}"
+            probes = list(np.linspace(0, 1, 21))
+            if np.isfinite(rstar):
+                probes += [rstar, np.nextafter(rstar, 2.0)]
+            lo, hi = net._wall_contact_masks[ax]
+            # seeds on this axis' walls (a seed on another axis' wall can be a "Y")
+            wall_rows = net.contact_rows[lo | hi]
+            for r in probes:
+                spans = bool(net.clusters(r, seeds=wall_rows)[col].any())
+                assert spans == (r <= rstar), (s, ax, r, rstar)
+
+
+@pytest.mark.parametrize("family", ["rgg2d", "packing", "rgg3d_periodic"])
+def test_cluster_criterion_threshold_equals_brute_force(family):
+    for s in range(8):
+        snap = FAMILIES[family](4000 + s)
+        net = LinearityNetwork(snap)
+        w = np.unique(net.edges[2])[::-1]
+        for ax in net.wall_axes:
+            fast = net.threshold(ax, criterion="cluster")
+            brute = -np.inf
+            for r in w:  # highest r at which any seed's cluster spans
+                if any((cl := reference_cluster(net, int(row), float(r))) is not None and cl["spans"][ax]
+                       for row in net.contact_rows):
+                    brute = float(r)
+                    break
+            assert fast == brute
+            assert fast >= net.threshold(ax)
+
+
+def test_cluster_members_equal_reference():
+    rng = np.random.default_rng(5)
+    for s in range(10):
+        snap = FAMILIES["rgg2d"](5000 + s) if s % 2 else FAMILIES["rgg2d_periodic"](5000 + s)
+        net = LinearityNetwork(snap)
+        for row in rng.choice(net.contact_rows, size=10, replace=False):
+            for r in (0.0, 0.4, 0.7, 0.95):
+                ref = reference_cluster(net, int(row), r)
+                got = net.cluster_members(int(row), r)
+                want = np.zeros(0, np.int64) if ref is None else ref["contacts"]
+                assert np.array_equal(got, want)
