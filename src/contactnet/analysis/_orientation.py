@@ -146,43 +146,42 @@ def cluster_orientation(data, r, bins=None, *, seeds="random", seed_fraction=0.1
     for v in rs:
         _check_r(v, "cluster_orientation")
     pax = _AXES.index(polar_axis) if isinstance(polar_axis, str) else int(polar_axis)
+    groups = [("contacts", None)] + [("cluster", v) for v in rs]
     edges = None
     dim = None
-    counts = {}
+    hist: dict = {}
+    total = dict.fromkeys(groups, 0)
     for k, snap in enumerate(_snapshots(data, progress=progress, desc="cluster_orientation")):
         if edges is None:
             dim = snap.dim
             edges = _angle_edges(dim, bins)
-            counts = {(kind, v, name): np.zeros(e.size - 1)
-                      for kind, v in [("contacts", None)] + [("cluster", v) for v in rs]
-                      for name, e in edges.items()}
-        n = snap.normals[_network_mask(snap)]
-        for name, a in direction_angles(n, polar_axis=pax).items():
-            counts[("contacts", None, name)] += np.histogram(a, bins=edges[name])[0]
-        totals_key = ("contacts", None)
-        counts.setdefault(("n",) + totals_key, 0)
-        counts[("n",) + totals_key] += n.shape[0]
+            hist = {(g, name): np.zeros(e.size - 1) for g in groups for name, e in edges.items()}
+
+        def add(g, vec):
+            for name, a in direction_angles(vec, polar_axis=pax).items():
+                hist[(g, name)] += np.histogram(a, bins=edges[name])[0]
+            total[g] += vec.shape[0]
+
+        add(("contacts", None), snap.normals[_network_mask(snap)])
         net = _network(snap)
         for v in rs:
-            counts.setdefault(("n", "cluster", v), 0)
-            for _, vec in cluster_vectors(snap, net, v, seeds=seeds, seed_fraction=seed_fraction, seed=_frame_rng(seed, k)):
-                for name, a in direction_angles(vec, polar_axis=pax).items():
-                    counts[("cluster", v, name)] += np.histogram(a, bins=edges[name])[0]
-                counts[("n", "cluster", v)] += vec.shape[0]
+            for _, vec in cluster_vectors(snap, net, v, seeds=seeds, seed_fraction=seed_fraction,
+                                          seed=_frame_rng(seed, k)):
+                add(("cluster", v), vec)
     if edges is None:
         raise ValueError("cluster_orientation got no frames.")
     out = []
-    for kind, v in [("contacts", None)] + [("cluster", v) for v in rs]:
-        total = counts[("n", kind, v)]
+    for g in groups:
+        kind, v = g
         for name, e in edges.items():
-            c = counts[(kind, v, name)]
+            c = hist[(g, name)]
             lo, hi = e[:-1], e[1:]
             with np.errstate(invalid="ignore", divide="ignore"):
-                P = c / (total * (hi - lo)) if total else np.full(c.size, np.nan)
+                P = c / (total[g] * (hi - lo)) if total[g] else np.full(c.size, np.nan)
             out.append(pd.DataFrame({"kind": kind, "r": np.nan if v is None else v, "angle": name,
                                      "lo": lo, "hi": hi, "mid": 0.5 * (lo + hi), "P": P,
                                      "P_iso": _iso_density(name, dim, lo, hi),
-                                     "count": c.astype(np.int64), "n": int(total)}))
+                                     "count": c.astype(np.int64), "n": int(total[g])}))
     return pd.concat(out, ignore_index=True)
 
 
