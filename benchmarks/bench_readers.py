@@ -18,7 +18,6 @@ Run: ``python benchmarks/bench_readers.py [--mb 200] [--tile 12]``.
 from __future__ import annotations
 
 import argparse
-import os
 import subprocess
 import sys
 import tempfile
@@ -36,7 +35,9 @@ SAMPLE = Path(cn.datasets.path("lammps-compress-2d")).parent
 def _fmt(a: np.ndarray, int_cols) -> list[str]:
     cols = []
     for k in range(a.shape[1]):
-        cols.append(a[:, k].astype(np.int64).astype(str) if k in int_cols else np.char.mod("%g", a[:, k]))
+        cols.append(
+            a[:, k].astype(np.int64).astype(str) if k in int_cols else np.char.mod("%g", a[:, k])
+        )
     return [" ".join(r) for r in zip(*cols, strict=True)]
 
 
@@ -71,13 +72,17 @@ def build(tmp: Path, target_mb: float, tile: int, seed: int = 0) -> tuple[Path, 
             lo, hi = pb.box.lo, pb.box.lo + np.array([tile * W[0], tile * W[1], W[2]])
             box = "".join(f"{lo[q]:.16e} {hi[q]:.16e}\n" for q in range(3))
             lines = _fmt(C, {0, 1, 2})
-            fc.write(f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ENTRIES\n{len(C)}\nITEM: BOX BOUNDS ff ff pp\n{box}"
-                     f"ITEM: ENTRIES {' '.join(cb.columns)} \n")
+            fc.write(
+                f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ENTRIES\n{len(C)}\nITEM: BOX BOUNDS ff ff pp\n{box}"
+                f"ITEM: ENTRIES {' '.join(cb.columns)} \n"
+            )
             body = " \n".join(lines) + " \n"
             fc.write(body)
             fr.write(body)
-            fp.write(f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ATOMS\n{len(P)}\nITEM: BOX BOUNDS ff ff pp\n{box}"
-                     f"ITEM: ATOMS {' '.join(pb.columns)}\n")
+            fp.write(
+                f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ATOMS\n{len(P)}\nITEM: BOX BOUNDS ff ff pp\n{box}"
+                f"ITEM: ATOMS {' '.join(pb.columns)}\n"
+            )
             fp.write("\n".join(_fmt(P, {0, 1})) + "\n")
             fc.flush()
     return cpath, ppath, rpath
@@ -103,10 +108,11 @@ def line_parser(path: Path, limit: int) -> tuple[int, float]:
 
 STREAM = """
 import resource, sys, contactnet as cn
+base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 n = 0
 for s in cn.iter_read(sys.argv[1], particles=sys.argv[2], input_script=sys.argv[3], walls={'types': [2]}):
     n += s.n_contacts
-print(n, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
+print(n, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, base)
 """
 
 
@@ -123,8 +129,10 @@ def main(argv=None) -> int:
         t = time.perf_counter()
         cpath, ppath, rpath = build(tmp, args.mb, args.tile)
         mb = cpath.stat().st_size / 1e6
-        print(f"built {mb:.0f} MB contacts + {ppath.stat().st_size / 1e6:.0f} MB particles "
-              f"in {time.perf_counter() - t:.0f} s")
+        print(
+            f"built {mb:.0f} MB contacts + {ppath.stat().st_size / 1e6:.0f} MB particles "
+            f"in {time.perf_counter() - t:.0f} s"
+        )
         script = SAMPLE / "in.compress2d"
         res = {}
 
@@ -140,10 +148,20 @@ def main(argv=None) -> int:
         res["contactnet.iter_read"] = time.perf_counter() - t
 
         t = time.perf_counter()
+        for b in iter_blocks(str(cpath)):
+            parse_numeric(b)
+        res["scanner + parse_numeric (contacts only)"] = time.perf_counter() - t
+
+        t = time.perf_counter()
         names = [f"c{k}" for k in range(12)] + ["_"]
-        tab = pcsv.read_csv(rpath, read_options=pcsv.ReadOptions(column_names=names),
-                            parse_options=pcsv.ParseOptions(delimiter=" "),
-                            convert_options=pcsv.ConvertOptions(column_types={n: pa.float64() for n in names[:12]}))
+        tab = pcsv.read_csv(
+            rpath,
+            read_options=pcsv.ReadOptions(column_names=names),
+            parse_options=pcsv.ParseOptions(delimiter=" "),
+            convert_options=pcsv.ConvertOptions(
+                column_types={n: pa.float64() for n in names[:12]}
+            ),
+        )
         res["pyarrow.csv.read_csv (rows only)"] = time.perf_counter() - t
         rows_mb = rpath.stat().st_size / 1e6
         del tab
@@ -151,13 +169,18 @@ def main(argv=None) -> int:
         n, dt = line_parser(cpath, 20_000_000)
         line_rate = n / 1e6 / dt
 
-        out = subprocess.run([sys.executable, "-c", STREAM, str(cpath), str(ppath), str(script)],
-                             capture_output=True, text=True, check=True).stdout.split()
-        peak = float(out[1])
+        out = subprocess.run(
+            [sys.executable, "-c", STREAM, str(cpath), str(ppath), str(script)],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.split()
+        peak, base = float(out[1]), float(out[2])
         frame_mb = mb / frames
+        pframe_mb = ppath.stat().st_size / 1e6 / frames
 
     print(f"{frames} frames, {contacts} contacts, {mb / frames:.1f} MB per contact frame\n")
-    print(f"| reader | MB/s (contact file) |")
+    print("| reader | MB/s (contact file) |")
     print("|---|---|")
     for k, v in res.items():
         size = rows_mb if k.startswith("pyarrow") else mb
@@ -165,9 +188,14 @@ def main(argv=None) -> int:
     print(f"| line-by-line Python (first 20 MB) | {line_rate:.1f} |")
     arrow = rows_mb / res["pyarrow.csv.read_csv (rows only)"]
     it = mb / res["contactnet.iter_read"]
-    print(f"\niter_read / pyarrow.csv = {it / arrow:.2f}   iter_read / line parser = {it / line_rate:.0f}x")
-    print(f"streaming peak RSS: {peak:.0f} MB (one contact frame is {frame_mb:.1f} MB of text; "
-          f"particles and contacts frames together {frame_mb * 1.5:.0f} MB)")
+    print(
+        f"\niter_read / pyarrow.csv = {it / arrow:.2f}   iter_read / line parser = {it / line_rate:.0f}x"
+    )
+    print(
+        f"streaming peak RSS: {peak:.0f} MB, of which {peak - base:.0f} MB above the {base:.0f} MB "
+        f"after `import contactnet` (one contact frame is {frame_mb:.1f} MB of text, its particles "
+        f"frame {pframe_mb:.1f} MB)"
+    )
     print("note: contactnet times include parsing the particles file and validating every frame")
     return 0
 

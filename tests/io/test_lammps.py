@@ -226,3 +226,28 @@ def test_particle_and_contact_timesteps_must_match(tmp_path):
     with pytest.raises(DumpParseError, match="timestep 5") as e:
         cn.read(tmp_path / "c", particles=tmp_path / "p")
     assert e.value.timestep == 5 and "'" + str(tmp_path / "c") + "'" in str(e.value)
+
+
+def test_write_lammps_without_forces_and_empty_frames(tmp_path):
+    # a geometric snapshot (no forces) and a frame with no contacts, built by hand
+    import pandas as pd
+
+    parts = pd.DataFrame(
+        {
+            "id": [1, 2, 3],
+            "x": [0.0, 0.9, 5.0],
+            "y": [0.0, 0.0, 5.0],
+            "z": [0.0, 0.1, 0.0],
+            "radius": [0.5, 0.5, 0.5],
+        }
+    )
+    box = cn.Box([-1, -1, -1], [9, 9, 9], [True, False, False])
+    geo = cn.Snapshot.from_pandas(parts, pd.DataFrame({"i": [2], "j": [1]}), box, frame=10)
+    empty = cn.Snapshot.from_pandas(parts, None, box, frame=20)
+    cn.io.write_lammps(cn.Dataset([geo, empty]), tmp_path / "p.dump", tmp_path / "c.dump")
+    back = cn.read(tmp_path / "c.dump", particles=tmp_path / "p.dump")
+    assert back.frames.tolist() == [10, 20]
+    a = back[0].contacts.iloc[0]
+    assert (a["i"], a["j"]) == (1, 2) and np.isnan(a["fn"]) and np.isnan(a["ft"])
+    assert a["overlap"] == pytest.approx(1.0 - np.sqrt(0.82))
+    assert back[1].n_contacts == 0

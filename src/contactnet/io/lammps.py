@@ -608,7 +608,7 @@ def _write_frame(s: Snapshot, fp, fc) -> None:
         fp.write("\n".join(" ".join(r) for r in zip(*parts, strict=False)) + "\n")
     c = s.contacts
     m = len(c)
-    ccols = ["index", "patom1", "patom2", "dist", "force"]
+    ccols = ["index", "patom1", "patom2", "dist"]
     vals = []
     if m:
         ci, cj = s.contact_index()
@@ -620,25 +620,27 @@ def _write_frame(s: Snapshot, fp, fc) -> None:
         n = np.zeros((m, 3))
         n[:, : box.dim] = s.normals
         fn = c["fn"].to_numpy()
-        fnorm = -fn[:, None] * n  # normal force on i points away from j
+        ft = c["ft"].to_numpy()
         vals = [
             np.arange(1, m + 1).astype(str),
             c["i"].to_numpy().astype(str),
             c["j"].to_numpy().astype(str),
             _g(dist),
-            _g(fn),
         ]
-        vals += [_g(fnorm[:, q]) for q in range(3)]
-        ccols += ["fx", "fy", "fz"]
-        if all(k in c.columns for k in ("fx", "fy", "fz")):
-            tot = c[["fx", "fy", "fz"]].to_numpy()
-            tan = tot - fnorm
-            vals += [_g(tan[:, q]) for q in range(3)]
-            ccols += ["p1", "p2", "p3"]
-        vals.append(_g(c["ft"].to_numpy()))
-        ccols.append("p4")
+        # a source without forces (NaN in every row) gets no force columns, never "nan"
+        if not np.isnan(fn).all():
+            fnorm = -fn[:, None] * n  # the normal force on i points away from j
+            vals += [_g(fn)] + [_g(fnorm[:, q]) for q in range(3)]
+            ccols += ["force", "fx", "fy", "fz"]
+            if all(k in c.columns for k in ("fx", "fy", "fz")):
+                tan = c[["fx", "fy", "fz"]].to_numpy() - fnorm
+                vals += [_g(tan[:, q]) for q in range(3)]
+                ccols += ["p1", "p2", "p3"]
+        if not np.isnan(ft).all():
+            vals.append(_g(ft))
+            ccols.append("p4")
     else:
-        ccols += ["fx", "fy", "fz", "p1", "p2", "p3", "p4"]
+        ccols += ["force", "fx", "fy", "fz", "p1", "p2", "p3", "p4"]
     fc.write(
         f"ITEM: TIMESTEP\n{s.frame}\nITEM: NUMBER OF ENTRIES\n{m}\n{bhead}{bounds}"
         f"ITEM: ENTRIES {' '.join(ccols)}\n"
