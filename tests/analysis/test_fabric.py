@@ -20,7 +20,7 @@ def _lattice(vectors, n, *, bonds=None, angle=0.0, periodic=True):
     lookup = {tuple(k): i for i, k in enumerate(idx)}
     cons = []
     for b in bonds:
-        for k, i in zip(idx, ids):
+        for k, i in zip(idx, ids, strict=True):
             j = lookup[tuple((k + b) % n)]
             cons.append((i, j))
     parts = pd.DataFrame({"id": ids, "radius": 0.5, **{a: x[:, q] for q, a in enumerate("xyz"[:dim])}})
@@ -120,7 +120,7 @@ def test_stress_virial_identity_on_lattice_sample():
     snap = cn.datasets.load("lattice-2d")[1]
     p = snap.particles.set_index("id")
     F = {w: np.zeros(2) for w in p.index[p.wall]}
-    for i, j, fn, nx, ny in zip(snap.contacts.i, snap.contacts.j, snap.contacts.fn, snap.contacts.nx, snap.contacts.ny):
+    for i, j, fn, nx, ny in zip(snap.contacts.i, snap.contacts.j, snap.contacts.fn, snap.contacts.nx, snap.contacts.ny, strict=True):
         if p.wall[i] and p.wall[j]:
             continue
         f_on_i = -fn * np.array([nx, ny])

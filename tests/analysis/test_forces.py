@@ -46,7 +46,7 @@ def test_pair_sums_match_double_loop(periodic):
     edges = np.linspace(0, 2.4, 13)
     got = weighted_pair_sums(x, w, edges, box)
     want = _brute_pairs(x, w, edges, box)
-    for g, e in zip(got, want):
+    for g, e in zip(got, want, strict=True):
         np.testing.assert_allclose(g, e, rtol=1e-10, atol=1e-10)
 
 
@@ -66,12 +66,12 @@ def test_pair_sums_warns_past_half_box():
 
 
 def test_fits_recover_power_and_exponential():
-    l = np.linspace(1, 20, 25)
-    f = fit_correlation(l, 0.11 * l**-0.65)
-    p = dict(zip(f[f.model == "power"].parameter, f[f.model == "power"].value))
+    ell = np.linspace(1, 20, 25)
+    f = fit_correlation(ell, 0.11 * ell**-0.65)
+    p = dict(zip(f[f.model == "power"].parameter, f[f.model == "power"].value, strict=True))
     assert p["a"] == pytest.approx(0.11, rel=1e-6) and p["b"] == pytest.approx(-0.65, rel=1e-6)
-    f = fit_correlation(l, 2.0 * np.exp(-l / 3.0), C_err=np.full(l.size, 1e-3))
-    p = dict(zip(f[f.model == "exponential"].parameter, f[f.model == "exponential"].value))
+    f = fit_correlation(ell, 2.0 * np.exp(-ell / 3.0), C_err=np.full(ell.size, 1e-3))
+    p = dict(zip(f[f.model == "exponential"].parameter, f[f.model == "exponential"].value, strict=True))
     assert p["a"] == pytest.approx(2.0, rel=1e-6) and p["xi"] == pytest.approx(3.0, rel=1e-6)
     # Non-positive C cannot enter either model; too few points give NaN.
     f = fit_correlation([1, 2, 3], [-1, 0.5, -2])
@@ -108,14 +108,14 @@ def _pair_of_snapshots():
 def test_match_contacts_by_pair():
     before, after = _pair_of_snapshots()
     m = match_contacts(before, after)
-    got = {(int(a), int(b)): d for a, b, d in zip(m.i, m.j, m.dfn)}
+    got = {(int(a), int(b)): d for a, b, d in zip(m.i, m.j, m.dfn, strict=True)}
     assert got == {(1, 2): -0.5, (2, 3): 1.5, (2, 5): 0.0, (3, 4): 0.25, (3, 5): 2.0}
 
 
 def test_force_response_keeps_only_positive_increments():
     before, after = _pair_of_snapshots()
     res = force_response(before, after, bins=[0, 1, 2, 3])
-    kept = sorted(zip(res.contacts.i, res.contacts.j, res.contacts.dfn))
+    kept = sorted(zip(res.contacts.i, res.contacts.j, res.contacts.dfn, strict=True))
     assert kept == [(2, 3, 1.5), (3, 4, 0.25), (3, 5, 2.0)]
     d = res.to_frame()
     np.testing.assert_array_equal(d["count"], [1, 1, 1])
@@ -134,7 +134,7 @@ def test_force_response_new_contacts():
     b2 = Snapshot.from_pandas(before.particles, before.contacts[before.contacts.j != 5], before.box)
     m = match_contacts(b2, after, include_new=True)
     new = m[m.new]
-    assert sorted(zip(new.i, new.j, new.dfn)) == [(2, 5, 0.5), (3, 5, 2.5)]
+    assert sorted(zip(new.i, new.j, new.dfn, strict=True)) == [(2, 5, 0.5), (3, 5, 2.5)]
     assert len(match_contacts(b2, after)) == 3
 
 
@@ -151,9 +151,9 @@ def _brute_subnetwork(snap, r):
     Returns the subnetwork rows and the network rows (wall-wall contacts excluded).
     """
     p = snap.particles
-    wall = dict(zip(p.id, p.wall))
+    wall = dict(zip(p.id, p.wall, strict=True))
     c = snap.contacts
-    pos = {int(i): np.array(row) for i, row in zip(p.id, p[["x", "y", "z"][: snap.dim]].to_numpy())}
+    pos = {int(i): np.array(row) for i, row in zip(p.id, p[["x", "y", "z"][: snap.dim]].to_numpy(), strict=True)}
     net = [k for k in range(len(c)) if not (wall[c.i[k]] and wall[c.j[k]])]
     unit, at = {}, {}
     for k in net:
@@ -203,7 +203,9 @@ def test_force_correlation_matches_double_loop(which):
     n, s1, s2 = _brute_pairs(snap.contact_points()[rows], w[rows], edges, snap.box)
     t = res.to_frame()
     np.testing.assert_array_equal(t["pairs"], n)
-    np.testing.assert_allclose(t["C"], np.where(n > 0, s1 / np.maximum(n, 1), np.nan), rtol=1e-10, atol=1e-12)
+    C = s1 / n
+    np.testing.assert_allclose(t["C"], C, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(t["C_err"], np.sqrt((s2 / n - C**2) / n), rtol=1e-8)
     assert (t["n_contacts"] == rows.size).all()
     assert set(res.fits["model"]) == {"power", "exponential"}
 
@@ -253,7 +255,7 @@ def test_mean_force_is_percolation_fn_mean():
     np.testing.assert_allclose(t["fn_mean_strong"], p["fn_mean_strong"])
     wall = [f.particles.set_index("id").wall for f in frames]
     allfn = np.concatenate([f.contacts.fn.to_numpy()[~(w[f.contacts.i].to_numpy() & w[f.contacts.j].to_numpy())]
-                            for f, w in zip(frames, wall)])
+                            for f, w in zip(frames, wall, strict=True)])
     assert mf.fn_all == pytest.approx(allfn.mean())
     assert mf.r_c == pytest.approx(smoothed_maximum(r, t["fn_mean"])[0])
     assert 0.1 <= mf.r_c <= 0.9

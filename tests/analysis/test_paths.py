@@ -16,9 +16,9 @@ from contactnet.analysis._paths import force_percolation, force_threshold, max_l
 def _spans_particles(snap, F, axis):
     """Plain BFS over particles through contacts with fn >= F (wall-wall excluded)."""
     p = snap.particles
-    wall = dict(zip(p.id, p.wall))
+    wall = dict(zip(p.id, p.wall, strict=True))
     adj = {int(i): [] for i in p.id}
-    for i, j, f in zip(snap.contacts.i, snap.contacts.j, snap.contacts.fn):
+    for i, j, f in zip(snap.contacts.i, snap.contacts.j, snap.contacts.fn, strict=True):
         if f >= F and not (wall[i] and wall[j]):
             adj[int(i)].append(int(j))
             adj[int(j)].append(int(i))
@@ -41,11 +41,11 @@ def _brute_rm(snap, F, axis):
     triplet weight is tried as r with a BFS (exhaustive over r, no widest-path search).
     """
     p = snap.particles
-    pos = {int(i): np.array([x, y]) for i, x, y in zip(p.id, p.x, p.y)}
-    wall = dict(zip(p.id, p.wall))
+    pos = {int(i): np.array([x, y]) for i, x, y in zip(p.id, p.x, p.y, strict=True)}
+    wall = dict(zip(p.id, p.wall, strict=True))
     lo, hi = (set(int(x) for x in s) for s in snap.wall_sides()[axis])
     dirc = []
-    for i, j, f in zip(snap.contacts.i, snap.contacts.j, snap.contacts.fn):
+    for i, j, f in zip(snap.contacts.i, snap.contacts.j, snap.contacts.fn, strict=True):
         i, j = int(i), int(j)
         if f >= F and not (wall[i] and wall[j]):
             dirc += [(i, j), (j, i)]
@@ -113,7 +113,7 @@ def test_force_threshold_of_column_pattern():
 def test_force_threshold_matches_bfs_on_random_forces():
     rng = np.random.default_rng(3)
     base = cn.datasets.load("lattice-2d")[0]
-    for trial in range(2):
+    for _ in range(2):
         c = base.contacts.copy()
         c["fn"] = rng.exponential(size=len(c)).round(3)
         snap = Snapshot.from_pandas(base.particles, c, base.box)

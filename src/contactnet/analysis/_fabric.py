@@ -15,7 +15,14 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ._forces import _check_r, _frame_rng, _contact_force_vectors, _network, _network_mask, _snapshots
+from ._forces import (
+    _check_r,
+    _contact_force_vectors,
+    _frame_rng,
+    _network,
+    _network_mask,
+    _snapshots,
+)
 from ._orientation import cluster_vectors
 
 __all__ = ["Fabric", "alignment", "fabric_tensor", "stress_tensor"]
@@ -93,8 +100,8 @@ def stress_tensor(snapshot, region=None, *, volume=None, include_wall_wall: bool
     use = np.ones(snap.n_contacts, bool) if include_wall_wall else _network_mask(snap)
     x = snap.positions
     if region is None:
-        l = snap.box.minimum_image(x[cj] - x[ci])
-        s = -np.einsum("ka,kb->ab", f[use], l[use])
+        branch = snap.box.minimum_image(x[cj] - x[ci])
+        s = -np.einsum("ka,kb->ab", f[use], branch[use])
         V = float(np.prod(_wall_extent(snap))) if volume is None else float(volume)
     else:
         if isinstance(region, tuple | list) and len(region) == 2 and np.ndim(region[0]) == 1:

@@ -234,20 +234,20 @@ def weighted_pair_sums(points, weights, edges, box, *, errors: bool = True) -> t
     return n / 2.0, np.asarray(s1) / 2.0, s2
 
 
-def _powerlaw(l, a, b):
-    return a * np.power(l, b)
+def _powerlaw(ell, a, b):
+    return a * np.power(ell, b)
 
 
-def _exponential(l, a, xi):
-    return a * np.exp(-l / xi)
+def _exponential(ell, a, xi):
+    return a * np.exp(-ell / xi)
 
 
-def fit_correlation(l, C, C_err=None) -> pd.DataFrame:
+def fit_correlation(ell, C, C_err=None) -> pd.DataFrame:
     """Fit ``C = a l^b`` and ``C = a exp(-l / xi)`` to a correlation function.
 
     Parameters
     ----------
-    l, C : array_like
+    ell, C : array_like
         Bin centres and correlation values; only points with ``C > 0`` and
         finite values enter (both models are positive).
     C_err : array_like, optional
@@ -265,16 +265,16 @@ def fit_correlation(l, C, C_err=None) -> pd.DataFrame:
     """
     from scipy.optimize import curve_fit
 
-    l = np.asarray(l, dtype=np.float64)
+    ell = np.asarray(ell, dtype=np.float64)
     C = np.asarray(C, dtype=np.float64)
-    ok = np.isfinite(l) & np.isfinite(C) & (C > 0) & (l > 0)
+    ok = np.isfinite(ell) & np.isfinite(C) & (C > 0) & (ell > 0)
     sigma = None
     if C_err is not None:
         e = np.asarray(C_err, dtype=np.float64)[ok]
         # Weighted only when every fitted point has a usable error.
         if e.size and np.all(np.isfinite(e) & (e > 0)):
             sigma = e
-    lx, cy = l[ok], C[ok]
+    lx, cy = ell[ok], C[ok]
     rows = []
     specs = (("power", _powerlaw, ("a", "b")), ("exponential", _exponential, ("a", "xi")))
     for name, f, pnames in specs:
@@ -296,7 +296,7 @@ def fit_correlation(l, C, C_err=None) -> pd.DataFrame:
                     vals, errs = list(popt), list(perr)
             except (RuntimeError, ValueError):
                 pass
-        for pn, v, e in zip(pnames, vals, errs):
+        for pn, v, e in zip(pnames, vals, errs, strict=True):
             rows.append({"model": name, "parameter": pn, "value": float(v), "error": float(e),
                          "n_points": int(lx.size)})
     return pd.DataFrame(rows)
@@ -333,7 +333,7 @@ class ForceCorrelation:
             f = f[np.isclose(f["r"].to_numpy(dtype=float), r)]
         elif f["r"].nunique(dropna=False) > 1:
             raise ValueError("Several r in this result; pass r=.")
-        return dict(zip(f["parameter"], f["value"]))
+        return dict(zip(f["parameter"], f["value"], strict=True))
 
     def plot(self, ax=None, *, fit: str | None = "power"):
         """Plot C_F(l) per r on log-log axes, with a fit line; return the Axes."""
@@ -580,7 +580,7 @@ def _pair_frames(before, after):
         raise TypeError("force_response needs two Snapshots or two Datasets of equal length.")
     if len(before) != len(after):
         raise ValueError(f"force_response pairs frames by position: got {len(before)} 'before' and {len(after)} 'after' frames.")
-    return zip(before, after)
+    return zip(before, after, strict=True)
 
 
 def match_contacts(before: Snapshot, after: Snapshot, *, include_new: bool = False) -> pd.DataFrame:

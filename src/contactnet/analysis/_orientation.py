@@ -16,7 +16,14 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ._forces import _check_r, _frame_rng, _contact_force_vectors, _network, _network_mask, _snapshots
+from ._forces import (
+    _check_r,
+    _contact_force_vectors,
+    _frame_rng,
+    _network,
+    _network_mask,
+    _snapshots,
+)
 
 __all__ = ["cluster_orientation", "cluster_vectors", "direction_angles", "wall_profile"]
 
@@ -102,6 +109,12 @@ def cluster_vectors(snap, net, r, *, seeds="random", seed_fraction=0.1, seed=0):
             yield int(s), v
 
 
+def _add_angles(hist, total, edges, group, vec, pax) -> None:
+    for name, a in direction_angles(vec, polar_axis=pax).items():
+        hist[(group, name)] += np.histogram(a, bins=edges[name])[0]
+    total[group] += vec.shape[0]
+
+
 def cluster_orientation(data, r, bins=None, *, seeds="random", seed_fraction=0.1, seed=0,
                         polar_axis="z", progress=None) -> pd.DataFrame:
     r"""Orientation distribution of linearity clusters, P_cl(θ, r), and of the contact normals.
@@ -157,17 +170,12 @@ def cluster_orientation(data, r, bins=None, *, seeds="random", seed_fraction=0.1
             edges = _angle_edges(dim, bins)
             hist = {(g, name): np.zeros(e.size - 1) for g in groups for name, e in edges.items()}
 
-        def add(g, vec):
-            for name, a in direction_angles(vec, polar_axis=pax).items():
-                hist[(g, name)] += np.histogram(a, bins=edges[name])[0]
-            total[g] += vec.shape[0]
-
-        add(("contacts", None), snap.normals[_network_mask(snap)])
+        _add_angles(hist, total, edges, ("contacts", None), snap.normals[_network_mask(snap)], pax)
         net = _network(snap)
         for v in rs:
             for _, vec in cluster_vectors(snap, net, v, seeds=seeds, seed_fraction=seed_fraction,
                                           seed=_frame_rng(seed, k)):
-                add(("cluster", v), vec)
+                _add_angles(hist, total, edges, ("cluster", v), vec, pax)
     if edges is None:
         raise ValueError("cluster_orientation got no frames.")
     out = []

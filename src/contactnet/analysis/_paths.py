@@ -109,7 +109,7 @@ def force_threshold(snapshot, axis=None) -> float:
         real = wts[wts >= 2.0]
         if real.size == 0:
             return float("inf")
-        rank = int(round(real.max())) - 2  # the weakest contact on the path
+        rank = int(real.max()) - 2  # the weakest contact on the path
         best = max(best, float(levels[levels.size - 1 - rank]))
     return float(best)
 
@@ -172,7 +172,7 @@ def _run(data, fn_thresholds, axis, with_rm: bool, progress) -> ForcePaths:
     t = _thresholds(fn_thresholds)
     rows, frows = [], []
     who = "max_linearity_path" if with_rm else "force_percolation"
-    for k, snap in enumerate(_snapshots(data, progress=progress, desc=who)):
+    for snap in _snapshots(data, progress=progress, desc=who):
         fn, mean = _mean_fn(snap, who)
         if not _axis_list(snap, axis):
             raise ValueError(
