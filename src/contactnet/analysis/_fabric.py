@@ -92,6 +92,15 @@ def stress_tensor(snapshot, region=None, *, volume=None, include_wall_wall: bool
         ``dim x dim`` tensor, index and columns the axis names, in force per
         area (3-D) or per length (2-D). It can be asymmetric when torques are
         not balanced; :func:`alignment` uses its symmetric part.
+
+    Examples
+    --------
+    >>> import contactnet as cn
+    >>> from contactnet.analysis._fabric import stress_tensor
+    >>> s = cn.datasets.load("lammps-compress-2d")[1]
+    >>> sig = stress_tensor(s, include_wall_wall=True, volume=s.box.volume)
+    >>> round(float(sig.to_numpy().trace()) / 2, 4)  # LAMMPS thermo Press: 33.25414
+    33.2541
     """
     snap = snapshot
     dim = snap.dim
@@ -229,6 +238,14 @@ def fabric_tensor(data, kind: str = "contacts", r=None, *, seeds="random", seed_
     Returns
     -------
     Fabric
+
+    Examples
+    --------
+    >>> import contactnet as cn
+    >>> from contactnet.analysis._fabric import fabric_tensor
+    >>> f = fabric_tensor(cn.datasets.load("lattice-2d")[0])
+    >>> round(float(f.tensor.trace()), 12)
+    1.0
     """
     if kind not in ("contacts", "clusters"):
         raise ValueError(f"The 'kind' parameter of fabric_tensor must be 'contacts' or 'clusters'. Got {kind!r} instead.")

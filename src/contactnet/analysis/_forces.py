@@ -419,9 +419,18 @@ def force_correlation(data, r, bins=None, *, seeds=None, seed_fraction=0.1, seed
     Notes
     -----
     Computed by weighted pair counts (``cKDTree.count_neighbors`` with
-    ``weights`` and a periodic ``boxsize``): cost O(m log m) per bin set, no
-    loop over pairs. Periodic triclinic boxes are not supported (the tree's
+    ``weights`` and a periodic ``boxsize``; a dual-tree traversal whose cost
+    grows with the number and size of the bin edges), never a loop over
+    pairs. Periodic triclinic boxes are not supported (the tree's
     periodicity is orthogonal).
+
+    Examples
+    --------
+    >>> import contactnet as cn
+    >>> from contactnet.analysis._forces import force_correlation
+    >>> fc = force_correlation(cn.datasets.load("lattice-2d"), 0.6, bins=[0, 2, 4, 6])
+    >>> fc.to_frame()[["l_lo", "l_hi", "pairs"]].to_numpy().tolist()[0]
+    [0.0, 2.0, 17367.0]
     """
     rs, _ = _as_r_list(r)
     if any(v is None for v in rs):
@@ -507,6 +516,14 @@ def force_distribution(data, r=None, bins=None, *, seeds=None, seed_fraction=0.1
         ``P`` is the probability density of ``fn / <fn>`` (normalised over
         all ``n`` contacts of the subnetwork, including values beyond the last
         edge) and ``count`` the contacts in the bin.
+
+    Examples
+    --------
+    >>> import contactnet as cn
+    >>> from contactnet.analysis._forces import force_distribution
+    >>> d = force_distribution(cn.datasets.load("lattice-2d")[0], r=0.9, bins=[0, 0.99, 1.01, 6])
+    >>> d["count"].tolist()  # the lattice's forces are all equal
+    [0, 307, 0]
     """
     rs, _ = _as_r_list(r)
     for v in rs:
@@ -811,6 +828,14 @@ def mean_force(data, r=None, seeds="random", *, seed_fraction=0.1, seed=0, axis=
     -------
     MeanForce
         ``.to_frame()`` (one row per r), ``.r_c``.
+
+    Examples
+    --------
+    >>> import contactnet as cn
+    >>> from contactnet.analysis._forces import mean_force
+    >>> mf = mean_force(cn.datasets.load("lammps-compress-2d"), r=[0.5, 0.6, 0.7, 0.8, 0.9])
+    >>> 0.5 <= mf.r_c <= 0.9
+    True
     """
     from ._ensemble import iter_configs, resolve_config
     from ._percolation import percolation

@@ -154,6 +154,14 @@ def cluster_orientation(data, r, bins=None, *, seeds="random", seed_fraction=0.1
         ``"phi"``), ``lo``, ``hi``, ``mid`` (radians), ``P`` (probability
         density per radian), ``P_iso`` (the isotropic density), ``count``,
         ``n`` (vectors counted).
+
+    Examples
+    --------
+    >>> import contactnet as cn
+    >>> from contactnet.analysis._orientation import cluster_orientation
+    >>> d = cluster_orientation(cn.datasets.load("lattice-2d")[0], 0.9, bins=6, seed_fraction=1.0)
+    >>> sorted(d["kind"].unique().tolist())
+    ['cluster', 'contacts']
     """
     rs = [float(r)] if np.ndim(r) == 0 else [float(v) for v in r]
     for v in rs:

@@ -220,6 +220,14 @@ def force_percolation(data, fn_thresholds=None, *, axis=None, progress=None) -> 
     ForcePaths
         ``.to_frame()``: ``F_rel, F, P_F, n_frames``; ``.frame_thresholds``:
         each frame's exact ``F*``.
+
+    Examples
+    --------
+    >>> import contactnet as cn
+    >>> from contactnet.analysis._paths import force_percolation
+    >>> res = force_percolation(cn.datasets.load("lammps-compress-2d"), [0.0, 0.5, 5.0])
+    >>> res.to_frame()["P_F"].tolist()
+    [1.0, 1.0, 0.0]
     """
     return _run(data, fn_thresholds, axis, False, progress)
 
@@ -246,5 +254,13 @@ def max_linearity_path(data, fn_thresholds=None, *, axis=None, progress=None) ->
     ForcePaths
         ``.to_frame()``: ``F_rel, F, P_F, n_frames, r_m, r_m_std, n_paths``
         (``r_m`` averaged over the frames with a spanning path).
+
+    Examples
+    --------
+    >>> import contactnet as cn
+    >>> from contactnet.analysis._paths import max_linearity_path
+    >>> t = max_linearity_path(cn.datasets.load("lattice-2d")[0], [0.0]).to_frame()
+    >>> float(t["r_m"].iloc[0])  # straight rows of the lattice span
+    1.0
     """
     return _run(data, fn_thresholds, axis, True, progress)
