@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from bisect import bisect_left
 
 import numpy as np
 
@@ -71,8 +72,7 @@ def brute_python(x, w, edges, L, per):
                 dy -= L[1] * round(dy / L[1])
             d = (dx * dx + dy * dy) ** 0.5
             if e[0] < d <= e[-1]:
-                k = int((d - e[0]) / (e[1] - e[0]))
-                k = min(k, nb - 1)
+                k = bisect_left(e, d) - 1  # bins are (e[k], e[k+1]]
                 n[k] += 1
                 s[k] += ws[i] * ws[j]
     return np.array(n), np.array(s)

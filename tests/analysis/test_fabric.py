@@ -218,3 +218,14 @@ def test_stress_matches_lammps_pressure_of_bundled_sample():
             assert np.trace(s) / 2 == pytest.approx(press[snap.frame], rel=1e-6)
             checked += 1
     assert checked >= 1
+
+
+def test_alignment_pools_frames_like_fabric_tensor():
+    ds = cn.datasets.load("lammps-compress-2d")
+    t = alignment(ds, 0.7, seed=3).set_index("fabric")
+    assert t.loc["clusters", "anisotropy"] == pytest.approx(fabric_tensor(ds, "clusters", 0.7, seed=3).anisotropy)
+    assert t.loc["contacts", "anisotropy"] == pytest.approx(fabric_tensor(ds).anisotropy)
+    sig = np.mean([stress_tensor(s).to_numpy() for s in ds], axis=0)
+    w = np.linalg.eigvalsh(sig)
+    assert t.loc["contacts", "stress_anisotropy"] == pytest.approx((w[1] - w[0]) / (np.trace(sig) / 2))
+    assert ((t["angle_deg"] >= 0) & (t["angle_deg"] <= 90)).all()

@@ -309,13 +309,34 @@ def alignment(snapshot, r, *, seeds="random", seed_fraction=0.1, seed=0, stress_
         (counter-clockwise from +x, [0°, 180°)). The angle is meaningless
         (near-degenerate eigenvectors) when an anisotropy is near 0.
     """
-    frames = list(_snapshots(snapshot))
-    sig = np.mean([stress_tensor(s, stress_region).to_numpy() for s in frames], axis=0)
+    _check_r(float(r), "alignment")
+    # One pass over the frames (one in memory at a time): stress sum and both fabrics' moments.
+    sig = None
+    mom = {"contacts": None, "clusters": None}
+    nf = 0
+    for k, snap in enumerate(_snapshots(snapshot, desc="alignment")):
+        st = stress_tensor(snap, stress_region).to_numpy()
+        sig = st if sig is None else sig + st
+        nf += 1
+        net = _network(snap)
+        parts = {
+            "contacts": _moments([snap.normals[_network_mask(snap)]], snap.dim),
+            "clusters": _moments((v for _, v in cluster_vectors(snap, net, float(r), seeds=seeds,
+                                                                 seed_fraction=seed_fraction,
+                                                                 seed=_frame_rng(seed, k))), snap.dim),
+        }
+        for key, m in parts.items():
+            mom[key] = m if mom[key] is None else tuple(a + b for a, b in zip(mom[key], m, strict=True))
+    if sig is None:
+        raise ValueError("alignment got no frames.")
+    sig = sig / nf
     w, v = _principal(sig)
     s_dir = v[:, 0]
     s_aniso = float((w[0] - w[-1]) / abs(np.trace(sig) / sig.shape[0])) if np.trace(sig) != 0 else np.nan
-    fabrics = [fabric_tensor(frames, "contacts"),
-               fabric_tensor(frames, "clusters", r, seeds=seeds, seed_fraction=seed_fraction, seed=seed)]
+    fabrics = []
+    for key, (m2, m4, n) in mom.items():
+        t2, t4 = (m2 / n, m4 / n) if n else (np.full(m2.shape, np.nan), np.full(m4.shape, np.nan))
+        fabrics.append(Fabric(t2, t4, key, float(r) if key == "clusters" else None, n))
     rows = []
     for fab in fabrics:
         d = fab.principal_direction if fab.n else np.full(sig.shape[0], np.nan)
