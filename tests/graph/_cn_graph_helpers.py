@@ -10,7 +10,7 @@ from contactnet.tables import Box, Snapshot
 
 
 def rgg_snapshot(n: int, *, dim: int = 2, degree: float = 6.0, periodic=False, seed=0,
-                 wall_frac: float = 0.5, forces: bool = True) -> Snapshot:
+                 wall_frac: float = 0.5, forces: bool = True, frame: int = 0) -> Snapshot:
     """Random geometric graph in a unit-density box; points within ``wall_frac * R``
     of a non-periodic face are wall particles. Radius R/2, so every pair within
     R is a contact."""
@@ -42,7 +42,7 @@ def rgg_snapshot(n: int, *, dim: int = 2, degree: float = 6.0, periodic=False, s
     if forces:
         con["fn"] = rng.exponential(1.0, size=len(con))
     box = Box(np.zeros(dim), np.full(dim, L), per)
-    return Snapshot.from_pandas(parts, con, box)
+    return Snapshot.from_pandas(parts, con, box, frame=frame)
 
 
 def packing_snapshot(nx: int, ny: int, *, seed=0, jitter=0.08, reach=1.12, periodic_x=False) -> Snapshot:

@@ -44,6 +44,18 @@ def resolve_config(item):
     return snap
 
 
+def _bar(iterable, progress, **kw):
+    """A progress bar only when one would show: a disabled tqdm still starts its
+    monitor thread, which would stop :func:`map_configs` from forking."""
+    import sys
+
+    from .._progress import _in_notebook
+
+    show = progress if progress is not None else (
+        _in_notebook() or (hasattr(sys.stderr, "isatty") and sys.stderr.isatty()))
+    return progress_bar(iterable, progress=True, **kw) if show else iterable
+
+
 def _call(func, index, item):
     return func(index, resolve_config(item))
 
@@ -61,9 +73,10 @@ def map_configs(func: Callable[[int, Any], Any], items, *, n_jobs: int | None = 
         Snapshots, or zero-argument picklable callables returning one (called
         in the worker).
     n_jobs : int or None
-        ``None`` or 1: in this process. ``k > 1``: ``k`` local processes
-        (``spawn`` start method, so it is safe next to threads); ``-1``: one
-        per CPU.
+        ``None`` or 1: in this process. ``k > 1``: ``k`` local processes;
+        ``-1``: one per CPU. The processes are forked when this process runs
+        a single thread (fast: nothing is re-imported) and spawned otherwise
+        (forking a multi-threaded process can deadlock).
     client : dask.distributed.Client, optional
         Run on this Dask cluster instead (``n_jobs`` is then ignored).
     progress : bool or None
@@ -82,7 +95,7 @@ def map_configs(func: Callable[[int, Any], Any], items, *, n_jobs: int | None = 
         try:
             from dask.distributed import as_completed
 
-            for _ in progress_bar(as_completed(futures), progress=progress, total=len(seq), desc=desc, unit="config"):
+            for _ in _bar(as_completed(futures), progress, total=len(seq), desc=desc, unit="config"):
                 pass
         except ImportError:  # pragma: no cover - dask is installed with distributed
             pass
@@ -91,16 +104,18 @@ def map_configs(func: Callable[[int, Any], Any], items, *, n_jobs: int | None = 
         n_jobs = os.cpu_count() or 1
     if n_jobs is None or int(n_jobs) <= 1:
         out = []
-        for k, item in enumerate(progress_bar(items, progress=progress, total=total, desc=desc, unit="config")):
+        for k, item in enumerate(_bar(items, progress, total=total, desc=desc, unit="config")):
             out.append(_call(func, k, item))
         return out
     import multiprocessing as mp
+    import threading
     from concurrent.futures import ProcessPoolExecutor
 
     seq = list(items)
-    with ProcessPoolExecutor(max_workers=int(n_jobs), mp_context=mp.get_context("spawn")) as ex:
+    method = "fork" if ("fork" in mp.get_all_start_methods() and threading.active_count() == 1) else "spawn"
+    with ProcessPoolExecutor(max_workers=int(n_jobs), mp_context=mp.get_context(method)) as ex:
         futs = [ex.submit(_call, func, k, item) for k, item in enumerate(seq)]
-        for _ in progress_bar(_as_done(futs), progress=progress, total=len(futs), desc=desc, unit="config"):
+        for _ in _bar(_as_done(futs), progress, total=len(futs), desc=desc, unit="config"):
             pass
         return [f.result() for f in futs]
 
