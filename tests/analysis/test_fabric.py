@@ -226,6 +226,6 @@ def test_alignment_pools_frames_like_fabric_tensor():
     assert t.loc["clusters", "anisotropy"] == pytest.approx(fabric_tensor(ds, "clusters", 0.7, seed=3).anisotropy)
     assert t.loc["contacts", "anisotropy"] == pytest.approx(fabric_tensor(ds).anisotropy)
     sig = np.mean([stress_tensor(s).to_numpy() for s in ds], axis=0)
-    w = np.linalg.eigvalsh(sig)
+    w = np.linalg.eigvalsh(0.5 * (sig + sig.T))  # the symmetric part (tangential forces)
     assert t.loc["contacts", "stress_anisotropy"] == pytest.approx((w[1] - w[0]) / (np.trace(sig) / 2))
     assert ((t["angle_deg"] >= 0) & (t["angle_deg"] <= 90)).all()
