@@ -175,3 +175,50 @@ def test_bad_input():
         finite_size_scaling(df, level=95)
     with pytest.raises(TypeError):
         finite_size_scaling([1, 2, 3])
+
+
+# ------------------------------------------------- real RGG ensembles (engine)
+from contactnet.analysis._scaling import rgg_ensemble  # noqa: E402
+
+R_SMALL = [0.62, 0.64, 0.65, 0.66, 0.68]
+
+
+def test_small_rgg_ensemble_gives_paper_rc():
+    # Thresholds of 60 graphs per size, sampled statistics for 2 of them:
+    # the critical linearity of the paper, 0.646, within 0.03. L = 10 is left
+    # out: its corrections to scaling pull a three-size extrapolation low.
+    ens = rgg_ensemble([20, 40, 80], 60, n_stats=2, r=R_SMALL, seed=0, progress=False)
+    assert all(len(t) == 60 for t in ens.thresholds.values())
+    assert all(ens[L].n_configs == 2 for L in ens)
+    res = ens.scaling(n_boot=50, seed=0, collapse=False)
+    assert abs(res["r_c"] - 0.646) < 0.03
+    # The effective thresholds approach r_c from above and the transition
+    # narrows with L (spanning either axis of a square).
+    s = res.sizes
+    assert np.all(np.diff(s["width"]) < 0)
+    assert np.all(s["r_eff"] > res["r_c"])
+
+
+def test_threshold_only_configurations_match_percolation():
+    a = rgg_ensemble([10, 20], 6, r=R_SMALL, seed=3, progress=False)
+    b = rgg_ensemble([10, 20], 6, n_stats=1, r=R_SMALL, seed=3, progress=False)
+    for L in a:
+        pd.testing.assert_frame_equal(a.thresholds[L], b.thresholds[L])
+        # Each graph is N = round(rho (L R)^2) points.
+        assert (a.thresholds[L]["n_particles"] == a.n_particles[L]).all()
+
+
+def test_serial_processes_and_dask_identical():
+    # One size, both paths (configurations with and without sampled
+    # statistics); every pool start costs worker imports, so keep it small.
+    from dask.distributed import Client, LocalCluster
+
+    kw = dict(n_stats=3, r=R_SMALL, seed=5, progress=False)
+    serial = rgg_ensemble([12], 6, **kw).to_frame()
+    procs = rgg_ensemble([12], 6, n_jobs=2, **kw).to_frame()
+    pd.testing.assert_frame_equal(serial, procs)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        dask = rgg_ensemble([12], 6, client=client, **kw).to_frame()
+    pd.testing.assert_frame_equal(serial, dask)
+    assert serial["r_star"].notna().all() and (serial["r"].notna().sum() == 3 * len(R_SMALL))

@@ -33,7 +33,7 @@ import numpy as np
 import pandas as pd
 from scipy import optimize, stats
 
-__all__ = ["ScalingResult", "finite_size_scaling"]
+__all__ = ["RGGEnsemble", "ScalingResult", "finite_size_scaling", "rgg_ensemble"]
 
 
 # ------------------------------------------------------------------ inputs
@@ -74,56 +74,82 @@ def _size_from_frame(L, df: pd.DataFrame, dim, N) -> _Size:
                              "an 'n_particles' column or the 'n_particles' parameter.")
         N = float(first["n_particles"].mean())
     r = S = None
-    if "r" in df.columns and ("S" in df.columns or "S_num" in df.columns):
+    specs = _moment_specs(df)
+    if "r" in df.columns and specs:
         configs = first["config"].to_numpy()
-        r = np.unique(df["r"].to_numpy(dtype=np.float64))
+        rv = df["r"].to_numpy(dtype=np.float64)
+        # Rows with r = NaN are configurations with a threshold only (no
+        # sampled statistics); they take part in everything but phi.
+        has = np.isfinite(rv)
+        r = np.unique(rv[has])
+        row_c = np.searchsorted(configs, df["config"].to_numpy()[has])
+        row_r = np.searchsorted(r, rv[has])
+
+        def matrix(col):
+            m = np.full((configs.size, r.size), np.nan)
+            m[row_c, row_r] = df[col].to_numpy(dtype=np.float64)[has]
+            return m
+
         S = {}
-        for name in ("S", "S_site"):
-            cols = _moment_columns(df, name)
-            if cols is None:
-                continue
-            mats = []
-            for c in cols:
-                wide = df.pivot_table(index="config", columns="r", values=c, aggfunc="first")
-                wide = wide.reindex(index=configs, columns=r)
-                mats.append(wide.to_numpy(dtype=np.float64))
-            num, den = mats if len(mats) == 2 else (mats[0], np.isfinite(mats[0]).astype(np.float64))
-            # A configuration without clusters at some r contributes nothing.
+        for name, (num_col, den_col) in specs.items():
+            num = matrix(num_col)
+            if den_col is None:
+                # Per-configuration values only: average them (weight 1 where defined).
+                den = np.isfinite(num).astype(np.float64)
+            else:
+                den = matrix(den_col)
+            # A configuration without clusters at some r (or without sampled
+            # statistics) contributes nothing to the pooled ratio.
             bad = ~np.isfinite(num) | ~np.isfinite(den)
-            num = np.where(bad, 0.0, num * (den if len(mats) == 1 else 1.0))
-            den = np.where(bad, 0.0, den)
-            S[name] = (num, den)
+            S[name] = (np.where(bad, 0.0, num), np.where(bad, 0.0, den))
     return _Size(float(L), float(N), int(dim), t, r, S)
 
 
-def _moment_columns(df, name):
-    # Either the two sums whose ratio is S (pooled over configurations), or
-    # the per-configuration value alone (then averaged over configurations).
-    if f"{name}_num" in df.columns and f"{name}_den" in df.columns:
-        return [f"{name}_num", f"{name}_den"]
-    if name in df.columns:
-        return [name]
-    return None
+def _moment_specs(df) -> dict:
+    """Columns (numerator, denominator) of the pooled S and S_site.
+
+    The engine's per-configuration sums (``sum_s2``, ``sum_s``,
+    ``n_clusters``: S = sum s^2 n_s / sum s n_s and S_site = sum s n_s /
+    sum n_s, pooled over configurations like ``PercolationResult.to_frame``),
+    or ``S_num`` / ``S_den`` (and ``S_site_num`` / ``S_site_den``), or the
+    per-configuration values ``S`` / ``S_site`` alone (then averaged).
+    """
+    cols = set(df.columns)
+    out = {}
+    if {"sum_s2", "sum_s"} <= cols:
+        out["S"] = ("sum_s2", "sum_s")
+        if "n_clusters" in cols:
+            out["S_site"] = ("sum_s", "n_clusters")
+        return out
+    for name in ("S", "S_site"):
+        if {f"{name}_num", f"{name}_den"} <= cols:
+            out[name] = (f"{name}_num", f"{name}_den")
+        elif name in cols:
+            out[name] = (name, None)
+    return out
 
 
 def _size_from_result(L, res, dim, N) -> _Size:
     pc = getattr(res, "per_config", None)
     if not isinstance(pc, pd.DataFrame):
         raise TypeError(f"finite_size_scaling got a {type(res).__name__} for L={L}; expected a "
-                        "PercolationResult (with .per_config and .thresholds) or a tidy DataFrame.")
-    df = pc.copy()
-    if "r_star" not in df.columns:
-        th = res.thresholds
-        if isinstance(th, pd.DataFrame):
-            th = th.set_index("config")[[c for c in th.columns if c != "config"][0]]
-        th = pd.Series(np.asarray(th, dtype=np.float64) if not isinstance(th, pd.Series) else th)
-        df["r_star"] = df["config"].map(th).to_numpy(dtype=np.float64)
+                        "PercolationResult (with .per_config) or a tidy DataFrame.")
+    if "r_star" not in pc.columns:
+        th = np.asarray(res.thresholds, dtype=np.float64)
+        pc = pc.assign(r_star=th[pc["config"].to_numpy()])
     if dim is None:
-        dim = getattr(res, "dim", None)
-    return _size_from_frame(L, df, dim, N)
+        raise ValueError("finite_size_scaling needs the dimension of PercolationResult inputs: "
+                         "pass 'dim' (rgg_ensemble results carry it).")
+    return _size_from_frame(L, pc, dim, N)
 
 
 def _collect(results_by_size, dim, n_particles) -> list[_Size]:
+    if not isinstance(results_by_size, pd.DataFrame):
+        # An RGGEnsemble knows its particle counts and dimension.
+        if n_particles is None:
+            n_particles = getattr(results_by_size, "n_particles", None)
+        if dim is None:
+            dim = getattr(results_by_size, "dim", None)
     if isinstance(results_by_size, pd.DataFrame):
         if "L" not in results_by_size.columns:
             raise ValueError("A tidy frame given to finite_size_scaling needs an 'L' column.")
@@ -239,6 +265,12 @@ def _p_steps(sorted_t: np.ndarray, n_total: int):
     return 1.0 - (n_inf + np.arange(1, nf + 1) - 0.5) / n_total, nf / n_total
 
 
+#: Collapse "quality" where it is undefined (exponent out of range, no common
+#: x range): finite, so that Nelder-Mead's simplex arithmetic stays finite,
+#: and far above any real spread (at most 0.5).
+_COLLAPSE_PENALTY = 10.0
+
+
 def _transition_range(sorted_t, n_total, q=(0.1, 0.9)):
     # The thresholds between which P_L falls from 1 - q[0] to 1 - q[1]: the
     # (n_total - nf) configurations that never span sit below every finite
@@ -259,13 +291,15 @@ def _collapse_quality(sorted_t, steps, ranges, Ns, dim, rc, nu, n_grid=41):
     standard deviation across sizes. 0 is a perfect collapse; sampling noise
     alone gives about sqrt(P (1 - P) / n_configs).
     """
-    if not (np.isfinite(nu) and nu > 0):
-        return np.inf
+    # Outside 0.1 <= nu <= 20 the abscissa over- or underflows; no physical
+    # exponent is there, so the minimiser is simply kept away.
+    if not (np.isfinite(nu) and 0.1 <= nu <= 20 and np.isfinite(rc)):
+        return _COLLAPSE_PENALTY
     scale = Ns ** (1.0 / (dim * nu))
     lo = max((rg[0] - rc) * c for rg, c in zip(ranges, scale))
     hi = min((rg[1] - rc) * c for rg, c in zip(ranges, scale))
     if not hi > lo:
-        return np.inf
+        return _COLLAPSE_PENALTY
     grid = np.linspace(lo, hi, n_grid)
     P = np.array([np.interp(grid, (t - rc) * c, h, left=left, right=0.0)
                   for t, (h, left), c in zip(sorted_t, steps, scale)])
@@ -281,6 +315,8 @@ def _best_collapse(sorted_t, steps, ranges, Ns, dim, rc0, nu0):
     res = optimize.minimize(q, x0=(rc0, nu0), method="Nelder-Mead",
                             options={"xatol": 1e-5, "fatol": 1e-7, "initial_simplex":
                                      [(rc0, nu0), (rc0 + 0.01, nu0), (rc0, nu0 * 1.2)]})
+    if not res.fun < _COLLAPSE_PENALTY:
+        return np.nan, np.nan, np.nan
     return float(res.x[0]), float(res.x[1]), float(res.fun)
 
 
@@ -605,10 +641,10 @@ def finite_size_scaling(results_by_size, *, dim: int | None = None, n_particles:
               "r_c_collapse", "nu_collapse", "collapse_quality"):
         if q not in est:
             continue
+        # Undefined estimates (e.g. phi when r_c falls outside the r grid of
+        # the sampled statistics) keep their row, as NaN.
         v = rep[q].to_numpy(dtype=np.float64)
         ok = np.isfinite(v)
-        if not np.isfinite(est[q]) and not ok.any():
-            continue
         lo, hi = (np.quantile(v[ok], [a, 1 - a]) if ok.sum() >= 2 else (np.nan, np.nan))
         rl, rh = reg.get(q, (np.nan, np.nan))
         rows.append({"quantity": q, "value": float(est[q]), "se": float(np.std(v[ok], ddof=1)) if ok.sum() > 1 else np.nan,
@@ -646,3 +682,187 @@ def _collapse_frame(sizes, S0, est, dim) -> pd.DataFrame:
                                    "S": S, "y": S * s.N ** (-phi) if np.isfinite(phi) else np.nan}))
     return pd.concat(parts, ignore_index=True)
 
+
+
+# -------------------------------------------------------------- ensembles
+def _rgg_seed(seed: int, L: float, index: int) -> int:
+    # The graph of configuration `index` at size L: a seed from (seed, L,
+    # index) alone, so every backend and every run builds the same graph.
+    ss = np.random.SeedSequence([int(seed), int(round(float(L) * 1000)), int(index)])
+    return int(ss.generate_state(1, np.uint64)[0])
+
+
+def _threshold_only(index: int, snap, *, axis) -> dict:
+    # The exact threshold r* of one configuration, exactly as percolation
+    # computes it (path criterion, best over the requested axes), without the
+    # sampled cluster statistics, which cost several times more.
+    from ..graph import LinearityNetwork
+    from ..graph._network import _axis_index
+
+    per_axis = LinearityNetwork(snap).thresholds("path")
+    axes = sorted(per_axis) if axis is None else [_axis_index(axis, snap.dim)]
+    return {"r_star": float(max([per_axis.get(a, -np.inf) for a in axes], default=-np.inf)),
+            **{f"r_star_{'xyz'[a]}": float(v) for a, v in per_axis.items()},
+            "n_particles": snap.n_particles}
+
+
+class RGGEnsemble(Mapping):
+    """RGG ensembles at several sizes: ``L -> PercolationResult``.
+
+    A read-only mapping, ordered by ``L``, to the percolation results of the
+    configurations with sampled statistics, carrying also the thresholds of
+    every configuration and what :func:`finite_size_scaling` needs.
+
+    Attributes
+    ----------
+    thresholds : dict
+        ``L -> DataFrame`` with ``config``, ``r_star``, ``r_star_<axis>`` and
+        ``n_particles`` for every configuration (those with sampled
+        statistics first, the same graphs as in the PercolationResult).
+    n_particles : dict
+        ``L -> N``, mean points per configuration.
+    dim : int
+    params : dict
+        The arguments of :func:`rgg_ensemble`.
+    timings : dict
+        ``L -> (seconds for the sampled statistics, seconds for the
+        thresholds-only configurations)`` of wall time.
+    """
+
+    def __init__(self, results, thresholds, n_particles, dim, params, timings):
+        self._results = dict(sorted(results.items()))
+        self.thresholds = dict(sorted(thresholds.items()))
+        self.n_particles = dict(n_particles)
+        self.dim = int(dim)
+        self.params = params
+        self.timings = dict(timings)
+
+    def __getitem__(self, L):
+        return self._results[L]
+
+    def __iter__(self):
+        return iter(self._results)
+
+    def __len__(self):
+        return len(self._results)
+
+    def to_frame(self) -> pd.DataFrame:
+        """The tidy input of :func:`finite_size_scaling`: per-configuration
+        rows of every size (``L``, ``dim``, ``n_particles``, ``r_star``; ``r``
+        and the sampled sums for the configurations that have them, ``r`` NaN
+        for the others)."""
+        parts = []
+        for L, th in self.thresholds.items():
+            pc = self._results[L].per_config
+            have = set(pc["config"].unique().tolist())
+            stats = pc.drop(columns=["r_star"]).merge(th, on="config", how="left")
+            rest = th[~th["config"].isin(have)].assign(r=np.nan)
+            parts.append(pd.concat([stats, rest], ignore_index=True).assign(L=L, dim=self.dim))
+        return pd.concat(parts, ignore_index=True)
+
+    def scaling(self, **kwargs) -> ScalingResult:
+        """:func:`finite_size_scaling` of every configuration of every size."""
+        return finite_size_scaling(self.to_frame(), **kwargs)
+
+    def __repr__(self) -> str:
+        sizes = ", ".join(f"{L:g}: {len(self.thresholds[L])} ({r.n_configs} with statistics)"
+                          for L, r in self._results.items())
+        return f"<RGGEnsemble dim={self.dim} configs per L {{{sizes}}}>"
+
+
+def rgg_ensemble(sizes, n_configs, *, n_stats=None, r=None, seed: int = 0, density: float = 0.6363,
+                 mean_degree: float = 6.0, dim: int = 2, periodic=False, boundary: float = 1.0,
+                 n_points: str = "fixed", seeds="random", seed_fraction: float = 0.1, axis=None,
+                 n_jobs: int | None = None, client=None, progress=None) -> RGGEnsemble:
+    """Linearity percolation of random-geometric-graph ensembles at several sizes.
+
+    For each ``L`` in ``sizes``, ``n_configs`` graphs ``rgg(L, ...)`` get
+    their exact threshold ``r*``; the first ``n_stats`` of them also the
+    sampled cluster statistics (S, S_site, N, Rg) of
+    :func:`contactnet.analysis.percolation`, which cost several times more
+    and are needed only for ``phi``. Each graph is built inside the worker
+    from ``(seed, L, index)`` (a ``functools.partial`` of
+    :func:`contactnet._rgg.rgg` is all that is shipped), so serial,
+    ``n_jobs`` and Dask runs give identical results.
+
+    Parameters
+    ----------
+    sizes : sequence of float
+        Box sides ``L`` in units of the connection distance.
+    n_configs : int or mapping
+        Configurations per size (one number, or ``L -> count``).
+    n_stats : int or mapping, optional
+        How many of them (the first ones) get sampled statistics; default all.
+    r : array_like, optional
+        Linearities of the sampled statistics; make it fine around the
+        critical linearity for ``phi``. Default ``0.55, 0.555, ..., 0.75``.
+        ``P(r)`` and the thresholds are exact whatever the grid.
+    seed : int
+        Seed of the graphs and of the sampled seeds.
+    density, mean_degree, dim, periodic, boundary, n_points
+        Passed to :func:`contactnet._rgg.rgg`.
+    seeds, seed_fraction, axis
+        Passed to :func:`contactnet.analysis.percolation`.
+    n_jobs, client, progress
+        Backend (see :func:`contactnet.analysis._ensemble.map_configs`).
+
+    Returns
+    -------
+    RGGEnsemble
+        ``L -> PercolationResult`` (the configurations with statistics) with
+        ``thresholds`` of all, ``n_particles``, ``dim`` and ``timings``;
+        ``.scaling()`` runs :func:`finite_size_scaling` on all of them.
+    """
+    import functools
+    import time
+
+    from .._rgg import connection_distance, rgg
+    from ._ensemble import map_configs
+    from ._percolation import percolation
+
+    if r is None:
+        r = np.round(np.arange(0.55, 0.75 + 1e-9, 0.005), 6)
+    sizes = sorted(float(L) for L in sizes)
+
+    def per_size(v, L, default):
+        if v is None:
+            return default
+        return int(v[L] if isinstance(v, Mapping) else v)
+
+    counts = {L: per_size(n_configs, L, None) for L in sizes}
+    n_st = {L: min(per_size(n_stats, L, counts[L]), counts[L]) for L in sizes}
+    for L in sizes:
+        if n_st[L] < 1:
+            raise ValueError(f"rgg_ensemble needs at least one configuration with statistics per size. Got {n_st[L]} for L={L:g}.")
+    R = connection_distance(density, mean_degree, dim)
+    results, thresholds, n_part, timings = {}, {}, {}, {}
+    for L in sizes:
+        make = functools.partial(rgg, L, density=density, mean_degree=mean_degree, dim=dim,
+                                 periodic=periodic, boundary=boundary, n_points=n_points)
+        items = [functools.partial(make, seed=_rgg_seed(seed, L, k)) for k in range(counts[L])]
+        t0 = time.perf_counter()
+        res = percolation(items[: n_st[L]], r, seeds=seeds, seed_fraction=seed_fraction, seed=seed,
+                          axis=axis, progress=progress, n_jobs=n_jobs, client=client)
+        t1 = time.perf_counter()
+        rest = []
+        if counts[L] > n_st[L]:
+            rest = map_configs(functools.partial(_threshold_only, axis=axis), items[n_st[L]:],
+                               n_jobs=n_jobs, client=client, progress=progress, desc=f"thresholds L={L:g}")
+        t2 = time.perf_counter()
+        tt = res.threshold_table.drop(columns=["frame"])
+        npart = [make(seed=_rgg_seed(seed, L, 0)).n_particles] if n_points == "fixed" else None
+        tt = tt.assign(n_particles=npart[0] if npart else np.nan)
+        if rest:
+            more = pd.DataFrame(rest).assign(config=np.arange(n_st[L], counts[L]))
+            tt = pd.concat([tt, more[tt.columns]], ignore_index=True)
+        if n_points != "fixed":
+            # Poisson N: the mean of the law (per-graph counts are not in the
+            # percolation result).
+            tt["n_particles"] = density * (L * R) ** dim
+        results[L], thresholds[L] = res, tt
+        n_part[L] = float(tt["n_particles"].mean())
+        timings[L] = (t1 - t0, t2 - t1)
+    params = dict(sizes=sizes, n_configs=counts, n_stats=n_st, seed=seed, density=density,
+                  mean_degree=mean_degree, dim=dim, periodic=periodic, boundary=boundary,
+                  n_points=n_points, seeds=seeds, seed_fraction=seed_fraction, axis=axis)
+    return RGGEnsemble(results, thresholds, n_part, dim, params, timings)
