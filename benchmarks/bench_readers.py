@@ -107,12 +107,16 @@ def line_parser(path: Path, limit: int) -> tuple[int, float]:
 
 
 STREAM = """
-import resource, sys, contactnet as cn
-base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+import sys, contactnet as cn
+def hwm():  # peak RSS of this process (VmHWM is reset by exec, unlike ru_maxrss)
+    for line in open("/proc/self/status"):
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) / 1024
+base = hwm()
 n = 0
 for s in cn.iter_read(sys.argv[1], particles=sys.argv[2], input_script=sys.argv[3], walls={'types': [2]}):
     n += s.n_contacts
-print(n, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, base)
+print(n, hwm(), base)
 """
 
 

@@ -251,3 +251,16 @@ def test_write_lammps_without_forces_and_empty_frames(tmp_path):
     assert (a["i"], a["j"]) == (1, 2) and np.isnan(a["fn"]) and np.isnan(a["ft"])
     assert a["overlap"] == pytest.approx(1.0 - np.sqrt(0.82))
     assert back[1].n_contacts == 0
+
+
+def test_time_units_and_label_items(tmp_path):
+    p = TRICLINIC.replace(
+        "ITEM: TIMESTEP\n5\n", "ITEM: TIMESTEP\n5\nITEM: UNITS\nlj\nITEM: TIME\n0.5\n", 1
+    )
+    c = TRICLINIC_LOCAL.replace("NUMBER OF ENTRIES", "NUMBER OF PAIRS").replace(
+        "ITEM: ENTRIES", "ITEM: PAIRS"
+    )
+    (tmp_path / "p").write_text(p)
+    (tmp_path / "c").write_text(c)
+    s = cn.read(tmp_path / "c", particles=tmp_path / "p")[0]
+    assert s.n_contacts == 1 and s.time == 0.5

@@ -21,7 +21,9 @@ def csv2d():
 
 
 def _csv(path):
-    return np.loadtxt(path, delimiter=",", comments="#", skiprows=3)
+    lines = path.read_text().splitlines()
+    start = next(k for k, ln in enumerate(lines) if ln.startswith("id1,"))
+    return np.loadtxt(lines[start + 1 :], delimiter=",")
 
 
 def test_csv_and_vtk_exports_agree(csv2d):
@@ -93,3 +95,27 @@ def test_vtk_interactions_need_ids(tmp_path):
     sph = sorted(D.glob("yade2d-spheres-*.vtk"))[0]
     with pytest.raises(DumpParseError, match=re.escape("id1='i.id1'")):
         cn.read(tmp_path / "x-intrs-1.vtk", particles=sph)
+
+
+def test_facets_become_virtual_walls_in_balance():
+    s = cn.datasets.load("yade-facets-3d")[0]
+    f = sorted(D.glob("yadefacets.*.intrs.csv"))[0]
+    rows = _csv(f)
+    facets = set(range(10))  # the header's nonspheres
+    with_facet = np.isin(rows[:, 0], list(facets)) | np.isin(rows[:, 1], list(facets))
+    virtual = s.particles[s.particles["type"] == 0]
+    wc = s.contacts[s.contacts["j"].isin(virtual["id"])]
+    assert len(wc) == int(with_facet.sum()) and len(s.contacts) == len(rows)
+    # by hand: spheres touching the floor plane z = 0 are the floor's contacts
+    sph = np.loadtxt(str(f).replace("intrs.csv", "spheres.txt"), comments="#")
+    on_floor = set(sph[sph[:, 2] - sph[:, 3] < 0, 4].astype(int).tolist())
+    low_z = s.wall_sides()[2][0]
+    assert set(wc[wc["j"].isin(low_z)]["i"].tolist()) == on_floor
+    tot = force_sums(s)
+    real = s.particles["type"].to_numpy() != 0
+    r = s.particles["radius"].to_numpy()
+    tot[:, 2] -= 4 / 3 * np.pi * r**3 * 2500 * 9.81 * real
+    assert np.abs(tot[real]).max() < 1e-4 * s.contacts["fn"].mean()
+    weight = (4 / 3 * np.pi * r[real] ** 3 * 2500 * 9.81).sum()
+    # the walls carry the packing's weight (the force on i = sphere from j = wall)
+    assert wc["fz"].sum() == pytest.approx(weight, rel=1e-3)

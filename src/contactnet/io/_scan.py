@@ -330,6 +330,7 @@ def iter_blocks(path: str, *, fmt: str = "dump", kind: str | None = None) -> Ite
             box = None
             columns = None
             bkind = None
+            label = b"ENTRIES"  # dump_modify label renames ENTRIES in both header lines
             while columns is None:
                 ln = s.line
                 h = s.readline()
@@ -350,6 +351,9 @@ def iter_blocks(path: str, *, fmt: str = "dump", kind: str | None = None) -> Ite
                         timestep=timestep,
                     )
                 if h.startswith(b"ITEM: NUMBER OF"):
+                    words = h.split()
+                    if len(words) > 3 and words[3] != b"ATOMS":
+                        label = words[3]
                     ln = s.line
                     v = s.readline()
                     try:
@@ -381,7 +385,7 @@ def iter_blocks(path: str, *, fmt: str = "dump", kind: str | None = None) -> Ite
                 elif h.startswith(b"ITEM: UNITS"):
                     v = s.readline()
                     units = (v or b"").decode("ascii", "replace").strip()
-                elif h.startswith(b"ITEM: ATOMS") or h.startswith(b"ITEM: ENTRIES"):
+                elif h.startswith(b"ITEM: ATOMS") or h.startswith(b"ITEM: " + label + b" "):
                     bkind = "atoms" if h.startswith(b"ITEM: ATOMS") else "entries"
                     columns = h.decode("ascii", "replace").split()[2:]
                 else:
@@ -536,13 +540,14 @@ def _parse_pyarrow(data: bytes, ncols: int):
         return None
     if trailing and t.column("_trailing").null_count != t.num_rows:
         return None
-    cols = []
-    for n in names[:ncols]:
+    # column-major output: each column is one contiguous copy, and readers slice by column
+    out = np.empty((t.num_rows, ncols), order="F")
+    for k, n in enumerate(names[:ncols]):
         c = t.column(n)
         if c.null_count:
             return None
-        cols.append(c.to_numpy())
-    return np.column_stack(cols) if cols else np.empty((t.num_rows, 0))
+        out[:, k] = c.to_numpy()
+    return out
 
 
 def _parse_split(data: bytes, ncols: int):

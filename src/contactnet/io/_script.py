@@ -2,8 +2,8 @@
 
 Dump headers name computed columns only as ``c_ID[k]``; their meaning is the
 k-th keyword of ``compute ID``. This module reads the commands that matter:
-``compute``, ``pair_style``, ``dimension``, ``fix ... enforce2d``, ``dump`` and
-``dump_modify ... colname``. A log file echoes every command, so the same
+``compute``, ``pair_style``, ``dimension`` and ``fix ... enforce2d`` (``dump_modify colname`` needs
+nothing: it renames the columns in the dump header itself). A log file echoes every command, so the same
 parser reads it. Variables (``${name}``) are not expanded; a command that
 needs one to be understood is reported as unknown.
 """
@@ -30,7 +30,6 @@ class ScriptInfo:
     pair_style: str | None = None
     dimension: int | None = None
     enforce2d: bool = False
-    colnames: dict = field(default_factory=dict)  # (dump id, k) -> name
 
     def keywords_of(self, column: str) -> str | None:
         """The compute keyword behind a dump column ``c_ID[k]`` or ``c_ID``; None if unknown."""
@@ -96,9 +95,4 @@ def parse_script(path) -> ScriptInfo:
             info.dimension = int(w[1])
         elif cmd == "fix" and len(w) >= 4 and w[3] == "enforce2d":
             info.enforce2d = True
-        elif cmd == "dump_modify" and len(w) >= 3:
-            args = w[2:]
-            for k in range(len(args) - 2):
-                if args[k] == "colname" and args[k + 1].lstrip("-").isdigit():
-                    info.colnames[(w[1], int(args[k + 1]))] = args[k + 2]
     return info

@@ -143,3 +143,85 @@ def wall_mask(
         c = np.asarray(parts[a])
         m |= (c - lo[ax] <= r * (1 + 1e-9)) | (hi[ax] - c <= r * (1 + 1e-9))
     return m
+
+
+# ------------------------------------------------------------ virtual walls
+def face_ids(n: np.ndarray, group: np.ndarray, base_id: int) -> np.ndarray:
+    """Virtual wall id of each particle-wall contact.
+
+    ``n`` (m, dim) is the unit vector from the particle to its contact point;
+    ``group`` the engine's wall body (mesh index, YADE body rank). A face is
+    a group and the dominant axis and sign of ``n``:
+    ``base_id + 6 * group + 2 * axis + (n[axis] > 0)``.
+    """
+    axis = np.abs(n).argmax(axis=1) if len(n) else np.zeros(0, np.int64)
+    side = (n[np.arange(len(n)), axis] > 0).astype(np.int64) if len(n) else np.zeros(0, np.int64)
+    return base_id + 6 * np.asarray(group, np.int64) + 2 * axis + side
+
+
+def virtual_particles(
+    wid: np.ndarray,
+    base_id: int,
+    radius: np.ndarray,
+    cp: np.ndarray,
+    force_on_particles: dict | None,
+    columns,
+) -> dict:
+    """One wall particle per face id in ``wid``.
+
+    Parameters
+    ----------
+    wid : numpy.ndarray
+        Face id per contact (:func:`face_ids`).
+    radius : numpy.ndarray
+        Radius of the particle of each contact.
+    cp : numpy.ndarray, shape (m, 3)
+        Contact points.
+    force_on_particles : dict or None
+        ``{"fx": ..., ...}`` force on the particle of each contact.
+    columns : collection of str
+        Optional particle columns present (``vx`` ... ``fz``): filled so the
+        table keeps one schema. A face's force is minus the sum of the forces
+        on its particles (Newton's third law); its velocity is 0 (walls at rest).
+
+    Returns
+    -------
+    dict
+        Particle columns: id, type 0, position = mean contact point, radius =
+        mean radius of the face's particles, wall True, ``wall_side`` low
+        (bit ``2 axis``) when the face lies below its particles, else high.
+    """
+    uw, inv = np.unique(wid, return_inverse=True)
+    cnt = np.bincount(inv, minlength=len(uw)).astype(np.float64)
+    virt = {"id": uw, "type": np.zeros(len(uw), np.int64), "wall": np.ones(len(uw), bool)}
+    virt["radius"] = np.bincount(inv, radius, minlength=len(uw)) / cnt if len(uw) else np.zeros(0)
+    for q, a in enumerate("xyz"):
+        virt[a] = np.bincount(inv, cp[:, q], minlength=len(uw)) / cnt if len(uw) else np.zeros(0)
+    ax = (uw - base_id) % 6 // 2
+    sd = (uw - base_id) % 2
+    virt["wall_side"] = (1 << (2 * ax + sd)).astype(np.int8)
+    for a in "xyz":
+        if f"f{a}" in columns:
+            f = (force_on_particles or {}).get(f"f{a}")
+            virt[f"f{a}"] = (
+                -np.bincount(inv, f, minlength=len(uw)) if f is not None else np.zeros(len(uw))
+            )
+        if f"v{a}" in columns:
+            virt[f"v{a}"] = np.zeros(len(uw))
+    return virt
+
+
+def real_wall_sides(parts: Mapping, wall: np.ndarray, lo, hi, periodic) -> np.ndarray:
+    """DESIGN.md 3.5 sides of fixed-particle walls, for when ``wall_side`` must be explicit."""
+    bits = np.zeros(len(wall), np.int8)
+    if not wall.any():
+        return bits
+    r = np.asarray(parts["radius"])
+    for ax, a in enumerate("xyz"[: len(lo)]):
+        if periodic[ax]:
+            continue
+        c = np.asarray(parts[a])
+        cmin, cmax = c[wall].min(), c[wall].max()
+        bits |= ((wall & (c <= cmin + r)).astype(np.int8) << (2 * ax)).astype(np.int8)
+        bits |= ((wall & (c >= cmax - r)).astype(np.int8) << (2 * ax + 1)).astype(np.int8)
+    return bits

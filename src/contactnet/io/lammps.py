@@ -515,6 +515,8 @@ def _lammps_frames(
         if want is not None and cb.timestep not in want:
             continue
         pb = matcher.get(cb)
+        if cb.time is None:
+            cb.time = pb.time
         parts, box, _d = read_particle_block(pb, dim)
         kw = resolve_local_columns(cb.columns, columns, script)
         _ensure_required(cb, kw, _HINT)

@@ -39,7 +39,7 @@ import numpy as np
 from ..tables import Snapshot
 from ._scan import Block, expand_paths, parse_numeric
 from ._script import parse_script
-from ._walls import check_walls_spec, wall_mask
+from ._walls import check_walls_spec, face_ids, real_wall_sides, virtual_particles, wall_mask
 from .lammps import (
     FMT_ATOMS,
     FrameMatcher,
@@ -284,9 +284,7 @@ def _wall_frame(block, col, parts, box, base_id, fmt=FMT_WALL):
             "a wall contact point coincides with the particle centre", block.data_line + r, fmt
         )
     n = d / dist[:, None]
-    axis = np.abs(n).argmax(axis=1)
-    side = (n[np.arange(len(n)), axis] > 0).astype(np.int64)
-    wid = base_id + 6 * mesh + 2 * axis + side
+    wid = face_ids(n, mesh, base_id)
     out = {"i": pid, "j": wid}
     for q, a in enumerate("xyz"[:dim]):
         out[f"n{a}"] = n[:, q]
@@ -297,61 +295,14 @@ def _wall_frame(block, col, parts, box, base_id, fmt=FMT_WALL):
         out["overlap"] = arr[:, col["delta"]]
     for a in "xyz":
         out[f"c{a}"] = cp[:, "xyz".index(a)]
-    # one virtual particle per face
-    uw, inv = np.unique(wid, return_inverse=True)
-    rad = parts["radius"][rp]
-    virt = {
-        "id": uw,
-        "type": np.zeros(len(uw), np.int64),
-        "radius": np.bincount(inv, rad) / np.bincount(inv),
-        "wall": np.ones(len(uw), bool),
-    }
-    for q, a in enumerate("xyz"):
-        virt[a] = np.bincount(inv, cp[:, q]) / np.bincount(inv) if len(uw) else np.zeros(0)
-    ax = (uw - base_id) % 6 // 2
-    sd = (uw - base_id) % 2
-    # the wall lies in direction +axis from its particles (sd == 1): it is the high wall
-    virt["wall_side"] = (1 << (2 * ax + sd)).astype(np.int8)
-    return out, virt
-
-
-def _virtual_motion(virt, wcons, wcol, block, parts, dim):
-    """Velocity and force columns of virtual walls, where the particles table has them.
-
-    The force on a face is minus the sum of the forces its particles receive
-    (Newton's third law); its velocity is the mean wall velocity of its
-    contacts when the compute has ``vel``, else 0 (a mesh at rest).
-    """
-    n = len(virt["id"])
-    if not n:
-        return
-    inv = np.searchsorted(virt["id"], wcons["j"])
+    virt = virtual_particles(wid, base_id, parts["radius"][rp], cp, out, parts)
     for a in "xyz":
-        if f"f{a}" in parts:
-            f = wcons.get(f"f{a}")
-            virt[f"f{a}"] = -np.bincount(inv, f, minlength=n) if f is not None else np.zeros(n)
-        if f"v{a}" in parts:
-            if f"wv{a}" in wcol:
-                arr = parse_numeric(block, FMT_WALL)[:, wcol[f"wv{a}"]]
-                virt[f"v{a}"] = np.bincount(inv, arr, minlength=n) / np.bincount(inv, minlength=n)
-            else:
-                virt[f"v{a}"] = np.zeros(n)
-
-
-def _real_wall_sides(parts, wall, box) -> np.ndarray:
-    # DESIGN.md 3.5 for the fixed-particle walls, needed once wall_side is explicit
-    bits = np.zeros(len(wall), np.int8)
-    if not wall.any():
-        return bits
-    r = parts["radius"]
-    for ax, a in enumerate("xyz"[: box.dim]):
-        if box.periodic[ax]:
-            continue
-        c = parts[a]
-        lo, hi = c[wall].min(), c[wall].max()
-        bits |= ((wall & (c <= lo + r)).astype(np.int8) << (2 * ax)).astype(np.int8)
-        bits |= ((wall & (c >= hi - r)).astype(np.int8) << (2 * ax + 1)).astype(np.int8)
-    return bits
+        if f"v{a}" in parts and f"wv{a}" in col:
+            # the compute's wall velocity, averaged over the face's contacts
+            inv = np.searchsorted(virt["id"], wid)
+            cnt = np.bincount(inv, minlength=len(virt["id"]))
+            virt[f"v{a}"] = np.bincount(inv, arr[:, col[f"wv{a}"]], minlength=len(cnt)) / cnt
+    return out, virt
 
 
 def _script_keywords(script, style):
@@ -462,6 +413,8 @@ def _liggghts_frames(
         if want is not None and cb.timestep not in want:
             continue
         pb = pm.get(cb)
+        if cb.time is None:
+            cb.time = pb.time
         parts, box, _ = read_particle_block(pb, dim)
         col = _column_map(cb, pair_kw, _NAMES_PAIR, FMT_PAIR)
         cons = _pair_frame(cb, col, parts, box)
@@ -477,8 +430,7 @@ def _liggghts_frames(
         wcons, virt = _wall_frame(wb, wcol, parts, box, base)
         p = dict(parts)
         wall = wall_mask(walls, p, box.lo, box.hi, box.periodic, static=static)
-        p["wall_side"] = _real_wall_sides(p, wall, box)
-        _virtual_motion(virt, wcons, wcol, wb, parts, dim=box.dim)
+        p["wall_side"] = real_wall_sides(p, wall, box.lo, box.hi, box.periodic)
         merged = {k: np.concatenate([cons[k], wcons[k]]) for k in cons if k in wcons}
         yield build_snapshot(
             p,

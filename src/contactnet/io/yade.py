@@ -37,7 +37,14 @@ import numpy as np
 from ..errors import DumpParseError
 from ..tables import Box, Snapshot
 from ._scan import Block, BoxInfo, _parse_split, expand_paths, open_binary
-from ._walls import check_walls_spec, static_ids
+from ._walls import (
+    check_walls_spec,
+    face_ids,
+    real_wall_sides,
+    static_ids,
+    virtual_particles,
+    wall_mask,
+)
 from .lammps import build_snapshot
 
 __all__ = ["iter_read_yade", "read_interactions", "read_spheres"]
@@ -450,13 +457,16 @@ def iter_read_yade(
             data_line=cons_raw["_line"],
             time=t,
         )
-        cons = _canonical(block, cons_raw, parts, bx, d)
         fixed = parts.pop("fixed", None)
         if d == 2:
             parts.pop("vz", None)
         # ScGeom.normal is computed before NewtonIntegrator moves the bodies, so an export
-        # lags the positions by one step (v dt / d rad): check loosely here, not at 1e-3 rad.
-        _check_normals_loose(block, cons, parts, bx, d)
+        # lags the positions by one step (v dt / d rad): _canonical checks it loosely, and
+        # the snapshot does not check it at 1e-3 rad.
+        cons, virt = _canonical(block, cons_raw, parts, bx, d, meta.get("nonspheres", ()))
+        if virt is not None:
+            wall = wall_mask(walls, parts, bx.lo, bx.hi, bx.periodic, fixed=fixed, static=static)
+            parts["wall_side"] = real_wall_sides(parts, wall, bx.lo, bx.hi, bx.periodic)
         yield build_snapshot(
             parts,
             cons,
@@ -465,62 +475,37 @@ def iter_read_yade(
             walls=walls,
             static=static,
             fixed=fixed,
+            extra_parts=virt,
             source=f"yade {os.path.basename(ip)}",
             fmt=FMT,
             check_normals=False,
         )
 
 
-#: Largest angle (rad) allowed between an exported normal and the centres' direction.
-NORMAL_LAG_TOL = 0.05
-
-
-def _check_normals_loose(block, cons, parts, box, dim) -> None:
-    if "nx" not in cons or not len(cons["i"]):
-        return
-    ids = parts["id"]
-    order = np.argsort(ids, kind="stable")
-    ri = order[np.searchsorted(ids[order], cons["i"])]
-    rj = order[np.searchsorted(ids[order], cons["j"])]
-    x = np.column_stack([parts[a] for a in "xyz"[:dim]])
-    d = box.minimum_image(x[rj] - x[ri])
-    n = np.column_stack([cons[f"n{a}"] for a in "xyz"[:dim]])
-    with np.errstate(invalid="ignore", divide="ignore"):
-        cos = np.einsum("ij,ij->i", n, d) / np.linalg.norm(d, axis=1)
-    bad = ~(cos >= np.cos(NORMAL_LAG_TOL))
-    if bad.any():
-        r = int(np.flatnonzero(bad)[0])
-        raise _err(
-            block.path,
-            f"the normal of interaction ({cons['i'][r]}, {cons['j'][r]}) is "
-            f"{np.degrees(np.arccos(np.clip(cos[r], -1, 1))):.3g} degrees off the line from id1 to id2; "
-            "expected ScGeom.normal (from id1 to id2)",
-            block.data_line + r,
-            block.timestep,
-        )
-
-
-def _canonical(block, c, parts, box, dim) -> dict:
+def _canonical(block, c, parts, box, dim, nonspheres=()) -> tuple[dict, dict | None]:
+    """Canonical contact columns, plus virtual wall particles for non-sphere bodies."""
     i = _ids(block.path, c["id1"], block.data_line, block.timestep)
     j = _ids(block.path, c["id2"], block.data_line, block.timestep)
+    ns = np.unique(np.asarray(list(nonspheres), dtype=np.int64))
+    w1, w2 = np.isin(i, ns), np.isin(j, ns)
     ids = parts["id"]
     order = np.argsort(ids, kind="stable")
     sid = ids[order]
-    for v in (i, j):
+    for v, w in ((i, w1), (j, w2)):
         p = np.searchsorted(sid, v).clip(0, max(len(sid) - 1, 0))
-        bad = sid[p] != v if len(sid) else np.ones(len(v), bool)
+        bad = (sid[p] != v if len(sid) else np.ones(len(v), bool)) & ~w
         if bad.any():
             r = int(np.flatnonzero(bad)[0])
             raise _err(
                 block.path,
-                f"interaction ({i[r]}, {j[r]}) names body {v[r]}, which is not a sphere of the "
-                "spheres export (non-spherical bodies such as facets and boxes are not supported yet)",
+                f"interaction ({i[r]}, {j[r]}) names body {v[r]}, which is neither a sphere of the "
+                "spheres export nor listed as a non-sphere body ('# nonspheres=' header of the "
+                "contactnet snippet)",
                 block.data_line + r,
                 block.timestep,
             )
-    out = {"i": i, "j": j}
-    m = len(i)
     have_n = all(k in c for k in ("nx", "ny", "nz"))
+    n = None
     if have_n:
         n = np.column_stack([c["nx"], c["ny"], c["nz"]])
         # VTK writes %g: renormalise, or a 6-digit unit vector reads as a 1e-3 rad tilt
@@ -535,32 +520,109 @@ def _canonical(block, c, parts, box, dim) -> dict:
                 block.timestep,
             )
         n = n / length[:, None]
-        for q, a in enumerate("xyz"[:dim]):
-            out[f"n{a}"] = n[:, q]
-        if dim == 2:
-            out["nz"] = np.zeros(m)
-        n = n[:, :dim]
-    if "penetrationDepth" in c:
-        out["overlap"] = c["penetrationDepth"]
-    if all(k in c for k in ("cx", "cy", "cz")):
-        for a in "xyz":
-            out[f"c{a}"] = c[f"c{a}"]
-    if all(k in c for k in ("fnx", "fny", "fnz")):
-        FN = np.column_stack([c["fnx"], c["fny"], c["fnz"]])[:, :dim]
-        FS = (
-            np.column_stack([c["fsx"], c["fsy"], c["fsz"]])[:, :dim]
-            if all(k in c for k in ("fsx", "fsy", "fsz"))
-            else None
-        )
-        if have_n:
-            out["fn"] = np.maximum(np.einsum("ij,ij->i", FN, n), 0.0)
-        else:
-            out["fn"] = np.linalg.norm(FN, axis=1)
-        if FS is not None:
-            out["ft"] = np.linalg.norm(FS, axis=1)
-            tot = -(FN + FS)  # the stored forces act on id2; i = id1 gets the opposite
+    FN = (
+        np.column_stack([c["fnx"], c["fny"], c["fnz"]])
+        if all(k in c for k in ("fnx", "fny", "fnz"))
+        else None
+    )
+    FS = (
+        np.column_stack([c["fsx"], c["fsy"], c["fsz"]])
+        if all(k in c for k in ("fsx", "fsy", "fsz"))
+        else None
+    )
+    cp = (
+        np.column_stack([c["cx"], c["cy"], c["cz"]])
+        if all(k in c for k in ("cx", "cy", "cz"))
+        else None
+    )
+    pen = c.get("penetrationDepth")
+
+    def columns(rows, flip):
+        """Rows as canonical columns; ``flip``: the stored id2 is the canonical i."""
+        k = len(rows)
+        sign = np.where(flip, -1.0, 1.0)
+        out = {}
+        if n is not None:
+            nn = n[rows] * sign[:, None]
             for q, a in enumerate("xyz"[:dim]):
-                out[f"f{a}"] = tot[:, q]
+                out[f"n{a}"] = nn[:, q]
             if dim == 2:
-                out["fz"] = np.zeros(m)
-    return out
+                out["nz"] = np.zeros(k)
+        if pen is not None:
+            out["overlap"] = pen[rows]
+        if cp is not None:
+            for q, a in enumerate("xyz"):
+                out[f"c{a}"] = cp[rows, q]
+        if FN is not None:
+            fnv = FN[rows][:, :dim]
+            out["fn"] = (
+                np.maximum(np.einsum("ij,ij->i", fnv, n[rows][:, :dim]), 0.0)
+                if n is not None
+                else np.linalg.norm(fnv, axis=1)
+            )
+            if FS is not None:
+                fsv = FS[rows][:, :dim]
+                out["ft"] = np.linalg.norm(fsv, axis=1)
+                # the stored forces act on id2: the force on id1 is the opposite
+                tot = -(fnv + fsv) * sign[:, None]
+                for q, a in enumerate("xyz"[:dim]):
+                    out[f"f{a}"] = tot[:, q]
+                if dim == 2:
+                    out["fz"] = np.zeros(k)
+        return out
+
+    sph = np.flatnonzero(~w1 & ~w2)
+    out = {"i": i[sph], "j": j[sph], **columns(sph, np.zeros(len(sph), bool))}
+    _check_normals_loose(block, out, parts, box, dim, rows=sph)
+    wall_rows = np.flatnonzero(w1 ^ w2)  # wall-wall (facet-facet) pairs are no contacts
+    if not len(ns):
+        return out, None
+    wc = columns(wall_rows, w2[wall_rows] == False)  # noqa: E712 -- flip when the sphere is id2
+    sphere_id = np.where(w1[wall_rows], j[wall_rows], i[wall_rows])
+    body = np.where(w1[wall_rows], i[wall_rows], j[wall_rows])
+    if n is None or cp is None:
+        raise _err(
+            block.path,
+            "contacts with non-sphere bodies need the normal and the contact point",
+            block.data_line,
+            block.timestep,
+        )
+    base = int(max(ids.max() if len(ids) else 0, ns.max())) + 1
+    nn = np.column_stack([wc[f"n{a}"] for a in "xyz"[:dim]])
+    wid = face_ids(nn, np.searchsorted(ns, body), base)
+    rows_p = order[np.searchsorted(sid, sphere_id)]
+    force = {k: wc[k] for k in ("fx", "fy", "fz") if k in wc}
+    virt = virtual_particles(wid, base, parts["radius"][rows_p], cp[wall_rows], force, parts)
+    wc["i"], wc["j"] = sphere_id, wid
+    merged = {k: np.concatenate([out[k], wc[k]]) for k in out}
+    return merged, virt
+
+
+#: Largest angle (rad) allowed between an exported normal and the centres' direction.
+NORMAL_LAG_TOL = 0.05
+
+
+def _check_normals_loose(block, cons, parts, box, dim, rows=None) -> None:
+    if "nx" not in cons or not len(cons["i"]):
+        return
+    ids = parts["id"]
+    order = np.argsort(ids, kind="stable")
+    ri = order[np.searchsorted(ids[order], cons["i"])]
+    rj = order[np.searchsorted(ids[order], cons["j"])]
+    x = np.column_stack([parts[a] for a in "xyz"[:dim]])
+    d = box.minimum_image(x[rj] - x[ri])
+    n = np.column_stack([cons[f"n{a}"] for a in "xyz"[:dim]])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cos = np.einsum("ij,ij->i", n, d) / np.linalg.norm(d, axis=1)
+    bad = ~(cos >= np.cos(NORMAL_LAG_TOL))
+    if bad.any():
+        r = int(np.flatnonzero(bad)[0])
+        line = block.data_line + int(rows[r] if rows is not None else r)
+        raise _err(
+            block.path,
+            f"the normal of interaction ({cons['i'][r]}, {cons['j'][r]}) is "
+            f"{np.degrees(np.arccos(np.clip(cos[r], -1, 1))):.3g} degrees off the line from id1 to id2; "
+            "expected ScGeom.normal (from id1 to id2)",
+            line,
+            block.timestep,
+        )

@@ -18,6 +18,9 @@ def export_contactnet(prefix):
     with open(prefix + ".intrs.csv", "w") as f:
         f.write("# contactnet-yade-interactions 1\n")
         f.write("# iter=%d time=%.17g periodic=%d\n" % (O.iter, O.time, int(O.periodic)))
+        others = [b.id for b in O.bodies if b is not None and not isinstance(b.shape, Sphere)]
+        if others:  # facets, boxes, walls: contactnet makes them virtual wall particles
+            f.write("# nonspheres=" + " ".join("%d" % k for k in others) + "\n")
         if O.periodic:
             h = O.cell.hSize
             f.write("# hSize=" + " ".join("%.17g" % h[r, c] for r in range(3) for c in range(3)) + "\n")
