@@ -114,9 +114,12 @@ def hwm():  # peak RSS of this process (VmHWM is reset by exec, unlike ru_maxrss
             return int(line.split()[1]) / 1024
 base = hwm()
 n = 0
+first = None
 for s in cn.iter_read(sys.argv[1], particles=sys.argv[2], input_script=sys.argv[3], walls={'types': [2]}):
     n += s.n_contacts
-print(n, hwm(), base)
+    if first is None:
+        first = hwm()  # the first frame also loads the reader modules
+print(n, hwm(), base, first)
 """
 
 
@@ -179,7 +182,7 @@ def main(argv=None) -> int:
             text=True,
             check=True,
         ).stdout.split()
-        peak, base = float(out[1]), float(out[2])
+        peak, base, first = float(out[1]), float(out[2]), float(out[3])
         frame_mb = mb / frames
         pframe_mb = ppath.stat().st_size / 1e6 / frames
 
@@ -196,9 +199,10 @@ def main(argv=None) -> int:
         f"\niter_read / pyarrow.csv = {it / arrow:.2f}   iter_read / line parser = {it / line_rate:.0f}x"
     )
     print(
-        f"streaming peak RSS: {peak:.0f} MB, of which {peak - base:.0f} MB above the {base:.0f} MB "
-        f"after `import contactnet` (one contact frame is {frame_mb:.1f} MB of text, its particles "
-        f"frame {pframe_mb:.1f} MB)"
+        f"streaming peak RSS: {peak:.0f} MB; {base:.0f} MB after `import contactnet`, {first:.0f} MB "
+        f"after the first frame (reader modules loaded), so {peak - first:.0f} MB more over the other "
+        f"{frames - 1} frames (one contact frame is {frame_mb:.1f} MB of text, its particles frame "
+        f"{pframe_mb:.1f} MB)"
     )
     print("note: contactnet times include parsing the particles file and validating every frame")
     return 0

@@ -12,21 +12,43 @@ import os
 
 
 def register(sub) -> None:
-    p = sub.add_parser("ingest", help="convert engine dumps/exports into a contactnet Parquet dataset")
-    p.add_argument("dump", nargs="+", help="contact file(s): dump local, YADE interactions export; "
-                   "several files or a quoted 'dump.*' pattern form one series")
+    p = sub.add_parser(
+        "ingest", help="convert engine dumps/exports into a contactnet Parquet dataset"
+    )
+    p.add_argument(
+        "dump",
+        nargs="+",
+        help="contact file(s): dump local, YADE interactions export; "
+        "several files or a quoted 'dump.*' pattern form one series",
+    )
     p.add_argument("-o", "--output", required=True, help="dataset directory to write")
     p.add_argument("--format", help="lammps, liggghts or yade (detected when omitted)")
-    p.add_argument("--particles", nargs="+", help="per-particle file(s) (dump custom, YADE spheres export)")
-    p.add_argument("--input-script", dest="input_script", help="engine input script or log naming the columns")
-    p.add_argument("--walls", help="'auto', 'types:2,3' or 'ids:1,2,3' (default: none / the engine's fixed flag)")
-    p.add_argument("--wall-contacts", dest="wall_contacts", nargs="+",
-                   help="LIGGGHTS compute wall/gran/local dump(s)")
+    p.add_argument(
+        "--particles", nargs="+", help="per-particle file(s) (dump custom, YADE spheres export)"
+    )
+    p.add_argument(
+        "--input-script", dest="input_script", help="engine input script or log naming the columns"
+    )
+    p.add_argument(
+        "--walls",
+        help="'auto', 'types:2,3' or 'ids:1,2,3' (default: none / the engine's fixed flag)",
+    )
+    p.add_argument(
+        "--wall-contacts",
+        dest="wall_contacts",
+        nargs="+",
+        help="LIGGGHTS compute wall/gran/local dump(s)",
+    )
     p.add_argument("--columns", help="JSON list or object mapping dump columns to keywords")
     p.add_argument("--frames", help="comma-separated frame ids (timesteps) to keep")
     p.add_argument("--overwrite", action="store_true", help="replace an existing dataset")
-    p.add_argument("--no-progress", dest="progress", action="store_false", default=None,
-                   help="never show the progress bar")
+    p.add_argument(
+        "--no-progress",
+        dest="progress",
+        action="store_false",
+        default=None,
+        help="never show the progress bar",
+    )
     p.set_defaults(func=run)
 
 
@@ -42,11 +64,15 @@ def parse_walls(text: str | None):
     for part in text.split(";"):
         key, _, vals = part.partition(":")
         if key not in ("types", "ids") or not vals:
-            raise ContactnetError(f"--walls must be 'auto', 'types:2,3' or 'ids:1,2'. Got {text!r} instead.")
+            raise ContactnetError(
+                f"--walls must be 'auto', 'types:2,3' or 'ids:1,2'. Got {text!r} instead."
+            )
         try:
             out[key] = [int(v) for v in vals.split(",") if v]
         except ValueError:
-            raise ContactnetError(f"--walls lists must be integers. Got {text!r} instead.") from None
+            raise ContactnetError(
+                f"--walls lists must be integers. Got {text!r} instead."
+            ) from None
     return out
 
 
@@ -72,20 +98,28 @@ def run(args) -> int:
     if args.walls is not None:
         opts["walls"] = parse_walls(args.walls)
     if args.wall_contacts:
-        opts["wall_contacts"] = args.wall_contacts if len(args.wall_contacts) > 1 else args.wall_contacts[0]
+        opts["wall_contacts"] = (
+            args.wall_contacts if len(args.wall_contacts) > 1 else args.wall_contacts[0]
+        )
     if args.columns:
         try:
             opts["columns"] = json.loads(args.columns)
         except json.JSONDecodeError as e:
-            raise ContactnetError(f"--columns must be JSON (a list or an object). Got {args.columns!r}: {e}") from None
+            raise ContactnetError(
+                f"--columns must be JSON (a list or an object). Got {args.columns!r}: {e}"
+            ) from None
     if args.frames:
         try:
             opts["frames"] = [int(f) for f in args.frames.split(",") if f]
         except ValueError:
-            raise ContactnetError(f"--frames must be comma-separated integers. Got {args.frames!r}.") from None
+            raise ContactnetError(
+                f"--frames must be comma-separated integers. Got {args.frames!r}."
+            ) from None
     fmt = get_reader(args.format) if args.format else _resolve(dumps, None, args.input_script)
     total = _total_bytes(dumps)
-    bar = progress_bar(total=total, progress=args.progress, desc="ingest", unit="B", unit_scale=True)
+    bar = progress_bar(
+        total=total, progress=args.progress, desc="ingest", unit="B", unit_scale=True
+    )
     done = [0]
 
     def advance(nbytes):
@@ -95,14 +129,18 @@ def run(args) -> int:
             bar.update(step)
             done[0] += step
 
-    prov = {"engine": fmt.engine or fmt.name, "format": fmt.name,
-            "source_files": [str(d) for d in (args.dump + (args.particles or []))]}
+    prov = {
+        "engine": fmt.engine or fmt.name,
+        "format": fmt.name,
+        "source_files": [str(d) for d in (args.dump + (args.particles or []))],
+    }
     if args.input_script:
         prov["source_files"].append(args.input_script)
     try:
         snaps = iter_read(dumps, format=fmt.name, progress_callback=advance, **opts)
-        ds = Dataset.from_snapshots(snaps, path=args.output, provenance=prov, overwrite=args.overwrite,
-                                    progress=False)
+        ds = Dataset.from_snapshots(
+            snaps, path=args.output, provenance=prov, overwrite=args.overwrite, progress=False
+        )
     except (ValueError, TypeError) as e:
         if isinstance(e, ContactnetError):
             raise

@@ -252,25 +252,27 @@ def _local_frame(
     radsum = rad[ri] + rad[rj]
     dim = box.dim
     x = np.column_stack([parts[a] for a in "xyz"[:dim]])
-    d_ij = box.minimum_image(x[rj] - x[ri]) if len(i) else np.zeros((0, dim))
     if "dist" in col:
         dist = arr[:, col["dist"]]
     else:
-        dist = np.linalg.norm(d_ij, axis=1)
-    force_cols = [col[k] for k in ("force", "fx", "fy", "fz", "p1", "p2", "p3") if k in col]
-    nonzero = (arr[:, force_cols] != 0).any(axis=1) if force_cols else np.zeros(len(i), bool)
-    keep = (dist < radsum) | nonzero
-    i, j, dist, d_ij, arr = i[keep], j[keep], dist[keep], d_ij[keep], arr[keep]
-    radsum = radsum[keep]
+        dist = np.linalg.norm(box.minimum_image(x[rj] - x[ri]), axis=1)
+    keep = dist < radsum
+    for k in ("force", "fx", "fy", "fz", "p1", "p2", "p3"):
+        if k in col:
+            keep |= arr[:, col[k]] != 0
+    # only the columns used below, each a contiguous copy of the kept rows
+    sel = {k: arr[keep, q] for k, q in col.items()}
+    i, j, dist, radsum, ri, rj = i[keep], j[keep], dist[keep], radsum[keep], ri[keep], rj[keep]
+    d_ij = box.minimum_image(x[rj] - x[ri]) if len(i) else np.zeros((0, dim))
     out = {"i": i, "j": j}
     m = len(i)
     out["overlap"] = radsum - dist
     has_t = granular and all(f"p{k}" in col for k in (1, 2, 3))
     fnvec = None
     if all(k in col for k in ("fx", "fy", "fz")):
-        fnvec = np.column_stack([arr[:, col[k]] for k in ("fx", "fy", "fz")])[:, :dim]
+        fnvec = np.column_stack([sel[k] for k in ("fx", "fy", "fz")])[:, :dim]
     if "force" in col:
-        fn_signed = arr[:, col["force"]]
+        fn_signed = sel["force"]
     elif fnvec is not None:
         # fx fy fz lie along x_i - x_j; repulsive when they point away from j
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -281,10 +283,10 @@ def _local_frame(
     if fn_signed is not None:
         out["fn"] = np.maximum(fn_signed, 0.0)
     if has_t:
-        tvec = np.column_stack([arr[:, col[f"p{k}"]] for k in (1, 2, 3)])[:, :dim]
+        tvec = np.column_stack([sel[f"p{k}"] for k in (1, 2, 3)])[:, :dim]
         out["ft"] = np.linalg.norm(tvec, axis=1)
         if "p4" in col:
-            out["ft"] = np.abs(arr[:, col["p4"]])
+            out["ft"] = np.abs(sel["p4"])
         if fnvec is not None:
             tot = fnvec + tvec
             for q, a in enumerate("xyz"[:dim]):
@@ -292,7 +294,7 @@ def _local_frame(
             if dim == 2:
                 out["fz"] = np.zeros(m)
     elif granular and "p4" in col:
-        out["ft"] = np.abs(arr[:, col["p4"]])
+        out["ft"] = np.abs(sel["p4"])
     return out
 
 
