@@ -191,6 +191,16 @@ def percolation(data, r=None, *, seeds="random", seed_fraction: float = 0.1, see
     -------
     PercolationResult
 
+    Examples
+    --------
+    >>> import contactnet as cn
+    >>> from contactnet.analysis._percolation import percolation
+    >>> res = percolation(cn.datasets.load("lattice-2d"), r=[0.5, 0.9, 1.0])
+    >>> res.thresholds.tolist()  # three lattice frames: straight wall-to-wall lines
+    [1.0, 1.0, 1.0]
+    >>> res.to_frame()["P"].tolist()
+    [1.0, 1.0, 1.0]
+
     Notes
     -----
     P(r) is exact for every r: it is the fraction of configurations whose

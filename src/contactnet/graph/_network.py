@@ -18,6 +18,7 @@ _AXES = "xyz"
 #: at least 1 % of the vertices). Tests lower it to exercise the shortcut on
 #: small graphs.
 GIANT_MIN_VERTICES = 64
+GIANT_MIN_FRACTION = 0.01
 
 
 def _axis_index(axis, dim: int) -> int:
@@ -380,7 +381,7 @@ class LinearityNetwork:
         from scipy.sparse.csgraph import connected_components
 
         nv = self.n_vertices
-        need = max(GIANT_MIN_VERTICES, nv // 100)
+        need = max(GIANT_MIN_VERTICES, int(GIANT_MIN_FRACTION * nv))
         if nv < need:
             return -1
         src = np.repeat(np.arange(nv), np.diff(indptr))
