@@ -264,3 +264,42 @@ def test_time_units_and_label_items(tmp_path):
     (tmp_path / "c").write_text(c)
     s = cn.read(tmp_path / "c", particles=tmp_path / "p")[0]
     assert s.n_contacts == 1 and s.time == 0.5
+
+
+ORTHO_P = """ITEM: TIMESTEP
+{step}
+ITEM: NUMBER OF ATOMS
+3
+ITEM: BOX BOUNDS pp pp pp
+0.0 10.0
+0.0 10.0
+0.0 10.0
+ITEM: ATOMS id type x y z radius
+1 1 10.02 5 5 0.6
+2 1 0.8 5 5 0.6
+3 1 5 5 1 0.6
+"""
+ORTHO_C = """ITEM: TIMESTEP
+{step}
+ITEM: NUMBER OF ENTRIES
+{n}
+ITEM: BOX BOUNDS pp pp pp
+0.0 10.0
+0.0 10.0
+0.0 10.0
+ITEM: ENTRIES patom1 patom2 dist force fx fy fz
+"""
+
+
+def test_empty_frame_and_positions_outside_the_box(tmp_path):
+    # LAMMPS re-wraps atoms only at re-neighbouring: x may exceed xhi by a little
+    (tmp_path / "p").write_text(ORTHO_P.format(step=5) + ORTHO_P.format(step=6))
+    c = ORTHO_C.format(step=5, n=1) + "2 1 0.78 1 -1 0 0\n" + ORTHO_C.format(step=6, n=0)
+    (tmp_path / "c").write_text(c)
+    s, e = cn.read(tmp_path / "c", particles=tmp_path / "p")
+    assert s.particles["x"].tolist()[0] == pytest.approx(0.02)
+    c0 = s.contacts.iloc[0]
+    # the pair joins 1 (x = 0.02 once wrapped) and 2 (x = 0.8): normal +x
+    assert (c0["i"], c0["j"], c0["nx"], c0["fn"]) == (1, 2, pytest.approx(1.0), 1.0)
+    assert e.n_contacts == 0 and e.frame == 6
+    assert list(e.contacts.columns) == list(s.contacts.columns)
