@@ -13,7 +13,9 @@ C_F: ``weighted_pair_sums`` (default bins of ``force_correlation``) on the conta
 linearity r (three dual-tree traversals: pair counts, Σ F'F', Σ (F'F')²),
 against the brute-force pair loop (a pure-Python double loop over pairs with
 the minimum image, and a NumPy loop over rows, O(M²) work) timed on a random
-subset of the subnetwork and extrapolated by (M / m)² — labelled as such.
+subset of the subnetwork and extrapolated by (M / m)² — labelled as such; and
+an O(M²) numba pair loop over the whole subnetwork (measured, benchmark only)
+to show what a compiled kernel would give when the bins reach L/2.
 
 r_m(F): ``max_linearity_path`` with 50 thresholds F / <fn> in [0, 2.45]; the
 network is rebuilt per threshold only up to the frame's spanning force F*.
@@ -91,6 +93,38 @@ def brute_numpy(x, w, edges, box):
     return n, s
 
 
+def numba_pairs():
+    """An O(M^2) compiled pair loop (benchmark only: is the tree worth it at l_max = L/2?)."""
+    import numba
+
+    @numba.njit(cache=False, fastmath=False)
+    def kernel(x, w, edges, L, per):
+        m = x.shape[0]
+        nb = edges.size - 1
+        n = np.zeros(nb)
+        s1 = np.zeros(nb)
+        s2 = np.zeros(nb)
+        lo, hi = edges[0], edges[-1]
+        for i in range(m - 1):
+            for j in range(i + 1, m):
+                dx = x[j, 0] - x[i, 0]
+                dy = x[j, 1] - x[i, 1]
+                if per[0]:
+                    dx -= L[0] * np.rint(dx / L[0])
+                if per[1]:
+                    dy -= L[1] * np.rint(dy / L[1])
+                d = np.sqrt(dx * dx + dy * dy)
+                if d > lo and d <= hi:
+                    k = np.searchsorted(edges, d) - 1
+                    p = w[i] * w[j]
+                    n[k] += 1
+                    s1[k] += p
+                    s2[k] += p * p
+        return n, s1, s2
+
+    return kernel
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--L", type=float, default=81.0, help="box side in units of the connection distance")
@@ -108,7 +142,7 @@ def main():
     edges = _default_edges(per, None)  # force_correlation's default: 0, then 20 log-spaced edges to L/2
     lin = np.linspace(0, 0.5 * per.box.lengths.min(), 31)
     M = rows.size
-    t_tree, _ = best(lambda: weighted_pair_sums(pts, w, edges, per.box), a.repeat)
+    t_tree, res = best(lambda: weighted_pair_sums(pts, w, edges, per.box), a.repeat)
     t_tree2, _ = best(lambda: weighted_pair_sums(pts, w, edges, per.box, errors=False), a.repeat)
     t_lin, _ = best(lambda: weighted_pair_sums(pts, w, lin, per.box), 1)
 
@@ -121,6 +155,11 @@ def main():
     assert np.array_equal(n_t, n_np) and np.allclose(s_t, s_np), "tree and brute force disagree"
     assert np.array_equal(n_t, n_py) and np.allclose(s_t, s_py), "tree and python loop disagree"
     scale = (M / m) ** 2
+    kern = numba_pairs()
+    kern(pts[sub], w[sub], edges, per.box.lengths, per.box.periodic)  # compile
+    t_nb, (n_nb, s_nb, _) = best(lambda: kern(pts, w, edges, per.box.lengths, per.box.periodic), 1)
+    n_full, s_full, _ = res
+    assert np.array_equal(n_nb, n_full) and np.allclose(s_nb, s_full), "tree and numba kernel disagree"
 
     walled = with_forces(rgg(a.L, periodic=(True, False), seed=2), 2)
     thr = np.arange(50) * 0.05
@@ -142,6 +181,7 @@ def main():
     print(f"| C_F, M = {M} | pure-Python pair loop | {t_py * scale:.0f} | extrapolated x (M/m)^2 = {scale:.0f} |")
     print(f"| C_F, m = {m} subset | NumPy row loop (O(M^2)) | {t_np:.2f} | measured |")
     print(f"| C_F, M = {M} | NumPy row loop (O(M^2)) | {t_np * scale:.1f} | extrapolated x (M/m)^2 |")
+    print(f"| C_F, M = {M} | numba O(M^2) pair loop (benchmark only, not in the library) | {t_nb:.2f} | measured, 1 run, after compiling |")
     print(f"| r_m(F), 50 thresholds | max_linearity_path | {t_rm:.2f} | {built} networks built (F <= F*), 1 run |")
     print(f"| one threshold | LinearityNetwork build + widest path | {t_net:.3f} | best of {a.repeat} |")
     print(f"| P_F(F), 50 thresholds | force_percolation (maximum spanning tree) | {t_pf:.3f} | best of {a.repeat} |")
