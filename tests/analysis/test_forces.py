@@ -291,3 +291,14 @@ def test_result_plots_return_axes():
         assert ax.figure is not None
         plt.close(ax.figure)
     assert "ForceCorrelation" in repr(force_correlation(snap, 0.5))
+
+
+def test_all_seeds_cover_the_subnetwork():
+    # Every contact of the subnetwork seeds a cluster, and every cluster lies in the
+    # subnetwork: with seed_fraction = 1 the union of the clusters is the subnetwork.
+    snap = _jittered_lattice(8)
+    a = force_correlation(snap, 0.75, bins=[0, 2, 5]).to_frame()
+    b = force_correlation(snap, 0.75, bins=[0, 2, 5], seeds="random", seed_fraction=1.0).to_frame()
+    pd.testing.assert_frame_equal(a, b)
+    c = force_correlation(snap, 0.75, bins=[0, 2, 5], seeds="random", seed_fraction=0.2, seed=1).to_frame()
+    assert (c["n_contacts"] <= a["n_contacts"]).all()

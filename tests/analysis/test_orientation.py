@@ -155,3 +155,33 @@ def test_wall_profile_pools_frames_and_checks_arguments():
         wall_profile(a, "left", r=0.9)
     with pytest.raises(ValueError, match="must differ"):
         wall_profile(a, "y-low", r=0.9, vertical="y")
+
+
+def test_wall_profile_3d_uses_wall_width():
+    # Wall particles on the x = 0 plane (y, z grid), one chain rising at 30 degrees in the x-z plane.
+    parts, pid = [], 0
+    for y in range(5):
+        for z in range(11):
+            pid += 1
+            parts.append({"id": pid, "x": 0.0, "y": float(y), "z": float(z), "radius": 0.5, "wall": True})
+    for y in range(5):
+        for z in range(11):
+            pid += 1
+            parts.append({"id": pid, "x": 9.0, "y": float(y), "z": float(z), "radius": 0.5, "wall": True})
+    w0 = 1 * 11 + 4 + 1  # y = 1, z = 4 on the x = 0 wall
+    u = np.array([np.cos(np.radians(30)), 0.0, np.sin(np.radians(30))])
+    start = np.array([0.0, 1.0, 4.0])
+    cons, prev = [], w0
+    for k in range(1, 5):
+        pid += 1
+        p = start + k * u
+        parts.append({"id": pid, "x": p[0], "y": p[1], "z": p[2], "radius": 0.5, "wall": False})
+        cons.append({"i": prev, "j": pid, "fn": 2.0})
+        prev = pid
+    snap = Snapshot.from_pandas(pd.DataFrame(parts), pd.DataFrame(cons),
+                                Box([-1, -0.5, -1], [10, 4.5, 12], [False, True, False]))
+    t = wall_profile(snap, "x-low", r=0.9, dz=5.0)
+    assert t["theta_deg"].iloc[0] == pytest.approx(30.0)
+    # sigma = F_down / (L dz), L = 5 (the periodic y length), dz = 5.
+    assert t["sigma"].iloc[0] == pytest.approx(2.0 * 0.5 / (5.0 * 5.0))
+    assert t["sigma"].iloc[1:].abs().max() == 0
