@@ -30,8 +30,8 @@ def test_contacts_are_exactly_the_pairs_within_R(periodic):
         d -= side * np.round(d / side)
     dist = np.linalg.norm(d, axis=2)
     iu = np.triu_indices(len(x), 1)
-    brute = {(int(a), int(b)) for a, b, dd in zip(*iu, dist[iu]) if dd <= R}
-    got = set(zip(g.contacts["i"].tolist(), g.contacts["j"].tolist()))
+    brute = {(int(a), int(b)) for a, b, dd in zip(*iu, dist[iu], strict=True) if dd <= R}
+    got = set(zip(g.contacts["i"].tolist(), g.contacts["j"].tolist(), strict=True))
     assert got == brute
     assert np.allclose(g.particles["radius"], R / 2)
     # Normals point from i to j through the minimum image.

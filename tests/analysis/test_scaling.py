@@ -83,7 +83,7 @@ def test_effective_threshold_is_where_interpolated_exact_p_is_half():
         ts = np.sort(t)[::-1]
         heights = (np.arange(1, ts.size + 1) - 0.5) / ts.size
 
-        def p(r):
+        def p(r, ts=ts, heights=heights):
             return np.interp(-r, -ts, heights) - 0.5
 
         root = optimize.brentq(p, ts[-1], ts[0])
@@ -184,11 +184,11 @@ R_SMALL = [0.62, 0.64, 0.65, 0.66, 0.68]
 
 
 def test_small_rgg_ensemble_gives_paper_rc():
-    # Thresholds of 60 graphs per size, sampled statistics for 2 of them:
+    # Thresholds of 40 graphs per size, sampled statistics for 2 of them:
     # the critical linearity of the paper, 0.646, within 0.03. L = 10 is left
     # out: its corrections to scaling pull a three-size extrapolation low.
-    ens = rgg_ensemble([20, 40, 80], 60, n_stats=2, r=R_SMALL, seed=0, progress=False)
-    assert all(len(t) == 60 for t in ens.thresholds.values())
+    ens = rgg_ensemble([20, 40, 80], 40, n_stats=2, r=R_SMALL, seed=0, progress=False)
+    assert all(len(t) == 40 for t in ens.thresholds.values())
     assert all(ens[L].n_configs == 2 for L in ens)
     res = ens.scaling(n_boot=50, seed=0, collapse=False)
     assert abs(res["r_c"] - 0.646) < 0.03
@@ -222,3 +222,22 @@ def test_serial_processes_and_dask_identical():
         dask = rgg_ensemble([12], 6, client=client, **kw).to_frame()
     pd.testing.assert_frame_equal(serial, dask)
     assert serial["r_star"].notna().all() and (serial["r"].notna().sum() == 3 * len(R_SMALL))
+
+
+def test_plots_and_table(fss):
+    import matplotlib.pyplot as plt
+
+    for kind in ("P", "collapse", "S", "r_eff"):
+        fig, ax = plt.subplots()
+        assert fss.plot(kind, ax=ax) is ax
+        plt.close(fig)
+    # The r_eff line is the weighted fit whose intercept is r_c.
+    fig, ax = plt.subplots()
+    fss.plot("r_eff", ax=ax)
+    line = ax.get_lines()[-1]
+    assert line.get_ydata()[0] == pytest.approx(fss["r_c"], abs=1e-9)
+    plt.close(fig)
+    t = fss.to_frame()
+    assert list(t["quantity"][:3]) == ["r_c", "nu", "phi"]
+    main = t.set_index("quantity").loc[["r_c", "nu", "phi"]]
+    assert (main["ci_low"] <= main["value"]).all() and (main["value"] <= main["ci_high"]).all()

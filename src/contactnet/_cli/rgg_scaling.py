@@ -42,8 +42,10 @@ def register(sub) -> None:
     p.add_argument("--axis", default=None, help="spanning axis (x or y; default: either)")
     p.add_argument("--out", default=None, help="directory for the tables (estimates, sizes, collapse, per-config)")
     p.add_argument("--compare-backends", dest="compare", type=int, default=0, metavar="N",
-                   help="first time N configurations of the largest size serially, with 2 processes and "
-                        "on a 2-worker Dask cluster, and check the results are identical")
+                   help="first time N configurations serially, with 2 processes and on a 2-worker Dask "
+                        "cluster, and check the results are identical")
+    p.add_argument("--compare-size", dest="compare_size", type=float, default=40.0,
+                   help="size L of the backend comparison (default 40)")
     p.add_argument("--progress", action="store_true", help="show progress bars")
     p.set_defaults(func=run)
 
@@ -118,7 +120,7 @@ def run(args) -> int:
         if len(values) == 1:
             return {L: values[0] for L in sizes}
         if len(values) == len(sizes):
-            return dict(zip(sizes, values))
+            return dict(zip(sizes, values, strict=True))
         raise SystemExit(f"contactnet rgg-scaling: --{name} takes one number or one per size")
 
     counts = per_size(args.configs, "configs")
@@ -127,7 +129,7 @@ def run(args) -> int:
     progress = True if args.progress else None
 
     if args.compare:
-        L = max(sizes)
+        L = args.compare_size
         t = compare_backends(L, args.compare, seed=args.seed, r=r, progress=progress)
         print(f"backends, {args.compare} configurations at L = {L:g} (identical results):")
         for k, v in t.items():

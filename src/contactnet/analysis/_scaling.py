@@ -296,13 +296,13 @@ def _collapse_quality(sorted_t, steps, ranges, Ns, dim, rc, nu, n_grid=41):
     if not (np.isfinite(nu) and 0.1 <= nu <= 20 and np.isfinite(rc)):
         return _COLLAPSE_PENALTY
     scale = Ns ** (1.0 / (dim * nu))
-    lo = max((rg[0] - rc) * c for rg, c in zip(ranges, scale))
-    hi = min((rg[1] - rc) * c for rg, c in zip(ranges, scale))
+    lo = max((rg[0] - rc) * c for rg, c in zip(ranges, scale, strict=True))
+    hi = min((rg[1] - rc) * c for rg, c in zip(ranges, scale, strict=True))
     if not hi > lo:
         return _COLLAPSE_PENALTY
     grid = np.linspace(lo, hi, n_grid)
     P = np.array([np.interp(grid, (t - rc) * c, h, left=left, right=0.0)
-                  for t, (h, left), c in zip(sorted_t, steps, scale)])
+                  for t, (h, left), c in zip(sorted_t, steps, scale, strict=True)])
     return float(np.sqrt(np.mean(P.var(axis=0, ddof=1))))
 
 
@@ -401,11 +401,12 @@ class ScalingResult:
         elif kind == "r_eff":
             nu = self["nu"]
             s = self.sizes
-            ax.errorbar(s["L"] ** (-1 / nu), s["r_eff"], yerr=s["r_eff_se"], fmt="o")
-            xs = np.linspace(0, float((s["L"] ** (-1 / nu)).max()), 50)
-            rc = self["r_c"]
-            a = float(np.polyfit(s["L"] ** (-1 / nu), s["r_eff"], 1)[0])
-            ax.plot(xs, rc + a * xs, "-")
+            x = s["L"].to_numpy() ** (-1 / nu)
+            ax.errorbar(x, s["r_eff"], yerr=s["r_eff_se"], fmt="o", label="P = 1/2")
+            # The weighted line of the r_c estimate (weights 1 / se^2).
+            a, rc = np.polyfit(x, s["r_eff"].to_numpy(), 1, w=1 / s["r_eff_se"].to_numpy())
+            xs = np.linspace(0, float(x.max()), 50)
+            ax.plot(xs, rc + a * xs, "-", label=f"r_c = {rc:.4f}")
             ax.set_xlabel(r"$L^{-1/\nu}$")
             ax.set_ylabel(r"$r_c^{\mathrm{eff}}(L)$")
         else:
@@ -446,7 +447,7 @@ def _estimate(sizes: list[_Size], t_by_size, S_by_size, dim, w_reff, w_width, co
     S_rc = {}
     for name in ("S", "S_site"):
         vals = []
-        for s, Sd in zip(sizes, S_by_size):
+        for s, Sd in zip(sizes, S_by_size, strict=True):
             if Sd is None or name not in Sd or not np.isfinite(rc):
                 vals.append(np.nan)
                 continue
@@ -461,8 +462,8 @@ def _estimate(sizes: list[_Size], t_by_size, S_by_size, dim, w_reff, w_width, co
         S_rc[name] = vals
     sorted_t = [np.sort(t[np.isfinite(t)]) for t in t_by_size]
     n_tot = [t.size for t in t_by_size]
-    ranges = [_transition_range(t, n) for t, n in zip(sorted_t, n_tot)]
-    steps = [_p_steps(t, n) for t, n in zip(sorted_t, n_tot)]
+    ranges = [_transition_range(t, n) for t, n in zip(sorted_t, n_tot, strict=True)]
+    steps = [_p_steps(t, n) for t, n in zip(sorted_t, n_tot, strict=True)]
     if np.isfinite(rc) and np.isfinite(nu):
         out["collapse_quality"] = _collapse_quality(sorted_t, steps, ranges, N, dim, rc, nu)
     else:
@@ -669,7 +670,7 @@ def finite_size_scaling(results_by_size, *, dim: int | None = None, n_particles:
 def _collapse_frame(sizes, S0, est, dim) -> pd.DataFrame:
     rc, nu, phi = est.get("r_c", np.nan), est.get("nu", np.nan), est.get("phi", np.nan)
     parts = []
-    for s, Sd in zip(sizes, S0):
+    for s, Sd in zip(sizes, S0, strict=True):
         t = np.sort(s.thresholds[np.isfinite(s.thresholds)])
         r = t if s.r is None else np.union1d(t, s.r)
         P = (s.thresholds[None, :] >= r[:, None]).mean(axis=1)
@@ -688,7 +689,7 @@ def _collapse_frame(sizes, S0, est, dim) -> pd.DataFrame:
 def _rgg_seed(seed: int, L: float, index: int) -> int:
     # The graph of configuration `index` at size L: a seed from (seed, L,
     # index) alone, so every backend and every run builds the same graph.
-    ss = np.random.SeedSequence([int(seed), int(round(float(L) * 1000)), int(index)])
+    ss = np.random.SeedSequence([int(seed), round(float(L) * 1000), int(index)])
     return int(ss.generate_state(1, np.uint64)[0])
 
 
