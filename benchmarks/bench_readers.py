@@ -88,9 +88,9 @@ def build(tmp: Path, target_mb: float, tile: int, seed: int = 0) -> tuple[Path, 
     return cpath, ppath, rpath
 
 
-def line_parser(path: Path, limit: int) -> tuple[int, float]:
+def line_parser(path: Path, limit: int) -> tuple[int, tuple[float, float]]:
     """A straightforward reader: one Python split and float() per line."""
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     n = 0
     rows = []
     with open(path) as f:
@@ -103,7 +103,7 @@ def line_parser(path: Path, limit: int) -> tuple[int, float]:
                 rows.append([float(x) for x in w])
             if n > limit:
                 break
-    return n, time.perf_counter() - t
+    return n, (time.perf_counter() - t, time.process_time() - c)
 
 
 STREAM = """
@@ -143,23 +143,26 @@ def main(argv=None) -> int:
         script = SAMPLE / "in.compress2d"
         res = {}
 
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         ds = cn.read(cpath, particles=ppath, input_script=script, walls={"types": [2]})
-        res["contactnet.read"] = time.perf_counter() - t
+        res["contactnet.read"] = (time.perf_counter() - t, time.process_time() - c)
         frames, contacts = len(ds), sum(s.n_contacts for s in ds)
         del ds
 
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         for _s in cn.iter_read(cpath, particles=ppath, input_script=script, walls={"types": [2]}):
             pass
-        res["contactnet.iter_read"] = time.perf_counter() - t
+        res["contactnet.iter_read"] = (time.perf_counter() - t, time.process_time() - c)
 
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         for b in iter_blocks(str(cpath)):
             parse_numeric(b)
-        res["scanner + parse_numeric (contacts only)"] = time.perf_counter() - t
+        res["scanner + parse_numeric (contacts only)"] = (
+            time.perf_counter() - t,
+            time.process_time() - c,
+        )
 
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         names = [f"c{k}" for k in range(12)] + ["_"]
         tab = pcsv.read_csv(
             rpath,
@@ -169,12 +172,14 @@ def main(argv=None) -> int:
                 column_types={n: pa.float64() for n in names[:12]}
             ),
         )
-        res["pyarrow.csv.read_csv (rows only)"] = time.perf_counter() - t
+        res["pyarrow.csv.read_csv (rows only)"] = (
+            time.perf_counter() - t,
+            time.process_time() - c,
+        )
         rows_mb = rpath.stat().st_size / 1e6
         del tab
 
         n, dt = line_parser(cpath, 20_000_000)
-        line_rate = n / 1e6 / dt
 
         out = subprocess.run(
             [sys.executable, "-c", STREAM, str(cpath), str(ppath), str(script)],
@@ -187,17 +192,20 @@ def main(argv=None) -> int:
         pframe_mb = ppath.stat().st_size / 1e6 / frames
 
     print(f"{frames} frames, {contacts} contacts, {mb / frames:.1f} MB per contact frame\n")
-    print("| reader | MB/s (contact file) |")
-    print("|---|---|")
-    for k, v in res.items():
+    # wall time is what a user waits; CPU time (all threads) is steadier on a shared machine
+    print("| reader | MB/s wall | MB/s CPU |")
+    print("|---|---|---|")
+    for k, (w, c) in res.items():
         size = rows_mb if k.startswith("pyarrow") else mb
-        print(f"| {k} | {size / v:.0f} |")
-    print(f"| line-by-line Python (first 20 MB) | {line_rate:.1f} |")
-    arrow = rows_mb / res["pyarrow.csv.read_csv (rows only)"]
-    it = mb / res["contactnet.iter_read"]
-    print(
-        f"\niter_read / pyarrow.csv = {it / arrow:.2f}   iter_read / line parser = {it / line_rate:.0f}x"
-    )
+        print(f"| {k} | {size / w:.0f} | {size / c:.0f} |")
+    print(f"| line-by-line Python (first 20 MB) | {n / 1e6 / dt[0]:.1f} | {n / 1e6 / dt[1]:.1f} |")
+    for q, name in ((0, "wall"), (1, "CPU")):
+        arrow = rows_mb / res["pyarrow.csv.read_csv (rows only)"][q]
+        it = mb / res["contactnet.iter_read"][q]
+        line = n / 1e6 / dt[q]
+        print(
+            f"{name}: iter_read / pyarrow.csv = {it / arrow:.2f}, iter_read / line parser = {it / line:.0f}x"
+        )
     print(
         f"streaming peak RSS: {peak:.0f} MB; {base:.0f} MB after `import contactnet`, {first:.0f} MB "
         f"after the first frame (reader modules loaded), so {peak - first:.0f} MB more over the other "

@@ -185,6 +185,11 @@ class _Stream:
                     return out.rstrip(b"\r")
                 return None
 
+    def _take(self, a: int, b: int) -> bytes:
+        # one copy (slicing the bytearray first would make two); the view is released at once
+        with memoryview(self.buf) as m:
+            return bytes(m[a:b])
+
     def read_rows(self) -> bytes:
         """Bytes from here up to the next line starting with ``ITEM:`` (exclusive) or EOF."""
         while len(self.buf) - self.cur < len(_ITEM) and self._fill():
@@ -195,13 +200,13 @@ class _Stream:
         while True:
             k = self.buf.find(b"\n" + _ITEM, searched)
             if k >= 0:
-                out = bytes(self.buf[self.cur : k + 1])
+                out = self._take(self.cur, k + 1)
                 self.cur = k + 1
                 self.line += out.count(b"\n")
                 return out
             rel = max(0, len(self.buf) - self.cur - len(_ITEM))
             if not self._fill():
-                out = bytes(self.buf[self.cur :])
+                out = self._take(self.cur, len(self.buf))
                 self.cur = len(self.buf)
                 self.line += out.count(b"\n")
                 return out

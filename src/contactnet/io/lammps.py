@@ -225,6 +225,32 @@ def resolve_local_columns(
     return out
 
 
+def id_rows(ids: np.ndarray, query: np.ndarray) -> np.ndarray:
+    """Row of each ``query`` id in ``ids`` (unsorted), -1 where absent.
+
+    Engine ids are usually a dense 1..N: a lookup table is then O(n) and avoids
+    the cache misses of a binary search; sparse ids fall back to sorting.
+    """
+    ids = np.asarray(ids, dtype=np.int64)
+    query = np.asarray(query, dtype=np.int64)
+    n = len(ids)
+    out = np.full(len(query), -1, dtype=np.int64)
+    if n == 0 or len(query) == 0:
+        return out
+    lo, hi = int(ids.min()), int(ids.max())
+    if lo >= 0 and hi < 4 * n + 1024:
+        table = np.full(hi + 1, -1, dtype=np.int64)
+        table[ids] = np.arange(n)
+        ok = (query >= 0) & (query <= hi)
+        out[ok] = table[query[ok]]
+        return out
+    order = np.argsort(ids, kind="stable")
+    pos = np.searchsorted(ids[order], query).clip(0, n - 1)
+    found = ids[order][pos] == query
+    out[found] = order[pos[found]]
+    return out
+
+
 def _local_frame(
     block: Block, kw: list, parts: dict, box: Box, granular: bool, fmt=FMT_LOCAL
 ) -> dict:
@@ -233,12 +259,8 @@ def _local_frame(
     col = {k: q for q, k in enumerate(kw) if k is not None}
     i = _int_column(block, arr, col["patom1"], fmt, "atom id")
     j = _int_column(block, arr, col["patom2"], fmt, "atom id")
-    ids = parts["id"]
-    order = np.argsort(ids, kind="stable")
-    sid = ids[order]
-    pi = np.searchsorted(sid, i).clip(0, max(len(sid) - 1, 0))
-    pj = np.searchsorted(sid, j).clip(0, max(len(sid) - 1, 0))
-    unknown = (sid[pi] != i) | (sid[pj] != j) if len(sid) else np.ones(len(i), bool)
+    ri, rj = id_rows(parts["id"], i), id_rows(parts["id"], j)
+    unknown = (ri < 0) | (rj < 0)
     if unknown.any():
         r = int(np.flatnonzero(unknown)[0])
         raise block.error(
@@ -247,7 +269,6 @@ def _local_frame(
             block.data_line + r,
             fmt,
         )
-    ri, rj = order[pi], order[pj]
     rad = parts["radius"]
     radsum = rad[ri] + rad[rj]
     dim = box.dim

@@ -47,6 +47,7 @@ from .lammps import (
     _int_column,
     _static_from_blocks,
     build_snapshot,
+    id_rows,
     iter_series,
     read_particle_block,
 )
@@ -234,15 +235,12 @@ def _forces(out, arr, col, n, dim, pre):
 
 
 def _rows(block, parts, i, j, fmt):
-    ids = parts["id"]
-    order = np.argsort(ids, kind="stable")
-    sid = ids[order]
     out = []
     for v in (i, j):
         if v is None:
             continue
-        p = np.searchsorted(sid, v).clip(0, max(len(sid) - 1, 0))
-        unknown = sid[p] != v if len(sid) else np.ones(len(v), bool)
+        rows = id_rows(parts["id"], v)
+        unknown = rows < 0
         if unknown.any():
             r = int(np.flatnonzero(unknown)[0])
             raise block.error(
@@ -251,7 +249,7 @@ def _rows(block, parts, i, j, fmt):
                 block.data_line + r,
                 fmt,
             )
-        out.append(order[p])
+        out.append(rows)
     return out
 
 
