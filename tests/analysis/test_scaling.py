@@ -200,12 +200,21 @@ def test_small_rgg_ensemble_gives_paper_rc():
 
 
 def test_threshold_only_configurations_match_percolation():
-    a = rgg_ensemble([10, 20], 6, r=R_SMALL, seed=3, progress=False)
-    b = rgg_ensemble([10, 20], 6, n_stats=1, r=R_SMALL, seed=3, progress=False)
+    a = rgg_ensemble([10, 14, 20], 6, r=R_SMALL, seed=3, progress=False)
+    b = rgg_ensemble([10, 14, 20], 6, n_stats=1, r=R_SMALL, seed=3, progress=False)
     for L in a:
         pd.testing.assert_frame_equal(a.thresholds[L], b.thresholds[L])
         # Each graph is N = round(rho (L R)^2) points.
         assert (a.thresholds[L]["n_particles"] == a.n_particles[L]).all()
+    # A plain mapping L -> PercolationResult gives the same analysis as the
+    # ensemble's tidy frame when every configuration has statistics.
+    kw = dict(n_boot=20, seed=0, collapse=False)
+    via_map = finite_size_scaling({L: a[L] for L in a}, dim=2, n_particles=a.n_particles, **kw)
+    via_frame = a.scaling(**kw)
+    pd.testing.assert_frame_equal(via_map.sizes, via_frame.sizes)
+    pd.testing.assert_frame_equal(via_map.estimates, via_frame.estimates)
+    with pytest.raises(ValueError, match="dimension"):
+        finite_size_scaling({L: a[L] for L in a}, n_particles=a.n_particles, n_boot=20)
 
 
 def test_serial_processes_and_dask_identical():
