@@ -102,6 +102,34 @@ run 2
 """
 
 
+GRANULAR = (
+    LMP.replace(
+        "pair_style gran/hooke/history 2000.0 NULL 50.0 NULL 0.5 1\npair_coeff * *",
+        "pair_style granular\npair_coeff * * hooke 2000.0 0.5 tangential linear_history 571.4 1.0 0.5",
+    )
+    .replace("velocity all set 0 0 0", "group a1 id 1\nvelocity a1 set 0.0 0.5 0.3")
+    .replace("run 2", "run 20")
+)
+
+
+@pytest.mark.skipif(shutil.which("lmp") is None, reason="LAMMPS (lmp) not installed")
+def test_lammps_pair_style_granular_tangential_force(tmp_path):
+    # p1 p2 p3 are the tangential force on patom1 for pair_style granular too
+    (tmp_path / "two.data").write_text(TWO)
+    (tmp_path / "in.two").write_text(GRANULAR)
+    _run(["lmp", "-in", "in.two", "-log", "log.lammps"], tmp_path)
+    s = cn.read(
+        tmp_path / "c.dump", particles=tmp_path / "p.dump", input_script=tmp_path / "log.lammps"
+    )[-1]
+    assert s.contacts["ft"].iloc[0] > 0.1
+    assert np.allclose(
+        s.contacts[["fx", "fy", "fz"]].to_numpy()[0],
+        s.particles[["fx", "fy", "fz"]].to_numpy()[0],
+        rtol=1e-4,
+        atol=1e-4,
+    )
+
+
 @pytest.mark.skipif(shutil.which("liggghts") is None, reason="LIGGGHTS not installed")
 def test_liggghts_two_spheres(tmp_path):
     (tmp_path / "two.data").write_text(TWO.replace("1.0 1.0 4", "1.0 2500 4"))
