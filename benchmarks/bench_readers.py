@@ -189,7 +189,8 @@ def main(argv=None) -> int:
         ).stdout.split()
         peak, base, first = float(out[1]), float(out[2]), float(out[3])
         frame_mb = mb / frames
-        pframe_mb = ppath.stat().st_size / 1e6 / frames
+        ppath_mb = ppath.stat().st_size / 1e6
+        pframe_mb = ppath_mb / frames
 
     print(f"{frames} frames, {contacts} contacts, {mb / frames:.1f} MB per contact frame\n")
     # wall time is what a user waits; CPU time (all threads) is steadier on a shared machine
@@ -199,6 +200,12 @@ def main(argv=None) -> int:
         size = rows_mb if k.startswith("pyarrow") else mb
         print(f"| {k} | {size / w:.0f} | {size / c:.0f} |")
     print(f"| line-by-line Python (first 20 MB) | {n / 1e6 / dt[0]:.1f} | {n / 1e6 / dt[1]:.1f} |")
+    total = mb + ppath_mb
+    for k in ("contactnet.read", "contactnet.iter_read"):
+        w, c = res[k]
+        print(
+            f"| {k}, all input bytes (contacts + particles, {total:.0f} MB) | {total / w:.0f} | {total / c:.0f} |"
+        )
     for q, name in ((0, "wall"), (1, "CPU")):
         arrow = rows_mb / res["pyarrow.csv.read_csv (rows only)"][q]
         it = mb / res["contactnet.iter_read"][q]
