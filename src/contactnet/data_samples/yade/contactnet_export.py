@@ -11,7 +11,8 @@ def export_contactnet(prefix):
     Interaction rows: id1, id2, the normal (ScGeom.normal, from id1 to id2),
     the contact point, penetrationDepth, normalForce and shearForce (the
     force on id2; id1 gets the opposite), and cellDist (the periodic image of
-    id2). The header records the iteration, the time and the cell.
+    id2). The header records the iteration, the time, the cell and the ids of
+    the bodies that are not spheres (facets, boxes, walls).
     """
     export.textExt(prefix + ".spheres.txt", format="x_y_z_r_attrs",
                    attrs=["b.id", "b.dynamic", "b.state.vel"], comment="id dynamic vx vy vz")
