@@ -185,3 +185,18 @@ def test_wall_profile_3d_uses_wall_width():
     # sigma = F_down / (L dz), L = 5 (the periodic y length), dz = 5.
     assert t["sigma"].iloc[0] == pytest.approx(2.0 * 0.5 / (5.0 * 5.0))
     assert t["sigma"].iloc[1:].abs().max() == 0
+
+
+def test_long_chain_across_periodic_boundaries_is_unwrapped():
+    # A 32-degree chain of 13 discs in a 14 x 14 periodic box: end-to-end it is longer
+    # than half the box, where the minimum image would fold the vectors (to ~125 deg).
+    th = np.radians(32.0)
+    u = np.array([np.cos(th), np.sin(th)])
+    x = np.array([5.0, 9.0]) + np.arange(13)[:, None] * u
+    parts = pd.DataFrame({"id": np.arange(13), "x": x[:, 0], "y": x[:, 1], "radius": 0.5})
+    cons = pd.DataFrame({"i": np.arange(12), "j": np.arange(1, 13), "fn": 1.0})
+    snap = Snapshot.from_pandas(parts, cons, Box([0, 0], [14, 14], True))
+    assert snap.particles["x"].max() < 14  # positions were wrapped
+    d = cluster_orientation(snap, 0.95, bins=36, seed_fraction=1.0)
+    g = d[d.kind == "cluster"]
+    assert g["count"].iloc[(32 // 5)] == g["n"].iloc[0] == 12 * 11

@@ -87,23 +87,66 @@ def _iso_density(name: str, dim: int, lo: np.ndarray, hi: np.ndarray) -> np.ndar
     return np.full(lo.size, 1 / (2 * np.pi))
 
 
+def _unwrapped_contact_points(snap, rows: np.ndarray, root: int, pts: np.ndarray, ci, cj) -> np.ndarray:
+    """Contact points of ``rows`` unwrapped along the cluster's particle tree from contact ``root``.
+
+    The particles of the contacts ``rows`` are joined by those contacts; a
+    breadth-first spanning tree from an endpoint of ``root`` fixes one image
+    per particle (each tree edge is a contact, whose minimum-image
+    displacement is the true one); the positions along the tree are summed by
+    pointer doubling (vectorised, log2(depth) steps). Each contact point is
+    then its particle ``i``'s unwrapped position plus the minimum-image arm to
+    the wrapped contact point.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import breadth_first_order
+
+    a, b = ci[rows], cj[rows]
+    parts, inv = np.unique(np.concatenate([a, b]), return_inverse=True)
+    la, lb = inv[: rows.size], inv[rows.size:]
+    k = parts.size
+    g = coo_matrix((np.ones(rows.size), (la, lb)), shape=(k, k)).tocsr()
+    start = int(la[np.searchsorted(rows, root)]) if np.any(rows == root) else 0
+    order, pred = breadth_first_order(g, start, directed=False, return_predecessors=True)
+    x = snap.positions[parts]
+    step = np.zeros((k, snap.dim))
+    par = np.arange(k)
+    reached = order[1:]
+    par[reached] = pred[reached]
+    step[reached] = snap.box.minimum_image(x[reached] - x[par[reached]])
+    # Pointer doubling: after the loop step[v] is the sum of the tree displacements root -> v.
+    while np.any(par != par[par]):
+        step = step + step[par]
+        par = par[par]
+    u = x[start] + step
+    arm = snap.box.minimum_image(pts[rows] - x[la])
+    return u[la] + arm
+
+
 def cluster_vectors(snap, net, r, *, seeds="random", seed_fraction=0.1, seed=0):
     """Yield ``(seed_row, vectors)`` for every sampled cluster at linearity ``r``.
 
-    ``vectors`` has shape (k, dim): the minimum-image vectors from the seed's
-    contact point to each other contact point of its cluster (DESIGN.md 3.3
-    positions), zero vectors dropped. The minimum image is exact for clusters
-    shorter than half the box along each periodic axis; larger (percolating)
-    clusters have some vectors folded back into the box.
+    ``vectors`` has shape (k, dim): the vectors from the seed's contact point
+    to each other contact point of its cluster (DESIGN.md 3.3 positions),
+    zero vectors dropped. With periodic axes the cluster is first unwrapped
+    along itself (:func:`_unwrapped_contact_points`), so a cluster longer
+    than half the box keeps its true extent; a cluster that wraps around the
+    box onto itself has no unique unwrapping and gets one of them.
     """
     pts = snap.contact_points()
+    periodic = bool(np.any(snap.box.periodic))
+    ci, cj = snap.contact_index()
     cl = net.clusters(r, seeds=seeds, seed_fraction=seed_fraction, seed=seed)
     for s in cl["seed_row"].to_numpy():
         mem = np.asarray(net.cluster_members(int(s), r), dtype=np.int64)
-        mem = mem[mem != s]
-        if mem.size == 0:
+        if mem.size < 2:
             continue
-        v = snap.box.minimum_image(pts[mem] - pts[s])
+        if periodic:
+            up = _unwrapped_contact_points(snap, mem, int(s), pts, ci, cj)
+            at = np.searchsorted(mem, s)
+            v = np.delete(up, at, axis=0) - up[at]
+        else:
+            v = pts[mem[mem != s]] - pts[s]
         v = v[np.linalg.norm(v, axis=1) > 0]
         if v.size:
             yield int(s), v
@@ -122,7 +165,8 @@ def cluster_orientation(data, r, bins=None, *, seeds="random", seed_fraction=0.1
     For each sampled seed contact, the cluster at linearity r is grown
     (DESIGN.md 3.4) and the direction of the vector from the seed's contact
     point to every other contact of the cluster is recorded (Supplement 2.4,
-    Fig. S2.3a); the counts are pooled over seeds and frames. Beside it, the
+    Fig. S2.3a; clusters unwrapped along themselves across periodic
+    boundaries); the counts are pooled over seeds and frames. Beside it, the
     distribution of the pair contact normals ``n`` of every network contact
     (wall-wall pairs excluded) is reported (the classical fabric).
 
@@ -217,6 +261,27 @@ def _parse_wall(wall, dim: int) -> tuple[int, int]:
     )
 
 
+def _face_rows(snap, ax: int, side: int) -> np.ndarray:
+    """Particle rows of one wall face, touching a grain or not.
+
+    The ``wall_side`` bits when the table has them; otherwise the wall
+    particles whose coordinate along ``ax`` is within their own radius of the
+    lowest (``side=0``) or highest wall-particle coordinate (DESIGN.md 3.5).
+    Unlike the spanning sides, the face keeps the wall particles no grain
+    touches, so the height bins cover the whole wall.
+    """
+    p = snap.particles
+    if "wall_side" in p.columns:
+        bits = p["wall_side"].to_numpy().astype(np.int64)
+        return np.flatnonzero((bits >> (2 * ax + side)) & 1 == 1)
+    wall = np.flatnonzero(p["wall"].to_numpy(dtype=bool))
+    if wall.size == 0:
+        return wall
+    c = snap.positions[wall, ax]
+    r = p["radius"].to_numpy()[wall]
+    return wall[c <= c.min() + r] if side == 0 else wall[c >= c.max() - r]
+
+
 def wall_profile(data, wall="x-low", r=0.6, dz=None, *, vertical=None, bins=None, width=None,
                  seed_fraction=1.0, seed=0, progress=None) -> pd.DataFrame:
     r"""Mean cluster angle θ(z) at a silo wall beside the wall shear stress σ_yz(z).
@@ -259,7 +324,9 @@ def wall_profile(data, wall="x-low", r=0.6, dz=None, *, vertical=None, bins=None
     data : Snapshot, Dataset or sequence of Snapshots
     wall : str or tuple
         ``"x-low"``, ``"x-high"``, ``"y-low"``, ... or ``(axis, "low"|"high")``:
-        the wall particles of that side (``Snapshot.wall_sides``).
+        the wall particles of that face (the ``wall_side`` bits when given,
+        else those within their radius of the extreme wall-particle
+        coordinate on that axis, DESIGN.md 3.5).
     r : float
         Linearity of the clusters (the critical linearity r_c).
     dz : float, optional
@@ -301,15 +368,15 @@ def wall_profile(data, wall="x-low", r=0.6, dz=None, *, vertical=None, bins=None
         up_ax = dim - 1 if vertical is None else (_AXES.index(vertical) if isinstance(vertical, str) else int(vertical))
         if up_ax == ax:
             raise ValueError("The wall's axis and the vertical axis of wall_profile must differ.")
-        sides = snap.wall_sides()
-        if ax not in sides or len(sides[ax][side]) == 0:
-            raise ValueError(f"wall_profile: frame {snap.frame} has no wall particles on side {wall!r}.")
+        if snap.box.periodic[ax]:
+            raise ValueError(f"wall_profile: axis {_AXES[ax]!r} of frame {snap.frame} is periodic; it has no walls.")
         p = snap.particles
-        ids = p["id"].to_numpy()
+        w_rows = _face_rows(snap, ax, side)
+        if w_rows.size == 0:
+            raise ValueError(f"wall_profile: frame {snap.frame} has no wall particles on side {wall!r}.")
         x = snap.positions
         iswall = p["wall"].to_numpy(dtype=bool)
         rad = p["radius"].to_numpy()
-        w_rows = np.searchsorted(ids, np.asarray(sides[ax][side], dtype=np.int64))
         grains = ~iswall
         tops.append(float((x[grains, up_ax] + rad[grains]).max()) if grains.any() else np.nan)
         if edges is None:
