@@ -37,7 +37,10 @@ __all__ = [
     "force_correlation",
     "force_distribution",
     "force_response",
+    "match_contacts",
     "mean_force",
+    "smoothed_maximum",
+    "weighted_pair_sums",
 ]
 
 _AXES = "xyz"
