@@ -6,7 +6,7 @@ import contactnet.tables
 
 TOP = {
     # data and I/O
-    "Box", "Dataset", "Snapshot", "datasets", "iter_read", "open", "read", "write_lammps", "to_vtk",
+    "Box", "Dataset", "Snapshot", "datasets", "iter_read", "open", "read", "write_lammps", "to_vtk", "plot",
     # errors
     "ContactnetError", "DumpParseError", "FormatError", "SchemaVersionError", "ValidationError",
     # the network and analyses

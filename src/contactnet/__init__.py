@@ -13,7 +13,7 @@ finite-size scaling and random-geometric-graph controls.
 
 import logging as _logging
 
-from . import datasets
+from . import datasets, plot
 from ._export import to_vtk
 from ._rgg import rgg
 from ._version import __version__
@@ -67,6 +67,7 @@ __all__ = [
     "mean_force",
     "open",
     "percolation",
+    "plot",
     "read",
     "rgg",
     "stress_tensor",

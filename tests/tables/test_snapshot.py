@@ -116,27 +116,54 @@ def test_dimension_must_be_2_or_3():
         Snapshot.from_pandas(p, c, ([0, 0, 0, 0], [5, 5, 5, 5]))
 
 
-def test_wall_sides_rule_on_lattice_sample():
+def test_wall_sides_on_lattice_sample_closed_box():
     snap = cn.datasets.load("lattice-2d")[0]
     sides = snap.wall_sides()
-    p = snap.particles
-    w = p[p.wall]
+    p = snap.particles.set_index("id")
+    c = snap.contacts
+    wall = p["wall"]
+    # independent restatement: wall particles touching a grain, within their radius of the extreme
+    touching = set(c.i[wall[c.i].to_numpy() & ~wall[c.j].to_numpy()]) | set(c.j[wall[c.j].to_numpy() & ~wall[c.i].to_numpy()])
+    w = p.loc[sorted(touching)]
     for ax, col in enumerate("xy"):
         lo, hi = sides[ax]
-        # independent restatement of DESIGN 3.5 on the wall particles
-        want_lo = w.id[w[col] <= w[col].min() + w.radius].to_numpy()
-        want_hi = w.id[w[col] >= w[col].max() - w.radius].to_numpy()
-        np.testing.assert_array_equal(np.sort(lo), np.sort(want_lo))
-        np.testing.assert_array_equal(np.sort(hi), np.sort(want_hi))
-    # the first particle is the lower-left corner: on the low x and low y walls
-    corner = int(p.id.iloc[0])
-    assert corner in sides[0][0] and corner in sides[1][0]
+        want_lo = w.index[w[col] <= w[col].min() + w.radius]
+        want_hi = w.index[w[col] >= w[col].max() - w.radius]
+        assert sorted(lo) == sorted(want_lo) and sorted(hi) == sorted(want_hi)
+        assert len(lo) >= 9 and len(hi) >= 9
+    # a wall particle in the middle of the bottom row is on the low y wall only
+    bottom = w[w.y == w.y.min()].index[len(w[w.y == w.y.min()]) // 2]
+    assert bottom in sides[1][0] and bottom not in sides[0][0] and bottom not in sides[0][1]
+    # the corner discs touch only wall discs: on no side
+    corner = int(snap.particles.id.iloc[0])
+    assert all(corner not in a for pair in sides.values() for a in pair)
+
+
+def column(floor_only):
+    """Discs stacked in y on a floor of 3 wall discs; a lid of 3 wall discs unless floor_only."""
+    rows = [{"id": k + 1, "x": float(k), "y": 0.0, "wall": True} for k in range(3)]
+    rows += [{"id": 10 + k, "x": 1.0, "y": 0.95 * (k + 1), "wall": False} for k in range(3)]
+    if not floor_only:
+        rows += [{"id": 20 + k, "x": float(k), "y": 3.8, "wall": True} for k in range(3)]
+    p = pd.DataFrame(rows).assign(radius=0.5)
+    c = pd.DataFrame({"i": [2, 10, 11] + ([] if floor_only else [12]), "j": [10, 11, 12] + ([] if floor_only else [21])})
+    return Snapshot.from_pandas(p, c.assign(fn=1.0, ft=0.0), Box([-1, -1], [3, 5], [False, False]))
+
+
+def test_lone_floor_is_a_low_wall_only_and_a_lid_is_the_high_wall():
+    lo, hi = column(floor_only=True).wall_sides()[1]
+    assert lo.tolist() == [2] and hi.tolist() == []
+    lo, hi = column(floor_only=False).wall_sides()[1]
+    assert lo.tolist() == [2] and hi.tolist() == [21]
+    # x: the floor and lid discs touch grains from below/above only, never sideways
+    assert column(floor_only=False).wall_sides()[0][0].tolist() == []
 
 
 def test_with_wall_sides_slab_and_ids():
     p, c, box = chain(5)
     s = Snapshot.from_pandas(p.assign(wall=[True, False, False, False, True]), c, box)
     assert s.wall_sides()[0][0].tolist() == [10] and s.wall_sides()[0][1].tolist() == [14]
+    assert all(len(a) == 0 for a in s.wall_sides()[1])
     s2 = s.with_wall_sides({"x": ([11], ("slab", 3.0, 10.0))})
     lo, hi = s2.wall_sides()[0]
     assert lo.tolist() == [11]

@@ -204,12 +204,27 @@ class Snapshot:
         dict
             ``axis -> (low_ids, high_ids)`` for every non-periodic axis. When
             the particles table has a ``wall_side`` column the sides are read
-            from it (bit ``2*axis`` low, ``2*axis+1`` high); otherwise
-            DESIGN.md 3.5 applies: a wall particle belongs to the low wall of
-            an axis when its coordinate is within its own radius of the lowest
-            wall-particle coordinate on that axis (likewise high), so a corner
-            particle belongs to two walls. Axes without wall particles get
-            empty arrays.
+            from it (bit ``2*axis`` low, ``2*axis+1`` high). Otherwise, per
+            axis (DESIGN.md 3.5, made robust, see Notes):
+
+            1. only wall particles that touch a grain take part;
+            2. a wall particle is a low-wall candidate when its coordinate is
+               within its own radius of the lowest such coordinate on that
+               axis (likewise high), so a corner particle can be on two walls;
+            3. a candidate face counts only when its grains lie on its inner
+               side: the mean of ``n(w->g)`` along the axis over the face's
+               wall-grain contacts is at least 1/2 (at most -1/2 for a high
+               face).
+
+            Axes without such a face get empty arrays for that side.
+
+        Notes
+        -----
+        DESIGN.md 3.5 states rule 2 alone, over all wall particles. That puts
+        a lone floor on both the low and the high side (every cluster that
+        touches it would "span"), and takes the tops of side walls that
+        stand above a piston for the high wall instead of the piston. Rules
+        1 and 3 fix both and change nothing for a closed box of walls.
         """
         p = self.particles
         ids = p["id"].to_numpy()
@@ -222,17 +237,30 @@ class Snapshot:
                 out[ax] = (ids[(bits >> (2 * ax)) & 1 == 1], ids[(bits >> (2 * ax + 1)) & 1 == 1])
             return out
         wall = p["wall"].to_numpy()
-        x = self.positions[wall]
-        r = p["radius"].to_numpy()[wall]
-        wids = ids[wall]
+        ci, cj = self.contact_index()
+        one = wall[ci] ^ wall[cj]
+        wi = wall[ci][one]
+        # n points from i to j: flip it where the wall particle is j, so it runs wall -> grain
+        n = np.where(wi[:, None], self.normals[one], -self.normals[one])
+        wrow = np.where(wi, ci[one], cj[one])
+        touching = np.unique(wrow)
+        x = self.positions
+        r = p["radius"].to_numpy()
+        empty = ids[:0]
         for ax in range(self.dim):
             if self.box.periodic[ax]:
                 continue
-            if wids.size == 0:
-                out[ax] = (wids, wids)
+            if touching.size == 0:
+                out[ax] = (empty, empty)
                 continue
-            c = x[:, ax]
-            out[ax] = (wids[c <= c.min() + r], wids[c >= c.max() - r])
+            c = x[touching, ax]
+            faces = []
+            for cand, sign in ((touching[c <= c.min() + r[touching]], 1.0),
+                               (touching[c >= c.max() - r[touching]], -1.0)):
+                on = np.isin(wrow, cand)
+                inward = sign * n[on, ax].mean() if on.any() else 0.0
+                faces.append(ids[cand] if inward >= 0.5 else empty)
+            out[ax] = (faces[0], faces[1])
         return out
 
     def with_wall_sides(self, sides: Mapping[int | str, tuple]) -> Snapshot:

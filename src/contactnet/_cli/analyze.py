@@ -1,0 +1,71 @@
+"""``contactnet analyze``: from dump files (or a dataset) to the paper's figures and numbers."""
+
+from __future__ import annotations
+
+import json
+
+DEFAULT_SAMPLE = "lammps-compress-2d"
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "analyze",
+        help="percolation, r_c, force statistics, orientation and paths, written as a report directory",
+        description="Compute linearity percolation (exact thresholds, S, N, Rg, mean force), the r_c "
+                    "estimate, the force statistics at r_c, orientation, the maximal-linearity path and "
+                    "force percolation, and write figures, tables and summary.md to a report directory.",
+    )
+    p.add_argument("inputs", nargs="*", metavar="INPUT",
+                   help="contact dump(s), an engine export or a contactnet dataset; default: the bundled "
+                        f"LAMMPS sample '{DEFAULT_SAMPLE}'")
+    p.add_argument("-o", "--output", default="contactnet-report", help="report directory (default: %(default)s)")
+    p.add_argument("--format", help="input format (detected when omitted)")
+    p.add_argument("--particles", help="per-particle dump matching the contact dump")
+    p.add_argument("--input-script", dest="input_script", help="engine input script or log naming the columns")
+    p.add_argument("--walls", help="wall particles: 'auto', 'types:2,3' or 'ids:1,2,3'")
+    p.add_argument("--axis", help="spanning axis (x, y or z; default: any non-periodic axis with walls)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    p.add_argument("--seed-fraction", type=float, default=0.1, dest="seed_fraction",
+                   help="fraction of contacts used as seeds (default: %(default)s)")
+    p.add_argument("--n-jobs", type=int, default=None, dest="n_jobs", help="local worker processes")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    p.set_defaults(func=run)
+
+
+def _walls(spec):
+    if spec is None or spec == "auto":
+        return spec
+    kind, _, vals = spec.partition(":")
+    if kind not in ("types", "ids") or not vals:
+        from ..errors import ContactnetError
+
+        raise ContactnetError(f"--walls takes 'auto', 'types:2,3' or 'ids:1,2'. Got {spec!r} instead.")
+    return {kind: [int(v) for v in vals.split(",")]}
+
+
+def run(args) -> int:
+    from .. import datasets
+    from .._report import build_report, write_report
+    from ..io import iter_read, read
+    from ..tables import Dataset
+
+    progress = False if args.no_progress else None
+    if not args.inputs:
+        ds = datasets.load(DEFAULT_SAMPLE)
+        source = f"bundled sample {DEFAULT_SAMPLE} ({datasets.path(DEFAULT_SAMPLE).name})"
+        print(f"(no INPUT given: analysing the bundled sample '{DEFAULT_SAMPLE}')")
+    else:
+        opts = {k: v for k, v in (("format", args.format), ("particles", args.particles),
+                                  ("input_script", args.input_script), ("walls", _walls(args.walls))) if v}
+        if len(args.inputs) == 1:
+            ds = read(args.inputs[0], **opts)
+        else:
+            ds = Dataset([s for path in args.inputs for s in iter_read(path, **opts)])
+        source = ", ".join(args.inputs)
+    report = build_report(ds, seed=args.seed, axis=args.axis, seed_fraction=args.seed_fraction,
+                          n_jobs=args.n_jobs, progress=progress)
+    out = write_report(report, args.output, source=source)
+    s = report.summary
+    print(f"report: {out}/summary.md")
+    print(json.dumps({k: s[k] for k in ("frames", "r_star_mean", "r_c", "r_c_bootstrap_std", "r_analysis")}))
+    return 0

@@ -1,0 +1,342 @@
+"""The analysis report behind ``contactnet analyze``: every statistic of the paper for one dataset.
+
+:func:`build_report` computes, :func:`write_report` writes a report
+directory atomically (built in a hidden sibling directory, renamed into
+place), so a failure never leaves a half-written report.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import shutil
+import uuid
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ._version import __version__
+
+__all__ = ["Report", "build_report", "write_report"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class Report:
+    """Everything ``contactnet analyze`` computes for one dataset.
+
+    Attributes
+    ----------
+    summary : dict
+        The headline numbers (also written to ``summary.json``).
+    tables : dict of str -> pandas.DataFrame
+        Result tables, written as Parquet and CSV.
+    results : dict
+        The result objects (for their ``.plot()``).
+    """
+
+    summary: dict
+    tables: dict = field(default_factory=dict)
+    results: dict = field(default_factory=dict)
+    snapshot: object = None
+
+
+def _bootstrap_rc(perc, n_boot: int, seed: int, window: int) -> tuple[float, float, float]:
+    """Bootstrap over configurations of the r of the smoothed F̄n(r) maximum: (std, lo95, hi95)."""
+    from .analysis._forces import smoothed_maximum
+
+    pc = perc.per_config
+    n, K = perc.n_configs, perc.r.size
+    if n < 3:
+        return float("nan"), float("nan"), float("nan")
+    fs = pc["fn_sum"].to_numpy(dtype=np.float64).reshape(n, K)
+    fc = pc["fn_count"].to_numpy(dtype=np.float64).reshape(n, K)
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 7]))
+    est = []
+    for _ in range(n_boot):
+        k = rng.integers(0, n, n)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            y = fs[k].sum(0) / fc[k].sum(0)
+        est.append(smoothed_maximum(perc.r, y, window=window)[0])
+    est = np.asarray(est)
+    est = est[np.isfinite(est)]
+    if est.size < 3:
+        return float("nan"), float("nan"), float("nan")
+    return float(est.std(ddof=1)), float(np.percentile(est, 2.5)), float(np.percentile(est, 97.5))
+
+
+_AXES = "xyz"
+
+
+def complete_free_surface(snap, depth: float | None = None):
+    """Give a free surface to every non-periodic axis that has walls on one side only.
+
+    A settled bed or a silo has a floor but no lid. DESIGN.md 3.5: the top
+    boundary is then the non-wall particles whose centre lies within
+    ``depth`` (default one mean diameter) of the highest one (likewise a
+    bottom surface below a lid). Returns the snapshot (a copy with explicit
+    wall sides when anything changed) and the axes completed.
+    """
+    sides = snap.wall_sides()
+    p = snap.particles
+    free = ~p["wall"].to_numpy()
+    if not free.any():
+        return snap, []
+    d = 2 * float(p["radius"][free].mean()) if depth is None else float(depth)
+    new, done = {}, []
+    for ax, (lo, hi) in sides.items():
+        if (len(lo) == 0) == (len(hi) == 0):
+            continue
+        c = p[_AXES[ax]].to_numpy()[free]
+        if len(hi) == 0:
+            top = c.max()
+            new[ax] = (lo, ("slab", top - d, top))
+        else:
+            bottom = c.min()
+            new[ax] = (("slab", bottom, bottom + d), hi)
+        done.append(_AXES[ax])
+    if not new:
+        return snap, []
+    out = snap.with_wall_sides(new)
+    return out, done
+
+
+def build_report(ds, *, seed: int = 0, axis=None, seed_fraction: float = 0.1, n_jobs=None,
+                 progress=None, n_boot: int = 200) -> Report:
+    """Compute the paper's statistics for a dataset.
+
+    Parameters
+    ----------
+    ds : Dataset
+        The configurations (frames) to analyse as an ensemble.
+    seed : int
+        Random seed of every sampled quantity.
+    axis : str or int, optional
+        Spanning axis (default: any non-periodic axis with walls).
+    seed_fraction : float
+        Fraction of contacts used as random seeds (paper: 0.1).
+    n_jobs : int, optional
+        Local worker processes for the ensemble steps.
+    n_boot : int
+        Bootstrap resamples for the r_c uncertainty.
+
+    Returns
+    -------
+    Report
+    """
+    from .analysis import (
+        cluster_orientation,
+        force_correlation,
+        force_distribution,
+        max_linearity_path,
+        mean_force,
+    )
+
+    if len(ds) == 0:
+        from .errors import ContactnetError
+
+        raise ContactnetError("The input has no frames to analyse.")
+    first = ds[0]
+    if not any(snap.has_forces for snap in ds):
+        from .errors import ContactnetError
+
+        raise ContactnetError("The input has no contact forces (fn); contactnet analyze needs them.")
+    from .tables import Dataset
+
+    free_axes: set = set()
+    completed = []
+    for snap in ds:
+        snap2, axes = complete_free_surface(snap)
+        free_axes |= set(axes)
+        completed.append(snap2)
+    if free_axes:
+        ds = Dataset(completed, provenance=ds.provenance)
+    else:
+        del completed
+    window = 5
+    mf = mean_force(ds, seed=seed, seed_fraction=seed_fraction, axis=axis, window=window,
+                    progress=progress, n_jobs=n_jobs)
+    perc = mf.percolation
+    ptab = perc.to_frame()
+    thr = perc.thresholds
+    finite = thr[np.isfinite(thr)]
+    r_c = float(mf.r_c)
+    rc_std, rc_lo, rc_hi = _bootstrap_rc(perc, n_boot, seed, window)
+    r_use = r_c if np.isfinite(r_c) else (float(np.median(finite)) if finite.size else 0.6)
+    r_use = float(np.clip(np.round(r_use, 4), 0.01, 1.0))
+
+    fc = force_correlation(ds, r_use, seed=seed, progress=progress)
+    fd = force_distribution(ds, r=[None, r_use], seed=seed, progress=progress)
+    r_below = float(np.clip(np.round(r_use - 0.1, 4), 0.01, 1.0))
+    orient = cluster_orientation(ds, [r_below, r_use], seed=seed, seed_fraction=seed_fraction, progress=progress)
+    spanning_axes = sorted({_AXES[ax] for snap in ds for ax, (lo, hi) in snap.wall_sides().items()
+                            if len(lo) and len(hi)})
+    if spanning_axes:
+        paths = max_linearity_path(ds, axis=axis, progress=progress)
+        ptable = paths.to_frame()
+    else:
+        # Nothing can span (e.g. a fully periodic cell): no path statistics.
+        paths = None
+        ptable = pd.DataFrame({"F_rel": [], "F": [], "P_F": [], "n_frames": [], "r_m": [], "r_m_std": [],
+                               "n_paths": []})
+
+    power = fc.fits[(fc.fits["model"] == "power")]
+    pw = dict(zip(power["parameter"], power["value"], strict=True)) if len(power) else {}
+    spans = ptable[ptable["P_F"] >= 0.5]
+    summary = {
+        "contactnet_version": __version__,
+        "frames": len(ds),
+        "dim": first.dim,
+        "particles_per_frame": int(first.n_particles),
+        "contacts_first_frame": int(first.n_contacts),
+        "seed": seed,
+        "seed_fraction": seed_fraction,
+        "free_surface_axes": sorted(free_axes),
+        "r_star_mean": float(finite.mean()) if finite.size else float("nan"),
+        "r_star_median": float(np.median(finite)) if finite.size else float("nan"),
+        "r_star_std": float(finite.std(ddof=1)) if finite.size > 1 else float("nan"),
+        "frames_spanning_at_r0": int(finite.size),
+        "r_c": r_c,
+        "r_c_method": "maximum of the smoothed mean cluster force F̄n(r), random seeds (paper Fig. S2.1)",
+        "r_c_bootstrap_std": rc_std,
+        "r_c_ci95": [rc_lo, rc_hi],
+        "r_analysis": r_use,
+        "P_at_r_analysis": float(np.mean(thr >= r_use)),
+        "fn_mean_all": float(mf.fn_all),
+        "C_F_power_a": float(pw.get("a", float("nan"))),
+        "C_F_power_b": float(pw.get("b", float("nan"))),
+        "spanning_axes": spanning_axes,
+        "F_star_rel_mean": float(paths.frame_thresholds["F_star_rel"].mean()) if paths else float("nan"),
+        "r_m_at_F_star": float(spans["r_m"].iloc[-1]) if len(spans) and "r_m" in spans else float("nan"),
+    }
+    tables = {
+        "percolation": ptab,
+        "thresholds": perc.threshold_table,
+        "mean_force": mf.to_frame(),
+        "force_correlation": fc.to_frame(),
+        "force_correlation_fits": fc.fits,
+        "force_distribution": fd,
+        "orientation": orient,
+        "max_linearity_path": ptable,
+    }
+    results = {"percolation": perc, "mean_force": mf, "force_correlation": fc, "paths": paths}
+    return Report(summary, tables, results, snapshot=ds[len(ds) - 1])
+
+
+def _figures(report: Report, out: Path, formats=("png", "pdf")) -> list[str]:
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    from . import plot
+
+    made = []
+
+    def save(ax, name, title):
+        ax.set_title(title, fontsize=10)
+        for ext in formats:
+            ax.figure.savefig(out / f"{name}.{ext}", dpi=150)
+        plt.close(ax.figure)
+        made.append(f"{name}.png")
+
+    s, t, res = report.summary, report.tables, report.results
+    save(plot.percolation_probability(t["percolation"], r_c=s["r_c"]), "percolation_probability",
+         "Percolation probability (exact, from r* per frame)")
+    save(plot.cluster_size(t["percolation"]), "cluster_size", "Mean cluster size S(r)")
+    save(plot.mean_force(res["mean_force"]), "mean_force", "Mean cluster force and radius of gyration")
+    save(plot.force_correlation(res["force_correlation"]), "force_correlation",
+         f"Force correlation at r = {s['r_analysis']:.3f}")
+    save(plot.force_distribution(t["force_distribution"]), "force_distribution", "Normal force distribution")
+    save(plot.cluster_orientation(t["orientation"]), "orientation", "Cluster orientation and contact normals")
+    if len(t["max_linearity_path"]):
+        save(plot.max_linearity(t["max_linearity_path"]), "max_linearity_path",
+             "Maximal linearity and force percolation")
+    import matplotlib.pyplot as plt2
+
+    fig, ax = plt2.subplots(figsize=(6, 6), layout="constrained")
+    save(plot.packing(report.snapshot, ax=ax, r=s["r_analysis"]), "force_chains",
+         f"Frame {report.snapshot.frame}: subnetwork at r = {s['r_analysis']:.3f} in colour")
+    return made
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return "n/a" if not np.isfinite(v) else f"{v:.4g}"
+    if isinstance(v, list):
+        return "[" + ", ".join(_fmt(x) for x in v) + "]"
+    return str(v)
+
+
+def _summary_md(report: Report, figures, source: str) -> str:
+    s = report.summary
+    lines = [
+        "# contactnet analysis report",
+        "",
+        f"Input: `{source}` — {s['frames']} frame(s), {s['dim']}-D, {s['particles_per_frame']} particles per frame. "
+        f"contactnet {s['contactnet_version']}, seed {s['seed']}, random seeds {s['seed_fraction']:g} of the contacts.",
+        "",
+        "| quantity | value |",
+        "|---|---|",
+    ]
+    labels = {
+        "r_star_mean": "exact percolation threshold r*, mean over frames",
+        "r_star_median": "r*, median (P(r) = 1/2)",
+        "r_star_std": "r*, standard deviation over frames",
+        "r_c": "critical linearity r_c",
+        "r_c_bootstrap_std": "r_c bootstrap standard error (over frames)",
+        "r_c_ci95": "r_c 95 % bootstrap interval",
+        "r_analysis": "linearity used for the statistics below",
+        "P_at_r_analysis": "P at that linearity",
+        "fn_mean_all": "<F_n> over all contacts",
+        "C_F_power_a": "C_F(l) power-law fit a (a l^b)",
+        "C_F_power_b": "C_F(l) power-law fit b",
+        "F_star_rel_mean": "force-percolation threshold F*/<F_n>, mean",
+        "r_m_at_F_star": "maximal linearity r_m at the largest F with P_F >= 1/2",
+    }
+    for k, lab in labels.items():
+        lines.append(f"| {lab} | {_fmt(s[k])} |")
+    lines += ["", f"r_c method: {s['r_c_method']}."]
+    if not s["spanning_axes"]:
+        lines.append("No axis has walls on both sides (e.g. a fully periodic cell): nothing can span, so P(r) = 0 "
+                     "and there are no path or force-percolation statistics.")
+    if s["free_surface_axes"]:
+        lines.append(f"Axes with walls on one side only ({', '.join(s['free_surface_axes'])}): the other side is "
+                     "the free surface, the particles within one mean diameter of the outermost one.")
+    lines.append("")
+    for f in figures:
+        lines += [f"![{f[:-4]}]({f})", ""]
+    lines += ["Tables: " + ", ".join(f"`{k}.parquet` / `{k}.csv`" for k in report.tables), ""]
+    return "\n".join(lines)
+
+
+def write_report(report: Report, out_dir, *, source: str = "", overwrite: bool = True) -> Path:
+    """Write figures (PNG, PDF), tables (Parquet, CSV), summary.md and summary.json atomically."""
+    out = Path(out_dir)
+    tmp = out.parent / f".{out.name}.tmp-{uuid.uuid4().hex}"
+    tmp.mkdir(parents=True)
+    try:
+        for name, table in report.tables.items():
+            t = table.reset_index(drop=True)
+            t.to_parquet(tmp / f"{name}.parquet", index=False)
+            t.to_csv(tmp / f"{name}.csv", index=False)
+        figs = _figures(report, tmp)
+        (tmp / "summary.json").write_text(json.dumps(report.summary, indent=2, allow_nan=True))
+        (tmp / "summary.md").write_text(_summary_md(report, figs, source))
+        if out.exists():
+            if not overwrite:
+                raise FileExistsError(f"The report directory '{out}' exists; pass overwrite=True.")
+            old = out.parent / f".{out.name}.old-{uuid.uuid4().hex}"
+            os.rename(out, old)
+            os.rename(tmp, out)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.rename(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return out

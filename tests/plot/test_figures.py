@@ -1,0 +1,107 @@
+"""Each figure renders under Agg and its artists carry the result's data."""
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+import pytest
+
+from contactnet import plot
+from contactnet.analysis._forces import ForceCorrelation, MeanForce
+
+
+@pytest.fixture(autouse=True)
+def _close():
+    yield
+    plt.close("all")
+
+
+def perc_table(shift=0.0):
+    r = np.linspace(0.01, 1, 12)
+    P = 1 / (1 + np.exp((r - 0.6 - shift) / 0.05))
+    return pd.DataFrame({"r": r, "P": P, "P_err": 0.01 + 0 * r, "S": 10 * np.exp(-r), "S_site": 5 * np.exp(-r),
+                         "Rg": 1 + r})
+
+
+def test_percolation_probability_lines_carry_P_per_label():
+    a, b = perc_table(), perc_table(0.05)
+    ax = plot.percolation_probability({"L = 20": a, "L = 40": b}, r_c=0.6)
+    conts = [c for c in ax.containers if c.get_label() in ("L = 20", "L = 40")]
+    assert len(conts) == 2
+    np.testing.assert_allclose(np.asarray(conts[0].lines[0].get_ydata(), float), a.P)
+    np.testing.assert_allclose(np.asarray(conts[1].lines[0].get_ydata(), float), b.P)
+    xs = [np.asarray(ln.get_xdata(), float) for ln in ax.get_lines()]
+    assert any(x.shape == (2,) and np.allclose(x, 0.6) for x in xs)
+
+
+def test_cluster_size_is_log_and_carries_S():
+    t = perc_table()
+    ax = plot.cluster_size(t)
+    assert ax.get_yscale() == "log"
+    np.testing.assert_allclose(ax.get_lines()[0].get_ydata(), t.S)
+
+
+def test_mean_force_scaled_by_mean_and_marks_rc():
+    r = np.linspace(0.02, 0.98, 49)
+    curve = pd.DataFrame({"r": r, "fn_mean": 2 + np.sin(3 * r), "fn_mean_strong": 3 + r,
+                          "fn_smooth": 2 + np.sin(3 * r), "fn_smooth_strong": 3 + r})
+    mf = MeanForce(curve, r_c=0.52, r_max_strong=0.98, fn_all=2.0, perc=None)
+    ax = plot.mean_force(mf, rg=False)
+    np.testing.assert_allclose(ax.get_lines()[0].get_ydata(), curve.fn_mean / 2.0)
+    np.testing.assert_allclose(ax.get_lines()[2].get_ydata(), curve.fn_mean_strong / 2.0)
+    assert np.allclose(ax.get_lines()[-1].get_xdata(), 0.52)
+
+
+def test_force_correlation_loglog_with_power_fit():
+    ell = np.geomspace(1, 20, 10)
+    bins = pd.DataFrame({"r": 0.6, "l": ell, "C": 0.11 * ell**-0.65, "l_lo": ell * 0.9, "l_hi": ell * 1.1})
+    fits = pd.DataFrame({"r": [0.6, 0.6], "model": "power", "parameter": ["a", "b"], "value": [0.11, -0.65],
+                         "error": 0.0})
+    ax = plot.force_correlation(ForceCorrelation(bins, fits))
+    assert ax.get_xscale() == "log" and ax.get_yscale() == "log"
+    pts, fit = ax.get_lines()[:2]
+    np.testing.assert_allclose(pts.get_ydata(), bins.C)
+    np.testing.assert_allclose(fit.get_ydata(), 0.11 * fit.get_xdata() ** -0.65)
+
+
+def test_force_distribution_one_curve_per_r():
+    x = np.linspace(0.05, 5.95, 60)
+    t = pd.concat([pd.DataFrame({"r": np.nan, "x": x, "P": np.exp(-x)}),
+                   pd.DataFrame({"r": 0.6, "x": x, "P": np.exp(-x / 2) / 2})])
+    ax = plot.force_distribution(t)
+    labels = [ln.get_label() for ln in ax.get_lines()]
+    assert labels == ["all contacts", "r = 0.6"]
+    np.testing.assert_allclose(ax.get_lines()[1].get_ydata(), np.exp(-x / 2) / 2)
+
+
+def test_cluster_orientation_polar_mirrors_2d_angles():
+    edges = np.linspace(0, np.pi, 7)
+    mid = (edges[:-1] + edges[1:]) / 2
+    P = np.array([1, 2, 3, 4, 5, 6], float)
+    t = pd.DataFrame({"kind": "cluster", "r": 0.6, "angle": "theta", "lo": edges[:-1], "hi": edges[1:],
+                      "mid": mid, "P": P})
+    ax = plot.cluster_orientation(t)
+    assert ax.name == "polar"
+    line = ax.get_lines()[0]
+    np.testing.assert_allclose(line.get_ydata(), np.r_[P, P, P[:1]])
+    np.testing.assert_allclose(line.get_xdata()[:12], np.r_[mid, mid + np.pi])
+
+
+def test_wall_profile_theta_and_sigma_against_depth():
+    t = pd.DataFrame({"z": [5.0, 15.0], "depth": [20.0, 10.0], "theta_deg": [30.0, 20.0], "theta_sem": [0.01, 0.01],
+                      "sigma": [3.0, 2.0], "sigma_sem": [0.1, 0.1]})
+    ax = plot.wall_profile(t)
+    line = ax.containers[0].lines[0]
+    np.testing.assert_allclose(np.asarray(line.get_xdata(), float), t.theta_deg)
+    np.testing.assert_allclose(np.asarray(line.get_ydata(), float), t.depth)
+    assert ax.yaxis_inverted()
+
+
+def test_max_linearity_with_force_percolation():
+    t = pd.DataFrame({"F_rel": [0.5, 1.0, 1.5], "P_F": [1.0, 1.0, 0.0], "r_m": [0.3, 0.05, np.nan]})
+    ax = plot.max_linearity(t)
+    np.testing.assert_allclose(ax.get_lines()[0].get_ydata(), t.P_F)
+    np.testing.assert_allclose(ax.get_lines()[1].get_ydata(), t.r_m)
