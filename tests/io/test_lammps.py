@@ -303,3 +303,27 @@ def test_empty_frame_and_positions_outside_the_box(tmp_path):
     assert (c0["i"], c0["j"], c0["nx"], c0["fn"]) == (1, 2, pytest.approx(1.0), 1.0)
     assert e.n_contacts == 0 and e.frame == 6
     assert list(e.contacts.columns) == list(s.contacts.columns)
+
+
+def test_byte_offset_index_and_random_access():
+    from contactnet.io._scan import index_frames, iter_blocks, parse_numeric
+
+    for name in ("contacts2d.dump", "contacts3d.dump.gz"):
+        path = str(D / name)
+        idx = index_frames(path)
+        frames = frames_of(D / name)
+        assert [t for t, _, _ in idx] == [f["timestep"] for f in frames]
+        import gzip
+
+        with gzip.open(path) if name.endswith(".gz") else open(path, "rb") as f:
+            raw = f.read()
+        for t, off, line in idx:
+            assert raw[off:].startswith(b"ITEM: TIMESTEP\n%d\n" % t)
+            assert raw[:off].count(b"\n") + 1 == line
+        # start at the last frame: same block as reading from the beginning
+        k = len(idx) - 1
+        it = iter_blocks(path, start=(idx[k][1], idx[k][2], k))
+        last = next(it)
+        it.close()
+        assert last.timestep == frames[-1]["timestep"] and last.index == k
+        assert np.array_equal(parse_numeric(last), frames[-1]["rows"])

@@ -33,7 +33,7 @@ import numpy as np
 
 from ..errors import DumpParseError
 
-__all__ = ["Block", "BoxInfo", "expand_paths", "iter_blocks", "parse_numeric"]
+__all__ = ["Block", "BoxInfo", "expand_paths", "index_frames", "iter_blocks", "parse_numeric"]
 
 _CHUNK = 1 << 22
 _ITEM = b"ITEM:"
@@ -67,6 +67,8 @@ class Block:
     box: BoxInfo
     data: bytes
     data_line: int  # 1-based line number of the first row
+    offset: int = 0  # byte offset (decompressed) of the frame's ITEM: TIMESTEP line
+    line: int = 1  # its line number
     time: float | None = None
     units: str | None = None
     extra: dict = field(default_factory=dict)
@@ -125,15 +127,22 @@ def open_binary(path: str):
 class _Stream:
     """Chunked byte reader that tracks line numbers and finds ``ITEM:`` lines."""
 
-    def __init__(self, path: str, fmt: str):
+    def __init__(self, path: str, fmt: str, start: int = 0, line: int = 1):
         self.path = path
         self.fmt = fmt
         self.f = open_binary(path)
+        if start:
+            self.f.seek(start)  # gzip seeks by decompressing up to the offset
         self.buf = bytearray()
+        self.base = start  # file offset (decompressed) of buf[0]
         self.cur = 0
-        self.line = 1
+        self.line = line
         self.eof = False
-        self.bytes_read = 0
+        self.bytes_read = start
+
+    def tell(self) -> int:
+        """Offset in the (decompressed) file of the next unread byte."""
+        return self.base + self.cur
 
     def close(self):
         self.f.close()
@@ -157,6 +166,7 @@ class _Stream:
         self.bytes_read += len(data)
         if self.cur:
             del self.buf[: self.cur]
+            self.base += self.cur
             self.cur = 0
         self.buf += data
         return True
@@ -264,7 +274,22 @@ def _parse_box(stream: _Stream, header: bytes, where, fmt) -> BoxInfo:
     return BoxInfo(lo, hi, periodic, tilt)
 
 
-def iter_blocks(path: str, *, fmt: str = "dump", kind: str | None = None) -> Iterator[Block]:
+def index_frames(path: str, *, fmt: str = "dump") -> list[tuple[int, int, int]]:
+    """Byte-offset index of a dump: ``(timestep, offset, line)`` of each ``ITEM: TIMESTEP``.
+
+    The rows are located and counted but not parsed. Pass an entry's
+    ``(offset, line, k)`` as ``start=`` to :func:`iter_blocks` to begin at frame k.
+    """
+    return [(b.timestep, b.offset, b.line) for b in iter_blocks(path, fmt=fmt)]
+
+
+def iter_blocks(
+    path: str,
+    *,
+    fmt: str = "dump",
+    kind: str | None = None,
+    start: tuple[int, int, int] | None = None,
+) -> Iterator[Block]:
     """Yield the frames of one dump file in order, rows unparsed.
 
     Parameters
@@ -275,6 +300,9 @@ def iter_blocks(path: str, *, fmt: str = "dump", kind: str | None = None) -> Ite
         Name used in error messages, e.g. ``"lammps dump local"``.
     kind : {"atoms", "entries"}, optional
         Require this kind of block.
+    start : (offset, line, index), optional
+        Begin at the frame whose ``ITEM: TIMESTEP`` is at this byte offset and
+        line (from :func:`index_frames`), numbered ``index``.
 
     Raises
     ------
@@ -283,14 +311,14 @@ def iter_blocks(path: str, *, fmt: str = "dump", kind: str | None = None) -> Ite
         the header, or a truncated file; the message names file, frame
         (timestep), line and what was expected.
     """
-    s = _Stream(path, fmt)
+    s = _Stream(path, fmt, *(start[:2] if start else ()))
     try:
-        index = 0
+        index = start[2] if start else 0
         while True:
-            ln = s.line
+            ln, off = s.line, s.tell()
             line = s.readline()
             while line is not None and not line.strip():
-                ln = s.line
+                ln, off = s.line, s.tell()
                 line = s.readline()
             if line is None:
                 if index == 0:
@@ -313,6 +341,7 @@ def iter_blocks(path: str, *, fmt: str = "dump", kind: str | None = None) -> Ite
                     path=path,
                     line=ln,
                 )
+            frame_line = ln
             ln = s.line
             tline = s.readline()
             try:
@@ -461,6 +490,8 @@ def iter_blocks(path: str, *, fmt: str = "dump", kind: str | None = None) -> Ite
                 box=box,
                 data=data,
                 data_line=first,
+                offset=off,
+                line=frame_line,
                 time=time,
                 units=units,
                 extra={"bytes_read": s.bytes_read},
