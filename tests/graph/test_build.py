@@ -122,10 +122,13 @@ def test_wall_vertices_follow_wall_sides():
     assert sorted({tuple(sorted((net.vertex_tail[v], net.vertex_head[v]))) for v in lo}) == [(0, 3), (1, 4), (2, 5)]
     assert sorted({tuple(sorted((net.vertex_tail[v], net.vertex_head[v]))) for v in hi}) == [(3, 6), (4, 7), (5, 8)]
     assert lo.size == 6 and hi.size == 6
-    # x: the walls are rows, so the x sides are the corner-column wall particles 0, 6 (low) and 2, 8 (high)
-    lx, hx = net.wall_vertices(0)
-    assert {frozenset((net.vertex_tail[v], net.vertex_head[v])) for v in lx} == {frozenset((0, 3)), frozenset((3, 6))}
-    assert {frozenset((net.vertex_tail[v], net.vertex_head[v])) for v in hx} == {frozenset((2, 5)), frozenset((5, 8))}
+    # explicit sides: the vertices are those of the network contacts touching them
+    ex = LinearityNetwork(snap.with_wall_sides({"x": ([0, 3, 6], [2, 5, 8])}))
+    lx, hx = ex.wall_vertices("x")
+    assert {frozenset((ex.vertex_tail[v], ex.vertex_head[v])) for v in lx} == {
+        frozenset(p) for p in [(0, 3), (3, 6), (3, 4)]}
+    assert {frozenset((ex.vertex_tail[v], ex.vertex_head[v])) for v in hx} == {
+        frozenset(p) for p in [(2, 5), (5, 8), (4, 5)]}
 
 
 def test_subnetwork_contacts_definition():

@@ -35,9 +35,6 @@ def test_straight_chain_threshold_is_one():
     net = LinearityNetwork(snap)
     assert net.threshold() == 1.0
     assert net.threshold("y") == 1.0
-    # DESIGN 3.5: both wall particles share x, so each is on the low and the high x
-    # wall; the chain touches both x sides and "spans" x as well.
-    assert net.threshold("x") == 1.0
     path = net.spanning_path("y")
     assert sorted(path.tolist()) == list(range(7))
     # the cluster of the middle contact is the whole chain at every r in (0, 1]
@@ -79,9 +76,13 @@ def test_square_lattice():
     # only straight (1) and right-angle (0) triplets exist
     assert set(np.round(net.edges[2], 12)) == {0.0, 1.0}
     assert net.threshold("y") == 1.0  # straight columns
-    # x walls are the corner particles (0,0),(0,4) and (4,0),(4,4); their only network
-    # contacts are vertical, so any x path turns by a right angle: r* = 0 exactly.
-    assert net.threshold("x") == 0.0
+    # x sides given explicitly as the left and right columns: straight interior rows span
+    cols = snap.with_wall_sides({"x": ([idx[(0, y)] for y in range(n)], [idx[(n - 1, y)] for y in range(n)])})
+    assert LinearityNetwork(cols).threshold("x") == 1.0
+    # only the corner particles as x sides: their only network contacts are vertical,
+    # so any x path turns by a right angle: r* = 0 exactly (r_t = 0 edges are kept)
+    corners = snap.with_wall_sides({"x": ([idx[(0, 0)], idx[(0, n - 1)]], [idx[(n - 1, 0)], idx[(n - 1, n - 1)]])})
+    assert LinearityNetwork(corners).threshold("x") == 0.0
     row_of = {tuple(sorted(p)): k for k, p in enumerate(snap.contacts[["i", "j"]].to_numpy().tolist())}
     vertical = row_of[(idx[(2, 1)], idx[(2, 2)])]
     # at r in (0, 1]: the cluster of a vertical contact is its column (4 contacts)

@@ -19,6 +19,7 @@ _AXES = "xyz"
 #: small graphs.
 GIANT_MIN_VERTICES = 64
 GIANT_MIN_FRACTION = 0.01
+GIANT_CLIMB = True
 
 
 def _axis_index(axis, dim: int) -> int:
@@ -372,10 +373,16 @@ class LinearityNetwork:
     def _giant_root(self, indptr, dst, lev, K):
         """Root vertex z of the shared giant reach, or -1.
 
-        z is a vertex of the largest strongly connected component at the
-        highest grid level where that component has at least
-        ``max(GIANT_MIN_VERTICES, n_vertices / 100)`` vertices (largest-SCC size only grows as
-        r decreases, so this is a bisection over the levels).
+        First the highest grid level ``L`` where the largest strongly
+        connected component has at least
+        ``max(GIANT_MIN_VERTICES, GIANT_MIN_FRACTION * n_vertices)`` vertices
+        (largest-SCC size only grows as r decreases, so this is a bisection
+        over the levels). Then z climbs: at each level above ``L``, keep the
+        largest strongly connected component *inside* the current one, while
+        it has at least ``GIANT_MIN_VERTICES // 4`` vertices. Every candidate
+        stays in the same component at level ``L`` and below, so the giant
+        below ``L`` is unchanged while seeds also share the work at the
+        higher levels.
         """
         from scipy.sparse import csr_matrix
         from scipy.sparse.csgraph import connected_components
@@ -386,26 +393,42 @@ class LinearityNetwork:
             return -1
         src = np.repeat(np.arange(nv), np.diff(indptr))
 
-        def largest(k):
+        def labels(k):
+            # edges are sorted by source, so the kept ones form a CSR matrix directly
             keep = lev >= k
-            mat = csr_matrix((np.ones(int(keep.sum()), np.int8), (src[keep], dst[keep])), shape=(nv, nv))
-            _, lab = connected_components(mat, directed=True, connection="strong")
+            ptr = np.zeros(nv + 1, np.int64)
+            np.cumsum(np.bincount(src[keep], minlength=nv), out=ptr[1:])
+            mat = csr_matrix((np.ones(int(keep.sum()), np.int8), dst[keep], ptr), shape=(nv, nv))
+            return connected_components(mat, directed=True, connection="strong")[1]
+
+        def largest(k):
+            lab = labels(k)
             cnt = np.bincount(lab)
             big = int(np.argmax(cnt))
-            return int(cnt[big]), int(np.flatnonzero(lab == big)[0])
+            return int(cnt[big]), lab == big
 
-        size, z = largest(1)
+        size, members = largest(1)
         if size < need:
             return -1
         lo_k, hi_k = 1, K  # invariant: level lo_k has a giant
         while lo_k < hi_k:
             mid = (lo_k + hi_k + 1) // 2
-            s, zz = largest(mid)
+            s, mm = largest(mid)
             if s >= need:
-                lo_k, z = mid, zz
+                lo_k, members = mid, mm
             else:
                 hi_k = mid - 1
-        return z
+        climb = max(2, GIANT_MIN_VERTICES // 4)
+        for k in range(lo_k + 1, (K + 1) if GIANT_CLIMB else 0):
+            lab = labels(k)[members]
+            cnt = np.bincount(lab)
+            best = int(np.argmax(cnt))
+            if cnt[best] < climb:
+                break
+            idx = np.flatnonzero(members)
+            members = np.zeros(nv, bool)
+            members[idx[lab == best]] = True
+        return int(np.flatnonzero(members)[0])
 
     def _level_stats(self, r_grid, seed_q, *, giant: bool | None = None) -> dict:
         """Per-seed cluster statistics at every r of ``r_grid`` (ascending, unique).
