@@ -26,10 +26,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-# The lead exports these at the top level as contactnet.rgg / contactnet.rgg_ensemble /
-# contactnet.finite_size_scaling; the private paths work either way.
+from contactnet import finite_size_scaling
 from contactnet._cli.rgg_scaling import paper_table
-from contactnet.analysis._scaling import finite_size_scaling, rgg_ensemble
+from contactnet.analysis._scaling import rgg_ensemble
 
 
 def main() -> None:
