@@ -827,6 +827,11 @@ def mean_force(data, r=None, seeds="random", *, seed_fraction=0.1, seed=0, axis=
     window : int
         Savitzky-Golay window (points) of the smoothing.
 
+    Notes
+    -----
+    ``<fn>`` for the scaled columns needs one extra pass over the
+    configurations (configurations given as callables are generated twice).
+
     Returns
     -------
     MeanForce
