@@ -164,6 +164,11 @@ def test_y_spans_by_cluster_criterion_not_by_path():
     df = net.clusters(0.7, seeds=[0])
     assert df["size"].tolist() == [9] and bool(df["spans_y"].iloc[0])
     assert not net.clusters(0.7, seeds="walls")["spans_y"].any()
+    # keeping r_t < 0 (maximal-linearity path): the wall-to-wall path turns by 100 degrees at C
+    full = LinearityNetwork(snap, keep_nonpositive=True)
+    assert full.threshold("y") == pytest.approx(-np.cos(np.deg2rad(80)), abs=1e-12)
+    path = full.spanning_path("y")
+    assert path.size == 8 and 0 not in path.tolist()  # both arms, not the seed contact B-C
 
 
 def test_periodic_chain_across_boundary():

@@ -221,6 +221,7 @@ class LinearityNetwork:
     # ------------------------------------------------------------- subnetwork
     def subnetwork_contacts(self, r: float) -> np.ndarray:
         """Rows of ``snapshot.contacts`` in at least one triplet with ``r_t >= r`` (DESIGN.md 3.3)."""
+        self._check_r(r)
         bg = self._built
         keep = bg.weight >= r
         inv = np.zeros(self.n_vertices, bool)
