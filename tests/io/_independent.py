@@ -83,3 +83,17 @@ def force_sums(snap) -> np.ndarray:
         tot[i[k]] += F[k]
         tot[j[k]] -= F[k]
     return tot
+
+
+def min_image(d, box) -> np.ndarray:
+    """Minimum image by hand: fractional coordinates through the cell matrix, rounded."""
+    dim = d.shape[1]
+    H = np.diag(np.asarray(box.hi) - np.asarray(box.lo))
+    if box.tilt is not None:
+        H[0, 1] = box.tilt[0]
+        if dim == 3:
+            H[0, 2], H[1, 2] = box.tilt[1], box.tilt[2]
+    s = np.linalg.solve(H, d.T).T
+    per = np.asarray(box.periodic)
+    s[:, per] -= np.round(s[:, per])
+    return s @ H.T

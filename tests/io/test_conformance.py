@@ -9,6 +9,8 @@ import pytest
 import contactnet as cn
 from contactnet.tables import CONTACTS, PARTICLES
 
+from ._independent import min_image
+
 ENGINE_SAMPLES = [
     n for n in cn.datasets.names() if n.split("-")[0] in ("lammps", "liggghts", "yade")
 ]
@@ -66,11 +68,7 @@ def test_normals_unit_and_from_i_to_j(sample):
         ci, cj = s.contact_index()
         real = p["type"].to_numpy()[cj] != 0  # virtual mesh walls have type 0
         x = s.positions
-        d = x[cj] - x[ci]
-        L = s.box.lengths
-        for q in range(s.dim):  # minimum image by hand
-            if s.box.periodic[q]:
-                d[:, q] -= L[q] * np.round(d[:, q] / L[q])
+        d = min_image(x[cj] - x[ci], s.box)
         cos = np.sum(n * d, axis=1) / np.linalg.norm(d, axis=1)
         assert np.all(cos[real] > np.cos(tol))
 
@@ -88,17 +86,25 @@ def test_forces_are_compressive_magnitudes(sample):
             assert np.allclose(np.maximum(-fdotn, 0), fn, rtol=1e-4, atol=1e-6 * fn.max())
             ftan = np.linalg.norm(F - fdotn[:, None] * s.normals, axis=1)
             # LAMMPS's tangential (shear-history) force lies in the previous step's tangent
-            # plane, so it is orthogonal to the current normal only to ~1e-3
-            assert np.allclose(ftan, ft, rtol=1e-2, atol=1e-5 * max(fn.max(), 1e-300))
+            # plane, so it is orthogonal to the current normal only to ~1e-3 of fn (sheared
+            # packings: 1e-4 of fn, i.e. a few % of a small ft)
+            assert np.allclose(ftan, ft, rtol=1e-2, atol=1e-3 * max(fn.max(), 1e-300))
 
 
 def test_positions_wrapped_on_periodic_axes(sample):
     _, ds = sample
     for s in ds:
         x = s.positions
+        # fractional coordinates in [0, 1) along periodic axes (tilted cells included)
+        H = np.diag(s.box.hi - s.box.lo)
+        if s.box.tilt is not None:
+            H[0, 1] = s.box.tilt[0]
+            if s.dim == 3:
+                H[0, 2], H[1, 2] = s.box.tilt[1], s.box.tilt[2]
+        frac = np.linalg.solve(H, (x - s.box.lo).T).T
         for q in range(s.dim):
             if s.box.periodic[q]:
-                assert np.all(x[:, q] >= s.box.lo[q]) and np.all(x[:, q] < s.box.hi[q] + 1e-12)
+                assert np.all(frac[:, q] >= -1e-12) and np.all(frac[:, q] < 1 + 1e-12)
 
 
 def test_iter_read_matches_read_and_frames_select(sample):

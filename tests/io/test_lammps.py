@@ -327,3 +327,35 @@ def test_byte_offset_index_and_random_access():
         it.close()
         assert last.timestep == frames[-1]["timestep"] and last.index == k
         assert np.array_equal(parse_numeric(last), frames[-1]["rows"])
+
+
+def test_triclinic_real_dump():
+    ds = cn.datasets.load("lammps-triclinic-2d")
+    for fr, snap in zip(frames_of(D / "particles_tri.dump"), ds, strict=True):
+        # by hand: bounding box -> cell, then the minimum image in fractional coordinates
+        text = (D / "particles_tri.dump").read_text().splitlines()
+        k = text.index(f"{fr['timestep']}") + 3
+        xlo_b, xhi_b, xy = map(float, text[k + 1].split())
+        ylo, yhi, _ = map(float, text[k + 2].split())
+        xlo, xhi = xlo_b - min(0.0, xy), xhi_b - max(0.0, xy)
+        assert snap.box.triclinic and snap.box.tilt.tolist() == [xy]
+        assert snap.box.lo.tolist() == [xlo, ylo] and snap.box.hi.tolist() == [xhi, yhi]
+        H = np.array([[xhi - xlo, xy], [0.0, yhi - ylo]])
+        ids, r = col(fr, "id").astype(int), col(fr, "radius")
+        x = np.column_stack([col(fr, "x"), col(fr, "y")])
+        pairs = set()
+        for a in range(len(ids)):
+            d = x[a + 1 :] - x[a]
+            s = np.linalg.solve(H, d.T).T
+            s -= np.round(s)
+            dist = np.linalg.norm(s @ H.T, axis=1)
+            for b in np.flatnonzero(dist < r[a] + r[a + 1 :] - 1e-4):
+                p, q = ids[a], ids[a + 1 + b]
+                pairs.add((min(p, q), max(p, q)))
+        got = set(zip(snap.contacts["i"].tolist(), snap.contacts["j"].tolist(), strict=True))
+        assert pairs <= got and len(got - pairs) <= 2
+        assert snap.n_contacts > 300
+        # every disc in balance (fully periodic, no walls, at rest)
+        tot = force_sums(snap)
+        rattler = np.abs(tot).max(axis=1) < 1e-12
+        assert np.abs(tot).max() < 1e-4 * snap.contacts["fn"].mean() and not rattler.all()
