@@ -212,3 +212,20 @@ def test_ingest_writes_a_dataset_equal_to_read(tmp_path, capsys):
     for a, b in zip(ds, ref, strict=True):
         assert a.particles.equals(b.particles) and a.contacts.equals(b.contacts)
     assert ds.provenance["engine"] == "lammps"
+
+
+@pytest.mark.parametrize("case", ["truncated", "count", "nan", "unknown", "huge"])
+def test_streaming_write_leaves_nothing_on_bad_input(case, texts, tmp_path):
+    contacts, particles = texts
+    cases = {m[0]: m[1:] for m in _mutations(contacts, particles)}
+    ctext, ptext, _, _ = cases[case]
+    # a good first frame, then the bad one: the write has started when the error comes
+    good_c = contacts.replace("TIMESTEP\n176000", "TIMESTEP\n1")
+    good_p = particles.replace("TIMESTEP\n176000", "TIMESTEP\n1")
+    c, p = _write(tmp_path, good_c + ctext, good_p + ptext)
+    out = tmp_path / "ds"
+    with pytest.raises(DumpParseError):
+        cn.Dataset.from_snapshots(
+            cn.iter_read(c, format="lammps", particles=p, input_script=SCRIPT), path=out
+        )
+    assert sorted(q.name for q in tmp_path.iterdir()) == ["c.dump", "p.dump"]
