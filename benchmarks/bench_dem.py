@@ -77,7 +77,7 @@ def run_contactnet(problem, dim, steps):
 
 
 def _lammps_input(problem, dim, steps, folder: Path, dt):
-    (lo, hi), x, r, v, walls = problem
+    (lo, hi), x, r, _v, walls = problem
     m = ContactModel()
     n_grain = len(x)
     lines = ["LAMMPS data file from contactnet bench_dem", ""]
@@ -160,7 +160,7 @@ def main(argv=None):
     for name in args.only or CASES:
         dim, n = CASES[name]
         prob = make_problem(dim, n)
-        rate, el, s = run_contactnet(prob, dim, args.steps)
+        rate, _, s = run_contactnet(prob, dim, args.steps)
         lrate = float("nan")
         if args.lmp:
             lrate, _ = run_lammps(prob, dim, args.steps, args.lmp, dt)

@@ -197,11 +197,12 @@ def test_block_on_incline_sticks_below_and_slides_above_tan_mu(factor):
         assert a == pytest.approx(math.sin(theta) - MU * math.cos(theta), rel=0.01)
 
 
+@pytest.mark.parametrize("dim", [2, 3])
 @pytest.mark.parametrize("tan_theta, rolls", [(1.0, True), (2.2, False)])
-def test_ball_on_incline_rolls_or_slides(tan_theta, rolls):
+def test_ball_on_incline_rolls_or_slides(tan_theta, rolls, dim):
     # a free sphere rolls without slipping (a = 5/7 g sin) while tan < 7 mu / 2, else slides
     theta = math.atan(tan_theta)
-    s, k = _incline(theta, rotate=True)
+    s, k = _incline(theta, rotate=True, dim=dim)
     s.run(2000)
     v1, t1 = s.v[k, 0], s.time
     s.run(6000)

@@ -19,7 +19,7 @@ def _gas(seed, gravity, n=40, friction=True):
     rng = np.random.default_rng(seed)
     model = ContactModel(mu=0.5 if friction else 0.0)
     s = System(2, [0, 0], [12, 12], model=model, gravity=gravity)
-    for side, (ax, c) in enumerate([(0, -0.5), (0, 12.5), (1, -0.5), (1, 12.5)]):
+    for ax, c in [(0, -0.5), (0, 12.5), (1, -0.5), (1, 12.5)]:
         g = s.add_wall_group()
         t = np.arange(-1.0, 14.0, 1.0)
         pts = np.zeros((t.size, 2))
@@ -153,17 +153,24 @@ def _force_on(snap, ids):
 
 
 def test_compression_wall_stress_matches_target(packing):
-    # at rest the grains push each wall with sigma times the span of the packing across it
+    # At rest each wall piston is in force balance: the grains push it with the
+    # applied force, which the protocol sets to sigma * Lbar (d_p = 1), Lbar the
+    # mean distance between opposite wall surfaces (wall particles have radius 1/2).
     snap = packing[len(packing) - 1]
-    p = snap.particles
-    grains = ~p["wall"].to_numpy()
-    xg = p[["x", "y"]].to_numpy()[grains]
-    for ax, (low, high) in snap.wall_sides().items():
-        other = 1 - ax
-        span = xg[:, other].max() - xg[:, other].min() + 1.0  # centres to surfaces, ~ one diameter
-        for ids, sign in ((low, -1.0), (high, 1.0)):
-            sigma = sign * _force_on(snap, ids)[ax] / span
-            assert sigma == pytest.approx(2.45, rel=0.05)
+    p = snap.particles.set_index("id")
+    sides = snap.wall_sides()
+    spans = []
+    for ax, (low, high) in sides.items():
+        col = "xy"[ax]
+        spans.append((p.loc[high, col].mean() - 0.5) - (p.loc[low, col].mean() + 0.5))
+    lbar = np.mean(spans)
+    for ax, (low, high) in sides.items():
+        f_low = _force_on(snap, low)[ax]
+        f_high = _force_on(snap, high)[ax]
+        assert -f_low == pytest.approx(2.45 * lbar, rel=1e-3)
+        assert f_high == pytest.approx(2.45 * lbar, rel=1e-3)
+    # and the box stays nearly square
+    assert max(spans) / min(spans) < 1.1
 
 
 def test_same_seed_same_result():
@@ -184,7 +191,7 @@ def test_neighbour_list_finds_every_contact_periodic():
     r = rng.uniform(0.3, 0.5, n)
     s.add_particles(x, r)
     c = s.contact_arrays()
-    got = set(zip(c["i"].tolist(), c["j"].tolist()))
+    got = set(zip(c["i"].tolist(), c["j"].tolist(), strict=True))
     want = set()
     for i in range(n):
         d = x[i] - x[i + 1:]

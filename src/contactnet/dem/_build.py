@@ -8,7 +8,7 @@ import numpy as np
 
 from ..errors import ValidationError
 
-__all__ = ["loose_packing", "mean_grain_volume", "polydisperse_radii", "wall_line", "wall_plane"]
+__all__ = ["lattice_capacity", "loose_packing", "mean_grain_volume", "polydisperse_radii", "wall_line", "wall_plane"]
 
 #: Diameter range of the grains, as a fraction of d_p (Supplement sec. 1).
 DIAMETER_RANGE = (0.8, 1.2)
@@ -32,6 +32,12 @@ def mean_grain_volume(dim: int, diameters=DIAMETER_RANGE) -> float:
     return math.pi / 6 * d3
 
 
+def lattice_capacity(lo, hi, spacing: float = MIN_DISTANCE) -> int:
+    """How many grains :func:`loose_packing` can place in ``[lo, hi]`` at least ``spacing`` apart."""
+    span = np.asarray(hi, float) - np.asarray(lo, float)
+    return int(np.prod(np.floor(span / spacing)))
+
+
 def loose_packing(rng: np.random.Generator, n: int, lo, hi, *, min_distance: float = MIN_DISTANCE,
                   max_diameter: float = DIAMETER_RANGE[1]) -> np.ndarray:
     """``n`` centres in the box ``[lo, hi]`` no two closer than ``min_distance`` and no overlap.
@@ -49,12 +55,13 @@ def loose_packing(rng: np.random.Generator, n: int, lo, hi, *, min_distance: flo
     need = max(min_distance, max_diameter)
     # largest spacing that still gives n sites
     a = (np.prod(span) / n) ** (1.0 / dim)
-    while True:
+    while a > need:
         counts = np.floor(span / a).astype(int)
         if np.prod(counts) >= n:
             break
-        a *= 0.99
-    if a < need:
+        a = max(a * 0.99, need)
+    counts = np.floor(span / a).astype(int)
+    if np.prod(counts) < n:
         raise ValidationError(
             f"Cannot place {n} grains {min_distance} d_p apart in a box of size {span.tolist()}; "
             "make the box larger or the number of grains smaller.", problem="loose_packing")
@@ -78,10 +85,10 @@ def wall_line(axis: int, coord: float, along: int, start: float, stop: float, *,
     """
     length = stop - start
     if periodic:
-        k = max(int(round(length)), 1)
+        k = max(round(length), 1)
         s = np.arange(k) * (length / k) + start
     else:
-        k = int(math.ceil(length)) + 1
+        k = math.ceil(length) + 1
         s = start + np.arange(k) * (length / (k - 1) if k > 1 else 0.0)
     x = np.zeros((s.size, dim))
     x[:, axis] = coord
@@ -102,17 +109,17 @@ def wall_plane(axis: int, coord: float, p_axis: int, p_range, q_axis: int, q_ran
     q0, q1 = q_range
     lp, lq = p1 - p0, q1 - q0
     if p_periodic:
-        npnt = max(int(round(lp)), 1)
+        npnt = max(round(lp), 1)
         sp = lp / npnt
     else:
-        npnt = int(math.ceil(lp)) + 1
+        npnt = math.ceil(lp) + 1
         sp = lp / (npnt - 1)
     h = math.sqrt(3) / 2
     if q_periodic:
-        nrow = max(2 * int(round(lq / (2 * h))), 2)
+        nrow = max(2 * round(lq / (2 * h)), 2)
         sq = lq / nrow
     else:
-        nrow = int(math.ceil(lq / h)) + 1
+        nrow = math.ceil(lq / h) + 1
         sq = lq / (nrow - 1)
     pts = []
     for r in range(nrow):

@@ -35,10 +35,10 @@ def ensemble(protocol: Callable[..., Dataset], seeds: Iterable[int], *, path=Non
                            time=last.time, source=f"{last.source} seed={s}")
 
     snaps = list(frames()) if path is None else None
+    # `runs` fills while the frames are produced, before a streamed dataset writes its manifest
     prov = {"engine": "contactnet.dem", "units": "d_p = m_p = g = 1",
-            "protocol": getattr(protocol, "__name__", str(protocol)), "seeds": seeds}
+            "protocol": getattr(protocol, "__name__", str(protocol)), "seeds": seeds, "runs": runs}
     if path is None:
-        prov["runs"] = runs
         return Dataset(snaps, provenance=prov)
     out = Dataset.from_snapshots(frames(), path, provenance=prov)
     return out

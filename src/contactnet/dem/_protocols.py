@@ -15,7 +15,14 @@ import numpy as np
 from .._progress import progress_bar
 from ..errors import ValidationError
 from ..tables import Dataset
-from ._build import loose_packing, mean_grain_volume, polydisperse_radii, wall_line, wall_plane
+from ._build import (
+    lattice_capacity,
+    loose_packing,
+    mean_grain_volume,
+    polydisperse_radii,
+    wall_line,
+    wall_plane,
+)
 from ._model import ContactModel
 from ._system import System
 
@@ -58,7 +65,7 @@ def _check_common(n_particles, dim):
 class _Box:
     """A box with particle walls on its bounded axes (one force-controllable group per side)."""
 
-    def __init__(self, system: System, size, periodic):
+    def __init__(self, system: System, size, periodic, wall_mass=None):
         self.s = system
         self.size = np.asarray(size, float)
         self.periodic = np.asarray(periodic, bool)
@@ -68,7 +75,7 @@ class _Box:
             if self.periodic[ax]:
                 continue
             for side in (0, 1):
-                wg = system.add_wall_group(side=(ax, side))
+                wg = system.add_wall_group(side=(ax, side), mass=wall_mass)
                 coord = -0.5 if side == 0 else self.size[ax] + 0.5
                 system.add_particles(self._wall_points(ax, coord), 0.5, wall=wg)
                 self.walls[(ax, side)] = wg
@@ -103,12 +110,25 @@ class _Box:
         return float(np.prod([self.span(a) for a in range(self.dim) if a != ax]))
 
     def set_pressure(self, p, axes=None) -> None:
-        """Push every wall on ``axes`` inward with force ``p`` times its face area."""
+        """Push every wall on ``axes`` inward with force ``p`` times a face area.
+
+        With one walled axis the face area is exact (the periodic lengths).
+        With several, every wall gets the same force ``p Lbar^(dim-1)``, Lbar the
+        mean wall-to-wall distance: a force following each wall's own current
+        face would be unstable (a wall pair ahead of the others shrinks their
+        faces, hence their forces, and runs away into a flat box).
+        """
+        walled = [a for a in range(self.dim) if not self.periodic[a]]
+        if len(walled) > 1:
+            lbar = float(np.mean([self.span(a) for a in walled]))
+            area = {a: lbar ** (self.dim - 1) for a in walled}
+        else:
+            area = {a: self.face_area(a) for a in walled}
         for (ax, side), wg in self.walls.items():
             if axes is not None and ax not in axes:
                 continue
             wg.control[ax] = True
-            wg.force[ax] = (1.0 if side == 0 else -1.0) * p * self.face_area(ax)
+            wg.force[ax] = (1.0 if side == 0 else -1.0) * p * area[ax]
 
 
 def packing_fraction(system: System, box: _Box) -> float:
@@ -125,7 +145,6 @@ def _new_system(dim, size, periodic, model, gravity=None, dt=None):
 
 
 def _add_grains(system, rng, n, lo, hi):
-    dim = system.dim
     r = polydisperse_radii(rng, n)
     x = loose_packing(rng, n, lo, hi)
     return system.add_particles(x, r)
@@ -135,26 +154,27 @@ def _run_until(system, t_end, *, chunk, ke_threshold=None, t_min=0.0, on_chunk=N
                frame_times=(), progress=None, desc="dem"):
     """Step in chunks until time ``t_end`` or, after ``t_min``, until KE per grain < ``ke_threshold``.
 
+    The kinetic energy counts the grains and the force-controlled wall pistons.
     Returns True when the kinetic-energy criterion stopped the run.
     """
     pending = sorted(t for t in frame_times if t > system.time)
-    total = max(int(round((t_end - system.time) / system.dt)), 0)
+    total = max(round((t_end - system.time) / system.dt), 0)
     bar = progress_bar(total=total, progress=progress, desc=desc, unit="step")
     stopped = False
     try:
         while system.time < t_end - 0.5 * system.dt:
             if on_chunk is not None:
                 on_chunk(system)
-            n = min(chunk, int(round((t_end - system.time) / system.dt)))
+            n = min(chunk, round((t_end - system.time) / system.dt))
             if pending:
-                n = max(min(n, int(round((pending[0] - system.time) / system.dt))), 1)
+                n = max(min(n, round((pending[0] - system.time) / system.dt)), 1)
             system.run(n)
             bar.update(n)
             if pending and system.time >= pending[0] - 0.5 * system.dt and frames is not None:
                 frames.append(system.snapshot())
                 pending.pop(0)
             if (ke_threshold is not None and system.time >= t_min
-                    and system.kinetic_energy() < ke_threshold):
+                    and system.kinetic_energy(walls=True) < ke_threshold):
                 stopped = True
                 break
     finally:
@@ -181,11 +201,14 @@ def _compress(system, box, stress, ramp_time, max_time, ke_threshold, chunk, pro
     state = {"reached": False}
 
     def on_chunk(s):
-        frac = min(s.time / ramp_time, 1.0) if ramp_time > 0 else 1.0
+        frac = s.time / ramp_time if ramp_time > 0 else 1.0
+        # a compression to a target fraction keeps raising the stress until it gets there
+        frac = frac if stop_fraction is not None else min(frac, 1.0)
         box.set_pressure(stress * frac, axes)
         # the drag must not slow the closing of the walls: it starts once the
         # packing has jammed (ramp over, little kinetic energy left) and stays on
-        if drag and not state.get("drag") and s.time >= ramp_time and s.kinetic_energy() < DRAG_ONSET_KE:
+        if (drag and not state.get("drag") and s.time >= ramp_time
+                and s.kinetic_energy(walls=True) < DRAG_ONSET_KE):
             state["drag"] = True
             s.drag = drag
         if stop_fraction is not None and packing_fraction(s, box) >= stop_fraction:
@@ -205,7 +228,8 @@ def _compress(system, box, stress, ramp_time, max_time, ke_threshold, chunk, pro
                       desc="compression")
 
 
-def isotropic_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *, settle_drag: float = 0.0, stress: float = 2.45,
+def isotropic_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *, settle_drag: float = 0.0,
+                          wall_mass: float | None = None, stress: float = 2.45,
                           ramp_time: float = 10.0, max_time: float = 40.0, ke_threshold: float = 1e-9,
                           initial_fraction: float = 0.1, model: ContactModel | None = None,
                           dt: float | None = None, frame_interval: float | None = None,
@@ -217,9 +241,9 @@ def isotropic_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *
     least 1.5 d_p apart. Each of the 2 dim walls, a close-packed line (2-D) or
     triangular lattice (3-D) of unit spheres overhanging the box so that
     perpendicular walls cross at the corners, is a piston pushed inward with
-    ``F = sigma(t) A`` where A is the current wall length (2-D, times d_p) or
-    area (3-D) between the other walls, and ``sigma`` rises linearly from 0
-    to ``stress`` in ``ramp_time``; then the stress is held until the
+    the same force ``F = sigma(t) Lbar^(dim-1)`` (times d_p in 2-D), where Lbar
+    is the current mean wall-to-wall distance and ``sigma`` rises linearly from 0
+    to ``stress`` in ``ramp_time``; then the force is held until the
     translational kinetic energy per grain falls below ``ke_threshold`` or
     ``max_time`` is reached.
 
@@ -243,6 +267,12 @@ def isotropic_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *
         and creep left). 0, the paper's model, leaves rattlers to lose energy by
         collisions alone, which takes very long (KE ~ 1/t^2); the drag brings
         the jammed packing to rest quickly.
+    wall_mass : float, optional
+        Mass of each wall piston (m_p); default the total mass of its
+        particles. With ramps much shorter than the paper's, heavy pistons
+        arrive fast and bounce off grains caught at the box edges, and a 3-D
+        box can jam flattened; lighter pistons (tens of m_p) or longer ramps
+        keep it closer to a cube.
 
     Returns
     -------
@@ -262,7 +292,7 @@ def isotropic_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *
     vol = n_particles * mean_grain_volume(dim) / initial_fraction
     size = np.full(dim, vol ** (1.0 / dim))
     system = _new_system(dim, size, False, model, dt=dt)
-    box = _Box(system, size, np.zeros(dim, bool))
+    box = _Box(system, size, np.zeros(dim, bool), wall_mass)
     _add_grains(system, rng, n_particles, np.zeros(dim), size)
     frames = []
     static = _compress(system, box, stress, ramp_time, max_time, ke_threshold, chunk, progress,
@@ -271,10 +301,11 @@ def isotropic_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *
         frames.append(system.snapshot())
     params = dict(n_particles=n_particles, dim=dim, seed=seed, stress=stress, ramp_time=ramp_time,
                   max_time=max_time, ke_threshold=ke_threshold, initial_fraction=initial_fraction,
-                  settle_drag=settle_drag, dt=system.dt, **_model_params(model))
+                  settle_drag=settle_drag, wall_mass=wall_mass, dt=system.dt, **_model_params(model))
     return _dataset(frames, "isotropic_compression", params,
                     {"packing_fraction": packing_fraction(system, box), "static": bool(static),
-                     "kinetic_energy": system.kinetic_energy(), "time": system.time})
+                     "kinetic_energy": system.kinetic_energy(walls=True), "time": system.time,
+                     "spans": [box.span(a) for a in range(dim)]})
 
 
 def _periodic_box_size(n_particles, dim, final_fraction, initial_fraction, length=None):
@@ -286,7 +317,7 @@ def _periodic_box_size(n_particles, dim, final_fraction, initial_fraction, lengt
     size = np.full(dim, float(lat))
     if dim == 3:
         # a periodic z that the wall's triangular lattice (rows sqrt(3)/2 apart) closes on
-        rows = max(2 * int(round(lat / math.sqrt(3))), 2)
+        rows = max(2 * round(lat / math.sqrt(3)), 2)
         size[2] = rows * math.sqrt(3) / 2
     size[1] = h0
     return size
@@ -325,7 +356,8 @@ def uniaxial_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *,
                   length=float(size[0]), settle_drag=settle_drag, dt=system.dt, **_model_params(model))
     return _dataset(frames, "uniaxial_compression", params,
                     {"packing_fraction": packing_fraction(system, box), "static": bool(static),
-                     "kinetic_energy": system.kinetic_energy(), "time": system.time})
+                     "kinetic_energy": system.kinetic_energy(walls=True), "time": system.time,
+                     "spans": [box.span(a) for a in range(dim)]})
 
 
 def plane_shear(n_particles: int = 200, dim: int = 2, seed: int = 0, *, stress: float = 0.75,
@@ -341,8 +373,10 @@ def plane_shear(n_particles: int = 200, dim: int = 2, seed: int = 0, *, stress: 
     continues at constant normal stress until the shear strain
     ``gamma = 2 V_w t / L_y`` (counted from the end of the ramp) reaches
     ``strain``. 3-D: periodic in x and z; the loose packing is compressed
-    (stress ramp) until the volume fraction reaches ``target_fraction``
-    (the paper's 0.595), the wall positions are then fixed (constant volume)
+    by a wall stress rising at ``stress/ramp_time`` (without cap) until the
+    volume fraction reaches ``target_fraction`` (the paper's 0.595; small
+    boxes, whose wall layers are loose, may need less), the wall positions
+    are then fixed (constant volume)
     and the walls sheared at +-V_w. ``n_frames`` frames are stored evenly over
     the second half of the strain (the steady state in the paper's runs,
     gamma ~ 30 (2-D) and 100 (3-D); these defaults are far shorter).
@@ -359,6 +393,7 @@ def plane_shear(n_particles: int = 200, dim: int = 2, seed: int = 0, *, stress: 
     box = _Box(system, size, periodic)
     _add_grains(system, rng, n_particles, np.zeros(dim), size)
     bottom, top = box.walls[(1, 0)], box.walls[(1, 1)]
+    reached = None
     if dim == 2:
         bottom.velocity[0] = -wall_velocity
         top.velocity[0] = wall_velocity
@@ -370,8 +405,8 @@ def plane_shear(n_particles: int = 200, dim: int = 2, seed: int = 0, *, stress: 
         _run_until(system, ramp_time, chunk=chunk, on_chunk=on_chunk, progress=progress, desc="shear ramp")
     else:
         max_compress = 50.0 * max(ramp_time, 1.0)
-        _compress(system, box, stress, ramp_time, system.time + max_compress, None, chunk, False,
-                  stop_fraction=target_fraction)
+        reached = _compress(system, box, stress, ramp_time, system.time + max_compress, None, chunk, False,
+                            stop_fraction=target_fraction)
         for wg in (bottom, top):
             wg.control[:] = False
             wg.velocity[:] = 0.0
@@ -395,10 +430,11 @@ def plane_shear(n_particles: int = 200, dim: int = 2, seed: int = 0, *, stress: 
                   **_model_params(model))
     return _dataset(frames, "plane_shear", params,
                     {"packing_fraction": packing_fraction(system, box), "gap": box.span(1),
+                     "target_reached": reached,
                      "savage_number": (2 * wall_velocity / box.span(1)) ** 2 * (6 / math.pi) / stress})
 
 
-def _silo_system(n_particles, dim, rng, width, depth, model, dt, pour_top, fill_fraction=0.75):
+def _silo_system(n_particles, dim, width, depth, model, dt, pour_top, fill_fraction=0.75):
     """A container open at the top: walls left/right (and periodic x in 3-D) and a base.
 
     The side walls reach ``pour_top`` above the expected fill height, so that
@@ -413,7 +449,7 @@ def _silo_system(n_particles, dim, rng, width, depth, model, dt, pour_top, fill_
         size = np.array([width, height])
         periodic = np.array([False, False])
     else:
-        rows = max(2 * int(round(depth / math.sqrt(3))), 2)
+        rows = max(2 * round(depth / math.sqrt(3)), 2)
         size = np.array([rows * math.sqrt(3) / 2, width, height])
         periodic = np.array([True, False, False])
     system = _new_system(dim, size, periodic, model, gravity=grav, dt=dt)
@@ -438,7 +474,7 @@ def _silo_system(n_particles, dim, rng, width, depth, model, dt, pour_top, fill_
     return system, walls, size, height
 
 
-def _rain(system, rng, n_particles, size, height, *, pour_fraction, pour_height, gap, chunk, max_time,
+def _rain(system, rng, n_particles, size, *, pour_fraction, pour_height, gap, chunk, max_time,
           progress):
     """Create grains batch by batch in a pouring region above the free surface; let them fall."""
     dim = system.dim
@@ -461,9 +497,9 @@ def _rain(system, rng, n_particles, size, height, *, pour_fraction, pour_height,
             g = system.grains
             highest = float(np.max(system.x[g, up] + system.radius[g])) if g.any() else 0.0
             base = max(surface + gap, highest + 0.5)
-            k = min(per_batch, n_particles - placed)
             lo = np.concatenate([lat_lo, [base]])
             hi = np.concatenate([lat_hi, [base + pour_height]])
+            k = min(per_batch, n_particles - placed, lattice_capacity(lo, hi))
             x = loose_packing(rng, k, lo, hi, min_distance=1.5)
             system.add_particles(x, polydisperse_radii(rng, k))
             placed += k
@@ -483,7 +519,6 @@ def _rain(system, rng, n_particles, size, height, *, pour_fraction, pour_height,
                     break
     finally:
         bar.close()
-    _ = height
 
 
 def silo(n_particles: int = 300, dim: int = 2, seed: int = 0, *, width: float = 10.0, depth: float = 6.0,
@@ -518,9 +553,9 @@ def _make_silo(n_particles, dim, seed, *, width, depth, pour_fraction=0.05, pour
     _check_common(n_particles, dim)
     model = model or ContactModel()
     rng = np.random.default_rng(seed)
-    system, _walls, size, height = _silo_system(n_particles, dim, rng, width, depth, model, dt,
+    system, _walls, size, _height = _silo_system(n_particles, dim, width, depth, model, dt,
                                                 pour_top=gap + pour_height + 5.0)
-    _rain(system, rng, n_particles, size, height, pour_fraction=pour_fraction, pour_height=pour_height,
+    _rain(system, rng, n_particles, size, pour_fraction=pour_fraction, pour_height=pour_height,
           gap=gap, chunk=chunk, max_time=max_time, progress=progress)
     system.drag = settle_drag
     static = _run_until(system, system.time + max_time, chunk=chunk, ke_threshold=ke_threshold, progress=progress,

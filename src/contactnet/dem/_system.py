@@ -287,17 +287,24 @@ class System:
         self._dirty = True
 
     # ------------------------------------------------------------ observing
-    def kinetic_energy(self, per_particle: bool = True, rotational: bool = False) -> float:
+    def kinetic_energy(self, per_particle: bool = True, rotational: bool = False, walls: bool = False) -> float:
         """Translational kinetic energy of the grains (m_p g d_p), per grain by default.
 
         The paper's stopping criterion ("kinetic energy per particle") uses
-        the translational part, as LAMMPS ``thermo ke`` does.
+        the translational part, as LAMMPS ``thermo ke`` does. ``walls`` adds
+        the pistons' energy ``1/2 M_g |V_g|^2`` of the force-controlled wall
+        groups, so that a packing still being squeezed by moving walls is not
+        taken for one at rest.
         """
         g = self.grains
         e = 0.5 * float(np.sum(self.mass[g, None] * self.v[g] ** 2))
         if rotational:
             inertia = 0.4 * self.mass[g] * self.radius[g] ** 2
             e += 0.5 * float(np.sum(inertia[:, None] * self.w[g] ** 2))
+        if walls:
+            for wg in self.walls:
+                if wg.control.any():
+                    e += 0.5 * wg.mass * float(np.sum(wg.velocity[wg.control] ** 2))
         if per_particle:
             return e / max(int(g.sum()), 1)
         return e

@@ -1,0 +1,82 @@
+"""The loading protocols produce canonical tables with the geometry and loading they promise."""
+
+import numpy as np
+import pytest
+
+from contactnet import Dataset
+from contactnet.dem import ensemble, isotropic_compression, plane_shear, point_force
+
+
+def _check_tables(snap):
+    c = snap.contacts
+    for col in ("fx", "fy", "fz", "fn", "ft", "overlap"):
+        assert col in c.columns
+    assert (c["fn"] >= 0).all() and (c["overlap"] > 0).all()
+    # the canonical validation passes (normals, i < j, ids)
+    snap.validate()
+
+
+def test_plane_shear_2d_moves_walls_apart_along_x():
+    ds = plane_shear(80, dim=2, seed=1, ramp_time=1.0, strain=0.2, wall_velocity=1.0, n_frames=2,
+                     progress=False)
+    assert isinstance(ds, Dataset) and len(ds) == 2
+    a, b = ds[0], ds[1]
+    assert a.box.periodic.tolist() == [True, False]
+    _check_tables(b)
+    sides = b.wall_sides()
+    assert set(sides) == {1}
+    p0 = a.particles.set_index("id")
+    p1 = b.particles.set_index("id")
+    low, high = sides[1]
+    # walls translate at -V_w (bottom) and +V_w (top): mean x velocities of the wall particles
+    assert p1.loc[low, "vx"].mean() == pytest.approx(-1.0)
+    assert p1.loc[high, "vx"].mean() == pytest.approx(1.0)
+    assert b.time > a.time
+    del p0
+
+
+def test_point_force_returns_both_states_and_loads_the_surface_grain():
+    ds = point_force(80, dim=2, seed=0, width=8.0, force=1.0, pour_fraction=0.3, pour_height=6.0, gap=3.0,
+                     max_time=30.0, load_time=15.0, ke_threshold=1e-11, settle_drag=2.0, progress=False)
+    assert len(ds) == 2
+    before, after = ds[0], ds[1]
+    k = ds.provenance["loaded_id"]
+    for s in (before, after):
+        _check_tables(s)
+    p = after.particles.set_index("id")
+    grains = p[~p["wall"]]
+    # the loaded grain is on top near the axis
+    assert p.loc[k, "y"] > grains["y"].quantile(0.8)
+    # static after loading: the contacts hold the grain against gravity (m g) plus F_L
+    c = after.contacts
+    on_i = c["i"] == k
+    on_j = c["j"] == k
+    fy = c.loc[on_i, "fy"].sum() - c.loc[on_j, "fy"].sum()
+    m = (2 * p.loc[k, "radius"]) ** 3
+    assert fy == pytest.approx(m + 1.0, rel=1e-3)
+    # the extra load shows up as a larger total base force
+    def base_load(s):
+        pp = s.particles
+        base = pp.loc[pp["wall"] & (pp["y"] < 0), "id"].to_numpy()
+        cc = s.contacts
+        return -(cc.loc[cc["i"].isin(base), "fy"].sum() - cc.loc[cc["j"].isin(base), "fy"].sum())
+    assert base_load(after) > base_load(before)
+
+
+def test_ensemble_collects_final_frames_deterministically():
+    kw = dict(n_particles=30, dim=2, ramp_time=1.0, max_time=2.0)
+    ds = ensemble(isotropic_compression, [3, 4], **kw)
+    assert ds.frames.tolist() == [0, 1]
+    assert ds.provenance["seeds"] == [3, 4]
+    one = isotropic_compression(seed=4, progress=False, **kw)
+    last = one[len(one) - 1]
+    np.testing.assert_array_equal(ds[1].particles[["x", "y"]].to_numpy(), last.particles[["x", "y"]].to_numpy())
+
+
+def test_bad_parameters_are_rejected():
+    from contactnet.errors import ValidationError
+
+    with pytest.raises(ValidationError, match="'dim' parameter"):
+        isotropic_compression(10, dim=4)
+    with pytest.raises(ValidationError, match="'n_particles' parameter"):
+        isotropic_compression(1)
