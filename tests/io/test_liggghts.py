@@ -118,3 +118,38 @@ def test_log_file_selects_the_liggghts_reader():
         D / "contacts2d.dump", particles=D / "particles2d.dump", input_script=D / "log.compress2d"
     )
     assert ds.provenance["format"] == "liggghts" and ds[0].dim == 2
+
+
+def test_default_keywords_and_history_width():
+    from contactnet.io.liggghts import _NAMES_PAIR, expand_keywords
+
+    # `compute c all pair/gran/local` (no keyword), hertz + tangential history: 25 columns.
+    # A row LIGGGHTS 3.8 wrote for two overlapping spheres (ids 1, 2), first 22 columns:
+    row = (
+        "1 1 1 1.85 1.1 1 -0.00121463 -0.000142898 0 0.00237233 0.000279098 0 1 2 0 "
+        "-158909 -18695.2 0 0 0 2.20491e-15 1.22112e-25"
+    ).split()
+    names = expand_keywords([], 25, _NAMES_PAIR, "test")
+    assert names[:6] == ["x1", "y1", "z1", "x2", "y2", "z2"]
+    assert names[12:18] == ["id1", "id2", "periodic", "fx", "fy", "fz"]
+    assert names[18:21] == ["tx", "ty", "tz"] and names[21:24] == ["h1", "h2", "h3"]
+    assert names[24] == "area"
+    v = dict(zip(names, map(float, row), strict=False))
+    assert (v["id1"], v["id2"], v["x2"]) == (1, 2, 1.85) and v["fx"] < 0  # on 1, away from 2
+    # keyword order never matters; delta comes before contactPoint (observed in 3.8.0)
+    a = expand_keywords(["contactPoint", "delta", "pos", "id"], 13, _NAMES_PAIR, "test")
+    assert a == [
+        "x1",
+        "y1",
+        "z1",
+        "x2",
+        "y2",
+        "z2",
+        "id1",
+        "id2",
+        "periodic",
+        "delta",
+        "cx",
+        "cy",
+        "cz",
+    ]
