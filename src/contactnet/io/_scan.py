@@ -33,7 +33,15 @@ import numpy as np
 
 from ..errors import DumpParseError
 
-__all__ = ["Block", "BoxInfo", "expand_paths", "index_frames", "iter_blocks", "parse_numeric"]
+__all__ = [
+    "Block",
+    "BoxInfo",
+    "expand_paths",
+    "index_frames",
+    "iter_blocks",
+    "parse_numeric",
+    "prefetch_blocks",
+]
 
 _CHUNK = 1 << 22
 _ITEM = b"ITEM:"
@@ -72,6 +80,9 @@ class Block:
     time: float | None = None
     units: str | None = None
     extra: dict = field(default_factory=dict)
+    #: rows parsed ahead of time by :func:`prefetch_blocks` (or the error that parsing raised)
+    parsed: np.ndarray | None = None
+    parse_error: Exception | None = None
 
     def where(self, line: int | None = None) -> str:
         w = f"'{self.path}', frame {self.index} (timestep {self.timestep})"
@@ -531,6 +542,10 @@ def parse_numeric(block: Block, fmt: str = "dump") -> np.ndarray:
     NumPy split for other whitespace. Non-numeric fields and wrong column
     counts raise :class:`DumpParseError` with the offending line.
     """
+    if block.parse_error is not None:
+        raise block.parse_error
+    if block.parsed is not None:
+        return block.parsed
     ncols = len(block.columns)
     if block.n == 0:
         return np.empty((0, ncols))
@@ -599,3 +614,84 @@ def _parse_split(data: bytes, ncols: int):
     except (ValueError, OverflowError):
         return None
     return arr.reshape(len(lines), ncols)
+
+
+_DONE = object()
+
+
+def prefetch_blocks(blocks_factory, fmt: str = "dump", want=None) -> Iterator[Block]:
+    """Scan and parse the next frame in a worker thread while the caller builds this one.
+
+    Parameters
+    ----------
+    blocks_factory : callable
+        Returns the block iterator (created and closed inside the worker, so
+        its file is opened and closed there).
+    fmt : str
+        Name for error messages.
+    want : callable, optional
+        ``want(timestep) -> bool``: frames for which it is False are passed on
+        unparsed (the caller skips them).
+
+    Yields
+    ------
+    Block
+        In file order, with ``parsed`` filled in; a parse error is stored in
+        the block and raised when the caller asks for its rows, a scan error
+        is raised where it occurred in the sequence. At most two frames are
+        held (one queued, one being parsed). pyarrow's parser releases the
+        GIL, so on two cores the parse overlaps the caller's work.
+    """
+    import queue
+    import threading
+
+    q: queue.Queue = queue.Queue(maxsize=1)
+    stop = threading.Event()
+
+    def put(item) -> bool:
+        while not stop.is_set():
+            try:
+                q.put(item, timeout=0.05)
+                return True
+            except queue.Full:
+                continue
+        return False
+
+    def work():
+        try:
+            it = blocks_factory()
+            try:
+                for b in it:
+                    if want is None or want(b.timestep):
+                        try:
+                            b.parsed = parse_numeric(b, fmt)
+                        except DumpParseError as e:
+                            b.parse_error = e
+                    if not put(("block", b)):
+                        return
+            finally:
+                close = getattr(it, "close", None)
+                if close is not None:
+                    close()
+            put(("done", _DONE))
+        except BaseException as e:  # handed to the caller, in order
+            put(("error", e))
+
+    t = threading.Thread(target=work, name="contactnet-prefetch", daemon=True)
+    t.start()
+    try:
+        while True:
+            kind, item = q.get()
+            if kind == "done":
+                return
+            if kind == "error":
+                raise item
+            yield item
+    finally:
+        stop.set()
+        while True:  # unblock a worker waiting to put
+            try:
+                q.get_nowait()
+            except queue.Empty:
+                break
+        t.join(timeout=10)

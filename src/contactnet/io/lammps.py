@@ -35,7 +35,7 @@ import pandas as pd
 
 from ..errors import DumpParseError, ValidationError
 from ..tables import Box, Snapshot
-from ._scan import Block, expand_paths, iter_blocks, parse_numeric
+from ._scan import Block, expand_paths, iter_blocks, parse_numeric, prefetch_blocks
 from ._script import ScriptInfo, parse_script
 from ._walls import check_walls_spec, static_ids, wall_mask
 
@@ -394,6 +394,15 @@ def iter_series(paths: list[str], fmt: str, kind: str | None = None) -> Iterator
         yield from iter_blocks(p, fmt=fmt, kind=kind)
 
 
+def prefetch_series(
+    paths: list[str], fmt: str, kind: str | None = None, want=None
+) -> Iterator[Block]:
+    """:func:`iter_series` with the next frame scanned and parsed in a worker thread."""
+    return prefetch_blocks(
+        lambda: iter_series(paths, fmt, kind), fmt, None if want is None else (lambda t: t in want)
+    )
+
+
 def _static_from_blocks(paths: list[str], dim_hint) -> np.ndarray | None:
     def frames():
         for b in iter_series(paths, FMT_ATOMS, "atoms"):
@@ -510,9 +519,9 @@ def iter_read_lammps(
     want = None if frames is None else {int(f) for f in frames}
     static = _static_from_blocks(ppaths, dim) if walls == "auto" else None
     matcher = FrameMatcher(
-        iter_series(ppaths, FMT_ATOMS, "atoms"), FMT_LOCAL, cpaths[0], ", ".join(ppaths)
+        prefetch_series(ppaths, FMT_ATOMS, "atoms", want), FMT_LOCAL, cpaths[0], ", ".join(ppaths)
     )
-    blocks = iter_series(cpaths, FMT_LOCAL)
+    blocks = prefetch_series(cpaths, FMT_LOCAL, want=want)
     try:
         yield from _lammps_frames(
             blocks, matcher, want, dim, columns, script, granular, walls, static, progress_callback

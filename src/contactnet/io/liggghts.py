@@ -49,6 +49,7 @@ from .lammps import (
     build_snapshot,
     id_rows,
     iter_series,
+    prefetch_series,
     read_particle_block,
 )
 
@@ -375,7 +376,7 @@ def iter_read_liggghts(
     want = None if frames is None else {int(f) for f in frames}
     static = _static_from_blocks(ppaths, dim) if walls == "auto" else None
     pm = FrameMatcher(
-        iter_series(ppaths, FMT_ATOMS, "atoms"), FMT_PAIR, cpaths[0], ", ".join(ppaths)
+        prefetch_series(ppaths, FMT_ATOMS, "atoms", want), FMT_PAIR, cpaths[0], ", ".join(ppaths)
     )
     wm = (
         FrameMatcher(
@@ -384,7 +385,7 @@ def iter_read_liggghts(
         if wpaths
         else None
     )
-    blocks = iter_series(cpaths, FMT_PAIR)
+    blocks = prefetch_series(cpaths, FMT_PAIR, want=want)
     try:
         yield from _liggghts_frames(
             blocks, pm, wm, want, dim, pair_kw, wall_kw, walls, static, progress_callback
