@@ -531,16 +531,19 @@ def iter_read_lammps(
         blocks.close()
 
 
-def _lammps_frames(
-    blocks, matcher, want, dim, columns, script, granular, walls, static, progress_callback
-):
+def matched_frames(blocks, matcher, want, dim, fmt: str, what: str, progress_callback=None):
+    """Contact blocks paired with their particle frame: yields ``(block, particles, box)``.
+
+    Skips frames not in ``want`` unparsed, reports bytes read, and refuses a
+    per-atom dump given as the contact file (``what`` names the expected dump).
+    """
     for cb in blocks:
         if cb.kind == "atoms":
             raise cb.error(
-                "this is a per-atom dump (ITEM: ATOMS); expected the contact dump local "
-                "(ITEM: ENTRIES) as path and this file as particles=",
+                f"this is a per-atom dump (ITEM: ATOMS); expected the {what} as path and this "
+                "file as particles=",
                 cb.data_line - 1,
-                FMT_LOCAL,
+                fmt,
             )
         if progress_callback is not None:
             progress_callback(cb.extra["bytes_read"])
@@ -549,7 +552,23 @@ def _lammps_frames(
         pb = matcher.get(cb)
         if cb.time is None:
             cb.time = pb.time
-        parts, box, _d = read_particle_block(pb, dim)
+        parts, box, _ = read_particle_block(pb, dim)
+        yield cb, parts, box
+
+
+def _lammps_frames(
+    blocks, matcher, want, dim, columns, script, granular, walls, static, progress_callback
+):
+    frames = matched_frames(
+        blocks,
+        matcher,
+        want,
+        dim,
+        FMT_LOCAL,
+        "contact dump local (ITEM: ENTRIES)",
+        progress_callback,
+    )
+    for cb, parts, box in frames:
         kw = resolve_local_columns(cb.columns, columns, script)
         _ensure_required(cb, kw, _HINT)
         cons = _local_frame(cb, kw, parts, box, granular)

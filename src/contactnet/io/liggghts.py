@@ -49,8 +49,8 @@ from .lammps import (
     build_snapshot,
     id_rows,
     iter_series,
+    matched_frames,
     prefetch_series,
-    read_particle_block,
 )
 
 __all__ = ["iter_read_liggghts", "sniff_liggghts"]
@@ -399,22 +399,10 @@ def iter_read_liggghts(
 def _liggghts_frames(
     blocks, pm, wm, want, dim, pair_kw, wall_kw, walls, static, progress_callback
 ):
-    for cb in blocks:
-        if cb.kind == "atoms":
-            raise cb.error(
-                "this is a per-atom dump (ITEM: ATOMS); expected the pair/gran/local dump local "
-                "as path and this file as particles=",
-                cb.data_line - 1,
-                FMT_PAIR,
-            )
-        if progress_callback is not None:
-            progress_callback(cb.extra["bytes_read"])
-        if want is not None and cb.timestep not in want:
-            continue
-        pb = pm.get(cb)
-        if cb.time is None:
-            cb.time = pb.time
-        parts, box, _ = read_particle_block(pb, dim)
+    frames = matched_frames(
+        blocks, pm, want, dim, FMT_PAIR, "pair/gran/local dump local", progress_callback
+    )
+    for cb, parts, box in frames:
         col = _column_map(cb, pair_kw, _NAMES_PAIR, FMT_PAIR)
         cons = _pair_frame(cb, col, parts, box)
         src = f"liggghts {os.path.basename(cb.path)}"
