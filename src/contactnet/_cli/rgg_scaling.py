@@ -141,15 +141,24 @@ def run(args) -> int:
         client, cluster = _dask_client(args.dask)
     t0 = time.perf_counter()
     try:
-        ens = rgg_ensemble(sizes, counts, n_stats=n_stats, r=r, seed=args.seed, boundary=args.boundary, axis=args.axis,
-                           n_jobs=args.n_jobs, client=client, progress=progress)
+        ens = rgg_ensemble(sizes, counts, n_stats=n_stats, r=r, seed=args.seed,
+                           boundary=args.boundary, axis=args.axis, n_jobs=args.n_jobs,
+                           client=client, progress=progress)
     finally:
         if client is not None:
             client.close()
             cluster.close()
     t_ens = time.perf_counter() - t0
-    t0 = time.perf_counter()
     frame = ens.to_frame()
+    out = None
+    if args.out:
+        from pathlib import Path
+
+        # The ensemble is the expensive part: keep it before analysing it.
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        frame.to_parquet(out / "per_config.parquet")
+    t0 = time.perf_counter()
     res = finite_size_scaling(frame, n_boot=args.n_boot, seed=args.seed, progress=progress)
     t_fss = time.perf_counter() - t0
     # Corrections to scaling: the same analysis without the smallest size.
@@ -179,16 +188,11 @@ def run(args) -> int:
             print()
             print(f"the same without L = {min(sizes):g} (corrections to scaling):")
             print(paper_table(res_big).to_string(index=False))
-    if args.out:
-        from pathlib import Path
-
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
+    if out is not None:
         res.estimates.to_csv(out / "estimates.csv", index=False)
         if res_big is not None:
             res_big.estimates.to_csv(out / "estimates_without_smallest.csv", index=False)
         res.sizes.to_csv(out / "sizes.csv", index=False)
         res.collapse.to_parquet(out / "collapse.parquet")
-        frame.to_parquet(out / "per_config.parquet")
         print(f"\ntables written to {out}")
     return 0
