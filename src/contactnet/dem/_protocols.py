@@ -45,8 +45,9 @@ PAPER_SHEAR_RAMP_TIME = 1880.0
 PAPER_KE_THRESHOLD = 1e-11
 #: Kinetic energy per particle that ends a silo fill or point-force run, Supplement 3.4.
 PAPER_SILO_KE_THRESHOLD = 1e-12
-#: Kinetic energy per grain (m_p g d_p) below which a requested settling drag is switched on.
-DRAG_ONSET_KE = 1e-4
+#: Kinetic energy per grain, pistons included (m_p g d_p), below which a compressed packing
+#: counts as jammed: per-face wall stress control and any requested settling drag start.
+JAMMED_KE = 1e-4
 #: Margin (d_p) by which walls overhang the box so that perpendicular walls cross at corners.
 _MARGIN = 2.0
 
@@ -109,17 +110,20 @@ class _Box:
     def face_area(self, ax) -> float:
         return float(np.prod([self.span(a) for a in range(self.dim) if a != ax]))
 
-    def set_pressure(self, p, axes=None) -> None:
+    def set_pressure(self, p, axes=None, *, per_face: bool = False) -> None:
         """Push every wall on ``axes`` inward with force ``p`` times a face area.
 
-        With one walled axis the face area is exact (the periodic lengths).
-        With several, every wall gets the same force ``p Lbar^(dim-1)``, Lbar the
-        mean wall-to-wall distance: a force following each wall's own current
-        face would be unstable (a wall pair ahead of the others shrinks their
-        faces, hence their forces, and runs away into a flat box).
+        With one walled axis, or with ``per_face``, the area is the wall's own
+        current face (the spans of the other axes): the stress on every wall is
+        then ``p`` exactly. Otherwise every wall gets the same force
+        ``p Lbar^(dim-1)``, Lbar the mean wall-to-wall distance. The equal force
+        is for the loose, gas-like stage: there a per-face force is unstable
+        (a wall pair running ahead shrinks the others' faces, hence their
+        forces, and the box flattens). Once the packing is jammed it resists
+        such a runaway, and the per-face control makes the stress isotropic.
         """
         walled = [a for a in range(self.dim) if not self.periodic[a]]
-        if len(walled) > 1:
+        if len(walled) > 1 and not per_face:
             lbar = float(np.mean([self.span(a) for a in walled]))
             area = {a: lbar ** (self.dim - 1) for a in walled}
         else:
@@ -204,11 +208,14 @@ def _compress(system, box, stress, ramp_time, max_time, ke_threshold, chunk, pro
         frac = s.time / ramp_time if ramp_time > 0 else 1.0
         # a compression to a target fraction keeps raising the stress until it gets there
         frac = frac if stop_fraction is not None else min(frac, 1.0)
-        box.set_pressure(stress * frac, axes)
+        # equal wall forces while loose; each wall's own stress once jammed (after the ramp,
+        # little kinetic energy left), so that the final stress is the same on every wall
+        if not state.get("jammed") and s.time >= ramp_time and s.kinetic_energy(walls=True) < JAMMED_KE:
+            state["jammed"] = True
+        box.set_pressure(stress * frac, axes, per_face=state.get("jammed", False))
         # the drag must not slow the closing of the walls: it starts once the
         # packing has jammed (ramp over, little kinetic energy left) and stays on
-        if (drag and not state.get("drag") and s.time >= ramp_time
-                and s.kinetic_energy(walls=True) < DRAG_ONSET_KE):
+        if drag and not state.get("drag") and state.get("jammed"):
             state["drag"] = True
             s.drag = drag
         if stop_fraction is not None and packing_fraction(s, box) >= stop_fraction:
@@ -243,7 +250,11 @@ def isotropic_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *
     perpendicular walls cross at the corners, is a piston pushed inward with
     the same force ``F = sigma(t) Lbar^(dim-1)`` (times d_p in 2-D), where Lbar
     is the current mean wall-to-wall distance and ``sigma`` rises linearly from 0
-    to ``stress`` in ``ramp_time``; then the force is held until the
+    to ``stress`` in ``ramp_time``. Once the ramp is over and the packing has
+    jammed (kinetic energy per grain, pistons included, below
+    ``JAMMED_KE``), each wall is pushed with ``stress`` times its own
+    current face (length between the other walls in 2-D, area in 3-D), so
+    that at rest the stress is ``stress`` on every wall; this is held until the
     translational kinetic energy per grain falls below ``ke_threshold`` or
     ``max_time`` is reached.
 
@@ -263,7 +274,7 @@ def isotropic_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *
     settle_drag : float
         Viscous drag rate (1/sqrt(d_p/g)) on the grains (force
         ``-settle_drag m v``), switched on in the hold phase once the kinetic
-        energy per grain is below ``DRAG_ONSET_KE`` (1e-4: jammed, only rattlers
+        energy per grain is below ``JAMMED_KE`` (1e-4: jammed, only rattlers
         and creep left). 0, the paper's model, leaves rattlers to lose energy by
         collisions alone, which takes very long (KE ~ 1/t^2); the drag brings
         the jammed packing to rest quickly.
