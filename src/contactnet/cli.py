@@ -32,7 +32,8 @@ def main(argv=None) -> int:
         return 2
     try:
         return int(args.func(args) or 0)
-    except (ContactnetError, FileNotFoundError) as exc:
+    except (ContactnetError, FileNotFoundError, ValueError) as exc:
+        # ValueError: a parameter out of range, raised with a message meant for the user
         print(f"contactnet {args.command}: error: {exc}", file=sys.stderr)
         return 1
     except BrokenPipeError:  # output piped into head and closed early

@@ -66,3 +66,13 @@ def test_box_roundtrip_dict_and_errors():
         Box([0, 0], [1, 0])
     with pytest.raises(ValidationError, match="2 components"):
         Box([0, 0], [1, 1]).minimum_image(np.zeros((2, 3)))
+
+
+def test_wrap_keeps_inside_positions_bit_for_bit():
+    box = Box([0.1, -3.3], [7.7, 2.9], [True, True])
+    rng = np.random.default_rng(5)
+    inside = rng.uniform([0.1, -3.3], [7.7, 2.9], size=(200, 2))
+    out = box.wrap(inside)
+    assert np.array_equal(out, inside)
+    moved = box.wrap(inside + [7.6, 0.0])
+    np.testing.assert_allclose(moved, inside, atol=1e-12)

@@ -4,7 +4,8 @@ Each folder of ``contactnet/data_samples/`` (``data_samples/`` in the source
 tree) that holds a ``samples.json`` registers its samples: a list of objects
 with ``name``, ``path`` (relative to that folder), ``description``, and
 optionally ``format``, ``engine`` and ``options`` (reader options; the values
-of ``particles`` and ``input_script`` are paths relative to the folder).
+of ``particles``, ``input_script`` and ``wall_contacts`` are paths relative to
+the folder).
 
 >>> import contactnet as cn
 >>> "lattice-2d" in cn.datasets.names()
@@ -21,7 +22,7 @@ import pandas as pd
 __all__ = ["describe", "load", "names", "options", "path"]
 
 _ROOT = Path(__file__).resolve().parent.parent / "data_samples"
-_PATH_OPTIONS = ("particles", "input_script")
+_PATH_OPTIONS = ("particles", "input_script", "wall_contacts")
 
 
 def _registry() -> dict[str, dict]:

@@ -130,13 +130,24 @@ class Box:
         return s @ self._h.T
 
     def wrap(self, x) -> np.ndarray:
-        """Wrap positions into the box along the periodic axes (non-periodic axes untouched)."""
+        """Wrap positions into the box along the periodic axes (non-periodic axes untouched).
+
+        Positions already inside the box are returned bit for bit, so a
+        write-read round trip of wrapped coordinates is exact.
+        """
         x = np.array(x, dtype=np.float64, copy=True)
         if not self.periodic.any():
             return x
         s = (x - self.lo) @ self._hinv.T
-        s[..., self.periodic] -= np.floor(s[..., self.periodic])
-        return s @ self._h.T + self.lo
+        per = self.periodic
+        shift = np.zeros_like(s)
+        shift[..., per] = np.floor(s[..., per])
+        outside = np.any(shift != 0, axis=-1)
+        if not outside.any():
+            return x  # positions already inside keep their exact bits
+        moved = (s[outside] - shift[outside]) @ self._h.T + self.lo
+        x[outside] = moved
+        return x
 
     def to_dict(self) -> dict:
         """The box as columns of the canonical frames table (``xlo`` ... ``periodic_z``, tilt)."""

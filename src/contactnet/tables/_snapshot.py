@@ -516,7 +516,7 @@ def _canonical_contacts(contacts, parts: pd.DataFrame, box: Box, frame: int, che
                   _pairs(out["i"], out["j"], bad), int(bad.sum()), "Normals must be unit vectors from i to j.")
         if check_normals:
             with np.errstate(invalid="ignore", divide="ignore"):
-                cosang = np.einsum("ij,ij->i", n, d) / dist
+                cosang = np.einsum("ij,ij->i", n, d) / (dist * length)
             ang = np.arccos(np.clip(cosang, -1.0, 1.0))
             bad = ~(ang <= NORMAL_ANGLE_TOL)
             if bad.any():
