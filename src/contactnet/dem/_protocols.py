@@ -155,11 +155,12 @@ def _add_grains(system, rng, n, lo, hi):
 
 
 def _run_until(system, t_end, *, chunk, ke_threshold=None, t_min=0.0, on_chunk=None, frames=None,
-               frame_times=(), progress=None, desc="dem"):
+               frame_times=(), progress=None, desc="dem", can_stop=None):
     """Step in chunks until time ``t_end`` or, after ``t_min``, until KE per grain < ``ke_threshold``.
 
-    The kinetic energy counts the grains and the force-controlled wall pistons.
-    Returns True when the kinetic-energy criterion stopped the run.
+    The kinetic energy counts the grains and the force-controlled wall pistons;
+    ``can_stop()``, when given, must also be true. Returns True when the
+    kinetic-energy criterion stopped the run.
     """
     pending = sorted(t for t in frame_times if t > system.time)
     total = max(round((t_end - system.time) / system.dt), 0)
@@ -178,6 +179,7 @@ def _run_until(system, t_end, *, chunk, ke_threshold=None, t_min=0.0, on_chunk=N
                 frames.append(system.snapshot())
                 pending.pop(0)
             if (ke_threshold is not None and system.time >= t_min
+                    and (can_stop is None or can_stop())
                     and system.kinetic_energy(walls=True) < ke_threshold):
                 stopped = True
                 break
@@ -210,12 +212,12 @@ def _compress(system, box, stress, ramp_time, max_time, ke_threshold, chunk, pro
         frac = frac if stop_fraction is not None else min(frac, 1.0)
         # equal wall forces while loose; each wall's own stress once jammed (after the ramp,
         # little kinetic energy left), so that the final stress is the same on every wall
-        if not state.get("jammed") and s.time >= ramp_time and s.kinetic_energy(walls=True) < JAMMED_KE:
-            state["jammed"] = True
-        box.set_pressure(stress * frac, axes, per_face=state.get("jammed", False))
+        if "jammed" not in state and s.time >= ramp_time and s.kinetic_energy(walls=True) < JAMMED_KE:
+            state["jammed"] = s.time
+        box.set_pressure(stress * frac, axes, per_face="jammed" in state)
         # the drag must not slow the closing of the walls: it starts once the
         # packing has jammed (ramp over, little kinetic energy left) and stays on
-        if drag and not state.get("drag") and state.get("jammed"):
+        if drag and not state.get("drag") and "jammed" in state:
             state["drag"] = True
             s.drag = drag
         if stop_fraction is not None and packing_fraction(s, box) >= stop_fraction:
@@ -230,9 +232,11 @@ def _compress(system, box, stress, ramp_time, max_time, ke_threshold, chunk, pro
             t = min(t + chunk * system.dt, max_time)
             _run_until(system, t, chunk=chunk, on_chunk=on_chunk, progress=False)
         return state["reached"]
+    # at rest only after the walls have worked under their final (per-face) forces for a while
     return _run_until(system, max_time, chunk=chunk, ke_threshold=ke_threshold, t_min=ramp_time,
                       on_chunk=on_chunk, frames=frames, frame_times=times, progress=progress,
-                      desc="compression")
+                      desc="compression",
+                      can_stop=lambda: "jammed" in state and system.time > state["jammed"] + 1.0)
 
 
 def isotropic_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *, settle_drag: float = 0.0,
