@@ -117,13 +117,16 @@ def main() -> None:
     row("exact r* (widest path, both axes)", t_r, f"r* = {rstar:.6f}")
     r = np.linspace(0, 1, 101)
     t_perc, _ = timed(lambda: percolation(snap, r=r, seed=0), repeat=3)
+    c_perc = timed.last_cpu
     row("percolation(): 101 r, 10 % seeds, all stats", t_perc, "build + r* + S, S_site, N, Rg, spans ...")
 
     seeds_q = net._seed_positions("random", 0.1, np.random.default_rng(np.random.SeedSequence([0, 0])))
     n_seeds = seeds_q.size
     t_fast, st = timed(lambda: net._level_stats(r, seeds_q), repeat=3)
+    c_fast = timed.last_cpu
     row("  of which cluster statistics (shared giant)", t_fast, f"{n_seeds} seeds x 101 r")
     t_noshare, st2 = timed(lambda: net._level_stats(r, seeds_q, giant=False))
+    c_noshare = timed.last_cpu
     same = np.array_equal(st["size"], st2["size"]) and np.array_equal(st["span"], st2["span"])
     row("(c) maximin per seed, no sharing (numba)", t_noshare, f"identical: {same}")
 
@@ -132,12 +135,12 @@ def main() -> None:
     r_sub = r[::20] if not args.quick else r[::50]
     n_sub = 400 if not args.quick else 100
     sub = seeds_q[np.linspace(0, n_seeds - 1, n_sub).astype(int)]
-    t_ig_total, mismatches, compared = 0.0, 0, 0
+    t_ig_total, c_ig_total, mismatches, compared = 0.0, 0.0, 0, 0
     for rv in r_sub:
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         h = g.subgraph_edges(g.es.select(weight_ge=rv), delete_vertices=False)
-        t_sub = time.perf_counter() - t
-        t = time.perf_counter()
+        t_sub, c_sub = time.perf_counter() - t, time.process_time() - c
+        t, c = time.perf_counter(), time.process_time()
         sizes = []
         for q in sub:
             a = h.subcomponent(2 * q, mode="out")
@@ -145,39 +148,43 @@ def main() -> None:
             reach = np.unique(np.concatenate([a, b]) >> 1)
             # a seed with no kept triplet is not a cluster (size 0 in the fast arrays)
             sizes.append(reach.size if (len(a) > 1 or len(b) > 1) else 0)
-        t_bfs = time.perf_counter() - t
+        t_bfs, c_bfs = time.perf_counter() - t, time.process_time() - c
         k = int(np.searchsorted(r, rv))
         pos = np.searchsorted(seeds_q, sub)
         mismatches += int((np.array(sizes) != st["size"][pos, k]).sum())
         compared += len(sub)
         t_ig_total += t_sub + t_bfs * n_seeds / len(sub)
+        c_ig_total += c_sub + c_bfs * n_seeds / len(sub)
     t_a = t_ig_total * r.size / len(r_sub)
-    row("(a) igraph BFS per seed per r [extrapolated]", t_a, cpu=np.nan, note=
+    c_a = c_ig_total * r.size / len(r_sub)
+    row("(a) igraph BFS per seed per r [extrapolated]", t_a, cpu=c_a, note=
         f"from {len(sub)} seeds x {len(r_sub)} r; {compared} sizes compared, {mismatches} differ")
 
     # (b) networkx, smaller subset
     src, dst, w = net.edges
     r_nx = r[20::30]
     sub_nx = sub[:: max(1, len(sub) // (40 if not args.quick else 10))]
-    t_nx_total, nx_mis = 0.0, 0
+    t_nx_total, c_nx_total, nx_mis = 0.0, 0.0, 0
     for rv in r_nx:
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         G = nx.DiGraph()
         G.add_nodes_from(range(net.n_vertices))
         k = w >= rv
         G.add_edges_from(zip(src[k].tolist(), dst[k].tolist(), strict=True))
-        t_sub = time.perf_counter() - t
-        t = time.perf_counter()
+        t_sub, c_sub = time.perf_counter() - t, time.process_time() - c
+        t, c = time.perf_counter(), time.process_time()
         kk = int(np.searchsorted(r, rv))
         for q in sub_nx:
             a = nx.descendants(G, 2 * q) | {2 * q}
             b = nx.descendants(G, 2 * q + 1) | {2 * q + 1}
             size = len({v >> 1 for v in a | b}) if (len(a) > 1 or len(b) > 1) else 0
             nx_mis += int(size != st["size"][np.searchsorted(seeds_q, q), kk])
-        t_bfs = time.perf_counter() - t
+        t_bfs, c_bfs = time.perf_counter() - t, time.process_time() - c
         t_nx_total += t_sub + t_bfs * n_seeds / len(sub_nx)
+        c_nx_total += c_sub + c_bfs * n_seeds / len(sub_nx)
     t_b = t_nx_total * r.size / len(r_nx)
-    row("(b) networkx BFS per seed per r [extrapolated]", t_b, cpu=np.nan, note=
+    c_b = c_nx_total * r.size / len(r_nx)
+    row("(b) networkx BFS per seed per r [extrapolated]", t_b, cpu=c_b, note=
         f"from {len(sub_nx)} seeds x {len(r_nx)} r; {nx_mis} sizes differ")
 
     peak2d = peak_rss_mib()
@@ -188,14 +195,15 @@ def main() -> None:
     print(f"contactnet percolation benchmark  (igraph {ig.__version__}, networkx {nx.__version__}; "
           "shared 2-core machine: timings are noisy, compare ratios)")
     print(f"2-D RGG: 12,500 points, density 0.6363, mean degree 6, {n_seeds} seeds (10 %), 101 r in [0, 1]")
-    print(f"{'step':52s} {'wall s':>12s} {'CPU s':>8s} {'vs percolation()':>17s}  note")
+    print(f"{'step':52s} {'wall s':>10s} {'CPU s':>10s} {'CPU vs percolation()':>21s}  note")
     for what, s, c, note in rows:
-        print(f"{what:52s} {s:12.3f} {c:8.3f} {s / t_perc:16.1f}x  {note}")
+        print(f"{what:52s} {s:10.3f} {c:10.3f} {c / c_perc:20.1f}x  {note}")
     print(f"{'peak RSS of the 2-D process (MiB)':52s} {peak2d:12.0f}")
     print("(wall = best of repeats; CPU = process time of that run, i.e. one core; the baselines' wall")
     print(" times are extrapolated from their subsets as  per-r subgraph cost + per-seed BFS cost x all seeds, x 101/len(r subset))")
-    print(f"speed-up of the cluster statistics vs (a): {t_a / t_fast:,.0f}x; percolation() vs (a): {t_a / t_perc:,.0f}x; "
-          f"vs (b): {t_b / t_perc:,.0f}x; vs (c): {t_noshare / t_fast:,.1f}x")
+    print(f"speed-up (CPU) of the cluster statistics vs (a): {c_a / c_fast:,.0f}x; percolation() vs (a): {c_a / c_perc:,.0f}x; "
+          f"vs (b): {c_b / c_perc:,.0f}x; shared giant vs (c): {c_noshare / c_fast:,.1f}x")
+    print(f"(same in wall time: {t_a / t_fast:,.0f}x, {t_a / t_perc:,.0f}x, {t_b / t_perc:,.0f}x, {t_noshare / t_fast:,.1f}x)")
     print(f"3-D RGG: {d3['n']:,} points, density 1, mean degree 6: {d3['contacts']:,} contacts, {d3['edges']:,} edges")
     print(f"{'  build (NumPy arrays)':52s} {d3['build']:12.3f}")
     print(f"{'  igraph.Graph':52s} {d3['igraph']:12.3f}")

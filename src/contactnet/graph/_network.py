@@ -517,7 +517,6 @@ class LinearityNetwork:
             H = int(hit.max()) if S else 0
             cmax = np.maximum(cmax, np.minimum(H, rc))
             pmax = np.maximum(pmax, np.minimum(H, pr))
-            span_lev = np.zeros((S, dim), np.int64)
             for a in range(dim):
                 for side in (0, 1):
                     mk = (self._wallbits >> (2 * a + side)) & 1 == 1
