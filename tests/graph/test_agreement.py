@@ -79,13 +79,13 @@ def test_fast_clusters_equal_reference_bfs(family, monkeypatch):
         total += n
         with_giant += z >= 0
     assert total > 200 * N_INSTANCES[family] // 10
-    if "periodic" not in family:
-        assert with_giant > 0  # the shortcut was exercised
+    assert with_giant > 0  # the shared-giant shortcut was exercised
 
 
-def test_giant_shortcut_off_gives_same_numbers(monkeypatch):
+@pytest.mark.parametrize("periodic", [False, [True, False]])
+def test_giant_shortcut_off_gives_same_numbers(monkeypatch, periodic):
     monkeypatch.setattr(network_mod, "GIANT_MIN_VERTICES", 8)
-    snap = rgg_snapshot(400, seed=77)
+    snap = rgg_snapshot(400, seed=77, periodic=periodic)
     net = LinearityNetwork(snap)
     r = np.linspace(0, 1, 41)
     q = np.arange(net.contact_rows.size)
@@ -94,7 +94,8 @@ def test_giant_shortcut_off_gives_same_numbers(monkeypatch):
     assert a["giant_root"] >= 0 and b["giant_root"] == -1
     for key in ("size", "n_particles", "span", "is_cluster", "union_contacts", "union_particles"):
         assert np.array_equal(a[key], b[key]), key
-    for key in ("rg", "fn_mean", "union_fn"):
+    keys = ("rg", "fn_mean", "union_fn") if not periodic else ("fn_mean", "union_fn")
+    for key in keys:  # (rg of clusters wrapping the periodic axis depends on the tree)
         assert np.allclose(a[key], b[key], rtol=1e-9, equal_nan=True), key
 
 

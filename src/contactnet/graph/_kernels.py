@@ -18,7 +18,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-__all__ = ["bucket_maximin", "cluster_levels", "reach", "widest"]
+__all__ = ["bucket_maximin", "bucket_maximin_unwrap", "cluster_levels", "reach", "widest"]
 
 
 @nb.njit(cache=True)
@@ -133,6 +133,54 @@ def bucket_maximin(indptr, dst, level, n_levels, sources):
 
 
 @nb.njit(cache=True)
+def bucket_maximin_unwrap(indptr, dst, level, n_levels, source, head, disp, pos):
+    """:func:`bucket_maximin` from one ``source``, plus the head position of each
+    reached vertex unwrapped along the widest-path tree (``pos`` of the
+    source's tail, then ``+ disp`` per step). Returns ``(b, upos)``."""
+    nv = indptr.size - 1
+    K = n_levels
+    dim = pos.shape[1]
+    b = np.zeros(nv, np.int32)
+    parent = np.full(nv, -1, np.int64)
+    upos = np.zeros((nv, dim))
+    bucket = np.full(K + 1, -1, np.int64)
+    nxt = np.empty(dst.size + 2, np.int64)
+    item = np.empty(dst.size + 2, np.int64)
+    b[source] = K
+    item[0] = source
+    nxt[0] = -1
+    bucket[K] = 0
+    npool = 1
+    tail = head[source ^ 1]
+    for a in range(dim):
+        upos[source, a] = pos[tail, a] + disp[source, a]
+    done = np.zeros(nv, np.bool_)
+    for lev in range(K, 0, -1):
+        while bucket[lev] >= 0:
+            slot = bucket[lev]
+            bucket[lev] = nxt[slot]
+            v = item[slot]
+            if done[v] or b[v] != lev:
+                continue
+            done[v] = True
+            pv = parent[v]
+            if pv >= 0:
+                for a in range(dim):
+                    upos[v, a] = upos[pv, a] + disp[v, a]
+            for e in range(indptr[v], indptr[v + 1]):
+                u = dst[e]
+                nl = min(lev, level[e])
+                if nl > b[u]:
+                    b[u] = nl
+                    parent[u] = v
+                    item[npool] = u
+                    nxt[npool] = bucket[nl]
+                    bucket[nl] = npool
+                    npool += 1
+    return b, upos
+
+
+@nb.njit(cache=True)
 def reach(indptr, dst, weight, sources, r):
     """Vertices reachable from ``sources`` along edges with ``weight >= r`` (BFS)."""
     nv = indptr.size - 1
@@ -161,7 +209,7 @@ def reach(indptr, dst, weight, sources, r):
 def cluster_levels(indptr, dst, level, n_levels, seeds, head, disp, pos, unwrap,
                    fn, wallbits, n_axes, fz, glevel, rc, pr, use_giant,
                    out_size, out_np, out_fn, out_sx, out_sxx, out_span, out_seedlev,
-                   out_hit, cmax, pmax):
+                   out_hit, out_hitv, out_hitpos, cmax, pmax):
     """Cluster statistics of every seed at every level, one bottleneck search each.
 
     For seed contact ``q`` (vertices ``2q``, ``2q+1`` as sources) the search
@@ -185,7 +233,10 @@ def cluster_levels(indptr, dst, level, n_levels, seeds, head, disp, pos, unwrap,
     particles, sum of fn, sums of (unwrapped) positions and squared positions;
     per seed: the best level of a found contact touching the low (column
     ``2a``) and the high (``2a+1``) wall of each axis,
-    its seed level and hit level ``h`` (0 when it never reaches ``z``).
+    its seed level and hit level ``h`` (0 when it never reaches ``z``), the
+    vertex where it entered ``z``'s component and that vertex's unwrapped
+    head position in the seed's frame (to align the shared part, whose
+    positions are unwrapped along ``z``'s tree, with periodic boundaries).
     ``cmax`` / ``pmax`` accumulate over seeds the best level at which each
     contact / particle belongs to some seed's found part.
     """
@@ -265,6 +316,9 @@ def cluster_levels(indptr, dst, level, n_levels, seeds, head, disp, pos, unwrap,
                 if use_giant:
                     if h == 0 and glevel[v] >= lev:
                         h = lev
+                        out_hitv[si] = v
+                        for a in range(dim):
+                            out_hitpos[si, a] = upos[v, a]
                     if h > 0 and lev <= h and fz[v] >= lev:
                         continue  # in the shared reach of z: counted by the caller
                 for e in range(indptr[v], indptr[v + 1]):

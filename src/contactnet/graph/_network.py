@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 
 from ._build import build_arrays
-from ._kernels import bucket_maximin, cluster_levels, reach, widest
+from ._kernels import bucket_maximin, bucket_maximin_unwrap, cluster_levels, reach, widest
 
 __all__ = ["LinearityNetwork"]
 
@@ -457,17 +457,31 @@ class LinearityNetwork:
         lev = lev_all[keep]
         centre = snap.box.lo + snap.box.lengths / 2
         pos = snap.positions - centre
+        # With periodic axes positions are unwrapped along the search trees.
         unwrap = bool(snap.box.periodic.any())
-        # The shared giant reach uses absolute positions, valid only without
-        # periodic axes (with them a cluster must be unwrapped along itself).
-        use_giant = (not unwrap) if giant is None else (bool(giant) and not unwrap)
+        use_giant = True if giant is None else bool(giant)
         fn_all = snap.contacts["fn"].to_numpy(dtype=np.float64)
         fn = fn_all[bg.rows]
         z = self._giant_root(indptr, dst, lev, K) if (use_giant and S > 0) else -1
         use_giant = z >= 0
         m = bg.rows.size
+        ppos_z = pos
+        upz = None
         if use_giant:
-            fz = bucket_maximin(indptr, dst, lev, K, np.array([z], np.int64))
+            if unwrap:
+                fz, upz = bucket_maximin_unwrap(indptr, dst, lev, K, z, bg.head, bg.disp, pos)
+                # Each particle of z's reach placed from its best vertex (head or
+                # tail), i.e. along z's tree inside the reach at that level.
+                vz = np.flatnonzero(fz > 0)
+                cp = np.concatenate([bg.head[vz], bg.tail[vz]])
+                cl = np.concatenate([fz[vz], fz[vz]])
+                cx = np.concatenate([upz[vz], upz[vz] - bg.disp[vz]])
+                order = np.lexsort((-cl, cp))
+                first = order[np.r_[True, cp[order][1:] != cp[order][:-1]]] if order.size else order
+                ppos_z = pos.copy()
+                ppos_z[cp[first]] = cx[first]
+            else:
+                fz = bucket_maximin(indptr, dst, lev, K, np.array([z], np.int64))
             fzr = bucket_maximin(indptr, dst, lev, K, np.array([z ^ 1], np.int64))
             glevel = np.minimum(fz, fzr[np.arange(nv) ^ 1]).astype(np.int32)
             rc = np.maximum(fz[0::2], fz[1::2]).astype(np.int32)
@@ -488,6 +502,8 @@ class LinearityNetwork:
         out_span = np.zeros((S, 2 * dim), np.int32)
         seedlev = np.zeros(S, np.int32)
         hit = np.zeros(S, np.int32)
+        hitv = np.zeros(S, np.int64)
+        hitpos = np.zeros((S, dim))
         cmax = np.zeros(m, np.int32)
         pmax = np.zeros(n_part, np.int32)
         fn_k = np.where(np.isnan(fn), 0.0, fn)
@@ -495,7 +511,7 @@ class LinearityNetwork:
             cluster_levels(indptr, dst, lev, K, seed_q, bg.head, bg.disp, pos, unwrap,
                            fn_k, self._wallbits, dim, fz, glevel, rc, pr, use_giant,
                            out_size, out_np, out_fn, out_sx, out_sxx, out_span, seedlev,
-                           hit, cmax, pmax)
+                           hit, hitv, hitpos, cmax, pmax)
         ks = np.arange(K + 1)
         if use_giant:
             # Totals of the shared reach of z at each level (suffix sums over levels).
@@ -506,14 +522,24 @@ class LinearityNetwork:
             R_size = suffix(rc)
             R_fn = suffix(rc, fn_k)
             R_np = suffix(pr)
-            R_sx = np.stack([suffix(pr, pos[:, a]) for a in range(dim)], axis=1)
-            R_sxx = suffix(pr, (pos**2).sum(axis=1))
+            R_sx = np.stack([suffix(pr, ppos_z[:, a]) for a in range(dim)], axis=1)
+            R_sxx = suffix(pr, (ppos_z**2).sum(axis=1))
             inR = ks[None, :] <= hit[:, None]  # (S, K+1): the seed holds z's reach
             out_size += inR * R_size[None, :].astype(np.int64)
             out_np += inR * R_np[None, :].astype(np.int64)
             out_fn += inR * R_fn[None, :]
-            out_sx += inR[:, :, None] * R_sx[None, :, :]
-            out_sxx += inR * R_sxx[None, :]
+            if upz is None:
+                out_sx += inR[:, :, None] * R_sx[None, :, :]
+                out_sxx += inR * R_sxx[None, :]
+            else:
+                # Shift z's frame onto the seed's at the vertex where they met
+                # (exact whenever the cluster does not wrap around the box).
+                shift = np.where(hit[:, None] > 0, hitpos - upz[hitv], 0.0)  # (S, dim)
+                sx = R_sx[None, :, :] + R_np[None, :, None] * shift[:, None, :]
+                sxx = (R_sxx[None, :] + 2 * np.einsum("kd,sd->sk", R_sx, shift)
+                       + R_np[None, :] * (shift**2).sum(axis=1)[:, None])
+                out_sx += inR[:, :, None] * sx
+                out_sxx += inR * sxx
             H = int(hit.max()) if S else 0
             cmax = np.maximum(cmax, np.minimum(H, rc))
             pmax = np.maximum(pmax, np.minimum(H, pr))
