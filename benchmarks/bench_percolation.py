@@ -36,19 +36,22 @@ from scipy.spatial import cKDTree
 from contactnet.tables import Box, Snapshot
 
 
-def rgg(n: int, dim: int, density: float, degree: float, seed: int) -> Snapshot:
-    """Non-periodic RGG; points within R/2 of a face are wall particles."""
+def rgg(n: int, dim: int, density: float, degree: float, seed: int, periodic_x: bool = False) -> Snapshot:
+    """RGG; points within R/2 of a non-periodic face are wall particles."""
     rng = np.random.default_rng(seed)
     L = (n / density) ** (1 / dim)
     R = np.sqrt(degree / (np.pi * density)) if dim == 2 else (3 * degree / (4 * np.pi * density)) ** (1 / 3)
     x = rng.uniform(0, L, size=(n, dim))
-    pairs = cKDTree(x).query_pairs(R, output_type="ndarray")
-    wall = ((x < R / 2) | (x > L - R / 2)).any(axis=1)
+    per = np.zeros(dim, bool)
+    per[0] = periodic_x
+    tree = cKDTree(x, boxsize=np.where(per, L, 1e9 * L)) if periodic_x else cKDTree(x)
+    pairs = tree.query_pairs(R, output_type="ndarray")
+    wall = ((x < R / 2) | (x > L - R / 2))[:, ~per].any(axis=1)
     parts = pd.DataFrame({"id": np.arange(n), "radius": R / 2, "wall": wall})
     for a, k in enumerate("xyz"[:dim]):
         parts[k] = x[:, a]
     con = pd.DataFrame({"i": pairs[:, 0], "j": pairs[:, 1]})
-    return Snapshot.from_pandas(parts, con, Box(np.zeros(dim), np.full(dim, L)))
+    return Snapshot.from_pandas(parts, con, Box(np.zeros(dim), np.full(dim, L), per))
 
 
 def peak_rss_mib() -> float:
@@ -119,6 +122,11 @@ def main() -> None:
     t_perc, _ = timed(lambda: percolation(snap, r=r, seed=0), repeat=3)
     c_perc = timed.last_cpu
     row("percolation(): 101 r, 10 % seeds, all stats", t_perc, "build + r* + S, S_site, N, Rg, spans ...")
+
+    snap_p = rgg(12_500, 2, 0.6363, 6.0, seed=1, periodic_x=True)
+    percolation(rgg(600, 2, 0.6363, 6.0, seed=2, periodic_x=True))
+    t_pp, _ = timed(lambda: percolation(snap_p, r=r, seed=0), repeat=2)
+    row("percolation(), same points, x periodic (walls y)", t_pp, "positions unwrapped along the search trees")
 
     seeds_q = net._seed_positions("random", 0.1, np.random.default_rng(np.random.SeedSequence([0, 0])))
     n_seeds = seeds_q.size
