@@ -72,7 +72,8 @@ def _network_mask(snap: Snapshot) -> np.ndarray:
 
 
 def _require_forces(snap: Snapshot, who: str) -> np.ndarray:
-    if not snap.has_forces:
+    # An empty frame (e.g. before the grains reach the floor) has no forces to lack.
+    if snap.n_contacts and not snap.has_forces:
         raise ContactnetError(
             f"{who} needs contact forces, but frame {snap.frame} has no 'fn' values (all NaN). "
             "Read a dump with force columns."
@@ -87,11 +88,15 @@ def _require_forces(snap: Snapshot, who: str) -> np.ndarray:
 
 
 def _mean_fn(snap: Snapshot, who: str) -> tuple[np.ndarray, float]:
-    """``fn`` of every contact and ``<fn>`` over the network contacts (non wall-wall)."""
+    """``fn`` of every contact and ``<fn>`` over the network contacts (non wall-wall).
+
+    ``<fn>`` is NaN for a frame without network contacts (grains still
+    falling, an empty frame); ensemble callers skip such frames.
+    """
     fn = _require_forces(snap, who)
     mask = _network_mask(snap)
     if not mask.any():
-        raise ContactnetError(f"{who}: frame {snap.frame} has no contacts outside wall-wall pairs.")
+        return fn, float("nan")
     return fn, float(fn[mask].mean())
 
 
@@ -444,6 +449,8 @@ def force_correlation(data, r, bins=None, *, seeds=None, seed_fraction=0.1, seed
     acc = {v: [0.0, None, None, None] for v in rs}
     for k, snap in enumerate(_snapshots(data, progress=progress, desc="force_correlation")):
         fn, mean = _mean_fn(snap, "force_correlation")
+        if not np.isfinite(mean):
+            continue  # no network contacts: no pairs
         if edges is None:
             edges = _default_edges(snap, bins)
             for v in rs:
@@ -538,6 +545,8 @@ def force_distribution(data, r=None, bins=None, *, seeds=None, seed_fraction=0.1
     for k, snap in enumerate(_snapshots(data, progress=progress, desc="force_distribution")):
         got = True
         fn, mean = _mean_fn(snap, "force_distribution")
+        if not np.isfinite(mean):
+            continue  # no network contacts
         x = fn / mean
         net = _network(snap) if any(v is not None for v in rs) else None
         for v in rs:

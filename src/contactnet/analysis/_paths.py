@@ -172,13 +172,21 @@ def _run(data, fn_thresholds, axis, with_rm: bool, progress) -> ForcePaths:
     t = _thresholds(fn_thresholds)
     rows, frows = [], []
     who = "max_linearity_path" if with_rm else "force_percolation"
+    walled = 0
     for snap in _snapshots(data, progress=progress, desc=who):
         fn, mean = _mean_fn(snap, who)
-        if not _axis_list(snap, axis):
-            raise ValueError(
-                f"{who} needs wall particles on both sides of a non-periodic axis; frame {snap.frame} has none"
-                + ("." if axis is None else f" on axis {axis!r}.")
-            )
+        has_walls = bool(_axis_list(snap, axis))
+        walled += has_walls
+        if not (np.isfinite(mean) and has_walls):
+            # no network contacts, or no walls on both sides in this frame (grains not yet
+            # touching the floor): nothing spans at any threshold
+            frows.append({"frame": snap.frame, "fn_mean": mean, "F_star": np.nan, "F_star_rel": np.nan})
+            rec = {"frame": np.full(t.size, snap.frame), "F_rel": t, "F": t * mean,
+                   "spans": np.zeros(t.size, bool)}
+            if with_rm:
+                rec["r_m"] = np.full(t.size, np.nan)
+            rows.append(pd.DataFrame(rec))
+            continue
         fstar = force_threshold(snap, axis)
         frows.append({"frame": snap.frame, "fn_mean": mean, "F_star": fstar, "F_star_rel": fstar / mean})
         F = t * mean
@@ -195,6 +203,11 @@ def _run(data, fn_thresholds, axis, with_rm: bool, progress) -> ForcePaths:
         rows.append(pd.DataFrame(rec))
     if not rows:
         raise ValueError(f"{who} got no frames.")
+    if not walled:
+        raise ValueError(
+            f"{who} needs wall particles touching grains on both sides of a non-periodic axis"
+            + ("" if axis is None else f" ({axis!r})") + "; no frame has them."
+        )
     return ForcePaths(pd.concat(rows, ignore_index=True), pd.DataFrame(frows))
 
 

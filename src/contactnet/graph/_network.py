@@ -346,6 +346,8 @@ class LinearityNetwork:
                 fn = self.snapshot.contacts["fn"].to_numpy()[self.contact_rows]
                 if fn.size and np.isnan(fn).all():
                     raise ValueError("The 'strong' seeds need normal forces, but this snapshot's contacts have none (fn is NaN).")
+                if fn.size == 0:
+                    return np.zeros(0, np.int64)
                 thr = np.nanmean(fn) if fn_threshold is None else fn_threshold
                 return np.flatnonzero(fn >= thr).astype(np.int64)
             if seeds == "walls":

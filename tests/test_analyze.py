@@ -1,0 +1,86 @@
+"""`contactnet analyze` end to end: files written, numbers equal to the Python API."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import contactnet as cn
+from contactnet._report import build_report, complete_free_surface, write_report
+from contactnet.cli import main
+
+FIGURES = ["percolation_probability", "cluster_size", "mean_force", "force_correlation", "force_distribution",
+           "orientation", "force_chains"]
+TABLES = ["percolation", "thresholds", "mean_force", "force_correlation", "force_correlation_fits",
+          "force_distribution", "orientation", "max_linearity_path"]
+
+
+def test_default_run_on_bundled_sample_matches_api(tmp_path, capsys):
+    out = tmp_path / "report"
+    assert main(["analyze", "-o", str(out), "--no-progress"]) == 0
+    for f in FIGURES + ["max_linearity_path"]:
+        assert (out / f"{f}.png").stat().st_size > 1000 and (out / f"{f}.pdf").exists(), f
+    for t in TABLES:
+        assert (out / f"{t}.parquet").exists() and (out / f"{t}.csv").exists(), t
+    summary = json.loads((out / "summary.json").read_text())
+    md = (out / "summary.md").read_text()
+
+    ds = cn.datasets.load("lammps-compress-2d")
+    mf = cn.mean_force(ds, seed=0)
+    assert summary["r_c"] == pytest.approx(mf.r_c, abs=1e-12)
+    perc = cn.percolation(ds, seed=0)
+    np.testing.assert_allclose(summary["r_star_mean"], perc.thresholds.mean())
+    # the exact threshold of each frame, recomputed from the network directly
+    direct = [cn.LinearityNetwork(s).threshold() for s in ds]
+    np.testing.assert_allclose(summary["r_star_mean"], np.mean(direct))
+    assert f"| critical linearity r_c | {mf.r_c:.4g} |" in md
+    assert f"| exact percolation threshold r*, mean over frames | {np.mean(direct):.4g} |" in md
+    fc = cn.force_correlation(ds, summary["r_analysis"], seed=0)
+    b = fc.fits[(fc.fits.model == "power") & (fc.fits.parameter == "b")].value.iloc[0]
+    assert summary["C_F_power_b"] == pytest.approx(b)
+    assert not list(tmp_path.glob(".report.tmp-*"))
+
+
+@pytest.mark.parametrize("name", ["liggghts-compress-2d", "yade-compress-2d", "lammps-settle-3d",
+                                  "liggghts-settle-3d", "yade-settle-3d"])
+def test_report_on_each_engine_sample(tmp_path, name):
+    ds = cn.datasets.load(name)
+    rep = build_report(ds, progress=False, n_boot=20)
+    out = write_report(rep, tmp_path / name, source=name)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["frames"] == len(ds)
+    # thresholds computed independently, on the same completed wall sides
+    direct = np.array([cn.LinearityNetwork(complete_free_surface(s)[0]).threshold() for s in ds])
+    finite = direct[np.isfinite(direct)]
+    if finite.size:
+        assert summary["r_star_mean"] == pytest.approx(finite.mean())
+    else:
+        assert math.isnan(summary["r_star_mean"])
+    for f in FIGURES:
+        assert (out / f"{f}.png").exists(), f
+    assert "summary" not in {p.name for p in tmp_path.glob(".*")}
+
+
+def test_settled_bed_gets_a_free_surface():
+    snap = cn.datasets.load("lammps-settle-3d")[-1]
+    lo, hi = snap.wall_sides()[2]
+    assert len(lo) > 0 and len(hi) == 0  # a floor only
+    done, axes = complete_free_surface(snap)
+    assert axes == ["z"]
+    lo2, hi2 = done.wall_sides()[2]
+    np.testing.assert_array_equal(np.sort(lo2), np.sort(lo))
+    p = snap.particles
+    grains = p[~p.wall]
+    d = 2 * grains.radius.mean()
+    want = grains.id[grains.z >= grains.z.max() - d].to_numpy()
+    np.testing.assert_array_equal(np.sort(hi2), np.sort(want))
+
+
+def test_bad_input_exits_nonzero_and_writes_nothing(tmp_path, capsys):
+    bad = tmp_path / "broken.dump"
+    bad.write_text("ITEM: TIMESTEP\n100\nITEM: NUMBER OF ENTRIES\n5\nITEM: BOX BOUNDS pp pp pp\n0 1\n")
+    out = tmp_path / "rep"
+    assert main(["analyze", str(bad), "-o", str(out), "--no-progress"]) == 1
+    assert "error" in capsys.readouterr().err
+    assert not out.exists() and not list(tmp_path.glob(".rep*"))
