@@ -154,3 +154,22 @@ def test_inputs_seeds_and_determinism():
         percolation(snaps, seed_fraction=1.5)
     with pytest.raises(ValueError, match=r"\[0, 1\]"):
         percolation(snaps, r=[0.5, 1.5])
+
+
+def test_empty_network_and_no_walls():
+    import pandas as pd
+
+    from contactnet.tables import Box, Snapshot
+
+    parts = pd.DataFrame({"id": [1, 2, 3], "x": [0.5, 1.5, 2.5], "y": [0.5, 0.5, 0.5], "radius": 0.5,
+                          "wall": [True, True, False]})
+    # the only contact is wall-wall: the network is empty (no vertex, no seed)
+    only_ww = Snapshot.from_pandas(parts, pd.DataFrame({"i": [1], "j": [2], "fn": [1.0]}), Box([0, 0], [3, 1]))
+    df = percolation(only_ww, r=[0.0, 0.5]).to_frame()
+    assert df["P"].tolist() == [0.0, 0.0] and df["N"].tolist() == [0.0, 0.0]
+    assert df["n_clusters"].tolist() == [0.0, 0.0] and df["fn_mean_strong"].isna().all()
+    # a straight chain without walls: clusters but no threshold
+    free = Snapshot.from_pandas(parts.assign(wall=False), pd.DataFrame({"i": [1, 2], "j": [2, 3]}), Box([0, 0], [3, 1]))
+    res = percolation(free, r=[0.5], seed_fraction=1.0)
+    assert res.thresholds.tolist() == [-np.inf]
+    assert res.to_frame()["S"].tolist() == [2.0]  # both seeds see the 2-contact chain
