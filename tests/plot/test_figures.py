@@ -105,3 +105,18 @@ def test_max_linearity_with_force_percolation():
     ax = plot.max_linearity(t)
     np.testing.assert_allclose(ax.get_lines()[0].get_ydata(), t.P_F)
     np.testing.assert_allclose(ax.get_lines()[1].get_ydata(), t.r_m)
+
+
+def test_results_plot_delegates_and_has_notebook_repr():
+    import contactnet as cn
+
+    ds = cn.datasets.load("lattice-2d")
+    res = cn.percolation(ds, seed=0)
+    ax = res.plot()
+    np.testing.assert_allclose(np.asarray(ax.containers[0].lines[0].get_ydata(), float), res.to_frame().P)
+    html = res._repr_html_()
+    assert "PercolationResult" in html and f"{np.mean(res.thresholds):.4g}" in html
+    mf = cn.mean_force(ds, seed=0)
+    ax = mf.plot(rg=False)
+    np.testing.assert_allclose(ax.get_lines()[0].get_ydata(), mf.curve.fn_mean / mf.fn_all)
+    assert f"{mf.r_c:.4g}" in mf._repr_html_()

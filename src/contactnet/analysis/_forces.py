@@ -344,24 +344,18 @@ class ForceCorrelation:
         return dict(zip(f["parameter"], f["value"], strict=True))
 
     def plot(self, ax=None, *, fit: str | None = "power"):
-        """Plot C_F(l) per r on log-log axes, with a fit line; return the Axes."""
-        import matplotlib.pyplot as plt
+        """C_F(l) per r on log-log axes with a fit line (:func:`contactnet.plot.force_correlation`)."""
+        from ..plot import force_correlation
 
-        if ax is None:
-            _, ax = plt.subplots()
-        for r, g in self.bins.groupby("r", dropna=False, sort=True):
-            pos = g["C"] > 0
-            ax.loglog(g["l"][pos], g["C"][pos], "o", ms=3, label=f"r = {r:g}")
-            if fit:
-                p = self.fit_params(fit, r)
-                if np.all(np.isfinite(list(p.values()))):
-                    lf = g["l"].to_numpy()
-                    f = _powerlaw if fit == "power" else _exponential
-                    ax.loglog(lf, f(lf, *p.values()), "-", lw=1)
-        ax.set_xlabel("l")
-        ax.set_ylabel(r"$C_F(l)$")
-        ax.legend()
-        return ax
+        return force_correlation(self, ax=ax, fit=fit)
+
+    def _repr_html_(self) -> str:
+        from .._repr import html_summary
+
+        rows = {"linearities r": ", ".join(f"{v:g}" for v in sorted(self.bins["r"].unique()))}
+        for _, f in self.fits.iterrows():
+            rows[f"{f['model']} fit {f['parameter']} (r = {f.get('r', float('nan')):g})"] = float(f["value"])
+        return html_summary("ForceCorrelation C_F(l)", rows)
 
     def __repr__(self) -> str:
         return f"<ForceCorrelation r={sorted(self.bins['r'].unique().tolist())} bins={self.bins.groupby('r').size().iloc[0]}>"
@@ -588,18 +582,11 @@ class ForceResponse:
         return self.distribution.copy()
 
     def plot(self, ax=None):
-        """Semi-log plot of P(ΔF_n / scale, r); return the Axes."""
-        import matplotlib.pyplot as plt
+        """Semi-log P(ΔF_n / scale, r) (:func:`contactnet.plot.force_distribution`)."""
+        from ..plot import force_distribution
 
-        if ax is None:
-            _, ax = plt.subplots()
-        for r, g in self.distribution.groupby("r", dropna=False, sort=True):
-            pos = g["P"] > 0
-            ax.semilogy(g["x"][pos], g["P"][pos], "o-", ms=3, label="all" if np.isnan(r) else f"r = {r:g}")
-        ax.set_xlabel(r"$\Delta F_n$ / scale")
-        ax.set_ylabel("P")
-        ax.legend()
-        return ax
+        return force_distribution(self.distribution, ax=ax, xlabel=r"$\Delta F_n$ / scale")
+
 
 
 def _pair_frames(before, after):
@@ -748,23 +735,21 @@ class MeanForce:
     def to_frame(self) -> pd.DataFrame:
         return self.curve.copy()
 
-    def plot(self, ax=None):
-        """F̄n(r) / <fn> for both seed choices, smoothed curves and r_c; return the Axes."""
-        import matplotlib.pyplot as plt
+    def plot(self, ax=None, *, rg: bool = True):
+        """F̄n(r)/<fn> for both seed choices with r_c (:func:`contactnet.plot.mean_force`)."""
+        from ..plot import mean_force
 
-        if ax is None:
-            _, ax = plt.subplots()
-        c = self.curve
-        for col, lab, mk in (("fn_mean", "seeds", "s"), ("fn_mean_strong", "strong seeds", "o")):
-            line, = ax.plot(c["r"], c[col] / self.fn_all, mk, ms=3, label=lab)
-            sm = "fn_smooth" if col == "fn_mean" else "fn_smooth_strong"
-            ax.plot(c["r"], c[sm] / self.fn_all, "-", color=line.get_color(), lw=1)
-        if np.isfinite(self.r_c):
-            ax.axvline(self.r_c, color="k", ls="--", lw=0.8)
-        ax.set_xlabel("r")
-        ax.set_ylabel(r"$\bar F_n / \langle F_n \rangle$")
-        ax.legend()
-        return ax
+        return mean_force(self, ax=ax, rg=rg)
+
+    def _repr_html_(self) -> str:
+        from .._repr import html_summary
+
+        return html_summary("MeanForce F̄n(r)", {
+            "r_c (maximum of smoothed F̄n, random seeds)": self.r_c,
+            "maximum of the strong-seed curve": self.r_max_strong,
+            "<F_n> over all contacts": self.fn_all,
+            "linearities": len(self.curve),
+        })
 
     def __repr__(self) -> str:
         return f"<MeanForce r_c={self.r_c:.4g} r values={len(self.curve)}>"

@@ -154,18 +154,21 @@ class ForcePaths:
         return out.reset_index(drop=True)
 
     def plot(self, ax=None):
-        """r_m and P_F against F / <fn> (Fig. S2.2); return the Axes."""
-        import matplotlib.pyplot as plt
+        """r_m and P_F against F / <fn> (Fig. S2.2; :func:`contactnet.plot.max_linearity`)."""
+        from ..plot import max_linearity
 
-        if ax is None:
-            _, ax = plt.subplots()
-        t = self.to_frame()
-        ax.plot(t["F_rel"], t["P_F"], "s-", ms=3, label=r"$P_F$")
-        if "r_m" in t.columns:
-            ax.plot(t["F_rel"], t["r_m"], "o-", ms=3, label=r"$r_m$")
-        ax.set_xlabel(r"$F_n / \langle F_n \rangle$")
-        ax.legend()
-        return ax
+        return max_linearity(self, ax=ax)
+
+    def _repr_html_(self) -> str:
+        from .._repr import html_summary
+
+        ft = self.frame_thresholds
+        return html_summary("ForcePaths", {
+            "frames": len(ft),
+            "force-percolation threshold F*/<F_n>, mean": float(ft["F_star_rel"].mean()),
+            "thresholds F/<F_n>": self.per_frame["F_rel"].nunique(),
+        })
+
 
 
 def _run(data, fn_thresholds, axis, with_rm: bool, progress) -> ForcePaths:

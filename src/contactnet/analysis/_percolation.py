@@ -151,6 +151,28 @@ class PercolationResult:
         out["n_configs"] = np.full(K, n, np.int64)
         return pd.DataFrame(out)
 
+    def plot(self, kind: str = "P", ax=None):
+        """P(r) (``kind="P"``) or S(r) (``kind="S"``) with :mod:`contactnet.plot`; return the Axes."""
+        from ..plot import cluster_size, percolation_probability
+
+        if kind == "P":
+            return percolation_probability(self.to_frame(), ax=ax)
+        if kind == "S":
+            return cluster_size(self.to_frame(), ax=ax)
+        raise ValueError(f"The 'kind' parameter of PercolationResult.plot must be 'P' or 'S'. Got {kind!r} instead.")
+
+    def _repr_html_(self) -> str:
+        from .._repr import html_summary
+
+        thr = self.thresholds[np.isfinite(self.thresholds)]
+        return html_summary("PercolationResult", {
+            "configurations": self.n_configs,
+            "linearities r": f"{self.r.size} in [{self.r.min():g}, {self.r.max():g}]",
+            "exact threshold r*, mean": float(thr.mean()) if thr.size else float("nan"),
+            "r*, median (P = 1/2)": float(np.median(thr)) if thr.size else float("nan"),
+            "configurations that never span": int(self.n_configs - thr.size),
+        })
+
     def __repr__(self) -> str:
         return f"<PercolationResult configs={self.n_configs} r={self.r.size} values>"
 

@@ -163,7 +163,7 @@ def force_correlation(result, ax=None, *, fit: str | None = "power"):
     return ax
 
 
-def force_distribution(table, ax=None, *, column: str = "P"):
+def force_distribution(table, ax=None, *, column: str = "P", xlabel: str = r"$F_n / \langle F_n \rangle$"):
     """P(F_n/<F_n>, r) on a log axis, one curve per r (Fig. 3c).
 
     ``table`` is the frame of :func:`contactnet.force_distribution` (or the
@@ -176,7 +176,7 @@ def force_distribution(table, ax=None, *, column: str = "P"):
         lab = "all contacts" if not np.isfinite(r) else f"r = {r:g}"
         pos = g[column] > 0
         ax.semilogy(g["x"][pos], g[column][pos], "o-", ms=3, lw=1, label=lab)
-    ax.set_xlabel(r"$F_n / \langle F_n \rangle$")
+    ax.set_xlabel(xlabel)
     ax.set_ylabel(r"$P(F_n, r)$")
     ax.legend(fontsize=8)
     return ax
