@@ -22,7 +22,7 @@ def register(sub) -> None:
     p.add_argument("--format", help="input format (detected when omitted)")
     p.add_argument("--particles", help="per-particle dump matching the contact dump")
     p.add_argument("--input-script", dest="input_script", help="engine input script or log naming the columns")
-    p.add_argument("--walls", help="wall particles: 'auto', 'types:2,3' or 'ids:1,2,3'")
+    p.add_argument("--walls", help="wall particles: 'auto', 'types:2,3' or 'ids:1,2,3' (joined by ';')")
     p.add_argument("--axis", help="spanning axis (x, y or z; default: any non-periodic axis with walls)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
     p.add_argument("--seed-fraction", type=float, default=0.1, dest="seed_fraction",
@@ -32,22 +32,12 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def _walls(spec):
-    if spec is None or spec == "auto":
-        return spec
-    kind, _, vals = spec.partition(":")
-    if kind not in ("types", "ids") or not vals:
-        from ..errors import ContactnetError
-
-        raise ContactnetError(f"--walls takes 'auto', 'types:2,3' or 'ids:1,2'. Got {spec!r} instead.")
-    return {kind: [int(v) for v in vals.split(",")]}
-
-
 def run(args) -> int:
     from .. import datasets
     from .._report import build_report, write_report
     from ..io import iter_read, read
     from ..tables import Dataset
+    from .ingest import parse_walls
 
     progress = False if args.no_progress else None
     if not args.inputs:
@@ -56,7 +46,7 @@ def run(args) -> int:
         print(f"(no INPUT given: analysing the bundled sample '{DEFAULT_SAMPLE}')")
     else:
         opts = {k: v for k, v in (("format", args.format), ("particles", args.particles),
-                                  ("input_script", args.input_script), ("walls", _walls(args.walls))) if v}
+                                  ("input_script", args.input_script), ("walls", parse_walls(args.walls))) if v}
         if len(args.inputs) == 1:
             ds = read(args.inputs[0], **opts)
         else:
