@@ -21,7 +21,9 @@ def ensemble(protocol: Callable[..., Dataset], seeds: Iterable[int], *, path=Non
     Examples
     --------
     >>> from contactnet.dem import ensemble, isotropic_compression
-    >>> ds = ensemble(isotropic_compression, range(3), n_particles=60)  # doctest: +SKIP
+    >>> ds = ensemble(isotropic_compression, range(2), n_particles=30, ramp_time=1.0, max_time=2.0)
+    >>> ds.frames.tolist(), ds.provenance["seeds"]
+    ([0, 1], [0, 1])
     """
     seeds = list(seeds)
     runs = []

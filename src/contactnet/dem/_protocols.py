@@ -299,7 +299,10 @@ def isotropic_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *
     Examples
     --------
     >>> from contactnet.dem import isotropic_compression
-    >>> ds = isotropic_compression(60, seed=1, ramp_time=2.0, max_time=4.0)  # doctest: +SKIP
+    >>> ds = isotropic_compression(30, seed=1, ramp_time=1.0, max_time=2.0)
+    >>> snap = ds[len(ds) - 1]
+    >>> {"fx", "fy", "fn", "ft"} <= set(snap.contacts.columns), sorted(snap.wall_sides())
+    (True, [0, 1])
     """
     _check_common(n_particles, dim)
     model = model or ContactModel()

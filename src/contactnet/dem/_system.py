@@ -92,6 +92,18 @@ class System:
         Time step (sqrt(d_p/g)); default ``model.time_step()``.
     skin : float
         Verlet skin (d_p); the list is rebuilt when a particle has moved skin/2.
+
+    Examples
+    --------
+    A head-on collision of two spheres of mass m_p; the restitution is
+    ``exp(-gamma_n t_coll / 2)`` = 0.765 up to the O(dt) integration error:
+
+    >>> from contactnet.dem import System
+    >>> s = System(2, [-2, -2], [2, 2])
+    >>> _ = s.add_particles([[-0.5005, 0], [0.5005, 0]], 0.5, v=[[1, 0], [-1, 0]])
+    >>> s.run(100)
+    >>> round(float(s.v[1, 0] - s.v[0, 0]) / 2, 2)
+    0.77
     """
 
     def __init__(self, dim: int, lo, hi, periodic=False, *, model: ContactModel | None = None,
