@@ -28,7 +28,7 @@ import numpy as np
 
 from contactnet import finite_size_scaling
 from contactnet._cli.rgg_scaling import paper_table
-from contactnet.analysis._scaling import rgg_ensemble
+from contactnet._rgg import rgg_ensemble
 
 
 def main() -> None:

@@ -6,13 +6,16 @@ as a control: linearity percolation appears in an RGG with no forces, no
 friction and no mechanical equilibrium, so it comes from the topology of the
 contact network. :func:`rgg` returns one such graph as a :class:`Snapshot`
 so that the whole engine (linearity network, percolation, clusters) runs on
-it unchanged.
+it unchanged. :func:`rgg_ensemble` runs percolation over ensembles of them
+at several sizes, for :func:`contactnet.finite_size_scaling` (this module
+produces tables like ``dem``: the analysis layers never import it, it
+imports them).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
@@ -20,7 +23,7 @@ from scipy.spatial import cKDTree
 
 from .tables import Box, Snapshot
 
-__all__ = ["connection_distance", "expected_mean_degree", "rgg"]
+__all__ = ["RGGEnsemble", "connection_distance", "expected_mean_degree", "rgg", "rgg_ensemble"]
 
 _AXES = "xyz"
 
@@ -228,3 +231,191 @@ def rgg(L: float, *, density: float = 0.6363, mean_degree: float = 6.0,
     source = (f"rgg(L={L:g}, density={density:g}, mean_degree={mean_degree:g}, dim={dim}, "
               f"periodic={per.tolist()}, boundary={boundary:g}, n_points={n_points}, seed={seed!r})")
     return Snapshot.from_pandas(particles, contacts, box, frame, source=source)
+
+
+# -------------------------------------------------------------- ensembles
+def _rgg_seed(seed: int, L: float, index: int) -> int:
+    # The graph of configuration `index` at size L: a seed from (seed, L,
+    # index) alone, so every backend and every run builds the same graph.
+    ss = np.random.SeedSequence([int(seed), round(float(L) * 1000), int(index)])
+    return int(ss.generate_state(1, np.uint64)[0])
+
+
+def _threshold_only(index: int, snap, *, axis) -> dict:
+    # The exact threshold r* of one configuration, exactly as percolation
+    # computes it (path criterion, best over the requested axes), without the
+    # sampled cluster statistics, which cost several times more.
+    from .graph import LinearityNetwork
+    from .graph._network import _axis_index
+
+    per_axis = LinearityNetwork(snap).thresholds("path")
+    axes = sorted(per_axis) if axis is None else [_axis_index(axis, snap.dim)]
+    return {"r_star": float(max([per_axis.get(a, -np.inf) for a in axes], default=-np.inf)),
+            **{f"r_star_{'xyz'[a]}": float(v) for a, v in per_axis.items()},
+            "n_particles": snap.n_particles}
+
+
+class RGGEnsemble(Mapping):
+    """RGG ensembles at several sizes: ``L -> PercolationResult``.
+
+    A read-only mapping, ordered by ``L``, to the percolation results of the
+    configurations with sampled statistics, carrying also the thresholds of
+    every configuration and what :func:`contactnet.finite_size_scaling` needs.
+
+    Attributes
+    ----------
+    thresholds : dict
+        ``L -> DataFrame`` with ``config``, ``r_star``, ``r_star_<axis>`` and
+        ``n_particles`` for every configuration (those with sampled
+        statistics first, the same graphs as in the PercolationResult).
+    n_particles : dict
+        ``L -> N``, mean points per configuration.
+    dim : int
+    params : dict
+        The arguments of :func:`rgg_ensemble`.
+    timings : dict
+        ``L -> (seconds for the sampled statistics, seconds for the
+        thresholds-only configurations)`` of wall time.
+    """
+
+    def __init__(self, results, thresholds, n_particles, dim, params, timings):
+        self._results = dict(sorted(results.items()))
+        self.thresholds = dict(sorted(thresholds.items()))
+        self.n_particles = dict(n_particles)
+        self.dim = int(dim)
+        self.params = params
+        self.timings = dict(timings)
+
+    def __getitem__(self, L):
+        return self._results[L]
+
+    def __iter__(self):
+        return iter(self._results)
+
+    def __len__(self):
+        return len(self._results)
+
+    def to_frame(self) -> pd.DataFrame:
+        """The tidy input of :func:`contactnet.finite_size_scaling`: per-configuration
+        rows of every size (``L``, ``dim``, ``n_particles``, ``r_star``; ``r``
+        and the sampled sums for the configurations that have them, ``r`` NaN
+        for the others)."""
+        parts = []
+        for L, th in self.thresholds.items():
+            pc = self._results[L].per_config
+            have = set(pc["config"].unique().tolist())
+            stats = pc.drop(columns=["r_star"]).merge(th, on="config", how="left")
+            rest = th[~th["config"].isin(have)].assign(r=np.nan)
+            parts.append(pd.concat([stats, rest], ignore_index=True).assign(L=L, dim=self.dim))
+        return pd.concat(parts, ignore_index=True)
+
+    def scaling(self, **kwargs):
+        """:func:`contactnet.finite_size_scaling` of every configuration of every size.
+
+        Returns a :class:`contactnet.analysis._scaling.ScalingResult`.
+        """
+        from .analysis._scaling import finite_size_scaling
+
+        return finite_size_scaling(self.to_frame(), **kwargs)
+
+    def __repr__(self) -> str:
+        sizes = ", ".join(f"{L:g}: {len(self.thresholds[L])} ({r.n_configs} with statistics)"
+                          for L, r in self._results.items())
+        return f"<RGGEnsemble dim={self.dim} configs per L {{{sizes}}}>"
+
+
+def rgg_ensemble(sizes, n_configs, *, n_stats=None, r=None, seed: int = 0, density: float = 0.6363,
+                 mean_degree: float = 6.0, dim: int = 2, periodic=False, boundary: float = 1.0,
+                 n_points: str = "fixed", seeds="random", seed_fraction: float = 0.1, axis=None,
+                 n_jobs: int | None = None, client=None, progress=None) -> RGGEnsemble:
+    """Linearity percolation of random-geometric-graph ensembles at several sizes.
+
+    For each ``L`` in ``sizes``, ``n_configs`` graphs ``rgg(L, ...)`` get
+    their exact threshold ``r*``; the first ``n_stats`` of them also the
+    sampled cluster statistics (S, S_site, N, Rg) of
+    :func:`contactnet.analysis.percolation`, which cost several times more
+    and are needed only for ``phi``. Each graph is built inside the worker
+    from ``(seed, L, index)`` (a ``functools.partial`` of
+    :func:`rgg` is all that is shipped), so serial,
+    ``n_jobs`` and Dask runs give identical results.
+
+    Parameters
+    ----------
+    sizes : sequence of float
+        Box sides ``L`` in units of the connection distance.
+    n_configs : int or mapping
+        Configurations per size (one number, or ``L -> count``).
+    n_stats : int or mapping, optional
+        How many of them (the first ones) get sampled statistics; default all.
+    r : array_like, optional
+        Linearities of the sampled statistics; make it fine around the
+        critical linearity for ``phi``. Default ``0.55, 0.555, ..., 0.75``.
+        ``P(r)`` and the thresholds are exact whatever the grid.
+    seed : int
+        Seed of the graphs and of the sampled seeds.
+    density, mean_degree, dim, periodic, boundary, n_points
+        Passed to :func:`rgg`.
+    seeds, seed_fraction, axis
+        Passed to :func:`contactnet.analysis.percolation`.
+    n_jobs, client, progress
+        Backend (see :func:`contactnet.analysis._ensemble.map_configs`).
+
+    Returns
+    -------
+    RGGEnsemble
+        ``L -> PercolationResult`` (the configurations with statistics) with
+        ``thresholds`` of all, ``n_particles``, ``dim`` and ``timings``;
+        ``.scaling()`` runs :func:`contactnet.finite_size_scaling` on all of them.
+    """
+    import functools
+    import time
+
+    from .analysis._ensemble import map_configs
+    from .analysis._percolation import percolation
+
+    if r is None:
+        r = np.round(np.arange(0.55, 0.75 + 1e-9, 0.005), 6)
+    sizes = sorted(float(L) for L in sizes)
+
+    def per_size(v, L, default):
+        if v is None:
+            return default
+        return int(v[L] if isinstance(v, Mapping) else v)
+
+    counts = {L: per_size(n_configs, L, None) for L in sizes}
+    n_st = {L: min(per_size(n_stats, L, counts[L]), counts[L]) for L in sizes}
+    for L in sizes:
+        if n_st[L] < 1:
+            raise ValueError(f"rgg_ensemble needs at least one configuration with statistics per size. Got {n_st[L]} for L={L:g}.")
+    R = connection_distance(density, mean_degree, dim)
+    results, thresholds, n_part, timings = {}, {}, {}, {}
+    for L in sizes:
+        make = functools.partial(rgg, L, density=density, mean_degree=mean_degree, dim=dim,
+                                 periodic=periodic, boundary=boundary, n_points=n_points)
+        items = [functools.partial(make, seed=_rgg_seed(seed, L, k)) for k in range(counts[L])]
+        t0 = time.perf_counter()
+        res = percolation(items[: n_st[L]], r, seeds=seeds, seed_fraction=seed_fraction, seed=seed,
+                          axis=axis, progress=progress, n_jobs=n_jobs, client=client)
+        t1 = time.perf_counter()
+        rest = []
+        if counts[L] > n_st[L]:
+            rest = map_configs(functools.partial(_threshold_only, axis=axis), items[n_st[L]:],
+                               n_jobs=n_jobs, client=client, progress=progress, desc=f"thresholds L={L:g}")
+        t2 = time.perf_counter()
+        tt = res.threshold_table.drop(columns=["frame"])
+        npart = [make(seed=_rgg_seed(seed, L, 0)).n_particles] if n_points == "fixed" else None
+        tt = tt.assign(n_particles=npart[0] if npart else np.nan)
+        if rest:
+            more = pd.DataFrame(rest).assign(config=np.arange(n_st[L], counts[L]))
+            tt = pd.concat([tt, more[tt.columns]], ignore_index=True)
+        if n_points != "fixed":
+            # Poisson N: the mean of the law (per-graph counts are not in the
+            # percolation result).
+            tt["n_particles"] = density * (L * R) ** dim
+        results[L], thresholds[L] = res, tt
+        n_part[L] = float(tt["n_particles"].mean())
+        timings[L] = (t1 - t0, t2 - t1)
+    params = dict(sizes=sizes, n_configs=counts, n_stats=n_st, seed=seed, density=density,
+                  mean_degree=mean_degree, dim=dim, periodic=periodic, boundary=boundary,
+                  n_points=n_points, seeds=seeds, seed_fraction=seed_fraction, axis=axis)
+    return RGGEnsemble(results, thresholds, n_part, dim, params, timings)

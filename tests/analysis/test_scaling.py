@@ -178,7 +178,7 @@ def test_bad_input():
 
 
 # ------------------------------------------------- real RGG ensembles (engine)
-from contactnet.analysis._scaling import rgg_ensemble  # noqa: E402
+from contactnet._rgg import rgg_ensemble  # noqa: E402
 
 R_SMALL = [0.62, 0.64, 0.65, 0.66, 0.68]
 
