@@ -135,6 +135,19 @@ class _Box:
             wg.force[ax] = (1.0 if side == 0 else -1.0) * p * area[ax]
 
 
+def grain_coordination(system: System) -> float:
+    """Mean number of grain-grain contacts per grain, ``2 N_gg / N_grains``.
+
+    A compressed packing whose value is near 0 is "corner-jammed": grains
+    wedged where two rigid walls meet hold the walls apart while the bulk has
+    unloaded (seen in ~1 of 10 fast-ramp runs; the walls then carry the
+    target force but the bulk does not).
+    """
+    c = system.contact_arrays()
+    gg = system.grains[c["i"]] & system.grains[c["j"]]
+    return 2.0 * float(np.count_nonzero(gg)) / max(int(system.grains.sum()), 1)
+
+
 def packing_fraction(system: System, box: _Box) -> float:
     """Grain area (2-D, pi R^2) or volume (3-D) over the space between the wall surfaces."""
     g = system.grains
@@ -293,8 +306,11 @@ def isotropic_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *
     -------
     Dataset
         Frames (``frame`` = time step); provenance holds the parameters,
-        ``packing_fraction``, ``kinetic_energy`` and ``static`` (whether the
-        kinetic-energy criterion was met).
+        ``packing_fraction``, ``kinetic_energy``, ``static`` (whether the
+        kinetic-energy criterion was met), the wall ``spans`` and
+        ``grain_coordination`` (grain-grain contacts per grain; near 0 means
+        the run corner-jammed, see :func:`grain_coordination`, and should be
+        discarded).
 
     Examples
     --------
@@ -323,7 +339,8 @@ def isotropic_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *
     return _dataset(frames, "isotropic_compression", params,
                     {"packing_fraction": packing_fraction(system, box), "static": bool(static),
                      "kinetic_energy": system.kinetic_energy(walls=True), "time": system.time,
-                     "spans": [box.span(a) for a in range(dim)]})
+                     "spans": [box.span(a) for a in range(dim)],
+                     "grain_coordination": grain_coordination(system)})
 
 
 def _periodic_box_size(n_particles, dim, final_fraction, initial_fraction, length=None):
@@ -375,7 +392,8 @@ def uniaxial_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *,
     return _dataset(frames, "uniaxial_compression", params,
                     {"packing_fraction": packing_fraction(system, box), "static": bool(static),
                      "kinetic_energy": system.kinetic_energy(walls=True), "time": system.time,
-                     "spans": [box.span(a) for a in range(dim)]})
+                     "spans": [box.span(a) for a in range(dim)],
+                     "grain_coordination": grain_coordination(system)})
 
 
 def plane_shear(n_particles: int = 200, dim: int = 2, seed: int = 0, *, stress: float = 0.75,
