@@ -13,7 +13,7 @@ TOP = {
     "LinearityNetwork", "PercolationResult", "percolation", "mean_force", "force_correlation",
     "force_distribution", "force_response", "cluster_orientation", "wall_profile",
     "max_linearity_path", "force_percolation", "stress_tensor", "fabric_tensor", "alignment",
-    "finite_size_scaling", "rgg",
+    "finite_size_scaling", "rgg", "rgg_ensemble",
     "__version__",
 }
 

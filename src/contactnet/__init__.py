@@ -15,7 +15,7 @@ import logging as _logging
 
 from . import datasets, plot
 from ._export import to_vtk
-from ._rgg import rgg
+from ._rgg import rgg, rgg_ensemble
 from ._version import __version__
 from .analysis import (
     PercolationResult,
@@ -70,6 +70,7 @@ __all__ = [
     "plot",
     "read",
     "rgg",
+    "rgg_ensemble",
     "stress_tensor",
     "to_vtk",
     "wall_profile",
