@@ -379,40 +379,19 @@ class ScalingResult:
         return self.estimates.copy()
 
     def plot(self, kind: str = "collapse", ax=None):
-        """Plot ``P`` against ``r`` (``"P"``), its collapse (``"collapse"``),
-        ``S N^-phi`` against x (``"S"``), or ``r_eff`` against ``L^(-1/nu)``
-        (``"r_eff"``). Returns the Axes."""
-        import matplotlib.pyplot as plt
+        """``P`` against ``r`` (``"P"``), its collapse (``"collapse"``), ``S N^-phi``
+        against x (``"S"``), or ``r_eff`` against ``L^(-1/nu)`` (``"r_eff"``), by
+        :func:`contactnet.plot.scaling`. Returns the Axes."""
+        from ..plot import scaling
 
-        if ax is None:
-            _, ax = plt.subplots()
-        c = self.collapse
-        if kind in ("P", "collapse", "S"):
-            for L, g in c.groupby("L", sort=True):
-                g = g.sort_values("r")
-                if kind == "S":
-                    g = g.dropna(subset=["y"])
-                    ax.plot(g["x"], g["y"], ".-", label=f"L = {L:g}")
-                else:
-                    g = g.drop_duplicates("r")
-                    ax.plot(g["r"] if kind == "P" else g["x"], g["P"], "-", label=f"L = {L:g}")
-            ax.set_xlabel("r" if kind == "P" else r"$(r - r_c) N^{1/(d\nu)}$")
-            ax.set_ylabel("P(r)" if kind != "S" else r"$S N^{-\varphi}$")
-        elif kind == "r_eff":
-            nu = self["nu"]
-            s = self.sizes
-            x = s["L"].to_numpy() ** (-1 / nu)
-            ax.errorbar(x, s["r_eff"], yerr=s["r_eff_se"], fmt="o", label="P = 1/2")
-            # The weighted line of the r_c estimate (weights 1 / se^2).
-            a, rc = np.polyfit(x, s["r_eff"].to_numpy(), 1, w=1 / s["r_eff_se"].to_numpy())
-            xs = np.linspace(0, float(x.max()), 50)
-            ax.plot(xs, rc + a * xs, "-", label=f"r_c = {rc:.4f}")
-            ax.set_xlabel(r"$L^{-1/\nu}$")
-            ax.set_ylabel(r"$r_c^{\mathrm{eff}}(L)$")
-        else:
-            raise ValueError(f"The 'kind' parameter of ScalingResult.plot must be 'P', 'collapse', 'S' or 'r_eff'. Got {kind!r} instead.")
-        ax.legend()
-        return ax
+        return scaling(self, kind=kind, ax=ax)
+
+    def _repr_html_(self) -> str:
+        from .._repr import html_summary
+
+        rows = {f"{q} [{lo:.4g}, {hi:.4g}]": v for q, v, lo, hi in
+                self.estimates[["quantity", "value", "ci_low", "ci_high"]].itertuples(index=False)}
+        return html_summary("ScalingResult, sizes " + ", ".join(f"{L:g}" for L in self.sizes["L"]), rows)
 
     def __repr__(self) -> str:
         rows = [f"  {q}: {v:.4g} [{lo:.4g}, {hi:.4g}]" for q, v, lo, hi in

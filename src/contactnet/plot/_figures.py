@@ -266,11 +266,12 @@ def scaling(result, kind: str = "collapse", ax=None, *, legend: bool = True):
     elif kind == "r_eff":
         nu = result["nu"]
         s = result.sizes
-        xL = s["L"] ** (-1 / nu)
-        ax.errorbar(xL, s["r_eff"], yerr=s.get("r_eff_se"), fmt="o")
-        xs = np.linspace(0, float(xL.max()), 50)
-        slope = float(np.polyfit(xL, s["r_eff"], 1)[0])
-        ax.plot(xs, result["r_c"] + slope * xs, "-")
+        x = s["L"].to_numpy() ** (-1 / nu)
+        ax.errorbar(x, s["r_eff"], yerr=s["r_eff_se"], fmt="o", label="P = 1/2")
+        # the weighted line of the r_c estimate (weights 1 / se^2)
+        a, rc = np.polyfit(x, s["r_eff"].to_numpy(), 1, w=1 / s["r_eff_se"].to_numpy())
+        xs = np.linspace(0, float(x.max()), 50)
+        ax.plot(xs, rc + a * xs, "-", label=f"r_c = {rc:.4f}")
         ax.set_xlabel(r"$L^{-1/\nu}$")
         ax.set_ylabel(r"$r_c^{\mathrm{eff}}(L)$")
     else:
