@@ -41,3 +41,14 @@ def test_isotropic_sample_is_static_at_paper_stress():
     assert all(r["parameters"]["stress"] == 2.45 for r in runs)
     phi = np.array([r["packing_fraction"] for r in runs])
     assert np.all((phi > 0.77) & (phi < 0.83))
+
+
+@pytest.mark.parametrize("name", ["dem-isotropic-2d", "dem-isotropic-3d", "dem-uniaxial-2d"])
+def test_compression_samples_are_loaded_in_the_bulk(name):
+    # a corner-jammed run (walls held by grains wedged at the edges) has almost no
+    # grain-grain contacts; a real jammed packing has about two or more per grain
+    for snap in cn.datasets.load(name):
+        p, c = snap.particles, snap.contacts
+        walls = p.loc[p["wall"], "id"].to_numpy()
+        gg = ~c["i"].isin(walls) & ~c["j"].isin(walls)
+        assert 2 * gg.sum() / (~p["wall"]).sum() > 1.5
