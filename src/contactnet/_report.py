@@ -9,9 +9,6 @@ from __future__ import annotations
 
 import json
 import logging
-import os
-import shutil
-import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -256,9 +253,7 @@ def _figures(report: Report, out: Path, formats=("png", "pdf")) -> list[str]:
     if len(t["max_linearity_path"]):
         save(plot.max_linearity(t["max_linearity_path"]), "max_linearity_path",
              "Maximal linearity and force percolation")
-    import matplotlib.pyplot as plt2
-
-    fig, ax = plt2.subplots(figsize=(6, 6), layout="constrained")
+    _, ax = plt.subplots(figsize=(6, 6), layout="constrained")
     save(plot.packing(report.snapshot, ax=ax, r=s["r_analysis"]), "force_chains",
          f"Frame {report.snapshot.frame}: subnetwork at r = {s['r_analysis']:.3f} in colour")
     return made
@@ -316,10 +311,10 @@ def _summary_md(report: Report, figures, source: str) -> str:
 
 def write_report(report: Report, out_dir, *, source: str = "", overwrite: bool = True) -> Path:
     """Write figures (PNG, PDF), tables (Parquet, CSV), summary.md and summary.json atomically."""
+    from ._atomic import atomic_directory
+
     out = Path(out_dir)
-    tmp = out.parent / f".{out.name}.tmp-{uuid.uuid4().hex}"
-    tmp.mkdir(parents=True)
-    try:
+    with atomic_directory(out, overwrite=overwrite) as tmp:
         for name, table in report.tables.items():
             t = table.reset_index(drop=True)
             t.to_parquet(tmp / f"{name}.parquet", index=False)
@@ -327,16 +322,4 @@ def write_report(report: Report, out_dir, *, source: str = "", overwrite: bool =
         figs = _figures(report, tmp)
         (tmp / "summary.json").write_text(json.dumps(report.summary, indent=2, allow_nan=True))
         (tmp / "summary.md").write_text(_summary_md(report, figs, source))
-        if out.exists():
-            if not overwrite:
-                raise FileExistsError(f"The report directory '{out}' exists; pass overwrite=True.")
-            old = out.parent / f".{out.name}.old-{uuid.uuid4().hex}"
-            os.rename(out, old)
-            os.rename(tmp, out)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.rename(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return out

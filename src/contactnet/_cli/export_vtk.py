@@ -19,11 +19,9 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    import os
-    import shutil
-    import uuid
     from pathlib import Path
 
+    from .._atomic import atomic_directory
     from .._export import to_vtk
     from .._progress import progress_bar
     from ..io import iter_read
@@ -36,23 +34,10 @@ def run(args) -> int:
     if args.frames:
         opts["frames"] = args.frames
     out = Path(args.output)
-    # write beside and rename, so a failure leaves no half-written directory
-    tmp = out.parent / f".{out.name}.tmp-{uuid.uuid4().hex}"
-    tmp.mkdir(parents=True)
     n = 0
-    try:
+    with atomic_directory(out) as tmp:
         for snap in progress_bar(iter_read(args.input, **opts), desc="export-vtk", unit="frame"):
             to_vtk(snap, tmp / (f"frame_{snap.frame}" + (".vtk" if args.legacy else "")), r=args.r)
             n += 1
-        if out.exists():
-            old = out.parent / f".{out.name}.old-{uuid.uuid4().hex}"
-            os.rename(out, old)
-            os.rename(tmp, out)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.rename(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     print(f"wrote {n} frame(s) to {out}/ (frame_<id>.particles.vt* and frame_<id>.contacts.vt*)")
     return 0
