@@ -33,7 +33,13 @@ from .analysis import (
     stress_tensor,
     wall_profile,
 )
-from .errors import ContactnetError, DumpParseError, FormatError, SchemaVersionError, ValidationError
+from .errors import (
+    ContactnetError,
+    DumpParseError,
+    FormatError,
+    SchemaVersionError,
+    ValidationError,
+)
 from .graph import LinearityNetwork
 from .io import iter_read, read, write_lammps
 from .tables import Box, Dataset, Snapshot

@@ -46,7 +46,7 @@ def test_discs_to_scale_and_lines_follow_fn():
 def test_periodic_contact_is_drawn_as_two_stubs_inside_the_box():
     snap = periodic_pair()
     ax = packing(snap, colorbar=False)
-    lines = [a for a in ax.collections if isinstance(a, LineCollection)][0]
+    lines = next(a for a in ax.collections if isinstance(a, LineCollection))
     segs = np.asarray(lines.get_segments())
     assert len(segs) == 3  # one ordinary contact, two stubs for the periodic one
     lengths = np.linalg.norm(segs[:, 1] - segs[:, 0], axis=1)
@@ -68,5 +68,5 @@ def test_3d_slab_projection_keeps_only_the_slab():
     c = pd.DataFrame({"i": [1], "j": [2], "fn": [1.0], "ft": [0.0]})
     snap = cn.Snapshot.from_pandas(p, c, cn.Box([0, 0, 0], [4, 4, 4]))
     ax = packing(snap, slab=(1.5, 2.5))
-    discs = [a for a in ax.collections if isinstance(a, EllipseCollection)][0]
+    discs = next(a for a in ax.collections if isinstance(a, EllipseCollection))
     np.testing.assert_allclose(discs.get_offsets(), [[1.0, 1.0], [1.9, 1.0]])

@@ -124,7 +124,7 @@ def test_refuses_to_overwrite_without_flag_and_foreign_directories(tmp_path):
     (tmp_path / "other" / "x.txt").write_text("mine")
     with pytest.raises(ContactnetError, match="not a contactnet dataset"):
         ds.to_parquet(tmp_path / "other")
-    with pytest.raises(ContactnetError, match="no frames.parquet"):
+    with pytest.raises(ContactnetError, match=r"no frames\.parquet"):
         cn.open(tmp_path / "other")
 
 

@@ -121,7 +121,6 @@ class Snapshot:
             positions (1e-3 rad), negative ``fn``, or a dimension not 2 or 3.
         """
         box = _coerce_box(box)
-        dim = box.dim
         frame = int(frame)
         parts = _canonical_particles(particles, box, frame)
         cons = _canonical_contacts(contacts, parts, box, frame, check_normals)
@@ -434,7 +433,7 @@ def _canonical_particles(particles: pd.DataFrame, box: Box, frame: int) -> pd.Da
         dup[1:] = sid[1:] == sid[:-1]
     if dup.any():
         _fail("duplicate_ids", "The particles table has duplicate ids", np.unique(sid[dup]),
-              int(len(np.unique(sid[dup]))), "Each id must appear once per frame.")
+              len(np.unique(sid[dup])), "Each id must appear once per frame.")
     rad = df["radius"].to_numpy()
     bad = rad <= 0
     if bad.any():
