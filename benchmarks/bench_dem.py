@@ -39,8 +39,9 @@ def make_problem(dim, n, seed=0):
     The compression is the protocol's (sigma = 2.45, short ramp); the benchmark
     then pushes the walls on from that dense, contact-rich state.
     """
-    ds = isotropic_compression(n, dim, seed=seed, ramp_time=3.0, max_time=6.0, ke_threshold=1e-7,
-                               progress=True)
+    # start denser than the protocol's 0.1 and stop once jammed (KE/grain < 1e-5)
+    ds = isotropic_compression(n, dim, seed=seed, ramp_time=3.0, max_time=80.0, ke_threshold=1e-5,
+                               initial_fraction=0.3 if dim == 2 else 0.15, progress=True)
     snap = ds[len(ds) - 1]
     p = snap.particles
     axes = list("xyz"[:dim])
@@ -156,17 +157,19 @@ def main(argv=None):
     args = ap.parse_args(argv)
     dt = ContactModel().time_step()
     rows = []
-    print(f"{'case':10s} {'atoms':>7s} {'steps':>6s} {'contactnet p-steps/s':>21s} {'LAMMPS p-steps/s':>17s} {'ratio':>6s}")
+    print(f"{'case':10s} {'atoms':>7s} {'contacts/grain':>14s} {'steps':>6s} {'contactnet p-steps/s':>21s} "
+          f"{'LAMMPS p-steps/s':>17s} {'LAMMPS/contactnet':>17s}")
     for name in args.only or CASES:
         dim, n = CASES[name]
         prob = make_problem(dim, n)
         rate, _, s = run_contactnet(prob, dim, args.steps)
+        cpg = 2 * len(s.contact_arrays()["i"]) / len(prob[1])
         lrate = float("nan")
         if args.lmp:
             lrate, _ = run_lammps(prob, dim, args.steps, args.lmp, dt)
         ratio = lrate / rate
-        rows.append((name, s.n, args.steps, rate, lrate, ratio))
-        print(f"{name:10s} {s.n:7d} {args.steps:6d} {rate:21.3e} {lrate:17.3e} {ratio:6.2f}", flush=True)
+        rows.append((name, s.n, cpg, args.steps, rate, lrate, ratio))
+        print(f"{name:10s} {s.n:7d} {cpg:14.2f} {args.steps:6d} {rate:21.3e} {lrate:17.3e} {ratio:17.2f}", flush=True)
     return rows
 
 
