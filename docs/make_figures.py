@@ -32,6 +32,24 @@ def main():
     save(cn.plot.cluster_orientation(cn.cluster_orientation(ds, [r_star - 0.1, r_star], seed=0)), "orientation")
     save(cn.max_linearity_path(ds).plot(), "max_linearity_path")
 
+    # finite-size scaling of a small RGG ensemble (the full run: examples/rgg_critical_linearity.py)
+    ens = cn.rgg_ensemble([10, 20, 40], {10: 400, 20: 200, 40: 100}, n_stats=20, seed=0, progress=False)
+    fss = cn.finite_size_scaling(ens, n_boot=100)
+    ax = cn.plot.scaling(fss, "P")
+    ax.axvline(fss["r_c"], ls="--", c="k", lw=0.8)
+    inset = ax.inset_axes([0.6, 0.5, 0.37, 0.4])
+    cn.plot.scaling(fss, "collapse", ax=inset, legend=False)
+    inset.tick_params(labelsize=6)
+    inset.xaxis.label.set_size(6)
+    inset.yaxis.label.set_size(6)
+    save(ax, "rgg_percolation")
+    save(fss.plot("r_eff"), "rgg_r_eff")
+
+    # a built-in DEM packing
+    dem = cn.datasets.load("dem-isotropic-2d")[0]
+    fig, ax = plt.subplots(figsize=(5, 5), layout="constrained")
+    save(cn.plot.packing(dem, ax=ax, r=0.61), "dem_packing")
+
 
 if __name__ == "__main__":
     main()

@@ -250,3 +250,13 @@ def test_plots_and_table(fss):
     assert list(t["quantity"][:3]) == ["r_c", "nu", "phi"]
     main = t.set_index("quantity").loc[["r_c", "nu", "phi"]]
     assert (main["ci_low"] <= main["value"]).all() and (main["value"] <= main["ci_high"]).all()
+
+
+def test_an_rgg_ensemble_passed_as_mapping_uses_every_configuration():
+    # As a mapping an RGGEnsemble holds only the n_stats configurations with statistics;
+    # finite_size_scaling must still use the thresholds of all of them.
+    ens = rgg_ensemble([8, 12, 16], 30, n_stats=4, r=R_SMALL, seed=3, progress=False)
+    direct = finite_size_scaling(ens, n_boot=20, seed=0)
+    tidy = finite_size_scaling(ens.to_frame(), n_boot=20, seed=0)
+    assert direct.sizes["n_configs"].tolist() == [30, 30, 30]
+    pd.testing.assert_frame_equal(direct.to_frame(), tidy.to_frame())

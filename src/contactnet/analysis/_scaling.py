@@ -144,6 +144,14 @@ def _size_from_result(L, res, dim, N) -> _Size:
 
 
 def _collect(results_by_size, dim, n_particles) -> list[_Size]:
+    if isinstance(results_by_size, Mapping) and hasattr(results_by_size, "to_frame"):
+        # An RGGEnsemble: as a mapping it holds only the configurations with sampled
+        # statistics; its tidy frame has the thresholds of every configuration.
+        if n_particles is None:
+            n_particles = getattr(results_by_size, "n_particles", None)
+        if dim is None:
+            dim = getattr(results_by_size, "dim", None)
+        results_by_size = results_by_size.to_frame()
     if not isinstance(results_by_size, pd.DataFrame):
         # An RGGEnsemble knows its particle counts and dimension.
         if n_particles is None:

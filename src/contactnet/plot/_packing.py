@@ -140,10 +140,19 @@ def packing(snapshot, ax=None, *, r: float | None = None, highlight=None, slab=N
         if colorbar and has_f:
             ax.figure.colorbar(lines, ax=ax, label=r"$F_n$", shrink=0.8)
 
-    lo, hi = snapshot.box.lo[plane], snapshot.box.hi[plane]
-    pad = rad.max() if len(rad) else 0.0
-    ax.set_xlim(min(lo[0], xy[:, 0].min() - pad) if len(xy) else lo[0], max(hi[0], xy[:, 0].max() + pad) if len(xy) else hi[0])
-    ax.set_ylim(min(lo[1], xy[:, 1].min() - pad) if len(xy) else lo[1], max(hi[1], xy[:, 1].max() + pad) if len(xy) else hi[1])
+    # View: the grains and the walls next to them (walls of fixed particles often run on
+    # far beyond the packing: taller side walls, crossing wall lines).
+    shown = xy[keep]
+    grains = keep & ~wall
+    ref = xy[grains] if grains.any() else shown
+    if len(ref):
+        pad = 2.5 * float(rad[keep].max())
+        lo = np.maximum(ref.min(axis=0) - pad, shown.min(axis=0) - rad[keep].max())
+        hi = np.minimum(ref.max(axis=0) + pad, shown.max(axis=0) + rad[keep].max())
+    else:
+        lo, hi = snapshot.box.lo[plane], snapshot.box.hi[plane]
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
     ax.set_aspect("equal")
     ax.set_xlabel(_AXES[plane[0]])
     ax.set_ylabel(_AXES[plane[1]])
