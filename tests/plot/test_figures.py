@@ -120,3 +120,12 @@ def test_results_plot_delegates_and_has_notebook_repr():
     ax = mf.plot(rg=False)
     np.testing.assert_allclose(ax.get_lines()[0].get_ydata(), mf.curve.fn_mean / mf.fn_all)
     assert f"{mf.r_c:.4g}" in mf._repr_html_()
+
+
+def test_fabric_notebook_repr_names_the_principal_values():
+    import contactnet as cn
+
+    snap = cn.datasets.load("lattice-2d")[0]
+    fab = cn.fabric_tensor(snap)
+    html = fab._repr_html_()
+    assert "Fabric tensor" in html and f"{fab.eigenvalues[0]:.4g}" in html

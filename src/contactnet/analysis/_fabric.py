@@ -195,6 +195,18 @@ class Fabric:
         names = list(_AXES[: self.tensor.shape[0]])
         return pd.DataFrame(self.tensor, index=names, columns=names)
 
+    def _repr_html_(self) -> str:
+        from .._repr import html_summary
+
+        d = self.principal_direction
+        rows = {"kind": self.kind, "vectors counted": self.n,
+                "principal values": ", ".join(f"{v:.4g}" for v in self.eigenvalues),
+                "anisotropy": self.anisotropy,
+                "major direction (deg from x, in the x-y plane)": float(np.degrees(np.arctan2(d[1], d[0])) % 180)}
+        if self.r is not None:
+            rows["linearity r"] = float(self.r)
+        return html_summary("Fabric tensor", rows)
+
     def __repr__(self) -> str:
         r = "" if self.r is None else f" r={self.r:g}"
         return f"<Fabric kind={self.kind}{r} n={self.n} eigenvalues={np.round(self.eigenvalues, 4).tolist()}>"

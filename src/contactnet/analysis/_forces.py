@@ -587,6 +587,16 @@ class ForceResponse:
 
         return force_distribution(self.distribution, ax=ax, xlabel=r"$\Delta F_n$ / scale")
 
+    def _repr_html_(self) -> str:
+        from .._repr import html_summary
+
+        d = self.contacts["dfn"]
+        return html_summary("ForceResponse ΔF_n", {
+            "matched contacts with ΔF_n > 0": len(d), "scale": self.scale,
+            "mean ΔF_n": float(d.mean()) if len(d) else float("nan"),
+            "max ΔF_n": float(d.max()) if len(d) else float("nan"),
+        })
+
 
 
 def _pair_frames(before, after):
