@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from scipy import optimize, stats
+from scipy import optimize
 
 __all__ = ["ScalingResult", "finite_size_scaling"]
 
@@ -238,6 +238,8 @@ def _wls_ci(x, y, w, level):
     res = y - X @ beta
     s2 = (w * res**2).sum() / (n - 2)
     se = np.sqrt(np.diag(cov) * s2)
+    from scipy import stats  # imported here: scipy.stats costs ~0.4 s at package import
+
     q = stats.t.ppf(0.5 + level / 2, n - 2)
     return (beta[0] - q * se[0], beta[0] + q * se[0]), (beta[1] - q * se[1], beta[1] + q * se[1])
 
