@@ -542,33 +542,40 @@ def _canonical_contacts(contacts, parts: pd.DataFrame, box: Box, frame: int, che
             out[k] = c[k].to_numpy(dtype=np.float64)
     if "wall_side" in c.columns:
         out["wall_side"] = c["wall_side"].to_numpy().astype(np.int8)
-    df = pd.DataFrame(out)
-
-    finite_cols = [k for k in df.columns if df[k].dtype == np.float64 and k not in ("fn", "ft")]
-    _check_finite(df, finite_cols, ["i", "j"], "The contacts table")
+    # Checks and sorting on the plain arrays; the DataFrame is built once, already in
+    # canonical order (building it first and reordering it copied every column twice).
+    ci_, cj_ = out["i"], out["j"]
+    for k, v in out.items():
+        if v.dtype != np.float64 or k in ("fn", "ft"):
+            continue
+        bad = ~np.isfinite(v)
+        if bad.any():
+            _fail("non_finite", f"The contacts table has non-finite values in column '{k}'",
+                  _pairs(ci_, cj_, bad), int(bad.sum()), "Every number must be finite.")
     for k in ("fn", "ft"):
-        v = df[k].to_numpy()
+        v = out[k]
         nan = np.isnan(v)
         if nan.all():
             continue  # no forces in this source: documented all-NaN column
         bad = ~np.isfinite(v)
         if bad.any():
             _fail("non_finite", f"The contacts table has non-finite values in column '{k}' (i, j)",
-                  _pairs(df["i"].to_numpy(), df["j"].to_numpy(), bad), int(bad.sum()),
+                  _pairs(ci_, cj_, bad), int(bad.sum()),
                   "Forces must be finite in every row, or NaN in every row when unknown.")
         neg = v < 0
         if neg.any():
             _fail("negative_force", f"The contacts table has negative '{k}' (i, j)",
-                  _pairs(df["i"].to_numpy(), df["j"].to_numpy(), neg), int(neg.sum()),
+                  _pairs(ci_, cj_, neg), int(neg.sum()),
                   f"'{k}' is a magnitude: compressive normal forces are >= 0.")
 
-    order = np.lexsort((df["j"].to_numpy(), df["i"].to_numpy()))
-    df = df.iloc[order].reset_index(drop=True)
-    si, sj = df["i"].to_numpy(), df["j"].to_numpy()
+    order = np.lexsort((cj_, ci_))
+    if np.any(order[1:] < order[:-1]):
+        out = {k: v[order] for k, v in out.items()}
+    si, sj = out["i"], out["j"]
     dup = np.zeros(m, bool)
     dup[1:] = (si[1:] == si[:-1]) & (sj[1:] == sj[:-1])
     if dup.any():
         _fail("duplicate_pairs", "The contacts table lists the same pair more than once (i, j)",
               _pairs(si, sj, dup), int(dup.sum()), "Each contact must appear once, in either order.")
-    return df
+    return pd.DataFrame(out)
 
