@@ -252,6 +252,22 @@ def _compress(system, box, stress, ramp_time, max_time, ke_threshold, chunk, pro
                       can_stop=lambda: "jammed" in state and system.time > state["jammed"] + 1.0)
 
 
+def _compression_dataset(system, box, name, params, *, stress, ramp_time, max_time, ke_threshold,
+                         chunk, progress, frame_interval, drag):
+    """Compress to rest, keep the final frame, and wrap the frames with the run's summary."""
+    frames = []
+    static = _compress(system, box, stress, ramp_time, max_time, ke_threshold, chunk, progress,
+                       frames=frames, frame_interval=frame_interval, drag=drag)
+    if not frames or frames[-1].frame != system.step:
+        frames.append(system.snapshot())
+    params = {**params, "dt": system.dt}
+    return _dataset(frames, name, params,
+                    {"packing_fraction": packing_fraction(system, box), "static": bool(static),
+                     "kinetic_energy": system.kinetic_energy(walls=True), "time": system.time,
+                     "spans": [box.span(a) for a in range(system.dim)],
+                     "grain_coordination": grain_coordination(system)})
+
+
 def isotropic_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *, settle_drag: float = 0.0,
                           wall_mass: float | None = None, stress: float = 2.45,
                           ramp_time: float = 10.0, max_time: float = 40.0, ke_threshold: float = 1e-9,
@@ -328,19 +344,13 @@ def isotropic_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *
     system = _new_system(dim, size, False, model, dt=dt)
     box = _Box(system, size, np.zeros(dim, bool), wall_mass)
     _add_grains(system, rng, n_particles, np.zeros(dim), size)
-    frames = []
-    static = _compress(system, box, stress, ramp_time, max_time, ke_threshold, chunk, progress,
-                       frames=frames, frame_interval=frame_interval, drag=settle_drag)
-    if not frames or frames[-1].frame != system.step:
-        frames.append(system.snapshot())
     params = dict(n_particles=n_particles, dim=dim, seed=seed, stress=stress, ramp_time=ramp_time,
                   max_time=max_time, ke_threshold=ke_threshold, initial_fraction=initial_fraction,
-                  settle_drag=settle_drag, wall_mass=wall_mass, dt=system.dt, **_model_params(model))
-    return _dataset(frames, "isotropic_compression", params,
-                    {"packing_fraction": packing_fraction(system, box), "static": bool(static),
-                     "kinetic_energy": system.kinetic_energy(walls=True), "time": system.time,
-                     "spans": [box.span(a) for a in range(dim)],
-                     "grain_coordination": grain_coordination(system)})
+                  settle_drag=settle_drag, wall_mass=wall_mass, **_model_params(model))
+    return _compression_dataset(system, box, "isotropic_compression", params, stress=stress,
+                                ramp_time=ramp_time, max_time=max_time, ke_threshold=ke_threshold,
+                                chunk=chunk, progress=progress, frame_interval=frame_interval,
+                                drag=settle_drag)
 
 
 def _periodic_box_size(n_particles, dim, final_fraction, initial_fraction, length=None):
@@ -381,19 +391,13 @@ def uniaxial_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *,
     system = _new_system(dim, size, periodic, model, dt=dt)
     box = _Box(system, size, periodic)
     _add_grains(system, rng, n_particles, np.zeros(dim), size)
-    frames = []
-    static = _compress(system, box, stress, ramp_time, max_time, ke_threshold, chunk, progress,
-                       frames=frames, frame_interval=frame_interval, drag=settle_drag)
-    if not frames or frames[-1].frame != system.step:
-        frames.append(system.snapshot())
     params = dict(n_particles=n_particles, dim=dim, seed=seed, stress=stress, ramp_time=ramp_time,
                   max_time=max_time, ke_threshold=ke_threshold, initial_fraction=initial_fraction,
-                  length=float(size[0]), settle_drag=settle_drag, dt=system.dt, **_model_params(model))
-    return _dataset(frames, "uniaxial_compression", params,
-                    {"packing_fraction": packing_fraction(system, box), "static": bool(static),
-                     "kinetic_energy": system.kinetic_energy(walls=True), "time": system.time,
-                     "spans": [box.span(a) for a in range(dim)],
-                     "grain_coordination": grain_coordination(system)})
+                  length=float(size[0]), settle_drag=settle_drag, **_model_params(model))
+    return _compression_dataset(system, box, "uniaxial_compression", params, stress=stress,
+                                ramp_time=ramp_time, max_time=max_time, ke_threshold=ke_threshold,
+                                chunk=chunk, progress=progress, frame_interval=frame_interval,
+                                drag=settle_drag)
 
 
 def plane_shear(n_particles: int = 200, dim: int = 2, seed: int = 0, *, stress: float = 0.75,
