@@ -102,6 +102,23 @@ def complete_free_surface(snap, depth: float | None = None):
     return out, done
 
 
+class _FreeSurfaceView:
+    """The frames of a dataset with :func:`complete_free_surface` applied, read lazily."""
+
+    def __init__(self, ds):
+        self._ds = ds
+
+    def __len__(self) -> int:
+        return len(self._ds)
+
+    def __iter__(self):
+        for snap in self._ds:
+            yield complete_free_surface(snap)[0]
+
+    def __getitem__(self, k):
+        return complete_free_surface(self._ds[k])[0]
+
+
 def build_report(ds, *, seed: int = 0, axis=None, seed_fraction: float = 0.1, n_jobs=None,
                  progress=None, n_boot: int = 200) -> Report:
     """Compute the paper's statistics for a dataset.
@@ -142,18 +159,10 @@ def build_report(ds, *, seed: int = 0, axis=None, seed_fraction: float = 0.1, n_
         from .errors import ContactnetError
 
         raise ContactnetError("The input has no contact forces (fn); contactnet analyze needs them.")
-    from .tables import Dataset
-
-    free_axes: set = set()
-    completed = []
-    for snap in ds:
-        snap2, axes = complete_free_surface(snap)
-        free_axes |= set(axes)
-        completed.append(snap2)
+    free_axes = {a for snap in ds for a in complete_free_surface(snap)[1]}
     if free_axes:
-        ds = Dataset(completed, provenance=ds.provenance)
-    else:
-        del completed
+        # lazily, one frame at a time: a disk-backed dataset is never held in memory
+        ds = _FreeSurfaceView(ds)
     window = 5
     mf = mean_force(ds, seed=seed, seed_fraction=seed_fraction, axis=axis, window=window,
                     progress=progress, n_jobs=n_jobs)

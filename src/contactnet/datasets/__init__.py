@@ -14,6 +14,7 @@ True
 
 from __future__ import annotations
 
+import functools
 import json
 from pathlib import Path
 
@@ -25,6 +26,7 @@ _ROOT = Path(__file__).resolve().parent.parent / "data_samples"
 _PATH_OPTIONS = ("particles", "input_script", "wall_contacts")
 
 
+@functools.cache  # the bundled files do not change while the package is imported
 def _registry() -> dict[str, dict]:
     out = {}
     for reg in sorted(_ROOT.glob("*/samples.json")):
