@@ -199,6 +199,15 @@ def _pair_frame(block, col, parts, box, fmt=FMT_PAIR) -> dict:
             f"particles {i[r]} and {j[r]} are at the same position", block.data_line + r, fmt
         )
     n = d / dist[:, None]
+    out = _contact_columns(i, j, n, arr, col, dim)
+    if all(k in col for k in ("cx", "cy", "cz")):
+        for a in "xyz":
+            out[f"c{a}"] = arr[:, col[f"c{a}"]]
+    return out
+
+
+def _contact_columns(i, j, n, arr, col, dim) -> dict:
+    """Ids, unit normal (i to j), forces and overlap of one block of contact rows."""
     out = {"i": i, "j": j}
     for q, a in enumerate("xyz"[:dim]):
         out[f"n{a}"] = n[:, q]
@@ -207,9 +216,6 @@ def _pair_frame(block, col, parts, box, fmt=FMT_PAIR) -> dict:
     _forces(out, arr, col, n, dim, "f")
     if "delta" in col:
         out["overlap"] = arr[:, col["delta"]]
-    if all(k in col for k in ("cx", "cy", "cz")):
-        for a in "xyz":
-            out[f"c{a}"] = arr[:, col[f"c{a}"]]
     return out
 
 
@@ -284,14 +290,7 @@ def _wall_frame(block, col, parts, box, base_id, fmt=FMT_WALL):
         )
     n = d / dist[:, None]
     wid = face_ids(n, mesh, base_id)
-    out = {"i": pid, "j": wid}
-    for q, a in enumerate("xyz"[:dim]):
-        out[f"n{a}"] = n[:, q]
-    if dim == 2:
-        out["nz"] = np.zeros(len(pid))
-    _forces(out, arr, col, n, dim, "f")
-    if "delta" in col:
-        out["overlap"] = arr[:, col["delta"]]
+    out = _contact_columns(pid, wid, n, arr, col, dim)
     for a in "xyz":
         out[f"c{a}"] = cp[:, "xyz".index(a)]
     virt = virtual_particles(wid, base_id, parts["radius"][rp], cp, out, parts)
