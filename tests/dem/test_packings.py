@@ -238,3 +238,43 @@ def test_silo_janssen_saturation():
     # Janssen bends the profile over: the bottom quarter adds much less than the top one.
     assert load[-1] - load[-2] < 0.5 * (load[1] - load[0])
     assert w_base < 0.8 * weight
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_3d_compression_load_is_carried_by_the_bulk_not_a_corner_wedge(seed):
+    # A grain pressed into the edge where two rigid bumpy walls meet can lock
+    # both (a frictional wedge: the normals to the bumps tilt by up to ~40 deg,
+    # the friction cone adds atan(0.5) = 27 deg, more than the 45 deg needed).
+    # The locked walls then stop on one or two grains while the others squeeze
+    # the box flat. Under an isotropic wall stress an isotropic packing must
+    # instead come out nearly cubic, each wall leaning on a layer of grains,
+    # none of which carries a large share of the wall's force.
+    stress = 2.45
+    ds = isotropic_compression(120, dim=3, seed=seed, stress=stress, ramp_time=10.0, max_time=40.0,
+                               ke_threshold=1e-10, settle_drag=2.0, progress=False)
+    assert ds.provenance["static"]
+    snap = ds[len(ds) - 1]
+    p, c = snap.particles.set_index("id"), snap.contacts
+    sides = snap.wall_sides()
+    assert set(sides) == {0, 1, 2}
+    spans = {ax: (p.loc[hi, "xyz"[ax]].mean() - 0.5) - (p.loc[lo, "xyz"[ax]].mean() + 0.5)
+             for ax, (lo, hi) in sides.items()}
+    assert max(spans.values()) / min(spans.values()) < 1.2
+    walls = p.index[p["wall"]]
+    gg = ~c["i"].isin(walls) & ~c["j"].isin(walls)
+    # a loaded frictional packing has ~d+1 = 4 contacts per non-rattler; here
+    # about a third of the grains touch a wall, so >= 2 grain-grain per grain
+    assert 2 * gg.sum() / (~p["wall"]).sum() > 2.0
+    for ax, pair in sides.items():
+        face = np.prod([spans[a] for a in spans if a != ax])
+        for ids, inward in zip(pair, (1.0, -1.0), strict=True):
+            # at rest the grains push each wall with sigma times its face (to the
+            # few 1e-3 left by the pistons' residual motion at KE 1e-10)
+            assert -inward * _force_on(snap, ids)[ax] == pytest.approx(stress * face, rel=5e-3)
+            on = c["i"].isin(ids) | c["j"].isin(ids)
+            grain = np.where(c.loc[on, "i"].isin(ids), c.loc[on, "j"], c.loc[on, "i"])
+            per_grain = c.loc[on, "fn"].groupby(grain).sum()
+            # a dense layer has ~1.15 grains per d_p^2 against a flat wall; with
+            # bumpy walls fewer touch, but far more than the few of a wedge
+            assert len(per_grain) > 0.35 * face
+            assert per_grain.max() < 0.4 * per_grain.sum()

@@ -225,7 +225,7 @@ def build_neighbors(x, rad, group, lo, length, periodic, skin,
 
 @njit(cache=True)
 def compute_forces(x, v, w, rad, mass, group, ext, start, nbr, shear, f, tq,
-                   kn, kt, gamman, gammat, mu, dt, length, periodic, two_d, drag,
+                   kn, kt, gamman, gammat, mu, mu_wall, dt, length, periodic, two_d, drag,
                    store, pforce, pnormal, povl, ptouch):
     """Contact forces and torques of the linear spring-dashpot-slider model.
 
@@ -239,6 +239,9 @@ def compute_forces(x, v, w, rad, mass, group, ext, start, nbr, shear, f, tq,
     * trial ``F_t = -k_t u_t - gamma_t m_eff v_t``; if ``|F_t| > mu |F_n|`` it is scaled
       to ``mu |F_n|`` and ``u_t`` reset so that the spring alone gives that force (S6);
     * torques ``-R_i n_ij x F_t`` on i and ``-R_j n_ij x F_t`` on j (S7).
+
+    ``mu_wall`` is the friction coefficient of grain-wall pairs (the paper's
+    model: ``mu_wall = mu``).
 
     ``f`` and ``tq`` are overwritten: external forces ``ext`` plus contact forces,
     plus, when ``drag > 0``, a viscous drag ``-drag m v`` and ``-drag I w`` on the
@@ -319,7 +322,7 @@ def compute_forces(x, v, w, rad, mass, group, ext, start, nbr, shear, f, tq,
             fs1 = -(kt * s1 + meff * gammat * vtr1)
             fs2 = -(kt * s2 + meff * gammat * vtr2)
             fs = np.sqrt(fs0 * fs0 + fs1 * fs1 + fs2 * fs2)
-            fnmax = mu * abs(ccel * r)
+            fnmax = (mu if group[i] < 0 and group[j] < 0 else mu_wall) * abs(ccel * r)
             if fs > fnmax:
                 if shrmag != 0.0:
                     ratio = fnmax / fs
@@ -387,7 +390,7 @@ def _group_sums(f, group, ngroups, gsum):
 def run_steps(nsteps, x, v, w, rad, mass, inv_mass, inv_inertia, group, ext,
               gvel, gctrl, gforce, gmass, gsum,
               start, nbr, shear, x_build,
-              f, tq, kn, kt, gamman, gammat, mu, dt, lo, length, periodic, two_d, skin, drag,
+              f, tq, kn, kt, gamman, gammat, mu, mu_wall, dt, lo, length, periodic, two_d, skin, drag,
               pforce, pnormal, povl, ptouch):
     """Advance ``nsteps`` velocity-Verlet steps (LAMMPS ``fix nve/sphere``).
 
@@ -451,7 +454,7 @@ def run_steps(nsteps, x, v, w, rad, mass, inv_mass, inv_inertia, group, ext,
             rebuilds += 1
         last = step == nsteps - 1
         compute_forces(x, v, w, rad, mass, group, ext, start, nbr, shear, f, tq,
-                       kn, kt, gamman, gammat, mu, dt, length, periodic, two_d, drag,
+                       kn, kt, gamman, gammat, mu, mu_wall, dt, length, periodic, two_d, drag,
                        last, pforce, pnormal, povl, ptouch)
         _group_sums(f, group, ngroups, gsum)
         for i in range(n):

@@ -72,6 +72,8 @@ class _Box:
         self.periodic = np.asarray(periodic, bool)
         self.dim = system.dim
         self.walls = {}
+        #: Whether perpendicular walls meet (more than one bounded axis).
+        self.corners = int(np.count_nonzero(~self.periodic)) > 1
         for ax in range(self.dim):
             if self.periodic[ax]:
                 continue
@@ -138,10 +140,10 @@ class _Box:
 def grain_coordination(system: System) -> float:
     """Mean number of grain-grain contacts per grain, ``2 N_gg / N_grains``.
 
-    A compressed packing whose value is near 0 is "corner-jammed": grains
-    wedged where two rigid walls meet hold the walls apart while the bulk has
-    unloaded (seen in ~1 of 10 fast-ramp runs; the walls then carry the
-    target force but the bulk does not).
+    A check that the bulk carries the load: ~2.2-2.8 for the compressed
+    packings of :func:`isotropic_compression`; a box whose walls were held
+    apart by grains wedged at its edges (prevented there by frictionless
+    grain-wall contacts until jamming) shows much lower values.
     """
     c = system.contact_arrays()
     gg = system.grains[c["i"]] & system.grains[c["j"]]
@@ -228,6 +230,11 @@ def _compress(system, box, stress, ramp_time, max_time, ke_threshold, chunk, pro
         if "jammed" not in state and s.time >= ramp_time and s.kinetic_energy(walls=True) < JAMMED_KE:
             state["jammed"] = s.time
         box.set_pressure(stress * frac, axes, per_face="jammed" in state)
+        # frictionless grain-wall contacts until jammed where walls meet at corners:
+        # a grain pressed into a corner by two rigid bumpy walls locks them both
+        # (a frictional wedge) unless mu_wall = 0, see isotropic_compression
+        if box.corners:
+            s.wall_mu = None if "jammed" in state else 0.0
         # the drag must not slow the closing of the walls: it starts once the
         # packing has jammed (ramp over, little kinetic energy left) and stays on
         if drag and not state.get("drag") and "jammed" in state:
@@ -289,7 +296,10 @@ def isotropic_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *
     current face (length between the other walls in 2-D, area in 3-D), so
     that at rest the stress is ``stress`` on every wall; this is held until the
     translational kinetic energy per grain falls below ``ke_threshold`` or
-    ``max_time`` is reached.
+    ``max_time`` is reached. Until jammed the grain-wall contacts are
+    frictionless, afterwards they have the model's ``mu``: a grain pressed
+    into an edge where two bumpy walls meet would otherwise lock both walls
+    (a frictional wedge) while the others squeeze the bulk flat.
 
     Parameters
     ----------
@@ -314,9 +324,7 @@ def isotropic_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *
     wall_mass : float, optional
         Mass of each wall piston (m_p); default the total mass of its
         particles. With ramps much shorter than the paper's, heavy pistons
-        arrive fast and bounce off grains caught at the box edges, and a 3-D
-        box can jam flattened; lighter pistons (tens of m_p) or longer ramps
-        keep it closer to a cube.
+        arrive fast; lighter ones (tens of m_p) close the box more gently.
 
     Returns
     -------
@@ -324,9 +332,8 @@ def isotropic_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *
         Frames (``frame`` = time step); provenance holds the parameters,
         ``packing_fraction``, ``kinetic_energy``, ``static`` (whether the
         kinetic-energy criterion was met), the wall ``spans`` and
-        ``grain_coordination`` (grain-grain contacts per grain; near 0 means
-        the run corner-jammed, see :func:`grain_coordination`, and should be
-        discarded).
+        ``grain_coordination`` (grain-grain contacts per grain, see
+        :func:`grain_coordination`).
 
     Examples
     --------

@@ -129,6 +129,9 @@ class System:
         #: -drag I w. Zero (the paper's model) unless set; protocols use it only
         #: when asked, to bring a packing to rest faster.
         self.drag = 0.0
+        #: Friction coefficient of grain-wall contacts; None (the paper's model)
+        #: means ``model.mu``. Protocols lower it only while preparing a packing.
+        self.wall_mu: float | None = None
         self.time = 0.0
         self.step = 0
         self.rebuilds = 0
@@ -260,10 +263,13 @@ class System:
         K.compute_forces(self.x, self.v, self.w, self.radius, self.mass, self.group, self._ext(),
                          self._start, self._nbr, self._shear.copy(), self.f, self.tq,
                          self.model.kn, self.model.k_t, self.model.gamma_n, self.model.g_t, self.model.mu,
-                         self.dt, self.length, self.periodic, self.dim == 2, self.drag,
+                         self._wall_mu(), self.dt, self.length, self.periodic, self.dim == 2, self.drag,
                          True, self._pforce, self._pnormal, self._povl, self._ptouch)
         K._group_sums(self.f, self.group, len(self.walls), self._gsum)
         self._dirty = False
+
+    def _wall_mu(self) -> float:
+        return float(self.model.mu if self.wall_mu is None else self.wall_mu)
 
     def _wrap(self) -> None:
         for a in range(3):
@@ -283,7 +289,7 @@ class System:
                           self.group, self._ext(), gvel, self._gctrl, self._gforce, self._gmass, self._gsum,
                           self._start, self._nbr, self._shear, self._xb, self.f, self.tq,
                           self.model.kn, self.model.k_t, self.model.gamma_n, self.model.g_t, self.model.mu,
-                          self.dt, self.lo, self.length, self.periodic, self.dim == 2, self.skin, self.drag,
+                          self._wall_mu(), self.dt, self.lo, self.length, self.periodic, self.dim == 2, self.skin, self.drag,
                           self._pforce, self._pnormal, self._povl, self._ptouch)
         (self._start, self._nbr, self._shear, nreb, self._pforce, self._pnormal, self._povl,
          self._ptouch) = out
