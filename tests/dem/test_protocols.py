@@ -80,3 +80,41 @@ def test_bad_parameters_are_rejected():
         isotropic_compression(10, dim=4)
     with pytest.raises(ValidationError, match="'n_particles' parameter"):
         isotropic_compression(1)
+
+
+def test_plane_shear_3d_shears_at_the_target_volume_fraction_with_friction():
+    target, mu, vw = 0.595, 0.5, 0.5
+    ds = plane_shear(300, dim=3, seed=1, strain=0.3, wall_velocity=vw, n_frames=2,
+                     target_fraction=target, progress=False)
+    assert ds.provenance["target_reached"]
+    a, b = ds[0], ds[1]
+    fractions = []
+    for snap in (a, b):
+        _check_tables(snap)
+        p = snap.particles.set_index("id")
+        (low, high), = snap.wall_sides().values()
+        gap = (p.loc[high, "y"].mean() - 0.5) - (p.loc[low, "y"].mean() + 0.5)
+        lx = snap.box.hi[0] - snap.box.lo[0]
+        lz = snap.box.hi[2] - snap.box.lo[2]
+        r = p.loc[~p["wall"], "radius"].to_numpy()
+        fractions.append(np.sum(4 / 3 * np.pi * r ** 3) / (lx * lz * gap))
+        # constant volume: walls fixed along y, moving at -+V_w along x
+        assert p.loc[low, "vy"].abs().max() == 0 and p.loc[high, "vy"].abs().max() == 0
+        assert p.loc[low, "vx"].mean() == pytest.approx(-vw) and p.loc[high, "vx"].mean() == pytest.approx(vw)
+    # the compression stops on reaching the target: the volume is then that of
+    # the target fraction up to one step's worth of piston travel
+    assert fractions[0] == pytest.approx(fractions[1], rel=1e-12)
+    assert target <= fractions[0] < target + 0.01
+    # and the shear is frictional again (Coulomb, some contacts sliding at mu fn)
+    c = b.contacts
+    loaded = c["fn"] > 1e-3 * c["fn"].mean()
+    ratio = c.loc[loaded, "ft"] / c.loc[loaded, "fn"]
+    assert ratio.max() <= mu + 1e-9 and ratio.max() > 0.9 * mu
+
+
+def test_plane_shear_3d_warns_when_the_target_is_out_of_reach():
+    # beyond random close packing (0.64) no compression of these spheres gets there
+    with pytest.warns(RuntimeWarning, match="target_fraction"):
+        ds = plane_shear(100, dim=3, seed=1, strain=0.05, n_frames=1, ramp_time=0.2, length=5.0,
+                         target_fraction=0.75, progress=False)
+    assert ds.provenance["target_reached"] is False

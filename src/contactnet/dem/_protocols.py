@@ -8,7 +8,9 @@ so the functions run in seconds, and are documented as such.
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import warnings
 
 import numpy as np
 
@@ -420,11 +422,15 @@ def plane_shear(n_particles: int = 200, dim: int = 2, seed: int = 0, *, stress: 
     continues at constant normal stress until the shear strain
     ``gamma = 2 V_w t / L_y`` (counted from the end of the ramp) reaches
     ``strain``. 3-D: periodic in x and z; the loose packing is compressed
-    by a wall stress rising at ``stress/ramp_time`` (without cap) until the
-    volume fraction reaches ``target_fraction`` (the paper's 0.595; small
-    boxes, whose wall layers are loose, may need less), the wall positions
-    are then fixed (constant volume)
-    and the walls sheared at +-V_w. ``n_frames`` frames are stored evenly over
+    by a wall stress rising at ``stress/ramp_time`` (without cap), with
+    frictionless contacts, until the volume fraction (grain volume over
+    ``L_x L_z`` times the gap between the wall surfaces, provenance
+    ``packing_fraction``) reaches ``target_fraction`` (the paper's 0.595);
+    the wall positions are then fixed (constant volume), friction restored
+    and the walls sheared at +-V_w. Frictional spheres jam below 0.595 in
+    small boxes (0.55-0.58) and then hardly compress, frictionless ones near
+    0.64; the shear erases the preparation. A ``RuntimeWarning`` says when the
+    target was not reached within 50 ramp times (``target_reached`` False). ``n_frames`` frames are stored evenly over
     the second half of the strain (the steady state in the paper's runs,
     gamma ~ 30 (2-D) and 100 (3-D); these defaults are far shorter).
     """
@@ -452,8 +458,19 @@ def plane_shear(n_particles: int = 200, dim: int = 2, seed: int = 0, *, stress: 
         _run_until(system, ramp_time, chunk=chunk, on_chunk=on_chunk, progress=progress, desc="shear ramp")
     else:
         max_compress = 50.0 * max(ramp_time, 1.0)
+        # frictionless while compressing: frictional spheres jam near 0.55-0.58
+        # in boxes this small and then barely compress, frictionless ones only
+        # near 0.64; the shear at fixed volume then erases the preparation
+        system.model = dataclasses.replace(model, mu=0.0)
         reached = _compress(system, box, stress, ramp_time, system.time + max_compress, None, chunk, False,
                             stop_fraction=target_fraction)
+        system.model = model
+        if not reached:
+            warnings.warn(
+                f"plane_shear: the volume fraction reached only {packing_fraction(system, box):.3f} < "
+                f"target_fraction = {target_fraction} after {max_compress:g} time units of compression "
+                "(frictionless spheres jam near 0.64, less in small boxes); shearing at this volume.",
+                RuntimeWarning, stacklevel=2)
         for wg in (bottom, top):
             wg.control[:] = False
             wg.velocity[:] = 0.0
