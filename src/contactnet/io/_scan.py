@@ -21,12 +21,15 @@ sorted by the number in place of ``*``.
 
 from __future__ import annotations
 
+import bisect
 import glob
 import gzip
 import io
+import mmap
+import os
 import re
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -44,6 +47,8 @@ __all__ = [
 ]
 
 _CHUNK = 1 << 22
+#: Frames with more row bytes than this are parsed with pyarrow's own threads too.
+_THREADED_PARSE = 64 << 20
 _ITEM = b"ITEM:"
 
 
@@ -62,27 +67,107 @@ class BoxInfo:
     tilt: tuple | None = None
 
 
-@dataclass
-class Block:
-    """One frame of a dump: header items and the raw bytes of its rows."""
+class _Lines:
+    """Line numbers of byte offsets in one file, counted only when asked for.
 
-    path: str
-    kind: str  # "atoms" or "entries"
-    timestep: int
-    index: int  # running frame index in the file (0-based)
-    n: int
-    columns: list[str]
-    box: BoxInfo
-    data: bytes
-    data_line: int  # 1-based line number of the first row
-    offset: int = 0  # byte offset (decompressed) of the frame's ITEM: TIMESTEP line
-    line: int = 1  # its line number
-    time: float | None = None
-    units: str | None = None
-    extra: dict = field(default_factory=dict)
-    #: rows parsed ahead of time by :func:`prefetch_blocks` (or the error that parsing raised)
-    parsed: np.ndarray | None = None
-    parse_error: Exception | None = None
+    Counting newlines costs as much as finding the frames; error messages and
+    :func:`index_frames` are the only users, so the scanner records offsets
+    and this turns them into line numbers on demand, from the nearest known
+    ``(offset, line)`` checkpoint forward (in the live map, or by re-reading
+    the file once the scan has closed it).
+    """
+
+    def __init__(self, path: str, data=None, base: tuple[int, int] = (0, 1)):
+        self.path = path
+        self.data = data  # an open mmap, or None
+        self._offsets = [base[0]]
+        self._lines = [base[1]]
+
+    def add(self, offset: int, line: int) -> None:
+        k = bisect.bisect_left(self._offsets, offset)
+        if k < len(self._offsets) and self._offsets[k] == offset:
+            return
+        self._offsets.insert(k, offset)
+        self._lines.insert(k, line)
+
+    def at(self, offset: int) -> int:
+        """1-based line number of the line containing byte ``offset``."""
+        k = bisect.bisect_right(self._offsets, offset) - 1
+        if k < 0:  # before the first checkpoint (a scan started mid-file): count from 0
+            off0, line0 = 0, 1
+        else:
+            off0, line0 = self._offsets[k], self._lines[k]
+        if off0 == offset:
+            return line0
+        line = line0 + self._count(off0, offset)
+        self.add(offset, line)
+        return line
+
+    def _count(self, a: int, b: int) -> int:
+        step = 1 << 24
+        if self.data is not None and not self.data.closed:
+            return sum(self.data[q : min(q + step, b)].count(b"\n") for q in range(a, b, step))
+        n = 0
+        with open_binary(self.path) as f:
+            f.seek(a)
+            left = b - a
+            while left > 0:
+                chunk = f.read(min(step, left))
+                if not chunk:
+                    break
+                n += chunk.count(b"\n")
+                left -= len(chunk)
+        return n
+
+
+class Block:
+    """One frame of a dump: header items and the raw bytes of its rows.
+
+    Attributes
+    ----------
+    path, kind, timestep, index, n, columns, box, data
+        File, ``"atoms"`` or ``"entries"``, timestep, running frame index in
+        the file (0-based), the header's row count, column names,
+        :class:`BoxInfo` and the rows' bytes.
+    offset, data_offset : int
+        Byte offsets (decompressed) of the frame's ``ITEM: TIMESTEP`` line and
+        of its first row.
+    line, data_line : int
+        Their 1-based line numbers (counted when first read).
+    at_eof : bool
+        The rows ran to the end of the file.
+    parsed, parse_error
+        Rows parsed ahead of time by :func:`prefetch_blocks`, or the error
+        parsing raised.
+    """
+
+    def __init__(self, path: str, kind: str, timestep: int, index: int, n: int, columns: list[str],
+                 box: BoxInfo, data: bytes, data_line: int | None = None, offset: int = 0,
+                 line: int | None = None, time: float | None = None, units: str | None = None,
+                 extra: dict | None = None, *, data_offset: int | None = None,
+                 lines: _Lines | None = None, at_eof: bool = False):
+        self.path, self.kind, self.timestep, self.index, self.n = path, kind, timestep, index, n
+        self.columns, self.box, self.data = columns, box, data
+        self.offset, self.data_offset, self.at_eof = offset, data_offset, at_eof
+        self.time, self.units = time, units
+        self.extra = extra if extra is not None else {}
+        self._lines = lines
+        self._data_line = data_line
+        self._line = line if line is not None else (None if lines is not None else 1)
+        self.parsed: np.ndarray | None = None
+        self.parse_error: Exception | None = None
+
+    @property
+    def data_line(self) -> int:
+        if self._data_line is None:
+            self._data_line = self._lines.at(self.data_offset) if self._lines is not None else 1
+        return self._data_line
+
+    @property
+    def line(self) -> int:
+        if self._line is None:
+            self._line = self._lines.at(self.offset)
+        return self._line
 
     def where(self, line: int | None = None) -> str:
         w = f"'{self.path}', frame {self.index} (timestep {self.timestep})"
@@ -150,10 +235,17 @@ class _Stream:
         self.line = line
         self.eof = False
         self.bytes_read = start
+        self.lines = _Lines(path, None, (start, line))
 
     def tell(self) -> int:
         """Offset in the (decompressed) file of the next unread byte."""
         return self.base + self.cur
+
+    def mark(self) -> int:
+        """The current offset, its line number kept for :attr:`lines` (counted anyway here)."""
+        off = self.tell()
+        self.lines.add(off, self.line)
+        return off
 
     def close(self):
         self.f.close()
@@ -238,6 +330,90 @@ class _Stream:
         return self.eof and self.cur >= len(self.buf)
 
 
+class _MappedStream:
+    """The :class:`_Stream` interface over a memory-mapped plain file.
+
+    Frames are found with single-byte searches (``memchr`` speed) instead of
+    a multi-byte pattern, rows are one slice of the map, and no newline is
+    counted until a line number is asked for (:class:`_Lines`): on a large
+    dump this is about 6x less scanning work than the chunked reader.
+    """
+
+    def __init__(self, path: str, fmt: str, start: int = 0, line: int = 1):
+        self.path = path
+        self.fmt = fmt
+        self.f = open(path, "rb")
+        self.size = os.fstat(self.f.fileno()).st_size
+        self.mm = mmap.mmap(self.f.fileno(), 0, access=mmap.ACCESS_READ) if self.size else None
+        self.cur = start
+        self.lines = _Lines(path, self.mm, (start, line))
+
+    @property
+    def bytes_read(self) -> int:
+        return self.cur
+
+    @property
+    def line(self) -> int:
+        return self.lines.at(self.cur)
+
+    def tell(self) -> int:
+        return self.cur
+
+    def mark(self) -> int:
+        return self.cur
+
+    def close(self):
+        if self.mm is not None:
+            self.mm.close()
+        self.f.close()
+
+    @property
+    def exhausted(self) -> bool:
+        return self.cur >= self.size
+
+    def readline(self) -> bytes | None:
+        if self.cur >= self.size:
+            return None
+        k = self.mm.find(b"\n", self.cur, self.cur + (1 << 20) + 1)
+        if k < 0:
+            if self.size - self.cur > 1 << 20:
+                raise DumpParseError(
+                    f"{self.fmt} '{self.path}', line {self.line}: a header line longer "
+                    "than 1 MB; expected a text dump (is this a binary file?)",
+                    path=self.path,
+                    line=self.line,
+                )
+            k = self.size
+        out = self.mm[self.cur : k]
+        self.cur = min(k + 1, self.size)
+        return out.rstrip(b"\r")
+
+    def _next_item(self, a: int) -> int:
+        # 'I' occurs in numeric rows only in a stray 'Inf', so memchr for it and check
+        mm = self.mm
+        while True:
+            k = mm.find(b"I", a)
+            if k < 0:
+                return self.size
+            if mm[k - 1 : k] == b"\n" and mm[k : k + 5] == _ITEM:
+                return k
+            a = k + 1
+
+    def read_rows(self) -> bytes:
+        if self.cur >= self.size or self.mm[self.cur : self.cur + 5] == _ITEM:
+            return b""
+        end = self._next_item(self.cur)
+        out = self.mm[self.cur : end]
+        self.cur = end
+        return out
+
+
+def _open_stream(path: str, fmt: str, start: int = 0, line: int = 1):
+    with open(path, "rb") as f:
+        gz = f.read(2) == b"\x1f\x8b"
+    return (_Stream if gz else _MappedStream)(path, fmt, start, line)
+
+
 def _parse_box(stream: _Stream, header: bytes, where, fmt) -> BoxInfo:
     words = header.decode("ascii", "replace").split()[3:]
     tilt_names = [w for w in words if w in ("xy", "xz", "yz")]
@@ -245,9 +421,10 @@ def _parse_box(stream: _Stream, header: bytes, where, fmt) -> BoxInfo:
     periodic = np.array([f == "pp" for f in flags] + [False] * (3 - len(flags)))[:3]
     vals = []
     for _ in range(3):
-        ln = stream.line
+        off = stream.mark()
         line = stream.readline()
         if line is None:
+            ln = stream.lines.at(off)
             raise DumpParseError(
                 f"{fmt} {where(ln)}: the file ends inside ITEM: BOX BOUNDS; "
                 "expected 3 lines of bounds",
@@ -257,6 +434,7 @@ def _parse_box(stream: _Stream, header: bytes, where, fmt) -> BoxInfo:
         try:
             v = [float(x) for x in line.split()]
         except ValueError:
+            ln = stream.lines.at(off)
             raise DumpParseError(
                 f"{fmt} {where(ln)}: expected numeric box bounds, found {line[:80]!r}",
                 path=stream.path,
@@ -264,6 +442,7 @@ def _parse_box(stream: _Stream, header: bytes, where, fmt) -> BoxInfo:
             ) from None
         need = 3 if tilt_names else 2
         if len(v) < need or not all(np.isfinite(v)):
+            ln = stream.lines.at(off)
             raise DumpParseError(
                 f"{fmt} {where(ln)}: expected {need} finite numbers in a box bounds "
                 f"line, found {line[:80]!r}",
@@ -291,7 +470,7 @@ def index_frames(path: str, *, fmt: str = "dump") -> list[tuple[int, int, int]]:
     The rows are located and counted but not parsed. Pass an entry's
     ``(offset, line, k)`` as ``start=`` to :func:`iter_blocks` to begin at frame k.
     """
-    return [(b.timestep, b.offset, b.line) for b in iter_blocks(path, fmt=fmt)]
+    return [(b.timestep, b.offset, b.line) for b in iter_blocks(path, fmt=fmt, count_rows=True)]
 
 
 def iter_blocks(
@@ -300,6 +479,7 @@ def iter_blocks(
     fmt: str = "dump",
     kind: str | None = None,
     start: tuple[int, int, int] | None = None,
+    count_rows: bool = False,
 ) -> Iterator[Block]:
     """Yield the frames of one dump file in order, rows unparsed.
 
@@ -314,27 +494,32 @@ def iter_blocks(
     start : (offset, line, index), optional
         Begin at the frame whose ``ITEM: TIMESTEP`` is at this byte offset and
         line (from :func:`index_frames`), numbered ``index``.
+    count_rows : bool
+        Check each frame's row count against its header here. By default
+        :func:`parse_numeric` checks it, so frames never parsed cost no
+        counting.
 
     Raises
     ------
     DumpParseError
         On a missing or malformed header item, a row count that disagrees with
-        the header, or a truncated file; the message names file, frame
-        (timestep), line and what was expected.
+        the header (with ``count_rows``), or a truncated file; the message
+        names file, frame (timestep), line and what was expected.
     """
-    s = _Stream(path, fmt, *(start[:2] if start else ()))
+    s = _open_stream(path, fmt, *(start[:2] if start else ()))
+    at = s.lines.at
     try:
         index = start[2] if start else 0
         while True:
-            ln, off = s.line, s.tell()
+            off = s.mark()
             line = s.readline()
             while line is not None and not line.strip():
-                ln, off = s.line, s.tell()
+                off = s.mark()
                 line = s.readline()
             if line is None:
                 if index == 0:
                     raise DumpParseError(
-                        f"{fmt} '{path}', line {ln}: the file is empty or has no ITEM: TIMESTEP; "
+                        f"{fmt} '{path}', line {at(off)}: the file is empty or has no ITEM: TIMESTEP; "
                         "expected a LAMMPS-style text dump",
                         path=path,
                         line=1,
@@ -346,25 +531,36 @@ def iter_blocks(
                     if index == 0
                     else "ITEM: TIMESTEP after the rows of the previous frame"
                 )
+                ln = at(off)
                 raise DumpParseError(
                     f"{fmt} '{path}', frame {index}, line {ln}: expected {what}, found "
                     f"{line[:60]!r}",
                     path=path,
                     line=ln,
                 )
-            frame_line = ln
-            ln = s.line
+            frame_off = off
+            off = s.mark()
             tline = s.readline()
             try:
                 timestep = int(tline.split()[0]) if tline is not None else None
             except (ValueError, IndexError):
                 timestep = None
             if timestep is None:
+                ln = at(off)
                 raise DumpParseError(
                     f"{fmt} '{path}', frame {index}, line {ln}: expected an integer "
                     f"timestep, found {tline!r}",
                     path=path,
                     line=ln,
+                )
+
+            def fail(what, off, _t=timestep, _i=index):
+                ln = at(off)
+                return DumpParseError(
+                    f"{fmt} '{path}', frame {_i} (timestep {_t}), line {ln}: {what}",
+                    path=path,
+                    line=ln,
+                    timestep=_t,
                 )
 
             def where(lno, _t=timestep, _i=index):
@@ -377,56 +573,36 @@ def iter_blocks(
             bkind = None
             label = b"ENTRIES"  # dump_modify label renames ENTRIES in both header lines
             while columns is None:
-                ln = s.line
+                off = s.mark()
                 h = s.readline()
                 if h is None:
-                    raise DumpParseError(
-                        f"{fmt} {where(ln)}: the file ends inside the frame header; "
-                        "expected ITEM: ATOMS or ITEM: ENTRIES",
-                        path=path,
-                        line=ln,
-                        timestep=timestep,
+                    raise fail(
+                        "the file ends inside the frame header; expected ITEM: ATOMS or ITEM: ENTRIES",
+                        off,
                     )
                 if not h.startswith(_ITEM):
-                    raise DumpParseError(
-                        f"{fmt} {where(ln)}: expected an ITEM: line of the frame header, "
-                        f"found {h[:60]!r}",
-                        path=path,
-                        line=ln,
-                        timestep=timestep,
-                    )
+                    raise fail(f"expected an ITEM: line of the frame header, found {h[:60]!r}", off)
                 if h.startswith(b"ITEM: NUMBER OF"):
                     words = h.split()
                     if len(words) > 3 and words[3] != b"ATOMS":
                         label = words[3]
-                    ln = s.line
+                    off = s.mark()
                     v = s.readline()
                     try:
                         n = int(v.strip())
                     except (ValueError, AttributeError):
                         n = -1
                     if n < 0:
-                        raise DumpParseError(
-                            f"{fmt} {where(ln)}: expected a non-negative integer count, "
-                            f"found {v!r}",
-                            path=path,
-                            line=ln,
-                            timestep=timestep,
-                        )
+                        raise fail(f"expected a non-negative integer count, found {v!r}", off)
                 elif h.startswith(b"ITEM: BOX BOUNDS"):
                     box = _parse_box(s, h, where, fmt)
                 elif h.startswith(b"ITEM: TIME"):
-                    ln = s.line
+                    off = s.mark()
                     v = s.readline()
                     try:
                         time = float(v.strip())
                     except (ValueError, AttributeError):
-                        raise DumpParseError(
-                            f"{fmt} {where(ln)}: expected a number after ITEM: TIME, found {v!r}",
-                            path=path,
-                            line=ln,
-                            timestep=timestep,
-                        ) from None
+                        raise fail(f"expected a number after ITEM: TIME, found {v!r}", off) from None
                 elif h.startswith(b"ITEM: UNITS"):
                     v = s.readline()
                     units = (v or b"").decode("ascii", "replace").strip()
@@ -434,64 +610,28 @@ def iter_blocks(
                     bkind = "atoms" if h.startswith(b"ITEM: ATOMS") else "entries"
                     columns = h.decode("ascii", "replace").split()[2:]
                 else:
-                    raise DumpParseError(
-                        f"{fmt} {where(ln)}: unknown header item {h[:60]!r}; expected "
+                    raise fail(
+                        f"unknown header item {h[:60]!r}; expected "
                         "NUMBER OF ATOMS/ENTRIES, BOX BOUNDS, TIME, UNITS, ATOMS or ENTRIES",
-                        path=path,
-                        line=ln,
-                        timestep=timestep,
+                        off,
                     )
             if n is None or box is None:
                 missing = [k for k, v in (("NUMBER OF", n), ("BOX BOUNDS", box)) if v is None]
-                raise DumpParseError(
-                    f"{fmt} {where(ln)}: the frame header lacks ITEM: {', '.join(missing)}",
-                    path=path,
-                    line=ln,
-                    timestep=timestep,
-                )
+                raise fail(f"the frame header lacks ITEM: {', '.join(missing)}", off)
             if kind is not None and bkind != kind:
                 want = (
                     "ITEM: ATOMS (a dump custom/atom file)"
                     if kind == "atoms"
                     else "ITEM: ENTRIES (a dump local file)"
                 )
-                raise DumpParseError(
-                    f"{fmt} {where(ln)}: expected {want}, found ITEM: {bkind.upper()}",
-                    path=path,
-                    line=ln,
-                    timestep=timestep,
-                )
+                raise fail(f"expected {want}, found ITEM: {bkind.upper()}", off)
             if not columns:
-                raise DumpParseError(
-                    f"{fmt} {where(ln)}: the ITEM: {bkind.upper()} line names no columns",
-                    path=path,
-                    line=ln,
-                    timestep=timestep,
-                )
-            first = s.line
+                raise fail(f"the ITEM: {bkind.upper()} line names no columns", off)
+            data_off = s.mark()
             data = s.read_rows()
-            # read_rows advanced the line counter by the newlines it consumed
-            nrows = (s.line - first) + (1 if data and not data.endswith(b"\n") else 0)
             if n == 0 and not data.strip():
-                data, nrows = b"", 0
-            if nrows != n:
-                # blank lines (e.g. a trailing empty line) are not rows
-                nrows -= len(re.findall(rb"(?m)^[ \t\r]*(?:\n|\Z)", data)) if data else 0
-            if nrows != n:
-                if nrows < n:
-                    what = f"the header says {n} rows but only {nrows} follow before " + (
-                        "the end of the file (truncated?)"
-                        if s.exhausted
-                        else "the next ITEM: line"
-                    )
-                    lno = first + nrows
-                else:
-                    what = f"the header says {n} rows but {nrows} follow"
-                    lno = first + n
-                raise DumpParseError(
-                    f"{fmt} {where(lno)}: {what}", path=path, line=lno, timestep=timestep
-                )
-            yield Block(
+                data = b""
+            block = Block(
                 path=path,
                 kind=bkind,
                 timestep=timestep,
@@ -500,16 +640,49 @@ def iter_blocks(
                 columns=columns,
                 box=box,
                 data=data,
-                data_line=first,
-                offset=off,
-                line=frame_line,
+                offset=frame_off,
+                data_offset=data_off,
+                lines=s.lines,
+                at_eof=s.exhausted,
                 time=time,
                 units=units,
                 extra={"bytes_read": s.bytes_read},
             )
+            if count_rows:
+                check_row_count(block, count_data_rows(data), fmt)
+            yield block
             index += 1
     finally:
         s.close()
+
+
+def count_data_rows(data: bytes) -> int:
+    """Rows in a block's bytes: its lines, blank (whitespace-only) lines excepted."""
+    if not data:
+        return 0
+    lines = data.count(b"\n")
+    blank = len(re.findall(rb"(?m)^[ \t\r]*\n", data))
+    tail = data[data.rfind(b"\n") + 1 :]
+    if tail:  # a last line without its newline
+        lines += 1
+        blank += not tail.strip()
+    return lines - blank
+
+
+def check_row_count(block: Block, nrows: int, fmt: str = "dump") -> None:
+    """Raise a :class:`DumpParseError` when ``nrows`` differs from the header's count."""
+    n = block.n
+    if nrows == n:
+        return
+    if nrows < n:
+        what = f"the header says {n} rows but only {nrows} follow before " + (
+            "the end of the file (truncated?)" if block.at_eof else "the next ITEM: line"
+        )
+        lno = block.data_line + nrows
+    else:
+        what = f"the header says {n} rows but {nrows} follow"
+        lno = block.data_line + n
+    raise block.error(what, lno, fmt)
 
 
 def _first_bad_line(block: Block, ncols: int, fmt: str) -> DumpParseError:
@@ -534,13 +707,21 @@ def _first_bad_line(block: Block, ncols: int, fmt: str) -> DumpParseError:
     return block.error("the rows cannot be parsed as numbers", block.data_line, fmt)
 
 
-def parse_numeric(block: Block, fmt: str = "dump") -> np.ndarray:
+def parse_numeric(block: Block, fmt: str = "dump", usecols=None) -> np.ndarray:
     """Parse the rows of ``block`` into a float64 array of shape (n, ncols).
 
     Uses ``pyarrow.csv`` on the byte range (single-space delimited, as the
     engines write, with the trailing space LAMMPS leaves), falling back to a
     NumPy split for other whitespace. Non-numeric fields and wrong column
-    counts raise :class:`DumpParseError` with the offending line.
+    counts raise :class:`DumpParseError` with the offending line; so does a
+    row count that disagrees with the header.
+
+    Parameters
+    ----------
+    usecols : collection of int, optional
+        Header positions of the columns the caller reads. The others are not
+        converted (each skipped column saves ~5 % of the parse) and are NaN
+        in the result; the pyarrow path does not check their text.
     """
     if block.parse_error is not None:
         raise block.parse_error
@@ -548,19 +729,24 @@ def parse_numeric(block: Block, fmt: str = "dump") -> np.ndarray:
         return block.parsed
     ncols = len(block.columns)
     if block.n == 0:
+        check_row_count(block, count_data_rows(block.data), fmt)
         return np.empty((0, ncols))
-    arr = _parse_pyarrow(block.data, ncols)
+    arr = _parse_pyarrow(block.data, ncols, usecols)
     if arr is None:
         arr = _parse_split(block.data, ncols)
     if arr is None:
+        # a count that disagrees (a truncated file) explains a broken last row best
+        check_row_count(block, count_data_rows(block.data), fmt)
         raise _first_bad_line(block, ncols, fmt)
+    check_row_count(block, arr.shape[0], fmt)
     return arr
 
 
-def _parse_pyarrow(data: bytes, ncols: int):
+def _parse_pyarrow(data: bytes, ncols: int, usecols=None):
     import pyarrow as pa
     import pyarrow.csv as pcsv
 
+    keep = range(ncols) if usecols is None else frozenset(usecols)
     names = [f"c{k}" for k in range(ncols)]
     trailing = data[: data.find(b"\n")].endswith(b" ") if b"\n" in data else data.endswith(b" ")
     if trailing:
@@ -568,8 +754,14 @@ def _parse_pyarrow(data: bytes, ncols: int):
     try:
         t = pcsv.read_csv(
             io.BytesIO(data),
+            # One block on one thread per frame: the readers already parse the next
+            # frame (and the particles) in worker threads while this one is assembled,
+            # and pyarrow's own threads would only add their overhead (~1.5x the CPU
+            # for 9 MB frames). A very large frame still gets them.
             read_options=pcsv.ReadOptions(
-                column_names=names, use_threads=True, block_size=1 << 20
+                column_names=names,
+                use_threads=len(data) > _THREADED_PARSE,
+                block_size=len(data) + 1 if len(data) <= _THREADED_PARSE else 1 << 23,
             ),
             parse_options=pcsv.ParseOptions(
                 delimiter=" ", quote_char=False, ignore_empty_lines=True
@@ -578,6 +770,8 @@ def _parse_pyarrow(data: bytes, ncols: int):
                 column_types={n: pa.float64() for n in names[:ncols]},
                 strings_can_be_null=False,
                 quoted_strings_can_be_null=False,
+                include_columns=None if usecols is None else [names[k] for k in range(ncols) if k in keep]
+                + names[ncols:],
             ),
         )
     except (
@@ -594,6 +788,9 @@ def _parse_pyarrow(data: bytes, ncols: int):
     # column-major output: each column is one contiguous copy, and readers slice by column
     out = np.empty((t.num_rows, ncols), order="F")
     for k, n in enumerate(names[:ncols]):
+        if k not in keep:
+            out[:, k] = np.nan
+            continue
         c = t.column(n)
         if c.null_count:
             return None
@@ -619,7 +816,7 @@ def _parse_split(data: bytes, ncols: int):
 _DONE = object()
 
 
-def prefetch_blocks(blocks_factory, fmt: str = "dump", want=None) -> Iterator[Block]:
+def prefetch_blocks(blocks_factory, fmt: str = "dump", want=None, usecols=None) -> Iterator[Block]:
     """Scan and parse the next frame in a worker thread while the caller builds this one.
 
     Parameters
@@ -632,6 +829,9 @@ def prefetch_blocks(blocks_factory, fmt: str = "dump", want=None) -> Iterator[Bl
     want : callable, optional
         ``want(timestep) -> bool``: frames for which it is False are passed on
         unparsed (the caller skips them).
+    usecols : callable, optional
+        ``usecols(block)`` -> the ``usecols`` of :func:`parse_numeric` for
+        that frame (None: every column).
 
     Yields
     ------
@@ -664,7 +864,7 @@ def prefetch_blocks(blocks_factory, fmt: str = "dump", want=None) -> Iterator[Bl
                 for b in it:
                     if want is None or want(b.timestep):
                         try:
-                            b.parsed = parse_numeric(b, fmt)
+                            b.parsed = parse_numeric(b, fmt, usecols(b) if usecols else None)
                         except DumpParseError as e:
                             b.parse_error = e
                     if not put(("block", b)):

@@ -35,6 +35,7 @@ import pandas as pd
 
 from ..errors import DumpParseError, ValidationError
 from ..tables import Box, Snapshot
+from ..tables._ids import IdLookup
 from ._scan import Block, expand_paths, iter_blocks, parse_numeric, prefetch_blocks
 from ._script import ScriptInfo, parse_script
 from ._walls import check_walls_spec, static_ids, wall_mask
@@ -80,13 +81,21 @@ def _box_of(block: Block, dim: int) -> Box:
         raise block.error(f"invalid box: {e}") from None
 
 
-def _check_finite(block: Block, arr: np.ndarray, fmt: str) -> None:
-    bad = ~np.isfinite(arr)
-    if bad.any():
-        r, c = np.argwhere(bad)[0]
+def _check_finite(block: Block, arr: np.ndarray, fmt: str, cols=None) -> None:
+    """Raise on the first NaN/inf (lowest row) in the columns ``cols`` (default all)."""
+    first = None
+    for c in range(arr.shape[1]) if cols is None else sorted(cols):
+        v = arr[:, c]
+        if np.isfinite(v.sum()):
+            continue  # one pass per column; a sum that overflows falls through to the check
+        bad = np.flatnonzero(~np.isfinite(v))
+        if bad.size and (first is None or bad[0] < first[0]):
+            first = (int(bad[0]), c)
+    if first is not None:
+        r, c = first
         raise block.error(
             f"expected finite numbers, found {arr[r, c]} in column '{block.columns[c]}'",
-            block.data_line + int(r),
+            block.data_line + r,
             fmt,
         )
 
@@ -117,6 +126,18 @@ def _int_column(block: Block, arr: np.ndarray, k: int, fmt: str, what: str) -> n
     return v.astype(np.int64)
 
 
+_PARTICLE_COLUMNS = frozenset(
+    {"id", "type", "radius", "diameter", "vx", "vy", "vz", "fx", "fy", "fz"}
+    | {f"{a}{k}" for a in "xyz" for k in ("", "u", "s", "su")}
+)
+
+
+def particle_usecols(block: Block, dim: int | None) -> set[int]:
+    """Header positions of the ``dump custom`` columns :func:`read_particle_block` reads."""
+    skip = {"vz", "fz"} if dim == 2 else set()
+    return {q for q, c in enumerate(block.columns) if c in _PARTICLE_COLUMNS and c not in skip}
+
+
 def read_particle_block(block: Block, dim: int | None, fmt: str = FMT_ATOMS):
     """Parse a ``dump custom`` frame into canonical particle columns.
 
@@ -134,7 +155,7 @@ def read_particle_block(block: Block, dim: int | None, fmt: str = FMT_ATOMS):
         box and the dimension.
     """
     arr = parse_numeric(block, fmt)
-    _check_finite(block, arr, fmt)
+    _check_finite(block, arr, fmt, particle_usecols(block, dim))
     cols = {c: k for k, c in enumerate(block.columns)}
     missing = []
     if "id" not in cols:
@@ -225,41 +246,24 @@ def resolve_local_columns(
     return out
 
 
-def id_rows(ids: np.ndarray, query: np.ndarray) -> np.ndarray:
-    """Row of each ``query`` id in ``ids`` (unsorted), -1 where absent.
-
-    Engine ids are usually a dense 1..N: a lookup table is then O(n) and avoids
-    the cache misses of a binary search; sparse ids fall back to sorting.
-    """
-    ids = np.asarray(ids, dtype=np.int64)
-    query = np.asarray(query, dtype=np.int64)
-    n = len(ids)
-    out = np.full(len(query), -1, dtype=np.int64)
-    if n == 0 or len(query) == 0:
-        return out
-    lo, hi = int(ids.min()), int(ids.max())
-    if lo >= 0 and hi < 4 * n + 1024:
-        table = np.full(hi + 1, -1, dtype=np.int64)
-        table[ids] = np.arange(n)
-        ok = (query >= 0) & (query <= hi)
-        out[ok] = table[query[ok]]
-        return out
-    order = np.argsort(ids, kind="stable")
-    pos = np.searchsorted(ids[order], query).clip(0, n - 1)
-    found = ids[order][pos] == query
-    out[found] = order[pos[found]]
-    return out
+def local_usecols(kw: list, dim: int | None) -> set[int]:
+    """Header positions of the local columns :func:`_local_frame` reads (``kw`` from
+    :func:`resolve_local_columns`); a 2-D frame needs no z components."""
+    want = {"patom1", "patom2", "dist", "force", "fx", "fy", "p1", "p2", "p4"}
+    if dim != 2:
+        want |= {"fz", "p3"}
+    return {q for q, k in enumerate(kw) if k in want}
 
 
 def _local_frame(
-    block: Block, kw: list, parts: dict, box: Box, granular: bool, fmt=FMT_LOCAL
+    block: Block, kw: list, parts: dict, box: Box, granular: bool, fmt=FMT_LOCAL, lookup=None
 ) -> dict:
     arr = parse_numeric(block, fmt)
-    _check_finite(block, arr, fmt)
+    _check_finite(block, arr, fmt, local_usecols(kw, box.dim))
     col = {k: q for q, k in enumerate(kw) if k is not None}
     i = _int_column(block, arr, col["patom1"], fmt, "atom id")
     j = _int_column(block, arr, col["patom2"], fmt, "atom id")
-    ri, rj = id_rows(parts["id"], i), id_rows(parts["id"], j)
+    ri, rj = (lookup or IdLookup(parts["id"]))(i, j)
     unknown = (ri < 0) | (rj < 0)
     if unknown.any():
         r = int(np.flatnonzero(unknown)[0])
@@ -272,46 +276,51 @@ def _local_frame(
     rad = parts["radius"]
     radsum = rad[ri] + rad[rj]
     dim = box.dim
-    x = np.column_stack([parts[a] for a in "xyz"[:dim]])
+    axes = "xyz"[:dim]
+
+    def separation(ri, rj):  # x_j - x_i through the minimum image, one array per axis
+        return box.minimum_image_columns([parts[a][rj] - parts[a][ri] for a in axes])
+
     if "dist" in col:
         dist = arr[:, col["dist"]]
     else:
-        dist = np.linalg.norm(box.minimum_image(x[rj] - x[ri]), axis=1)
+        dist = np.sqrt(sum(v * v for v in separation(ri, rj)))
+    # the force columns this frame has (2-D: no z components, which were not parsed)
+    used = {"force", "p4"} | {f"{p}{k}" for p in ("f", "p") for k in ("xyz" if p == "f" else "123")[:dim]}
     keep = dist < radsum
     for k in ("force", "fx", "fy", "fz", "p1", "p2", "p3"):
-        if k in col:
+        if k in col and k in used:
             keep |= arr[:, col[k]] != 0
     # only the columns used below, each a contiguous copy of the kept rows
-    sel = {k: arr[keep, q] for k, q in col.items()}
-    i, j, dist, radsum, ri, rj = i[keep], j[keep], dist[keep], radsum[keep], ri[keep], rj[keep]
-    d_ij = box.minimum_image(x[rj] - x[ri]) if len(i) else np.zeros((0, dim))
-    out = {"i": i, "j": j}
+    # (np.compress of a column is ~3x faster than arr[keep, q] on these sizes)
+    sel = {k: np.compress(keep, arr[:, q]) for k, q in col.items() if k in used}
+    i, j, overlap = (np.compress(keep, v) for v in (i, j, radsum - dist))
+    out = {"i": i, "j": j, "overlap": overlap}
     m = len(i)
-    out["overlap"] = radsum - dist
     has_t = granular and all(f"p{k}" in col for k in (1, 2, 3))
     fnvec = None
     if all(k in col for k in ("fx", "fy", "fz")):
-        fnvec = np.column_stack([sel[k] for k in ("fx", "fy", "fz")])[:, :dim]
+        fnvec = [sel[k] for k in ("fx", "fy", "fz")[:dim]]
     if "force" in col:
         fn_signed = sel["force"]
     elif fnvec is not None:
         # fx fy fz lie along x_i - x_j; repulsive when they point away from j
+        d_ij = separation(np.compress(keep, ri), np.compress(keep, rj))
         with np.errstate(invalid="ignore", divide="ignore"):
-            fn_signed = -np.einsum("ij,ij->i", fnvec, d_ij) / np.linalg.norm(d_ij, axis=1)
-        fn_signed = np.nan_to_num(fn_signed)
+            fn_signed = -sum(f * d for f, d in zip(fnvec, d_ij, strict=True)) / np.sqrt(
+                sum(d * d for d in d_ij)
+            )
+        fn_signed = np.nan_to_num(np.asarray(fn_signed, dtype=np.float64))
     else:
         fn_signed = None
     if fn_signed is not None:
         out["fn"] = np.maximum(fn_signed, 0.0)
     if has_t:
-        tvec = np.column_stack([sel[f"p{k}"] for k in (1, 2, 3)])[:, :dim]
-        out["ft"] = np.linalg.norm(tvec, axis=1)
-        if "p4" in col:
-            out["ft"] = np.abs(sel["p4"])
+        tvec = [sel[f"p{k}"] for k in (1, 2, 3)[:dim]]
+        out["ft"] = np.abs(sel["p4"]) if "p4" in col else np.sqrt(sum(t * t for t in tvec))
         if fnvec is not None:
-            tot = fnvec + tvec
-            for q, a in enumerate("xyz"[:dim]):
-                out[f"f{a}"] = tot[:, q]
+            for a, f, t in zip(axes, fnvec, tvec, strict=True):
+                out[f"f{a}"] = f + t
             if dim == 2:
                 out["fz"] = np.zeros(m)
     elif granular and "p4" in col:
@@ -395,11 +404,14 @@ def iter_series(paths: list[str], fmt: str, kind: str | None = None) -> Iterator
 
 
 def prefetch_series(
-    paths: list[str], fmt: str, kind: str | None = None, want=None
+    paths: list[str], fmt: str, kind: str | None = None, want=None, usecols=None
 ) -> Iterator[Block]:
     """:func:`iter_series` with the next frame scanned and parsed in a worker thread."""
     return prefetch_blocks(
-        lambda: iter_series(paths, fmt, kind), fmt, None if want is None else (lambda t: t in want)
+        lambda: iter_series(paths, fmt, kind),
+        fmt,
+        None if want is None else (lambda t: t in want),
+        usecols,
     )
 
 
@@ -430,14 +442,14 @@ def build_snapshot(
     p = dict(parts)
     p["wall"] = wall_mask(walls, p, box.lo, box.hi, box.periodic, fixed=fixed, static=static)
     p.pop("fixed", None)
-    pdf = pd.DataFrame(p)
+    # plain column arrays: from_pandas takes them without building a DataFrame first
+    pdf = p
     if extra_parts is not None:
-        pdf = pd.concat([pdf, pd.DataFrame(extra_parts)], ignore_index=True)
-    cdf = pd.DataFrame(cons) if cons is not None else None
+        pdf = pd.concat([pd.DataFrame(p), pd.DataFrame(extra_parts)], ignore_index=True)
     try:
         return Snapshot.from_pandas(
             pdf,
-            cdf,
+            cons,
             box,
             frame=block.timestep,
             time=block.time,
@@ -518,10 +530,19 @@ def iter_read_lammps(
         )
     want = None if frames is None else {int(f) for f in frames}
     static = _static_from_blocks(ppaths, dim) if walls == "auto" else None
+    def contact_cols(block):  # the worker parses only the columns the frame needs
+        try:
+            return local_usecols(resolve_local_columns(block.columns, columns, script), dim)
+        except ValueError:
+            return None  # the main thread reports the bad columns= when it gets there
+
     matcher = FrameMatcher(
-        prefetch_series(ppaths, FMT_ATOMS, "atoms", want), FMT_LOCAL, cpaths[0], ", ".join(ppaths)
+        prefetch_series(ppaths, FMT_ATOMS, "atoms", want, lambda b: particle_usecols(b, dim)),
+        FMT_LOCAL,
+        cpaths[0],
+        ", ".join(ppaths),
     )
-    blocks = prefetch_series(cpaths, FMT_LOCAL, want=want)
+    blocks = prefetch_series(cpaths, FMT_LOCAL, want=want, usecols=contact_cols)
     try:
         yield from _lammps_frames(
             blocks, matcher, want, dim, columns, script, granular, walls, static, progress_callback

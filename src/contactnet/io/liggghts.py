@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from ..tables import Snapshot
+from ..tables._ids import id_rows
 from ._scan import Block, expand_paths, parse_numeric
 from ._script import parse_script
 from ._walls import check_walls_spec, face_ids, real_wall_sides, virtual_particles, wall_mask
@@ -47,7 +48,6 @@ from .lammps import (
     _int_column,
     _static_from_blocks,
     build_snapshot,
-    id_rows,
     iter_series,
     matched_frames,
     prefetch_series,

@@ -129,6 +129,35 @@ class Box:
         s[..., self.periodic] -= np.round(s[..., self.periodic])
         return s @ self._h.T
 
+    def minimum_image_columns(self, d: list) -> list:
+        """:meth:`minimum_image` of separations given as one 1-D array per axis.
+
+        Parameters
+        ----------
+        d : list of numpy.ndarray
+            ``dim`` float arrays of equal length, the components of ``x_j - x_i``;
+            they are modified in place (orthogonal box) or replaced.
+
+        Returns
+        -------
+        list of numpy.ndarray
+            The shifted components. Column arrays avoid the slow inner loop of
+            length ``dim`` that row-major ``(n, dim)`` arrays cost NumPy.
+        """
+        if len(d) != self.dim:
+            raise ValidationError(
+                f"Separation vectors must have {self.dim} components for this box. Got {len(d)} instead.",
+                problem="dim",
+            )
+        if self.tilt is not None and self.periodic.any():
+            m = self.minimum_image(np.column_stack(d))
+            return [np.ascontiguousarray(m[:, k]) for k in range(self.dim)]
+        L = self.lengths
+        for k in np.flatnonzero(self.periodic):
+            v = d[k]
+            v -= L[k] * np.round(v / L[k])
+        return d
+
     def wrap(self, x) -> np.ndarray:
         """Wrap positions into the box along the periodic axes (non-periodic axes untouched).
 

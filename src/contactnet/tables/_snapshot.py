@@ -10,6 +10,7 @@ import pyarrow as pa
 
 from ..errors import ValidationError
 from ._box import Box
+from ._ids import IdLookup, id_rows
 from ._schema import CONTACTS, PARTICLES
 
 __all__ = ["Snapshot"]
@@ -34,6 +35,25 @@ def _fail(problem: str, what: str, rows, count: int, hint: str = "") -> None:
 
 def _pairs(i, j, mask) -> list:
     return [(int(a), int(b)) for a, b in zip(i[mask][:_MAX_SHOWN], j[mask][:_MAX_SHOWN])]
+
+
+def _pair_order(i: np.ndarray, j: np.ndarray):
+    """Permutation sorting contacts by (i, j), or None when they already are sorted.
+
+    With ids below 2^31 one int64 key ``i * (max j + 1) + j`` is sorted instead
+    of ``lexsort``'s two passes (3x faster for 10^5 contacts).
+    """
+    if len(i) < 2:
+        return None
+    hi = int(max(i.max(), j.max()))
+    lo = int(min(i.min(), j.min()))
+    if 0 <= lo and hi < 2**31:
+        key = i * (hi + 1) + j
+        if np.all(key[1:] >= key[:-1]):
+            return None
+        return np.argsort(key, kind="stable")
+    order = np.lexsort((j, i))
+    return None if np.all(order[1:] > order[:-1]) else order
 
 
 def _coerce_box(box) -> Box:
@@ -166,9 +186,9 @@ class Snapshot:
         """
         if self._index_cache is None:
             ids = self.particles["id"].to_numpy()
-            ci = np.searchsorted(ids, self.contacts["i"].to_numpy())
-            cj = np.searchsorted(ids, self.contacts["j"].to_numpy())
-            self._index_cache = (ci.astype(np.int64), cj.astype(np.int64))
+            ci = id_rows(ids, self.contacts["i"].to_numpy(), ids_sorted=True)
+            cj = id_rows(ids, self.contacts["j"].to_numpy(), ids_sorted=True)
+            self._index_cache = (ci, cj)
         return self._index_cache
 
     def contact_points(self) -> np.ndarray:
@@ -373,99 +393,122 @@ def _empty_frame(spec, present=()) -> pd.DataFrame:
     return pd.DataFrame({c: np.empty(0, dtype=spec.types[c].to_pandas_dtype()) for c in cols})
 
 
-def _check_finite(df: pd.DataFrame, cols, key_cols, what: str) -> None:
-    for c in cols:
-        v = df[c].to_numpy(dtype=np.float64)
+def _columns(table) -> dict:
+    """Column name -> 1-D NumPy array of a DataFrame or a mapping of arrays (no copies)."""
+    if isinstance(table, pd.DataFrame):
+        return {c: table[c].to_numpy() for c in table.columns}
+    if isinstance(table, Mapping):
+        out = {str(k): np.asarray(v) for k, v in table.items()}
+        lengths = {len(v) for v in out.values() if v.ndim == 1}
+        if len(lengths) > 1 or any(v.ndim != 1 for v in out.values()):
+            # let pandas explain ragged or nested input the way it always has
+            return _columns(pd.DataFrame(table))
+        return out
+    return _columns(pd.DataFrame(table))
+
+
+def _owned(out: dict) -> pd.DataFrame:
+    """A DataFrame of these columns without consolidating them into 2-D blocks.
+
+    A column that is still a view of the caller's memory is copied, so later
+    edits of the caller's tables never reach the snapshot.
+    """
+    return pd.DataFrame({k: v if v.flags.owndata else v.copy() for k, v in out.items()}, copy=False)
+
+
+def _check_finite(cols: dict, names, keys, what: str) -> None:
+    for c in names:
+        v = np.asarray(cols[c], dtype=np.float64)
+        if np.isfinite(v.sum()):
+            continue  # the common case in one pass; an overflowing sum falls through
         bad = ~np.isfinite(v)
         if bad.any():
-            keys = df.loc[bad, key_cols].to_numpy()
-            rows = [tuple(int(x) for x in k) if len(k) > 1 else int(k[0]) for k in keys[:_MAX_SHOWN]]
+            rows = (list(zip(*(keys[k][bad][:_MAX_SHOWN].tolist() for k in keys), strict=True))
+                    if len(keys) > 1 else next(iter(keys.values()))[bad][:_MAX_SHOWN].tolist())
+            rows = [tuple(int(x) for x in r) if isinstance(r, tuple) else int(r) for r in rows]
             _fail("non_finite", f"{what} has non-finite values in column '{c}'", rows, int(bad.sum()),
                   "Every number must be finite.")
 
 
-def _canonical_particles(particles: pd.DataFrame, box: Box, frame: int) -> pd.DataFrame:
-    if not isinstance(particles, pd.DataFrame):
-        particles = pd.DataFrame(particles)
+def _canonical_particles(particles, box: Box, frame: int) -> pd.DataFrame:
+    p = _columns(particles)
     dim = box.dim
-    p = particles
     need = ["id", *_AXES[:dim]]
-    missing = [c for c in need if c not in p.columns]
-    if "radius" not in p.columns and "diameter" not in p.columns:
+    missing = [c for c in need if c not in p]
+    if "radius" not in p and "diameter" not in p:
         missing.append("radius (or diameter)")
     if missing:
         raise ValidationError(
-            f"The particles table is missing required column(s) {missing}. It has {list(p.columns)}.",
+            f"The particles table is missing required column(s) {missing}. It has {list(p)}.",
             problem="missing_columns", rows=missing, count=len(missing),
         )
-    n = len(p)
-    out = {"frame": np.full(n, frame, dtype=np.int64)}
-    ids = p["id"].to_numpy()
+    n = len(p["id"])
+    ids = p["id"]
     if n and not np.issubdtype(ids.dtype, np.integer):
         idf = ids.astype(np.float64)
         if not (np.all(np.isfinite(idf)) and np.all(idf == np.round(idf))):
             bad = ~(np.isfinite(idf) & (idf == np.round(idf)))
             _fail("non_integer_ids", "The particles table has ids that are not whole numbers",
                   ids[bad][:_MAX_SHOWN], int(bad.sum()))
-    out["id"] = ids.astype(np.int64)
-    out["type"] = (p["type"].to_numpy() if "type" in p.columns else np.ones(n)).astype(np.int32)
+    ids = ids.astype(np.int64, copy=False)
+    out = {"frame": np.full(n, frame, dtype=np.int64), "id": ids}
+    out["type"] = (p["type"] if "type" in p else np.ones(n)).astype(np.int32, copy=False)
     for a in _AXES[:dim]:
-        out[a] = p[a].to_numpy(dtype=np.float64)
+        out[a] = p[a].astype(np.float64, copy=False)
     if dim == 2:
-        out["z"] = p["z"].to_numpy(dtype=np.float64) if "z" in p.columns else np.zeros(n)
-    out["radius"] = (p["radius"].to_numpy(dtype=np.float64) if "radius" in p.columns
-                     else p["diameter"].to_numpy(dtype=np.float64) / 2)
-    out["wall"] = p["wall"].to_numpy().astype(bool) if "wall" in p.columns else np.zeros(n, bool)
+        out["z"] = p["z"].astype(np.float64, copy=False) if "z" in p else np.zeros(n)
+    out["radius"] = (p["radius"].astype(np.float64, copy=False) if "radius" in p
+                     else p["diameter"].astype(np.float64) / 2)
+    out["wall"] = p["wall"].astype(bool, copy=False) if "wall" in p else np.zeros(n, bool)
     for c in ("vx", "vy", "vz", "fx", "fy", "fz"):
-        if c in p.columns:
-            out[c] = p[c].to_numpy(dtype=np.float64)
-    if "wall_side" in p.columns:
-        out["wall_side"] = p["wall_side"].to_numpy().astype(np.int8)
-    df = pd.DataFrame(out)
+        if c in p:
+            out[c] = p[c].astype(np.float64, copy=False)
+    if "wall_side" in p:
+        out["wall_side"] = p["wall_side"].astype(np.int8, copy=False)
 
-    float_cols = [c for c in df.columns if df[c].dtype == np.float64]
-    _check_finite(df, float_cols, ["id"], "The particles table")
-    order = np.argsort(df["id"].to_numpy(), kind="stable")
-    df = df.iloc[order].reset_index(drop=True)
-    sid = df["id"].to_numpy()
+    float_cols = [c for c, v in out.items() if v.dtype == np.float64]
+    _check_finite(out, float_cols, {"id": ids}, "The particles table")
+    # reorder the arrays, not a DataFrame (which would copy every column twice)
+    if n > 1 and not np.all(ids[1:] > ids[:-1]):
+        order = np.argsort(ids, kind="stable")
+        out = {k: v[order] for k, v in out.items()}
+    sid = out["id"]
     dup = np.zeros(len(sid), bool)
     if len(sid) > 1:
         dup[1:] = sid[1:] == sid[:-1]
     if dup.any():
         _fail("duplicate_ids", "The particles table has duplicate ids", np.unique(sid[dup]),
               len(np.unique(sid[dup])), "Each id must appear once per frame.")
-    rad = df["radius"].to_numpy()
+    rad = out["radius"]
     bad = rad <= 0
     if bad.any():
         _fail("radius", "The particles table has non-positive radii", sid[bad], int(bad.sum()),
               "Every radius must be > 0.")
-    xyz = df[list(_AXES[:dim])].to_numpy()
-    wrapped = box.wrap(xyz)
-    for k, a in enumerate(_AXES[:dim]):
-        if box.periodic[k] or box.triclinic:
-            df[a] = wrapped[:, k]
-    return df
+    if box.periodic.any() or box.triclinic:
+        wrapped = box.wrap(np.column_stack([out[a] for a in _AXES[:dim]]))
+        for k, a in enumerate(_AXES[:dim]):
+            if box.periodic[k] or box.triclinic:
+                out[a] = np.ascontiguousarray(wrapped[:, k])
+    return _owned(out)
 
 
 def _canonical_contacts(contacts, parts: pd.DataFrame, box: Box, frame: int, check_normals: bool) -> pd.DataFrame:
     dim = box.dim
     if contacts is None:
         return _empty_frame(CONTACTS)
-    if not isinstance(contacts, pd.DataFrame):
-        contacts = pd.DataFrame(contacts)
-    c = contacts
-    missing = [k for k in ("i", "j") if k not in c.columns]
+    c = _columns(contacts)
+    missing = [k for k in ("i", "j") if k not in c]
     if missing:
         raise ValidationError(
-            f"The contacts table is missing required column(s) {missing}. It has {list(c.columns)}.",
+            f"The contacts table is missing required column(s) {missing}. It has {list(c)}.",
             problem="missing_columns", rows=missing, count=len(missing),
         )
-    m = len(c)
-    present_opt = [k for k in CONTACTS.optional if k in c.columns]
+    m = len(c["i"])
+    present_opt = [k for k in CONTACTS.optional if k in c]
     if m == 0:
         return _empty_frame(CONTACTS, present_opt)
-    i = c["i"].to_numpy()
-    j = c["j"].to_numpy()
+    i = c["i"]
+    j = c["j"]
     for name, arr in (("i", i), ("j", j)):
         if not np.issubdtype(arr.dtype, np.integer):
             f = arr.astype(np.float64)
@@ -473,15 +516,11 @@ def _canonical_contacts(contacts, parts: pd.DataFrame, box: Box, frame: int, che
             if bad.any():
                 _fail("non_integer_ids", f"The contacts table has '{name}' values that are not whole numbers",
                       arr[bad][:_MAX_SHOWN], int(bad.sum()))
-    i = i.astype(np.int64)
-    j = j.astype(np.int64)
+    i = i.astype(np.int64, copy=False)
+    j = j.astype(np.int64, copy=False)
     ids = parts["id"].to_numpy()
-    pos_i = np.searchsorted(ids, i).clip(0, max(len(ids) - 1, 0))
-    pos_j = np.searchsorted(ids, j).clip(0, max(len(ids) - 1, 0))
-    if len(ids) == 0:
-        unknown = np.ones(m, bool)
-    else:
-        unknown = (ids[pos_i] != i) | (ids[pos_j] != j)
+    pos_i, pos_j = IdLookup(ids, ids_sorted=True)(i, j)
+    unknown = (pos_i < 0) | (pos_j < 0)
     if unknown.any():
         _fail("unknown_particles", "The contacts table names particles that do not exist (i, j)",
               _pairs(i, j, unknown), int(unknown.sum()),
@@ -493,29 +532,43 @@ def _canonical_contacts(contacts, parts: pd.DataFrame, box: Box, frame: int, che
 
     out = {"frame": np.full(m, frame, dtype=np.int64)}
     flip = i > j
-    out["i"] = np.where(flip, j, i)
-    out["j"] = np.where(flip, i, j)
+    si, sj = np.where(flip, j, i), np.where(flip, i, j)
     pi = np.where(flip, pos_j, pos_i)
     pj = np.where(flip, pos_i, pos_j)
     sign = np.where(flip, -1.0, 1.0)
+    # Canonical (i, j) order is fixed first and every input column is gathered once
+    # through it: the derived columns then come out sorted (reordering the finished
+    # columns instead copied each of them once more).
+    order = _pair_order(si, sj)
+    if order is None:
+        def take(v):
+            return v
+    else:
+        def take(v):
+            return v[order]
+        si, sj, pi, pj, sign = (v[order] for v in (si, sj, pi, pj, sign))
+    out["i"], out["j"] = si, sj
+    keys = {"i": si, "j": sj}
 
-    x = parts[list(_AXES[:dim])].to_numpy()
-    d = box.minimum_image(x[pj] - x[pi])
-    dist = np.linalg.norm(d, axis=1)
+    # one 1-D array per axis: NumPy is several times faster on these than on (m, dim) rows
+    d = []
+    for a in _AXES[:dim]:
+        x = parts[a].to_numpy()
+        d.append(x[pj] - x[pi])
+    d = box.minimum_image_columns(d)
+    dist = np.sqrt(sum(v * v for v in d))
     ncols = ["nx", "ny", "nz"][:dim]
-    have_n = all(k in c.columns for k in ncols)
-    if have_n:
-        n = c[ncols].to_numpy(dtype=np.float64) * sign[:, None]
-        _check_finite(pd.DataFrame({"i": out["i"], "j": out["j"], **{k: n[:, q] for q, k in enumerate(ncols)}}),
-                      ncols, ["i", "j"], "The contacts table")
-        length = np.linalg.norm(n, axis=1)
+    if all(k in c for k in ncols):
+        n = [take(c[k].astype(np.float64, copy=False)) * sign for k in ncols]
+        _check_finite(dict(zip(ncols, n, strict=True)), ncols, keys, "The contacts table")
+        length = np.sqrt(sum(v * v for v in n))
         bad = np.abs(length - 1.0) > NORMAL_LENGTH_TOL
         if bad.any():
             _fail("normal_length", "The contacts table has normals whose length is not 1 within 1e-6 (i, j)",
                   _pairs(out["i"], out["j"], bad), int(bad.sum()), "Normals must be unit vectors from i to j.")
         if check_normals:
             with np.errstate(invalid="ignore", divide="ignore"):
-                cosang = np.einsum("ij,ij->i", n, d) / (dist * length)
+                cosang = sum(a * b for a, b in zip(n, d, strict=True)) / (dist * length)
             ang = np.arccos(np.clip(cosang, -1.0, 1.0))
             bad = ~(ang <= NORMAL_ANGLE_TOL)
             if bad.any():
@@ -528,37 +581,34 @@ def _canonical_contacts(contacts, parts: pd.DataFrame, box: Box, frame: int, che
         if bad.any():
             _fail("coincident", "The contacts table has pairs at zero distance, whose normal is undefined (i, j)",
                   _pairs(out["i"], out["j"], bad), int(bad.sum()))
-        n = d / dist[:, None]
+        n = [v / dist for v in d]
     for q, k in enumerate(["nx", "ny", "nz"]):
-        out[k] = n[:, q] if q < dim else np.zeros(m)
+        out[k] = n[q] if q < dim else np.zeros(m)
 
     for k in ("fn", "ft"):
-        out[k] = c[k].to_numpy(dtype=np.float64) if k in c.columns else np.full(m, np.nan)
+        out[k] = take(c[k].astype(np.float64, copy=False)) if k in c else np.full(m, np.nan)
     for k in ("fx", "fy", "fz"):
-        if k in c.columns:
-            out[k] = c[k].to_numpy(dtype=np.float64) * sign
+        if k in c:
+            out[k] = take(c[k].astype(np.float64, copy=False)) * sign
     for k in ("overlap", "cx", "cy", "cz"):
-        if k in c.columns:
-            out[k] = c[k].to_numpy(dtype=np.float64)
-    if "wall_side" in c.columns:
-        out["wall_side"] = c["wall_side"].to_numpy().astype(np.int8)
+        if k in c:
+            out[k] = take(c[k].astype(np.float64, copy=False))
+    if "wall_side" in c:
+        out["wall_side"] = take(c["wall_side"].astype(np.int8, copy=False))
     # Checks and sorting on the plain arrays; the DataFrame is built once, already in
     # canonical order (building it first and reordering it copied every column twice).
+    _check_finite(out, [k for k, v in out.items() if v.dtype == np.float64 and k not in ("fn", "ft")],
+                  keys, "The contacts table")
     ci_, cj_ = out["i"], out["j"]
-    for k, v in out.items():
-        if v.dtype != np.float64 or k in ("fn", "ft"):
-            continue
-        bad = ~np.isfinite(v)
-        if bad.any():
-            _fail("non_finite", f"The contacts table has non-finite values in column '{k}'",
-                  _pairs(ci_, cj_, bad), int(bad.sum()), "Every number must be finite.")
     for k in ("fn", "ft"):
         v = out[k]
-        nan = np.isnan(v)
-        if nan.all():
+        if np.isfinite(v.sum()):
+            bad = None
+        elif np.isnan(v).all():
             continue  # no forces in this source: documented all-NaN column
-        bad = ~np.isfinite(v)
-        if bad.any():
+        else:
+            bad = ~np.isfinite(v)
+        if bad is not None and bad.any():
             _fail("non_finite", f"The contacts table has non-finite values in column '{k}' (i, j)",
                   _pairs(ci_, cj_, bad), int(bad.sum()),
                   "Forces must be finite in every row, or NaN in every row when unknown.")
@@ -568,14 +618,10 @@ def _canonical_contacts(contacts, parts: pd.DataFrame, box: Box, frame: int, che
                   _pairs(ci_, cj_, neg), int(neg.sum()),
                   f"'{k}' is a magnitude: compressive normal forces are >= 0.")
 
-    order = np.lexsort((cj_, ci_))
-    if np.any(order[1:] < order[:-1]):
-        out = {k: v[order] for k, v in out.items()}
-    si, sj = out["i"], out["j"]
     dup = np.zeros(m, bool)
     dup[1:] = (si[1:] == si[:-1]) & (sj[1:] == sj[:-1])
     if dup.any():
         _fail("duplicate_pairs", "The contacts table lists the same pair more than once (i, j)",
               _pairs(si, sj, dup), int(dup.sum()), "Each contact must appear once, in either order.")
-    return pd.DataFrame(out)
+    return _owned(out)
 
