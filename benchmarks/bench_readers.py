@@ -6,11 +6,17 @@ frame tiles the 372-disc packing ``--tile`` x ``--tile`` times (ids offset per
 copy) and perturbs every float by a relative 1e-6 so no two frames are equal;
 a matching ``dump custom`` particles file is written beside it.
 
-Reports MB/s of the contact file for ``contactnet.read``, ``contactnet.iter_read``
-(streaming, nothing kept), ``pyarrow.csv.read_csv`` of exactly the same numeric
-rows (headers stripped; the practical limit for text parsing), and a plain
-Python line parser (timed on the first 20 MB), plus the peak RSS of a
+Reports MB/s for ``contactnet.read``, ``contactnet.iter_read`` (streaming,
+nothing kept), ``pyarrow.csv.read_csv`` of exactly the same numeric rows
+(headers stripped; the practical limit for text parsing), and a plain Python
+line parser (timed on the first 20 MB of each file), plus the peak RSS of a
 streaming pass in a fresh process.
+
+A reader must parse both files, the contacts and the particles (radii and
+positions decide which neighbour rows touch), so the ratios compare like with
+like: all input bytes through contactnet against pyarrow.csv (and the line
+parser) on the rows of both files. The contact file alone against pyarrow on
+the contact rows alone is printed too, for reference.
 
 Run: ``python benchmarks/bench_readers.py [--mb 200] [--tile 12]``.
 """
@@ -41,16 +47,17 @@ def _fmt(a: np.ndarray, int_cols) -> list[str]:
     return [" ".join(r) for r in zip(*cols, strict=True)]
 
 
-def build(tmp: Path, target_mb: float, tile: int, seed: int = 0) -> tuple[Path, Path, Path]:
-    """Write contacts.dump, particles.dump and rows.csv (the contact rows only)."""
+def build(tmp: Path, target_mb: float, tile: int, seed: int = 0) -> tuple[Path, Path, Path, Path]:
+    """Write contacts.dump, particles.dump, and their numeric rows alone: rows.csv, prows.csv."""
     rng = np.random.default_rng(seed)
     cb = next(iter_blocks(str(SAMPLE / "contacts2d.dump")))
     pb = next(iter_blocks(str(SAMPLE / "particles2d.dump")))
     c0, p0 = parse_numeric(cb), parse_numeric(pb)
     n_atoms = len(p0)
     W = pb.box.hi - pb.box.lo
-    cpath, ppath, rpath = tmp / "contacts.dump", tmp / "particles.dump", tmp / "rows.csv"
-    with open(cpath, "w") as fc, open(ppath, "w") as fp, open(rpath, "w") as fr:
+    cpath, ppath = tmp / "contacts.dump", tmp / "particles.dump"
+    rpath, qpath = tmp / "rows.csv", tmp / "prows.csv"
+    with open(cpath, "w") as fc, open(ppath, "w") as fp, open(rpath, "w") as fr, open(qpath, "w") as fq:
         step = 0
         while cpath.stat().st_size < target_mb * 1e6 if cpath.exists() else True:
             step += 1000
@@ -83,9 +90,11 @@ def build(tmp: Path, target_mb: float, tile: int, seed: int = 0) -> tuple[Path, 
                 f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ATOMS\n{len(P)}\nITEM: BOX BOUNDS ff ff pp\n{box}"
                 f"ITEM: ATOMS {' '.join(pb.columns)}\n"
             )
-            fp.write("\n".join(_fmt(P, {0, 1})) + "\n")
+            pbody = "\n".join(_fmt(P, {0, 1})) + "\n"
+            fp.write(pbody)
+            fq.write(pbody)
             fc.flush()
-    return cpath, ppath, rpath
+    return cpath, ppath, rpath, qpath
 
 
 def line_parser(path: Path, limit: int) -> tuple[int, tuple[float, float]]:
@@ -123,63 +132,68 @@ print(n, hwm(), base, first)
 """
 
 
+def _best(f, repeat: int) -> tuple[float, float]:
+    """Best wall and CPU (all threads) time of ``repeat`` runs: the machine may be shared."""
+    out = (float("inf"), float("inf"))
+    for _ in range(repeat):
+        t, c = time.perf_counter(), time.process_time()
+        f()
+        out = (min(out[0], time.perf_counter() - t), min(out[1], time.process_time() - c))
+    return out
+
+
+def _arrow_rows(path: Path, ncols: int, trailing: bool) -> None:
+    import pyarrow as pa
+    import pyarrow.csv as pcsv
+
+    names = [f"c{k}" for k in range(ncols)] + (["_"] if trailing else [])
+    pcsv.read_csv(
+        path,
+        read_options=pcsv.ReadOptions(column_names=names),
+        parse_options=pcsv.ParseOptions(delimiter=" "),
+        convert_options=pcsv.ConvertOptions(column_types={n: pa.float64() for n in names[:ncols]}),
+    )
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--mb", type=float, default=200.0)
     ap.add_argument("--tile", type=int, default=12)
+    ap.add_argument("--repeat", type=int, default=3, help="runs per reader; the best is kept")
     args = ap.parse_args(argv)
-    import pyarrow as pa
-    import pyarrow.csv as pcsv
 
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
         t = time.perf_counter()
-        cpath, ppath, rpath = build(tmp, args.mb, args.tile)
-        mb = cpath.stat().st_size / 1e6
-        print(
-            f"built {mb:.0f} MB contacts + {ppath.stat().st_size / 1e6:.0f} MB particles "
-            f"in {time.perf_counter() - t:.0f} s"
-        )
+        cpath, ppath, rpath, qpath = build(tmp, args.mb, args.tile)
+        cmb, pmb = cpath.stat().st_size / 1e6, ppath.stat().st_size / 1e6
+        rmb, qmb = rpath.stat().st_size / 1e6, qpath.stat().st_size / 1e6
+        print(f"built {cmb:.0f} MB contacts + {pmb:.0f} MB particles in {time.perf_counter() - t:.0f} s")
         script = SAMPLE / "in.compress2d"
-        res = {}
-
-        t, c = time.perf_counter(), time.process_time()
-        ds = cn.read(cpath, particles=ppath, input_script=script, walls={"types": [2]})
-        res["contactnet.read"] = (time.perf_counter() - t, time.process_time() - c)
+        kw = dict(particles=ppath, input_script=script, walls={"types": [2]})
+        ds = cn.read(cpath, **kw)
         frames, contacts = len(ds), sum(s.n_contacts for s in ds)
         del ds
 
-        t, c = time.perf_counter(), time.process_time()
-        for _s in cn.iter_read(cpath, particles=ppath, input_script=script, walls={"types": [2]}):
-            pass
-        res["contactnet.iter_read"] = (time.perf_counter() - t, time.process_time() - c)
+        def stream():
+            for _s in cn.iter_read(cpath, **kw):
+                pass
 
-        t, c = time.perf_counter(), time.process_time()
-        for b in iter_blocks(str(cpath)):
-            parse_numeric(b)
-        res["scanner + parse_numeric (contacts only)"] = (
-            time.perf_counter() - t,
-            time.process_time() - c,
-        )
+        def scan_parse():
+            for b in iter_blocks(str(cpath)):
+                parse_numeric(b)
 
-        t, c = time.perf_counter(), time.process_time()
-        names = [f"c{k}" for k in range(12)] + ["_"]
-        tab = pcsv.read_csv(
-            rpath,
-            read_options=pcsv.ReadOptions(column_names=names),
-            parse_options=pcsv.ParseOptions(delimiter=" "),
-            convert_options=pcsv.ConvertOptions(
-                column_types={n: pa.float64() for n in names[:12]}
-            ),
-        )
-        res["pyarrow.csv.read_csv (rows only)"] = (
-            time.perf_counter() - t,
-            time.process_time() - c,
-        )
-        rows_mb = rpath.stat().st_size / 1e6
-        del tab
-
-        n, dt = line_parser(cpath, 20_000_000)
+        res = {
+            "contactnet.read": _best(lambda: cn.read(cpath, **kw), args.repeat),
+            "contactnet.iter_read": _best(stream, args.repeat),
+            "scanner + parse_numeric (contacts only)": _best(scan_parse, args.repeat),
+            "pyarrow contact rows": _best(lambda: _arrow_rows(rpath, 12, True), args.repeat),
+            "pyarrow particle rows": _best(lambda: _arrow_rows(qpath, 12, False), args.repeat),
+        }
+        arrow = tuple(a + b for a, b in zip(res["pyarrow contact rows"], res["pyarrow particle rows"], strict=True))
+        nc, tc = line_parser(cpath, 20_000_000)
+        npp, tp = line_parser(ppath, 20_000_000)
+        line = ((nc + npp) / 1e6 / (tc[0] + tp[0]), (nc + npp) / 1e6 / (tc[1] + tp[1]))
 
         out = subprocess.run(
             [sys.executable, "-c", STREAM, str(cpath), str(ppath), str(script)],
@@ -188,38 +202,37 @@ def main(argv=None) -> int:
             check=True,
         ).stdout.split()
         peak, base, first = float(out[1]), float(out[2]), float(out[3])
-        frame_mb = mb / frames
-        ppath_mb = ppath.stat().st_size / 1e6
-        pframe_mb = ppath_mb / frames
 
-    print(f"{frames} frames, {contacts} contacts, {mb / frames:.1f} MB per contact frame\n")
+    total, rows = cmb + pmb, rmb + qmb
+    print(f"{frames} frames, {contacts} contacts; per frame {cmb / frames:.1f} MB contacts + "
+          f"{pmb / frames:.1f} MB particles\n")
     # wall time is what a user waits; CPU time (all threads) is steadier on a shared machine
-    print("| reader | MB/s wall | MB/s CPU |")
-    print("|---|---|---|")
-    for k, (w, c) in res.items():
-        size = rows_mb if k.startswith("pyarrow") else mb
-        print(f"| {k} | {size / w:.0f} | {size / c:.0f} |")
-    print(f"| line-by-line Python (first 20 MB) | {n / 1e6 / dt[0]:.1f} | {n / 1e6 / dt[1]:.1f} |")
-    total = mb + ppath_mb
+    print("| reader | input | MB/s wall | MB/s CPU |")
+    print("|---|---|---|---|")
     for k in ("contactnet.read", "contactnet.iter_read"):
         w, c = res[k]
-        print(
-            f"| {k}, all input bytes (contacts + particles, {total:.0f} MB) | {total / w:.0f} | {total / c:.0f} |"
-        )
+        print(f"| {k} | contacts + particles, {total:.0f} MB | {total / w:.0f} | {total / c:.0f} |")
+    print(f"| pyarrow.csv.read_csv | the same rows of both files, {rows:.0f} MB | {rows / arrow[0]:.0f} "
+          f"| {rows / arrow[1]:.0f} |")
+    print(f"| line-by-line Python | first 20 MB of each file | {line[0]:.1f} | {line[1]:.1f} |")
+    w, c = res["contactnet.iter_read"]
+    print(f"| contactnet.iter_read, counting the contact file only | {cmb:.0f} MB | {cmb / w:.0f} | {cmb / c:.0f} |")
+    for k, size in (("scanner + parse_numeric (contacts only)", cmb), ("pyarrow contact rows", rmb)):
+        w, c = res[k]
+        print(f"| {k} | {size:.0f} MB | {size / w:.0f} | {size / c:.0f} |")
+    print()
     for q, name in ((0, "wall"), (1, "CPU")):
-        arrow = rows_mb / res["pyarrow.csv.read_csv (rows only)"][q]
-        it = mb / res["contactnet.iter_read"][q]
-        line = n / 1e6 / dt[q]
-        print(
-            f"{name}: iter_read / pyarrow.csv = {it / arrow:.2f}, iter_read / line parser = {it / line:.0f}x"
-        )
+        it = total / res["contactnet.iter_read"][q]
+        print(f"{name}: iter_read / pyarrow.csv = {it / (rows / arrow[q]):.2f} (contact file alone: "
+              f"{cmb / res['contactnet.iter_read'][q] / (rmb / res['pyarrow contact rows'][q]):.2f}), "
+              f"iter_read / line parser = {it / line[q]:.0f}x")
     print(
         f"streaming peak RSS: {peak:.0f} MB; {base:.0f} MB after `import contactnet`, {first:.0f} MB "
         f"after the first frame (reader modules loaded), so {peak - first:.0f} MB more over the other "
-        f"{frames - 1} frames (one contact frame is {frame_mb:.1f} MB of text, its particles frame "
-        f"{pframe_mb:.1f} MB)"
+        f"{frames - 1} frames (one contact frame is {cmb / frames:.1f} MB of text, its particles frame "
+        f"{pmb / frames:.1f} MB)"
     )
-    print("note: contactnet times include parsing the particles file and validating every frame")
+    print("note: contactnet times include validating every frame and building its DataFrames")
     return 0
 
 

@@ -346,6 +346,7 @@ class _MappedStream:
         self.size = os.fstat(self.f.fileno()).st_size
         self.mm = mmap.mmap(self.f.fileno(), 0, access=mmap.ACCESS_READ) if self.size else None
         self.cur = start
+        self._released = 0
         self.lines = _Lines(path, self.mm, (start, line))
 
     @property
@@ -405,7 +406,17 @@ class _MappedStream:
         end = self._next_item(self.cur)
         out = self.mm[self.cur : end]
         self.cur = end
+        self._release()
         return out
+
+    def _release(self) -> None:
+        # Unmap the pages read so far: they stay in the page cache, but a long scan
+        # would otherwise count the whole file in this process's resident memory.
+        upto = self.cur // mmap.PAGESIZE * mmap.PAGESIZE
+        advice = getattr(mmap, "MADV_DONTNEED", None)  # not on every platform
+        if upto - self._released >= 1 << 24 and advice is not None:
+            self.mm.madvise(advice, self._released, upto - self._released)
+            self._released = upto
 
 
 def _open_stream(path: str, fmt: str, start: int = 0, line: int = 1):
@@ -816,14 +827,16 @@ def _parse_split(data: bytes, ncols: int):
 _DONE = object()
 
 
-def prefetch_blocks(blocks_factory, fmt: str = "dump", want=None, usecols=None) -> Iterator[Block]:
-    """Scan and parse the next frame in a worker thread while the caller builds this one.
+def prefetch_blocks(
+    blocks_factory, fmt: str = "dump", want=None, usecols=None, workers: int = 2
+) -> Iterator[Block]:
+    """Scan ahead in a worker thread and parse the next frames in a small pool.
 
     Parameters
     ----------
     blocks_factory : callable
-        Returns the block iterator (created and closed inside the worker, so
-        its file is opened and closed there).
+        Returns the block iterator (created and closed inside the scanning
+        thread, so its file is opened and closed there).
     fmt : str
         Name for error messages.
     want : callable, optional
@@ -832,21 +845,27 @@ def prefetch_blocks(blocks_factory, fmt: str = "dump", want=None, usecols=None) 
     usecols : callable, optional
         ``usecols(block)`` -> the ``usecols`` of :func:`parse_numeric` for
         that frame (None: every column).
+    workers : int
+        Frames parsed at the same time. pyarrow's parser releases the GIL, so
+        two frames parse on two cores while the caller builds the previous
+        one; with one parse thread the pipeline waited on it at its start and
+        whenever the caller was quick.
 
     Yields
     ------
     Block
         In file order, with ``parsed`` filled in; a parse error is stored in
         the block and raised when the caller asks for its rows, a scan error
-        is raised where it occurred in the sequence. At most two frames are
-        held (one queued, one being parsed). pyarrow's parser releases the
-        GIL, so on two cores the parse overlaps the caller's work.
+        is raised where it occurred in the sequence. At most ``workers + 2``
+        frames are held at once.
     """
     import queue
     import threading
+    from concurrent.futures import ThreadPoolExecutor
 
-    q: queue.Queue = queue.Queue(maxsize=1)
+    q: queue.Queue = queue.Queue(maxsize=workers)
     stop = threading.Event()
+    pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="contactnet-parse")
 
     def put(item) -> bool:
         while not stop.is_set():
@@ -857,41 +876,46 @@ def prefetch_blocks(blocks_factory, fmt: str = "dump", want=None, usecols=None) 
                 continue
         return False
 
+    def parse(b: Block) -> None:
+        try:
+            b.parsed = parse_numeric(b, fmt, usecols(b) if usecols else None)
+        except DumpParseError as e:
+            b.parse_error = e
+
     def work():
         try:
             it = blocks_factory()
             try:
                 for b in it:
-                    if want is None or want(b.timestep):
-                        try:
-                            b.parsed = parse_numeric(b, fmt, usecols(b) if usecols else None)
-                        except DumpParseError as e:
-                            b.parse_error = e
-                    if not put(("block", b)):
+                    fut = pool.submit(parse, b) if want is None or want(b.timestep) else None
+                    if not put(("block", b, fut)):
                         return
             finally:
                 close = getattr(it, "close", None)
                 if close is not None:
                     close()
-            put(("done", _DONE))
+            put(("done", _DONE, None))
         except BaseException as e:  # handed to the caller, in order
-            put(("error", e))
+            put(("error", e, None))
 
-    t = threading.Thread(target=work, name="contactnet-prefetch", daemon=True)
+    t = threading.Thread(target=work, name="contactnet-scan", daemon=True)
     t.start()
     try:
         while True:
-            kind, item = q.get()
+            kind, item, fut = q.get()
             if kind == "done":
                 return
             if kind == "error":
                 raise item
+            if fut is not None:
+                fut.result()
             yield item
     finally:
         stop.set()
-        while True:  # unblock a worker waiting to put
+        while True:  # unblock a scanner waiting to put
             try:
                 q.get_nowait()
             except queue.Empty:
                 break
         t.join(timeout=10)
+        pool.shutdown(wait=True, cancel_futures=True)
