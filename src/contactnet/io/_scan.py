@@ -863,7 +863,7 @@ def prefetch_blocks(
     import threading
     from concurrent.futures import ThreadPoolExecutor
 
-    q: queue.Queue = queue.Queue(maxsize=workers)
+    q: queue.Queue = queue.Queue(maxsize=max(workers - 1, 1))
     stop = threading.Event()
     pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="contactnet-parse")
 
