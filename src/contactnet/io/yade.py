@@ -15,6 +15,12 @@ snippet, ``data_samples/yade/contactnet_export.py``). Readable here:
   ``shearForce``, ``penetrationDepth``, ``contactPoint`` for the geometry and
   forces).
 
+Non-spherical bodies (facets, boxes, ``utils.wall``) become virtual wall
+particles (:func:`_canonical`). The CSV names them (``# nonspheres=``); a VTK
+export cannot, so there a body id of an interaction that is missing from the
+spheres export (``exportSpheres`` writes spheres only) is taken as one
+(:func:`_vtk_nonspheres`).
+
 Conventions (YADE ``ScGeom``/``FrictPhys``, checked on the bundled real
 exports by force balance): the normal points from id1 to id2; ``normalForce``
 and ``shearForce`` are the force on id2 (id1 receives the opposite), so the
@@ -341,6 +347,7 @@ def _vtk_interactions(path, raw) -> tuple[dict, dict]:
     if "points" in sec and len(sec["points"]) == 2 * len(cols["id1"]):
         # second endpoint = pos(id2) + hSize.cellDist: its offset from pos(id2) gives the image
         cols["_p1"], cols["_p2"] = sec["points"][0::2], sec["points"][1::2]
+    cols["_vtk"] = True  # no list of the non-sphere bodies: _vtk_nonspheres infers it
     m = re.search(r"-(\d+)\.vtk$", Path(path).name)
     meta = {"iter": [float(m.group(1))]} if m else {}
     return cols, meta
@@ -463,7 +470,10 @@ def iter_read_yade(
         # ScGeom.normal is computed before NewtonIntegrator moves the bodies, so an export
         # lags the positions by one step (v dt / d rad): _canonical checks it loosely, and
         # the snapshot does not check it at 1e-3 rad.
-        cons, virt = _canonical(block, cons_raw, parts, bx, d, meta.get("nonspheres", ()))
+        nonspheres = meta.get("nonspheres", ())
+        if cons_raw.get("_vtk") and "nonspheres" not in meta:
+            nonspheres = _vtk_nonspheres(block, cons_raw, parts["id"])
+        cons, virt = _canonical(block, cons_raw, parts, bx, d, nonspheres)
         if virt is not None:
             wall = wall_mask(walls, parts, bx.lo, bx.hi, bx.periodic, fixed=fixed, static=static)
             parts["wall_side"] = real_wall_sides(parts, wall, bx.lo, bx.hi, bx.periodic)
@@ -580,11 +590,11 @@ def _canonical(block, c, parts, box, dim, nonspheres=()) -> tuple[dict, dict | N
     wc = columns(wall_rows, w2[wall_rows] == False)  # noqa: E712 -- flip when the sphere is id2
     sphere_id = np.where(w1[wall_rows], j[wall_rows], i[wall_rows])
     body = np.where(w1[wall_rows], i[wall_rows], j[wall_rows])
-    if n is None or cp is None:
+    if (n is None or cp is None) and len(wall_rows):
         raise _err(
             block.path,
             "contacts with non-sphere bodies need the normal and the contact point",
-            block.data_line,
+            block.data_line + int(wall_rows[0]),
             block.timestep,
         )
     base = int(max(ids.max() if len(ids) else 0, ns.max())) + 1
@@ -596,6 +606,74 @@ def _canonical(block, c, parts, box, dim, nonspheres=()) -> tuple[dict, dict | N
     wc["i"], wc["j"] = sphere_id, wid
     merged = {k: np.concatenate([out[k], wc[k]]) for k in out}
     return merged, virt
+
+
+def _vtk_nonspheres(block, c, sphere_ids) -> np.ndarray:
+    """Ids of the non-sphere bodies of a VTK interactions export.
+
+    ``VTKExporter.exportSpheres`` writes spheres only, so an interaction body
+    that is missing from the spheres export is a facet, box or wall: each
+    such interaction becomes a contact with a virtual wall particle, as for
+    the CSV's ``# nonspheres=`` list.
+
+    Parameters
+    ----------
+    block : Block
+        The frame (path, iteration and first data line, for the errors).
+    c : dict
+        Interaction columns of :func:`read_interactions` (``id1``, ``id2``
+        and, when present, ``nx`` ... ``cz``).
+    sphere_ids : numpy.ndarray
+        Body ids of the spheres export.
+
+    Returns
+    -------
+    numpy.ndarray
+        Sorted ids: every id below the largest id of the frame that is not a
+        sphere, plus the absent ids of the interactions. YADE numbers bodies
+        0, 1, 2, ... in the order they are appended, so these are the CSV's
+        ``nonspheres`` (and the virtual wall ids the CSV's) whenever the
+        non-sphere bodies come before the last sphere -- also for a facet
+        without contacts in this frame, whose rank would otherwise shift the
+        ids of the next facets from frame to frame.
+
+    Raises
+    ------
+    DumpParseError
+        An interaction whose two bodies are both absent (then it is no
+        sphere-wall contact, or the spheres export is incomplete), or an
+        absent body in an export without the normal and contact point (a
+        virtual wall is placed at its contact points).
+    """
+    i = _ids(block.path, c["id1"], block.data_line, block.timestep)
+    j = _ids(block.path, c["id2"], block.data_line, block.timestep)
+    ki, kj = np.isin(i, sphere_ids), np.isin(j, sphere_ids)
+    geometry = all(k in c for k in ("nx", "ny", "nz", "cx", "cy", "cz"))
+    bad = ~(ki | kj) | (~(ki & kj) & (not geometry))
+    if bad.any():
+        r = int(np.flatnonzero(bad)[0])
+        if not (ki | kj)[r]:
+            why = "neither body is in the spheres export"
+        else:
+            why = (
+                f"body {i[r] if not ki[r] else j[r]} is not in the spheres export, and a "
+                "non-sphere body (facet, box, wall) is read from the normal and the contact "
+                "point, which this export lacks (what=dict(normal='i.geom.normal', "
+                "contactPoint='i.geom.contactPoint', ...))"
+            )
+        raise _err(
+            block.path,
+            f"interaction ({i[r]}, {j[r]}): {why}; expected every interaction to have a "
+            "sphere of the spheres export, the other body being a sphere or a non-sphere "
+            "body (a virtual wall)",
+            block.data_line + r,
+            block.timestep,
+        )
+    absent = np.union1d(i[~ki], j[~kj])
+    if not absent.size:
+        return absent
+    top = int(max(sphere_ids.max() if len(sphere_ids) else 0, absent.max()))
+    return np.union1d(np.setdiff1d(np.arange(top + 1), sphere_ids), absent)
 
 
 #: Largest angle (rad) allowed between an exported normal and the centres' direction.

@@ -1,9 +1,13 @@
 # contactnet sample: 3-D polydisperse frictional spheres (YADE) settled under
 # gravity (-z) in an open box of facets (yade.geom.facetBox, no lid): the facets
 # are primitive walls, read as virtual wall particles.
+# The same frame is also written by yade.export.VTKExporter (spheres +
+# interactions, the what= of docs/reading.md): VTK has no list of the
+# non-sphere bodies, so the reader takes the body ids missing from the
+# spheres export as the facets.
 # Run: yade -n -x facets3d.py
 import math
-from yade import geom
+from yade import export, geom
 
 exec(open("contactnet_export.py").read())
 
@@ -26,4 +30,11 @@ O.engines = [
 O.dt = 0.5 * PWaveTimeStep()
 O.run(int(12.0 / O.dt), True)
 export_contactnet("yadefacets.%d" % O.iter)
+vtk = export.VTKExporter("yadefacets")
+vtk.exportSpheres(what=dict(id="b.id", dynamic="b.dynamic", vel="b.state.vel"), numLabel=O.iter)
+vtk.exportInteractions(what=dict(id1="i.id1", id2="i.id2", normal="i.geom.normal",
+                                 penetrationDepth="i.geom.penetrationDepth",
+                                 contactPoint="i.geom.contactPoint",
+                                 normalForce="i.phys.normalForce", shearForce="i.phys.shearForce"),
+                       numLabel=O.iter)
 print("bodies", len(O.bodies), "unbalanced force", unbalancedForce())
