@@ -175,13 +175,12 @@ def test_unknown_id_without_contact_point_raises(tmp_path, by_hand):
 
 
 def test_a_sphere_missing_from_a_vtk_export_without_facets_still_raises(tmp_path):
-    # yade-compress-2d-vtk has no facets: with one sphere dropped from the spheres export,
-    # its contacts with other dropped-sphere neighbours name two absent bodies
+    # yade-compress-2d-vtk has no facets: renumber both spheres of interaction 0 in the
+    # spheres export, and that interaction names two bodies the export lacks
     src = sorted(D.glob("yade2d-intrs-*.vtk"))[0]
     i1 = _vtk_array(src, "id1")[0].astype(int)
     i2 = _vtk_array(src, "id2")[0].astype(int)
     sph = sorted(D.glob("yade2d-spheres-*.vtk"))[0]
-    # make the spheres export lose both bodies of interaction 0 by renumbering them
     text = sph.read_text().splitlines()
     _, first = _vtk_array(sph, "id")
     ids = _vtk_array(sph, "id")[0].astype(int)
@@ -189,5 +188,7 @@ def test_a_sphere_missing_from_a_vtk_export_without_facets_still_raises(tmp_path
         text[first - 1 + int(np.flatnonzero(ids == b)[0])] = str(10_000 + b)
     out = tmp_path / "cut-spheres-00029710.vtk"
     out.write_text("\n".join(text) + "\n")
-    with pytest.raises(DumpParseError, match="neither body is in the spheres export"):
+    _, id1_line = _vtk_array(src, "id1")
+    with pytest.raises(DumpParseError, match="neither body is in the spheres export") as e:
         cn.read(src, particles=out)
+    assert e.value.line == id1_line
