@@ -27,10 +27,8 @@ SAMPLES = {
     "dem-isotropic-2d": lambda: ensemble(
         isotropic_compression, range(8), n_particles=300, dim=2, stress=2.45, ramp_time=20.0,
         max_time=120.0, ke_threshold=1e-12, settle_drag=2.0),
-    # one configuration (written before the frictionless grain-wall preparation that
-    # stops corner wedges; then seeds 1 and 2 corner-jammed at this fast ramp, seed 0 did not)
     "dem-isotropic-3d": lambda: ensemble(
-        isotropic_compression, [0], n_particles=300, dim=3, stress=2.45, ramp_time=20.0,
+        isotropic_compression, range(3), n_particles=300, dim=3, stress=2.45, ramp_time=20.0,
         max_time=120.0, ke_threshold=1e-10, settle_drag=2.0, wall_mass=30.0),
     "dem-uniaxial-2d": lambda: ensemble(
         uniaxial_compression, range(2), n_particles=300, dim=2, stress=0.75, ramp_time=20.0,
