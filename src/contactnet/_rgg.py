@@ -304,7 +304,7 @@ class RGGEnsemble(Mapping):
         for L, th in self.thresholds.items():
             pc = self._results[L].per_config
             have = set(pc["config"].unique().tolist())
-            stats = pc.drop(columns=["r_star"]).merge(th, on="config", how="left")
+            stats = pc.drop(columns=["r_star", "n_particles", "dim"], errors="ignore").merge(th, on="config", how="left")
             rest = th[~th["config"].isin(have)].assign(r=np.nan)
             parts.append(pd.concat([stats, rest], ignore_index=True).assign(L=L, dim=self.dim))
         return pd.concat(parts, ignore_index=True)
@@ -402,7 +402,7 @@ def rgg_ensemble(sizes, n_configs, *, n_stats=None, r=None, seed: int = 0, densi
             rest = map_configs(functools.partial(_threshold_only, axis=axis), items[n_st[L]:],
                                n_jobs=n_jobs, client=client, progress=progress, desc=f"thresholds L={L:g}")
         t2 = time.perf_counter()
-        tt = res.threshold_table.drop(columns=["frame"])
+        tt = res.threshold_table.drop(columns=["frame", "dim"])
         npart = [make(seed=_rgg_seed(seed, L, 0)).n_particles] if n_points == "fixed" else None
         tt = tt.assign(n_particles=npart[0] if npart else np.nan)
         if rest:

@@ -173,3 +173,17 @@ def test_empty_network_and_no_walls():
     res = percolation(free, r=[0.5], seed_fraction=1.0)
     assert res.thresholds.tolist() == [-np.inf]
     assert res.to_frame()["S"].tolist() == [2.0]  # both seeds see the 2-contact chain
+
+
+def test_results_carry_dimension_and_grain_counts():
+    # finite_size_scaling reads N and d off the result: N counts the grains, not the walls
+    import contactnet as cn
+
+    ds = cn.datasets.load("lammps-compress-2d")
+    res = percolation(ds, R)
+    for k, snap in enumerate(ds):
+        grains = len(snap.particles) - int(snap.particles["wall"].sum())
+        rows = res.per_config[res.per_config["config"] == k]
+        assert (rows["n_particles"] == grains).all() and (rows["dim"] == 2).all()
+        assert res.threshold_table.loc[k, "n_particles"] == grains
+    assert grains == 280  # the sample's README: 280 discs between 92 wall discs

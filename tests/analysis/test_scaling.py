@@ -213,8 +213,14 @@ def test_threshold_only_configurations_match_percolation():
     via_frame = a.scaling(**kw)
     pd.testing.assert_frame_equal(via_map.sizes, via_frame.sizes)
     pd.testing.assert_frame_equal(via_map.estimates, via_frame.estimates)
-    with pytest.raises(ValueError, match="dimension"):
-        finite_size_scaling({L: a[L] for L in a}, n_particles=a.n_particles, n_boot=20)
+    # A PercolationResult carries its dimension and particle counts, so the plain
+    # mapping needs neither; they equal what the ensemble knows.
+    for L in a:
+        assert (a[L].per_config["dim"] == 2).all()
+        assert (a[L].per_config["n_particles"] == a.n_particles[L]).all()
+    bare = finite_size_scaling({L: a[L] for L in a}, **kw)
+    pd.testing.assert_frame_equal(bare.sizes, via_map.sizes)
+    pd.testing.assert_frame_equal(bare.estimates, via_map.estimates)
 
 
 def test_serial_processes_and_dask_identical():

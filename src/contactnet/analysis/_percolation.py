@@ -29,6 +29,8 @@ def _one_config(index: int, snap, *, r, seeds, seed_fraction, seed, axis) -> dic
     size = np.where(ok, st["size"], 0).astype(np.float64)
     out = {
         "frame": snap.frame,
+        "dim": snap.dim,
+        "n_particles": int(np.count_nonzero(~snap.particles["wall"].to_numpy())),
         "r_star": float(r_star),
         "r_star_axes": {_AXES[a]: float(v) for a, v in per_axis.items()},
         "n_seeds": int(q.size),
@@ -87,7 +89,8 @@ class PercolationResult:
     r : ndarray
         The linearities (ascending).
     per_config : pandas.DataFrame
-        One row per configuration and r: ``config``, ``frame``, ``r``,
+        One row per configuration and r: ``config``, ``frame``, ``dim``,
+        ``n_particles`` (non-wall particles), ``r``,
         ``r_star``, ``P`` (1.0 when ``r_star >= r``), ``n_seeds``,
         ``n_clusters`` (non-spanning sampled clusters), ``n_spanning``,
         ``sum_s``, ``sum_s2``, ``S``, ``S_site``, ``N``, ``sum_rg``, ``Rg``,
@@ -97,8 +100,8 @@ class PercolationResult:
         r* of each configuration (path criterion, best over the requested
         axes; ``-inf`` where nothing spans).
     threshold_table : pandas.DataFrame
-        ``config``, ``frame``, ``r_star`` and ``r_star_<axis>`` per
-        non-periodic axis.
+        ``config``, ``frame``, ``dim``, ``n_particles``, ``r_star`` and
+        ``r_star_<axis>`` per non-periodic axis.
     """
 
     def __init__(self, r, per_config: pd.DataFrame, threshold_table: pd.DataFrame, params: dict):
@@ -249,6 +252,8 @@ def percolation(data, r=None, *, seeds="random", seed_fraction: float = 0.1, see
             b = {
                 "config": np.full(K, k, np.int64),
                 "frame": np.full(K, res["frame"], np.int64),
+                "dim": np.full(K, res["dim"], np.int64),
+                "n_particles": np.full(K, res["n_particles"], np.int64),
                 "r": r,
                 "r_star": np.full(K, res["r_star"]),
                 "P": (res["r_star"] >= r).astype(np.float64),
@@ -271,7 +276,8 @@ def percolation(data, r=None, *, seeds="random", seed_fraction: float = 0.1, see
                                            res["fn_sum_strong"] / res["fn_count_strong"], np.nan),
             }
         blocks.append(pd.DataFrame(b))
-        trows.append({"config": k, "frame": res["frame"], "r_star": res["r_star"],
+        trows.append({"config": k, "frame": res["frame"], "dim": res["dim"],
+                      "n_particles": res["n_particles"], "r_star": res["r_star"],
                       **{f"r_star_{a}": v for a, v in res["r_star_axes"].items()}})
     params = {"seeds": seeds if isinstance(seeds, str) else "explicit", "seed_fraction": seed_fraction,
               "seed": seed, "axis": axis}

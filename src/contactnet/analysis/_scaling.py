@@ -137,6 +137,11 @@ def _size_from_result(L, res, dim, N) -> _Size:
     if "r_star" not in pc.columns:
         th = np.asarray(res.thresholds, dtype=np.float64)
         pc = pc.assign(r_star=th[pc["config"].to_numpy()])
+    if dim is None and "dim" in pc.columns:
+        dims = np.unique(pc["dim"].to_numpy())
+        if dims.size > 1:
+            raise ValueError(f"The configurations of L={L} mix dimensions {dims.tolist()}.")
+        dim = int(dims[0])
     if dim is None:
         raise ValueError("finite_size_scaling needs the dimension of PercolationResult inputs: "
                          "pass 'dim' (rgg_ensemble results carry it).")
