@@ -118,3 +118,23 @@ def test_plane_shear_3d_warns_when_the_target_is_out_of_reach():
         ds = plane_shear(100, dim=3, seed=1, strain=0.05, n_frames=1, ramp_time=0.2, length=5.0,
                          target_fraction=0.75, progress=False)
     assert ds.provenance["target_reached"] is False
+
+
+@pytest.mark.parametrize("n, dim", [(200, 3), (300, 3), (60, 3), (200, 2), (1000, 2)])
+def test_periodic_boxes_hold_the_loose_state(n, dim):
+    # plane_shear(dim=3) with its default 200 grains used to fail: the narrow
+    # periodic box had room for 198 lattice sites 1.5 d_p apart
+    import math
+
+    from contactnet.dem._build import mean_grain_volume
+    from contactnet.dem._protocols import _periodic_box_size
+
+    size = _periodic_box_size(n, dim, 0.595 if dim == 3 else 0.81, 0.1)
+    sites = math.prod(int(s // 1.5) for s in size)
+    assert sites >= n
+    h0 = n * mean_grain_volume(dim) / (0.1 * size[0] ** (dim - 1))  # the initial fraction's height
+    assert size[1] >= h0 - 1e-9
+    if size[1] > h0 + 1e-9:  # made taller only as far as needed
+        lower = list(size)
+        lower[1] -= 1.5
+        assert math.prod(int(s // 1.5) for s in lower) < n

@@ -18,6 +18,7 @@ from .._progress import progress_bar
 from ..errors import ValidationError
 from ..tables import Dataset
 from ._build import (
+    MIN_DISTANCE,
     lattice_capacity,
     loose_packing,
     mean_grain_volume,
@@ -374,6 +375,10 @@ def _periodic_box_size(n_particles, dim, final_fraction, initial_fraction, lengt
         rows = max(2 * round(lat / math.sqrt(3)), 2)
         size[2] = rows * math.sqrt(3) / 2
     size[1] = h0
+    # a narrow box may hold too few lattice sites for the loose state at any
+    # height that the fraction gives: make it taller, one site row at a time
+    while lattice_capacity(np.zeros(dim), size) < n_particles:
+        size[1] += MIN_DISTANCE
     return size
 
 
