@@ -11,28 +11,11 @@ finite-size scaling and random-geometric-graph controls.
 <Snapshot frame=0 dim=2 particles=... contacts=... periodic=none>
 """
 
+import importlib as _importlib
 import logging as _logging
 
-from . import datasets, plot
-from ._export import to_vtk
-from ._rgg import rgg, rgg_ensemble
+from . import datasets
 from ._version import __version__
-from .analysis import (
-    PercolationResult,
-    alignment,
-    cluster_orientation,
-    fabric_tensor,
-    finite_size_scaling,
-    force_correlation,
-    force_distribution,
-    force_percolation,
-    force_response,
-    max_linearity_path,
-    mean_force,
-    percolation,
-    stress_tensor,
-    wall_profile,
-)
 from .errors import (
     ContactnetError,
     DumpParseError,
@@ -40,10 +23,53 @@ from .errors import (
     SchemaVersionError,
     ValidationError,
 )
-from .graph import LinearityNetwork
 from .io import iter_read, read, write_lammps
 from .tables import Box, Dataset, Snapshot
 from .tables import open_dataset as open
+
+# The network and analysis layers load numba and SciPy (~0.5 s): they are
+# imported on first use, so that reading and converting dumps starts quickly.
+_LAZY = {
+    "LinearityNetwork": ".graph",
+    "rgg": "._rgg",
+    "rgg_ensemble": "._rgg",
+    "to_vtk": "._export",
+    "plot": ".plot",
+    **dict.fromkeys(
+        [
+            "PercolationResult",
+            "alignment",
+            "cluster_orientation",
+            "fabric_tensor",
+            "finite_size_scaling",
+            "force_correlation",
+            "force_distribution",
+            "force_percolation",
+            "force_response",
+            "max_linearity_path",
+            "mean_force",
+            "percolation",
+            "stress_tensor",
+            "wall_profile",
+        ],
+        ".analysis",
+    ),
+}
+
+
+def __getattr__(name: str):
+    where = _LAZY.get(name)
+    if where is None:
+        raise AttributeError(f"module 'contactnet' has no attribute {name!r}")
+    module = _importlib.import_module(where, __name__)
+    value = module if name == "plot" else getattr(module, name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))
+
 
 _logging.getLogger(__name__).addHandler(_logging.NullHandler())
 
