@@ -27,7 +27,7 @@ def test_top_level_names():
 def test_tables_names():
     assert set(contactnet.tables.__all__) == {
         "CONTACTS", "FRAMES", "MANIFEST", "PARTICLES", "SCHEMA_VERSION", "Box", "Dataset", "Snapshot",
-        "TableSpec", "open_dataset",
+        "TableSpec", "WALL_SIDE_RULE", "open_dataset",
     }
 
 

@@ -159,6 +159,32 @@ def test_lone_floor_is_a_low_wall_only_and_a_lid_is_the_high_wall():
     assert column(floor_only=False).wall_sides()[0][0].tolist() == []
 
 
+def test_rule_sentinel_mixes_particle_floor_and_explicit_lid(tmp_path):
+    # A LIGGGHTS/YADE frame: a floor of fixed particles (sides by the rule) and a
+    # virtual mesh lid with explicit bits. The floor must stay a low wall only:
+    # the lone-floor rule, not the literal DESIGN 3.5 extremes (which put all three
+    # floor discs, at one y, on both the low and the high side).
+    from contactnet.tables import WALL_SIDE_RULE
+
+    snap = column(floor_only=False)
+    p = snap.particles
+    side = np.where(p["id"].between(1, 3), WALL_SIDE_RULE, 0)
+    side = np.where(p["id"] == 21, 1 << 3, side)  # the lid disc in contact: y high (bit 2*1+1)
+    mixed = Snapshot(p.assign(wall_side=side.astype(np.int8)), snap.contacts, snap.box)
+    lo, hi = mixed.wall_sides()[1]
+    assert lo.tolist() == [2] and hi.tolist() == [21]
+    # the rule's part is what the rule gives for the floor alone
+    assert lo.tolist() == column(floor_only=True).wall_sides()[1][0].tolist()
+    # explicit bits are taken as they are, even where the rule would say otherwise
+    only_bits = Snapshot(p.assign(wall_side=np.where(p["id"] == 21, 1 << 3, 0).astype(np.int8)),
+                         snap.contacts, snap.box)
+    assert only_bits.wall_sides()[1][0].tolist() == [] and only_bits.wall_sides()[1][1].tolist() == [21]
+    # and it round-trips through the store as the value -1
+    back = cn.Dataset([mixed]).to_parquet(tmp_path / "ds")[0]
+    assert (back.particles["wall_side"] == mixed.particles["wall_side"]).all()
+    assert [a.tolist() for a in back.wall_sides()[1]] == [[2], [21]]
+
+
 def test_with_wall_sides_slab_and_ids():
     p, c, box = chain(5)
     s = Snapshot.from_pandas(p.assign(wall=[True, False, False, False, True]), c, box)

@@ -210,18 +210,3 @@ def virtual_particles(
             virt[f"v{a}"] = np.zeros(len(uw))
     return virt
 
-
-def real_wall_sides(parts: Mapping, wall: np.ndarray, lo, hi, periodic) -> np.ndarray:
-    """DESIGN.md 3.5 sides of fixed-particle walls, for when ``wall_side`` must be explicit."""
-    bits = np.zeros(len(wall), np.int8)
-    if not wall.any():
-        return bits
-    r = np.asarray(parts["radius"])
-    for ax, a in enumerate("xyz"[: len(lo)]):
-        if periodic[ax]:
-            continue
-        c = np.asarray(parts[a])
-        cmin, cmax = c[wall].min(), c[wall].max()
-        bits |= ((wall & (c <= cmin + r)).astype(np.int8) << (2 * ax)).astype(np.int8)
-        bits |= ((wall & (c >= cmax - r)).astype(np.int8) << (2 * ax + 1)).astype(np.int8)
-    return bits

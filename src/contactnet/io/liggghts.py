@@ -36,11 +36,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..tables import Snapshot
+from ..tables import WALL_SIDE_RULE, Snapshot
 from ..tables._ids import id_rows
 from ._scan import Block, expand_paths, parse_numeric
 from ._script import parse_script
-from ._walls import check_walls_spec, face_ids, real_wall_sides, virtual_particles, wall_mask
+from ._walls import check_walls_spec, face_ids, virtual_particles, wall_mask
 from .lammps import (
     FMT_ATOMS,
     FrameMatcher,
@@ -416,7 +416,8 @@ def _liggghts_frames(
         wcons, virt = _wall_frame(wb, wcol, parts, box, base)
         p = dict(parts)
         wall = wall_mask(walls, p, box.lo, box.hi, box.periodic, static=static)
-        p["wall_side"] = real_wall_sides(p, wall, box.lo, box.hi, box.periodic)
+        # the particle walls get their sides from the rule, the mesh walls carry theirs
+        p["wall_side"] = np.where(wall, WALL_SIDE_RULE, 0).astype(np.int8)
         merged = {k: np.concatenate([cons[k], wcons[k]]) for k in cons if k in wcons}
         yield build_snapshot(
             p,

@@ -41,12 +41,11 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DumpParseError
-from ..tables import Box, Snapshot
+from ..tables import WALL_SIDE_RULE, Box, Snapshot
 from ._scan import Block, BoxInfo, _parse_split, expand_paths, open_binary
 from ._walls import (
     check_walls_spec,
     face_ids,
-    real_wall_sides,
     static_ids,
     virtual_particles,
     wall_mask,
@@ -476,7 +475,8 @@ def iter_read_yade(
         cons, virt = _canonical(block, cons_raw, parts, bx, d, nonspheres)
         if virt is not None:
             wall = wall_mask(walls, parts, bx.lo, bx.hi, bx.periodic, fixed=fixed, static=static)
-            parts["wall_side"] = real_wall_sides(parts, wall, bx.lo, bx.hi, bx.periodic)
+            # the sphere walls get their sides from the rule, the virtual walls carry theirs
+            parts["wall_side"] = np.where(wall, WALL_SIDE_RULE, 0).astype(np.int8)
         yield build_snapshot(
             parts,
             cons,

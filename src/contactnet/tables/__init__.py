@@ -7,7 +7,7 @@ This layer sits at the bottom of the package: it imports nothing from
 from ._box import Box
 from ._dataset import MANIFEST, Dataset, open_dataset
 from ._schema import CONTACTS, FRAMES, PARTICLES, SCHEMA_VERSION, TableSpec
-from ._snapshot import Snapshot
+from ._snapshot import WALL_SIDE_RULE, Snapshot
 
 __all__ = [
     "CONTACTS",
@@ -15,6 +15,7 @@ __all__ = [
     "MANIFEST",
     "PARTICLES",
     "SCHEMA_VERSION",
+    "WALL_SIDE_RULE",
     "Box",
     "Dataset",
     "Snapshot",

@@ -21,6 +21,10 @@ _MAX_SHOWN = 5
 NORMAL_LENGTH_TOL = 1e-6
 #: Angle (rad) allowed between a given normal and the direction of the centres.
 NORMAL_ANGLE_TOL = 1e-3
+#: ``wall_side`` value of a wall particle whose sides the rule of
+#: :meth:`Snapshot.wall_sides` decides, in a table where other walls (virtual
+#: mesh or facet walls) carry explicit bits.
+WALL_SIDE_RULE = -1
 
 
 def _fail(problem: str, what: str, rows, count: int, hint: str = "") -> None:
@@ -223,8 +227,10 @@ class Snapshot:
         dict
             ``axis -> (low_ids, high_ids)`` for every non-periodic axis. When
             the particles table has a ``wall_side`` column the sides are read
-            from it (bit ``2*axis`` low, ``2*axis+1`` high). Otherwise, per
-            axis (DESIGN.md 3.5, made robust, see Notes):
+            from it (bit ``2*axis`` low, ``2*axis+1`` high), except for wall
+            particles whose value is ``WALL_SIDE_RULE`` (-1): those, and all
+            wall particles when there is no such column, get their sides per
+            axis by this rule (DESIGN.md 3.5, made robust, see Notes):
 
             1. only wall particles that touch a grain take part;
             2. a wall particle is a low-wall candidate when its coordinate is
@@ -247,17 +253,33 @@ class Snapshot:
         """
         p = self.particles
         ids = p["id"].to_numpy()
-        out = {}
-        if "wall_side" in p.columns:
-            bits = p["wall_side"].to_numpy().astype(np.int64)
-            for ax in range(self.dim):
-                if self.box.periodic[ax]:
-                    continue
-                out[ax] = (ids[(bits >> (2 * ax)) & 1 == 1], ids[(bits >> (2 * ax + 1)) & 1 == 1])
-            return out
         wall = p["wall"].to_numpy()
+        if "wall_side" not in p.columns:
+            return self._rule_sides(wall)
+        bits = p["wall_side"].to_numpy().astype(np.int64)
+        ruled = wall & (bits == WALL_SIDE_RULE)
+        explicit = np.where(bits == WALL_SIDE_RULE, 0, bits)
+        rule = self._rule_sides(ruled) if ruled.any() else {}
+        out = {}
+        for ax in range(self.dim):
+            if self.box.periodic[ax]:
+                continue
+            lo = ids[(explicit >> (2 * ax)) & 1 == 1]
+            hi = ids[(explicit >> (2 * ax + 1)) & 1 == 1]
+            if ax in rule:
+                lo, hi = np.union1d(lo, rule[ax][0]), np.union1d(hi, rule[ax][1])
+            out[ax] = (lo, hi)
+        return out
+
+    def _rule_sides(self, wall: np.ndarray) -> dict:
+        """The sides found by the rule of :meth:`wall_sides` among the particles ``wall``."""
+        p = self.particles
+        ids = p["id"].to_numpy()
+        out = {}
+        grain = ~p["wall"].to_numpy()
         ci, cj = self.contact_index()
-        one = wall[ci] ^ wall[cj]
+        # contacts between a particle that takes part and a grain
+        one = (wall[ci] & grain[cj]) | (wall[cj] & grain[ci])
         wi = wall[ci][one]
         # n points from i to j: flip it where the wall particle is j, so it runs wall -> grain
         n = np.where(wi[:, None], self.normals[one], -self.normals[one])
