@@ -15,7 +15,7 @@ there, so a long run can be interrupted and resumed.
 
 Run::
 
-    python examples/dem_critical_linearity.py                 # ~40 min of CPU
+    python examples/dem_critical_linearity.py                 # ~75 min on one core
     python examples/dem_critical_linearity.py --quick         # minutes, wide intervals
     python examples/dem_critical_linearity.py --n-jobs 2      # two local processes
 """
