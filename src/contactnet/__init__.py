@@ -29,31 +29,13 @@ from .tables import open_dataset as open
 
 # The network and analysis layers load numba and SciPy (~0.5 s): they are
 # imported on first use, so that reading and converting dumps starts quickly.
-_LAZY = {
+# Every name of __all__ not bound above lives in .analysis unless listed here.
+_ELSEWHERE = {
     "LinearityNetwork": ".graph",
     "rgg": "._rgg",
     "rgg_ensemble": "._rgg",
     "to_vtk": "._export",
     "plot": ".plot",
-    **dict.fromkeys(
-        [
-            "PercolationResult",
-            "alignment",
-            "cluster_orientation",
-            "fabric_tensor",
-            "finite_size_scaling",
-            "force_correlation",
-            "force_distribution",
-            "force_percolation",
-            "force_response",
-            "max_linearity_path",
-            "mean_force",
-            "percolation",
-            "stress_tensor",
-            "wall_profile",
-        ],
-        ".analysis",
-    ),
 }
 
 
@@ -108,3 +90,5 @@ __all__ = [
     "wall_profile",
     "write_lammps",
 ]
+
+_LAZY = {name: _ELSEWHERE.get(name, ".analysis") for name in __all__ if name not in globals()}
