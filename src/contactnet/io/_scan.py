@@ -420,9 +420,16 @@ class _MappedStream:
 
 
 def _open_stream(path: str, fmt: str, start: int = 0, line: int = 1):
+    """A mapped stream for a plain regular file, else (gzip, a pipe) the chunked reader."""
     with open(path, "rb") as f:
         gz = f.read(2) == b"\x1f\x8b"
-    return (_Stream if gz else _MappedStream)(path, fmt, start, line)
+        regular = os.path.isfile(path)
+    if not gz and regular:
+        try:
+            return _MappedStream(path, fmt, start, line)
+        except (OSError, ValueError):  # a file system without mmap
+            pass
+    return _Stream(path, fmt, start, line)
 
 
 def _parse_box(stream: _Stream, header: bytes, where, fmt) -> BoxInfo:
