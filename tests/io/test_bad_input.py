@@ -229,3 +229,26 @@ def test_streaming_write_leaves_nothing_on_bad_input(case, texts, tmp_path):
             cn.iter_read(c, format="lammps", particles=p, input_script=SCRIPT), path=out
         )
     assert sorted(q.name for q in tmp_path.iterdir()) == ["c.dump", "p.dump"]
+
+
+@pytest.mark.parametrize("gz", [False, True])
+def test_line_numbers_in_a_later_frame(texts, tmp_path, gz):
+    # Plain files are scanned without counting newlines (line numbers are counted
+    # only for a message); the line of an error deep in the file is still exact.
+    contacts, particles = texts
+    frames_c = [contacts.replace("TIMESTEP\n176000", f"TIMESTEP\n{t}") for t in (1, 2, 3)]
+    frames_p = [particles.replace("TIMESTEP\n176000", f"TIMESTEP\n{t}") for t in (1, 2, 3)]
+    lines = frames_c[2].splitlines(keepends=True)
+    bad = lines[30].split()
+    bad[3] = "x1.5"
+    frames_c[2] = "".join([*lines[:30], " ".join(bad) + " \n", *lines[31:]])
+    text = "".join(frames_c)
+    want = text[: text.index(" ".join(bad))].count("\n") + 1
+    c, p = _write(tmp_path, text, "".join(frames_p))
+    if gz:
+        c = c.rename(tmp_path / "c.dump.gz")
+        c.write_bytes(gzip.compress(text.encode()))
+    with pytest.raises(DumpParseError) as e:
+        _read(c, p)
+    assert e.value.line == want and f"line {want}" in str(e.value)
+    assert e.value.timestep == 3 and "expected a number" in str(e.value)
