@@ -863,8 +863,9 @@ def prefetch_blocks(
     Block
         In file order, with ``parsed`` filled in; a parse error is stored in
         the block and raised when the caller asks for its rows, a scan error
-        is raised where it occurred in the sequence. At most ``workers + 2``
-        frames are held at once.
+        is raised where it occurred in the sequence. At most ``workers + 1``
+        frames are held at once (one queued, one waiting behind it, one with
+        the caller; up to ``workers`` of them being parsed).
     """
     import queue
     import threading

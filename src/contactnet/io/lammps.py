@@ -256,14 +256,15 @@ def local_usecols(kw: list, dim: int | None) -> set[int]:
 
 
 def _local_frame(
-    block: Block, kw: list, parts: dict, box: Box, granular: bool, fmt=FMT_LOCAL, lookup=None
+    block: Block, kw: list, parts: dict, box: Box, granular: bool, fmt=FMT_LOCAL
 ) -> dict:
     arr = parse_numeric(block, fmt)
-    _check_finite(block, arr, fmt, local_usecols(kw, box.dim))
-    col = {k: q for q, k in enumerate(kw) if k is not None}
+    usecols = local_usecols(kw, box.dim)  # what the worker parsed (2-D: no z components)
+    _check_finite(block, arr, fmt, usecols)
+    col = {k: q for q, k in enumerate(kw) if k is not None and q in usecols}
     i = _int_column(block, arr, col["patom1"], fmt, "atom id")
     j = _int_column(block, arr, col["patom2"], fmt, "atom id")
-    ri, rj = (lookup or IdLookup(parts["id"]))(i, j)
+    ri, rj = IdLookup(parts["id"])(i, j)
     unknown = (ri < 0) | (rj < 0)
     if unknown.any():
         r = int(np.flatnonzero(unknown)[0])
@@ -285,21 +286,19 @@ def _local_frame(
         dist = arr[:, col["dist"]]
     else:
         dist = np.sqrt(sum(v * v for v in separation(ri, rj)))
-    # the force columns this frame has (2-D: no z components, which were not parsed)
-    used = {"force", "p4"} | {f"{p}{k}" for p in ("f", "p") for k in ("xyz" if p == "f" else "123")[:dim]}
     keep = dist < radsum
     for k in ("force", "fx", "fy", "fz", "p1", "p2", "p3"):
-        if k in col and k in used:
+        if k in col:
             keep |= arr[:, col[k]] != 0
-    # only the columns used below, each a contiguous copy of the kept rows
+    # the force columns used below, each a contiguous copy of the kept rows
     # (np.compress of a column is ~3x faster than arr[keep, q] on these sizes)
-    sel = {k: np.compress(keep, arr[:, q]) for k, q in col.items() if k in used}
+    sel = {k: np.compress(keep, arr[:, q]) for k, q in col.items() if k not in ("patom1", "patom2", "dist")}
     i, j, overlap = (np.compress(keep, v) for v in (i, j, radsum - dist))
     out = {"i": i, "j": j, "overlap": overlap}
     m = len(i)
-    has_t = granular and all(f"p{k}" in col for k in (1, 2, 3))
+    has_t = granular and all(f"p{k}" in col for k in (1, 2, 3)[:dim])
     fnvec = None
-    if all(k in col for k in ("fx", "fy", "fz")):
+    if all(k in col for k in ("fx", "fy", "fz")[:dim]):
         fnvec = [sel[k] for k in ("fx", "fy", "fz")[:dim]]
     if "force" in col:
         fn_signed = sel["force"]

@@ -10,7 +10,7 @@ import pyarrow as pa
 
 from ..errors import ValidationError
 from ._box import Box
-from ._ids import IdLookup, id_rows
+from ._ids import IdLookup
 from ._schema import CONTACTS, PARTICLES
 
 __all__ = ["Snapshot"]
@@ -190,9 +190,8 @@ class Snapshot:
         """
         if self._index_cache is None:
             ids = self.particles["id"].to_numpy()
-            ci = id_rows(ids, self.contacts["i"].to_numpy(), ids_sorted=True)
-            cj = id_rows(ids, self.contacts["j"].to_numpy(), ids_sorted=True)
-            self._index_cache = (ci, cj)
+            self._index_cache = IdLookup(ids, ids_sorted=True)(
+                self.contacts["i"].to_numpy(), self.contacts["j"].to_numpy())
         return self._index_cache
 
     def contact_points(self) -> np.ndarray:
@@ -617,11 +616,9 @@ def _canonical_contacts(contacts, parts: pd.DataFrame, box: Box, frame: int, che
             out[k] = take(c[k].astype(np.float64, copy=False))
     if "wall_side" in c:
         out["wall_side"] = take(c["wall_side"].astype(np.int8, copy=False))
-    # Checks and sorting on the plain arrays; the DataFrame is built once, already in
-    # canonical order (building it first and reordering it copied every column twice).
+    # Checks on the plain arrays; the DataFrame is built once, at the end.
     _check_finite(out, [k for k, v in out.items() if v.dtype == np.float64 and k not in ("fn", "ft")],
                   keys, "The contacts table")
-    ci_, cj_ = out["i"], out["j"]
     for k in ("fn", "ft"):
         v = out[k]
         if np.isfinite(v.sum()):
@@ -632,12 +629,12 @@ def _canonical_contacts(contacts, parts: pd.DataFrame, box: Box, frame: int, che
             bad = ~np.isfinite(v)
         if bad is not None and bad.any():
             _fail("non_finite", f"The contacts table has non-finite values in column '{k}' (i, j)",
-                  _pairs(ci_, cj_, bad), int(bad.sum()),
+                  _pairs(si, sj, bad), int(bad.sum()),
                   "Forces must be finite in every row, or NaN in every row when unknown.")
         neg = v < 0
         if neg.any():
             _fail("negative_force", f"The contacts table has negative '{k}' (i, j)",
-                  _pairs(ci_, cj_, neg), int(neg.sum()),
+                  _pairs(si, sj, neg), int(neg.sum()),
                   f"'{k}' is a magnitude: compressive normal forces are >= 0.")
 
     dup = np.zeros(m, bool)
