@@ -26,8 +26,8 @@ def to_vtk(snapshot, path, *, r: float | None = None, binary: bool = True) -> tu
         Base name; writes ``<base>.particles.vtu`` and ``<base>.contacts.vtu``
         (``.vtk`` legacy files when ``path`` ends in ``.vtk``).
     r : float, optional
-        Linearity at which to label contacts with ``cluster`` (DESIGN.md
-        3.4): each contact of the subnetwork of linearity ``r`` gets the id of
+        Linearity at which to label contacts with ``cluster`` (docs/definitions.md
+        §4): each contact of the subnetwork of linearity ``r`` gets the id of
         the weakly connected piece of that subnetwork it belongs to (directed
         clusters overlap and cannot be a single label per contact; two
         contacts are in one piece when a chain of kept triplets joins them), and -1

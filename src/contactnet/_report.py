@@ -72,7 +72,7 @@ _AXES = "xyz"
 def complete_free_surface(snap, depth: float | None = None):
     """Give a free surface to every non-periodic axis that has walls on one side only.
 
-    A settled bed or a silo has a floor but no lid. DESIGN.md 3.5: the top
+    A settled bed or a silo has a floor but no lid. docs/definitions.md §5: the top
     boundary is then the non-wall particles whose centre lies within
     ``depth`` (default one mean diameter) of the highest one (likewise a
     bottom surface below a lid). Returns the snapshot (a copy with explicit

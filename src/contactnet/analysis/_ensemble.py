@@ -1,6 +1,6 @@
 """Map a per-configuration function over an ensemble: in-process, local processes or Dask.
 
-The one piece of map/reduce machinery of the analyses (DESIGN.md section 1):
+The one piece of map/reduce machinery of the analyses (docs/index.md):
 a per-configuration function ``func(index, snapshot)`` and a reduction over
 its results in configuration order. Configurations given as zero-argument
 callables are called inside the worker, so they are generated there and

@@ -61,8 +61,8 @@ def stress_tensor(snapshot, region=None, *, volume=None, include_wall_wall: bool
     positive** (the soil-mechanics convention): a repulsive contact along
     ``n`` adds ``fn |l| n ⊗ n / V``. With a region, the per-particle form
     ``σ = -(1/V) Σ_{p in region} Σ_{c ∋ p} f^p ⊗ (x_c - x_p)`` is summed over
-    the particles of the region, with ``x_c`` the contact point (DESIGN.md
-    3.3) and ``f^p`` the force on p; summed over all particles it equals the
+    the particles of the region, with ``x_c`` the contact point (docs/definitions.md
+    §3) and ``f^p`` the force on p; summed over all particles it equals the
     contact form. The first index is the force component.
 
     Parameters

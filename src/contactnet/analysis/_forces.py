@@ -1,8 +1,8 @@
-"""Force statistics in linearity subnetworks (DESIGN.md 3.8; paper Fig. 3).
+"""Force statistics in linearity subnetworks (docs/definitions.md §8; paper Fig. 3).
 
 ``mean_force``
     F̄n(r) for random and strong seeds and the estimate of r_c as the maximum
-    of the smoothed curve (DESIGN.md 3.11, Supplement 2.2 / Fig. S2.1).
+    of the smoothed curve (docs/definitions.md §11, Supplement 2.2 / Fig. S2.1).
 ``force_correlation``
     C_F(l) = <F'_i F'_j> over pairs of contacts of the subnetwork at linearity
     r, by weighted pair counts on a k-d tree (periodic through ``boxsize``),
@@ -65,7 +65,7 @@ def _frame_rng(seed, k: int):
 
 
 def _network_mask(snap: Snapshot) -> np.ndarray:
-    """Contacts that enter the linearity network: every contact but wall-wall (DESIGN.md 2)."""
+    """Contacts that enter the linearity network: every contact but wall-wall (docs/data-model.md)."""
     wall = snap.particles["wall"].to_numpy(dtype=bool)
     ci, cj = snap.contact_index()
     return ~(wall[ci] & wall[cj])
@@ -145,7 +145,7 @@ def _network(snap: Snapshot, **kwargs):
 def _selected_rows(net, r, *, seeds=None, seed_fraction=0.1, seed=0) -> np.ndarray:
     """Contact rows of the subnetwork at ``r`` (``seeds=None``) or of the sampled clusters.
 
-    ``seeds=None`` gives the subnetwork of DESIGN.md 3.3 (contacts in at least
+    ``seeds=None`` gives the subnetwork of docs/definitions.md §3 (contacts in at least
     one triplet with ``r_t >= r``); any seed option of ``clusters`` gives the
     union of the contacts of the clusters grown from those seeds.
     """
@@ -380,8 +380,8 @@ def force_correlation(data, r, bins=None, *, seeds=None, seed_fraction=0.1, seed
     ``C_F(l) = <F'_i F'_j>`` over unordered pairs of distinct contacts of the
     subnetwork whose contact points are a distance in ``(l_lo, l_hi]`` apart
     (minimum image on periodic axes), with ``F' = fn - <fn>`` and ``<fn>`` the
-    mean over all network contacts of the same frame (paper eq. 2; DESIGN.md
-    3.8). Contact points are those of DESIGN.md 3.3
+    mean over all network contacts of the same frame (paper eq. 2; docs/definitions.md
+    §8). Contact points are those of docs/definitions.md §3
     (:meth:`Snapshot.contact_points`).
 
     Parameters
@@ -809,13 +809,13 @@ def mean_force(data, r=None, seeds="random", *, seed_fraction=0.1, seed=0, axis=
 
     ``F̄n(r)`` is the mean ``fn`` over the distinct contacts of the union of
     the clusters grown at linearity r from the sampled seeds, pooled over
-    configurations (DESIGN.md 3.8): exactly the ``fn_mean`` (seeds asked for)
+    configurations (docs/definitions.md §8): exactly the ``fn_mean`` (seeds asked for)
     and ``fn_mean_strong`` (seeds with ``fn >= <fn>``) of :func:`percolation`,
     which this function runs. With random seeds the curve has a small peak at
     r_c; with strong seeds it rises sharply up to r_c and then linearly above
     it (paper Fig. 3b). Where finite-size scaling is not available, r_c is
     estimated as the maximum of the smoothed random-seed curve (Supplement
-    2.2, Fig. S2.1; DESIGN.md 3.11).
+    2.2, Fig. S2.1; docs/definitions.md §11).
 
     Parameters
     ----------

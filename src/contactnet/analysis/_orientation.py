@@ -1,4 +1,4 @@
-r"""Orientation of linearity clusters, and the wall profile of silos (DESIGN.md 3.9; Fig. 4).
+r"""Orientation of linearity clusters, and the wall profile of silos (docs/definitions.md §9; Fig. 4).
 
 ``cluster_orientation``
     P_cl(θ, r): the distribution of the directions of the vectors from a seed
@@ -127,7 +127,7 @@ def cluster_vectors(snap, net, r, *, seeds="random", seed_fraction=0.1, seed=0):
     """Yield ``(seed_row, vectors)`` for every sampled cluster at linearity ``r``.
 
     ``vectors`` has shape (k, dim): the vectors from the seed's contact point
-    to each other contact point of its cluster (DESIGN.md 3.3 positions),
+    to each other contact point of its cluster (docs/definitions.md §3 positions),
     zero vectors dropped. With periodic axes the cluster is first unwrapped
     along itself (:func:`_unwrapped_contact_points`), so a cluster longer
     than half the box keeps its true extent; a cluster that wraps around the
@@ -163,7 +163,7 @@ def cluster_orientation(data, r, bins=None, *, seeds="random", seed_fraction=0.1
     r"""Orientation distribution of linearity clusters, P_cl(θ, r), and of the contact normals.
 
     For each sampled seed contact, the cluster at linearity r is grown
-    (DESIGN.md 3.4) and the direction of the vector from the seed's contact
+    (docs/definitions.md §4) and the direction of the vector from the seed's contact
     point to every other contact of the cluster is recorded (Supplement 2.4,
     Fig. S2.3a; clusters unwrapped along themselves across periodic
     boundaries); the counts are pooled over seeds and frames. Beside it, the
@@ -266,7 +266,7 @@ def _face_rows(snap, ax: int, side: int) -> np.ndarray:
 
     The ``wall_side`` bits when the table has them; otherwise the wall
     particles whose coordinate along ``ax`` is within their own radius of the
-    lowest (``side=0``) or highest wall-particle coordinate (DESIGN.md 3.5).
+    lowest (``side=0``) or highest wall-particle coordinate (docs/definitions.md §5).
     Unlike the spanning sides, the face keeps the wall particles no grain
     touches, so the height bins cover the whole wall.
     """
@@ -326,7 +326,7 @@ def wall_profile(data, wall="x-low", r=0.6, dz=None, *, vertical=None, bins=None
         ``"x-low"``, ``"x-high"``, ``"y-low"``, ... or ``(axis, "low"|"high")``:
         the wall particles of that face (the ``wall_side`` bits when given,
         else those within their radius of the extreme wall-particle
-        coordinate on that axis, DESIGN.md 3.5).
+        coordinate on that axis, docs/definitions.md §5).
     r : float
         Linearity of the clusters (the critical linearity r_c).
     dz : float, optional

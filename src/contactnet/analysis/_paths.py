@@ -1,4 +1,4 @@
-"""Force percolation and the maximal-linearity path (DESIGN.md 3.10; Supplement 2.3, Fig. S2.2).
+"""Force percolation and the maximal-linearity path (docs/definitions.md §10; Supplement 2.3, Fig. S2.2).
 
 ``force_percolation``
     P_F(F): do the particles linked by contacts with ``fn >= F`` connect the
@@ -49,7 +49,7 @@ def force_threshold(snapshot, axis=None) -> float:
         One frame with normal forces and wall particles.
     axis : int, str or None
         The axis whose two walls must be linked; ``None`` takes the best over
-        the non-periodic axes with walls on both sides (DESIGN.md 3.5).
+        the non-periodic axes with walls on both sides (docs/definitions.md §5).
 
     Returns
     -------
@@ -228,8 +228,8 @@ def force_percolation(data, fn_thresholds=None, *, axis=None, progress=None) -> 
         Thresholds in units of each frame's ``<fn>``; default
         ``0, 0.05, ..., 2.5``.
     axis : int, str or None
-        Axis to span; ``None``: any non-periodic axis with walls (DESIGN.md
-        3.5, isotropic systems).
+        Axis to span; ``None``: any non-periodic axis with walls (docs/definitions.md
+        §5, isotropic systems).
 
     Returns
     -------
@@ -256,7 +256,7 @@ def max_linearity_path(data, fn_thresholds=None, *, axis=None, progress=None) ->
     minimum triplet linearity on the path) in the linearity network of the
     contacts with ``fn >= F``; the search is
     ``LinearityNetwork(snapshot, contacts=fn >= F, keep_nonpositive=True).threshold(axis)``,
-    the same algorithm as the percolation threshold (DESIGN.md 3.6, 3.10).
+    the same algorithm as the percolation threshold (docs/definitions.md §6, §10).
     r_m is dimensionless in [-1, 1] and non-increasing in F; it is undefined
     (NaN) where no path spans, which is exactly where P_F = 0 for that frame.
 

@@ -1,4 +1,4 @@
-"""Linearity percolation statistics over an ensemble (DESIGN.md 3.6, 3.7)."""
+"""Linearity percolation statistics over an ensemble (docs/definitions.md §6, §7)."""
 
 from __future__ import annotations
 
@@ -182,7 +182,7 @@ class PercolationResult:
 
 def percolation(data, r=None, *, seeds="random", seed_fraction: float = 0.1, seed: int = 0,
                 axis=None, progress=None, n_jobs: int | None = None, client=None) -> PercolationResult:
-    """Linearity percolation probability and cluster statistics (DESIGN.md 3.6, 3.7).
+    """Linearity percolation probability and cluster statistics (docs/definitions.md §6, §7).
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""Finite-size scaling of linearity percolation (DESIGN.md 3.11, Supplement 2.2).
+"""Finite-size scaling of linearity percolation (docs/definitions.md §11, Supplement 2.2).
 
 From percolation results at several system sizes ``L`` this estimates the
 critical linearity ``r_c`` and the exponents ``nu`` and ``phi`` the way

@@ -1,6 +1,6 @@
 """Vectorised construction of the directed contact (linearity) graph.
 
-Vertex map (DESIGN.md 3.1): the network keeps the contacts ``rows`` of
+Vertex map (docs/definitions.md §1): the network keeps the contacts ``rows`` of
 ``snapshot.contacts`` (sorted); the ``q``-th kept contact gives vertex ``2q``
 (``i -> j``) and vertex ``2q + 1`` (``j -> i``), so the reverse of vertex
 ``v`` is ``v ^ 1`` and its contact is ``v >> 1``.

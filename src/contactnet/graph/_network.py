@@ -34,7 +34,7 @@ def _axis_index(axis, dim: int) -> int:
 
 
 class LinearityNetwork:
-    """Directed contacts as vertices, triplets as weighted edges (DESIGN.md 3.1-3.6).
+    """Directed contacts as vertices, triplets as weighted edges (docs/definitions.md §1-6).
 
     Parameters
     ----------
@@ -192,7 +192,7 @@ class LinearityNetwork:
         """Vertices (both directions) of contacts touching the low and the high wall of ``axis``.
 
         A contact touches a wall when either particle belongs to it
-        (``snapshot.wall_sides()``, DESIGN.md 3.5). Empty for periodic axes.
+        (``snapshot.wall_sides()``, docs/definitions.md §5). Empty for periodic axes.
         """
         ax = _axis_index(axis, self.snapshot.dim)
         if ax not in self._wall_contact_masks:
@@ -220,7 +220,7 @@ class LinearityNetwork:
 
     # ------------------------------------------------------------- subnetwork
     def subnetwork_contacts(self, r: float) -> np.ndarray:
-        """Rows of ``snapshot.contacts`` in at least one triplet with ``r_t >= r`` (DESIGN.md 3.3)."""
+        """Rows of ``snapshot.contacts`` in at least one triplet with ``r_t >= r`` (docs/definitions.md §3)."""
         self._check_r(r)
         bg = self._built
         keep = bg.weight >= r
@@ -231,7 +231,7 @@ class LinearityNetwork:
         return bg.rows[q]
 
     def cluster_members(self, seed_row, r: float) -> np.ndarray:
-        """Contact rows of the cluster of contact ``seed_row`` at linearity ``r`` (DESIGN.md 3.4).
+        """Contact rows of the cluster of contact ``seed_row`` at linearity ``r`` (docs/definitions.md §4).
 
         The union of the directed reachability (edges with ``r_t >= r``) from
         both directions of the seed, as undirected contacts; empty when the
@@ -259,7 +259,7 @@ class LinearityNetwork:
         return float(val[k]), int(hi[k]), parent
 
     def threshold(self, axis=None, criterion: str = "path", seeds=None) -> float:
-        """Exact percolation threshold r* of this configuration (DESIGN.md 3.6).
+        """Exact percolation threshold r* of this configuration (docs/definitions.md §6).
 
         Parameters
         ----------
@@ -582,7 +582,7 @@ class LinearityNetwork:
         }
 
     def clusters(self, r: float, seeds="random", *, seed_fraction: float = 0.1, seed=0) -> pd.DataFrame:
-        """The clusters of the chosen seeds at linearity ``r`` (DESIGN.md 3.4, 3.5, 3.7).
+        """The clusters of the chosen seeds at linearity ``r`` (docs/definitions.md §4, §5, §7).
 
         Parameters
         ----------

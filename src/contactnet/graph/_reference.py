@@ -34,7 +34,7 @@ def _plain(net) -> dict:
 
 
 def reference_cluster(net, seed_row: int, r: float) -> dict | None:
-    """Cluster of contact ``seed_row`` at linearity ``r`` by BFS (DESIGN.md 3.4).
+    """Cluster of contact ``seed_row`` at linearity ``r`` by BFS (docs/definitions.md §4).
 
     The union of what a directed BFS along edges with weight ``>= r`` reaches
     from both directions of the seed, as undirected contacts. Returns ``None``

@@ -21,7 +21,7 @@
   them by type or id. A packing frozen in every dumped frame (no velocities)
   would be all walls: give the types.
 
-Wall sides follow DESIGN.md 3.5 in :meth:`Snapshot.wall_sides`; readers only
+Wall sides follow docs/definitions.md §5 in :meth:`Snapshot.wall_sides`; readers only
 add an explicit ``wall_side`` for virtual walls (LIGGGHTS meshes).
 """
 

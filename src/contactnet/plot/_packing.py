@@ -30,7 +30,7 @@ def packing(snapshot, ax=None, *, r: float | None = None, highlight=None, slab=N
         Where to draw; a new square figure when omitted.
     r : float, optional
         Highlight the subnetwork of linearity ``r`` (contacts in at least one
-        triplet with ``r_t >= r``, DESIGN.md 3.3), e.g. the critical
+        triplet with ``r_t >= r``, docs/definitions.md §3), e.g. the critical
         linearity; the other contacts are drawn thin and grey.
     highlight : array of int, optional
         Contact rows to highlight instead (e.g. the members of clusters).

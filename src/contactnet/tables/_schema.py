@@ -1,4 +1,4 @@
-"""The canonical Arrow schemas, declared once (DESIGN.md section 2).
+"""The canonical Arrow schemas, declared once (docs/data-model.md).
 
 Every reader produces these three tables and every analysis reads only them.
 Required columns are always present; optional columns are present only when
@@ -80,7 +80,7 @@ FRAMES = TableSpec(
 
 #: One row per particle and frame. ``wall_side`` is a bit mask of the wall
 #: sides the user assigned explicitly: bit ``2*axis`` is the low wall of that
-#: axis, bit ``2*axis + 1`` the high wall (absent: sides follow DESIGN.md 3.5).
+#: axis, bit ``2*axis + 1`` the high wall (absent: sides follow docs/definitions.md §5).
 PARTICLES = TableSpec(
     "particles",
     required=[

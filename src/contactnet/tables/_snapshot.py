@@ -83,7 +83,7 @@ class Snapshot:
     Attributes
     ----------
     particles : pandas.DataFrame
-        Canonical particles table (DESIGN.md section 2), sorted by ``id``.
+        Canonical particles table (docs/data-model.md), sorted by ``id``.
     contacts : pandas.DataFrame
         Canonical contacts table, ``i < j``, sorted by ``(i, j)``.
     box : Box
@@ -195,7 +195,7 @@ class Snapshot:
         return self._index_cache
 
     def contact_points(self) -> np.ndarray:
-        """Contact positions, shape (n_contacts, dim) (DESIGN.md 3.3).
+        """Contact positions, shape (n_contacts, dim) (docs/definitions.md §3).
 
         The engine's contact point ``cx cy cz`` when the table has one; else the
         point on the line of centres midway through the overlap,
@@ -229,7 +229,7 @@ class Snapshot:
             from it (bit ``2*axis`` low, ``2*axis+1`` high), except for wall
             particles whose value is ``WALL_SIDE_RULE`` (-1): those, and all
             wall particles when there is no such column, get their sides per
-            axis by this rule (DESIGN.md 3.5, made robust, see Notes):
+            axis by this rule (docs/definitions.md §5, made robust, see Notes):
 
             1. only wall particles that touch a grain take part;
             2. a wall particle is a low-wall candidate when its coordinate is
@@ -244,7 +244,7 @@ class Snapshot:
 
         Notes
         -----
-        DESIGN.md 3.5 states rule 2 alone, over all wall particles. That puts
+        docs/definitions.md §5 states rule 2 alone, over all wall particles. That puts
         a lone floor on both the low and the high side (every cluster that
         touches it would "span"), and takes the tops of side walls that
         stand above a piston for the high wall instead of the piston. Rules
