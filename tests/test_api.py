@@ -8,12 +8,15 @@ TOP = {
     # data and I/O
     "Box", "Dataset", "Snapshot", "datasets", "iter_read", "open", "read", "write_lammps", "to_vtk", "plot",
     # errors
-    "ContactnetError", "DumpParseError", "FormatError", "SchemaVersionError", "ValidationError",
+    "ContactnetError", "DataError", "DumpParseError", "FormatError", "ParameterError", "SchemaVersionError",
+    "ValidationError",
     # the network and analyses
     "LinearityNetwork", "PercolationResult", "percolation", "mean_force", "force_correlation",
     "force_distribution", "force_response", "cluster_orientation", "wall_profile",
     "max_linearity_path", "force_percolation", "stress_tensor", "fabric_tensor", "alignment",
     "finite_size_scaling", "rgg", "rgg_ensemble",
+    # the built-in DEM (a subpackage)
+    "dem",
     "__version__",
 }
 

@@ -18,7 +18,7 @@ PKG = Path(contactnet.__file__).resolve().parent
 ORDER = ["tables", "io", "graph", "analysis", "plot"]
 PRODUCERS = {"dem", "_rgg"}
 # Helper modules every layer may use.
-SHARED = {"errors", "_version", "_progress"}
+SHARED = {"errors", "_version", "_progress", "_args", "_repr"}
 
 
 def _layer_of(module: str):

@@ -18,8 +18,10 @@ from . import datasets
 from ._version import __version__
 from .errors import (
     ContactnetError,
+    DataError,
     DumpParseError,
     FormatError,
+    ParameterError,
     SchemaVersionError,
     ValidationError,
 )
@@ -36,7 +38,9 @@ _ELSEWHERE = {
     "rgg_ensemble": "._rgg",
     "to_vtk": "._export",
     "plot": ".plot",
+    "dem": ".dem",
 }
+_MODULES = {"plot", "dem"}
 
 
 def __getattr__(name: str):
@@ -44,7 +48,7 @@ def __getattr__(name: str):
     if where is None:
         raise AttributeError(f"module 'contactnet' has no attribute {name!r}")
     module = _importlib.import_module(where, __name__)
-    value = module if name == "plot" else getattr(module, name)
+    value = module if name in _MODULES else getattr(module, name)
     globals()[name] = value
     return value
 
@@ -58,10 +62,12 @@ _logging.getLogger(__name__).addHandler(_logging.NullHandler())
 __all__ = [
     "Box",
     "ContactnetError",
+    "DataError",
     "Dataset",
     "DumpParseError",
     "FormatError",
     "LinearityNetwork",
+    "ParameterError",
     "PercolationResult",
     "SchemaVersionError",
     "Snapshot",
@@ -70,6 +76,7 @@ __all__ = [
     "alignment",
     "cluster_orientation",
     "datasets",
+    "dem",
     "fabric_tensor",
     "finite_size_scaling",
     "force_correlation",

@@ -9,8 +9,10 @@ from __future__ import annotations
 
 __all__ = [
     "ContactnetError",
+    "DataError",
     "DumpParseError",
     "FormatError",
+    "ParameterError",
     "SchemaVersionError",
     "ValidationError",
 ]
@@ -38,6 +40,19 @@ class ValidationError(ContactnetError, ValueError):
         self.problem = problem
         self.rows = list(rows)
         self.count = int(count)
+
+
+class ParameterError(ContactnetError, ValueError):
+    """An argument of a public function is outside what it accepts.
+
+    The message follows one template (:func:`contactnet._args.bad`): *"The 'r'
+    parameter of percolation must be in [0, 1]. Got 1.5 instead."*
+    """
+
+
+class DataError(ContactnetError, ValueError):
+    """The data lack what an analysis needs (forces, walls, contacts), or hold
+    a case it cannot handle (e.g. pair counts in a periodic triclinic box)."""
 
 
 class FormatError(ContactnetError, ValueError):

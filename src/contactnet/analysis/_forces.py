@@ -66,9 +66,7 @@ def _frame_rng(seed, k: int):
 
 def _network_mask(snap: Snapshot) -> np.ndarray:
     """Contacts that enter the linearity network: every contact but wall-wall (docs/data-model.md)."""
-    wall = snap.particles["wall"].to_numpy(dtype=bool)
-    ci, cj = snap.contact_index()
-    return ~(wall[ci] & wall[cj])
+    return snap.network_mask()
 
 
 def _require_forces(snap: Snapshot, who: str) -> np.ndarray:

@@ -103,9 +103,7 @@ class LinearityNetwork:
                     raise ValueError(f"The 'contacts' rows must be in [0, {m}). Got values outside that range.")
                 mask = np.zeros(m, bool)
                 mask[sel] = True
-        wall = snapshot.particles["wall"].to_numpy().astype(bool)
-        ci, cj = snapshot.contact_index()
-        mask &= ~(wall[ci] & wall[cj])
+        mask &= snapshot.network_mask()
         rows = np.flatnonzero(mask)
         self._built = build_arrays(snapshot, rows, keep_nonpositive=self.keep_nonpositive)
         ids = snapshot.particles["id"].to_numpy()

@@ -194,6 +194,19 @@ class Snapshot:
                 self.contacts["i"].to_numpy(), self.contacts["j"].to_numpy())
         return self._index_cache
 
+    def network_mask(self) -> np.ndarray:
+        """Contacts that enter the linearity network: all but those between two wall particles.
+
+        Returns
+        -------
+        numpy.ndarray of bool, shape (n_contacts,)
+            Wall-wall contacts are kept in the table (docs/data-model.md) but
+            carry no load path through the packing, so no analysis counts them.
+        """
+        wall = self.particles["wall"].to_numpy(dtype=bool)
+        ci, cj = self.contact_index()
+        return ~(wall[ci] & wall[cj])
+
     def contact_points(self) -> np.ndarray:
         """Contact positions, shape (n_contacts, dim) (docs/definitions.md §3).
 
