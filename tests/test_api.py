@@ -15,6 +15,7 @@ TOP = {
     "force_distribution", "force_response", "cluster_orientation", "wall_profile",
     "max_linearity_path", "force_percolation", "stress_tensor", "fabric_tensor", "alignment",
     "finite_size_scaling", "rgg", "rgg_ensemble",
+    "force_chains", "ForceChains", "chain_overlap", "ChainOverlap", "shuffle_forces",
     # the built-in DEM (a subpackage)
     "dem",
     "__version__",
