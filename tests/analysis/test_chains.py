@@ -218,6 +218,15 @@ def test_e_real_sample_stress_by_a_plain_loop(sample):
     assert fc.threshold == pytest.approx(st.loc[grains, "sigma1"].mean())
 
 
+def test_e_particle_stresses_sum_to_the_contact_stress(sample):
+    # Σ_p V_p σ^p = -Σ_c f ⊗ (x_j - x_i): the per-particle form summed is the contact form of stress_tensor.
+    from contactnet.analysis._chains import particle_stress
+
+    V = math.pi * sample.particles["radius"].to_numpy() ** 2
+    total = np.einsum("p,pab->ab", V, particle_stress(sample))
+    np.testing.assert_allclose(total, cn.stress_tensor(sample, volume=1.0).to_numpy(), rtol=1e-9)
+
+
 def test_e_real_sample_chain_invariants(sample):
     angle = 45.0
     fc = cn.force_chains(sample, angle=angle)
