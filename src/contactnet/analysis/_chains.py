@@ -27,7 +27,7 @@ from .._args import bad, check_r, check_seed
 from ..errors import ParameterError
 from ..tables import Snapshot
 from ._forces import _contact_force_vectors
-from ._null import frame_generator, shuffle_snapshot
+from ._null import frame_generator, require_forces, shuffle_snapshot
 from ._result import Result
 
 __all__ = ["ChainOverlap", "ForceChains", "chain_overlap", "force_chains", "particle_stress"]
@@ -319,11 +319,7 @@ def force_chains(snap: Snapshot, *, angle: float = 45.0, stress="mean", min_leng
     angle = _check_angle(angle, who)
     stress = _check_stress(stress, who)
     min_length = _check_min_length(min_length, who)
-    if snap.n_contacts and not snap.has_forces:
-        from ..errors import DataError
-
-        raise DataError(f"{who} needs contact forces, but frame {snap.frame} has no 'fn' values (all NaN). "
-                        "Read a dump with force columns.")
+    require_forces(snap, who)
     dim, n = snap.dim, snap.n_particles
     wall = snap.particles["wall"].to_numpy(dtype=bool)
     ids = snap.particles["id"].to_numpy()

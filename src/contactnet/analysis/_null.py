@@ -44,12 +44,17 @@ def frame_generator(seed, k: int) -> np.random.Generator:
     raise TypeError(f"Not a checked seed: {seed!r}")  # pragma: no cover - check_seed ran first
 
 
-def shuffle_snapshot(snap: Snapshot, rng: np.random.Generator, who: str = "shuffle_forces") -> Snapshot:
-    """One frame with its ``(fn, ft)`` pairs permuted among the network contacts by ``rng``."""
-    c = snap.contacts
+def require_forces(snap: Snapshot, who: str) -> None:
+    """Raise :class:`DataError` when a frame with contacts has no forces (``fn`` all NaN)."""
     if snap.n_contacts and not snap.has_forces:
         raise DataError(f"{who} needs contact forces, but frame {snap.frame} has no 'fn' values (all NaN). "
                         "Read a dump with force columns.")
+
+
+def shuffle_snapshot(snap: Snapshot, rng: np.random.Generator, who: str = "shuffle_forces") -> Snapshot:
+    """One frame with its ``(fn, ft)`` pairs permuted among the network contacts by ``rng``."""
+    c = snap.contacts
+    require_forces(snap, who)
     fn = c["fn"].to_numpy(dtype=np.float64).copy()
     ft = c["ft"].to_numpy(dtype=np.float64).copy()
     rows = np.flatnonzero(snap.network_mask())
