@@ -15,6 +15,8 @@ TOP = {
     "force_distribution", "force_response", "cluster_orientation", "wall_profile",
     "max_linearity_path", "force_percolation", "stress_tensor", "fabric_tensor", "alignment",
     "finite_size_scaling", "rgg", "rgg_ensemble",
+    # position-only data
+    "find_contacts",
     # the built-in DEM (a subpackage)
     "dem",
     "__version__",

@@ -39,6 +39,7 @@ _ELSEWHERE = {
     "to_vtk": "._export",
     "plot": ".plot",
     "dem": ".dem",
+    "find_contacts": ".tables._overlap",
 }
 _MODULES = {"plot", "dem"}
 
@@ -78,6 +79,7 @@ __all__ = [
     "datasets",
     "dem",
     "fabric_tensor",
+    "find_contacts",
     "finite_size_scaling",
     "force_correlation",
     "force_distribution",

@@ -129,6 +129,7 @@ def iter_read(
     walls=None,
     input_script=None,
     frames=None,
+    contacts=None,
     **options,
 ):
     """Yield the snapshots in ``path`` one at a time (one frame in memory).
@@ -154,8 +155,16 @@ def iter_read(
         The engine input script or log; ``compute`` lines name the columns.
     frames : iterable of int, optional
         Frame ids (timesteps / iterations) to read.
+    contacts : None or "overlap", optional
+        ``None``: ``path`` is the contact file. ``"overlap"``: ``path`` is a
+        LAMMPS/LIGGGHTS ``dump custom`` of positions only (no contact dump;
+        ``particles`` and ``columns`` must be None) and each frame's contacts
+        are the particle overlaps, :func:`contactnet.find_contacts`, with
+        ``fn``/``ft`` NaN; the option ``tolerance=`` passes its gap
+        (docs/positions-only.md).
     **options
-        Engine-specific options (``dim``, LIGGGHTS ``wall_contacts``, YADE ``box``).
+        Engine-specific options (``dim``, LIGGGHTS ``wall_contacts``, YADE
+        ``box``; ``tolerance`` with ``contacts="overlap"``).
 
     Raises
     ------
@@ -167,6 +176,10 @@ def iter_read(
     """
     fmt = _resolve(path, format, input_script)
     opts = _options(particles, columns, walls, input_script, frames, options)
+    if contacts is not None:  # path is a particles file; contacts from the overlaps
+        from ._positions import positions_format
+
+        fmt = positions_format(fmt, contacts, opts)
     yield from fmt.load()(path, **opts)
 
 
@@ -179,6 +192,7 @@ def read(
     walls=None,
     input_script=None,
     frames=None,
+    contacts=None,
     **options,
 ) -> Dataset:
     """Read ``path`` into a :class:`~contactnet.Dataset`.
@@ -202,6 +216,10 @@ def read(
     """
     fmt = _resolve(path, format, input_script)
     opts = _options(particles, columns, walls, input_script, frames, options)
+    if contacts is not None:  # path is a particles file; contacts from the overlaps
+        from ._positions import positions_format
+
+        fmt = positions_format(fmt, contacts, opts)
     if fmt.name == "parquet" and not opts:
         return open_dataset(path)
     first = _first_path(path)
