@@ -16,7 +16,7 @@ TOP = {
     "max_linearity_path", "force_percolation", "stress_tensor", "fabric_tensor", "alignment",
     "finite_size_scaling", "rgg", "rgg_ensemble",
     # position-only data
-    "find_contacts",
+    "find_contacts", "from_mdanalysis",
     # the built-in DEM (a subpackage)
     "dem",
     "__version__",

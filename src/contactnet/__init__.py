@@ -40,6 +40,7 @@ _ELSEWHERE = {
     "plot": ".plot",
     "dem": ".dem",
     "find_contacts": ".tables._overlap",
+    "from_mdanalysis": ".io._mdanalysis",
 }
 _MODULES = {"plot", "dem"}
 
@@ -85,6 +86,7 @@ __all__ = [
     "force_distribution",
     "force_percolation",
     "force_response",
+    "from_mdanalysis",
     "iter_read",
     "max_linearity_path",
     "mean_force",

@@ -375,6 +375,21 @@ class Snapshot:
             source=frame_row.get("source") or "",
         )
 
+    def to_mdanalysis(self):
+        """The particles as an ``MDAnalysis.Universe``, for work that continues in MDAnalysis.
+
+        Positions ``x y z`` (the snapshot's coordinates; MDAnalysis keeps no box
+        origin, so ``box.lo`` is dropped), ``ids``, ``types`` (as strings),
+        ``radii``, velocities and forces when the particles table has them,
+        the box as ``dimensions`` (a 2-D box gets a z edge of 2 max(radius)),
+        and the frame as ``ts.data["step"]``. Contacts and wall flags are not
+        carried. Needs MDAnalysis (``pip install "contactnet[mdanalysis]"``);
+        see docs/positions-only.md.
+        """
+        from ._mdanalysis import to_mdanalysis
+
+        return to_mdanalysis(self)
+
     def validate(self) -> Snapshot:
         """Run every check of :meth:`from_pandas` on this snapshot; return it."""
         Snapshot.from_pandas(self.particles, self.contacts, self.box, self.frame)
