@@ -7,6 +7,8 @@ import contactnet.tables
 TOP = {
     # data and I/O
     "Box", "Dataset", "Snapshot", "datasets", "iter_read", "open", "read", "write_lammps", "to_vtk", "plot",
+    # position-only data and MDAnalysis
+    "find_contacts", "from_mdanalysis",
     # errors
     "ContactnetError", "DataError", "DumpParseError", "FormatError", "ParameterError", "SchemaVersionError",
     "ValidationError",
@@ -15,8 +17,6 @@ TOP = {
     "force_distribution", "force_response", "cluster_orientation", "wall_profile",
     "max_linearity_path", "force_percolation", "stress_tensor", "fabric_tensor", "alignment",
     "finite_size_scaling", "rgg", "rgg_ensemble",
-    # position-only data
-    "find_contacts", "from_mdanalysis",
     # the built-in DEM (a subpackage)
     "dem",
     "__version__",
