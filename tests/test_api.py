@@ -7,6 +7,8 @@ import contactnet.tables
 TOP = {
     # data and I/O
     "Box", "Dataset", "Snapshot", "datasets", "iter_read", "open", "read", "write_lammps", "to_vtk", "plot",
+    # position-only data and MDAnalysis
+    "find_contacts", "from_mdanalysis",
     # errors
     "ContactnetError", "DataError", "DumpParseError", "FormatError", "ParameterError", "SchemaVersionError",
     "ValidationError",

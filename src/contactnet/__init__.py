@@ -39,6 +39,8 @@ _ELSEWHERE = {
     "to_vtk": "._export",
     "plot": ".plot",
     "dem": ".dem",
+    "find_contacts": ".tables._overlap",
+    "from_mdanalysis": ".io._mdanalysis",
 }
 _MODULES = {"plot", "dem"}
 
@@ -81,12 +83,14 @@ __all__ = [
     "datasets",
     "dem",
     "fabric_tensor",
+    "find_contacts",
     "finite_size_scaling",
     "force_chains",
     "force_correlation",
     "force_distribution",
     "force_percolation",
     "force_response",
+    "from_mdanalysis",
     "iter_read",
     "max_linearity_path",
     "mean_force",
