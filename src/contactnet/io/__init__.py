@@ -18,7 +18,10 @@ __all__ = ["FORMATS", "ReaderFormat", "iter_read", "read", "register_format", "w
 
 
 def _sniff_lammps(path: Path, head: bytes) -> bool:
-    return path.is_file() and head.lstrip().startswith(b"ITEM: TIMESTEP")
+    # dump_modify units/time yes puts ITEM: UNITS / ITEM: TIME before the timestep
+    return path.is_file() and head.lstrip().startswith(
+        (b"ITEM: TIMESTEP", b"ITEM: UNITS", b"ITEM: TIME")
+    )
 
 
 def _sniff_never(path: Path, head: bytes) -> bool:

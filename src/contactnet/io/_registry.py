@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import FormatError
+from ._core import compression
 
 __all__ = ["FORMATS", "ReaderFormat", "get_reader", "register_format", "sniff_format"]
 
@@ -68,7 +69,7 @@ def read_head(path: Path, n: int = SNIFF_BYTES) -> bytes:
         return b""
     with open(path, "rb") as f:
         head = f.read(n)
-    if head[:2] == b"\x1f\x8b":
+    if compression(head) == "gzip":
         try:
             with gzip.open(path, "rb") as f:
                 head = f.read(n)

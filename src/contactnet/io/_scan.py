@@ -2,8 +2,9 @@
 
 Both engines write frames as ``ITEM:`` blocks::
 
-    ITEM: TIMESTEP            (required, starts a frame)
-    ITEM: TIME / ITEM: UNITS  (optional, ``dump_modify time/units yes``)
+    ITEM: UNITS / ITEM: TIME  (optional, ``dump_modify units/time yes``;
+                               LAMMPS writes UNITS in the first frame only)
+    ITEM: TIMESTEP            (required)
     ITEM: NUMBER OF ATOMS     (or NUMBER OF ENTRIES for ``dump local``)
     ITEM: BOX BOUNDS [xy xz yz] xx yy zz
     ITEM: ATOMS col ...       (or ENTRIES col ... for ``dump local``)
@@ -22,19 +23,17 @@ sorted by the number in place of ``*``.
 from __future__ import annotations
 
 import bisect
-import glob
-import gzip
 import io
 import mmap
 import os
 import re
 from collections.abc import Iterator
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from ..errors import DumpParseError
+from ._core import Where, expand_paths, file_compression, first_bad_row, open_binary, split_rows
 
 __all__ = [
     "Block",
@@ -129,9 +128,13 @@ class Block:
         File, ``"atoms"`` or ``"entries"``, timestep, running frame index in
         the file (0-based), the header's row count, column names,
         :class:`BoxInfo` and the rows' bytes.
+    fmt : str
+        Format label for messages (``"lammps dump local"``); :attr:`where`
+        is the frame's location.
     offset, data_offset : int
-        Byte offsets (decompressed) of the frame's ``ITEM: TIMESTEP`` line and
-        of its first row.
+        Byte offsets (decompressed) of the frame's first header line (``ITEM:
+        UNITS``/``TIME`` when written before ``ITEM: TIMESTEP``, else ``ITEM:
+        TIMESTEP``) and of its first row.
     line, data_line : int
         Their 1-based line numbers (counted when first read).
     at_eof : bool
@@ -141,11 +144,29 @@ class Block:
         parsing raised.
     """
 
-    def __init__(self, path: str, kind: str, timestep: int, index: int, n: int, columns: list[str],
-                 box: BoxInfo, data: bytes, data_line: int | None = None, offset: int = 0,
-                 line: int | None = None, time: float | None = None, units: str | None = None,
-                 extra: dict | None = None, *, data_offset: int | None = None,
-                 lines: _Lines | None = None, at_eof: bool = False):
+    def __init__(
+        self,
+        path: str,
+        kind: str,
+        timestep: int,
+        index: int,
+        n: int,
+        columns: list[str],
+        box: BoxInfo,
+        data: bytes,
+        data_line: int | None = None,
+        offset: int = 0,
+        line: int | None = None,
+        time: float | None = None,
+        units: str | None = None,
+        extra: dict | None = None,
+        *,
+        data_offset: int | None = None,
+        lines: _Lines | None = None,
+        at_eof: bool = False,
+        fmt: str = "dump",
+    ):
+        self.fmt = fmt
         self.path, self.kind, self.timestep, self.index, self.n = path, kind, timestep, index, n
         self.columns, self.box, self.data = columns, box, data
         self.offset, self.data_offset, self.at_eof = offset, data_offset, at_eof
@@ -169,55 +190,15 @@ class Block:
             self._line = self._lines.at(self.offset)
         return self._line
 
-    def where(self, line: int | None = None) -> str:
-        w = f"'{self.path}', frame {self.index} (timestep {self.timestep})"
-        return w + (f", line {line}" if line is not None else "")
+    @property
+    def header_line(self) -> int:
+        """Line of the ``ITEM: ATOMS``/``ENTRIES`` line that names the columns."""
+        return self.data_line - 1
 
-    def error(self, what: str, line: int | None = None, fmt: str = "dump") -> DumpParseError:
-        return DumpParseError(
-            f"{fmt} {self.where(line)}: {what}", path=self.path, line=line, timestep=self.timestep
-        )
-
-
-def _num_key(path: str, pattern: str) -> tuple:
-    # Sort a dump.* series by the number that replaced '*' (dump.1000 after dump.200).
-    rx = "^" + re.escape(pattern).replace(r"\*", "(.*?)") + "$"
-    m = re.match(rx, path)
-    parts = m.groups() if m else (path,)
-    key = []
-    for p in parts:
-        nums = re.findall(r"\d+", p)
-        key.append((int(nums[0]) if nums else float("inf"), p))
-    return tuple(key)
-
-
-def expand_paths(path) -> list[str]:
-    """One path, a list of paths, or a glob pattern with ``*`` (sorted numerically)."""
-    if isinstance(path, list | tuple):
-        out = []
-        for p in path:
-            out.extend(expand_paths(p))
-        return out
-    p = str(path)
-    if "*" in p or "?" in p:
-        found = glob.glob(p)
-        if not found:
-            raise FileNotFoundError(f"No files match the pattern '{p}'.")
-        return sorted(found, key=lambda s: _num_key(s, p))
-    if not Path(p).exists():
-        raise FileNotFoundError(f"No such file: '{p}'")
-    return [p]
-
-
-def open_binary(path: str):
-    """Open a file for reading bytes, decompressing gzip transparently."""
-    f = open(path, "rb")
-    magic = f.read(2)
-    f.seek(0)
-    if magic == b"\x1f\x8b":
-        f.close()
-        return gzip.open(path, "rb")
-    return f
+    @property
+    def where(self) -> Where:
+        """The frame's location (file, format, frame index, timestep), for errors."""
+        return Where(self.path, self.fmt, self.index, self.timestep)
 
 
 class _Stream:
@@ -257,11 +238,8 @@ class _Stream:
         try:
             data = self.f.read(_CHUNK)
         except (OSError, EOFError) as e:
-            raise DumpParseError(
-                f"{self.fmt} '{self.path}', line {self.line}: the file cannot be read "
-                f"({e}); a truncated or corrupt gzip file?",
-                path=self.path,
-                line=self.line,
+            raise Where(self.path, self.fmt).error(
+                f"the file cannot be read ({e}); a truncated or corrupt gzip file?", self.line
             ) from None
         if not data:
             self.eof = True
@@ -284,11 +262,9 @@ class _Stream:
                 self.line += 1
                 return out.rstrip(b"\r")
             if len(self.buf) - self.cur > 1 << 20:
-                raise DumpParseError(
-                    f"{self.fmt} '{self.path}', line {self.line}: a header line longer "
-                    "than 1 MB; expected a text dump (is this a binary file?)",
-                    path=self.path,
-                    line=self.line,
+                raise Where(self.path, self.fmt).error(
+                    "a header line longer than 1 MB; expected a text dump (is this a binary file?)",
+                    self.line,
                 )
             if not self._fill():
                 if self.cur < len(self.buf):
@@ -378,11 +354,9 @@ class _MappedStream:
         k = self.mm.find(b"\n", self.cur, self.cur + (1 << 20) + 1)
         if k < 0:
             if self.size - self.cur > 1 << 20:
-                raise DumpParseError(
-                    f"{self.fmt} '{self.path}', line {self.line}: a header line longer "
-                    "than 1 MB; expected a text dump (is this a binary file?)",
-                    path=self.path,
-                    line=self.line,
+                raise Where(self.path, self.fmt).error(
+                    "a header line longer than 1 MB; expected a text dump (is this a binary file?)",
+                    self.line,
                 )
             k = self.size
         out = self.mm[self.cur : k]
@@ -421,10 +395,7 @@ class _MappedStream:
 
 def _open_stream(path: str, fmt: str, start: int = 0, line: int = 1):
     """A mapped stream for a plain regular file, else (gzip, a pipe) the chunked reader."""
-    with open(path, "rb") as f:
-        gz = f.read(2) == b"\x1f\x8b"
-        regular = os.path.isfile(path)
-    if not gz and regular:
+    if file_compression(path) is None and os.path.isfile(path):
         try:
             return _MappedStream(path, fmt, start, line)
         except (OSError, ValueError):  # a file system without mmap
@@ -432,7 +403,7 @@ def _open_stream(path: str, fmt: str, start: int = 0, line: int = 1):
     return _Stream(path, fmt, start, line)
 
 
-def _parse_box(stream: _Stream, header: bytes, where, fmt) -> BoxInfo:
+def _parse_box(stream: _Stream, header: bytes, where: Where) -> BoxInfo:
     words = header.decode("ascii", "replace").split()[3:]
     tilt_names = [w for w in words if w in ("xy", "xz", "yz")]
     flags = [w for w in words if w not in ("xy", "xz", "yz")]
@@ -442,30 +413,21 @@ def _parse_box(stream: _Stream, header: bytes, where, fmt) -> BoxInfo:
         off = stream.mark()
         line = stream.readline()
         if line is None:
-            ln = stream.lines.at(off)
-            raise DumpParseError(
-                f"{fmt} {where(ln)}: the file ends inside ITEM: BOX BOUNDS; "
-                "expected 3 lines of bounds",
-                path=stream.path,
-                line=ln,
+            raise where.error(
+                "the file ends inside ITEM: BOX BOUNDS; expected 3 lines of bounds",
+                stream.lines.at(off),
             )
         try:
             v = [float(x) for x in line.split()]
         except ValueError:
-            ln = stream.lines.at(off)
-            raise DumpParseError(
-                f"{fmt} {where(ln)}: expected numeric box bounds, found {line[:80]!r}",
-                path=stream.path,
-                line=ln,
+            raise where.error(
+                f"expected numeric box bounds, found {line[:80]!r}", stream.lines.at(off)
             ) from None
         need = 3 if tilt_names else 2
         if len(v) < need or not all(np.isfinite(v)):
-            ln = stream.lines.at(off)
-            raise DumpParseError(
-                f"{fmt} {where(ln)}: expected {need} finite numbers in a box bounds "
-                f"line, found {line[:80]!r}",
-                path=stream.path,
-                line=ln,
+            raise where.error(
+                f"expected {need} finite numbers in a box bounds line, found {line[:80]!r}",
+                stream.lines.at(off),
             )
         vals.append(v)
     lo = np.array([v[0] for v in vals])
@@ -482,8 +444,21 @@ def _parse_box(stream: _Stream, header: bytes, where, fmt) -> BoxInfo:
     return BoxInfo(lo, hi, periodic, tilt)
 
 
+def _is_pre_item(line: bytes) -> bool:
+    return line.startswith(b"ITEM: UNITS") or (
+        line.startswith(b"ITEM: TIME") and not line.startswith(b"ITEM: TIMESTEP")
+    )
+
+
+def _parse_time(v: bytes | None, where: Where, at, off: int) -> float:
+    try:
+        return float(v.strip())
+    except (ValueError, AttributeError):
+        raise where.error(f"expected a number after ITEM: TIME, found {v!r}", at(off)) from None
+
+
 def index_frames(path: str, *, fmt: str = "dump") -> list[tuple[int, int, int]]:
-    """Byte-offset index of a dump: ``(timestep, offset, line)`` of each ``ITEM: TIMESTEP``.
+    """Byte-offset index of a dump: ``(timestep, offset, line)`` of each frame's first header line.
 
     The rows are located and counted but not parsed. Pass an entry's
     ``(offset, line, k)`` as ``start=`` to :func:`iter_blocks` to begin at frame k.
@@ -510,7 +485,7 @@ def iter_blocks(
     kind : {"atoms", "entries"}, optional
         Require this kind of block.
     start : (offset, line, index), optional
-        Begin at the frame whose ``ITEM: TIMESTEP`` is at this byte offset and
+        Begin at the frame whose first header line is at this byte offset and
         line (from :func:`index_frames`), numbered ``index``.
     count_rows : bool
         Check each frame's row count against its header here. By default
@@ -526,6 +501,7 @@ def iter_blocks(
     """
     s = _open_stream(path, fmt, *(start[:2] if start else ()))
     at = s.lines.at
+    units = None  # LAMMPS writes ITEM: UNITS in the first frame only; it holds for the file
     try:
         index = start[2] if start else 0
         while True:
@@ -536,27 +512,36 @@ def iter_blocks(
                 line = s.readline()
             if line is None:
                 if index == 0:
-                    raise DumpParseError(
-                        f"{fmt} '{path}', line {at(off)}: the file is empty or has no ITEM: TIMESTEP; "
-                        "expected a LAMMPS-style text dump",
-                        path=path,
-                        line=1,
+                    raise Where(path, fmt).error(
+                        "the file is empty or has no ITEM: TIMESTEP; expected a LAMMPS-style text dump",
+                        at(off),
                     )
                 return
+            frame_off = off
+            time = None
+            # dump_modify units/time yes: LAMMPS writes these two items before ITEM: TIMESTEP
+            while line is not None and _is_pre_item(line):
+                voff = s.mark()
+                v = s.readline()
+                if line.startswith(b"ITEM: UNITS"):
+                    units = (v or b"").decode("ascii", "replace").strip()
+                else:
+                    time = _parse_time(v, Where(path, fmt, index), at, voff)
+                off = s.mark()
+                line = s.readline()
+            if line is None:
+                raise Where(path, fmt, index).error(
+                    "the file ends inside the frame header; expected ITEM: TIMESTEP", at(off)
+                )
             if not line.startswith(b"ITEM: TIMESTEP"):
                 what = (
                     "ITEM: TIMESTEP"
                     if index == 0
                     else "ITEM: TIMESTEP after the rows of the previous frame"
                 )
-                ln = at(off)
-                raise DumpParseError(
-                    f"{fmt} '{path}', frame {index}, line {ln}: expected {what}, found "
-                    f"{line[:60]!r}",
-                    path=path,
-                    line=ln,
+                raise Where(path, fmt, index).error(
+                    f"expected {what}, found {line[:60]!r}", at(off)
                 )
-            frame_off = off
             off = s.mark()
             tline = s.readline()
             try:
@@ -564,27 +549,14 @@ def iter_blocks(
             except (ValueError, IndexError):
                 timestep = None
             if timestep is None:
-                ln = at(off)
-                raise DumpParseError(
-                    f"{fmt} '{path}', frame {index}, line {ln}: expected an integer "
-                    f"timestep, found {tline!r}",
-                    path=path,
-                    line=ln,
+                raise Where(path, fmt, index).error(
+                    f"expected an integer timestep, found {tline!r}", at(off)
                 )
+            where = Where(path, fmt, index, timestep)
 
-            def fail(what, off, _t=timestep, _i=index):
-                ln = at(off)
-                return DumpParseError(
-                    f"{fmt} '{path}', frame {_i} (timestep {_t}), line {ln}: {what}",
-                    path=path,
-                    line=ln,
-                    timestep=_t,
-                )
+            def fail(what, off, _w=where):
+                return _w.error(what, at(off))
 
-            def where(lno, _t=timestep, _i=index):
-                return f"'{path}', frame {_i} (timestep {_t}), line {lno}"
-
-            time = units = None
             n = None
             box = None
             columns = None
@@ -599,7 +571,9 @@ def iter_blocks(
                         off,
                     )
                 if not h.startswith(_ITEM):
-                    raise fail(f"expected an ITEM: line of the frame header, found {h[:60]!r}", off)
+                    raise fail(
+                        f"expected an ITEM: line of the frame header, found {h[:60]!r}", off
+                    )
                 if h.startswith(b"ITEM: NUMBER OF"):
                     words = h.split()
                     if len(words) > 3 and words[3] != b"ATOMS":
@@ -613,14 +587,10 @@ def iter_blocks(
                     if n < 0:
                         raise fail(f"expected a non-negative integer count, found {v!r}", off)
                 elif h.startswith(b"ITEM: BOX BOUNDS"):
-                    box = _parse_box(s, h, where, fmt)
+                    box = _parse_box(s, h, where)
                 elif h.startswith(b"ITEM: TIME"):
                     off = s.mark()
-                    v = s.readline()
-                    try:
-                        time = float(v.strip())
-                    except (ValueError, AttributeError):
-                        raise fail(f"expected a number after ITEM: TIME, found {v!r}", off) from None
+                    time = _parse_time(s.readline(), where, at, off)
                 elif h.startswith(b"ITEM: UNITS"):
                     v = s.readline()
                     units = (v or b"").decode("ascii", "replace").strip()
@@ -665,9 +635,10 @@ def iter_blocks(
                 time=time,
                 units=units,
                 extra={"bytes_read": s.bytes_read},
+                fmt=fmt,
             )
             if count_rows:
-                check_row_count(block, count_data_rows(data), fmt)
+                check_row_count(block, count_data_rows(data))
             yield block
             index += 1
     finally:
@@ -687,7 +658,7 @@ def count_data_rows(data: bytes) -> int:
     return lines - blank
 
 
-def check_row_count(block: Block, nrows: int, fmt: str = "dump") -> None:
+def check_row_count(block: Block, nrows: int) -> None:
     """Raise a :class:`DumpParseError` when ``nrows`` differs from the header's count."""
     n = block.n
     if nrows == n:
@@ -700,32 +671,10 @@ def check_row_count(block: Block, nrows: int, fmt: str = "dump") -> None:
     else:
         what = f"the header says {n} rows but {nrows} follow"
         lno = block.data_line + n
-    raise block.error(what, lno, fmt)
+    raise block.where.error(what, lno)
 
 
-def _first_bad_line(block: Block, ncols: int, fmt: str) -> DumpParseError:
-    # Slow path, only when the vectorised parse failed: find the offending row for the message.
-    for k, raw in enumerate(block.data.splitlines()):
-        words = raw.split()
-        if not words:
-            continue
-        if len(words) != ncols:
-            return block.error(
-                f"expected {ncols} columns ({' '.join(block.columns)}), found {len(words)}",
-                block.data_line + k,
-                fmt,
-            )
-        for w in words:
-            try:
-                float(w)
-            except ValueError:
-                return block.error(
-                    f"expected a number, found {w[:40]!r}", block.data_line + k, fmt
-                )
-    return block.error("the rows cannot be parsed as numbers", block.data_line, fmt)
-
-
-def parse_numeric(block: Block, fmt: str = "dump", usecols=None) -> np.ndarray:
+def parse_numeric(block: Block, usecols=None) -> np.ndarray:
     """Parse the rows of ``block`` into a float64 array of shape (n, ncols).
 
     Uses ``pyarrow.csv`` on the byte range (single-space delimited, as the
@@ -747,16 +696,16 @@ def parse_numeric(block: Block, fmt: str = "dump", usecols=None) -> np.ndarray:
         return block.parsed
     ncols = len(block.columns)
     if block.n == 0:
-        check_row_count(block, count_data_rows(block.data), fmt)
+        check_row_count(block, count_data_rows(block.data))
         return np.empty((0, ncols))
     arr = _parse_pyarrow(block.data, ncols, usecols)
     if arr is None:
-        arr = _parse_split(block.data, ncols)
+        arr = split_rows(block.data, ncols)
     if arr is None:
         # a count that disagrees (a truncated file) explains a broken last row best
-        check_row_count(block, count_data_rows(block.data), fmt)
-        raise _first_bad_line(block, ncols, fmt)
-    check_row_count(block, arr.shape[0], fmt)
+        check_row_count(block, count_data_rows(block.data))
+        raise first_bad_row(block.data, ncols, block.where, block.data_line, block.columns)
+    check_row_count(block, arr.shape[0])
     return arr
 
 
@@ -788,8 +737,9 @@ def _parse_pyarrow(data: bytes, ncols: int, usecols=None):
                 column_types={n: pa.float64() for n in names[:ncols]},
                 strings_can_be_null=False,
                 quoted_strings_can_be_null=False,
-                include_columns=None if usecols is None else [names[k] for k in range(ncols) if k in keep]
-                + names[ncols:],
+                include_columns=None
+                if usecols is None
+                else [names[k] for k in range(ncols) if k in keep] + names[ncols:],
             ),
         )
     except (
@@ -816,36 +766,18 @@ def _parse_pyarrow(data: bytes, ncols: int, usecols=None):
     return out
 
 
-def _parse_split(data: bytes, ncols: int):
-    words = data.split()
-    if len(words) % ncols:
-        return None
-    # a row-by-row check of the count per line happens only on failure
-    lines = [ln for ln in data.splitlines() if ln.strip()]
-    if len(words) != ncols * len(lines):
-        return None
-    try:
-        arr = np.array(words).astype(np.float64)
-    except (ValueError, OverflowError):
-        return None
-    return arr.reshape(len(lines), ncols)
-
-
 _DONE = object()
 
 
-def prefetch_blocks(
-    blocks_factory, fmt: str = "dump", want=None, usecols=None, workers: int = 2
-) -> Iterator[Block]:
+def prefetch_blocks(blocks_factory, want=None, usecols=None, workers: int = 2) -> Iterator[Block]:
     """Scan ahead in a worker thread and parse the next frames in a small pool.
 
     Parameters
     ----------
     blocks_factory : callable
         Returns the block iterator (created and closed inside the scanning
-        thread, so its file is opened and closed there).
-    fmt : str
-        Name for error messages.
+        thread, so its file is opened and closed there); each block carries
+        its format label for errors.
     want : callable, optional
         ``want(timestep) -> bool``: frames for which it is False are passed on
         unparsed (the caller skips them).
@@ -886,7 +818,7 @@ def prefetch_blocks(
 
     def parse(b: Block) -> None:
         try:
-            b.parsed = parse_numeric(b, fmt, usecols(b) if usecols else None)
+            b.parsed = parse_numeric(b, usecols(b) if usecols else None)
         except DumpParseError as e:
             b.parse_error = e
 

@@ -14,7 +14,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ._scan import open_binary
+from ._core import open_binary
 
 __all__ = ["ScriptInfo", "parse_script"]
 

@@ -209,4 +209,3 @@ def virtual_particles(
         if f"v{a}" in columns:
             virt[f"v{a}"] = np.zeros(len(uw))
     return virt
-

@@ -31,19 +31,26 @@ from collections.abc import Iterator, Mapping
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
-from ..errors import DumpParseError, ValidationError
 from ..tables import Box, Snapshot
 from ..tables._ids import IdLookup
-from ._scan import Block, expand_paths, iter_blocks, parse_numeric, prefetch_blocks
+from ._atoms import (
+    int_column,
+    matched_frames,
+    particle_matcher,
+    particle_usecols,
+    prefetch_series,
+    read_particle_block,
+    static_from_blocks,
+)
+from ._core import build_snapshot, check_finite, expand_paths
+from ._scan import Block, parse_numeric
 from ._script import ScriptInfo, parse_script
-from ._walls import check_walls_spec, static_ids, wall_mask
+from ._walls import check_walls_spec
 
 __all__ = ["iter_read_lammps", "read_particle_block", "write_lammps"]
 
 FMT_LOCAL = "lammps dump local"
-FMT_ATOMS = "lammps dump custom"
 
 #: Pair styles whose compute pair/local p1..p3 are the tangential force on i.
 GRANULAR_STYLES = ("gran/hooke", "gran/hooke/history", "gran/hertz/history", "granular")
@@ -65,150 +72,6 @@ _LOCAL_KEYWORDS = {
     "fy",
     "fz",
 } | {f"p{k}" for k in range(1, 21)}
-
-_ID_EXACT_LIMIT = 1_000_000
-
-
-# ------------------------------------------------------------------ particles
-def _box_of(block: Block, dim: int) -> Box:
-    b = block.box
-    tilt = None
-    if b.tilt is not None and any(t != 0 for t in b.tilt):
-        tilt = (b.tilt[0],) if dim == 2 else b.tilt
-    try:
-        return Box(b.lo[:dim], b.hi[:dim], b.periodic[:dim], tilt=tilt)
-    except ValidationError as e:
-        raise block.error(f"invalid box: {e}") from None
-
-
-def _check_finite(block: Block, arr: np.ndarray, fmt: str, cols=None) -> None:
-    """Raise on the first NaN/inf (lowest row) in the columns ``cols`` (default all)."""
-    first = None
-    for c in range(arr.shape[1]) if cols is None else sorted(cols):
-        v = arr[:, c]
-        if np.isfinite(v.sum()):
-            continue  # one pass per column; a sum that overflows falls through to the check
-        bad = np.flatnonzero(~np.isfinite(v))
-        if bad.size and (first is None or bad[0] < first[0]):
-            first = (int(bad[0]), c)
-    if first is not None:
-        r, c = first
-        raise block.error(
-            f"expected finite numbers, found {arr[r, c]} in column '{block.columns[c]}'",
-            block.data_line + r,
-            fmt,
-        )
-
-
-def _int_column(block: Block, arr: np.ndarray, k: int, fmt: str, what: str) -> np.ndarray:
-    v = arr[:, k]
-    bad = v != np.round(v)
-    if bad.any():
-        r = int(np.flatnonzero(bad)[0])
-        raise block.error(
-            f"expected an integer {what} in column '{block.columns[k]}', found {v[r]!r}",
-            block.data_line + r,
-            fmt,
-        )
-    if v.size and np.abs(v).max() >= _ID_EXACT_LIMIT:
-        # %g (6 significant digits, the engines' default) turns 1234567 into 1.23457e+06
-        rows = block.data.splitlines()
-        for r, line in enumerate(rows):
-            words = line.split()
-            if len(words) > k and (b"e" in words[k] or b"E" in words[k]):
-                raise block.error(
-                    f"the {what} {words[k].decode()!r} in column '{block.columns[k]}' is written with 6 "
-                    "significant digits (%g), so ids of 10^6 and more are ambiguous; write them exactly, "
-                    "e.g. `dump_modify <dump-ID> format float %.15g` (LAMMPS) or `format line` with %d",
-                    block.data_line + r,
-                    fmt,
-                )
-    return v.astype(np.int64)
-
-
-_PARTICLE_COLUMNS = frozenset(
-    {"id", "type", "radius", "diameter", "vx", "vy", "vz", "fx", "fy", "fz"}
-    | {f"{a}{k}" for a in "xyz" for k in ("", "u", "s", "su")}
-)
-
-
-def particle_usecols(block: Block, dim: int | None) -> set[int]:
-    """Header positions of the ``dump custom`` columns :func:`read_particle_block` reads."""
-    skip = {"vz", "fz"} if dim == 2 else set()
-    return {q for q, c in enumerate(block.columns) if c in _PARTICLE_COLUMNS and c not in skip}
-
-
-def read_particle_block(block: Block, dim: int | None, fmt: str = FMT_ATOMS):
-    """Parse a ``dump custom`` frame into canonical particle columns.
-
-    Parameters
-    ----------
-    block : Block
-        An ``ITEM: ATOMS`` frame.
-    dim : int or None
-        2 or 3; None detects 2-D when every z is equal.
-
-    Returns
-    -------
-    (dict, Box, int)
-        Column arrays (``id type x y z radius`` and any of ``vx..fz``), the
-        box and the dimension.
-    """
-    arr = parse_numeric(block, fmt)
-    _check_finite(block, arr, fmt, particle_usecols(block, dim))
-    cols = {c: k for k, c in enumerate(block.columns)}
-    missing = []
-    if "id" not in cols:
-        missing.append("id")
-    pos_kind = None
-    for kind in ("", "u", "s", "su"):
-        if all(f"{a}{kind}" in cols for a in "xy"):
-            pos_kind = kind
-            break
-    if pos_kind is None:
-        missing.append("x y (or xs ys, xu yu, xsu ysu)")
-    if "radius" not in cols and "diameter" not in cols:
-        missing.append("radius (or diameter)")
-    if missing:
-        raise block.error(
-            f"missing required column(s) {', '.join(missing)}; the header has "
-            f"{' '.join(block.columns)}. Add them to the dump custom command.",
-            block.data_line - 1,
-            fmt,
-        )
-    out = {"id": _int_column(block, arr, cols["id"], fmt, "atom id")}
-    n = len(out["id"])
-    out["type"] = (
-        _int_column(block, arr, cols["type"], fmt, "atom type")
-        if "type" in cols
-        else np.ones(n, np.int64)
-    )
-    z_name = f"z{pos_kind}"
-    has_z = z_name in cols
-    s = np.zeros((n, 3))
-    for q, a in enumerate("xyz"):
-        name = f"{a}{pos_kind}"
-        if name in cols:
-            s[:, q] = arr[:, cols[name]]
-    if dim is None:
-        dim = 2 if (not has_z or n == 0 or np.all(s[:, 2] == s[0, 2])) and n > 1 else 3
-        if not has_z:
-            dim = 2
-    b = block.box
-    if pos_kind in ("s", "su"):
-        lo, hi = b.lo, b.hi
-        L = hi - lo
-        xy, xz, yz = b.tilt if b.tilt is not None else (0.0, 0.0, 0.0)
-        x = lo[0] + s[:, 0] * L[0] + s[:, 1] * xy + s[:, 2] * xz
-        y = lo[1] + s[:, 1] * L[1] + s[:, 2] * yz
-        z = lo[2] + s[:, 2] * L[2]
-        s = np.column_stack([x, y, z])
-    out["x"], out["y"], out["z"] = s[:, 0], s[:, 1], s[:, 2]
-    out["radius"] = arr[:, cols["radius"]] if "radius" in cols else arr[:, cols["diameter"]] / 2
-    for k in ("vx", "vy", "vz", "fx", "fy", "fz"):
-        if k in cols and (dim == 3 or k[-1] != "z"):
-            out[k] = arr[:, cols[k]]
-    return out, _box_of(block, dim), dim
 
 
 # ------------------------------------------------------------------ contacts
@@ -255,24 +118,21 @@ def local_usecols(kw: list, dim: int | None) -> set[int]:
     return {q for q, k in enumerate(kw) if k in want}
 
 
-def _local_frame(
-    block: Block, kw: list, parts: dict, box: Box, granular: bool, fmt=FMT_LOCAL
-) -> dict:
-    arr = parse_numeric(block, fmt)
+def _local_frame(block: Block, kw: list, parts: dict, box: Box, granular: bool) -> dict:
+    arr = parse_numeric(block)
     usecols = local_usecols(kw, box.dim)  # what the worker parsed (2-D: no z components)
-    _check_finite(block, arr, fmt, usecols)
+    check_finite(arr, block.where, block.data_line, block.columns, usecols)
     col = {k: q for q, k in enumerate(kw) if k is not None and q in usecols}
-    i = _int_column(block, arr, col["patom1"], fmt, "atom id")
-    j = _int_column(block, arr, col["patom2"], fmt, "atom id")
+    i = int_column(block, arr, col["patom1"], "atom id")
+    j = int_column(block, arr, col["patom2"], "atom id")
     ri, rj = IdLookup(parts["id"])(i, j)
     unknown = (ri < 0) | (rj < 0)
     if unknown.any():
         r = int(np.flatnonzero(unknown)[0])
-        raise block.error(
+        raise block.where.error(
             f"the contact ({i[r]}, {j[r]}) names a particle that is not in the particles "
             "frame of the same timestep; expected every patom1/patom2 id to be an atom id",
             block.data_line + r,
-            fmt,
         )
     rad = parts["radius"]
     radsum = rad[ri] + rad[rj]
@@ -292,7 +152,11 @@ def _local_frame(
             keep |= arr[:, col[k]] != 0
     # the force columns used below, each a contiguous copy of the kept rows
     # (np.compress of a column is ~3x faster than arr[keep, q] on these sizes)
-    sel = {k: np.compress(keep, arr[:, q]) for k, q in col.items() if k not in ("patom1", "patom2", "dist")}
+    sel = {
+        k: np.compress(keep, arr[:, q])
+        for k, q in col.items()
+        if k not in ("patom1", "patom2", "dist")
+    }
     i, j, overlap = (np.compress(keep, v) for v in (i, j, radsum - dist))
     out = {"i": i, "j": j, "overlap": overlap}
     m = len(i)
@@ -331,11 +195,10 @@ def _ensure_required(block: Block, kw: list, header_hint: str) -> None:
     missing = [k for k in ("patom1", "patom2") if k not in kw]
     if missing:
         unknown = [h for h, k in zip(block.columns, kw, strict=False) if k is None]
-        raise block.error(
+        raise block.where.error(
             f"cannot tell which columns hold {', '.join(missing)} (the pair's atom ids). The header has "
             f"{' '.join(block.columns)}; unresolved: {' '.join(unknown) or 'none'}. {header_hint}",
-            block.data_line - 1,
-            FMT_LOCAL,
+            block.header_line,
         )
 
 
@@ -344,121 +207,6 @@ _HINT = (
     "mapping each c_ID[k] to its keyword, e.g. columns={'c_prop[1]': 'patom1', 'c_prop[2]': 'patom2', "
     "'c_pl[1]': 'dist', ...}."
 )
-
-
-class FrameMatcher:
-    """Pairs contact frames with particle frames of the same timestep, streaming both."""
-
-    def __init__(
-        self, particle_blocks: Iterator[Block], fmt: str, contact_path: str, particle_path: str
-    ):
-        self.it = particle_blocks
-        self.fmt = fmt
-        self.cpath = contact_path
-        self.ppath = particle_path
-        self.pending = None
-        self.seen = []
-
-    def close(self) -> None:
-        """Close the particle stream now (its file), not whenever the generator is collected."""
-        close = getattr(self.it, "close", None)
-        if close is not None:
-            close()
-
-    def get(self, cb: Block) -> Block:
-        while True:
-            pb = self.pending if self.pending is not None else next(self.it, None)
-            self.pending = None
-            if pb is None:
-                raise DumpParseError(
-                    f"{self.fmt} {cb.where()}: no particle frame with timestep {cb.timestep} in '{self.ppath}' "
-                    f"(particle timesteps read: {_fmt_steps(self.seen)}); expected the particle and contact "
-                    "dumps to be written at the same timesteps (same dump interval).",
-                    path=cb.path,
-                    timestep=cb.timestep,
-                    line=cb.data_line - 9,
-                )
-            self.seen.append(pb.timestep)
-            if pb.timestep == cb.timestep:
-                return pb
-            if pb.timestep > cb.timestep:
-                self.pending = pb
-                raise DumpParseError(
-                    f"{self.fmt} {cb.where()}: the particles file '{self.ppath}' has no frame with timestep "
-                    f"{cb.timestep} (next particle timestep {pb.timestep}; read so far: "
-                    f"{_fmt_steps(self.seen)}); expected matching timesteps.",
-                    path=cb.path,
-                    timestep=cb.timestep,
-                    line=cb.data_line - 9,
-                )
-
-
-def _fmt_steps(s: list) -> str:
-    return ", ".join(map(str, s[:6])) + (", ..." if len(s) > 6 else "") if s else "none"
-
-
-def iter_series(paths: list[str], fmt: str, kind: str | None = None) -> Iterator[Block]:
-    for p in paths:
-        yield from iter_blocks(p, fmt=fmt, kind=kind)
-
-
-def prefetch_series(
-    paths: list[str], fmt: str, kind: str | None = None, want=None, usecols=None
-) -> Iterator[Block]:
-    """:func:`iter_series` with the next frame scanned and parsed in a worker thread."""
-    return prefetch_blocks(
-        lambda: iter_series(paths, fmt, kind),
-        fmt,
-        None if want is None else (lambda t: t in want),
-        usecols,
-    )
-
-
-def _static_from_blocks(paths: list[str], dim_hint) -> np.ndarray | None:
-    def frames():
-        for b in iter_series(paths, FMT_ATOMS, "atoms"):
-            parts, _box, _ = read_particle_block(b, dim_hint)
-            yield parts["id"], np.column_stack([parts["x"], parts["y"], parts["z"]])
-
-    return static_ids(frames())
-
-
-def build_snapshot(
-    parts: dict,
-    cons: dict | None,
-    box: Box,
-    block: Block,
-    *,
-    walls,
-    static,
-    fixed=None,
-    source: str,
-    fmt: str,
-    check_normals: bool = True,
-    extra_parts=None,
-) -> Snapshot:
-    """Wall flags + validation; a ValidationError becomes a DumpParseError naming file and frame."""
-    p = dict(parts)
-    p["wall"] = wall_mask(walls, p, box.lo, box.hi, box.periodic, fixed=fixed, static=static)
-    p.pop("fixed", None)
-    # plain column arrays: from_pandas takes them without building a DataFrame first
-    pdf = p
-    if extra_parts is not None:
-        pdf = pd.concat([pd.DataFrame(p), pd.DataFrame(extra_parts)], ignore_index=True)
-    try:
-        return Snapshot.from_pandas(
-            pdf,
-            cons,
-            box,
-            frame=block.timestep,
-            time=block.time,
-            source=source,
-            check_normals=check_normals,
-        )
-    except ValidationError as e:
-        raise DumpParseError(
-            f"{fmt} {block.where()}: {e}", path=block.path, timestep=block.timestep
-        ) from e
 
 
 def iter_read_lammps(
@@ -528,19 +276,15 @@ def iter_read_lammps(
             for s in GRANULAR_STYLES
         )
     want = None if frames is None else {int(f) for f in frames}
-    static = _static_from_blocks(ppaths, dim) if walls == "auto" else None
+    static = static_from_blocks(ppaths, dim) if walls == "auto" else None
+
     def contact_cols(block):  # the worker parses only the columns the frame needs
         try:
             return local_usecols(resolve_local_columns(block.columns, columns, script), dim)
         except ValueError:
             return None  # the main thread reports the bad columns= when it gets there
 
-    matcher = FrameMatcher(
-        prefetch_series(ppaths, FMT_ATOMS, "atoms", want, lambda b: particle_usecols(b, dim)),
-        FMT_LOCAL,
-        cpaths[0],
-        ", ".join(ppaths),
-    )
+    matcher = particle_matcher(ppaths, want, lambda b: particle_usecols(b, dim))
     blocks = prefetch_series(cpaths, FMT_LOCAL, want=want, usecols=contact_cols)
     try:
         yield from _lammps_frames(
@@ -551,42 +295,11 @@ def iter_read_lammps(
         blocks.close()
 
 
-def matched_frames(blocks, matcher, want, dim, fmt: str, what: str, progress_callback=None):
-    """Contact blocks paired with their particle frame: yields ``(block, particles, box)``.
-
-    Skips frames not in ``want`` unparsed, reports bytes read, and refuses a
-    per-atom dump given as the contact file (``what`` names the expected dump).
-    """
-    for cb in blocks:
-        if cb.kind == "atoms":
-            raise cb.error(
-                f"this is a per-atom dump (ITEM: ATOMS); expected the {what} as path and this "
-                "file as particles=",
-                cb.data_line - 1,
-                fmt,
-            )
-        if progress_callback is not None:
-            progress_callback(cb.extra["bytes_read"])
-        if want is not None and cb.timestep not in want:
-            continue
-        pb = matcher.get(cb)
-        if cb.time is None:
-            cb.time = pb.time
-        parts, box, _ = read_particle_block(pb, dim)
-        yield cb, parts, box
-
-
 def _lammps_frames(
     blocks, matcher, want, dim, columns, script, granular, walls, static, progress_callback
 ):
     frames = matched_frames(
-        blocks,
-        matcher,
-        want,
-        dim,
-        FMT_LOCAL,
-        "contact dump local (ITEM: ENTRIES)",
-        progress_callback,
+        blocks, matcher, want, dim, "contact dump local (ITEM: ENTRIES)", progress_callback
     )
     for cb, parts, box in frames:
         kw = resolve_local_columns(cb.columns, columns, script)
@@ -594,7 +307,7 @@ def _lammps_frames(
         cons = _local_frame(cb, kw, parts, box, granular)
         src = f"lammps {os.path.basename(cb.path)}"
         yield build_snapshot(
-            parts, cons, box, cb, walls=walls, static=static, source=src, fmt=FMT_LOCAL
+            parts, cons, box, cb.where, time=cb.time, walls=walls, static=static, source=src
         )
 
 

@@ -38,20 +38,18 @@ import numpy as np
 
 from ..tables import WALL_SIDE_RULE, Snapshot
 from ..tables._ids import id_rows
-from ._scan import Block, expand_paths, parse_numeric
-from ._script import parse_script
-from ._walls import check_walls_spec, face_ids, virtual_particles, wall_mask
-from .lammps import (
-    FMT_ATOMS,
-    FrameMatcher,
-    _check_finite,
-    _int_column,
-    _static_from_blocks,
-    build_snapshot,
+from ._atoms import (
+    int_column,
     iter_series,
     matched_frames,
+    particle_matcher,
     prefetch_series,
+    static_from_blocks,
 )
+from ._core import FrameMatcher, build_snapshot, check_finite, expand_paths
+from ._scan import Block, parse_numeric
+from ._script import parse_script
+from ._walls import check_walls_spec, face_ids, virtual_particles, wall_mask
 
 __all__ = ["iter_read_liggghts", "sniff_liggghts"]
 
@@ -100,11 +98,16 @@ def sniff_liggghts(path, head: bytes) -> bool:
     return False
 
 
-def expand_keywords(keywords: list[str], ncols: int, names: dict, where: str) -> list[str]:
+def expand_keywords(
+    keywords: list[str], ncols: int, names: dict, where: str | None = None
+) -> list[str]:
     """Column names of a pair/wall gran local compute, in the code's fixed block order.
 
-    ``ncols`` (the largest ``c_ID[k]`` of the dump) sizes the ``history`` block.
+    ``ncols`` (the largest ``c_ID[k]`` of the dump) sizes the ``history`` block;
+    ``where``, when given, prefixes the ValueError raised for keywords that do
+    not fit.
     """
+    pre = f"{where}: " if where else ""
     kws = [k for k in keywords if k in names or k == "history" or k == "ms_id"]
     if not kws:
         kws = list(_DEFAULT)
@@ -112,8 +115,7 @@ def expand_keywords(keywords: list[str], ncols: int, names: dict, where: str) ->
     unknown = [k for k in keywords if k not in names and k not in ("history", "ms_id")]
     if unknown:
         raise ValueError(
-            f"{where}: unknown pair/gran/local keyword(s) {unknown}; known: "
-            f"{[b for b, _ in _BLOCKS]}."
+            f"{pre}unknown pair/gran/local keyword(s) {unknown}; known: {[b for b, _ in _BLOCKS]}."
         )
     fixed = sum(n for b, n in _BLOCKS if b in present and n is not None)
     out = []
@@ -124,7 +126,7 @@ def expand_keywords(keywords: list[str], ncols: int, names: dict, where: str) ->
             nh = ncols - fixed
             if nh < 0:
                 raise ValueError(
-                    f"{where}: the keywords {kws} need at least {fixed} columns, the dump has {ncols}."
+                    f"{pre}the keywords {kws} need at least {fixed} columns, the dump has {ncols}."
                 )
             out += [f"h{k + 1}" for k in range(nh)]
         else:
@@ -132,71 +134,67 @@ def expand_keywords(keywords: list[str], ncols: int, names: dict, where: str) ->
     return out
 
 
-def _column_map(block: Block, keywords, names, fmt) -> dict:
+def _column_map(block: Block, keywords, names) -> dict:
+    style = block.fmt.split()[-1]
     ids = set()
     ks = []
     for c in block.columns:
         m = re.fullmatch(r"c_([A-Za-z0-9_\-]+)\[(\d+)\]", c)
         if not m:
-            raise block.error(
-                f"expected columns named c_ID[k] (a compute {fmt.split()[1]} array), found '{c}'",
-                block.data_line - 1,
-                fmt,
+            raise block.where.error(
+                f"expected columns named c_ID[k] (a compute {style} array), found '{c}'",
+                block.header_line,
             )
         ids.add(m.group(1))
         ks.append(int(m.group(2)))
     if len(ids) != 1:
-        raise block.error(
-            f"expected the columns of one compute, found computes {sorted(ids)}",
-            block.data_line - 1,
-            fmt,
+        raise block.where.error(
+            f"expected the columns of one compute, found computes {sorted(ids)}", block.header_line
         )
     cid = ids.pop()
     kw = keywords.get(cid) if isinstance(keywords, dict) else keywords
     if kw is None:
-        raise block.error(
+        raise block.where.error(
             f"the meaning of the columns of compute '{cid}' is unknown; pass input_script= (the script or log "
-            f"with `compute {cid} ... {fmt.split()[1]} <keywords>`) or columns=[<keywords>] "
+            f"with `compute {cid} ... {style} <keywords>`) or columns=[<keywords>] "
             "(e.g. ['pos', 'id', 'force', 'delta'])",
-            block.data_line - 1,
-            fmt,
+            block.header_line,
         )
     try:
-        full = expand_keywords(list(kw), max(ks), names, f"{fmt} {block.where()}")
+        full = expand_keywords(list(kw), max(ks), names)
     except ValueError as e:
-        raise block.error(str(e).split(": ", 1)[-1], block.data_line - 1, fmt) from None
+        raise block.where.error(str(e), block.header_line) from None
     out = {}
     for q, k in enumerate(ks):
         if k > len(full):
-            raise block.error(
+            raise block.where.error(
                 f"column c_{cid}[{k}] does not exist: the keywords {list(kw)} give {len(full)} "
                 "columns",
-                block.data_line - 1,
-                fmt,
+                block.header_line,
             )
         out[full[k - 1]] = q
     return out
 
 
-def _pair_frame(block, col, parts, box, fmt=FMT_PAIR) -> dict:
-    arr = parse_numeric(block, fmt)
-    _check_finite(block, arr, fmt)
+def _pair_frame(block, col, parts, box) -> dict:
+    arr = parse_numeric(block)
+    check_finite(arr, block.where, block.data_line, block.columns)
     if "id1" not in col or "id2" not in col:
-        raise block.error(
-            "the compute has no 'id' keyword: the pair ids are needed", block.data_line - 1, fmt
+        raise block.where.error(
+            "the compute has no 'id' keyword: the pair ids are needed", block.header_line
         )
-    i = _int_column(block, arr, col["id1"], fmt, "particle id")
-    j = _int_column(block, arr, col["id2"], fmt, "particle id")
+    i = int_column(block, arr, col["id1"], "particle id")
+    j = int_column(block, arr, col["id2"], "particle id")
     dim = box.dim
-    ri, rj = _rows(block, parts, i, j, fmt)
+    ri, rj = _rows(block, parts, i, j)
     x = np.column_stack([parts[a] for a in "xyz"[:dim]])
     d = box.minimum_image(x[rj] - x[ri]) if len(i) else np.zeros((0, dim))
     dist = np.linalg.norm(d, axis=1)
     bad = dist == 0
     if bad.any():
         r = int(np.flatnonzero(bad)[0])
-        raise block.error(
-            f"particles {i[r]} and {j[r]} are at the same position", block.data_line + r, fmt
+        raise block.where.error(
+            f"particles {i[r]} and {j[r]} are at the same position", block.data_line + r
         )
     n = d / dist[:, None]
     out = _contact_columns(i, j, n, arr, col, dim)
@@ -241,7 +239,7 @@ def _forces(out, arr, col, n, dim, pre):
         out["fz"] = np.zeros(m)
 
 
-def _rows(block, parts, i, j, fmt):
+def _rows(block, parts, i, j):
     out = []
     for v in (i, j):
         if v is None:
@@ -250,43 +248,41 @@ def _rows(block, parts, i, j, fmt):
         unknown = rows < 0
         if unknown.any():
             r = int(np.flatnonzero(unknown)[0])
-            raise block.error(
+            raise block.where.error(
                 f"the contact names particle {v[r]}, which is not in the particles frame of the "
                 "same timestep",
                 block.data_line + r,
-                fmt,
             )
         out.append(rows)
     return out
 
 
-def _wall_frame(block, col, parts, box, base_id, fmt=FMT_WALL):
+def _wall_frame(block, col, parts, box, base_id):
     """Particle-mesh contacts and their virtual wall particles."""
-    arr = parse_numeric(block, fmt)
-    _check_finite(block, arr, fmt)
+    arr = parse_numeric(block)
+    check_finite(arr, block.where, block.data_line, block.columns)
     dim = box.dim
     need = [k for k in ("id1", "cx", "cy", "cz") if k not in col]
     if need:
-        raise block.error(
+        raise block.where.error(
             "wall/gran/local needs the 'pos' and 'id' keywords (contact point and particle id)",
-            block.data_line - 1,
-            fmt,
+            block.header_line,
         )
-    pid = _int_column(block, arr, col["id1"], fmt, "particle id")
+    pid = int_column(block, arr, col["id1"], "particle id")
     mesh = (
-        _int_column(block, arr, col["mesh"], fmt, "mesh index")
+        int_column(block, arr, col["mesh"], "mesh index")
         if "mesh" in col
         else np.zeros(len(pid), np.int64)
     )
-    (rp,) = _rows(block, parts, pid, None, fmt)
+    (rp,) = _rows(block, parts, pid, None)
     x = np.column_stack([parts[a] for a in "xyz"[:dim]])
     cp = np.column_stack([arr[:, col[f"c{a}"]] for a in "xyz"])
     d = box.minimum_image(cp[:, :dim] - x[rp]) if len(pid) else np.zeros((0, dim))
     dist = np.linalg.norm(d, axis=1)
     if (dist == 0).any():
         r = int(np.flatnonzero(dist == 0)[0])
-        raise block.error(
-            "a wall contact point coincides with the particle centre", block.data_line + r, fmt
+        raise block.where.error(
+            "a wall contact point coincides with the particle centre", block.data_line + r
         )
     n = d / dist[:, None]
     wid = face_ids(n, mesh, base_id)
@@ -373,14 +369,10 @@ def iter_read_liggghts(
     if isinstance(wall_kw, dict) and not wall_kw:
         wall_kw = None
     want = None if frames is None else {int(f) for f in frames}
-    static = _static_from_blocks(ppaths, dim) if walls == "auto" else None
-    pm = FrameMatcher(
-        prefetch_series(ppaths, FMT_ATOMS, "atoms", want), FMT_PAIR, cpaths[0], ", ".join(ppaths)
-    )
+    static = static_from_blocks(ppaths, dim) if walls == "auto" else None
+    pm = particle_matcher(ppaths, want)
     wm = (
-        FrameMatcher(
-            iter_series(wpaths, FMT_WALL, "entries"), FMT_PAIR, cpaths[0], ", ".join(wpaths)
-        )
+        FrameMatcher(iter_series(wpaths, FMT_WALL, "entries"), ", ".join(wpaths))
         if wpaths
         else None
     )
@@ -398,20 +390,18 @@ def iter_read_liggghts(
 def _liggghts_frames(
     blocks, pm, wm, want, dim, pair_kw, wall_kw, walls, static, progress_callback
 ):
-    frames = matched_frames(
-        blocks, pm, want, dim, FMT_PAIR, "pair/gran/local dump local", progress_callback
-    )
+    frames = matched_frames(blocks, pm, want, dim, "pair/gran/local dump local", progress_callback)
     for cb, parts, box in frames:
-        col = _column_map(cb, pair_kw, _NAMES_PAIR, FMT_PAIR)
+        col = _column_map(cb, pair_kw, _NAMES_PAIR)
         cons = _pair_frame(cb, col, parts, box)
         src = f"liggghts {os.path.basename(cb.path)}"
         if wm is None:
             yield build_snapshot(
-                parts, cons, box, cb, walls=walls, static=static, source=src, fmt=FMT_PAIR
+                parts, cons, box, cb.where, time=cb.time, walls=walls, static=static, source=src
             )
             continue
-        wb = wm.get(cb)
-        wcol = _column_map(wb, wall_kw, _NAMES_WALL, FMT_WALL)
+        wb = wm.get(cb.where, cb.line)
+        wcol = _column_map(wb, wall_kw, _NAMES_WALL)
         base = int(parts["id"].max()) + 1 if len(parts["id"]) else 1
         wcons, virt = _wall_frame(wb, wcol, parts, box, base)
         p = dict(parts)
@@ -423,11 +413,11 @@ def _liggghts_frames(
             p,
             merged,
             box,
-            cb,
+            cb.where,
+            time=cb.time,
             walls=walls,
             static=static,
             source=src,
-            fmt=FMT_PAIR,
             check_normals=False,
             extra_parts=virt,
         )

@@ -33,6 +33,7 @@ themselves (kept; the network ignores wall-wall contacts).
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import re
 from collections.abc import Iterator
@@ -40,9 +41,16 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import DumpParseError
 from ..tables import WALL_SIDE_RULE, Box, Snapshot
-from ._scan import Block, BoxInfo, _parse_split, expand_paths, open_binary
+from ._core import (
+    Where,
+    build_snapshot,
+    check_finite,
+    check_integers,
+    expand_paths,
+    open_binary,
+    parse_text_rows,
+)
 from ._walls import (
     check_walls_spec,
     face_ids,
@@ -50,7 +58,6 @@ from ._walls import (
     virtual_particles,
     wall_mask,
 )
-from .lammps import build_snapshot
 
 __all__ = ["iter_read_yade", "read_interactions", "read_spheres"]
 
@@ -62,40 +69,16 @@ def _read_text(path: str) -> bytes:
         return f.read()
 
 
-def _err(path, what, line=None, frame=None):
-    where = (
-        f"'{path}'"
-        + (f", frame (iteration {frame})" if frame is not None else "")
-        + (f", line {line}" if line is not None else "")
-    )
-    return DumpParseError(f"{FMT} {where}: {what}", path=path, line=line, timestep=frame)
+def _where(path: str) -> Where:
+    return Where(path, FMT, step="iteration")
 
 
-def _numeric(path, data: bytes, ncols: int, first_line: int, frame=None, sep=None) -> np.ndarray:
+def _numeric(where: Where, data: bytes, names: list[str], first_line: int, sep=None) -> np.ndarray:
+    """Rows of finite numbers, one column per name; row 0 is at ``first_line``."""
     if sep is not None:
         data = data.replace(sep, b" ")
-    if not data.strip():
-        return np.empty((0, ncols))
-    arr = _parse_split(data, ncols)
-    if arr is None:
-        for k, line in enumerate(data.splitlines()):
-            w = line.split()
-            if not w:
-                continue
-            if len(w) != ncols:
-                raise _err(path, f"expected {ncols} fields, found {len(w)}", first_line + k, frame)
-            for x in w:
-                try:
-                    float(x)
-                except ValueError:
-                    raise _err(
-                        path, f"expected a number, found {x[:40]!r}", first_line + k, frame
-                    ) from None
-        raise _err(path, "the rows cannot be parsed as numbers", first_line, frame)
-    bad = ~np.isfinite(arr)
-    if bad.any():
-        r = int(np.argwhere(bad)[0][0])
-        raise _err(path, "expected finite numbers, found nan or inf", first_line + r, frame)
+    arr = parse_text_rows(data, len(names), where, first_line, names)
+    check_finite(arr, where, first_line, names)
     return arr
 
 
@@ -107,31 +90,48 @@ _TEXTEXT = {
 }
 
 
-def _ids(path, v, first_line, frame=None):
-    bad = v != np.round(v)
-    if bad.any():
-        r = int(np.flatnonzero(bad)[0])
-        raise _err(path, f"expected an integer body id, found {v[r]}", first_line + r, frame)
+def _ids(where: Where, v, first_line):
+    check_integers(v, where, first_line, "body id")
     if v.size and np.abs(v).max() >= 1_000_000:
-        raise _err(
-            path,
+        raise where.error(
             "body ids of 10^6 and more are written with 6 significant digits (%g) and are "
             "ambiguous; export them with '%d' (the contactnet snippet does)",
             first_line,
-            frame,
         )
     return v.astype(np.int64)
 
 
 def read_spheres(path: str) -> dict:
-    """Particle columns from a textExt or VTK spheres file (``fixed`` from ``dynamic``)."""
+    """Particle columns from a textExt or VTK spheres file.
+
+    Parameters
+    ----------
+    path : str
+        A ``yade.export.textExt`` file or a ``VTKExporter`` spheres file
+        (docs/reading.md, "YADE").
+
+    Returns
+    -------
+    dict
+        ``id type x y z radius``, any of ``vx vy vz``, and ``fixed`` from
+        ``dynamic`` when exported.
+
+    Raises
+    ------
+    DumpParseError
+        On a malformed file (file, line and what was expected).
+    """
+    return _read_spheres(_where(path))
+
+
+def _read_spheres(where: Where) -> dict:
+    path = where.file
     raw = _read_text(path)
     if raw.lstrip().startswith(b"# vtk DataFile"):
-        return _vtk_spheres(path, raw)
+        return _vtk_spheres(where, raw)
     lines = raw.split(b"\n")
     if not lines or not lines[0].startswith(b"#format"):
-        raise _err(
-            path,
+        raise where.error(
             "expected a yade.export.textExt file starting with '#format ...' or a VTK spheres file",
             1,
         )
@@ -143,8 +143,7 @@ def read_spheres(path: str) -> dict:
         k += 1
     if fmt == "x_y_z_r_attrs":
         if not comments or comments[-1][:4] != ["x", "y", "z", "r"]:
-            raise _err(
-                path,
+            raise where.error(
                 "an x_y_z_r_attrs export needs the column names in its comment "
                 "(comment='id dynamic vx vy vz', see docs/reading.md)",
                 2,
@@ -153,20 +152,19 @@ def read_spheres(path: str) -> dict:
     elif fmt in _TEXTEXT:
         names = _TEXTEXT[fmt]
     else:
-        raise _err(
-            path,
+        raise where.error(
             f"unsupported textExt format {fmt!r}; expected one of {[*_TEXTEXT, 'x_y_z_r_attrs']}",
             1,
         )
-    arr = _numeric(path, b"\n".join(lines[k:]), len(names), k + 1)
+    arr = _numeric(where, b"\n".join(lines[k:]), names, k + 1)
     cols = {n: arr[:, q] for q, n in enumerate(names)}
-    return _sphere_columns(path, cols, k + 1)
+    return _sphere_columns(where, cols, k + 1)
 
 
-def _sphere_columns(path, cols, first_line) -> dict:
+def _sphere_columns(where: Where, cols, first_line) -> dict:
     n = len(cols["x"])
     out = {
-        "id": _ids(path, cols["id"], first_line) if "id" in cols else np.arange(n, dtype=np.int64)
+        "id": _ids(where, cols["id"], first_line) if "id" in cols else np.arange(n, dtype=np.int64)
     }
     out["type"] = cols["type"].astype(np.int64) if "type" in cols else np.ones(n, np.int64)
     for a in "xyz":
@@ -180,8 +178,12 @@ def _sphere_columns(path, cols, first_line) -> dict:
     return out
 
 
-def _vtk_sections(path, raw: bytes):
-    """Legacy ASCII VTK: POINTS, LINES and named SCALARS/VECTORS arrays, with line numbers."""
+def _vtk_sections(where: Where, raw: bytes):
+    """Legacy ASCII VTK: POINTS, LINES and named SCALARS/VECTORS arrays, with line numbers.
+
+    Hand-written because meshio (5.3) reads no ``DATASET POLYDATA``, which is
+    what ``VTKExporter`` writes (docs/reading.md, "YADE").
+    """
     lines = raw.split(b"\n")
     out = {"fields": {}}
     k = 0
@@ -201,36 +203,35 @@ def _vtk_sections(path, raw: bytes):
             try:
                 n = int(w[1])
             except (IndexError, ValueError):
-                raise _err(path, "expected 'POINTS <n> double'", k + 1) from None
+                raise where.error("expected 'POINTS <n> double'", k + 1) from None
             if n > len(lines):
-                raise _err(
-                    path,
-                    f"POINTS claims {n} points but the file has only {len(lines)} lines",
-                    k + 1,
+                raise where.error(
+                    f"POINTS claims {n} points but the file has only {len(lines)} lines", k + 1
                 )
-            out["points"] = _numeric(path, take(n, k + 1), 3, k + 2)
+            out["points"] = _numeric(where, take(n, k + 1), ["x", "y", "z"], k + 2)
             out["points_line"] = k + 2
             k += n + 1
         elif head == b"LINES":
             try:
                 n = int(w[1])
             except (IndexError, ValueError):
-                raise _err(path, "expected 'LINES <n> <size>'", k + 1) from None
+                raise where.error("expected 'LINES <n> <size>'", k + 1) from None
             k += n + 1
         elif head in (b"SCALARS", b"VECTORS", b"TENSORS"):
             name = w[1].decode("ascii", "replace") if len(w) > 1 else ""
             count = out.get("count")
             if count is None:
-                raise _err(path, f"{head.decode()} {name} before POINT_DATA/CELL_DATA", k + 1)
+                raise where.error(f"{head.decode()} {name} before POINT_DATA/CELL_DATA", k + 1)
             if head == b"SCALARS":
                 k += 1
                 if k < n_lines and lines[k].startswith(b"LOOKUP_TABLE"):
                     k += 1
-                out["fields"][name] = (_numeric(path, take(count, k), 1, k + 1)[:, 0], k + 1)
+                out["fields"][name] = (_numeric(where, take(count, k), [name], k + 1)[:, 0], k + 1)
                 k += count
             elif head == b"VECTORS":
                 k += 1
-                out["fields"][name] = (_numeric(path, take(count, k), 3, k + 1), k + 1)
+                names = [f"{name}[{q}]" for q in range(3)]
+                out["fields"][name] = (_numeric(where, take(count, k), names, k + 1), k + 1)
                 k += count
             else:
                 k += 1 + 4 * count
@@ -238,10 +239,9 @@ def _vtk_sections(path, raw: bytes):
             try:
                 out["count"] = int(w[1])
             except (IndexError, ValueError):
-                raise _err(path, f"expected '{head.decode()} <n>'", k + 1) from None
+                raise where.error(f"expected '{head.decode()} <n>'", k + 1) from None
             if out["count"] > len(lines):
-                raise _err(
-                    path,
+                raise where.error(
                     f"{head.decode()} claims {out['count']} values but the file has only "
                     f"{len(lines)} lines",
                     k + 1,
@@ -252,10 +252,10 @@ def _vtk_sections(path, raw: bytes):
     return out
 
 
-def _vtk_spheres(path, raw) -> dict:
-    sec = _vtk_sections(path, raw)
+def _vtk_spheres(where: Where, raw) -> dict:
+    sec = _vtk_sections(where, raw)
     if "points" not in sec or "radius" not in sec["fields"]:
-        raise _err(path, "expected a VTKExporter spheres file with POINTS and a 'radius' array")
+        raise where.error("expected a VTKExporter spheres file with POINTS and a 'radius' array")
     x = sec["points"]
     cols = {"x": x[:, 0], "y": x[:, 1], "z": x[:, 2], "radius": sec["fields"]["radius"][0]}
     for name, (v, _) in sec["fields"].items():
@@ -265,8 +265,8 @@ def _vtk_spheres(path, raw) -> dict:
             cols["vx"], cols["vy"], cols["vz"] = v[:, 0], v[:, 1], v[:, 2]
     for k, v in cols.items():
         if len(v) != len(x):
-            raise _err(path, f"array '{k}' has {len(v)} values for {len(x)} points")
-    return _sphere_columns(path, cols, sec.get("points_line", 1))
+            raise where.error(f"array '{k}' has {len(v)} values for {len(x)} points")
+    return _sphere_columns(where, cols, sec.get("points_line", 1))
 
 
 # ------------------------------------------------------------- interactions
@@ -293,14 +293,37 @@ _CSV_COLS = [
 
 
 def read_interactions(path: str) -> tuple[dict, dict]:
-    """Interaction columns and header facts (iter, time, periodic, hSize) of a CSV or VTK export."""
+    """Interaction columns and header facts of a CSV or VTK interactions export.
+
+    Parameters
+    ----------
+    path : str
+        The contactnet snippet's CSV or a ``VTKExporter`` interactions file
+        (docs/reading.md, "YADE").
+
+    Returns
+    -------
+    (dict, dict)
+        Columns (``id1 id2`` and those exported: ``nx`` ... ``cdz``), and the
+        header facts (``iter``, ``time``, ``periodic``, ``hSize``,
+        ``nonspheres``; a VTK file gives ``iter`` from its name only).
+
+    Raises
+    ------
+    DumpParseError
+        On a malformed file (file, iteration when known, line, what was expected).
+    """
+    return _read_interactions(_where(path))
+
+
+def _read_interactions(where: Where) -> tuple[dict, dict]:
+    path = where.file
     raw = _read_text(path)
     if raw.lstrip().startswith(b"# vtk DataFile"):
-        return _vtk_interactions(path, raw)
+        return _vtk_interactions(where, raw)
     lines = raw.split(b"\n")
     if not lines[0].startswith(b"# contactnet-yade-interactions"):
-        raise _err(
-            path,
+        raise where.error(
             "expected the contactnet YADE interactions CSV ('# contactnet-yade-interactions 1' "
             "first line, see docs/reading.md) or a VTKExporter interactions file",
             1,
@@ -312,20 +335,24 @@ def read_interactions(path: str) -> tuple[dict, dict]:
             meta[m.group(1).decode()] = [float(v) for v in m.group(2).split()]
         k += 1
     if k >= len(lines) or lines[k].strip().split(b",") != [c.encode() for c in _CSV_COLS]:
-        raise _err(path, f"expected the column line {','.join(_CSV_COLS)}", k + 1)
-    frame = int(meta["iter"][0]) if "iter" in meta else None
-    arr = _numeric(path, b"\n".join(lines[k + 1 :]), len(_CSV_COLS), k + 2, frame, sep=b",")
+        raise where.error(f"expected the column line {','.join(_CSV_COLS)}", k + 1)
+    if "iter" in meta:
+        where = dataclasses.replace(where, timestep=int(meta["iter"][0]))
+    arr = _numeric(where, b"\n".join(lines[k + 1 :]), _CSV_COLS, k + 2, sep=b",")
     cols = {c: arr[:, q] for q, c in enumerate(_CSV_COLS)}
     cols["_line"] = k + 2
     return cols, meta
 
 
-def _vtk_interactions(path, raw) -> tuple[dict, dict]:
-    sec = _vtk_sections(path, raw)
+def _vtk_interactions(where: Where, raw) -> tuple[dict, dict]:
+    m = re.search(r"-(\d+)\.vtk$", Path(where.file).name)
+    meta = {"iter": [float(m.group(1))]} if m else {}
+    if m:
+        where = dataclasses.replace(where, timestep=int(m.group(1)))
+    sec = _vtk_sections(where, raw)
     f = sec["fields"]
     if "id1" not in f or "id2" not in f:
-        raise _err(
-            path,
+        raise where.error(
             "a VTKExporter interactions file needs the body ids: export with "
             "what=dict(id1='i.id1', id2='i.id2', normal='i.geom.normal', normalForce='i.phys.normalForce', "
             "shearForce='i.phys.shearForce', penetrationDepth='i.geom.penetrationDepth', "
@@ -347,13 +374,11 @@ def _vtk_interactions(path, raw) -> tuple[dict, dict]:
         # second endpoint = pos(id2) + hSize.cellDist: its offset from pos(id2) gives the image
         cols["_p1"], cols["_p2"] = sec["points"][0::2], sec["points"][1::2]
     cols["_vtk"] = True  # no list of the non-sphere bodies: _vtk_nonspheres infers it
-    m = re.search(r"-(\d+)\.vtk$", Path(path).name)
-    meta = {"iter": [float(m.group(1))]} if m else {}
     return cols, meta
 
 
 # ------------------------------------------------------------------- reader
-def _box(meta, parts, dim, box_opt, path):
+def _box(meta, parts, dim, box_opt, where: Where):
     if box_opt is not None:
         if not isinstance(box_opt, Box):
             box_opt = Box(*box_opt)
@@ -361,9 +386,8 @@ def _box(meta, parts, dim, box_opt, path):
     if meta.get("periodic", [0])[0] and "hSize" in meta:
         h = np.array(meta["hSize"]).reshape(3, 3)
         if np.any(np.tril(h, -1) != 0):
-            raise _err(
-                path,
-                "the periodic cell is not upper triangular (a rotated cell); pass box= explicitly",
+            raise where.error(
+                "the periodic cell is not upper triangular (a rotated cell); pass box= explicitly"
             )
         tilt = None
         if np.any(np.triu(h, 1) != 0):
@@ -372,7 +396,7 @@ def _box(meta, parts, dim, box_opt, path):
     x = np.column_stack([parts[a] for a in "xyz"[:dim]])
     r = parts["radius"][:, None]
     if len(x) == 0:
-        raise _err(path, "no spheres, and no box to put them in; pass box=")
+        raise where.error("no spheres, and no box to put them in; pass box=")
     lo, hi = (x - r).min(axis=0), (x + r).max(axis=0)
     return Box(lo, hi, False)
 
@@ -430,39 +454,29 @@ def iter_read_yade(
     if walls == "auto" and len(ppaths) > 1:
 
         def pos():
-            for p in ppaths:
-                s = read_spheres(p)
+            for k, p in enumerate(ppaths):
+                s = _read_spheres(dataclasses.replace(_where(p), frame=k))
                 yield s["id"], np.column_stack([s["x"], s["y"], s["z"]])
 
         static = static_ids(pos())
     done = 0
     for k, (ip, pp) in enumerate(zip(ipaths, ppaths, strict=False)):
-        cons_raw, meta = read_interactions(ip)
+        cons_raw, meta = _read_interactions(dataclasses.replace(_where(ip), frame=k))
         frame = int(meta["iter"][0]) if "iter" in meta else k
+        where = Where(ip, FMT, k, frame, step="iteration")
         done += os.path.getsize(ip)
         if progress_callback is not None:
             progress_callback(done)
         if want is not None and frame not in want:
             continue
-        parts = read_spheres(pp)
+        parts = _read_spheres(Where(pp, FMT, k, frame, step="iteration"))
         d = dim
         if d is None:
             z = parts["z"]
             d = 2 if len(z) > 1 and np.all(z == z[0]) else 3
-        bx = _box(meta, parts, d, box, ip)
+        bx = _box(meta, parts, d, box, where)
         t = meta.get("time", [None])[0]
-        block = Block(
-            path=ip,
-            kind="entries",
-            timestep=frame,
-            index=k,
-            n=len(cons_raw["id1"]),
-            columns=[],
-            box=BoxInfo(np.zeros(3), np.ones(3), np.zeros(3, bool)),
-            data=b"",
-            data_line=cons_raw["_line"],
-            time=t,
-        )
+        first_line = cons_raw["_line"]
         fixed = parts.pop("fixed", None)
         if d == 2:
             parts.pop("vz", None)
@@ -471,8 +485,8 @@ def iter_read_yade(
         # the snapshot does not check it at 1e-3 rad.
         nonspheres = meta.get("nonspheres", ())
         if cons_raw.get("_vtk") and "nonspheres" not in meta:
-            nonspheres = _vtk_nonspheres(block, cons_raw, parts["id"])
-        cons, virt = _canonical(block, cons_raw, parts, bx, d, nonspheres)
+            nonspheres = _vtk_nonspheres(where, first_line, cons_raw, parts["id"])
+        cons, virt = _canonical(where, first_line, cons_raw, parts, bx, d, nonspheres)
         if virt is not None:
             wall = wall_mask(walls, parts, bx.lo, bx.hi, bx.periodic, fixed=fixed, static=static)
             # the sphere walls get their sides from the rule, the virtual walls carry theirs
@@ -481,21 +495,25 @@ def iter_read_yade(
             parts,
             cons,
             bx,
-            block,
+            where,
+            time=t,
             walls=walls,
             static=static,
             fixed=fixed,
             extra_parts=virt,
             source=f"yade {os.path.basename(ip)}",
-            fmt=FMT,
             check_normals=False,
         )
 
 
-def _canonical(block, c, parts, box, dim, nonspheres=()) -> tuple[dict, dict | None]:
-    """Canonical contact columns, plus virtual wall particles for non-sphere bodies."""
-    i = _ids(block.path, c["id1"], block.data_line, block.timestep)
-    j = _ids(block.path, c["id2"], block.data_line, block.timestep)
+def _canonical(where, first_line, c, parts, box, dim, nonspheres=()) -> tuple[dict, dict | None]:
+    """Canonical contact columns, plus virtual wall particles for non-sphere bodies.
+
+    ``where`` is the frame, ``first_line`` the line of the first interaction
+    (of its ``id1`` value in a VTK file).
+    """
+    i = _ids(where, c["id1"], first_line)
+    j = _ids(where, c["id2"], first_line)
     ns = np.unique(np.asarray(list(nonspheres), dtype=np.int64))
     w1, w2 = np.isin(i, ns), np.isin(j, ns)
     ids = parts["id"]
@@ -506,13 +524,11 @@ def _canonical(block, c, parts, box, dim, nonspheres=()) -> tuple[dict, dict | N
         bad = (sid[p] != v if len(sid) else np.ones(len(v), bool)) & ~w
         if bad.any():
             r = int(np.flatnonzero(bad)[0])
-            raise _err(
-                block.path,
+            raise where.error(
                 f"interaction ({i[r]}, {j[r]}) names body {v[r]}, which is neither a sphere of the "
                 "spheres export nor listed as a non-sphere body ('# nonspheres=' header of the "
                 "contactnet snippet)",
-                block.data_line + r,
-                block.timestep,
+                first_line + r,
             )
     have_n = all(k in c for k in ("nx", "ny", "nz"))
     n = None
@@ -522,12 +538,10 @@ def _canonical(block, c, parts, box, dim, nonspheres=()) -> tuple[dict, dict | N
         length = np.linalg.norm(n, axis=1)
         if np.any(np.abs(length - 1) > 1e-4):
             r = int(np.flatnonzero(np.abs(length - 1) > 1e-4)[0])
-            raise _err(
-                block.path,
+            raise where.error(
                 f"the normal of interaction ({i[r]}, {j[r]}) has length {length[r]:.6g}; "
                 "expected a unit vector",
-                block.data_line + r,
-                block.timestep,
+                first_line + r,
             )
         n = n / length[:, None]
     FN = (
@@ -583,7 +597,7 @@ def _canonical(block, c, parts, box, dim, nonspheres=()) -> tuple[dict, dict | N
 
     sph = np.flatnonzero(~w1 & ~w2)
     out = {"i": i[sph], "j": j[sph], **columns(sph, np.zeros(len(sph), bool))}
-    _check_normals_loose(block, out, parts, box, dim, rows=sph)
+    _check_normals_loose(where, first_line, out, parts, box, dim, rows=sph)
     wall_rows = np.flatnonzero(w1 ^ w2)  # wall-wall (facet-facet) pairs are no contacts
     if not len(ns):
         return out, None
@@ -591,11 +605,9 @@ def _canonical(block, c, parts, box, dim, nonspheres=()) -> tuple[dict, dict | N
     sphere_id = np.where(w1[wall_rows], j[wall_rows], i[wall_rows])
     body = np.where(w1[wall_rows], i[wall_rows], j[wall_rows])
     if (n is None or cp is None) and len(wall_rows):
-        raise _err(
-            block.path,
+        raise where.error(
             "contacts with non-sphere bodies need the normal and the contact point",
-            block.data_line + int(wall_rows[0]),
-            block.timestep,
+            first_line + int(wall_rows[0]),
         )
     base = int(max(ids.max() if len(ids) else 0, ns.max())) + 1
     nn = np.column_stack([wc[f"n{a}"] for a in "xyz"[:dim]])
@@ -608,7 +620,7 @@ def _canonical(block, c, parts, box, dim, nonspheres=()) -> tuple[dict, dict | N
     return merged, virt
 
 
-def _vtk_nonspheres(block, c, sphere_ids) -> np.ndarray:
+def _vtk_nonspheres(where, first_line, c, sphere_ids) -> np.ndarray:
     """Ids of the non-sphere bodies of a VTK interactions export.
 
     ``VTKExporter.exportSpheres`` writes spheres only, so an interaction body
@@ -618,8 +630,10 @@ def _vtk_nonspheres(block, c, sphere_ids) -> np.ndarray:
 
     Parameters
     ----------
-    block : Block
-        The frame (path, iteration and first data line, for the errors).
+    where : Where
+        The frame (file, iteration), for the errors.
+    first_line : int
+        Line of the first interaction's ``id1`` value.
     c : dict
         Interaction columns of :func:`read_interactions` (``id1``, ``id2``
         and, when present, ``nx`` ... ``cz``).
@@ -645,8 +659,8 @@ def _vtk_nonspheres(block, c, sphere_ids) -> np.ndarray:
         absent body in an export without the normal and contact point (a
         virtual wall is placed at its contact points).
     """
-    i = _ids(block.path, c["id1"], block.data_line, block.timestep)
-    j = _ids(block.path, c["id2"], block.data_line, block.timestep)
+    i = _ids(where, c["id1"], first_line)
+    j = _ids(where, c["id2"], first_line)
     ki, kj = np.isin(i, sphere_ids), np.isin(j, sphere_ids)
     geometry = all(k in c for k in ("nx", "ny", "nz", "cx", "cy", "cz"))
     bad = ~(ki | kj) | (~(ki & kj) & (not geometry))
@@ -661,13 +675,11 @@ def _vtk_nonspheres(block, c, sphere_ids) -> np.ndarray:
                 "point, which this export lacks (what=dict(normal='i.geom.normal', "
                 "contactPoint='i.geom.contactPoint', ...))"
             )
-        raise _err(
-            block.path,
+        raise where.error(
             f"interaction ({i[r]}, {j[r]}): {why}; expected every interaction to have a "
             "sphere of the spheres export, the other body being a sphere or a non-sphere "
             "body (a virtual wall)",
-            block.data_line + r,
-            block.timestep,
+            first_line + r,
         )
     absent = np.union1d(i[~ki], j[~kj])
     if not absent.size:
@@ -680,7 +692,7 @@ def _vtk_nonspheres(block, c, sphere_ids) -> np.ndarray:
 NORMAL_LAG_TOL = 0.05
 
 
-def _check_normals_loose(block, cons, parts, box, dim, rows=None) -> None:
+def _check_normals_loose(where, first_line, cons, parts, box, dim, rows=None) -> None:
     if "nx" not in cons or not len(cons["i"]):
         return
     ids = parts["id"]
@@ -695,12 +707,10 @@ def _check_normals_loose(block, cons, parts, box, dim, rows=None) -> None:
     bad = ~(cos >= np.cos(NORMAL_LAG_TOL))
     if bad.any():
         r = int(np.flatnonzero(bad)[0])
-        line = block.data_line + int(rows[r] if rows is not None else r)
-        raise _err(
-            block.path,
+        line = first_line + int(rows[r] if rows is not None else r)
+        raise where.error(
             f"the normal of interaction ({cons['i'][r]}, {cons['j'][r]}) is "
             f"{np.degrees(np.arccos(np.clip(cos[r], -1, 1))):.3g} degrees off the line from id1 to id2; "
             "expected ScGeom.normal (from id1 to id2)",
             line,
-            block.timestep,
         )

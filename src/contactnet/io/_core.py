@@ -1,0 +1,345 @@
+"""What every engine reader shares: error locations, compression, paths, frame
+pairing, numeric checks and the last step from columns to a Snapshot.
+
+The engine modules (``lammps``, ``liggghts``, ``yade``) hold only their
+format and import from here (and from the ``ITEM:`` scanner
+:mod:`contactnet.io._scan` and the ``dump custom`` reader
+:mod:`contactnet.io._atoms` that LAMMPS and LIGGGHTS share), never from one
+another.
+
+Every error about a file's content is built by :meth:`Where.error`, so all
+messages follow one template (docs/reading.md, "Errors")::
+
+    lammps dump local 'contacts.dump', frame 3 (timestep 30000), line 4821: expected 9 columns, found 8
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import glob
+import gzip
+import re
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..errors import DumpParseError, ValidationError
+from ..tables import Box, Snapshot
+from ._walls import wall_mask
+
+__all__ = [
+    "FrameMatcher",
+    "Where",
+    "build_snapshot",
+    "check_finite",
+    "check_integers",
+    "compression",
+    "expand_paths",
+    "open_binary",
+    "parse_text_rows",
+]
+
+_GZIP_MAGIC = b"\x1f\x8b"
+
+
+# ----------------------------------------------------------------- locations
+@dataclass(frozen=True)
+class Where:
+    """Where in an input file something is: the one source of error locations.
+
+    Attributes
+    ----------
+    file : str
+        The path as the user gave it.
+    fmt : str
+        Format label, e.g. ``"lammps dump local"``, ``"yade export"``.
+    frame : int, optional
+        0-based index of the frame in its file (or in the series, for YADE).
+    timestep : int, optional
+        The frame id: LAMMPS/LIGGGHTS timestep, YADE iteration.
+    line : int, optional
+        1-based line number.
+    column : str or int, optional
+        Header name or 1-based position of the column.
+    step : str
+        What the frame id is called in messages (``"timestep"``, ``"iteration"``).
+    """
+
+    file: str
+    fmt: str = "dump"
+    frame: int | None = None
+    timestep: int | None = None
+    line: int | None = None
+    column: str | int | None = None
+    step: str = "timestep"
+
+    def at(self, line: int | None = None, column: str | int | None = None) -> Where:
+        """The same place, narrowed to ``line`` (and ``column``)."""
+        return dataclasses.replace(self, line=line, column=column)
+
+    def __str__(self) -> str:
+        parts = [f"{self.fmt} '{self.file}'"]
+        step = f"{self.step} {self.timestep}" if self.timestep is not None else None
+        if self.frame is not None:
+            parts.append(f"frame {self.frame}" + (f" ({step})" if step else ""))
+        elif step:
+            parts.append(step)
+        if self.line is not None:
+            parts.append(f"line {self.line}")
+        if self.column is not None:
+            parts.append(
+                f"column '{self.column}'"
+                if isinstance(self.column, str)
+                else f"column {self.column}"
+            )
+        return ", ".join(parts)
+
+    def error(
+        self, what: str, line: int | None = None, column: str | int | None = None
+    ) -> DumpParseError:
+        """A :class:`DumpParseError` ``"<where>: <what>"`` with ``path``, ``line`` and ``timestep`` set.
+
+        ``line`` and ``column`` narrow the location (default: this one's).
+        """
+        w = (
+            self
+            if line is None and column is None
+            else self.at(
+                line if line is not None else self.line,
+                column if column is not None else self.column,
+            )
+        )
+        return DumpParseError(f"{w}: {what}", path=w.file, line=w.line, timestep=w.timestep)
+
+
+# --------------------------------------------------------------- files, paths
+def compression(head: bytes) -> str | None:
+    """``"gzip"`` when ``head`` (the first bytes of a file) is gzip's magic, else None."""
+    return "gzip" if head[:2] == _GZIP_MAGIC else None
+
+
+def file_compression(path) -> str | None:
+    """:func:`compression` of the file at ``path``."""
+    with open(path, "rb") as f:
+        return compression(f.read(2))
+
+
+def open_binary(path: str):
+    """Open a file for reading bytes, decompressing gzip transparently."""
+    if file_compression(path) == "gzip":
+        return gzip.open(path, "rb")
+    return open(path, "rb")
+
+
+def _num_key(path: str, pattern: str) -> tuple:
+    # Sort a dump.* series by the number that replaced '*' (dump.1000 after dump.200).
+    rx = "^" + re.escape(pattern).replace(r"\*", "(.*?)") + "$"
+    m = re.match(rx, path)
+    parts = m.groups() if m else (path,)
+    key = []
+    for p in parts:
+        nums = re.findall(r"\d+", p)
+        key.append((int(nums[0]) if nums else float("inf"), p))
+    return tuple(key)
+
+
+def expand_paths(path) -> list[str]:
+    """One path, a list of paths, or a glob pattern with ``*`` (sorted numerically)."""
+    if isinstance(path, list | tuple):
+        out = []
+        for p in path:
+            out.extend(expand_paths(p))
+        return out
+    p = str(path)
+    if "*" in p or "?" in p:
+        found = glob.glob(p)
+        if not found:
+            raise FileNotFoundError(f"No files match the pattern '{p}'.")
+        return sorted(found, key=lambda s: _num_key(s, p))
+    if not Path(p).exists():
+        raise FileNotFoundError(f"No such file: '{p}'")
+    return [p]
+
+
+# ----------------------------------------------------------------- numbers
+def parse_text_rows(
+    data: bytes, ncols: int, where: Where, first_line: int, names=None
+) -> np.ndarray:
+    """Whitespace-separated numeric rows -> float64 array ``(rows, ncols)``.
+
+    Blank lines are skipped. On failure the first offending row is named:
+    a wrong field count or a word that is not a number, at its line
+    (``first_line`` is the line of the first byte of ``data``).
+    """
+    arr = split_rows(data, ncols)
+    if arr is not None:
+        return arr
+    raise first_bad_row(data, ncols, where, first_line, names)
+
+
+def split_rows(data: bytes, ncols: int) -> np.ndarray | None:
+    """:func:`parse_text_rows` without the diagnosis: None when the rows do not parse."""
+    if not data.strip():
+        return np.empty((0, ncols))
+    words = data.split()
+    if len(words) % ncols:
+        return None
+    # the count per line is checked row by row only on failure
+    lines = [ln for ln in data.splitlines() if ln.strip()]
+    if len(words) != ncols * len(lines):
+        return None
+    try:
+        arr = np.array(words).astype(np.float64)
+    except (ValueError, OverflowError):
+        return None
+    return arr.reshape(len(lines), ncols)
+
+
+def first_bad_row(
+    data: bytes, ncols: int, where: Where, first_line: int, names=None
+) -> DumpParseError:
+    """The error for the first row of ``data`` that is not ``ncols`` numbers (slow; failures only)."""
+    for k, raw in enumerate(data.splitlines()):
+        words = raw.split()
+        if not words:
+            continue
+        if len(words) != ncols:
+            named = f" ({' '.join(names)})" if names else ""
+            return where.error(
+                f"expected {ncols} columns{named}, found {len(words)}", first_line + k
+            )
+        for w in words:
+            try:
+                float(w)
+            except ValueError:
+                return where.error(f"expected a number, found {w[:40]!r}", first_line + k)
+    return where.error("the rows cannot be parsed as numbers", first_line)
+
+
+def check_finite(arr: np.ndarray, where: Where, first_line: int, names, cols=None) -> None:
+    """Raise on the first NaN/inf (lowest row) of ``arr`` in the columns ``cols`` (default all).
+
+    ``names`` are the column names for the message, row 0 is at ``first_line``.
+    """
+    first = None
+    for c in range(arr.shape[1]) if cols is None else sorted(cols):
+        v = arr[:, c]
+        if np.isfinite(v.sum()):
+            continue  # one pass per column; a sum that overflows falls through to the check
+        bad = np.flatnonzero(~np.isfinite(v))
+        if bad.size and (first is None or bad[0] < first[0]):
+            first = (int(bad[0]), c)
+    if first is not None:
+        r, c = first
+        raise where.error(f"expected finite numbers, found {arr[r, c]}", first_line + r, names[c])
+
+
+def check_integers(v: np.ndarray, where: Where, first_line: int, what: str, column=None) -> None:
+    """Raise when a value of ``v`` (row 0 at ``first_line``) is not a whole number.
+
+    ``what`` names the values (``"atom id"``), ``column`` their column.
+    """
+    bad = v != np.round(v)
+    if bad.any():
+        r = int(np.flatnonzero(bad)[0])
+        raise where.error(
+            f"expected an integer {what}, found {float(v[r])!r}", first_line + r, column
+        )
+
+
+# ------------------------------------------------------------------ frames
+def format_steps(s: list) -> str:
+    """The first few timesteps of ``s`` for a message (``"none"`` when empty)."""
+    return ", ".join(map(str, s[:6])) + (", ..." if len(s) > 6 else "") if s else "none"
+
+
+class FrameMatcher:
+    """Pairs contact frames with the frames of another stream of the same timestep.
+
+    Both streams are read forward once (timesteps increase in a dump); a
+    contact frame whose timestep the other stream skips is an error that lists
+    the timesteps seen.
+
+    Parameters
+    ----------
+    frames : iterator
+        The other stream (particle or wall frames); each item has ``timestep``.
+    other_path : str
+        Its file(s), for the message.
+    """
+
+    def __init__(self, frames: Iterator, other_path: str):
+        self.it = frames
+        self.ppath = other_path
+        self.pending = None
+        self.seen = []
+
+    def close(self) -> None:
+        """Close the other stream now (its file), not whenever the generator is collected."""
+        close = getattr(self.it, "close", None)
+        if close is not None:
+            close()
+
+    def get(self, where: Where, line: int | None = None):
+        """The frame of timestep ``where.timestep``; ``line`` (the contact frame's first) for errors."""
+        t = where.timestep
+        while True:
+            pb = self.pending if self.pending is not None else next(self.it, None)
+            self.pending = None
+            if pb is None:
+                raise where.error(
+                    f"no particle frame with timestep {t} in '{self.ppath}' "
+                    f"(particle timesteps read: {format_steps(self.seen)}); expected the particle and "
+                    "contact dumps to be written at the same timesteps (same dump interval).",
+                    line,
+                )
+            self.seen.append(pb.timestep)
+            if pb.timestep == t:
+                return pb
+            if pb.timestep > t:
+                self.pending = pb
+                raise where.error(
+                    f"the particles file '{self.ppath}' has no frame with timestep {t} "
+                    f"(next particle timestep {pb.timestep}; read so far: "
+                    f"{format_steps(self.seen)}); expected matching timesteps.",
+                    line,
+                )
+
+
+def build_snapshot(
+    parts: dict,
+    cons: dict | None,
+    box: Box,
+    where: Where,
+    *,
+    time=None,
+    walls,
+    static,
+    fixed=None,
+    source: str,
+    check_normals: bool = True,
+    extra_parts=None,
+) -> Snapshot:
+    """Wall flags + validation; a ValidationError becomes a DumpParseError naming file and frame."""
+    p = dict(parts)
+    p["wall"] = wall_mask(walls, p, box.lo, box.hi, box.periodic, fixed=fixed, static=static)
+    p.pop("fixed", None)
+    # plain column arrays: from_pandas takes them without building a DataFrame first
+    pdf = p
+    if extra_parts is not None:
+        pdf = pd.concat([pd.DataFrame(p), pd.DataFrame(extra_parts)], ignore_index=True)
+    try:
+        return Snapshot.from_pandas(
+            pdf,
+            cons,
+            box,
+            frame=where.timestep,
+            time=time,
+            source=source,
+            check_normals=check_normals,
+        )
+    except ValidationError as e:
+        raise where.error(str(e)) from e
