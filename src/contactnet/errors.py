@@ -53,7 +53,17 @@ class DumpParseError(ContactnetError, ValueError):
 
     The message names the file, the frame (timestep) and line where known, and
     what was expected, e.g. ``lammps dump local 'contacts.dump', frame 3
-    (timestep 30000), line 4821: expected 9 columns, found 8``.
+    (timestep 30000), line 4821: expected 9 columns, found 8`` (the template
+    of docs/reading.md, "Errors").
+
+    Attributes
+    ----------
+    path : str or None
+        The file, as given.
+    line : int or None
+        1-based line of the problem, when known.
+    timestep : int or None
+        The frame's timestep (YADE: iteration), when known.
     """
 
     def __init__(self, message: str, *, path=None, line=None, timestep=None):

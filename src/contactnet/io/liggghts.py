@@ -342,6 +342,16 @@ def iter_read_liggghts(
         Keywords of the wall compute (default: from ``input_script``).
     dim : {2, 3}, optional
         Override the dimension.
+
+    Yields
+    ------
+    Snapshot
+        ``frame`` is the timestep.
+
+    Raises
+    ------
+    DumpParseError
+        On malformed or inconsistent input (file, frame, line and what was expected).
     """
     check_walls_spec(walls)
     if particles is None:

@@ -432,6 +432,17 @@ def iter_read_yade(
         bounding box of the spheres (non-periodic).
     dim : {2, 3}, optional
         Default 2 when every z is equal.
+
+    Yields
+    ------
+    Snapshot
+        ``frame`` is the iteration (from the CSV header or the VTK file name;
+        else the file's rank in the series).
+
+    Raises
+    ------
+    DumpParseError
+        On malformed or inconsistent input (file, iteration, line and what was expected).
     """
     check_walls_spec(walls)
     if columns is not None or input_script is not None:
