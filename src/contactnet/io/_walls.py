@@ -21,8 +21,7 @@
   them by type or id. A packing frozen in every dumped frame (no velocities)
   would be all walls: give the types.
 
-Wall sides follow the rule of docs/data-model.md ("Wall sides without explicit
-input") in :meth:`Snapshot.wall_sides`; readers only
+Wall sides follow docs/definitions.md §5 in :meth:`Snapshot.wall_sides`; readers only
 add an explicit ``wall_side`` for virtual walls (LIGGGHTS meshes).
 """
 
