@@ -167,8 +167,6 @@ def test_name_collection():
 # --------------------------------------------------------------- (b) citations
 INTERNAL = re.compile(r"\bDESIGN\b|\bSTYLE\.md\b|\.\./shared\b|/work/shared\b")
 TEXT_SUFFIXES = {".md", ".py", ".ipynb", ".txt", ".rst", ".toml", ".cfg", ".json", ".in", ".sh", ""}
-# docs/reading.md belongs to the io pages; its citation is fixed there
-OWNED_ELSEWHERE = {"docs/reading.md"}
 
 
 def _user_files():
@@ -185,8 +183,6 @@ def test_no_internal_citations(path):
     text = path.read_text(encoding="utf-8", errors="replace")
     hits = [f"line {text.count(chr(10), 0, m.start()) + 1}: {m.group(0)}" for m in INTERNAL.finditer(text)]
     rel = str(path.relative_to(ROOT))
-    if hits and rel in OWNED_ELSEWHERE:
-        pytest.xfail(f"{rel} cites internal files ({hits}); to be fixed by its owner")
     assert not hits, f"{rel} cites files users do not have (cite docs/definitions.md §N): {hits}"
 
 

@@ -204,12 +204,12 @@ def _dump_local_contacts(path, step: int, parts: dict, box, columns, input_scrip
     """The contacts of timestep ``step`` in a LAMMPS dump local, on these particles."""
     from ._scan import expand_paths
     from ._script import parse_script
+    from ._atoms import iter_series
     from .lammps import (
         _HINT,
         FMT_LOCAL,
         _ensure_required,
         _local_frame,
-        iter_series,
         resolve_local_columns,
     )
 

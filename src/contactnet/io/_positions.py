@@ -17,14 +17,14 @@ from ._registry import ReaderFormat
 from ._scan import expand_paths
 from ._script import parse_script
 from ._walls import check_walls_spec
-from .lammps import (
+from ._atoms import (
     FMT_ATOMS,
-    _static_from_blocks,
-    build_snapshot,
     particle_usecols,
     prefetch_series,
     read_particle_block,
+    static_from_blocks,
 )
+from ._core import build_snapshot
 
 __all__ = ["iter_read_positions", "positions_format"]
 
@@ -91,7 +91,7 @@ def iter_read_positions(
     if dim is None and script is not None and script.is_2d:
         dim = 2
     want = None if frames is None else {int(f) for f in frames}
-    static = _static_from_blocks(paths, dim) if walls == "auto" else None
+    static = static_from_blocks(paths, dim) if walls == "auto" else None
     blocks = prefetch_series(paths, FMT_ATOMS, "atoms", want, lambda b: particle_usecols(b, dim))
     try:
         for b in blocks:
@@ -101,8 +101,8 @@ def iter_read_positions(
                 continue
             parts, box, _ = read_particle_block(b, dim)
             src = f"lammps {os.path.basename(b.path)} (contacts from overlaps)"
-            snap = build_snapshot(parts, None, box, b, walls=walls, static=static, source=src,
-                                  fmt=FMT_ATOMS)
+            snap = build_snapshot(parts, None, box, b.where, time=b.time, walls=walls, static=static,
+                                  source=src)
             yield find_contacts(snap, tolerance)
     finally:
         blocks.close()
