@@ -15,6 +15,9 @@ TOP = {
     "force_distribution", "force_response", "cluster_orientation", "wall_profile",
     "max_linearity_path", "force_percolation", "stress_tensor", "fabric_tensor", "alignment",
     "finite_size_scaling", "rgg", "rgg_ensemble",
+    # the result classes (every one a contactnet.Result)
+    "Result", "Alignment", "ClusterOrientation", "Fabric", "ForceCorrelation", "ForceDistribution", "ForcePaths",
+    "ForceResponse", "MeanForce", "ScalingResult", "WallProfile",
     # the built-in DEM (a subpackage)
     "dem",
     "__version__",
@@ -49,3 +52,11 @@ def test_analysis_names_match_the_top_level():
     import contactnet.analysis
 
     assert set(contactnet.analysis.__all__) <= TOP
+
+
+def test_result_classes_share_the_base():
+    import contactnet as cn
+
+    for name in ("Alignment", "ClusterOrientation", "Fabric", "ForceCorrelation", "ForceDistribution",
+                 "ForcePaths", "ForceResponse", "MeanForce", "ScalingResult", "WallProfile"):
+        assert issubclass(getattr(cn, name), cn.Result), name

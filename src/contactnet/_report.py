@@ -176,9 +176,10 @@ def build_report(ds, *, seed: int = 0, axis=None, seed_fraction: float = 0.1, n_
     r_use = float(np.clip(np.round(r_use, 4), 0.01, 1.0))
 
     fc = force_correlation(ds, r_use, seed=seed, progress=progress)
-    fd = force_distribution(ds, r=[None, r_use], seed=seed, progress=progress)
+    fd = force_distribution(ds, r=[None, r_use], seed=seed, progress=progress).to_frame()
     r_below = float(np.clip(np.round(r_use - 0.1, 4), 0.01, 1.0))
-    orient = cluster_orientation(ds, [r_below, r_use], seed=seed, seed_fraction=seed_fraction, progress=progress)
+    orient = cluster_orientation(ds, [r_below, r_use], seed=seed, seed_fraction=seed_fraction,
+                                 progress=progress).to_frame()
     spanning_axes = sorted({_AXES[ax] for snap in ds for ax, (lo, hi) in snap.wall_sides().items()
                             if len(lo) and len(hi)})
     if spanning_axes:

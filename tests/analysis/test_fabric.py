@@ -178,7 +178,7 @@ def _rotated_chains(angle_deg):
 @pytest.mark.parametrize("angle", [0.0, 30.0, 115.0])
 def test_alignment_of_rotated_chains(angle):
     snap = _rotated_chains(angle)
-    t = alignment(snap, 0.9, seed_fraction=1.0).set_index("fabric")
+    t = alignment(snap, 0.9, seed_fraction=1.0).to_frame().set_index("fabric")
     np.testing.assert_allclose(t["angle_deg"], [0.0, 0.0], atol=1e-6)
     np.testing.assert_allclose(t["stress_dir_deg"], [angle % 180] * 2, atol=1e-6)
     np.testing.assert_allclose(t["fabric_dir_deg"], [angle % 180] * 2, atol=1e-6)
@@ -222,7 +222,7 @@ def test_stress_matches_lammps_pressure_of_bundled_sample():
 
 def test_alignment_pools_frames_like_fabric_tensor():
     ds = cn.datasets.load("lammps-compress-2d")
-    t = alignment(ds, 0.7, seed=3).set_index("fabric")
+    t = alignment(ds, 0.7, seed=3).to_frame().set_index("fabric")
     assert t.loc["clusters", "anisotropy"] == pytest.approx(fabric_tensor(ds, "clusters", 0.7, seed=3).anisotropy)
     assert t.loc["contacts", "anisotropy"] == pytest.approx(fabric_tensor(ds).anisotropy)
     sig = np.mean([stress_tensor(s).to_numpy() for s in ds], axis=0)

@@ -213,7 +213,7 @@ def test_force_correlation_matches_double_loop(which):
 def test_force_distribution_in_subnetworks():
     snap = _jittered_lattice(2)
     edges = np.linspace(0, 5, 11)
-    d = force_distribution(snap, [None, 0.8], bins=edges)
+    d = force_distribution(snap, [None, 0.8], bins=edges).to_frame()
     fn = snap.contacts.fn.to_numpy()
     rows, net = _brute_subnetwork(snap, 0.8)
     mean = fn[net].mean()
@@ -238,7 +238,11 @@ def test_force_response_by_linearity():
     keep = np.flatnonzero(dfn > 0)
     assert len(res.contacts) == keep.size
     want_in = np.isin(keep, rows)
-    np.testing.assert_array_equal(res.contacts["in_r=0.8"].to_numpy(), want_in)
+    # Membership is a long table (one row per matched contact and r), in the order of .contacts.
+    m = res.membership
+    assert set(m.columns) == {"pair", "i", "j", "r", "in_subnetwork"}
+    np.testing.assert_array_equal(m.loc[m.r == 0.8, "in_subnetwork"].to_numpy(), want_in)
+    np.testing.assert_array_equal(m.loc[m.r == 0.8, "i"].to_numpy(), res.contacts["i"].to_numpy())
     g = res.to_frame()
     np.testing.assert_array_equal(g[g.r == 0.8]["count"], np.histogram(dfn[keep][want_in], bins=[0, 0.5, 1, 2])[0])
 

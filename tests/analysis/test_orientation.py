@@ -30,7 +30,7 @@ def test_direction_angles_fold_undirected():
 def test_straight_chain_orientation_2d(deg):
     th = np.radians(deg)
     snap = _chain([np.cos(th), np.sin(th)], n=8)
-    d = cluster_orientation(snap, 0.95, bins=18, seed_fraction=1.0)
+    d = cluster_orientation(snap, 0.95, bins=18, seed_fraction=1.0).to_frame()
     k = int(th // (np.pi / 18))
     for kind in ("cluster", "contacts"):
         g = d[d.kind == kind]
@@ -43,7 +43,7 @@ def test_straight_chain_orientation_2d(deg):
 def test_straight_chain_orientation_3d():
     th, ph = np.radians(53.0), np.radians(203.0)
     u = [np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), np.cos(th)]
-    d = cluster_orientation(_chain(u, n=6, dim=3), 0.95, bins=9, seed_fraction=1.0)
+    d = cluster_orientation(_chain(u, n=6, dim=3), 0.95, bins=9, seed_fraction=1.0).to_frame()
     g = d[d.kind == "cluster"]
     t, p = g[g.angle == "theta"], g[g.angle == "phi"]
     assert t["count"].iloc[int(th // (np.pi / 18))] == t["n"].iloc[0]
@@ -54,7 +54,7 @@ def test_isotropic_rgg_is_flat_within_noise():
     per_config = []
     contacts = []
     for s in range(10):
-        d = cluster_orientation(rgg(15, periodic=True, seed=s), 0.85, bins=6, seed_fraction=0.5, seed=s)
+        d = cluster_orientation(rgg(15, periodic=True, seed=s), 0.85, bins=6, seed_fraction=0.5, seed=s).to_frame()
         per_config.append(d[d.kind == "cluster"]["P"].to_numpy() * np.pi)
         contacts.append(d[d.kind == "contacts"]["P"].to_numpy() * np.pi)
     P = np.array(per_config)
@@ -67,7 +67,7 @@ def test_isotropic_rgg_is_flat_within_noise():
 
 def test_isotropic_3d_contact_normals_follow_sin_theta():
     d = cluster_orientation([rgg(8, periodic=True, dim=3, seed=s) for s in range(2)], 0.95, bins=6,
-                            seed_fraction=0.05)
+                            seed_fraction=0.05).to_frame()
     g = d[(d.kind == "contacts")]
     for name in ("theta", "phi"):
         h = g[g.angle == name]
@@ -118,7 +118,7 @@ def _silo(chains, *, side="low", fx=None, height=20, width=12.0):
 @pytest.mark.parametrize("side", ["low", "high"])
 def test_wall_profile_angles_and_stress(side):
     snap = _silo([(5, 30.0, 5, 2.0), (15, -45.0, 4, 3.0)], side=side)
-    t = wall_profile(snap, f"x-{side}", r=0.9, dz=10.0)
+    t = wall_profile(snap, f"x-{side}", r=0.9, dz=10.0).to_frame()
     assert t["z_lo"].tolist() == [0.0, 10.0]
     np.testing.assert_allclose(t["theta_deg"], [30.0, -45.0])
     np.testing.assert_array_equal(t["n_wall"], [1, 1])
@@ -133,13 +133,13 @@ def test_wall_profile_angles_and_stress(side):
 
 def test_wall_profile_uses_force_vectors_and_ignores_the_other_wall():
     snap = _silo([(5, 30.0, 5, 2.0)], fx=0.4)
-    t = wall_profile(snap, "x-low", r=0.9, dz=10.0)
+    t = wall_profile(snap, "x-low", r=0.9, dz=10.0).to_frame()
     # Tangential part on i (wall) from j: +0.4 t with t = (-u_y, u_x); force on the wall is that
     # (the wall is i), so its downward component is -(0.4 u_x) plus the normal fn sin(30).
     u = np.array([np.cos(np.radians(30)), np.sin(np.radians(30))])
     f_on_wall = -2.0 * u + 0.4 * np.array([-u[1], u[0]])
     assert t["sigma"].iloc[0] == pytest.approx(-f_on_wall[1] / 10.0)
-    other = wall_profile(snap, "x-high", r=0.9, dz=10.0)
+    other = wall_profile(snap, "x-high", r=0.9, dz=10.0).to_frame()
     assert (other["n_wall"] == 0).all() and np.allclose(other["sigma"], 0)
     assert other["theta"].isna().all()
 
@@ -147,7 +147,7 @@ def test_wall_profile_uses_force_vectors_and_ignores_the_other_wall():
 def test_wall_profile_pools_frames_and_checks_arguments():
     a = _silo([(5, 30.0, 5, 2.0)])
     b = _silo([(5, 10.0, 5, 4.0)])
-    t = wall_profile([a, b], "x-low", r=0.9, dz=10.0)
+    t = wall_profile([a, b], "x-low", r=0.9, dz=10.0).to_frame()
     assert t["theta_deg"].iloc[0] == pytest.approx(20.0)
     assert t["sigma"].iloc[0] == pytest.approx((1.0 + 4.0 * np.sin(np.radians(10))) / 2 / 10.0)
     assert t["n_wall"].iloc[0] == 2 and t["n_frames"].iloc[0] == 2
@@ -180,7 +180,7 @@ def test_wall_profile_3d_uses_wall_width():
         prev = pid
     snap = Snapshot.from_pandas(pd.DataFrame(parts), pd.DataFrame(cons),
                                 Box([-1, -0.5, -1], [10, 4.5, 12], [False, True, False]))
-    t = wall_profile(snap, "x-low", r=0.9, dz=5.0)
+    t = wall_profile(snap, "x-low", r=0.9, dz=5.0).to_frame()
     assert t["theta_deg"].iloc[0] == pytest.approx(30.0)
     # sigma = F_down / (L dz), L = 5 (the periodic y length), dz = 5.
     assert t["sigma"].iloc[0] == pytest.approx(2.0 * 0.5 / (5.0 * 5.0))
@@ -197,6 +197,6 @@ def test_long_chain_across_periodic_boundaries_is_unwrapped():
     cons = pd.DataFrame({"i": np.arange(12), "j": np.arange(1, 13), "fn": 1.0})
     snap = Snapshot.from_pandas(parts, cons, Box([0, 0], [14, 14], True))
     assert snap.particles["x"].max() < 14  # positions were wrapped
-    d = cluster_orientation(snap, 0.95, bins=36, seed_fraction=1.0)
+    d = cluster_orientation(snap, 0.95, bins=36, seed_fraction=1.0).to_frame()
     g = d[d.kind == "cluster"]
     assert g["count"].iloc[(32 // 5)] == g["n"].iloc[0] == 12 * 11

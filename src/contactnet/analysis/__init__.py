@@ -1,19 +1,44 @@
 """Analyses of the linearity network: percolation, clusters, forces, orientation, scaling.
 
 Each entry point takes a Snapshot (or a Dataset / iterable of snapshots for
-ensembles) and returns a tidy DataFrame or a small result object with
-``.to_frame()``. They are re-exported at the top level of contactnet.
+ensembles) and returns a result (a subclass of :class:`Result`: tidy
+``to_frame()``, ``plot(ax=None)``, ``params``, ``summary()``). The ensemble
+analyses are a per-frame function and a reduction run by one runner
+(``_ensemble.run_ensemble``), with ``n_jobs=``, ``client=`` and ``progress=``.
+They are re-exported at the top level of contactnet. ``stress_tensor`` is a
+plain per-frame function (one frame's matrix).
 """
 
-from ._fabric import alignment, fabric_tensor, stress_tensor
-from ._forces import force_correlation, force_distribution, force_response, mean_force
-from ._orientation import cluster_orientation, wall_profile
-from ._paths import force_percolation, max_linearity_path
+from ._fabric import Alignment, Fabric, alignment, fabric_tensor, stress_tensor
+from ._forces import (
+    ForceCorrelation,
+    ForceDistribution,
+    ForceResponse,
+    MeanForce,
+    force_correlation,
+    force_distribution,
+    force_response,
+    mean_force,
+)
+from ._orientation import ClusterOrientation, WallProfile, cluster_orientation, wall_profile
+from ._paths import ForcePaths, force_percolation, max_linearity_path
 from ._percolation import PercolationResult, percolation
-from ._scaling import finite_size_scaling
+from ._result import Result
+from ._scaling import ScalingResult, finite_size_scaling
 
 __all__ = [
+    "Alignment",
+    "ClusterOrientation",
+    "Fabric",
+    "ForceCorrelation",
+    "ForceDistribution",
+    "ForcePaths",
+    "ForceResponse",
+    "MeanForce",
     "PercolationResult",
+    "Result",
+    "ScalingResult",
+    "WallProfile",
     "alignment",
     "cluster_orientation",
     "fabric_tensor",

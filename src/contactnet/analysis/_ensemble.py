@@ -17,7 +17,7 @@ from typing import Any
 
 from .._progress import progress_bar
 
-__all__ = ["iter_configs", "map_configs", "resolve_config"]
+__all__ = ["iter_configs", "map_configs", "resolve_config", "run_ensemble"]
 
 
 def iter_configs(data) -> Iterable:
@@ -56,12 +56,12 @@ def _bar(iterable, progress, **kw):
     return progress_bar(iterable, progress=True, **kw) if show else iterable
 
 
-def _call(func, index, item):
-    return func(index, resolve_config(item))
+def _call(func, index, item, resolve=resolve_config):
+    return func(index, resolve(item))
 
 
 def map_configs(func: Callable[[int, Any], Any], items, *, n_jobs: int | None = None, client=None,
-                progress=None, desc: str | None = None) -> list:
+                progress=None, desc: str | None = None, resolve: Callable = resolve_config) -> list:
     """``[func(k, snapshot_k) for k, item in enumerate(items)]`` on the chosen backend.
 
     Parameters
@@ -81,6 +81,10 @@ def map_configs(func: Callable[[int, Any], Any], items, *, n_jobs: int | None = 
         Run on this Dask cluster instead (``n_jobs`` is then ignored).
     progress : bool or None
         Progress bar (see :func:`contactnet._progress.progress_bar`).
+    resolve : callable
+        Turns an item into what ``func`` takes, inside the worker (default
+        :func:`resolve_config`; a pair of snapshots for ``force_response``).
+        Module-level, so that it pickles.
 
     Returns
     -------
@@ -91,7 +95,7 @@ def map_configs(func: Callable[[int, Any], Any], items, *, n_jobs: int | None = 
     total = len(items) if hasattr(items, "__len__") else None
     if client is not None:
         seq = list(items)
-        futures = client.map(_call, [func] * len(seq), list(range(len(seq))), seq, pure=False)
+        futures = client.map(_call, [func] * len(seq), list(range(len(seq))), seq, resolve=resolve, pure=False)
         try:
             from dask.distributed import as_completed
 
@@ -105,7 +109,7 @@ def map_configs(func: Callable[[int, Any], Any], items, *, n_jobs: int | None = 
     if n_jobs is None or int(n_jobs) <= 1:
         out = []
         for k, item in enumerate(_bar(items, progress, total=total, desc=desc, unit="config")):
-            out.append(_call(func, k, item))
+            out.append(_call(func, k, item, resolve))
         return out
     import multiprocessing as mp
     import threading
@@ -114,7 +118,7 @@ def map_configs(func: Callable[[int, Any], Any], items, *, n_jobs: int | None = 
     seq = list(items)
     method = "fork" if ("fork" in mp.get_all_start_methods() and threading.active_count() == 1) else "spawn"
     with ProcessPoolExecutor(max_workers=int(n_jobs), mp_context=mp.get_context(method)) as ex:
-        futs = [ex.submit(_call, func, k, item) for k, item in enumerate(seq)]
+        futs = [ex.submit(_call, func, k, item, resolve) for k, item in enumerate(seq)]
         for _ in _bar(_as_done(futs), progress, total=len(futs), desc=desc, unit="config"):
             pass
         return [f.result() for f in futs]
@@ -124,3 +128,32 @@ def _as_done(futs):
     from concurrent.futures import as_completed
 
     return as_completed(futs)
+
+
+def run_ensemble(func: Callable[[int, Any], Any], data, reduce: Callable[[list], Any], *, who: str,
+                 n_jobs=None, client=None, progress=None, resolve: Callable = resolve_config):
+    """The one ensemble runner: ``reduce([func(k, config_k) ...])``, map on the chosen backend.
+
+    Every ensemble analysis is written as a per-frame function ``func(index,
+    snapshot) -> small arrays`` (picklable: module-level, or a
+    ``functools.partial`` of one) and a ``reduce`` over those results in
+    configuration order, run here in this process. ``n_jobs``, ``client``
+    and ``progress`` are checked through :mod:`contactnet._args` (the error
+    names ``who``) and passed to :func:`map_configs`; since randomness comes
+    from ``SeedSequence([seed, index])`` inside ``func``, serial, ``n_jobs``
+    and Dask runs give identical numbers.
+
+    Raises
+    ------
+    ParameterError
+        ``data`` holds no configuration.
+    """
+    from .._args import bad, check_client, check_n_jobs, check_progress
+
+    n_jobs = check_n_jobs(n_jobs, who)
+    client = check_client(client, who)
+    progress = check_progress(progress, who)
+    results = map_configs(func, data, n_jobs=n_jobs, client=client, progress=progress, desc=who, resolve=resolve)
+    if not results:
+        raise bad("data", who, "one configuration or more", [])
+    return reduce(results)

@@ -1,4 +1,10 @@
-"""Stress and fabric tensors, and their alignment (beyond the paper; its conclusion).
+"""Stress and fabric tensors, and their alignment (beyond the paper; its conclusion; docs/forces.md).
+
+``stress_tensor`` stays a plain per-frame function returning the ``dim x dim``
+matrix (a DataFrame labelled by axis): it is one frame's value, the building
+block :func:`alignment` averages, and is used as a matrix; the ensemble
+analyses (``fabric_tensor``, ``alignment``) return results and run through
+the ensemble runner.
 
 ``stress_tensor``
     The Love-Weber average stress ``σ = -(1/V) Σ_c f ⊗ l`` over contacts.
@@ -12,22 +18,18 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pandas as pd
 
-from ._forces import (
-    _check_r,
-    _contact_force_vectors,
-    _frame_rng,
-    _network,
-    _network_mask,
-    _snapshots,
-)
+from .._args import bad, check_r
+from ._common import AXES, check_seed_args, contact_force_vectors, frame_rng, network
+from ._ensemble import run_ensemble
 from ._orientation import cluster_vectors
+from ._result import Result
 
-__all__ = ["Fabric", "alignment", "fabric_tensor", "stress_tensor"]
-
-_AXES = "xyz"
+__all__ = ["Alignment", "Fabric", "alignment", "fabric_tensor", "stress_tensor"]
 
 
 def _wall_extent(snap) -> np.ndarray:
@@ -96,17 +98,16 @@ def stress_tensor(snapshot, region=None, *, volume=None, include_wall_wall: bool
     Examples
     --------
     >>> import contactnet as cn
-    >>> from contactnet.analysis._fabric import stress_tensor
     >>> s = cn.datasets.load("lammps-compress-2d")[1]
-    >>> sig = stress_tensor(s, include_wall_wall=True, volume=s.box.volume)
+    >>> sig = cn.stress_tensor(s, include_wall_wall=True, volume=s.box.volume)
     >>> round(float(sig.to_numpy().trace()) / 2, 4)  # LAMMPS thermo Press: 33.25414
     33.2541
     """
     snap = snapshot
     dim = snap.dim
-    f = _contact_force_vectors(snap)
+    f = contact_force_vectors(snap)
     ci, cj = snap.contact_index()
-    use = np.ones(snap.n_contacts, bool) if include_wall_wall else _network_mask(snap)
+    use = np.ones(snap.n_contacts, bool) if include_wall_wall else snap.network_mask()
     x = snap.positions
     if region is None:
         branch = snap.box.minimum_image(x[cj] - x[ci])
@@ -117,16 +118,14 @@ def stress_tensor(snapshot, region=None, *, volume=None, include_wall_wall: bool
             lo = np.asarray(region[0], dtype=np.float64)
             hi = np.asarray(region[1], dtype=np.float64)
             if lo.size != dim or hi.size != dim or np.any(hi <= lo):
-                raise ValueError(f"The 'region' box must be (lo, hi) with {dim} entries each and hi > lo. Got {region!r} instead.")
+                raise bad("region", "stress_tensor", f"(lo, hi) with {dim} entries each and hi > lo", region)
             inreg = np.all((x >= lo) & (x < hi), axis=1)
             V = float(np.prod(hi - lo)) if volume is None else float(volume)
         else:
             inreg = np.asarray(region)
             if inreg.dtype != bool or inreg.shape != (snap.n_particles,):
-                raise ValueError(
-                    f"The 'region' parameter must be None, (lo, hi) or a boolean mask over the {snap.n_particles} particles. "
-                    f"Got {type(region).__name__} instead."
-                )
+                raise bad("region", "stress_tensor",
+                          f"None, (lo, hi) or a boolean mask over the {snap.n_particles} particles", region)
             rad = snap.particles["radius"].to_numpy()[inreg]
             solid = float(np.sum(np.pi * rad**2)) if dim == 2 else float(np.sum(4 / 3 * np.pi * rad**3))
             V = solid if volume is None else float(volume)
@@ -137,8 +136,8 @@ def stress_tensor(snapshot, region=None, *, volume=None, include_wall_wall: bool
             arm = snap.box.minimum_image(xc[sel] - x[rows_p[sel]])
             s -= np.einsum("ka,kb->ab", sign * f[sel], arm)
     if not V > 0:
-        raise ValueError(f"The averaging volume of stress_tensor must be > 0. Got {V!r} instead.")
-    names = list(_AXES[:dim])
+        raise bad("volume", "stress_tensor", "> 0", V)
+    names = list(AXES[:dim])
     return pd.DataFrame(s / V, index=names, columns=names)
 
 
@@ -150,8 +149,8 @@ def _principal(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return w[order], v[:, order]
 
 
-class Fabric:
-    """A second-order fabric tensor ``<u ⊗ u>`` of unit vectors (trace 1).
+class Fabric(Result):
+    """A second-order fabric tensor ``<u ⊗ u>`` of unit vectors (trace 1, dimensionless).
 
     Attributes
     ----------
@@ -168,7 +167,10 @@ class Fabric:
         fabrics are both ``I/2``).
     """
 
-    def __init__(self, tensor, fourth, kind: str, r, n: int):
+    title = "Fabric tensor"
+
+    def __init__(self, tensor, fourth, kind: str, r, n: int, params: dict | None = None):
+        super().__init__(params)
         self.tensor = tensor
         self.fourth = fourth
         self.kind = kind
@@ -192,24 +194,31 @@ class Fabric:
         return float(w[0] - w[-1])
 
     def to_frame(self) -> pd.DataFrame:
-        names = list(_AXES[: self.tensor.shape[0]])
-        return pd.DataFrame(self.tensor, index=names, columns=names)
+        """One row per tensor component: ``kind``, ``r`` (NaN for contacts), ``a``, ``b``
+        (axis names), ``value`` (``<u_a u_b>``), ``n`` (vectors averaged)."""
+        names = list(AXES[: self.tensor.shape[0]])
+        a, b = np.meshgrid(names, names, indexing="ij")
+        return pd.DataFrame({"kind": self.kind, "r": np.nan if self.r is None else float(self.r),
+                             "a": a.ravel(), "b": b.ravel(), "value": np.asarray(self.tensor).ravel(),
+                             "n": self.n})
 
-    def _repr_html_(self) -> str:
-        from .._repr import html_summary
-
-        d = self.principal_direction
-        rows = {"kind": self.kind, "vectors counted": self.n,
-                "principal values": ", ".join(f"{v:.4g}" for v in self.eigenvalues),
-                "anisotropy": self.anisotropy,
-                "major direction (deg from x, in the x-y plane)": float(np.degrees(np.arctan2(d[1], d[0])) % 180)}
+    def summary(self) -> dict:
+        out = {"kind": self.kind}
         if self.r is not None:
-            rows["linearity r"] = float(self.r)
-        return html_summary("Fabric tensor", rows)
+            out["r"] = float(self.r)
+        out["n"] = self.n
+        if self.n:
+            d = self.principal_direction
+            out["eigenvalues"] = ", ".join(f"{v:.4g}" for v in self.eigenvalues)
+            out["anisotropy"] = self.anisotropy
+            out["major direction (deg from x, x-y plane)"] = float(np.degrees(np.arctan2(d[1], d[0])) % 180)
+        return out
 
-    def __repr__(self) -> str:
-        r = "" if self.r is None else f" r={self.r:g}"
-        return f"<Fabric kind={self.kind}{r} n={self.n} eigenvalues={np.round(self.eigenvalues, 4).tolist()}>"
+    def plot(self, ax=None):
+        """Polar rose ``u(θ)·F·u(θ)`` in the x-y plane (:func:`contactnet.plot.fabric`)."""
+        from ..plot import fabric
+
+        return fabric(self, ax=ax)
 
 
 def _moments(vectors_iter, dim: int) -> tuple[np.ndarray, np.ndarray, int]:
@@ -224,8 +233,36 @@ def _moments(vectors_iter, dim: int) -> tuple[np.ndarray, np.ndarray, int]:
     return m2, m4, n
 
 
+def _frame_moments(index, snap, kind, r, seeds, seed_fraction, seed):
+    """``(m2, m4, n)``: moment sums of one frame's contact normals or cluster vectors."""
+    if kind == "contacts":
+        return _moments([snap.normals[snap.network_mask()]], snap.dim)
+    net = network(snap)
+    return _moments((v for _, v in cluster_vectors(snap, net, r, seeds=seeds, seed_fraction=seed_fraction,
+                                                   seed=frame_rng(seed, index))), snap.dim)
+
+
+def _fabric_frame(index, snap, *, kind, r, seeds, seed_fraction, seed):
+    return _frame_moments(index, snap, kind, r, seeds, seed_fraction, seed)
+
+
+def _fabric_of(m2, m4, n, kind, r, params=None) -> Fabric:
+    if n == 0:
+        return Fabric(np.full(m2.shape, np.nan), np.full(m4.shape, np.nan), kind, r, 0, params)
+    return Fabric(m2 / n, m4 / n, kind, r, n, params)
+
+
+def _fabric_reduce(results, kind, r, params) -> Fabric:
+    m2, m4, n = (sum(res[q] for res in results) for q in range(3))
+    return _fabric_of(m2, m4, n, kind, r, params)
+
+
+def _seed_params(seeds, seed_fraction, seed) -> dict:
+    return {"seeds": seeds if isinstance(seeds, str) else "explicit", "seed_fraction": seed_fraction, "seed": seed}
+
+
 def fabric_tensor(data, kind: str = "contacts", r=None, *, seeds="random", seed_fraction=0.1, seed=0,
-                  progress=None) -> Fabric:
+                  progress=None, n_jobs=None, client=None) -> Fabric:
     r"""Fabric tensor of the contact normals or of the linearity clusters.
 
     ``kind="contacts"``: ``F = <n ⊗ n>`` over the network contacts (wall-wall
@@ -234,55 +271,47 @@ def fabric_tensor(data, kind: str = "contacts", r=None, *, seeds="random", seed_
     contact to every other contact of its cluster at linearity r (the
     vectors of :func:`cluster_orientation`), pooled over seeds; the paper
     argues this fabric, at r_c, is the one that reflects the stress. Both
-    have trace 1 and are dimensionless; isotropy gives ``I / dim``.
+    have trace 1 and are dimensionless; isotropy gives ``I / dim``
+    (docs/forces.md "Stress and fabric tensors").
 
     Parameters
     ----------
-    data : Snapshot, Dataset or sequence of Snapshots
+    data : Snapshot, Dataset or iterable of configurations
         Frames are pooled (each vector counts once).
     kind : {"contacts", "clusters"}
     r : float
-        Linearity in (0, 1], required for ``"clusters"``.
+        Linearity in [0, 1], required for ``"clusters"``.
     seeds, seed_fraction, seed
         Seed options of ``LinearityNetwork.clusters`` (frame ``k`` draws from
         ``numpy.random.SeedSequence([seed, k])``, as :func:`percolation`).
+    progress, n_jobs, client
+        Progress bar, local processes, Dask client (docs/dask.md).
 
     Returns
     -------
     Fabric
+        ``.tensor``, ``.fourth``, ``.eigenvalues``, ``.anisotropy``;
+        ``.to_frame()``: ``kind, r, a, b, value, n``.
 
     Examples
     --------
     >>> import contactnet as cn
-    >>> from contactnet.analysis._fabric import fabric_tensor
-    >>> f = fabric_tensor(cn.datasets.load("lattice-2d")[0])
+    >>> f = cn.fabric_tensor(cn.datasets.load("lattice-2d")[0])
     >>> round(float(f.tensor.trace()), 12)
     1.0
     """
+    who = "fabric_tensor"
     if kind not in ("contacts", "clusters"):
-        raise ValueError(f"The 'kind' parameter of fabric_tensor must be 'contacts' or 'clusters'. Got {kind!r} instead.")
+        raise bad("kind", who, "'contacts' or 'clusters'", kind)
     if kind == "clusters":
         if r is None:
-            raise ValueError("fabric_tensor(kind='clusters') needs the linearity r.")
-        _check_r(float(r), "fabric_tensor")
-    m2 = m4 = None
-    n = 0
-    for k, snap in enumerate(_snapshots(data, progress=progress, desc="fabric_tensor")):
-        if kind == "contacts":
-            vecs = [snap.normals[_network_mask(snap)]]
-        else:
-            net = _network(snap)
-            vecs = (v for _, v in cluster_vectors(snap, net, float(r), seeds=seeds,
-                                                  seed_fraction=seed_fraction, seed=_frame_rng(seed, k)))
-        a, b, c = _moments(vecs, snap.dim)
-        m2 = a if m2 is None else m2 + a
-        m4 = b if m4 is None else m4 + b
-        n += c
-    if m2 is None:
-        raise ValueError("fabric_tensor got no frames.")
-    if n == 0:
-        return Fabric(np.full(m2.shape, np.nan), np.full(m4.shape, np.nan), kind, r, 0)
-    return Fabric(m2 / n, m4 / n, kind, None if r is None else float(r), n)
+            raise bad("r", who, "a number in [0, 1] (fabric_tensor(kind='clusters') needs the linearity r)", r)
+        r = check_r(r, who)
+    seeds, seed_fraction, seed = check_seed_args(who, seeds, seed_fraction, seed)
+    params = {"kind": kind, "r": r, **_seed_params(seeds, seed_fraction, seed)}
+    func = functools.partial(_fabric_frame, kind=kind, r=r, seeds=seeds, seed_fraction=seed_fraction, seed=seed)
+    return run_ensemble(func, data, functools.partial(_fabric_reduce, kind=kind, r=r, params=params), who=who,
+                        n_jobs=n_jobs, client=client, progress=progress)
 
 
 def _direction_angle_deg(u: np.ndarray) -> float:
@@ -290,67 +319,61 @@ def _direction_angle_deg(u: np.ndarray) -> float:
     return float(np.degrees(np.mod(np.arctan2(u[1], u[0]), np.pi)))
 
 
-def alignment(snapshot, r, *, seeds="random", seed_fraction=0.1, seed=0, stress_region=None) -> pd.DataFrame:
-    """Angle between each fabric's principal direction and the stress's.
+class Alignment(Result):
+    """Result of :func:`alignment`: each fabric's principal direction against the stress's.
 
-    The major principal direction of the stress is the eigenvector of the
-    largest eigenvalue of the symmetric part of :func:`stress_tensor`
-    (compression positive, so: the direction of major compression). Each
-    fabric's is the eigenvector of its largest eigenvalue. The angle between
-    two undirected directions ``a``, ``b`` is ``arccos |a·b|`` in [0°, 90°].
-
-    Parameters
+    Attributes
     ----------
-    snapshot : Snapshot, Dataset or sequence of Snapshots
-        One frame, or frames pooled for the fabrics with the stress averaged
-        over frames.
-    r : float
-        Linearity of the cluster fabric (the critical linearity r_c).
-    seeds, seed_fraction, seed
-        Seeds of the cluster fabric.
-    stress_region
-        ``region`` of :func:`stress_tensor`.
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per fabric (``"contacts"``, ``"clusters"``): ``fabric``, ``r``,
-        ``angle_deg`` (to the stress direction), ``anisotropy`` (fabric
-        ``λ1 - λ_min``), ``stress_anisotropy`` (``(σ1 - σ_min) / |trace/dim|``),
-        and in 2-D the directions ``fabric_dir_deg`` and ``stress_dir_deg``
-        (counter-clockwise from +x, [0°, 180°)). The angle is meaningless
-        (near-degenerate eigenvectors) when an anisotropy is near 0.
+    table : pandas.DataFrame
+        The :meth:`to_frame` table.
+    stress : numpy.ndarray, shape (dim, dim)
+        The stress tensor averaged over frames (compression positive).
+    fabrics : dict
+        ``"contacts"`` and ``"clusters"`` :class:`Fabric` results.
     """
-    _check_r(float(r), "alignment")
-    # One pass over the frames (one in memory at a time): stress sum and both fabrics' moments.
-    sig = None
-    mom = {"contacts": None, "clusters": None}
-    nf = 0
-    for k, snap in enumerate(_snapshots(snapshot, desc="alignment")):
-        st = stress_tensor(snap, stress_region).to_numpy()
-        sig = st if sig is None else sig + st
-        nf += 1
-        net = _network(snap)
-        parts = {
-            "contacts": _moments([snap.normals[_network_mask(snap)]], snap.dim),
-            "clusters": _moments((v for _, v in cluster_vectors(snap, net, float(r), seeds=seeds,
-                                                                 seed_fraction=seed_fraction,
-                                                                 seed=_frame_rng(seed, k))), snap.dim),
-        }
-        for key, m in parts.items():
-            mom[key] = m if mom[key] is None else tuple(a + b for a, b in zip(mom[key], m, strict=True))
-    if sig is None:
-        raise ValueError("alignment got no frames.")
-    sig = sig / nf
+
+    title = "Fabric-stress alignment"
+
+    def __init__(self, table: pd.DataFrame, stress: np.ndarray, fabrics: dict, params: dict | None = None):
+        super().__init__(params)
+        self.table = table
+        self.stress = stress
+        self.fabrics = fabrics
+
+    def to_frame(self) -> pd.DataFrame:
+        """One row per fabric: ``fabric``, ``r``, ``angle_deg``, ``anisotropy``,
+        ``stress_anisotropy`` and in 2-D ``fabric_dir_deg``, ``stress_dir_deg``."""
+        return self.table.copy()
+
+    def summary(self) -> dict:
+        return {f"angle {f} (deg)": float(a) for f, a in zip(self.table["fabric"], self.table["angle_deg"],
+                                                               strict=True)}
+
+    def plot(self, ax=None):
+        """Both fabrics' roses with the major stress direction (:func:`contactnet.plot.fabric`)."""
+        from ..plot import fabric
+
+        return fabric(list(self.fabrics.values()), ax=ax, stress=self.stress)
+
+
+def _alignment_frame(index, snap, *, r, seeds, seed_fraction, seed, stress_region):
+    """One frame's stress tensor and the moment sums of both fabrics."""
+    return (stress_tensor(snap, stress_region).to_numpy(),
+            _frame_moments(index, snap, "contacts", None, seeds, seed_fraction, seed),
+            _frame_moments(index, snap, "clusters", r, seeds, seed_fraction, seed))
+
+
+def _alignment_reduce(results, r, params) -> Alignment:
+    sig = sum(res[0] for res in results) / len(results)
+    fabrics = {}
+    for q, key in ((1, "contacts"), (2, "clusters")):
+        m2, m4, n = (sum(res[q][k] for res in results) for k in range(3))
+        fabrics[key] = _fabric_of(m2, m4, n, key, r if key == "clusters" else None)
     w, v = _principal(sig)
     s_dir = v[:, 0]
     s_aniso = float((w[0] - w[-1]) / abs(np.trace(sig) / sig.shape[0])) if np.trace(sig) != 0 else np.nan
-    fabrics = []
-    for key, (m2, m4, n) in mom.items():
-        t2, t4 = (m2 / n, m4 / n) if n else (np.full(m2.shape, np.nan), np.full(m4.shape, np.nan))
-        fabrics.append(Fabric(t2, t4, key, float(r) if key == "clusters" else None, n))
     rows = []
-    for fab in fabrics:
+    for fab in fabrics.values():
         d = fab.principal_direction if fab.n else np.full(sig.shape[0], np.nan)
         ang = float(np.degrees(np.arccos(np.clip(abs(float(d @ s_dir)), 0, 1)))) if fab.n else np.nan
         row = {"fabric": fab.kind, "r": np.nan if fab.r is None else fab.r, "angle_deg": ang,
@@ -359,4 +382,57 @@ def alignment(snapshot, r, *, seeds="random", seed_fraction=0.1, seed=0, stress_
             row["fabric_dir_deg"] = _direction_angle_deg(d) if fab.n else np.nan
             row["stress_dir_deg"] = _direction_angle_deg(s_dir)
         rows.append(row)
-    return pd.DataFrame(rows)
+    return Alignment(pd.DataFrame(rows), sig, fabrics, params)
+
+
+def alignment(data, r, *, seeds="random", seed_fraction=0.1, seed=0, stress_region=None, progress=None,
+              n_jobs=None, client=None) -> Alignment:
+    """Angle between each fabric's principal direction and the stress's.
+
+    The major principal direction of the stress is the eigenvector of the
+    largest eigenvalue of the symmetric part of :func:`stress_tensor`
+    (compression positive, so: the direction of major compression). Each
+    fabric's is the eigenvector of its largest eigenvalue. The angle between
+    two undirected directions ``a``, ``b`` is ``arccos |a·b|`` in [0°, 90°]
+    (docs/forces.md "Stress and fabric tensors").
+
+    Parameters
+    ----------
+    data : Snapshot, Dataset or iterable of configurations
+        One frame, or frames pooled for the fabrics with the stress averaged
+        over frames.
+    r : float
+        Linearity of the cluster fabric in [0, 1] (the critical linearity r_c).
+    seeds, seed_fraction, seed
+        Seeds of the cluster fabric.
+    stress_region
+        ``region`` of :func:`stress_tensor`.
+    progress, n_jobs, client
+        Progress bar, local processes, Dask client (docs/dask.md).
+
+    Returns
+    -------
+    Alignment
+        ``.to_frame()``: one row per fabric (``"contacts"``, ``"clusters"``):
+        ``fabric``, ``r``, ``angle_deg`` (to the stress direction),
+        ``anisotropy`` (fabric ``λ1 - λ_min``), ``stress_anisotropy``
+        (``(σ1 - σ_min) / |trace/dim|``), and in 2-D the directions
+        ``fabric_dir_deg`` and ``stress_dir_deg`` (counter-clockwise from +x,
+        [0°, 180°)). The angle is meaningless (near-degenerate eigenvectors)
+        when an anisotropy is near 0.
+
+    Examples
+    --------
+    >>> import contactnet as cn
+    >>> a = cn.alignment(cn.datasets.load("lammps-compress-2d"), 0.7)
+    >>> a.to_frame()["fabric"].tolist()
+    ['contacts', 'clusters']
+    """
+    who = "alignment"
+    r = check_r(r, who)
+    seeds, seed_fraction, seed = check_seed_args(who, seeds, seed_fraction, seed)
+    params = {"r": r, **_seed_params(seeds, seed_fraction, seed)}
+    func = functools.partial(_alignment_frame, r=r, seeds=seeds, seed_fraction=seed_fraction, seed=seed,
+                             stress_region=stress_region)
+    return run_ensemble(func, data, functools.partial(_alignment_reduce, r=r, params=params), who=who,
+                        n_jobs=n_jobs, client=client, progress=progress)

@@ -1,4 +1,4 @@
-"""Force statistics in linearity subnetworks (docs/definitions.md §8; paper Fig. 3).
+"""Force statistics in linearity subnetworks (docs/definitions.md §8; docs/forces.md; paper Fig. 3).
 
 ``mean_force``
     F̄n(r) for random and strong seeds and the estimate of r_c as the maximum
@@ -13,24 +13,38 @@
     The increment ΔF_n between two snapshots of the same particles (a point
     force response, Supplement 3.4, Fig. 3c), distributed by r.
 
-The helpers at the top (snapshot iteration, network contacts, force vectors)
-are shared by the other force / orientation / path / fabric modules.
+Each is a per-frame function returning small arrays and a reduction, run by
+:func:`~contactnet.analysis._ensemble.run_ensemble` (``n_jobs=``,
+``client=``, ``progress=``); the frame-level helpers live in ``_common``.
 """
 
 from __future__ import annotations
 
+import functools
 import warnings
-from collections.abc import Iterable
 
 import numpy as np
 import pandas as pd
 
-from .._progress import progress_bar
-from ..errors import ContactnetError
+from .._args import bad, check_r_grid
+from ..errors import DataError
 from ..tables import Snapshot
+from ._common import (
+    check_seed_args,
+    frame_rng,
+    histogram_rows,
+    mean_fn,
+    network,
+    r_list,
+    require_forces,
+    selected_rows,
+)
+from ._ensemble import iter_configs, resolve_config, run_ensemble
+from ._result import Result
 
 __all__ = [
     "ForceCorrelation",
+    "ForceDistribution",
     "ForceResponse",
     "MeanForce",
     "fit_correlation",
@@ -43,117 +57,9 @@ __all__ = [
     "weighted_pair_sums",
 ]
 
-_AXES = "xyz"
 
-
-# ====================================================================== helpers
-def _snapshots(data, *, progress=None, desc=None) -> Iterable[Snapshot]:
-    """Iterate the snapshots of a Snapshot, a Dataset, or an iterable of Snapshots
-    or of zero-argument callables returning one (as ``analysis._ensemble``)."""
-    from ._ensemble import iter_configs, resolve_config
-
-    items = iter_configs(data)
-    total = len(items) if hasattr(items, "__len__") else None
-    return (resolve_config(it) for it in progress_bar(items, progress=progress, total=total, desc=desc, unit="frame"))
-
-
-def _frame_rng(seed, k: int):
-    """The seed generator of configuration ``k``, drawn as :func:`percolation` draws it."""
-    if isinstance(seed, np.random.Generator):
-        return seed
-    return np.random.default_rng(np.random.SeedSequence([int(seed), int(k)]))
-
-
-def _network_mask(snap: Snapshot) -> np.ndarray:
-    """Contacts that enter the linearity network: every contact but wall-wall (docs/data-model.md)."""
-    return snap.network_mask()
-
-
-def _require_forces(snap: Snapshot, who: str) -> np.ndarray:
-    # An empty frame (e.g. before the grains reach the floor) has no forces to lack.
-    if snap.n_contacts and not snap.has_forces:
-        raise ContactnetError(
-            f"{who} needs contact forces, but frame {snap.frame} has no 'fn' values (all NaN). "
-            "Read a dump with force columns."
-        )
-    fn = snap.contacts["fn"].to_numpy(dtype=np.float64)
-    if np.isnan(fn).any():
-        raise ContactnetError(
-            f"{who} needs a normal force on every contact, but frame {snap.frame} has "
-            f"{int(np.isnan(fn).sum())} contact(s) with fn = NaN."
-        )
-    return fn
-
-
-def _mean_fn(snap: Snapshot, who: str) -> tuple[np.ndarray, float]:
-    """``fn`` of every contact and ``<fn>`` over the network contacts (non wall-wall).
-
-    ``<fn>`` is NaN for a frame without network contacts (grains still
-    falling, an empty frame); ensemble callers skip such frames.
-    """
-    fn = _require_forces(snap, who)
-    mask = _network_mask(snap)
-    if not mask.any():
-        return fn, float("nan")
-    return fn, float(fn[mask].mean())
-
-
-def _contact_force_vectors(snap: Snapshot) -> np.ndarray:
-    """Force on particle ``i`` from ``j`` for every contact, shape (n_contacts, dim).
-
-    The table's ``fx fy fz`` when present (normal plus tangential); otherwise
-    only the normal part, ``-fn n`` (repulsive: it pushes i away from j),
-    because the tables carry the tangential force as a magnitude only.
-    """
-    c = snap.contacts
-    cols = ["fx", "fy", "fz"][: snap.dim]
-    if all(k in c.columns for k in cols):
-        f = c[cols].to_numpy(dtype=np.float64)
-        if not np.isnan(f).any():
-            return f
-    fn = _require_forces(snap, "The contact force vector")
-    return -fn[:, None] * snap.normals
-
-
-def _as_r_list(r) -> tuple[list, bool]:
-    if r is None:
-        return [None], True
-    if np.ndim(r) == 0:
-        return [float(r)], True
-    return [None if v is None else float(v) for v in r], False
-
-
-def _check_r(r: float, who: str, *, allow_nonpositive: bool = False) -> None:
-    if r is None:
-        return
-    lo_ok = r >= -1 if allow_nonpositive else r > 0
-    if not (lo_ok and r <= 1):
-        rng = "[-1, 1]" if allow_nonpositive else "(0, 1]"
-        raise ValueError(f"The 'r' parameter of {who} must be in {rng}. Got {r!r} instead.")
-
-
-def _network(snap: Snapshot, **kwargs):
-    # Imported lazily: the graph layer is optional for the force-only parts
-    # (pair sums, distributions of the whole network, response matching).
-    from ..graph import LinearityNetwork
-
-    return LinearityNetwork(snap, **kwargs)
-
-
-def _selected_rows(net, r, *, seeds=None, seed_fraction=0.1, seed=0) -> np.ndarray:
-    """Contact rows of the subnetwork at ``r`` (``seeds=None``) or of the sampled clusters.
-
-    ``seeds=None`` gives the subnetwork of docs/definitions.md §3 (contacts in at least
-    one triplet with ``r_t >= r``); any seed option of ``clusters`` gives the
-    union of the contacts of the clusters grown from those seeds.
-    """
-    if seeds is None:
-        return np.asarray(net.subnetwork_contacts(r), dtype=np.int64)
-    cl = net.clusters(r, seeds=seeds, seed_fraction=seed_fraction, seed=seed)
-    if len(cl) == 0:
-        return np.zeros(0, np.int64)
-    parts = [np.asarray(net.cluster_members(int(s), r), dtype=np.int64) for s in cl["seed_row"].to_numpy()]
-    return np.unique(np.concatenate(parts)) if parts else np.zeros(0, np.int64)
+def _r_text(rs) -> str:
+    return ", ".join("all" if v is None or not np.isfinite(v) else f"{v:g}" for v in rs)
 
 
 # ============================================================ C_F pair sums
@@ -163,7 +69,7 @@ def _tree_points(points: np.ndarray, box) -> tuple[np.ndarray, np.ndarray | None
     if not per.any():
         return np.asarray(points, dtype=np.float64), None
     if box.triclinic:
-        raise ContactnetError(
+        raise DataError(
             "force_correlation cannot pair-count in a periodic triclinic box: the k-d tree's "
             "periodic 'boxsize' is orthogonal only. Remap the frame to an orthogonal box first."
         )
@@ -240,6 +146,7 @@ def weighted_pair_sums(points, weights, edges, box, *, errors: bool = True) -> t
     return n / 2.0, np.asarray(s1) / 2.0, s2
 
 
+
 def _powerlaw(ell, a, b):
     return a * np.power(ell, b)
 
@@ -308,28 +215,35 @@ def fit_correlation(ell, C, C_err=None) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-class ForceCorrelation:
-    """Result of :func:`force_correlation`.
+
+class ForceCorrelation(Result):
+    """Result of :func:`force_correlation`: C_F(l) per linearity and its fits.
 
     Attributes
     ----------
     bins : pandas.DataFrame
         One row per ``r`` and distance bin: ``r``, ``l_lo``, ``l_hi``, ``l``
-        (bin centre), ``C`` (``<F'_i F'_j>``, force units squared), ``C_err``
-        (naive standard error ``sqrt((<(F'F')^2> - C^2) / pairs)``, which
-        ignores correlations between pairs), ``pairs`` (unordered contact
-        pairs, pooled over frames), ``n_contacts`` (subnetwork contacts,
-        pooled).
+        (bin centre, length units), ``C`` (``<F'_i F'_j>``, force units
+        squared), ``C_err`` (naive standard error ``sqrt((<(F'F')^2> - C^2) /
+        pairs)``, which ignores correlations between pairs), ``pairs``
+        (unordered contact pairs, pooled over frames), ``n_contacts``
+        (subnetwork contacts, pooled). The same table as :meth:`to_frame`.
     fits : pandas.DataFrame
-        :func:`fit_correlation` per ``r`` (column ``r``).
+        Long form, one row per ``r``, model and parameter: ``r``, ``model``,
+        ``parameter``, ``value``, ``error``, ``n_points`` (:func:`fit_correlation`).
+    params : dict
+        ``r``, ``seeds``, ``seed_fraction``, ``seed``, ``fit_range``, ``errors``.
     """
 
-    def __init__(self, bins: pd.DataFrame, fits: pd.DataFrame):
+    title = "Force correlation C_F(l)"
+
+    def __init__(self, bins: pd.DataFrame, fits: pd.DataFrame, params: dict | None = None):
+        super().__init__(params)
         self.bins = bins
         self.fits = fits
 
     def to_frame(self) -> pd.DataFrame:
-        """The binned correlation function, one row per distance bin (and r)."""
+        """The binned correlation function, one row per r and distance bin."""
         return self.bins.copy()
 
     def fit_params(self, model: str = "power", r=None) -> dict:
@@ -341,22 +255,18 @@ class ForceCorrelation:
             raise ValueError("Several r in this result; pass r=.")
         return dict(zip(f["parameter"], f["value"], strict=True))
 
+    def summary(self) -> dict:
+        rs = sorted(self.bins["r"].unique().tolist())
+        out = {"r": _r_text(rs), "bins": int(self.bins.groupby("r").size().iloc[0]) if len(self.bins) else 0}
+        for _, f in self.fits[self.fits["model"] == "power"].iterrows():
+            out[f"power {f['parameter']} (r={f['r']:g})"] = float(f["value"])
+        return out
+
     def plot(self, ax=None, *, fit: str | None = "power"):
         """C_F(l) per r on log-log axes with a fit line (:func:`contactnet.plot.force_correlation`)."""
         from ..plot import force_correlation
 
         return force_correlation(self, ax=ax, fit=fit)
-
-    def _repr_html_(self) -> str:
-        from .._repr import html_summary
-
-        rows = {"linearities r": ", ".join(f"{v:g}" for v in sorted(self.bins["r"].unique()))}
-        for _, f in self.fits.iterrows():
-            rows[f"{f['model']} fit {f['parameter']} (r = {f.get('r', float('nan')):g})"] = float(f["value"])
-        return html_summary("ForceCorrelation C_F(l)", rows)
-
-    def __repr__(self) -> str:
-        return f"<ForceCorrelation r={sorted(self.bins['r'].unique().tolist())} bins={self.bins.groupby('r').size().iloc[0]}>"
 
 
 def _default_edges(snap: Snapshot, bins) -> np.ndarray:
@@ -364,50 +274,111 @@ def _default_edges(snap: Snapshot, bins) -> np.ndarray:
     if bins is None or np.ndim(bins) == 0:
         nb = 20 if bins is None else int(bins)
         if nb < 1:
-            raise ValueError(f"The 'bins' parameter must be a positive count or an array of edges. Got {bins!r} instead.")
+            raise bad("bins", "force_correlation", "a positive count or an array of edges", bins)
         lmax = 0.5 * float(np.min(snap.box.lengths))
         lmin = min(float(snap.particles["radius"].mean()), lmax / 2)
         return np.r_[0.0, np.geomspace(lmin, lmax, nb)]
-    return np.asarray(bins, dtype=np.float64)
+    e = np.asarray(bins, dtype=np.float64)
+    if e.ndim != 1 or e.size < 2:
+        raise bad("bins", "force_correlation", "a positive count or an array of at least 2 edges", bins)
+    return e
 
 
-def force_correlation(data, r, bins=None, *, seeds=None, seed_fraction=0.1, seed=0,
-                      fit_range=None, errors: bool = True, progress=None) -> ForceCorrelation:
+
+
+def _plan_edges(configs, bins) -> np.ndarray:
+    """Bin edges of :func:`force_correlation`: given, or from the first frame with network contacts."""
+    if bins is not None and np.ndim(bins) != 0:
+        return _default_edges(None, bins)
+    for item in configs:
+        snap = resolve_config(item)
+        if np.isfinite(mean_fn(snap, "force_correlation")[1]):
+            return _default_edges(snap, bins)
+    raise DataError("force_correlation needs a frame with network contacts (non wall-wall); none has any.")
+
+
+def _correlation_frame(index, snap, *, rs, edges, seeds, seed_fraction, seed, errors):
+    """Pair counts and sums per r of one frame: (n_contacts (n_r,), pairs, s1, s2 (n_r, n_bins))."""
+    nr, nb = len(rs), edges.size - 1
+    out = (np.zeros(nr), np.zeros((nr, nb)), np.zeros((nr, nb)), np.zeros((nr, nb)))
+    fn, mean = mean_fn(snap, "force_correlation")
+    if not np.isfinite(mean):
+        return out  # no network contacts: no pairs
+    net = network(snap)
+    pts = snap.contact_points()
+    for q, v in enumerate(rs):
+        rows = selected_rows(net, v, seeds=seeds, seed_fraction=seed_fraction, seed=frame_rng(seed, index))
+        out[0][q] = rows.size
+        out[1][q], out[2][q], out[3][q] = weighted_pair_sums(pts[rows], fn[rows] - mean, edges, snap.box,
+                                                             errors=errors)
+    return out
+
+
+def _sum_frames(results):
+    """Element-wise sum of the per-frame tuples of arrays."""
+    return tuple(np.sum([res[q] for res in results], axis=0) for q in range(len(results[0])))
+
+
+def _correlation_tables(sums, rs, edges, fit_range, errors) -> tuple[pd.DataFrame, pd.DataFrame]:
+    m, n, s1, s2 = sums
+    lo, hi = edges[:-1], edges[1:]
+    mid = 0.5 * (lo + hi)
+    sel = np.ones(mid.size, bool) if fit_range is None else (mid >= fit_range[0]) & (mid <= fit_range[1])
+    frames, fits = [], []
+    for q, v in enumerate(rs):
+        with np.errstate(invalid="ignore", divide="ignore"):
+            C = np.where(n[q] > 0, s1[q] / n[q], np.nan)
+            var = np.where(n[q] > 0, s2[q] / n[q] - C**2, np.nan)
+            err = np.sqrt(np.clip(var, 0, None) / n[q])
+        frames.append(pd.DataFrame({"r": v, "l_lo": lo, "l_hi": hi, "l": mid, "C": C, "C_err": err,
+                                    "pairs": n[q].astype(np.int64), "n_contacts": int(m[q])}))
+        f = fit_correlation(mid[sel], C[sel], err[sel] if errors else None)
+        f.insert(0, "r", v)
+        fits.append(f)
+    return pd.concat(frames, ignore_index=True), pd.concat(fits, ignore_index=True)
+
+
+def force_correlation(data, r, bins=None, *, seeds=None, seed_fraction=0.1, seed=0, fit_range=None,
+                      errors: bool = True, progress=None, n_jobs=None, client=None) -> ForceCorrelation:
     """Spatial correlation of the normal force in the subnetwork of linearity r.
 
     ``C_F(l) = <F'_i F'_j>`` over unordered pairs of distinct contacts of the
     subnetwork whose contact points are a distance in ``(l_lo, l_hi]`` apart
     (minimum image on periodic axes), with ``F' = fn - <fn>`` and ``<fn>`` the
-    mean over all network contacts of the same frame (paper eq. 2; docs/definitions.md
-    §8). Contact points are those of docs/definitions.md §3
-    (:meth:`Snapshot.contact_points`).
+    mean over all network contacts of the same frame (paper eq. 2;
+    docs/definitions.md §8, docs/forces.md "Force correlation"). Contact
+    points are those of docs/definitions.md §3 (:meth:`Snapshot.contact_points`).
 
     Parameters
     ----------
-    data : Snapshot, Dataset or sequence of Snapshots
+    data : Snapshot, Dataset or iterable of configurations
         Frames; pair sums are pooled over them (each frame uses its own
         ``<fn>``), so the ensemble ``C`` is ``Σ F'F' / Σ pairs``.
     r : float or sequence of float
-        Linearity in (0, 1]; one curve per value.
+        Linearity in [0, 1] (dimensionless); one curve per value.
     bins : int or array_like, optional
         The bin edges in length units, or a number ``n`` (default 20) of
         edges log-spaced from the mean particle radius to half the shortest
-        box length, after a first bin from 0 (log bins suit the power-law
-        fit and keep the tree traversals cheap: their cost grows with the
-        largest edge and the number of edges).
+        box length of the first frame with network contacts, after a first
+        bin from 0 (log bins suit the power-law fit and keep the tree
+        traversals cheap: their cost grows with the largest edge and the
+        number of edges).
     seeds : None or a seed option of ``LinearityNetwork.clusters``
         ``None`` (default) uses the whole subnetwork (contacts in at least one
         triplet with ``r_t >= r``); ``"random"``, ``"strong"``, ``"walls"``,
         rows or pairs use the union of the sampled clusters' contacts.
-    seed_fraction, seed : float, int
-        Passed to ``clusters`` when ``seeds`` is not None.
+    seed_fraction : float
+        Fraction of contacts drawn as random seeds, in (0, 1].
+    seed : int
+        Frame ``k`` draws from ``numpy.random.SeedSequence([seed, k])``.
     fit_range : (float, float), optional
-        Range of bin centres ``l`` used by the fits (default: all bins).
+        Range of bin centres ``l`` (length units) used by the fits (default: all bins).
     errors : bool
         Compute ``C_err`` (one more tree traversal, a third of the cost);
         without it ``C_err`` is NaN and the fits are unweighted.
-    progress : bool, optional
-        Progress bar over frames.
+    progress, n_jobs, client
+        Progress bar, local processes, Dask client (docs/dask.md); every
+        backend gives the same numbers.
 
     Returns
     -------
@@ -422,162 +393,196 @@ def force_correlation(data, r, bins=None, *, seeds=None, seed_fraction=0.1, seed
     ``weights`` and a periodic ``boxsize``; a dual-tree traversal whose cost
     grows with the number and size of the bin edges), never a loop over
     pairs. Periodic triclinic boxes are not supported (the tree's
-    periodicity is orthogonal).
+    periodicity is orthogonal). With default bins the first frame is read
+    once more in this process, to fix the edges.
 
     Examples
     --------
     >>> import contactnet as cn
-    >>> from contactnet.analysis._forces import force_correlation
-    >>> fc = force_correlation(cn.datasets.load("lattice-2d"), 0.6, bins=[0, 2, 4, 6])
+    >>> fc = cn.force_correlation(cn.datasets.load("lattice-2d"), 0.6, bins=[0, 2, 4, 6])
     >>> fc.to_frame()[["l_lo", "l_hi", "pairs"]].to_numpy().tolist()[0]
     [0.0, 2.0, 17367.0]
     """
-    rs, _ = _as_r_list(r)
-    if any(v is None for v in rs):
-        raise ValueError("The 'r' parameter of force_correlation must be a number in (0, 1] or a sequence of them.")
-    for v in rs:
-        _check_r(v, "force_correlation")
-    edges = None
-    acc = {v: [0.0, None, None, None] for v in rs}
-    for k, snap in enumerate(_snapshots(data, progress=progress, desc="force_correlation")):
-        fn, mean = _mean_fn(snap, "force_correlation")
-        if not np.isfinite(mean):
-            continue  # no network contacts: no pairs
-        if edges is None:
-            edges = _default_edges(snap, bins)
-            for v in rs:
-                acc[v][1:] = [np.zeros(edges.size - 1) for _ in range(3)]
-        net = _network(snap)
-        pts = snap.contact_points()
-        for v in rs:
-            rows = _selected_rows(net, v, seeds=seeds, seed_fraction=seed_fraction, seed=_frame_rng(seed, k))
-            n, s1, s2 = weighted_pair_sums(pts[rows], fn[rows] - mean, edges, snap.box, errors=errors)
-            a = acc[v]
-            a[0] += rows.size
-            a[1] += n
-            a[2] += s1
-            a[3] += s2
-    if edges is None:
-        raise ValueError("force_correlation got no frames.")
-    frames, fits = [], []
-    lo, hi = edges[:-1], edges[1:]
-    mid = 0.5 * (lo + hi)
-    for v in rs:
-        m, n, s1, s2 = acc[v]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            C = np.where(n > 0, s1 / n, np.nan)
-            var = np.where(n > 0, s2 / n - C**2, np.nan)
-            err = np.sqrt(np.clip(var, 0, None) / n)
-        df = pd.DataFrame({"r": v, "l_lo": lo, "l_hi": hi, "l": mid, "C": C, "C_err": err,
-                           "pairs": n.astype(np.int64), "n_contacts": int(m)})
-        frames.append(df)
-        sel = np.ones(mid.size, bool)
-        if fit_range is not None:
-            sel = (mid >= fit_range[0]) & (mid <= fit_range[1])
-        f = fit_correlation(mid[sel], C[sel], err[sel] if errors else None)
-        f.insert(0, "r", v)
-        fits.append(f)
-    return ForceCorrelation(pd.concat(frames, ignore_index=True), pd.concat(fits, ignore_index=True))
+    who = "force_correlation"
+    rs = r_list(r, who)
+    seeds, seed_fraction, seed = check_seed_args(who, seeds, seed_fraction, seed, allow_none=True)
+    configs = _indexable(iter_configs(data))
+    edges = _plan_edges(configs, bins)
+    func = functools.partial(_correlation_frame, rs=rs, edges=edges, seeds=seeds, seed_fraction=seed_fraction,
+                             seed=seed, errors=errors)
+    sums = run_ensemble(func, configs, _sum_frames, who=who, n_jobs=n_jobs, client=client, progress=progress)
+    bins_t, fits = _correlation_tables(sums, rs, edges, fit_range, errors)
+    params = {"r": rs, "seeds": _seeds_param(seeds), "seed_fraction": seed_fraction, "seed": seed,
+              "fit_range": fit_range, "errors": errors}
+    return ForceCorrelation(bins_t, fits, params)
+
+
+def _indexable(configs):
+    """Configurations that can be iterated twice (a list unless they already can)."""
+    return configs if hasattr(configs, "__len__") and hasattr(configs, "__getitem__") else list(configs)
+
+
+def _seeds_param(seeds):
+    return seeds if seeds is None or isinstance(seeds, str) else "explicit"
 
 
 # ============================================================ distributions
-def _histogram_rows(values: np.ndarray, edges: np.ndarray, total: int, **labels) -> pd.DataFrame:
-    """Density per bin, normalised by every counted value (also those outside the bins)."""
-    count, _ = np.histogram(values, bins=edges)
-    width = np.diff(edges)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        P = count / (total * width) if total else np.full(count.size, np.nan)
-    df = pd.DataFrame({"x_lo": edges[:-1], "x_hi": edges[1:], "x": 0.5 * (edges[:-1] + edges[1:]),
-                       "P": P, "count": count.astype(np.int64), "n": int(total)})
-    for k, v in reversed(labels.items()):
-        df.insert(0, k, v)
-    return df
+class ForceDistribution(Result):
+    """Result of :func:`force_distribution`: the density of ``fn / <fn>`` per linearity.
+
+    Attributes
+    ----------
+    table : pandas.DataFrame
+        The :meth:`to_frame` table.
+    params : dict
+        ``r``, ``seeds``, ``seed_fraction``, ``seed``.
+    """
+
+    title = "Force distribution P(fn / <fn>, r)"
+
+    def __init__(self, table: pd.DataFrame, params: dict | None = None):
+        super().__init__(params)
+        self.table = table
+
+    def to_frame(self) -> pd.DataFrame:
+        """One row per ``r`` and bin: ``r`` (NaN: every network contact), ``x_lo, x_hi, x``
+        (``fn / <fn>``, dimensionless), ``P`` (density, normalised over all ``n``
+        contacts, also those past the last edge), ``count``, ``n``."""
+        return self.table.copy()
+
+    def summary(self) -> dict:
+        g = self.table.groupby("r", dropna=False, sort=False)["n"].first()
+        return {"r": _r_text(g.index), "bins": int(g.size and len(self.table) // g.size),
+                **{f"contacts (r={'all' if not np.isfinite(k) else f'{k:g}'})": int(v) for k, v in g.items()}}
+
+    def plot(self, ax=None):
+        """Semi-log P(fn / <fn>, r) per r (:func:`contactnet.plot.force_distribution`)."""
+        from ..plot import force_distribution
+
+        return force_distribution(self, ax=ax)
+
+
+def _distribution_frame(index, snap, *, rs, edges, seeds, seed_fraction, seed):
+    """Histogram counts (n_r, n_bins) of ``fn / <fn>`` and contacts counted (n_r,) in one frame."""
+    counts = np.zeros((len(rs), edges.size - 1), np.int64)
+    n = np.zeros(len(rs), np.int64)
+    fn, mean = mean_fn(snap, "force_distribution")
+    if not np.isfinite(mean):
+        return counts, n  # no network contacts
+    x = fn / mean
+    net = network(snap) if any(v is not None for v in rs) else None
+    for q, v in enumerate(rs):
+        rows = np.flatnonzero(snap.network_mask()) if v is None else selected_rows(
+            net, v, seeds=seeds, seed_fraction=seed_fraction, seed=frame_rng(seed, index))
+        counts[q] = np.histogram(x[rows], bins=edges)[0]
+        n[q] = rows.size
+    return counts, n
+
+
+def _edges(bins, default_top: float, default_n: int, who: str) -> np.ndarray:
+    if bins is None or np.ndim(bins) == 0:
+        nb = default_n if bins is None else int(bins)
+        if nb < 1:
+            raise bad("bins", who, "a positive count or an array of edges", bins)
+        return np.linspace(0.0, default_top, nb + 1)
+    e = np.asarray(bins, dtype=np.float64)
+    if e.ndim != 1 or e.size < 2 or np.any(np.diff(e) <= 0):
+        raise bad("bins", who, "a positive count or an increasing array of edges", bins)
+    return e
 
 
 def force_distribution(data, r=None, bins=None, *, seeds=None, seed_fraction=0.1, seed=0,
-                       progress=None) -> pd.DataFrame:
+                       progress=None, n_jobs=None, client=None) -> ForceDistribution:
     """Distribution of the scaled normal force ``fn / <fn>`` in subnetworks of linearity r.
+
+    See docs/forces.md "Force distributions" and docs/definitions.md §8.
 
     Parameters
     ----------
-    data : Snapshot, Dataset or sequence of Snapshots
+    data : Snapshot, Dataset or iterable of configurations
         Frames; counts are pooled over them, each frame scaled by its own
-        ``<fn>`` (mean over all network contacts, wall-wall pairs excluded).
+        ``<fn>`` (mean over all network contacts, wall-wall pairs excluded,
+        force units).
     r : float, sequence of float, or None
-        Linearity in (0, 1]. ``None`` (or ``None`` inside the sequence) is the
+        Linearity in [0, 1]. ``None`` (or ``None`` inside the sequence) is the
         whole contact network, reported with ``r = NaN``.
     bins : int or array_like, optional
         Edges in units of ``<fn>``; default 60 bins on [0, 6].
     seeds, seed_fraction, seed
         As in :func:`force_correlation`: ``None`` is the whole subnetwork.
+    progress, n_jobs, client
+        As in :func:`force_correlation`.
 
     Returns
     -------
-    pandas.DataFrame
-        One row per ``r`` and bin: ``r, x_lo, x_hi, x, P, count, n`` where
-        ``P`` is the probability density of ``fn / <fn>`` (normalised over
-        all ``n`` contacts of the subnetwork, including values beyond the last
-        edge) and ``count`` the contacts in the bin.
+    ForceDistribution
+        ``.to_frame()``: one row per ``r`` and bin, ``r, x_lo, x_hi, x, P,
+        count, n`` where ``P`` is the probability density of ``fn / <fn>``
+        (normalised over all ``n`` contacts of the subnetwork, including
+        values beyond the last edge) and ``count`` the contacts in the bin.
 
     Examples
     --------
     >>> import contactnet as cn
-    >>> from contactnet.analysis._forces import force_distribution
-    >>> d = force_distribution(cn.datasets.load("lattice-2d")[0], r=0.9, bins=[0, 0.99, 1.01, 6])
-    >>> d["count"].tolist()  # the lattice's forces are all equal
+    >>> d = cn.force_distribution(cn.datasets.load("lattice-2d")[0], r=0.9, bins=[0, 0.99, 1.01, 6])
+    >>> d.to_frame()["count"].tolist()  # the lattice's forces are all equal
     [0, 307, 0]
     """
-    rs, _ = _as_r_list(r)
-    for v in rs:
-        _check_r(v, "force_distribution")
-    edges = np.linspace(0, 6, 61) if bins is None else (
-        np.linspace(0, 6, int(bins) + 1) if np.ndim(bins) == 0 else np.asarray(bins, dtype=np.float64))
-    vals = {v: [] for v in rs}
-    got = False
-    for k, snap in enumerate(_snapshots(data, progress=progress, desc="force_distribution")):
-        got = True
-        fn, mean = _mean_fn(snap, "force_distribution")
-        if not np.isfinite(mean):
-            continue  # no network contacts
-        x = fn / mean
-        net = _network(snap) if any(v is not None for v in rs) else None
-        for v in rs:
-            rows = np.flatnonzero(_network_mask(snap)) if v is None else _selected_rows(
-                net, v, seeds=seeds, seed_fraction=seed_fraction, seed=_frame_rng(seed, k))
-            vals[v].append(x[rows])
-    if not got:
-        raise ValueError("force_distribution got no frames.")
-    out = []
-    for v in rs:
-        a = np.concatenate(vals[v]) if vals[v] else np.zeros(0)
-        out.append(_histogram_rows(a, edges, a.size, r=np.nan if v is None else v))
-    return pd.concat(out, ignore_index=True)
+    who = "force_distribution"
+    rs = r_list(r, who, allow_none=True)
+    seeds, seed_fraction, seed = check_seed_args(who, seeds, seed_fraction, seed, allow_none=True)
+    edges = _edges(bins, 6.0, 60, who)
+    func = functools.partial(_distribution_frame, rs=rs, edges=edges, seeds=seeds, seed_fraction=seed_fraction,
+                             seed=seed)
+    counts, n = run_ensemble(func, data, _sum_frames, who=who, n_jobs=n_jobs, client=client, progress=progress)
+    table = pd.concat([histogram_rows(counts[q], edges, int(n[q]), r=np.nan if v is None else v)
+                       for q, v in enumerate(rs)], ignore_index=True)
+    return ForceDistribution(table, {"r": rs, "seeds": _seeds_param(seeds), "seed_fraction": seed_fraction,
+                                     "seed": seed})
 
 
-class ForceResponse:
-    """Result of :func:`force_response`.
+# ============================================================ force response
+class ForceResponse(Result):
+    """Result of :func:`force_response`: the increments ΔF_n and their distribution per r.
 
     Attributes
     ----------
     contacts : pandas.DataFrame
-        Matched contacts of every pair of frames: ``pair`` (index of the frame
-        pair), ``i, j``, ``fn_before``, ``fn_after``, ``dfn`` (``fn_after -
-        fn_before``; only ``dfn > 0`` kept), and one boolean column
-        ``in_r=<r>`` per linearity telling whether the contact belongs to that
-        subnetwork.
+        Matched contacts of every pair of frames with ``dfn > 0``: ``pair``
+        (index of the frame pair), ``i, j``, ``fn_before``, ``fn_after``,
+        ``dfn`` (``fn_after - fn_before``, force units), ``row_before``,
+        ``row_after``, ``new``.
+    membership : pandas.DataFrame
+        Long form, one row per matched contact and linearity: ``pair, i, j,
+        r, in_subnetwork`` (whether the contact belongs to the subnetwork, or
+        the sampled clusters, of that r).
     distribution : pandas.DataFrame
-        ``r, x_lo, x_hi, x, P, count, n``: density of ``dfn / scale`` per r
-        (``r = NaN``: every matched contact with ``dfn > 0``).
+        The :meth:`to_frame` table.
+    scale : float
+        Force unit of the distribution.
     """
 
-    def __init__(self, contacts: pd.DataFrame, distribution: pd.DataFrame, scale: float):
+    title = "Force response ΔF_n"
+
+    def __init__(self, contacts: pd.DataFrame, distribution: pd.DataFrame, scale: float,
+                 membership: pd.DataFrame | None = None, params: dict | None = None):
+        super().__init__(params)
         self.contacts = contacts
         self.distribution = distribution
         self.scale = scale
+        self.membership = membership if membership is not None else pd.DataFrame(
+            {"pair": [], "i": [], "j": [], "r": [], "in_subnetwork": []})
 
     def to_frame(self) -> pd.DataFrame:
-        """The distribution of ΔF_n per r (one row per bin)."""
+        """``r, x_lo, x_hi, x, P, count, n``: density of ``dfn / scale`` per r and bin
+        (``r = NaN``: every matched contact with ``dfn > 0``)."""
         return self.distribution.copy()
+
+    def summary(self) -> dict:
+        d = self.contacts["dfn"]
+        return {"contacts with ΔF_n > 0": len(d), "scale": float(self.scale),
+                "mean ΔF_n": float(d.mean()) if len(d) else float("nan"),
+                "max ΔF_n": float(d.max()) if len(d) else float("nan")}
 
     def plot(self, ax=None):
         """Semi-log P(ΔF_n / scale, r) (:func:`contactnet.plot.force_distribution`)."""
@@ -585,26 +590,19 @@ class ForceResponse:
 
         return force_distribution(self.distribution, ax=ax, xlabel=r"$\Delta F_n$ / scale")
 
-    def _repr_html_(self) -> str:
-        from .._repr import html_summary
-
-        d = self.contacts["dfn"]
-        return html_summary("ForceResponse ΔF_n", {
-            "matched contacts with ΔF_n > 0": len(d), "scale": self.scale,
-            "mean ΔF_n": float(d.mean()) if len(d) else float("nan"),
-            "max ΔF_n": float(d.max()) if len(d) else float("nan"),
-        })
-
-
 
 def _pair_frames(before, after):
     if isinstance(before, Snapshot) and isinstance(after, Snapshot):
         return [(before, after)]
     if isinstance(before, Snapshot) or isinstance(after, Snapshot):
         raise TypeError("force_response needs two Snapshots or two Datasets of equal length.")
-    if len(before) != len(after):
+    if hasattr(before, "__len__") and hasattr(after, "__len__") and len(before) != len(after):
         raise ValueError(f"force_response pairs frames by position: got {len(before)} 'before' and {len(after)} 'after' frames.")
-    return zip(before, after, strict=True)
+    return list(zip(before, after, strict=True))
+
+
+def _resolve_pair(item):
+    return resolve_config(item[0]), resolve_config(item[1])
 
 
 def match_contacts(before: Snapshot, after: Snapshot, *, include_new: bool = False) -> pd.DataFrame:
@@ -616,8 +614,8 @@ def match_contacts(before: Snapshot, after: Snapshot, *, include_new: bool = Fal
     formed under the load); contacts that opened are never kept (their
     ``dfn < 0``).
     """
-    fb = _require_forces(before, "force_response")
-    fa = _require_forces(after, "force_response")
+    fb = require_forces(before, "force_response")
+    fa = require_forces(after, "force_response")
     b = pd.DataFrame({"i": before.contacts["i"].to_numpy(), "j": before.contacts["j"].to_numpy(),
                       "fn_before": fb, "row_before": np.arange(fb.size)})
     a = pd.DataFrame({"i": after.contacts["i"].to_numpy(), "j": after.contacts["j"].to_numpy(),
@@ -632,23 +630,61 @@ def match_contacts(before: Snapshot, after: Snapshot, *, include_new: bool = Fal
     return m[["i", "j", "fn_before", "fn_after", "dfn", "row_before", "row_after", "new"]]
 
 
+
+def _response_pair(index, pair, *, rs, network_side, include_new, seeds, seed_fraction, seed):
+    """Matched contacts with ``dfn > 0`` of one pair, and their membership (n_r, n_matched) per r."""
+    before, after = pair
+    m = match_contacts(before, after, include_new=include_new)
+    m = m[m["dfn"].to_numpy() > 0].reset_index(drop=True)
+    m.insert(0, "pair", index)
+    ref = after if network_side == "after" else before
+    ref_rows = m["row_after" if network_side == "after" else "row_before"].to_numpy()
+    net = network(ref) if rs else None
+    inside = np.zeros((len(rs), len(m)), bool)
+    for q, v in enumerate(rs):
+        sub = np.zeros(ref.n_contacts, bool)
+        sub[selected_rows(net, v, seeds=seeds, seed_fraction=seed_fraction, seed=frame_rng(seed, index))] = True
+        inside[q] = (ref_rows >= 0) & sub[np.clip(ref_rows, 0, None)]
+    return m, inside
+
+
+def _response_result(results, rs, bins, scale, params) -> ForceResponse:
+    allc = pd.concat([m for m, _ in results], ignore_index=True)
+    inside = np.concatenate([f for _, f in results], axis=1) if rs else np.zeros((0, len(allc)), bool)
+    x_all = allc["dfn"].to_numpy() / scale
+    edges = _edges(bins, (float(x_all.max()) if x_all.size else 1.0) * (1 + 1e-9), 50, "force_response")
+    dist = [histogram_rows(np.histogram(x_all, bins=edges)[0], edges, x_all.size, r=np.nan)] if None in params["r"] \
+        else []
+    member = []
+    for q, v in enumerate(rs):
+        x = x_all[inside[q]]
+        dist.append(histogram_rows(np.histogram(x, bins=edges)[0], edges, x.size, r=v))
+        member.append(pd.DataFrame({"pair": allc["pair"], "i": allc["i"], "j": allc["j"], "r": v,
+                                    "in_subnetwork": inside[q]}))
+    membership = pd.concat(member, ignore_index=True) if member else None
+    return ForceResponse(allc, pd.concat(dist, ignore_index=True), scale, membership, params)
+
+
 def force_response(before, after, r=None, bins=None, *, network: str = "after", include_new: bool = False,
                    scale: float | None = None, seeds=None, seed_fraction=0.1, seed=0,
-                   progress=None) -> ForceResponse:
+                   progress=None, n_jobs=None, client=None) -> ForceResponse:
     """Incremental normal force ΔF_n between two states of the same particles.
 
-    For a point force ``F_L`` applied on a free surface (Supplement 3.4), the
-    response of a contact is ``ΔF_n = fn(after) - fn(before)``; contacts are
-    matched by their particle pair ``(i, j)`` and, as in the paper, only
-    contacts with ``ΔF_n > 0`` are kept (plastic rearrangements reduce or
-    open a few contacts).
+    For a point force ``F_L`` applied on a free surface (Supplement 3.4,
+    docs/forces.md "Force distributions"), the response of a contact is
+    ``ΔF_n = fn(after) - fn(before)`` (force units); contacts are matched by
+    their particle pair ``(i, j)`` and, as in the paper, only contacts with
+    ``ΔF_n > 0`` are kept (plastic rearrangements reduce or open a few
+    contacts).
 
     Parameters
     ----------
     before, after : Snapshot or Dataset
-        The unloaded and loaded states; Datasets are paired frame by frame.
+        The unloaded and loaded states; Datasets are paired frame by frame
+        (pair ``k`` draws its seeds from ``SeedSequence([seed, k])``).
     r : float, sequence of float, or None
-        Linearities in (0, 1]; ``None`` is every matched contact (``r = NaN``).
+        Linearities in [0, 1]; ``None`` (alone or in the sequence) is every
+        matched contact (``r = NaN``).
     bins : int or array_like, optional
         Edges in units of ``scale``; an int (default 50) gives equal bins from
         0 to the largest pooled ``ΔF_n / scale``.
@@ -658,68 +694,49 @@ def force_response(before, after, r=None, bins=None, *, network: str = "after", 
         Count contacts that exist only in ``after`` with ``fn_before = 0``.
     scale : float, optional
         Force unit of the distribution (e.g. ``F_L``); default 1 (force units).
-    seeds, seed_fraction, seed
+    seeds, seed_fraction, seed, progress, n_jobs, client
         As in :func:`force_correlation`.
 
     Returns
     -------
     ForceResponse
-        ``.contacts`` (matched contacts with ``dfn > 0``) and ``.to_frame()``
-        (the density of ``dfn / scale`` per r).
+        ``.contacts`` (matched contacts with ``dfn > 0``), ``.membership``
+        (long: ``pair, i, j, r, in_subnetwork``) and ``.to_frame()`` (the
+        density of ``dfn / scale`` per r).
+
+    Examples
+    --------
+    >>> import contactnet as cn
+    >>> s = cn.datasets.load("lattice-2d")[0]
+    >>> int(cn.force_response(s, s).to_frame()["n"].iloc[0])  # no contact gained force
+    0
     """
+    who = "force_response"
     if network not in ("after", "before"):
-        raise ValueError(f"The 'network' parameter of force_response must be 'after' or 'before'. Got {network!r} instead.")
-    rs, _ = _as_r_list(r)
-    for v in rs:
-        _check_r(v, "force_response")
+        raise bad("network", who, "'after' or 'before'", network)
+    rs_all = r_list(r, who, allow_none=True)
+    rs = [v for v in rs_all if v is not None]
+    seeds, seed_fraction, seed = check_seed_args(who, seeds, seed_fraction, seed, allow_none=True)
     scale = 1.0 if scale is None else float(scale)
     if not scale > 0:
-        raise ValueError(f"The 'scale' parameter of force_response must be > 0. Got {scale!r} instead.")
-    tables = []
-    for k, (b, a) in enumerate(progress_bar(_pair_frames(before, after), progress=progress, desc="force_response")):
-        m = match_contacts(b, a, include_new=include_new)
-        m = m[m["dfn"].to_numpy() > 0].reset_index(drop=True)
-        m.insert(0, "pair", k)
-        ref = a if network == "after" else b
-        net = _network(ref) if any(v is not None for v in rs) else None
-        ref_rows = m["row_after"].to_numpy() if network == "after" else m["row_before"].to_numpy()
-        for v in rs:
-            if v is None:
-                continue
-            sub = _selected_rows(net, v, seeds=seeds, seed_fraction=seed_fraction, seed=_frame_rng(seed, k))
-            inside = np.zeros(ref.n_contacts, bool)
-            inside[sub] = True
-            m[f"in_r={v:g}"] = (ref_rows >= 0) & inside[np.clip(ref_rows, 0, None)]
-        tables.append(m)
-    if not tables:
-        raise ValueError("force_response got no frames.")
-    allc = pd.concat(tables, ignore_index=True)
-    x_all = allc["dfn"].to_numpy() / scale
-    if bins is None or np.ndim(bins) == 0:
-        nb = 50 if bins is None else int(bins)
-        top = float(x_all.max()) if x_all.size else 1.0
-        edges = np.linspace(0.0, top * (1 + 1e-9), nb + 1)
-    else:
-        edges = np.asarray(bins, dtype=np.float64)
-    out = []
-    for v in rs:
-        x = x_all if v is None else x_all[allc[f"in_r={v:g}"].to_numpy()]
-        out.append(_histogram_rows(x, edges, x.size, r=np.nan if v is None else v))
-    return ForceResponse(allc, pd.concat(out, ignore_index=True), scale)
+        raise bad("scale", who, "> 0", scale)
+    func = functools.partial(_response_pair, rs=rs, network_side=network, include_new=include_new, seeds=seeds,
+                             seed_fraction=seed_fraction, seed=seed)
+    params = {"r": rs_all, "network": network, "include_new": include_new, "scale": scale,
+              "seeds": _seeds_param(seeds), "seed_fraction": seed_fraction, "seed": seed}
+    return run_ensemble(func, _pair_frames(before, after),
+                        functools.partial(_response_result, rs=rs, bins=bins, scale=scale, params=params),
+                        who=who, n_jobs=n_jobs, client=client, progress=progress, resolve=_resolve_pair)
 
 
 # ============================================================ mean force
-class MeanForce:
-    """Result of :func:`mean_force`.
+class MeanForce(Result):
+    """Result of :func:`mean_force`: F̄n(r) and the r_c estimate.
 
     Attributes
     ----------
     curve : pandas.DataFrame
-        One row per r: ``r``, ``fn_mean`` and ``fn_mean_err`` (the seeds
-        asked for), ``fn_mean_strong`` and ``fn_mean_strong_err`` (strong
-        seeds, ``fn >= <fn>``), in force units, each also divided by the
-        pooled ``<fn>`` of all network contacts (``*_scaled``), and the
-        smoothed curves ``fn_smooth`` / ``fn_smooth_strong``.
+        The :meth:`to_frame` table.
     r_c : float
         r of the maximum of the smoothed ``fn_mean`` (random seeds by
         default): the estimate of the critical linearity.
@@ -733,7 +750,11 @@ class MeanForce:
         The :func:`percolation` run the curves come from.
     """
 
-    def __init__(self, curve: pd.DataFrame, r_c: float, r_max_strong: float, fn_all: float, perc):
+    title = "Mean cluster force F̄n(r)"
+
+    def __init__(self, curve: pd.DataFrame, r_c: float, r_max_strong: float, fn_all: float, perc,
+                 params: dict | None = None):
+        super().__init__(params)
         self.curve = curve
         self.r_c = r_c
         self.r_max_strong = r_max_strong
@@ -741,26 +762,23 @@ class MeanForce:
         self.percolation = perc
 
     def to_frame(self) -> pd.DataFrame:
+        """One row per r: ``r``, ``fn_mean`` / ``fn_mean_err`` (the seeds asked for) and
+        ``fn_mean_strong`` / ``fn_mean_strong_err`` (strong seeds, ``fn >= <fn>``) in
+        force units, each also over ``fn_all`` (``*_scaled``, dimensionless), and the
+        smoothed curves ``fn_smooth`` / ``fn_smooth_strong``. Like
+        ``PercolationResult.to_frame()``, the two seed choices are two variables
+        measured at each r."""
         return self.curve.copy()
+
+    def summary(self) -> dict:
+        return {"r_c": float(self.r_c), "r_max_strong": float(self.r_max_strong), "fn_all": float(self.fn_all),
+                "r values": len(self.curve)}
 
     def plot(self, ax=None, *, rg: bool = True):
         """F̄n(r)/<fn> for both seed choices with r_c (:func:`contactnet.plot.mean_force`)."""
         from ..plot import mean_force
 
         return mean_force(self, ax=ax, rg=rg)
-
-    def _repr_html_(self) -> str:
-        from .._repr import html_summary
-
-        return html_summary("MeanForce F̄n(r)", {
-            "r_c (maximum of smoothed F̄n, random seeds)": self.r_c,
-            "maximum of the strong-seed curve": self.r_max_strong,
-            "<F_n> over all contacts": self.fn_all,
-            "linearities": len(self.curve),
-        })
-
-    def __repr__(self) -> str:
-        return f"<MeanForce r_c={self.r_c:.4g} r values={len(self.curve)}>"
 
 
 def smoothed_maximum(r, y, *, window: int = 5) -> tuple[float, np.ndarray]:
@@ -801,25 +819,33 @@ def smoothed_maximum(r, y, *, window: int = 5) -> tuple[float, np.ndarray]:
     return float(rr[k]), smooth
 
 
-def mean_force(data, r=None, seeds="random", *, seed_fraction=0.1, seed=0, axis=None, window: int = 5,
+def _fn_sums(index, snap) -> tuple[float, int]:
+    """Sum of ``fn`` over one frame's network contacts, and their number."""
+    fn = require_forces(snap, "mean_force")
+    mask = snap.network_mask()
+    return float(fn[mask].sum()), int(mask.sum())
+
+
+def mean_force(data, r=None, *, seeds="random", seed_fraction=0.1, seed=0, axis=None, window: int = 5,
                progress=None, n_jobs=None, client=None) -> MeanForce:
     """Mean normal force F̄n(r) in the sampled clusters, and r_c from its maximum.
 
     ``F̄n(r)`` is the mean ``fn`` over the distinct contacts of the union of
     the clusters grown at linearity r from the sampled seeds, pooled over
-    configurations (docs/definitions.md §8): exactly the ``fn_mean`` (seeds asked for)
-    and ``fn_mean_strong`` (seeds with ``fn >= <fn>``) of :func:`percolation`,
-    which this function runs. With random seeds the curve has a small peak at
-    r_c; with strong seeds it rises sharply up to r_c and then linearly above
-    it (paper Fig. 3b). Where finite-size scaling is not available, r_c is
-    estimated as the maximum of the smoothed random-seed curve (Supplement
-    2.2, Fig. S2.1; docs/definitions.md §11).
+    configurations (docs/definitions.md §8, docs/forces.md "Mean force and
+    r_c"): exactly the ``fn_mean`` (seeds asked for) and ``fn_mean_strong``
+    (seeds with ``fn >= <fn>``) of :func:`percolation`, which this function
+    runs. With random seeds the curve has a small peak at r_c; with strong
+    seeds it rises sharply up to r_c and then linearly above it (paper Fig.
+    3b). Where finite-size scaling is not available, r_c is estimated as the
+    maximum of the smoothed random-seed curve (Supplement 2.2, Fig. S2.1;
+    docs/definitions.md §11).
 
     Parameters
     ----------
     data : Snapshot, Dataset or iterable of configurations
     r : array_like, optional
-        Linearities in (0, 1]; default ``0.02, 0.04, ..., 0.98``.
+        Linearities in [0, 1]; default ``0.02, 0.04, ..., 0.98``.
     seeds : str or array_like
         Seeds of the main curve (``LinearityNetwork.clusters`` options);
         the strong-seed curve is always computed too.
@@ -832,7 +858,8 @@ def mean_force(data, r=None, seeds="random", *, seed_fraction=0.1, seed=0, axis=
     Notes
     -----
     ``<fn>`` for the scaled columns needs one extra pass over the
-    configurations (configurations given as callables are generated twice).
+    configurations (configurations given as callables are generated twice),
+    on the same backend.
 
     Returns
     -------
@@ -842,30 +869,21 @@ def mean_force(data, r=None, seeds="random", *, seed_fraction=0.1, seed=0, axis=
     Examples
     --------
     >>> import contactnet as cn
-    >>> from contactnet.analysis._forces import mean_force
-    >>> mf = mean_force(cn.datasets.load("lammps-compress-2d"), r=[0.5, 0.6, 0.7, 0.8, 0.9])
+    >>> mf = cn.mean_force(cn.datasets.load("lammps-compress-2d"), r=[0.5, 0.6, 0.7, 0.8, 0.9])
     >>> 0.5 <= mf.r_c <= 0.9
     True
     """
-    from ._ensemble import iter_configs, resolve_config
     from ._percolation import percolation
 
-    rs = np.round(np.arange(1, 50) * 0.02, 10) if r is None else np.unique(np.asarray(r, dtype=np.float64).ravel())
-    for v in rs:
-        _check_r(float(v), "mean_force")
-    configs = iter_configs(data)
-    if not hasattr(configs, "__len__") or not hasattr(configs, "__getitem__"):
-        configs = list(configs)
-    fn_sum, fn_n = 0.0, 0
-    for item in configs:
-        snap = resolve_config(item)
-        fn = _require_forces(snap, "mean_force")
-        mask = _network_mask(snap)
-        fn_sum += float(fn[mask].sum())
-        fn_n += int(mask.sum())
+    who = "mean_force"
+    rs = check_r_grid(r, who, default=np.round(np.arange(1, 50) * 0.02, 10))
+    seeds, seed_fraction, seed = check_seed_args(who, seeds, seed_fraction, seed)
+    configs = _indexable(iter_configs(data))
+    fn_sum, fn_n = run_ensemble(_fn_sums, configs, _sum_frames, who=who, n_jobs=n_jobs, client=client,
+                                progress=progress)
     if fn_n == 0:
-        raise ValueError("mean_force got no configurations with network contacts.")
-    fn_all = fn_sum / fn_n
+        raise DataError("mean_force got no configurations with network contacts.")
+    fn_all = float(fn_sum) / int(fn_n)
     perc = percolation(configs, rs, seeds=seeds, seed_fraction=seed_fraction, seed=seed, axis=axis,
                        progress=progress, n_jobs=n_jobs, client=client)
     t = perc.to_frame()
@@ -878,4 +896,6 @@ def mean_force(data, r=None, seeds="random", *, seed_fraction=0.1, seed=0, axis=
     rs_, sm2 = smoothed_maximum(out["r"], out["fn_mean_strong"], window=window)
     out["fn_smooth"] = sm
     out["fn_smooth_strong"] = sm2
-    return MeanForce(out, rc, rs_, fn_all, perc)
+    params = {"r": f"{rs.size} in [{rs.min():g}, {rs.max():g}]", "seeds": _seeds_param(seeds),
+              "seed_fraction": seed_fraction, "seed": seed, "axis": axis, "window": window}
+    return MeanForce(out, rc, rs_, fn_all, perc, params)

@@ -1,4 +1,4 @@
-r"""Orientation of linearity clusters, and the wall profile of silos (docs/definitions.md §9; Fig. 4).
+r"""Orientation of linearity clusters, and the wall profile of silos (docs/definitions.md §9; docs/forces.md; Fig. 4).
 
 ``cluster_orientation``
     P_cl(θ, r): the distribution of the directions of the vectors from a seed
@@ -13,21 +13,19 @@ r"""Orientation of linearity clusters, and the wall profile of silos (docs/defin
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pandas as pd
 
-from ._forces import (
-    _check_r,
-    _contact_force_vectors,
-    _frame_rng,
-    _network,
-    _network_mask,
-    _snapshots,
-)
+from .._args import axis_index, bad, check_fraction, check_r, check_seed
+from ..errors import DataError
+from ._common import AXES, check_seed_args, contact_force_vectors, frame_rng, network, r_list
+from ._ensemble import iter_configs, resolve_config, run_ensemble
+from ._result import Result
 
-__all__ = ["cluster_orientation", "cluster_vectors", "direction_angles", "wall_profile"]
-
-_AXES = "xyz"
+__all__ = ["ClusterOrientation", "WallProfile", "cluster_orientation", "cluster_vectors", "direction_angles",
+           "wall_profile"]
 
 
 # ================================================================= angles
@@ -68,7 +66,7 @@ def _angle_edges(dim: int, bins) -> dict[str, np.ndarray]:
     if np.ndim(nb) == 0:
         nb = int(nb)
         if nb < 1:
-            raise ValueError(f"The 'bins' parameter must be a positive number of bins. Got {bins!r} instead.")
+            raise bad("bins", "cluster_orientation", "a positive number of bins or an array of edges", bins)
         if dim == 2:
             return {"theta": np.linspace(0, np.pi, nb + 1)}
         return {"theta": np.linspace(0, np.pi / 2, nb + 1), "phi": np.linspace(0, 2 * np.pi, 2 * nb + 1)}
@@ -152,23 +150,99 @@ def cluster_vectors(snap, net, r, *, seeds="random", seed_fraction=0.1, seed=0):
             yield int(s), v
 
 
-def _add_angles(hist, total, edges, group, vec, pax) -> None:
+def _add_angles(hist, total, q, edges, vec, pax) -> None:
     for name, a in direction_angles(vec, polar_axis=pax).items():
-        hist[(group, name)] += np.histogram(a, bins=edges[name])[0]
-    total[group] += vec.shape[0]
+        hist[name][q] += np.histogram(a, bins=edges[name])[0]
+    total[q] += vec.shape[0]
+
+
+class ClusterOrientation(Result):
+    """Result of :func:`cluster_orientation`: P_cl(θ, r) beside the contact normals.
+
+    Attributes
+    ----------
+    table : pandas.DataFrame
+        The :meth:`to_frame` table.
+    params : dict
+        ``r``, ``seeds``, ``seed_fraction``, ``seed``, ``polar_axis``.
+    """
+
+    title = "Cluster orientation P_cl(θ, r)"
+
+    def __init__(self, table: pd.DataFrame, params: dict | None = None):
+        super().__init__(params)
+        self.table = table
+
+    def to_frame(self) -> pd.DataFrame:
+        """One row per kind, r, angle and bin: ``kind`` (``"cluster"`` or ``"contacts"``),
+        ``r`` (NaN for contacts), ``angle`` (``"theta"`` or ``"phi"``), ``lo``, ``hi``,
+        ``mid`` (radians), ``P`` (density per radian), ``P_iso`` (isotropic density),
+        ``count``, ``n`` (vectors counted)."""
+        return self.table.copy()
+
+    def summary(self) -> dict:
+        g = self.table.groupby(["kind", "r"], dropna=False, sort=False)["n"].first()
+        return {("contact normals" if k == "contacts" else f"cluster vectors (r={r:g})"): int(v)
+                for (k, r), v in g.items()}
+
+    def plot(self, ax=None, *, angle: str = "theta"):
+        """Polar plot of P_cl(θ, r) per r beside the normals (:func:`contactnet.plot.cluster_orientation`)."""
+        from ..plot import cluster_orientation
+
+        return cluster_orientation(self, ax=ax, angle=angle)
+
+
+def _orientation_frame(index, snap, *, rs, bins, seeds, seed_fraction, seed, pax):
+    """Angle histograms of one frame: (dim, {angle: counts (1 + n_r, n_bins)}, vectors (1 + n_r,)).
+
+    Row 0 holds the contact normals, row ``1 + q`` the cluster vectors at ``rs[q]``.
+    """
+    edges = _angle_edges(snap.dim, bins)
+    hist = {name: np.zeros((1 + len(rs), e.size - 1), np.int64) for name, e in edges.items()}
+    total = np.zeros(1 + len(rs), np.int64)
+    _add_angles(hist, total, 0, edges, snap.normals[snap.network_mask()], pax)
+    net = network(snap)
+    for q, v in enumerate(rs):
+        for _, vec in cluster_vectors(snap, net, v, seeds=seeds, seed_fraction=seed_fraction,
+                                      seed=frame_rng(seed, index)):
+            _add_angles(hist, total, 1 + q, edges, vec, pax)
+    return snap.dim, hist, total
+
+
+def _orientation_table(results, rs, bins) -> pd.DataFrame:
+    dims = {d for d, _, _ in results}
+    if len(dims) > 1:
+        raise DataError(f"cluster_orientation pools frames of one dimension; got {sorted(dims)}.")
+    dim = dims.pop()
+    edges = _angle_edges(dim, bins)
+    total = np.sum([t for _, _, t in results], axis=0)
+    out = []
+    for q, v in enumerate([None, *rs]):
+        for name, e in edges.items():
+            c = np.sum([h[name][q] for _, h, _ in results], axis=0)
+            lo, hi = e[:-1], e[1:]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                P = c / (total[q] * (hi - lo)) if total[q] else np.full(c.size, np.nan)
+            out.append(pd.DataFrame({"kind": "contacts" if v is None else "cluster",
+                                     "r": np.nan if v is None else v, "angle": name,
+                                     "lo": lo, "hi": hi, "mid": 0.5 * (lo + hi), "P": P,
+                                     "P_iso": _iso_density(name, dim, lo, hi),
+                                     "count": c.astype(np.int64), "n": int(total[q])}))
+    return pd.concat(out, ignore_index=True)
 
 
 def cluster_orientation(data, r, bins=None, *, seeds="random", seed_fraction=0.1, seed=0,
-                        polar_axis="z", progress=None) -> pd.DataFrame:
+                        polar_axis="z", progress=None, n_jobs=None, client=None) -> ClusterOrientation:
     r"""Orientation distribution of linearity clusters, P_cl(θ, r), and of the contact normals.
 
     For each sampled seed contact, the cluster at linearity r is grown
     (docs/definitions.md §4) and the direction of the vector from the seed's contact
     point to every other contact of the cluster is recorded (Supplement 2.4,
     Fig. S2.3a; clusters unwrapped along themselves across periodic
-    boundaries); the counts are pooled over seeds and frames. Beside it, the
-    distribution of the pair contact normals ``n`` of every network contact
-    (wall-wall pairs excluded) is reported (the classical fabric).
+    boundaries; docs/forces.md "Cluster orientation"); the counts are pooled
+    over seeds and frames. Beside it, the distribution of the pair contact
+    normals ``n`` of every network contact (wall-wall pairs excluded) is
+    reported (the classical fabric).
 
     Directions are undirected (see :func:`direction_angles`): in 2-D the
     angle θ counter-clockwise from +x in ``[0, π)``; in 3-D the polar angle
@@ -178,9 +252,9 @@ def cluster_orientation(data, r, bins=None, *, seeds="random", seed_fraction=0.1
 
     Parameters
     ----------
-    data : Snapshot, Dataset or sequence of Snapshots
+    data : Snapshot, Dataset or iterable of configurations
     r : float or sequence of float
-        Linearities in (0, 1].
+        Linearities in [0, 1].
     bins : int or array_like, optional
         Number of θ bins (default 36; the 3-D azimuth gets twice as many) or
         the θ edges in radians.
@@ -189,76 +263,83 @@ def cluster_orientation(data, r, bins=None, *, seeds="random", seed_fraction=0.1
         contacts, ``numpy.random.SeedSequence([seed, k])`` for frame ``k``, as :func:`percolation`).
     polar_axis : str or int
         3-D polar axis (default ``"z"``).
+    progress, n_jobs, client
+        Progress bar, local processes, Dask client (docs/dask.md).
 
     Returns
     -------
-    pandas.DataFrame
-        One row per kind, r, angle and bin: ``kind`` (``"cluster"`` or
-        ``"contacts"``), ``r`` (NaN for contacts), ``angle`` (``"theta"`` or
-        ``"phi"``), ``lo``, ``hi``, ``mid`` (radians), ``P`` (probability
-        density per radian), ``P_iso`` (the isotropic density), ``count``,
-        ``n`` (vectors counted).
+    ClusterOrientation
+        ``.to_frame()``: one row per kind, r, angle and bin: ``kind, r, angle,
+        lo, hi, mid`` (radians), ``P`` (per radian), ``P_iso``, ``count``, ``n``.
 
     Examples
     --------
     >>> import contactnet as cn
-    >>> from contactnet.analysis._orientation import cluster_orientation
-    >>> d = cluster_orientation(cn.datasets.load("lattice-2d")[0], 0.9, bins=6, seed_fraction=1.0)
-    >>> sorted(d["kind"].unique().tolist())
+    >>> d = cn.cluster_orientation(cn.datasets.load("lattice-2d")[0], 0.9, bins=6, seed_fraction=1.0)
+    >>> sorted(d.to_frame()["kind"].unique().tolist())
     ['cluster', 'contacts']
     """
-    rs = [float(r)] if np.ndim(r) == 0 else [float(v) for v in r]
-    for v in rs:
-        _check_r(v, "cluster_orientation")
-    pax = _AXES.index(polar_axis) if isinstance(polar_axis, str) else int(polar_axis)
-    groups = [("contacts", None)] + [("cluster", v) for v in rs]
-    edges = None
-    dim = None
-    hist: dict = {}
-    total = dict.fromkeys(groups, 0)
-    for k, snap in enumerate(_snapshots(data, progress=progress, desc="cluster_orientation")):
-        if edges is None:
-            dim = snap.dim
-            edges = _angle_edges(dim, bins)
-            hist = {(g, name): np.zeros(e.size - 1) for g in groups for name, e in edges.items()}
-
-        _add_angles(hist, total, edges, ("contacts", None), snap.normals[_network_mask(snap)], pax)
-        net = _network(snap)
-        for v in rs:
-            for _, vec in cluster_vectors(snap, net, v, seeds=seeds, seed_fraction=seed_fraction,
-                                          seed=_frame_rng(seed, k)):
-                _add_angles(hist, total, edges, ("cluster", v), vec, pax)
-    if edges is None:
-        raise ValueError("cluster_orientation got no frames.")
-    out = []
-    for g in groups:
-        kind, v = g
-        for name, e in edges.items():
-            c = hist[(g, name)]
-            lo, hi = e[:-1], e[1:]
-            with np.errstate(invalid="ignore", divide="ignore"):
-                P = c / (total[g] * (hi - lo)) if total[g] else np.full(c.size, np.nan)
-            out.append(pd.DataFrame({"kind": kind, "r": np.nan if v is None else v, "angle": name,
-                                     "lo": lo, "hi": hi, "mid": 0.5 * (lo + hi), "P": P,
-                                     "P_iso": _iso_density(name, dim, lo, hi),
-                                     "count": c.astype(np.int64), "n": int(total[g])}))
-    return pd.concat(out, ignore_index=True)
+    who = "cluster_orientation"
+    rs = r_list(r, who)
+    seeds, seed_fraction, seed = check_seed_args(who, seeds, seed_fraction, seed)
+    pax = axis_index(polar_axis, 3, who)
+    func = functools.partial(_orientation_frame, rs=rs, bins=bins, seeds=seeds, seed_fraction=seed_fraction,
+                             seed=seed, pax=pax)
+    table = run_ensemble(func, data, functools.partial(_orientation_table, rs=rs, bins=bins), who=who,
+                         n_jobs=n_jobs, client=client, progress=progress)
+    return ClusterOrientation(table, {"r": rs, "seeds": seeds if isinstance(seeds, str) else "explicit",
+                                      "seed_fraction": seed_fraction, "seed": seed, "polar_axis": AXES[pax]})
 
 
 # ============================================================= wall profile
+class WallProfile(Result):
+    """Result of :func:`wall_profile`: θ(z) of the wall-seeded clusters beside σ_yz(z).
+
+    Attributes
+    ----------
+    table : pandas.DataFrame
+        The :meth:`to_frame` table.
+    params : dict
+        ``wall``, ``r``, ``vertical``, ``seed_fraction``, ``seed``.
+    """
+
+    title = "Wall profile θ(z), σ_yz(z)"
+
+    def __init__(self, table: pd.DataFrame, params: dict | None = None):
+        super().__init__(params)
+        self.table = table
+
+    def to_frame(self) -> pd.DataFrame:
+        """One row per height bin: ``z_lo, z_hi, z`` (length units), ``depth``, ``theta``
+        (radians), ``theta_deg``, ``theta_sem``, ``n_wall``, ``n_wall_particles``,
+        ``sigma`` (force per area in 3-D, per length in 2-D), ``sigma_sem``, ``n_frames``."""
+        return self.table.copy()
+
+    def summary(self) -> dict:
+        t = self.table
+        w = t["n_wall"].to_numpy()
+        th = t["theta_deg"].to_numpy()
+        ok = np.isfinite(th) & (w > 0)
+        return {"bins": len(t), "frames": int(t["n_frames"].iloc[0]) if len(t) else 0,
+                "mean θ (deg)": float(np.average(th[ok], weights=w[ok])) if ok.any() else float("nan"),
+                "mean σ_yz": float(t["sigma"].mean()) if len(t) else float("nan")}
+
+    def plot(self, ax=None):
+        """θ and σ_yz against depth (:func:`contactnet.plot.wall_profile`)."""
+        from ..plot import wall_profile
+
+        return wall_profile(self, ax=ax)
+
+
 def _parse_wall(wall, dim: int) -> tuple[int, int]:
     if isinstance(wall, str):
         w = wall.replace("_", "-").replace(" ", "-").lower()
         parts = w.split("-")
-        if len(parts) == 2 and parts[0] in _AXES[:dim] and parts[1] in ("low", "high", "lo", "hi"):
-            return _AXES.index(parts[0]), 0 if parts[1] in ("low", "lo") else 1
-    elif isinstance(wall, tuple | list) and len(wall) == 2:
-        ax = _AXES.index(wall[0]) if isinstance(wall[0], str) else int(wall[0])
-        if 0 <= ax < dim and wall[1] in ("low", "high", "lo", "hi", 0, 1):
-            return ax, 0 if wall[1] in ("low", "lo", 0) else 1
-    raise ValueError(
-        f"The 'wall' parameter of wall_profile must name a wall as 'x-low', 'x-high', ... or (axis, 'low'|'high'). Got {wall!r} instead."
-    )
+        if len(parts) == 2 and parts[0] in AXES[:dim] and parts[1] in ("low", "high", "lo", "hi"):
+            return AXES.index(parts[0]), 0 if parts[1] in ("low", "lo") else 1
+    elif isinstance(wall, tuple | list) and len(wall) == 2 and wall[1] in ("low", "high", "lo", "hi", 0, 1):
+        return axis_index(wall[0], dim, "wall_profile"), 0 if wall[1] in ("low", "lo", 0) else 1
+    raise bad("wall", "wall_profile", "a wall as 'x-low', 'x-high', ... or (axis, 'low'|'high')", wall)
 
 
 def _face_rows(snap, ax: int, side: int) -> np.ndarray:
@@ -282,10 +363,145 @@ def _face_rows(snap, ax: int, side: int) -> np.ndarray:
     return wall[c <= c.min() + r] if side == 0 else wall[c >= c.max() - r]
 
 
+def _wall_setup(snap, wall, vertical) -> tuple[int, int, int, np.ndarray]:
+    """``(axis, side, up axis, wall-face rows)`` of one frame, with the argument checks."""
+    ax, side = _parse_wall(wall, snap.dim)
+    up_ax = snap.dim - 1 if vertical is None else axis_index(vertical, snap.dim, "wall_profile")
+    if up_ax == ax:
+        raise bad("vertical", "wall_profile", "an axis other than the wall's (the wall's axis and the vertical "
+                  "axis must differ)", vertical)
+    if snap.box.periodic[ax]:
+        raise DataError(f"wall_profile: axis {AXES[ax]!r} of frame {snap.frame} is periodic; it has no walls.")
+    w_rows = _face_rows(snap, ax, side)
+    if w_rows.size == 0:
+        raise DataError(f"wall_profile: frame {snap.frame} has no wall particles on side {wall!r}.")
+    return ax, side, up_ax, w_rows
+
+
+def _height_edges(snap, w_rows, up_ax: int, bins, dz) -> np.ndarray:
+    """Bin edges along the vertical: ``bins``, or width ``dz`` (default 11 grain diameters) from the lowest wall particle."""
+    if bins is not None:
+        return np.asarray(bins, dtype=np.float64)
+    rad = snap.particles["radius"].to_numpy()[~snap.particles["wall"].to_numpy(dtype=bool)]
+    step = float(dz) if dz is not None else 11.0 * 2.0 * float(rad.mean())
+    if not step > 0:
+        raise bad("dz", "wall_profile", "> 0", dz)
+    zw = snap.positions[w_rows, up_ax]
+    nb = max(1, int(np.ceil((zw.max() - zw.min()) / step - 1e-9)))
+    edges = zw.min() + step * np.arange(nb + 1)
+    edges[-1] = max(edges[-1], zw.max() + 1e-9 * step)
+    return edges
+
+
+def _plan_wall(configs, wall, vertical, bins, dz, width) -> tuple[np.ndarray, float]:
+    """Height edges and wall width ``L`` (eq. S15) from the first frame."""
+    if not len(configs):
+        raise bad("data", "wall_profile", "one configuration or more", [])
+    snap = resolve_config(configs[0])
+    ax, _, up_ax, w_rows = _wall_setup(snap, wall, vertical)
+    if width is not None:
+        L = float(width)
+    else:
+        L = float(snap.box.lengths[3 - ax - up_ax]) if snap.dim == 3 else 1.0
+    return _height_edges(snap, w_rows, up_ax, bins, dz), L
+
+
+def _wall_forces(snap, onwall, grain) -> np.ndarray:
+    """Total force on each particle from the grains, over its contacts with grains (n_particles, dim)."""
+    ci, cj = snap.contact_index()
+    f = contact_force_vectors(snap)  # on i from j
+    F = np.zeros((snap.n_particles, snap.dim))
+    sel = onwall[ci] & grain[cj]
+    np.add.at(F, ci[sel], f[sel])
+    sel = onwall[cj] & grain[ci]
+    np.add.at(F, cj[sel], -f[sel])
+    return F
+
+
+def _cluster_angles(snap, rows, owner, bin_of_row, grain, up, inward, r) -> list[tuple[int, float]]:
+    """``(height bin, mean θ_i)`` per wall particle with clusters seeded at its contacts ``rows`` (eq. S12)."""
+    if rows.size == 0:
+        return []
+    net = network(snap)
+    ci, cj = snap.contact_index()
+    x = snap.positions
+    is_cl = np.isin(rows, net.clusters(r, seeds=rows)["seed_row"].to_numpy())
+    rows, owner = rows[is_cl], owner[is_cl]
+    out = []
+    for wrow in np.unique(owner):
+        b = bin_of_row[wrow]
+        if b < 0:
+            continue
+        mem = np.unique(np.concatenate([net.cluster_members(int(s), r) for s in rows[owner == wrow]]))
+        parts = np.unique(np.concatenate([ci[mem], cj[mem]]))
+        parts = parts[grain[parts]]
+        if parts.size:
+            d = snap.box.minimum_image(x[parts] - x[wrow])
+            out.append((int(b), float(np.arctan2(d @ up, d @ inward).mean())))
+    return out
+
+
+def _wall_frame(index, snap, *, wall, vertical, edges, L, r, seed_fraction, seed) -> dict:
+    """One frame's free-surface height, wall particles, σ_yz and cluster angles per height bin."""
+    ax, side, up_ax, w_rows = _wall_setup(snap, wall, vertical)
+    nb = edges.size - 1
+    grain = ~snap.particles["wall"].to_numpy(dtype=bool)
+    rad = snap.particles["radius"].to_numpy()
+    x = snap.positions
+    up, inward = np.zeros(snap.dim), np.zeros(snap.dim)
+    up[up_ax] = 1.0
+    inward[ax] = 1.0 if side == 0 else -1.0
+    zbin = np.searchsorted(edges, x[w_rows, up_ax], side="right") - 1
+    zbin = np.where((zbin >= 0) & (zbin < nb), zbin, -1)
+    bin_of_row = np.full(snap.n_particles, -1, np.int64)
+    bin_of_row[w_rows] = zbin
+    onwall = np.zeros(snap.n_particles, bool)
+    onwall[w_rows] = True
+    inside = zbin >= 0
+    fdown = -(_wall_forces(snap, onwall, grain)[w_rows] @ up)
+    # Seeds: each wall particle's contacts with grains (a fraction of them, drawn per frame).
+    ci, cj = snap.contact_index()
+    rows = np.flatnonzero((onwall[ci] & grain[cj]) | (onwall[cj] & grain[ci]))
+    if seed_fraction < 1 and rows.size:
+        rows = rows[frame_rng(seed, index).random(rows.size) < seed_fraction]
+    owner = np.where(onwall[ci[rows]], ci[rows], cj[rows])
+    return {
+        "top": float((x[grain, up_ax] + rad[grain]).max()) if grain.any() else np.nan,
+        "n_wall_particles": np.bincount(zbin[inside], minlength=nb),
+        "sigma": np.bincount(zbin[inside], weights=fdown[inside], minlength=nb) / (L * np.diff(edges)),
+        "theta": _cluster_angles(snap, rows, owner, bin_of_row, grain, up, inward, r),
+    }
+
+
+def _wall_table(results, edges) -> pd.DataFrame:
+    """θ(z) pooled over wall particles and frames, σ_yz(z) averaged over frames."""
+    nb = edges.size - 1
+    th = np.array([t for res in results for t in res["theta"]], dtype=np.float64).reshape(-1, 2)
+    tb = th[:, 0].astype(np.int64)
+    nw = np.bincount(tb, minlength=nb)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        tmean = np.bincount(tb, weights=th[:, 1], minlength=nb) / nw
+        tsq = np.bincount(tb, weights=th[:, 1] ** 2, minlength=nb) / nw
+        tsem = np.sqrt(np.clip(tsq - tmean**2, 0, None) * nw / np.maximum(nw - 1, 1) / nw)
+    sig = np.vstack([res["sigma"] for res in results])
+    nf = sig.shape[0]
+    ssem = sig.std(axis=0, ddof=1) / np.sqrt(nf) if nf > 1 else np.full(nb, np.nan)
+    zmid = 0.5 * (edges[:-1] + edges[1:])
+    return pd.DataFrame({
+        "z_lo": edges[:-1], "z_hi": edges[1:], "z": zmid,
+        "depth": float(np.nanmean([res["top"] for res in results])) - zmid,
+        "theta": tmean, "theta_deg": np.degrees(tmean), "theta_sem": np.where(nw > 1, tsem, np.nan),
+        "n_wall": nw.astype(np.int64),
+        "n_wall_particles": np.sum([res["n_wall_particles"] for res in results], axis=0).astype(np.int64),
+        "sigma": sig.mean(axis=0), "sigma_sem": ssem, "n_frames": nf,
+    })
+
+
 def wall_profile(data, wall="x-low", r=0.6, dz=None, *, vertical=None, bins=None, width=None,
-                 seed_fraction=1.0, seed=0, progress=None) -> pd.DataFrame:
+                 seed_fraction=1.0, seed=0, progress=None, n_jobs=None, client=None) -> WallProfile:
     r"""Mean cluster angle θ(z) at a silo wall beside the wall shear stress σ_yz(z).
 
+    Definitions and sign conventions: docs/forces.md "Wall profile".
     Picture (2-D silo, left wall shown; ``up`` is ``+vertical``, gravity
     points down; ``in`` is the horizontal direction from the wall into the
     grains)::
@@ -321,150 +537,61 @@ def wall_profile(data, wall="x-low", r=0.6, dz=None, *, vertical=None, bins=None
 
     Parameters
     ----------
-    data : Snapshot, Dataset or sequence of Snapshots
+    data : Snapshot, Dataset or iterable of configurations
     wall : str or tuple
         ``"x-low"``, ``"x-high"``, ``"y-low"``, ... or ``(axis, "low"|"high")``:
         the wall particles of that face (the ``wall_side`` bits when given,
         else those within their radius of the extreme wall-particle
         coordinate on that axis, docs/definitions.md §5).
     r : float
-        Linearity of the clusters (the critical linearity r_c).
+        Linearity of the clusters in [0, 1] (the critical linearity r_c).
     dz : float, optional
-        Bin width along the vertical; default 11 mean grain diameters (the
-        paper's Δz ≈ 11 d_p). Bins start at the lowest wall particle of the
-        first frame.
+        Bin width along the vertical (length units); default 11 mean grain
+        diameters (the paper's Δz ≈ 11 d_p). Bins start at the lowest wall
+        particle of the first frame.
     vertical : int or str, optional
         The up axis (against gravity); default the last axis (y in 2-D, z in
         3-D).
     bins : array_like, optional
         Explicit bin edges along the vertical (overrides ``dz``).
     width : float, optional
-        ``L`` of eq. S15; default the box length along the third axis (3-D)
-        or 1 (2-D).
+        ``L`` of eq. S15 (length units); default the box length along the
+        third axis of the first frame (3-D) or 1 (2-D).
     seed_fraction, seed
         Fraction of each wall particle's contacts used as seeds (default all),
         drawn from ``numpy.random.SeedSequence([seed, k])`` in frame ``k``.
+    progress, n_jobs, client
+        Progress bar, local processes, Dask client (docs/dask.md).
 
     Returns
     -------
-    pandas.DataFrame
-        One row per height bin: ``z_lo, z_hi, z`` (bin centre, length units),
-        ``depth`` (mean over frames of the free-surface height, the top of
-        the highest grain, minus ``z``), ``theta`` (radians), ``theta_deg``,
-        ``theta_sem`` (standard error over the N_w wall particles), ``n_wall``
-        (N_w, pooled), ``n_wall_particles`` (wall particles in the bin, pooled),
-        ``sigma`` (σ_yz, force per area in 3-D, per length in 2-D, mean over
-        frames), ``sigma_sem``, ``n_frames``.
+    WallProfile
+        ``.to_frame()``: one row per height bin: ``z_lo, z_hi, z`` (bin
+        centre, length units), ``depth`` (mean over frames of the
+        free-surface height, the top of the highest grain, minus ``z``),
+        ``theta`` (radians), ``theta_deg``, ``theta_sem`` (standard error over
+        the N_w wall particles), ``n_wall`` (N_w, pooled),
+        ``n_wall_particles`` (wall particles in the bin, pooled), ``sigma``
+        (σ_yz, force per area in 3-D, per length in 2-D, mean over frames),
+        ``sigma_sem``, ``n_frames``.
+
+    Examples
+    --------
+    >>> import contactnet as cn
+    >>> wp = cn.wall_profile(cn.datasets.load("lattice-2d")[0], "x-low", r=0.9)
+    >>> int(wp.to_frame()["n_frames"].iloc[0])
+    1
     """
-    _check_r(float(r), "wall_profile")
-    if not 0 < seed_fraction <= 1:
-        raise ValueError(f"The 'seed_fraction' parameter of wall_profile must be in (0, 1]. Got {seed_fraction!r} instead.")
-    edges = None
-    theta_rec, sigma_rec, tops = [], [], []
-    nwp = None
-    for k, snap in enumerate(_snapshots(data, progress=progress, desc="wall_profile")):
-        dim = snap.dim
-        ax, side = _parse_wall(wall, dim)
-        up_ax = dim - 1 if vertical is None else (_AXES.index(vertical) if isinstance(vertical, str) else int(vertical))
-        if up_ax == ax:
-            raise ValueError("The wall's axis and the vertical axis of wall_profile must differ.")
-        if snap.box.periodic[ax]:
-            raise ValueError(f"wall_profile: axis {_AXES[ax]!r} of frame {snap.frame} is periodic; it has no walls.")
-        p = snap.particles
-        w_rows = _face_rows(snap, ax, side)
-        if w_rows.size == 0:
-            raise ValueError(f"wall_profile: frame {snap.frame} has no wall particles on side {wall!r}.")
-        x = snap.positions
-        iswall = p["wall"].to_numpy(dtype=bool)
-        rad = p["radius"].to_numpy()
-        grains = ~iswall
-        tops.append(float((x[grains, up_ax] + rad[grains]).max()) if grains.any() else np.nan)
-        if edges is None:
-            if bins is not None:
-                edges = np.asarray(bins, dtype=np.float64)
-            else:
-                step = float(dz) if dz is not None else 11.0 * 2.0 * float(rad[grains].mean())
-                if not step > 0:
-                    raise ValueError(f"The 'dz' parameter of wall_profile must be > 0. Got {dz!r} instead.")
-                zw = x[w_rows, up_ax]
-                nb = max(1, int(np.ceil((zw.max() - zw.min()) / step - 1e-9)))
-                edges = zw.min() + step * np.arange(nb + 1)
-                edges[-1] = max(edges[-1], zw.max() + 1e-9 * step)
-            nwp = np.zeros(edges.size - 1, np.int64)
-            if width is not None:
-                L = float(width)
-            elif dim == 3:
-                L = float(snap.box.lengths[3 - ax - up_ax])
-            else:
-                L = 1.0
-        up = np.zeros(dim)
-        up[up_ax] = 1.0
-        inward = np.zeros(dim)
-        inward[ax] = 1.0 if side == 0 else -1.0
-        zbin = np.searchsorted(edges, x[w_rows, up_ax], side="right") - 1
-        inside = (zbin >= 0) & (zbin < edges.size - 1)
-        bin_of_row = np.full(snap.n_particles, -1, np.int64)
-        bin_of_row[w_rows] = zbin
-        nwp += np.bincount(zbin[inside], minlength=edges.size - 1)
-
-        # Wall shear stress (S15): force on each wall particle from the grains.
-        ci, cj = snap.contact_index()
-        f = _contact_force_vectors(snap)  # on i from j
-        onwall = np.zeros(snap.n_particles, bool)
-        onwall[w_rows] = True
-        gi, gj = ~iswall[ci], ~iswall[cj]
-        F = np.zeros((snap.n_particles, dim))
-        sel = onwall[ci] & gj
-        np.add.at(F, ci[sel], f[sel])
-        sel = onwall[cj] & gi
-        np.add.at(F, cj[sel], -f[sel])
-        fdown = -(F[w_rows] @ up)
-        s = np.bincount(zbin[inside], weights=fdown[inside], minlength=edges.size - 1)
-        sigma_rec.append(s / (L * np.diff(edges)))
-
-        # Cluster angles (S12): clusters seeded at each wall particle's grain contacts.
-        net = _network(snap)
-        rng = _frame_rng(seed, k)
-        wall_contact = (onwall[ci] & gj) | (onwall[cj] & gi)
-        rows = np.flatnonzero(wall_contact)
-        if seed_fraction < 1 and rows.size:
-            keep = rng.random(rows.size) < seed_fraction
-            rows = rows[keep]
-        owner = np.where(onwall[ci[rows]], ci[rows], cj[rows])
-        if rows.size:
-            cl = net.clusters(float(r), seeds=rows)
-            is_cl = np.isin(rows, cl["seed_row"].to_numpy())
-            rows, owner = rows[is_cl], owner[is_cl]
-        for wrow in np.unique(owner):
-            b = bin_of_row[wrow]
-            if not 0 <= b < edges.size - 1:
-                continue
-            mem = np.unique(np.concatenate([net.cluster_members(int(s_), float(r)) for s_ in rows[owner == wrow]]))
-            parts = np.unique(np.concatenate([ci[mem], cj[mem]]))
-            parts = parts[~iswall[parts]]
-            if parts.size == 0:
-                continue
-            d = snap.box.minimum_image(x[parts] - x[wrow])
-            th = np.arctan2(d @ up, d @ inward)
-            theta_rec.append((b, float(th.mean())))
-    if edges is None:
-        raise ValueError("wall_profile got no frames.")
-    nb = edges.size - 1
-    th = np.array(theta_rec, dtype=np.float64).reshape(-1, 2)
-    tb = th[:, 0].astype(np.int64)
-    nw = np.bincount(tb, minlength=nb)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        tmean = np.bincount(tb, weights=th[:, 1], minlength=nb) / nw
-        tsq = np.bincount(tb, weights=th[:, 1] ** 2, minlength=nb) / nw
-        tsem = np.sqrt(np.clip(tsq - tmean**2, 0, None) * nw / np.maximum(nw - 1, 1) / nw)
-    sig = np.vstack(sigma_rec)
-    nf = sig.shape[0]
-    smean = sig.mean(axis=0)
-    ssem = sig.std(axis=0, ddof=1) / np.sqrt(nf) if nf > 1 else np.full(nb, np.nan)
-    zmid = 0.5 * (edges[:-1] + edges[1:])
-    return pd.DataFrame({
-        "z_lo": edges[:-1], "z_hi": edges[1:], "z": zmid, "depth": float(np.nanmean(tops)) - zmid,
-        "theta": tmean, "theta_deg": np.degrees(tmean), "theta_sem": np.where(nw > 1, tsem, np.nan),
-        "n_wall": nw.astype(np.int64), "n_wall_particles": nwp, "sigma": smean, "sigma_sem": ssem,
-        "n_frames": nf,
-    })
+    who = "wall_profile"
+    r = check_r(r, who)
+    seed_fraction = check_fraction(seed_fraction, who)
+    seed = check_seed(seed, who)
+    configs = iter_configs(data)
+    configs = configs if hasattr(configs, "__getitem__") and hasattr(configs, "__len__") else list(configs)
+    edges, L = _plan_wall(configs, wall, vertical, bins, dz, width)
+    func = functools.partial(_wall_frame, wall=wall, vertical=vertical, edges=edges, L=L, r=r,
+                             seed_fraction=seed_fraction, seed=seed)
+    table = run_ensemble(func, configs, functools.partial(_wall_table, edges=edges), who=who, n_jobs=n_jobs,
+                         client=client, progress=progress)
+    return WallProfile(table, {"wall": wall, "r": r, "vertical": vertical, "seed_fraction": seed_fraction,
+                               "seed": seed})

@@ -18,26 +18,24 @@ network contacts of each frame, wall-wall pairs excluded).
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pandas as pd
 
-from ._forces import _mean_fn, _network, _network_mask, _snapshots
+from .._args import axis_index, bad
+from ..errors import DataError
+from ._common import mean_fn, network
+from ._ensemble import run_ensemble
+from ._result import Result
 
 __all__ = ["ForcePaths", "force_percolation", "force_threshold", "max_linearity_path"]
 
-_AXES = "xyz"
 
-
-def _axis_list(snap, axis) -> list[int]:
-    sides = snap.wall_sides()
+def _axis_list(snap, axis, who: str = "force_percolation") -> list[int]:
     if axis is None:
-        axes = [ax for ax, (lo, hi) in sides.items() if len(lo) and len(hi)]
-    else:
-        ax = _AXES.index(axis) if isinstance(axis, str) else int(axis)
-        if not 0 <= ax < snap.dim:
-            raise ValueError(f"The 'axis' parameter must be one of {list(_AXES[: snap.dim])} or 0..{snap.dim - 1}. Got {axis!r} instead.")
-        axes = [ax]
-    return axes
+        return [ax for ax, (lo, hi) in snap.wall_sides().items() if len(lo) and len(hi)]
+    return [axis_index(axis, snap.dim, who)]
 
 
 def force_threshold(snapshot, axis=None) -> float:
@@ -69,8 +67,8 @@ def force_threshold(snapshot, axis=None) -> float:
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import breadth_first_order, minimum_spanning_tree
 
-    fn, _ = _mean_fn(snapshot, "force_percolation")
-    mask = _network_mask(snapshot)
+    fn, _ = mean_fn(snapshot, "force_percolation")
+    mask = snapshot.network_mask()
     ci, cj = snapshot.contact_index()
     ci, cj, f = ci[mask], cj[mask], fn[mask]
     levels, inv = np.unique(f, return_inverse=True)
@@ -117,11 +115,11 @@ def force_threshold(snapshot, axis=None) -> float:
 def _thresholds(fn_thresholds) -> np.ndarray:
     t = np.linspace(0.0, 2.5, 51) if fn_thresholds is None else np.atleast_1d(np.asarray(fn_thresholds, dtype=np.float64))
     if t.ndim != 1 or t.size == 0 or not np.all(np.isfinite(t)):
-        raise ValueError(f"The 'fn_thresholds' parameter must be a 1-D array of finite F / <fn> values. Got {fn_thresholds!r} instead.")
+        raise bad("fn_thresholds", "force_percolation", "a 1-D array of finite F / <fn> values", fn_thresholds)
     return t
 
 
-class ForcePaths:
+class ForcePaths(Result):
     """Result of :func:`force_percolation` and :func:`max_linearity_path`.
 
     Attributes
@@ -135,12 +133,15 @@ class ForcePaths:
         and ``F_star_rel`` (``F* / <fn>``), the largest spanning threshold.
     """
 
-    def __init__(self, per_frame: pd.DataFrame, frame_thresholds: pd.DataFrame):
+    title = "Force percolation P_F(F) and r_m(F)"
+
+    def __init__(self, per_frame: pd.DataFrame, frame_thresholds: pd.DataFrame, params: dict | None = None):
+        super().__init__(params)
         self.per_frame = per_frame
         self.frame_thresholds = frame_thresholds
 
     def to_frame(self) -> pd.DataFrame:
-        """One row per threshold ``F_rel``: ``F_rel``, ``F`` (mean over frames),
+        """One row per threshold ``F_rel``: ``F_rel``, ``F`` (mean over frames, force units),
         ``P_F`` (fraction of frames that span), ``n_frames``, and with
         ``r_m``: ``r_m`` (mean over the frames with a spanning path),
         ``r_m_std``, ``n_paths``."""
@@ -153,68 +154,63 @@ class ForcePaths:
             out["n_paths"] = g["r_m"].count()
         return out.reset_index(drop=True)
 
+    def summary(self) -> dict:
+        ft = self.frame_thresholds
+        return {"frames": len(ft), "F*/<fn> mean": float(ft["F_star_rel"].mean()),
+                "thresholds": int(self.per_frame["F_rel"].nunique())}
+
     def plot(self, ax=None):
         """r_m and P_F against F / <fn> (Fig. S2.2; :func:`contactnet.plot.max_linearity`)."""
         from ..plot import max_linearity
 
         return max_linearity(self, ax=ax)
 
-    def _repr_html_(self) -> str:
-        from .._repr import html_summary
 
-        ft = self.frame_thresholds
-        return html_summary("ForcePaths", {
-            "frames": len(ft),
-            "force-percolation threshold F*/<F_n>, mean": float(ft["F_star_rel"].mean()),
-            "thresholds F/<F_n>": self.per_frame["F_rel"].nunique(),
-        })
+def _paths_frame(index, snap, *, t, axis, with_rm: bool, who: str) -> tuple[dict, pd.DataFrame, bool]:
+    """One frame: its ``F*`` row, its per-threshold rows, and whether it has walls to span."""
+    fn, mean = mean_fn(snap, who)
+    has_walls = bool(_axis_list(snap, axis, who))
+    F = t * mean
+    rec = {"frame": np.full(t.size, snap.frame), "F_rel": t, "F": F, "spans": np.zeros(t.size, bool)}
+    if with_rm:
+        rec["r_m"] = np.full(t.size, np.nan)
+    if not (np.isfinite(mean) and has_walls):
+        # no network contacts, or no walls on both sides in this frame (grains not yet
+        # touching the floor): nothing spans at any threshold
+        return ({"frame": snap.frame, "fn_mean": mean, "F_star": np.nan, "F_star_rel": np.nan},
+                pd.DataFrame(rec), has_walls)
+    fstar = force_threshold(snap, axis)
+    rec["spans"] = F <= fstar
+    if with_rm:
+        # Above F* no path exists (r_m undefined): no network to build.
+        for q in np.flatnonzero(rec["spans"]):
+            v = network(snap, contacts=fn >= F[q], keep_nonpositive=True).threshold(axis)
+            rec["r_m"][q] = v if np.isfinite(v) else np.nan
+    return ({"frame": snap.frame, "fn_mean": mean, "F_star": fstar, "F_star_rel": fstar / mean},
+            pd.DataFrame(rec), has_walls)
 
 
-
-def _run(data, fn_thresholds, axis, with_rm: bool, progress) -> ForcePaths:
-    t = _thresholds(fn_thresholds)
-    rows, frows = [], []
-    who = "max_linearity_path" if with_rm else "force_percolation"
-    walled = 0
-    for snap in _snapshots(data, progress=progress, desc=who):
-        fn, mean = _mean_fn(snap, who)
-        has_walls = bool(_axis_list(snap, axis))
-        walled += has_walls
-        if not (np.isfinite(mean) and has_walls):
-            # no network contacts, or no walls on both sides in this frame (grains not yet
-            # touching the floor): nothing spans at any threshold
-            frows.append({"frame": snap.frame, "fn_mean": mean, "F_star": np.nan, "F_star_rel": np.nan})
-            rec = {"frame": np.full(t.size, snap.frame), "F_rel": t, "F": t * mean,
-                   "spans": np.zeros(t.size, bool)}
-            if with_rm:
-                rec["r_m"] = np.full(t.size, np.nan)
-            rows.append(pd.DataFrame(rec))
-            continue
-        fstar = force_threshold(snap, axis)
-        frows.append({"frame": snap.frame, "fn_mean": mean, "F_star": fstar, "F_star_rel": fstar / mean})
-        F = t * mean
-        spans = F <= fstar
-        rec = {"frame": np.full(t.size, snap.frame), "F_rel": t, "F": F, "spans": spans}
-        if with_rm:
-            rm = np.full(t.size, np.nan)
-            # Above F* no path exists (r_m undefined): no network to build.
-            for q in np.flatnonzero(spans):
-                net = _network(snap, contacts=fn >= F[q], keep_nonpositive=True)
-                v = net.threshold(axis)
-                rm[q] = v if np.isfinite(v) else np.nan
-            rec["r_m"] = rm
-        rows.append(pd.DataFrame(rec))
-    if not rows:
-        raise ValueError(f"{who} got no frames.")
-    if not walled:
-        raise ValueError(
+def _paths_reduce(results, axis, who: str, params: dict) -> ForcePaths:
+    if not any(walled for _, _, walled in results):
+        raise DataError(
             f"{who} needs wall particles touching grains on both sides of a non-periodic axis"
             + ("" if axis is None else f" ({axis!r})") + "; no frame has them."
         )
-    return ForcePaths(pd.concat(rows, ignore_index=True), pd.DataFrame(frows))
+    return ForcePaths(pd.concat([rows for _, rows, _ in results], ignore_index=True),
+                      pd.DataFrame([f for f, _, _ in results]), params)
 
 
-def force_percolation(data, fn_thresholds=None, *, axis=None, progress=None) -> ForcePaths:
+def _run(data, fn_thresholds, axis, with_rm: bool, progress, n_jobs, client) -> ForcePaths:
+    who = "max_linearity_path" if with_rm else "force_percolation"
+    t = _thresholds(fn_thresholds)
+    params = {"fn_thresholds": f"{t.size} in [{t.min():g}, {t.max():g}]", "axis": axis}
+    func = functools.partial(_paths_frame, t=t, axis=axis, with_rm=with_rm, who=who)
+    return run_ensemble(func, data, functools.partial(_paths_reduce, axis=axis, who=who, params=params),
+                        who=who, n_jobs=n_jobs, client=client, progress=progress)
+
+
+def force_percolation(data, fn_thresholds=None, *, axis=None, progress=None, n_jobs=None,
+                      client=None) -> ForcePaths:
     """Plain force-percolation probability P_F(F) (Supplement 2.3, Fig. S2.2).
 
     A frame percolates at ``F`` when the particles linked by contacts with
@@ -230,6 +226,8 @@ def force_percolation(data, fn_thresholds=None, *, axis=None, progress=None) -> 
     axis : int, str or None
         Axis to span; ``None``: any non-periodic axis with walls (docs/definitions.md
         §5, isotropic systems).
+    progress, n_jobs, client
+        Progress bar, local processes, Dask client (docs/dask.md).
 
     Returns
     -------
@@ -240,15 +238,15 @@ def force_percolation(data, fn_thresholds=None, *, axis=None, progress=None) -> 
     Examples
     --------
     >>> import contactnet as cn
-    >>> from contactnet.analysis._paths import force_percolation
-    >>> res = force_percolation(cn.datasets.load("lammps-compress-2d"), [0.0, 0.5, 5.0])
+    >>> res = cn.force_percolation(cn.datasets.load("lammps-compress-2d"), [0.0, 0.5, 5.0])
     >>> res.to_frame()["P_F"].tolist()
     [1.0, 1.0, 0.0]
     """
-    return _run(data, fn_thresholds, axis, False, progress)
+    return _run(data, fn_thresholds, axis, False, progress, n_jobs, client)
 
 
-def max_linearity_path(data, fn_thresholds=None, *, axis=None, progress=None) -> ForcePaths:
+def max_linearity_path(data, fn_thresholds=None, *, axis=None, progress=None, n_jobs=None,
+                       client=None) -> ForcePaths:
     """Maximal linearity r_m(F) of the force-percolated subnetworks (Supplement 2.3).
 
     ``r_m(F)`` is the widest-path value between the low-wall and the
@@ -262,7 +260,7 @@ def max_linearity_path(data, fn_thresholds=None, *, axis=None, progress=None) ->
 
     Parameters
     ----------
-    data, fn_thresholds, axis
+    data, fn_thresholds, axis, progress, n_jobs, client
         As in :func:`force_percolation`.
 
     Returns
@@ -274,9 +272,8 @@ def max_linearity_path(data, fn_thresholds=None, *, axis=None, progress=None) ->
     Examples
     --------
     >>> import contactnet as cn
-    >>> from contactnet.analysis._paths import max_linearity_path
-    >>> t = max_linearity_path(cn.datasets.load("lattice-2d")[0], [0.0]).to_frame()
+    >>> t = cn.max_linearity_path(cn.datasets.load("lattice-2d")[0], [0.0]).to_frame()
     >>> float(t["r_m"].iloc[0])  # straight rows of the lattice span
     1.0
     """
-    return _run(data, fn_thresholds, axis, True, progress)
+    return _run(data, fn_thresholds, axis, True, progress, n_jobs, client)

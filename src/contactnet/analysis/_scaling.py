@@ -33,6 +33,8 @@ import numpy as np
 import pandas as pd
 from scipy import optimize
 
+from ._result import Result
+
 __all__ = ["ScalingResult", "finite_size_scaling"]
 
 
@@ -336,8 +338,8 @@ def _best_collapse(sorted_t, steps, ranges, Ns, dim, rc0, nu0):
 
 
 # ----------------------------------------------------------------- result
-class ScalingResult:
-    """Finite-size-scaling estimates and the data behind them.
+class ScalingResult(Result):
+    """Finite-size-scaling estimates and the data behind them (docs/scaling.md, docs/definitions.md §11).
 
     Attributes
     ----------
@@ -367,7 +369,10 @@ class ScalingResult:
         Confidence level of the intervals.
     """
 
-    def __init__(self, estimates, sizes, collapse, replicates, level, dim):
+    title = "Finite-size scaling"
+
+    def __init__(self, estimates, sizes, collapse, replicates, level, dim, params: dict | None = None):
+        super().__init__(params)
         self.estimates = estimates
         self.sizes = sizes
         self.collapse = collapse
@@ -390,28 +395,27 @@ class ScalingResult:
         return float(row["ci_low"].iloc[0]), float(row["ci_high"].iloc[0])
 
     def to_frame(self) -> pd.DataFrame:
-        """The table of estimates."""
+        """The table of estimates, one row per quantity: ``quantity``, ``value``, ``se``,
+        ``ci_low``, ``ci_high`` (bootstrap), ``reg_low``, ``reg_high`` (regression),
+        ``n_boot_ok``, ``method``."""
         return self.estimates.copy()
 
     def plot(self, kind: str = "collapse", ax=None):
         """``P`` against ``r`` (``"P"``), its collapse (``"collapse"``), ``S N^-phi``
         against x (``"S"``), or ``r_eff`` against ``L^(-1/nu)`` (``"r_eff"``), by
-        :func:`contactnet.plot.scaling`. Returns the Axes."""
+        :func:`contactnet.plot.scaling`. Returns the Axes. ``kind`` comes first, as
+        in ``PercolationResult.plot``; pass ``ax=`` by keyword."""
         from ..plot import scaling
 
         return scaling(self, kind=kind, ax=ax)
 
-    def _repr_html_(self) -> str:
-        from .._repr import html_summary
-
-        rows = {f"{q} [{lo:.4g}, {hi:.4g}]": v for q, v, lo, hi in
-                self.estimates[["quantity", "value", "ci_low", "ci_high"]].itertuples(index=False)}
-        return html_summary("ScalingResult, sizes " + ", ".join(f"{L:g}" for L in self.sizes["L"]), rows)
-
-    def __repr__(self) -> str:
-        rows = [f"  {q}: {v:.4g} [{lo:.4g}, {hi:.4g}]" for q, v, lo, hi in
-                self.estimates[["quantity", "value", "ci_low", "ci_high"]].itertuples(index=False)]
-        return "<ScalingResult sizes=" + ",".join(f"{L:g}" for L in self.sizes["L"]) + "\n" + "\n".join(rows) + ">"
+    def summary(self) -> dict:
+        out = {"sizes": ", ".join(f"{L:g}" for L in self.sizes["L"])}
+        for q, v, lo, hi in self.estimates[["quantity", "value", "ci_low", "ci_high"]].itertuples(index=False):
+            if q in ("r_c", "nu", "phi"):
+                out[q] = float(v)
+                out[f"{q} {self.level:.0%} CI"] = f"[{lo:.4g}, {hi:.4g}]"
+        return out
 
 
 # --------------------------------------------------------------- the chain
@@ -541,8 +545,11 @@ def finite_size_scaling(results_by_size, *, dim: int | None = None, n_particles:
         raise ValueError(f"The 'level' parameter of finite_size_scaling must be in (0, 1). Got {level!r} instead.")
     if int(n_boot) < 10:
         raise ValueError(f"The 'n_boot' parameter of finite_size_scaling must be >= 10. Got {n_boot!r} instead.")
+    from .._args import check_progress, check_seed
     from .._progress import progress_bar
 
+    seed = check_seed(seed, "finite_size_scaling")
+    progress = check_progress(progress, "finite_size_scaling")
     sizes = _collect(results_by_size, dim, n_particles)
     dim = sizes[0].dim
     rng = np.random.default_rng(seed)
@@ -658,7 +665,8 @@ def finite_size_scaling(results_by_size, *, dim: int | None = None, n_particles:
         })
     sizes_df = pd.DataFrame(size_rows)
     collapse_df = _collapse_frame(sizes, S0, est, dim)
-    return ScalingResult(estimates, sizes_df, collapse_df, rep, level, dim)
+    params = {"dim": dim, "n_boot": n_boot, "level": level, "seed": seed, "collapse": collapse}
+    return ScalingResult(estimates, sizes_df, collapse_df, rep, level, dim, params)
 
 
 def _collapse_frame(sizes, S0, est, dim) -> pd.DataFrame:

@@ -7,6 +7,7 @@ Axes and never calls ``show()``.
 from ._figures import (
     cluster_orientation,
     cluster_size,
+    fabric,
     force_correlation,
     force_distribution,
     max_linearity,
@@ -20,6 +21,7 @@ from ._packing import packing
 __all__ = [
     "cluster_orientation",
     "cluster_size",
+    "fabric",
     "force_correlation",
     "force_distribution",
     "max_linearity",

@@ -15,6 +15,7 @@ import pandas as pd
 __all__ = [
     "cluster_orientation",
     "cluster_size",
+    "fabric",
     "force_correlation",
     "force_distribution",
     "max_linearity",
@@ -278,4 +279,39 @@ def scaling(result, kind: str = "collapse", ax=None, *, legend: bool = True):
         raise ValueError(f"The 'kind' parameter of scaling must be 'P', 'collapse', 'S' or 'r_eff'. Got {kind!r} instead.")
     if legend:
         ax.legend(fontsize=8)
+    return ax
+
+
+def fabric(results, ax=None, *, stress=None):
+    """Polar rose ``u(θ)·F·u(θ)`` of one or more fabric tensors, in the plane of the first two axes.
+
+    Parameters
+    ----------
+    results : Fabric or sequence of Fabric
+        From :func:`contactnet.fabric_tensor` (or :attr:`Alignment.fabrics`).
+    stress : array_like, optional
+        A stress tensor (compression positive): its major principal direction
+        is drawn as a dashed line. ``ax`` must be a polar Axes when given.
+    """
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(figsize=(4.5, 4.5), subplot_kw={"projection": "polar"}, layout="constrained")
+    fabs = list(results) if isinstance(results, list | tuple) else [results]
+    th = np.linspace(0, 2 * np.pi, 181)
+    u = np.stack([np.cos(th), np.sin(th)], axis=1)
+    top = 0.0
+    for f in fabs:
+        t = np.asarray(f.tensor, dtype=float)[:2, :2]
+        rho = np.einsum("ka,ab,kb->k", u, t, u)
+        top = max(top, float(np.nanmax(rho)) if np.isfinite(rho).any() else 0.0)
+        lab = f.kind if f.r is None else f"{f.kind}, r = {f.r:g}"
+        ax.plot(th, rho, lw=1.2, label=lab)
+    if stress is not None:
+        s = np.asarray(stress, dtype=float)[:2, :2]
+        w, v = np.linalg.eigh(0.5 * (s + s.T))
+        a = float(np.arctan2(v[1, -1], v[0, -1]))
+        ax.plot([a, a + np.pi], [top, top], "k--", lw=0.8, label="major stress")
+    ax.tick_params(axis="y", labelsize=7)
+    ax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(0.9, 0.9))
     return ax
