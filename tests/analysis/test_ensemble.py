@@ -3,12 +3,13 @@
 import functools
 import pathlib
 import sys
-import warnings
 
 import numpy as np
 import pytest
 
 sys.path.insert(0, str(pathlib.Path(__file__).parents[1] / "graph"))
+sys.path.insert(0, str(pathlib.Path(__file__).parent))
+from _analysis_helpers import dask_client
 from _cn_graph_helpers import rgg_snapshot
 
 from contactnet.analysis._ensemble import map_configs
@@ -30,21 +31,14 @@ def test_map_configs_serial_order_and_callables():
 
 
 def test_serial_processes_and_dask_identical():
-    distributed = pytest.importorskip("dask.distributed")
+    pytest.importorskip("dask.distributed")
     items = [functools.partial(rgg_snapshot, 120, seed=10 + k, frame=k) for k in range(4)]
     r = np.linspace(0, 1, 11)
     serial = percolation(items, r=r, seed=9)
     procs = percolation(items, r=r, seed=9, n_jobs=2)
     assert procs.per_config.equals(serial.per_config)
     assert np.array_equal(procs.thresholds, serial.thresholds)
-    with warnings.catch_warnings():
-        # Known-benign noise of starting a LocalCluster in a test process (port in
-        # use -> random port, and the event loop's resource warnings at shutdown).
-        warnings.filterwarnings("ignore", category=UserWarning, module="distributed")
-        warnings.filterwarnings("ignore", category=ResourceWarning)
-        warnings.filterwarnings("ignore", category=DeprecationWarning)
-        with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                      dashboard_address=None) as cluster, distributed.Client(cluster) as client:
-            on_dask = percolation(items, r=r, seed=9, client=client)
+    with dask_client() as client:
+        on_dask = percolation(items, r=r, seed=9, client=client)
     assert on_dask.per_config.equals(serial.per_config)
     assert on_dask.to_frame().equals(serial.to_frame())

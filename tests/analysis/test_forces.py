@@ -1,5 +1,8 @@
 """Force statistics: C_F pair sums against a plain double loop, fits, ΔF_n matching, F̄n maximum."""
 
+import pathlib
+import sys
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -144,6 +147,9 @@ import contactnet as cn  # noqa: E402
 from contactnet._rgg import rgg  # noqa: E402
 from contactnet.analysis._forces import force_correlation, force_distribution, mean_force  # noqa: E402
 
+sys.path.insert(0, str(pathlib.Path(__file__).parent))
+from _analysis_helpers import jittered_lattice  # noqa: E402
+
 
 def _brute_subnetwork(snap, r):
     """Contacts in at least one triplet a->m->b (b != a) with n(a->m).n(m->b) >= r; plain loops.
@@ -179,16 +185,7 @@ def _with_random_forces(snap, seed):
     return Snapshot.from_pandas(snap.particles, c, snap.box)
 
 
-def _jittered_lattice(seed=0):
-    base = cn.datasets.load("lattice-2d")[0]
-    rng = np.random.default_rng(seed)
-    p = base.particles.copy()
-    g = ~p["wall"].to_numpy()
-    p.loc[g, "x"] += rng.normal(scale=0.04, size=g.sum())
-    p.loc[g, "y"] += rng.normal(scale=0.04, size=g.sum())
-    c = base.contacts[["i", "j"]].copy()
-    c["fn"] = rng.exponential(size=len(c))
-    return Snapshot.from_pandas(p, c, base.box)
+_jittered_lattice = jittered_lattice
 
 
 @pytest.mark.parametrize("which", ["lattice", "periodic_rgg"])

@@ -3,7 +3,8 @@ results share the Result base; arguments follow one vocabulary (contactnet._args
 
 import functools
 import html
-import warnings
+import pathlib
+import sys
 
 import numpy as np
 import pandas as pd
@@ -13,6 +14,9 @@ import contactnet as cn
 from contactnet import Snapshot
 from contactnet._rgg import rgg
 
+sys.path.insert(0, str(pathlib.Path(__file__).parent))
+from _analysis_helpers import dask_client, jittered_lattice  # noqa: E402
+
 
 def _forced(seed):
     snap = rgg(6, periodic=True, seed=seed)
@@ -21,16 +25,7 @@ def _forced(seed):
     return Snapshot.from_pandas(snap.particles, c, snap.box)
 
 
-def _jittered(seed):
-    base = cn.datasets.load("lattice-2d")[0]
-    rng = np.random.default_rng(seed)
-    p = base.particles.copy()
-    g = ~p["wall"].to_numpy()
-    p.loc[g, "x"] += rng.normal(scale=0.04, size=g.sum())
-    p.loc[g, "y"] += rng.normal(scale=0.04, size=g.sum())
-    c = base.contacts[["i", "j"]].copy()
-    c["fn"] = rng.exponential(size=len(c))
-    return Snapshot.from_pandas(p, c, base.box)
+_jittered = jittered_lattice
 
 
 # Configurations as zero-argument callables: generated in the workers.
@@ -100,16 +95,11 @@ def test_paths_serial_equal_n_jobs():
 
 
 def test_force_analyses_on_dask_equal_serial():
-    distributed = pytest.importorskip("dask.distributed")
+    pytest.importorskip("dask.distributed")
     serial = cn.force_distribution(PERIODIC, [None, 0.7], seeds="random", seed_fraction=0.3, seed=1)
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", category=UserWarning, module="distributed")
-        warnings.filterwarnings("ignore", category=ResourceWarning)
-        warnings.filterwarnings("ignore", category=DeprecationWarning)
-        with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                      dashboard_address=None) as cluster, distributed.Client(cluster) as client:
-            on_dask = cn.force_distribution(PERIODIC, [None, 0.7], seeds="random", seed_fraction=0.3, seed=1,
-                                            client=client)
+    with dask_client() as client:
+        on_dask = cn.force_distribution(PERIODIC, [None, 0.7], seeds="random", seed_fraction=0.3, seed=1,
+                                        client=client)
     _same(serial, on_dask)
 
 

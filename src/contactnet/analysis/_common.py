@@ -16,9 +16,11 @@ import pandas as pd
 from .._args import check_r, check_seed
 from ..errors import DataError
 from ..tables import Snapshot
+from ._result import Result
 
 __all__ = [
     "AXES",
+    "TableResult",
     "contact_force_vectors",
     "frame_rng",
     "histogram_rows",
@@ -152,3 +154,18 @@ def check_seed_args(who: str, seeds, seed_fraction, seed, *, allow_none: bool = 
     if not (allow_none and seeds is None):
         seeds = check_seeds(seeds, who)
     return seeds, check_fraction(seed_fraction, who), check_seed(seed, who)
+
+
+class TableResult(Result):
+    """A result held as one tidy table, :attr:`table`; :meth:`to_frame` returns a copy.
+
+    Subclasses document the columns and add :meth:`summary` and :meth:`plot`.
+    """
+
+    def __init__(self, table: pd.DataFrame, params: dict | None = None):
+        super().__init__(params)
+        self.table = table
+
+    def to_frame(self) -> pd.DataFrame:
+        """The result's table (see the class docstring for its columns)."""
+        return self.table.copy()

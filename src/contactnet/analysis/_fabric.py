@@ -24,7 +24,7 @@ import numpy as np
 import pandas as pd
 
 from .._args import bad, check_r
-from ._common import AXES, check_seed_args, contact_force_vectors, frame_rng, network
+from ._common import AXES, TableResult, check_seed_args, contact_force_vectors, frame_rng, network
 from ._ensemble import run_ensemble
 from ._orientation import cluster_vectors
 from ._result import Result
@@ -319,13 +319,15 @@ def _direction_angle_deg(u: np.ndarray) -> float:
     return float(np.degrees(np.mod(np.arctan2(u[1], u[0]), np.pi)))
 
 
-class Alignment(Result):
+class Alignment(TableResult):
     """Result of :func:`alignment`: each fabric's principal direction against the stress's.
 
     Attributes
     ----------
     table : pandas.DataFrame
-        The :meth:`to_frame` table.
+        The :meth:`to_frame` table, one row per fabric: ``fabric``, ``r``,
+        ``angle_deg``, ``anisotropy``, ``stress_anisotropy`` and in 2-D
+        ``fabric_dir_deg``, ``stress_dir_deg``.
     stress : numpy.ndarray, shape (dim, dim)
         The stress tensor averaged over frames (compression positive).
     fabrics : dict
@@ -335,15 +337,9 @@ class Alignment(Result):
     title = "Fabric-stress alignment"
 
     def __init__(self, table: pd.DataFrame, stress: np.ndarray, fabrics: dict, params: dict | None = None):
-        super().__init__(params)
-        self.table = table
+        super().__init__(table, params)
         self.stress = stress
         self.fabrics = fabrics
-
-    def to_frame(self) -> pd.DataFrame:
-        """One row per fabric: ``fabric``, ``r``, ``angle_deg``, ``anisotropy``,
-        ``stress_anisotropy`` and in 2-D ``fabric_dir_deg``, ``stress_dir_deg``."""
-        return self.table.copy()
 
     def summary(self) -> dict:
         return {f"angle {f} (deg)": float(a) for f, a in zip(self.table["fabric"], self.table["angle_deg"],

@@ -30,6 +30,7 @@ from .._args import bad, check_r_grid
 from ..errors import DataError
 from ..tables import Snapshot
 from ._common import (
+    TableResult,
     check_seed_args,
     frame_rng,
     histogram_rows,
@@ -427,28 +428,21 @@ def _seeds_param(seeds):
 
 
 # ============================================================ distributions
-class ForceDistribution(Result):
+class ForceDistribution(TableResult):
     """Result of :func:`force_distribution`: the density of ``fn / <fn>`` per linearity.
 
     Attributes
     ----------
     table : pandas.DataFrame
-        The :meth:`to_frame` table.
+        The :meth:`to_frame` table, one row per ``r`` and bin: ``r`` (NaN: every
+        network contact), ``x_lo, x_hi, x`` (``fn / <fn>``, dimensionless), ``P``
+        (density, normalised over all ``n`` contacts, also those past the last
+        edge), ``count``, ``n``.
     params : dict
         ``r``, ``seeds``, ``seed_fraction``, ``seed``.
     """
 
     title = "Force distribution P(fn / <fn>, r)"
-
-    def __init__(self, table: pd.DataFrame, params: dict | None = None):
-        super().__init__(params)
-        self.table = table
-
-    def to_frame(self) -> pd.DataFrame:
-        """One row per ``r`` and bin: ``r`` (NaN: every network contact), ``x_lo, x_hi, x``
-        (``fn / <fn>``, dimensionless), ``P`` (density, normalised over all ``n``
-        contacts, also those past the last edge), ``count``, ``n``."""
-        return self.table.copy()
 
     def summary(self) -> dict:
         g = self.table.groupby("r", dropna=False, sort=False)["n"].first()

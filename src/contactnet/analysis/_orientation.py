@@ -20,9 +20,8 @@ import pandas as pd
 
 from .._args import axis_index, bad, check_fraction, check_r, check_seed
 from ..errors import DataError
-from ._common import AXES, check_seed_args, contact_force_vectors, frame_rng, network, r_list
+from ._common import AXES, TableResult, check_seed_args, contact_force_vectors, frame_rng, network, r_list
 from ._ensemble import iter_configs, resolve_config, run_ensemble
-from ._result import Result
 
 __all__ = ["ClusterOrientation", "WallProfile", "cluster_orientation", "cluster_vectors", "direction_angles",
            "wall_profile"]
@@ -156,29 +155,22 @@ def _add_angles(hist, total, q, edges, vec, pax) -> None:
     total[q] += vec.shape[0]
 
 
-class ClusterOrientation(Result):
+class ClusterOrientation(TableResult):
     """Result of :func:`cluster_orientation`: P_cl(θ, r) beside the contact normals.
 
     Attributes
     ----------
     table : pandas.DataFrame
-        The :meth:`to_frame` table.
+        The :meth:`to_frame` table, one row per kind, r, angle and bin: ``kind``
+        (``"cluster"`` or ``"contacts"``), ``r`` (NaN for contacts), ``angle``
+        (``"theta"`` or ``"phi"``), ``lo``, ``hi``, ``mid`` (radians), ``P``
+        (density per radian), ``P_iso`` (isotropic density), ``count``, ``n``
+        (vectors counted).
     params : dict
         ``r``, ``seeds``, ``seed_fraction``, ``seed``, ``polar_axis``.
     """
 
     title = "Cluster orientation P_cl(θ, r)"
-
-    def __init__(self, table: pd.DataFrame, params: dict | None = None):
-        super().__init__(params)
-        self.table = table
-
-    def to_frame(self) -> pd.DataFrame:
-        """One row per kind, r, angle and bin: ``kind`` (``"cluster"`` or ``"contacts"``),
-        ``r`` (NaN for contacts), ``angle`` (``"theta"`` or ``"phi"``), ``lo``, ``hi``,
-        ``mid`` (radians), ``P`` (density per radian), ``P_iso`` (isotropic density),
-        ``count``, ``n`` (vectors counted)."""
-        return self.table.copy()
 
     def summary(self) -> dict:
         g = self.table.groupby(["kind", "r"], dropna=False, sort=False)["n"].first()
@@ -292,28 +284,21 @@ def cluster_orientation(data, r, bins=None, *, seeds="random", seed_fraction=0.1
 
 
 # ============================================================= wall profile
-class WallProfile(Result):
+class WallProfile(TableResult):
     """Result of :func:`wall_profile`: θ(z) of the wall-seeded clusters beside σ_yz(z).
 
     Attributes
     ----------
     table : pandas.DataFrame
-        The :meth:`to_frame` table.
+        The :meth:`to_frame` table, one row per height bin: ``z_lo, z_hi, z``
+        (length units), ``depth``, ``theta`` (radians), ``theta_deg``,
+        ``theta_sem``, ``n_wall``, ``n_wall_particles``, ``sigma`` (force per
+        area in 3-D, per length in 2-D), ``sigma_sem``, ``n_frames``.
     params : dict
         ``wall``, ``r``, ``vertical``, ``seed_fraction``, ``seed``.
     """
 
     title = "Wall profile θ(z), σ_yz(z)"
-
-    def __init__(self, table: pd.DataFrame, params: dict | None = None):
-        super().__init__(params)
-        self.table = table
-
-    def to_frame(self) -> pd.DataFrame:
-        """One row per height bin: ``z_lo, z_hi, z`` (length units), ``depth``, ``theta``
-        (radians), ``theta_deg``, ``theta_sem``, ``n_wall``, ``n_wall_particles``,
-        ``sigma`` (force per area in 3-D, per length in 2-D), ``sigma_sem``, ``n_frames``."""
-        return self.table.copy()
 
     def summary(self) -> dict:
         t = self.table
