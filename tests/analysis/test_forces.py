@@ -143,7 +143,6 @@ def test_force_response_new_contacts():
 
 # ------------------------------------------------- with the linearity network
 
-import contactnet as cn  # noqa: E402
 from contactnet._rgg import rgg  # noqa: E402
 from contactnet.analysis._forces import force_correlation, force_distribution, mean_force  # noqa: E402
 

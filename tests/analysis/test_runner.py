@@ -15,7 +15,7 @@ from contactnet import Snapshot
 from contactnet._rgg import rgg
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
-from _analysis_helpers import dask_client, jittered_lattice  # noqa: E402
+from _analysis_helpers import dask_client, jittered_lattice
 
 
 def _forced(seed):

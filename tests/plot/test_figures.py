@@ -129,3 +129,25 @@ def test_fabric_notebook_repr_names_the_principal_values():
     fab = cn.fabric_tensor(snap)
     html = fab._repr_html_()
     assert "Fabric tensor" in html and f"{fab.eigenvalues[0]:.4g}" in html
+
+
+def test_fabric_rose_carries_the_tensor():
+    from contactnet import Fabric
+
+    t = np.array([[0.7, 0.0], [0.0, 0.3]])
+    ax = plot.fabric(Fabric(t, np.zeros((2,) * 4), "contacts", None, 10), stress=np.diag([2.0, 1.0]))
+    assert ax.name == "polar"
+    rose, stress = ax.get_lines()[:2]
+    th = np.asarray(rose.get_xdata(), float)
+    np.testing.assert_allclose(rose.get_ydata(), 0.7 * np.cos(th) ** 2 + 0.3 * np.sin(th) ** 2)
+    assert np.allclose(np.mod(stress.get_xdata(), np.pi), 0.0)  # major compression along x
+
+
+def test_every_result_plots():
+    import contactnet as cn
+
+    snap = cn.datasets.load("lattice-2d")[0]
+    for res in (cn.force_distribution(snap, [None, 0.8]), cn.cluster_orientation(snap, 0.8, bins=6),
+                cn.wall_profile(snap, "x-low", r=0.8), cn.fabric_tensor(snap), cn.alignment(snap, 0.8)):
+        ax = res.plot()
+        assert ax.figure is not None, type(res).__name__

@@ -20,7 +20,15 @@ import pandas as pd
 
 from .._args import axis_index, bad, check_fraction, check_r, check_seed
 from ..errors import DataError
-from ._common import AXES, TableResult, check_seed_args, contact_force_vectors, frame_rng, network, r_list
+from ._common import (
+    AXES,
+    TableResult,
+    check_seed_args,
+    contact_force_vectors,
+    frame_rng,
+    network,
+    r_list,
+)
 from ._ensemble import iter_configs, resolve_config, run_ensemble
 
 __all__ = ["ClusterOrientation", "WallProfile", "cluster_orientation", "cluster_vectors", "direction_angles",

@@ -309,7 +309,7 @@ def fabric(results, ax=None, *, stress=None):
         ax.plot(th, rho, lw=1.2, label=lab)
     if stress is not None:
         s = np.asarray(stress, dtype=float)[:2, :2]
-        w, v = np.linalg.eigh(0.5 * (s + s.T))
+        _, v = np.linalg.eigh(0.5 * (s + s.T))
         a = float(np.arctan2(v[1, -1], v[0, -1]))
         ax.plot([a, a + np.pi], [top, top], "k--", lw=0.8, label="major stress")
     ax.tick_params(axis="y", labelsize=7)
