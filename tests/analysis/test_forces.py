@@ -1,5 +1,8 @@
 """Force statistics: C_F pair sums against a plain double loop, fits, ΔF_n matching, F̄n maximum."""
 
+import pathlib
+import sys
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -140,9 +143,11 @@ def test_force_response_new_contacts():
 
 # ------------------------------------------------- with the linearity network
 
-import contactnet as cn  # noqa: E402
 from contactnet._rgg import rgg  # noqa: E402
 from contactnet.analysis._forces import force_correlation, force_distribution, mean_force  # noqa: E402
+
+sys.path.insert(0, str(pathlib.Path(__file__).parent))
+from _analysis_helpers import jittered_lattice  # noqa: E402
 
 
 def _brute_subnetwork(snap, r):
@@ -179,16 +184,7 @@ def _with_random_forces(snap, seed):
     return Snapshot.from_pandas(snap.particles, c, snap.box)
 
 
-def _jittered_lattice(seed=0):
-    base = cn.datasets.load("lattice-2d")[0]
-    rng = np.random.default_rng(seed)
-    p = base.particles.copy()
-    g = ~p["wall"].to_numpy()
-    p.loc[g, "x"] += rng.normal(scale=0.04, size=g.sum())
-    p.loc[g, "y"] += rng.normal(scale=0.04, size=g.sum())
-    c = base.contacts[["i", "j"]].copy()
-    c["fn"] = rng.exponential(size=len(c))
-    return Snapshot.from_pandas(p, c, base.box)
+_jittered_lattice = jittered_lattice
 
 
 @pytest.mark.parametrize("which", ["lattice", "periodic_rgg"])
@@ -213,7 +209,7 @@ def test_force_correlation_matches_double_loop(which):
 def test_force_distribution_in_subnetworks():
     snap = _jittered_lattice(2)
     edges = np.linspace(0, 5, 11)
-    d = force_distribution(snap, [None, 0.8], bins=edges)
+    d = force_distribution(snap, [None, 0.8], bins=edges).to_frame()
     fn = snap.contacts.fn.to_numpy()
     rows, net = _brute_subnetwork(snap, 0.8)
     mean = fn[net].mean()
@@ -238,7 +234,11 @@ def test_force_response_by_linearity():
     keep = np.flatnonzero(dfn > 0)
     assert len(res.contacts) == keep.size
     want_in = np.isin(keep, rows)
-    np.testing.assert_array_equal(res.contacts["in_r=0.8"].to_numpy(), want_in)
+    # Membership is a long table (one row per matched contact and r), in the order of .contacts.
+    m = res.membership
+    assert set(m.columns) == {"pair", "i", "j", "r", "in_subnetwork"}
+    np.testing.assert_array_equal(m.loc[m.r == 0.8, "in_subnetwork"].to_numpy(), want_in)
+    np.testing.assert_array_equal(m.loc[m.r == 0.8, "i"].to_numpy(), res.contacts["i"].to_numpy())
     g = res.to_frame()
     np.testing.assert_array_equal(g[g.r == 0.8]["count"], np.histogram(dfn[keep][want_in], bins=[0, 0.5, 1, 2])[0])
 

@@ -26,8 +26,8 @@ from scipy.sparse.csgraph import connected_components, dijkstra
 from .._args import bad, check_r, check_seed
 from ..errors import ParameterError
 from ..tables import Snapshot
-from ._forces import _contact_force_vectors
-from ._null import frame_generator, require_forces, shuffle_snapshot
+from ._common import contact_force_vectors, frame_rng, require_forces
+from ._null import shuffle_snapshot
 from ._result import Result
 
 __all__ = ["ChainOverlap", "ForceChains", "chain_overlap", "force_chains", "particle_stress"]
@@ -53,7 +53,7 @@ def particle_stress(snap: Snapshot) -> np.ndarray:
     out = np.zeros((n, dim, dim))
     if snap.n_contacts == 0:
         return out
-    f = _contact_force_vectors(snap)
+    f = contact_force_vectors(snap)
     use = snap.network_mask()
     ci, cj = snap.contact_index()
     x = snap.positions
@@ -511,7 +511,7 @@ def chain_overlap(snap: Snapshot, r: float, *, seed=0, n_null: int = 20, angle: 
 
     rows = [row("real", 0, force_chains(snap, **opts))]
     for m in range(int(n_null)):
-        null = shuffle_snapshot(snap, frame_generator(seed, m), who)
+        null = shuffle_snapshot(snap, frame_rng(seed, m), who)
         rows.append(row("shuffled", m, force_chains(null, **opts)))
     params = {"r": r, "seed": seed, "n_null": int(n_null), **opts}
     return ChainOverlap(pd.DataFrame(rows), r, baseline, params)

@@ -12,43 +12,16 @@ shuffled forces separates the two (docs/force-chains.md).
 
 from __future__ import annotations
 
-import numbers
-
 import numpy as np
 
 from .._args import check_seed
-from ..errors import DataError
 from ..tables import Dataset, Snapshot
+from ._common import frame_rng, require_forces
 
 __all__ = ["shuffle_forces"]
 
 #: Contact columns dropped by the shuffle: a force vector cannot follow its magnitudes (see shuffle_forces).
 FORCE_VECTOR_COLUMNS = ("fx", "fy", "fz")
-
-
-def frame_generator(seed, k: int) -> np.random.Generator:
-    """The generator of configuration ``k``: ``default_rng(SeedSequence([seed, k]))`` for an int seed.
-
-    A ``SeedSequence`` gives its ``k``-th child (``spawn_key + (k,)``), so
-    the frames still draw independent streams; a ``Generator`` is used as it
-    is, frame after frame.
-    """
-    if isinstance(seed, np.random.Generator):
-        return seed
-    if isinstance(seed, np.random.SeedSequence):
-        child = np.random.SeedSequence(seed.entropy, spawn_key=(*seed.spawn_key, int(k)),
-                                       pool_size=seed.pool_size)
-        return np.random.default_rng(child)
-    if isinstance(seed, numbers.Integral):
-        return np.random.default_rng(np.random.SeedSequence([int(seed), int(k)]))
-    raise TypeError(f"Not a checked seed: {seed!r}")  # pragma: no cover - check_seed ran first
-
-
-def require_forces(snap: Snapshot, who: str) -> None:
-    """Raise :class:`DataError` when a frame with contacts has no forces (``fn`` all NaN)."""
-    if snap.n_contacts and not snap.has_forces:
-        raise DataError(f"{who} needs contact forces, but frame {snap.frame} has no 'fn' values (all NaN). "
-                        "Read a dump with force columns.")
 
 
 def shuffle_snapshot(snap: Snapshot, rng: np.random.Generator, who: str = "shuffle_forces") -> Snapshot:
@@ -128,9 +101,9 @@ def shuffle_forces(data, seed=0):
     """
     seed = check_seed(seed, "shuffle_forces")
     if isinstance(data, Snapshot):
-        return shuffle_snapshot(data, frame_generator(seed, 0))
+        return shuffle_snapshot(data, frame_rng(seed, 0))
     if isinstance(data, Dataset):
-        return Dataset((shuffle_snapshot(s, frame_generator(seed, k)) for k, s in enumerate(data)),
+        return Dataset((shuffle_snapshot(s, frame_rng(seed, k)) for k, s in enumerate(data)),
                        provenance=dict(data.provenance))
     if not hasattr(data, "__iter__") or isinstance(data, str | bytes):
         raise TypeError("The 'data' parameter of shuffle_forces must be a Snapshot, a Dataset or an iterable of "
@@ -140,5 +113,5 @@ def shuffle_forces(data, seed=0):
         if not isinstance(s, Snapshot):
             raise TypeError("The 'data' parameter of shuffle_forces must be a Snapshot, a Dataset or an iterable "
                             f"of Snapshots. Got an item of type {type(s).__name__} instead.")
-        out.append(shuffle_snapshot(s, frame_generator(seed, k)))
+        out.append(shuffle_snapshot(s, frame_rng(seed, k)))
     return out
