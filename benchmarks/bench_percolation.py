@@ -100,8 +100,7 @@ def main() -> None:
     import igraph as ig
     import networkx as nx
 
-    from contactnet.analysis._percolation import percolation
-    from contactnet.graph import LinearityNetwork
+    from contactnet import LinearityNetwork, percolation
 
     rows = []
 
@@ -128,14 +127,15 @@ def main() -> None:
     t_pp, _ = timed(lambda: percolation(snap_p, r=r, seed=0), repeat=2)
     row("percolation(), same points, x periodic (walls y)", t_pp, "positions unwrapped along the search trees")
 
-    seeds_q = net._seed_positions("random", 0.1, np.random.default_rng(np.random.SeedSequence([0, 0])))
+    seed_rows = net.seed_rows("random", seed=np.random.default_rng(np.random.SeedSequence([0, 0])))
+    seeds_q = np.searchsorted(net.contact_rows, seed_rows)  # vertices 2q, 2q + 1 (the baselines' BFS)
     n_seeds = seeds_q.size
-    t_fast, st = timed(lambda: net._level_stats(r, seeds_q), repeat=3)
+    t_fast, st = timed(lambda: net.sweep(r, seed_rows), repeat=3)
     c_fast = timed.last_cpu
-    row("  of which cluster statistics (shared giant)", t_fast, f"{n_seeds} seeds x 101 r")
-    t_noshare, st2 = timed(lambda: net._level_stats(r, seeds_q, giant=False))
+    row("  of which cluster statistics (net.sweep, shared giant)", t_fast, f"{n_seeds} seeds x 101 r")
+    t_noshare, st2 = timed(lambda: net.sweep(r, seed_rows, share_giant=False))
     c_noshare = timed.last_cpu
-    same = np.array_equal(st["size"], st2["size"]) and np.array_equal(st["span"], st2["span"])
+    same = np.array_equal(st.size, st2.size) and np.array_equal(st.span, st2.span)
     row("(c) maximin per seed, no sharing (numba)", t_noshare, f"identical: {same}")
 
     # (a) igraph BFS per seed per r, on a subset, extrapolated
@@ -159,7 +159,7 @@ def main() -> None:
         t_bfs, c_bfs = time.perf_counter() - t, time.process_time() - c
         k = int(np.searchsorted(r, rv))
         pos = np.searchsorted(seeds_q, sub)
-        mismatches += int((np.array(sizes) != st["size"][pos, k]).sum())
+        mismatches += int((np.array(sizes) != st.size[pos, k]).sum())
         compared += len(sub)
         t_ig_total += t_sub + t_bfs * n_seeds / len(sub)
         c_ig_total += c_sub + c_bfs * n_seeds / len(sub)
@@ -186,7 +186,7 @@ def main() -> None:
             a = nx.descendants(G, 2 * q) | {2 * q}
             b = nx.descendants(G, 2 * q + 1) | {2 * q + 1}
             size = len({v >> 1 for v in a | b}) if (len(a) > 1 or len(b) > 1) else 0
-            nx_mis += int(size != st["size"][np.searchsorted(seeds_q, q), kk])
+            nx_mis += int(size != st.size[np.searchsorted(seeds_q, q), kk])
         t_bfs, c_bfs = time.perf_counter() - t, time.process_time() - c
         t_nx_total += t_sub + t_bfs * n_seeds / len(sub_nx)
         c_nx_total += c_sub + c_bfs * n_seeds / len(sub_nx)

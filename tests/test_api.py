@@ -11,7 +11,7 @@ TOP = {
     "ContactnetError", "DataError", "DumpParseError", "FormatError", "ParameterError", "SchemaVersionError",
     "ValidationError",
     # the network and analyses
-    "LinearityNetwork", "PercolationResult", "percolation", "mean_force", "force_correlation",
+    "LinearityNetwork", "ClusterSweep", "PercolationResult", "percolation", "mean_force", "force_correlation",
     "force_distribution", "force_response", "cluster_orientation", "wall_profile",
     "max_linearity_path", "force_percolation", "stress_tensor", "fabric_tensor", "alignment",
     "finite_size_scaling", "rgg", "rgg_ensemble",

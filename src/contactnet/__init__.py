@@ -33,6 +33,7 @@ from .tables import open_dataset as open
 # imported on first use, so that reading and converting dumps starts quickly.
 # Every name of __all__ not bound above lives in .analysis unless listed here.
 _ELSEWHERE = {
+    "ClusterSweep": ".graph",
     "LinearityNetwork": ".graph",
     "rgg": "._rgg",
     "rgg_ensemble": "._rgg",
@@ -61,6 +62,7 @@ _logging.getLogger(__name__).addHandler(_logging.NullHandler())
 
 __all__ = [
     "Box",
+    "ClusterSweep",
     "ContactnetError",
     "DataError",
     "Dataset",

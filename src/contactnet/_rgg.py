@@ -21,11 +21,10 @@ import numpy as np
 import pandas as pd
 from scipy.spatial import cKDTree
 
+from ._args import AXES
 from .tables import Box, Snapshot
 
 __all__ = ["RGGEnsemble", "connection_distance", "expected_mean_degree", "rgg", "rgg_ensemble"]
-
-_AXES = "xyz"
 
 
 def _unit_ball_volume(dim: int) -> float:
@@ -215,7 +214,7 @@ def rgg(L: float, *, density: float = 0.6363, mean_degree: float = 6.0,
     ids = np.arange(n, dtype=np.int64)
     parts = {"id": ids}
     for k in range(dim):
-        parts[_AXES[k]] = x[:, k]
+        parts[AXES[k]] = x[:, k]
     parts["radius"] = np.full(n, R / 2.0)
     bits = np.zeros(n, dtype=np.int8)
     width = boundary * R
@@ -242,16 +241,15 @@ def _rgg_seed(seed: int, L: float, index: int) -> int:
 
 
 def _threshold_only(index: int, snap, *, axis) -> dict:
-    # The exact threshold r* of one configuration, exactly as percolation
-    # computes it (path criterion, best over the requested axes), without the
+    # The exact threshold r* of one configuration, as percolation's threshold
+    # table has it (path criterion, best over the requested axes), without the
     # sampled cluster statistics, which cost several times more.
     from .graph import LinearityNetwork
-    from .graph._network import _axis_index
 
-    per_axis = LinearityNetwork(snap).thresholds("path")
-    axes = sorted(per_axis) if axis is None else [_axis_index(axis, snap.dim)]
-    return {"r_star": float(max([per_axis.get(a, -np.inf) for a in axes], default=-np.inf)),
-            **{f"r_star_{'xyz'[a]}": float(v) for a, v in per_axis.items()},
+    net = LinearityNetwork(snap)
+    per_axis = net.thresholds("path")
+    return {"r_star": net.threshold(axis),  # best of per_axis over the axes (searched once)
+            **{f"r_star_{AXES[a]}": float(v) for a, v in per_axis.items()},
             "n_particles": snap.n_particles}
 
 
@@ -314,7 +312,7 @@ class RGGEnsemble(Mapping):
 
         Returns a :class:`contactnet.analysis._scaling.ScalingResult`.
         """
-        from .analysis._scaling import finite_size_scaling
+        from .analysis import finite_size_scaling
 
         return finite_size_scaling(self.to_frame(), **kwargs)
 
@@ -370,8 +368,8 @@ def rgg_ensemble(sizes, n_configs, *, n_stats=None, r=None, seed: int = 0, densi
     import functools
     import time
 
-    from .analysis._ensemble import map_configs
-    from .analysis._percolation import percolation
+    from .analysis import percolation
+    from .analysis._ensemble import map_configs  # no public home yet (see tests/test_layers.py)
 
     if r is None:
         r = np.round(np.arange(0.55, 0.75 + 1e-9, 0.005), 6)

@@ -11,7 +11,7 @@ import pytest
 from _cn_graph_helpers import packing_snapshot, rgg_snapshot
 
 from contactnet.graph import LinearityNetwork
-from contactnet.graph import _network as network_mod
+from contactnet.graph import _sweep as sweep_mod  # the giant shortcut's size bar, lowered below
 from contactnet.graph._reference import reference_cluster, reference_threshold
 
 # (generator, kwargs) families; each test case draws several instances.
@@ -36,46 +36,53 @@ def r_values(net, rng):
     return np.unique(np.asarray(grid))
 
 
-def check_instance(snap, rng, giant):
+def wall_positions(net, ax):
+    """Positions in ``net.contact_rows`` of the contacts touching the low and the high wall of ``ax``."""
+    lo, hi = net.wall_vertices(ax)
+    return np.unique(lo >> 1), np.unique(hi >> 1)
+
+
+def check_instance(snap, rng, share_giant):
     net = LinearityNetwork(snap)
     r = r_values(net, rng)
-    q = np.arange(net.contact_rows.size)
-    st = net._level_stats(r, q, giant=giant)
+    st = net.sweep(r, net.contact_rows, share_giant=share_giant)
+    assert np.array_equal(st.seed_rows, net.contact_rows) and np.array_equal(st.r, r)
     n_compared = 0
+    fn_mean = st.fn_mean
     for k, rv in enumerate(r):
         union_c, union_p, union_fn = set(), set(), 0.0
         for si, row in enumerate(net.contact_rows):
             ref = reference_cluster(net, int(row), float(rv))
             if ref is None:
-                assert not st["is_cluster"][si, k]
+                assert not st.is_cluster[si, k]
                 continue
             n_compared += 1
-            assert st["is_cluster"][si, k]
-            assert st["size"][si, k] == ref["size"]
-            assert st["n_particles"][si, k] == ref["n_particles"]
-            assert tuple(st["span"][si, k]) == ref["spans"]
-            assert math.isclose(st["fn_mean"][si, k], ref["fn_mean"], rel_tol=1e-9, abs_tol=1e-12)
+            assert st.is_cluster[si, k]
+            assert st.size[si, k] == ref["size"]
+            assert st.n_particles[si, k] == ref["n_particles"]
+            assert tuple(st.span[si, k]) == ref["spans"]
+            assert math.isclose(fn_mean[si, k], ref["fn_mean"], rel_tol=1e-9, abs_tol=1e-12)
             if not ref["wraps"]:  # a wrapping cluster's unwrapping (and rg) depends on the tree
-                assert math.isclose(st["rg"][si, k], ref["rg"], rel_tol=1e-7, abs_tol=1e-9)
+                assert math.isclose(st.rg[si, k], ref["rg"], rel_tol=1e-7, abs_tol=1e-9)
             union_c |= set(ref["contacts"].tolist())
             union_p |= set(ref["particles"].tolist())
         fn = snap.contacts["fn"].to_numpy()
         union_fn = fn[sorted(union_c)].sum() if union_c else 0.0
-        assert st["union_contacts"][k] == len(union_c)
-        assert st["union_particles"][k] == len(union_p)
-        assert st["union_fn"][k] == pytest.approx(union_fn, rel=1e-9, abs=1e-12)
-    return n_compared, st["giant_root"]
+        assert st.union_contacts[k] == len(union_c)
+        assert st.union_particles[k] == len(union_p)
+        assert st.union_fn[k] == pytest.approx(union_fn, rel=1e-9, abs=1e-12)
+    return n_compared, st.shared_root
 
 
 @pytest.mark.parametrize("family", sorted(FAMILIES))
 def test_fast_clusters_equal_reference_bfs(family, monkeypatch):
     # A low bar for the shared giant reach, so that the shortcut runs on these small graphs.
-    monkeypatch.setattr(network_mod, "GIANT_MIN_VERTICES", 8)
+    monkeypatch.setattr(sweep_mod, "GIANT_MIN_VERTICES", 8)
     rng = np.random.default_rng(1234)
     total, with_giant = 0, 0
     for s in range(N_INSTANCES[family]):
         snap = FAMILIES[family](1000 + s)
-        n, z = check_instance(snap, rng, giant=None)
+        n, z = check_instance(snap, rng, share_giant=True)
         total += n
         with_giant += z >= 0
     assert total > 200 * N_INSTANCES[family] // 10
@@ -84,19 +91,18 @@ def test_fast_clusters_equal_reference_bfs(family, monkeypatch):
 
 @pytest.mark.parametrize("periodic", [False, [True, False]])
 def test_giant_shortcut_off_gives_same_numbers(monkeypatch, periodic):
-    monkeypatch.setattr(network_mod, "GIANT_MIN_VERTICES", 8)
+    monkeypatch.setattr(sweep_mod, "GIANT_MIN_VERTICES", 8)
     snap = rgg_snapshot(400, seed=77, periodic=periodic)
     net = LinearityNetwork(snap)
     r = np.linspace(0, 1, 41)
-    q = np.arange(net.contact_rows.size)
-    a = net._level_stats(r, q, giant=True)
-    b = net._level_stats(r, q, giant=False)
-    assert a["giant_root"] >= 0 and b["giant_root"] == -1
+    a = net.sweep(r, net.contact_rows, share_giant=True)
+    b = net.sweep(r, net.contact_rows, share_giant=False)
+    assert a.shared_root >= 0 and b.shared_root == -1
     for key in ("size", "n_particles", "span", "is_cluster", "union_contacts", "union_particles"):
-        assert np.array_equal(a[key], b[key]), key
+        assert np.array_equal(getattr(a, key), getattr(b, key)), key
     keys = ("rg", "fn_mean", "union_fn") if not periodic else ("fn_mean", "union_fn")
     for key in keys:  # (rg of clusters wrapping the periodic axis depends on the tree)
-        assert np.allclose(a[key], b[key], rtol=1e-9, equal_nan=True), key
+        assert np.allclose(getattr(a, key), getattr(b, key), rtol=1e-9, equal_nan=True), key
 
 
 @pytest.mark.parametrize("family", ["rgg2d", "rgg3d", "packing", "rgg2d_periodic_x"])
@@ -115,9 +121,9 @@ def test_threshold_equals_brute_force_sweep(family):
             if np.isfinite(fast):
                 # the spanning path is a low-to-high wall path whose weakest triplet is r*
                 path = net.spanning_path(ax)
-                lo, hi = net._wall_contact_masks[ax]
-                pos = net._row_pos[path]
-                assert lo[pos[0]] and hi[pos[-1]]
+                lo, hi = wall_positions(net, ax)
+                pos = np.searchsorted(net.contact_rows, path)
+                assert pos[0] in lo and pos[-1] in hi
                 if path.size > 1:
                     src, dst, wt = net.edges
                     lookup = {(int(a) >> 1, int(b) >> 1): 0.0 for a, b in zip(src, dst, strict=True)}
@@ -140,9 +146,8 @@ def test_wall_seeded_clusters_span_exactly_below_threshold(family):
             probes = list(np.linspace(0, 1, 21))
             if np.isfinite(rstar):
                 probes += [rstar, np.nextafter(rstar, 2.0)]
-            lo, hi = net._wall_contact_masks[ax]
             # seeds on this axis' walls (a seed on another axis' wall can be a "Y")
-            wall_rows = net.contact_rows[lo | hi]
+            wall_rows = net.contact_rows[np.union1d(*wall_positions(net, ax))]
             for r in probes:
                 spans = bool(net.clusters(r, seeds=wall_rows)[col].any())
                 assert spans == (r <= rstar), (s, ax, r, rstar)

@@ -64,7 +64,7 @@ def compare_backends(L: float, n: int, *, seed: int = 0, r=None, progress=None) 
     """
     import pandas as pd
 
-    from .._rgg import rgg_ensemble
+    from .. import rgg_ensemble
 
     out = {}
     t = time.perf_counter()
@@ -112,8 +112,7 @@ def run(args) -> int:
     import numpy as np
     import pandas as pd
 
-    from .._rgg import rgg_ensemble
-    from ..analysis._scaling import finite_size_scaling
+    from .. import finite_size_scaling, rgg_ensemble
 
     sizes = [float(L) for L in args.sizes]
 

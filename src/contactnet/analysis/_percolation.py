@@ -7,60 +7,49 @@ import functools
 import numpy as np
 import pandas as pd
 
+from .._args import AXES, axis_index, bad, check_fraction, check_r_grid, check_seed, check_seeds
 from ..graph import LinearityNetwork
 from ._ensemble import map_configs
+from ._result import Result
 
 __all__ = ["PercolationResult", "percolation"]
-
-_AXES = "xyz"
 
 
 def _one_config(index: int, snap, *, r, seeds, seed_fraction, seed, axis) -> dict:
     """Everything percolation needs from one configuration (small arrays only)."""
     net = LinearityNetwork(snap)
+    ax = None if axis is None else axis_index(axis, snap.dim, "percolation")
     per_axis = net.thresholds("path")
-    axes = sorted(per_axis) if axis is None else [_axis(axis, snap.dim)]
-    r_star = max([per_axis.get(a, -np.inf) for a in axes], default=-np.inf)
+    axes = sorted(per_axis) if ax is None else [ax]
     rs = np.random.default_rng(np.random.SeedSequence([int(seed), int(index)]))
-    q = net._seed_positions(seeds, seed_fraction, rs)
-    st = net._level_stats(r, q)
-    span = st["span"][:, :, axes].any(axis=2) if axes else np.zeros_like(st["is_cluster"])
-    ok = st["is_cluster"] & ~span
-    size = np.where(ok, st["size"], 0).astype(np.float64)
+    sw = net.sweep(r, seeds, seed_fraction=seed_fraction, seed=rs)
+    span = sw.spans(axes)
+    ok = sw.is_cluster & ~span
+    size = np.where(ok, sw.size, 0).astype(np.float64)
     out = {
         "frame": snap.frame,
         "dim": snap.dim,
         "n_particles": int(np.count_nonzero(~snap.particles["wall"].to_numpy())),
-        "r_star": float(r_star),
-        "r_star_axes": {_AXES[a]: float(v) for a, v in per_axis.items()},
-        "n_seeds": int(q.size),
+        "r_star": net.threshold(ax),  # the best of per_axis over the requested axes (searched once)
+        "r_star_axes": {AXES[a]: float(v) for a, v in per_axis.items()},
+        "n_seeds": sw.n_seeds,
         "n_clusters": ok.sum(axis=0),
-        "n_spanning": (st["is_cluster"] & span).sum(axis=0),
+        "n_spanning": (sw.is_cluster & span).sum(axis=0),
         "sum_s": size.sum(axis=0),
         "sum_s2": (size**2).sum(axis=0),
-        "sum_rg": np.where(ok, st["rg"], 0.0).sum(axis=0),
-        "N": st["union_particles"],
-        "fn_sum": st["union_fn"],
-        "fn_count": st["union_contacts"],
+        "sum_rg": np.where(ok, sw.rg, 0.0).sum(axis=0),
+        "N": sw.union_particles,
+        "fn_sum": sw.union_fn,
+        "fn_count": sw.union_contacts,
     }
-    has_f = snap.has_forces
-    if has_f:
-        if isinstance(seeds, str) and seeds == "strong":
-            st2 = st
-        else:
-            st2 = net._level_stats(r, net._seed_positions("strong"))
-        out["fn_sum_strong"], out["fn_count_strong"] = st2["union_fn"], st2["union_contacts"]
+    if snap.has_forces:
+        strong = sw if isinstance(seeds, str) and seeds == "strong" else net.sweep(r, "strong")
+        out["fn_sum_strong"], out["fn_count_strong"] = strong.union_fn, strong.union_contacts
     else:
         out["fn_sum"] = np.full(r.size, np.nan)
         out["fn_sum_strong"] = np.full(r.size, np.nan)
         out["fn_count_strong"] = np.zeros(r.size, np.int64)
     return out
-
-
-def _axis(axis, dim):
-    from ..graph._network import _axis_index
-
-    return _axis_index(axis, dim)
 
 
 def _ratio(num: np.ndarray, den: np.ndarray):
@@ -81,7 +70,7 @@ def _ratio(num: np.ndarray, den: np.ndarray):
     return R, np.where(sd > 0, se, np.nan)
 
 
-class PercolationResult:
+class PercolationResult(Result):
     """Result of :func:`percolation`.
 
     Attributes
@@ -102,14 +91,19 @@ class PercolationResult:
     threshold_table : pandas.DataFrame
         ``config``, ``frame``, ``dim``, ``n_particles``, ``r_star`` and
         ``r_star_<axis>`` per non-periodic axis.
+    params : dict
+        ``r``, ``seeds`` (``"explicit"`` for given contacts),
+        ``seed_fraction``, ``seed`` and ``axis`` of the run.
     """
 
+    title = "PercolationResult: linearity percolation"
+
     def __init__(self, r, per_config: pd.DataFrame, threshold_table: pd.DataFrame, params: dict):
+        super().__init__(params)
         self.r = np.asarray(r)
         self.per_config = per_config
         self.threshold_table = threshold_table
         self.thresholds = threshold_table["r_star"].to_numpy()
-        self.params = params
 
     @property
     def n_configs(self) -> int:
@@ -137,22 +131,35 @@ class PercolationResult:
         def mat(col):
             return pc[col].to_numpy(dtype=np.float64).reshape(n, K)
 
+        def mean_err(col):
+            m = mat(col)
+            return m.mean(axis=0), (m.std(axis=0, ddof=1) / np.sqrt(n) if n > 1 else np.full(K, np.nan))
+
         out = {"r": self.r}
         P = mat("P").mean(axis=0)
         out["P"], out["P_err"] = P, np.sqrt(P * (1 - P) / n)
         out["S"], out["S_err"] = _ratio(mat("sum_s2"), mat("sum_s"))
         out["S_site"], out["S_site_err"] = _ratio(mat("sum_s"), mat("n_clusters"))
-        Nm = mat("N")
-        out["N"] = Nm.mean(axis=0)
-        out["N_err"] = Nm.std(axis=0, ddof=1) / np.sqrt(n) if n > 1 else np.full(K, np.nan)
+        out["N"], out["N_err"] = mean_err("N")
         out["Rg"], out["Rg_err"] = _ratio(mat("sum_rg"), mat("n_clusters"))
         out["fn_mean"], out["fn_mean_err"] = _ratio(mat("fn_sum"), mat("fn_count"))
         out["fn_mean_strong"], out["fn_mean_strong_err"] = _ratio(mat("fn_sum_strong"), mat("fn_count_strong"))
-        nc = mat("n_clusters")
-        out["n_clusters"] = nc.mean(axis=0)
-        out["n_clusters_err"] = nc.std(axis=0, ddof=1) / np.sqrt(n) if n > 1 else np.full(K, np.nan)
+        out["n_clusters"], out["n_clusters_err"] = mean_err("n_clusters")
         out["n_configs"] = np.full(K, n, np.int64)
         return pd.DataFrame(out)
+
+    def summary(self) -> dict:
+        """Configurations, the r grid, and the mean and median exact threshold r* (P = 1/2 at the median)."""
+        thr = self.thresholds[np.isfinite(self.thresholds)]
+        return {
+            "configs": self.n_configs,
+            "r values": self.r.size,
+            "r min": float(self.r.min()),
+            "r max": float(self.r.max()),
+            "mean r*": float(thr.mean()) if thr.size else float("nan"),
+            "median r*": float(np.median(thr)) if thr.size else float("nan"),
+            "never span": int(self.n_configs - thr.size),
+        }
 
     def plot(self, kind: str = "P", ax=None):
         """P(r) (``kind="P"``) or S(r) (``kind="S"``) with :mod:`contactnet.plot`; return the Axes."""
@@ -162,22 +169,41 @@ class PercolationResult:
             return percolation_probability(self.to_frame(), ax=ax)
         if kind == "S":
             return cluster_size(self.to_frame(), ax=ax)
-        raise ValueError(f"The 'kind' parameter of PercolationResult.plot must be 'P' or 'S'. Got {kind!r} instead.")
+        raise bad("kind", "PercolationResult.plot", "'P' or 'S'", kind)
 
-    def _repr_html_(self) -> str:
-        from .._repr import html_summary
 
-        thr = self.thresholds[np.isfinite(self.thresholds)]
-        return html_summary("PercolationResult", {
-            "configurations": self.n_configs,
-            "linearities r": f"{self.r.size} in [{self.r.min():g}, {self.r.max():g}]",
-            "exact threshold r*, mean": float(thr.mean()) if thr.size else float("nan"),
-            "r*, median (P = 1/2)": float(np.median(thr)) if thr.size else float("nan"),
-            "configurations that never span": int(self.n_configs - thr.size),
-        })
+def _config_rows(k: int, res: dict, r: np.ndarray) -> pd.DataFrame:
+    """The ``per_config`` rows of configuration ``k`` (one per r) from its :func:`_one_config` sums."""
+    K = r.size
 
-    def __repr__(self) -> str:
-        return f"<PercolationResult configs={self.n_configs} r={self.r.size} values>"
+    def ratio(num, den):
+        return np.where(den > 0, num / np.where(den > 0, den, 1), np.nan)
+
+    return pd.DataFrame({
+        "config": np.full(K, k, np.int64),
+        "frame": np.full(K, res["frame"], np.int64),
+        "dim": np.full(K, res["dim"], np.int64),
+        "n_particles": np.full(K, res["n_particles"], np.int64),
+        "r": r,
+        "r_star": np.full(K, res["r_star"]),
+        "P": (res["r_star"] >= r).astype(np.float64),
+        "n_seeds": np.full(K, res["n_seeds"], np.int64),
+        "n_clusters": res["n_clusters"].astype(np.int64),
+        "n_spanning": res["n_spanning"].astype(np.int64),
+        "sum_s": res["sum_s"],
+        "sum_s2": res["sum_s2"],
+        "S": ratio(res["sum_s2"], res["sum_s"]),
+        "S_site": ratio(res["sum_s"], res["n_clusters"]),
+        "N": res["N"].astype(np.int64),
+        "sum_rg": res["sum_rg"],
+        "Rg": ratio(res["sum_rg"], res["n_clusters"]),
+        "fn_sum": res["fn_sum"],
+        "fn_count": res["fn_count"].astype(np.int64),
+        "fn_mean": ratio(res["fn_sum"], res["fn_count"]),
+        "fn_sum_strong": res["fn_sum_strong"],
+        "fn_count_strong": res["fn_count_strong"].astype(np.int64),
+        "fn_mean_strong": ratio(res["fn_sum_strong"], res["fn_count_strong"]),
+    })
 
 
 def percolation(data, r=None, *, seeds="random", seed_fraction: float = 0.1, seed: int = 0,
@@ -195,7 +221,7 @@ def percolation(data, r=None, *, seeds="random", seed_fraction: float = 0.1, see
         Sorted and made unique.
     seeds : {"random", "strong", "walls"} or array_like
         Seed contacts of the sampled statistics (see
-        :meth:`LinearityNetwork.clusters`). ``fn_mean_strong`` always uses
+        :meth:`LinearityNetwork.seed_rows`). ``fn_mean_strong`` always uses
         the strong seeds.
     seed_fraction : float
         Fraction of contacts drawn as random seeds, in (0, 1].
@@ -219,8 +245,7 @@ def percolation(data, r=None, *, seeds="random", seed_fraction: float = 0.1, see
     Examples
     --------
     >>> import contactnet as cn
-    >>> from contactnet.analysis._percolation import percolation
-    >>> res = percolation(cn.datasets.load("lattice-2d"), r=[0.5, 0.9, 1.0])
+    >>> res = cn.percolation(cn.datasets.load("lattice-2d"), r=[0.5, 0.9, 1.0])
     >>> res.thresholds.tolist()  # three lattice frames: straight wall-to-wall lines
     [1.0, 1.0, 1.0]
     >>> res.to_frame()["P"].tolist()
@@ -232,53 +257,27 @@ def percolation(data, r=None, *, seeds="random", seed_fraction: float = 0.1, see
     threshold r* (the widest low-wall -> high-wall path, the paper's
     wall-seeded subgraphs) is ``>= r``. The sampled statistics (S, S_site,
     Rg, n_clusters) exclude clusters spanning the chosen axes; N and the
-    mean forces use the union of all sampled clusters.
+    mean forces use the union of all sampled clusters. The per-seed
+    clusters come from :meth:`LinearityNetwork.sweep`.
     """
-    if r is None:
-        r = np.linspace(0.0, 1.0, 101)
-    r = np.unique(np.asarray(r, dtype=np.float64).ravel())
-    if r.size == 0 or not np.all(np.isfinite(r)) or r.min() < 0 or r.max() > 1:
-        raise ValueError(f"The 'r' parameter of percolation must be non-empty finite values in [0, 1]. Got {r!r} instead.")
-    if isinstance(seeds, str) and seeds == "random" and not 0 < seed_fraction <= 1:
-        raise ValueError(f"The 'seed_fraction' parameter of percolation must be in (0, 1]. Got {seed_fraction!r} instead.")
+    who = "percolation"
+    r = check_r_grid(r, who, default=np.linspace(0.0, 1.0, 101))
+    seeds = check_seeds(seeds, who)
+    seed_fraction = check_fraction(seed_fraction, who)
+    if not isinstance(check_seed(seed, who), int):
+        raise bad("seed", who, "an int >= 0 (configuration k draws from SeedSequence([seed, k]))", seed,
+                  cls=TypeError)
+    if axis is not None:
+        axis_index(axis, 3, who)  # early; each configuration checks it against its own dimension
     func = functools.partial(_one_config, r=r, seeds=seeds, seed_fraction=seed_fraction, seed=seed, axis=axis)
     results = map_configs(func, data, n_jobs=n_jobs, client=client, progress=progress, desc="percolation")
     if not results:
-        raise ValueError("The 'data' parameter of percolation holds no configurations.")
-    K = r.size
-    blocks, trows = [], []
-    for k, res in enumerate(results):
-        with np.errstate(invalid="ignore", divide="ignore"):
-            b = {
-                "config": np.full(K, k, np.int64),
-                "frame": np.full(K, res["frame"], np.int64),
-                "dim": np.full(K, res["dim"], np.int64),
-                "n_particles": np.full(K, res["n_particles"], np.int64),
-                "r": r,
-                "r_star": np.full(K, res["r_star"]),
-                "P": (res["r_star"] >= r).astype(np.float64),
-                "n_seeds": np.full(K, res["n_seeds"], np.int64),
-                "n_clusters": res["n_clusters"].astype(np.int64),
-                "n_spanning": res["n_spanning"].astype(np.int64),
-                "sum_s": res["sum_s"],
-                "sum_s2": res["sum_s2"],
-                "S": np.where(res["sum_s"] > 0, res["sum_s2"] / res["sum_s"], np.nan),
-                "S_site": np.where(res["n_clusters"] > 0, res["sum_s"] / res["n_clusters"], np.nan),
-                "N": res["N"].astype(np.int64),
-                "sum_rg": res["sum_rg"],
-                "Rg": np.where(res["n_clusters"] > 0, res["sum_rg"] / res["n_clusters"], np.nan),
-                "fn_sum": res["fn_sum"],
-                "fn_count": res["fn_count"].astype(np.int64),
-                "fn_mean": np.where(res["fn_count"] > 0, res["fn_sum"] / res["fn_count"], np.nan),
-                "fn_sum_strong": res["fn_sum_strong"],
-                "fn_count_strong": res["fn_count_strong"].astype(np.int64),
-                "fn_mean_strong": np.where(res["fn_count_strong"] > 0,
-                                           res["fn_sum_strong"] / res["fn_count_strong"], np.nan),
-            }
-        blocks.append(pd.DataFrame(b))
-        trows.append({"config": k, "frame": res["frame"], "dim": res["dim"],
-                      "n_particles": res["n_particles"], "r_star": res["r_star"],
-                      **{f"r_star_{a}": v for a, v in res["r_star_axes"].items()}})
-    params = {"seeds": seeds if isinstance(seeds, str) else "explicit", "seed_fraction": seed_fraction,
+        raise bad("data", who, "one or more configurations", data)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        blocks = [_config_rows(k, res, r) for k, res in enumerate(results)]
+    trows = [{"config": k, "frame": res["frame"], "dim": res["dim"], "n_particles": res["n_particles"],
+              "r_star": res["r_star"], **{f"r_star_{a}": v for a, v in res["r_star_axes"].items()}}
+             for k, res in enumerate(results)]
+    params = {"r": r, "seeds": seeds if isinstance(seeds, str) else "explicit", "seed_fraction": seed_fraction,
               "seed": seed, "axis": axis}
     return PercolationResult(r, pd.concat(blocks, ignore_index=True), pd.DataFrame(trows), params)

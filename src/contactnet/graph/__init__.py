@@ -1,8 +1,12 @@
 """The linearity network: directed contacts, triplet edges, clusters, thresholds.
 
-Imports from ``tables`` only (never from ``analysis`` or ``plot``).
+:class:`LinearityNetwork` is the graph of one snapshot; its
+:meth:`~LinearityNetwork.sweep` (the cluster engine) returns a
+:class:`ClusterSweep`. Imports from ``tables`` only (never from ``analysis``
+or ``plot``).
 """
 
 from ._network import LinearityNetwork
+from ._sweep import ClusterSweep
 
-__all__ = ["LinearityNetwork"]
+__all__ = ["ClusterSweep", "LinearityNetwork"]

@@ -2,35 +2,16 @@
 
 from __future__ import annotations
 
-import logging
-
 import numpy as np
 import pandas as pd
 
+from .._args import AXES, axis_index, bad, check_fraction, check_r, check_r_grid, check_seed, check_seeds
+from ..errors import ParameterError
 from ._build import build_arrays
-from ._kernels import bucket_maximin, bucket_maximin_unwrap, cluster_levels, reach, widest
+from ._kernels import reach, widest
+from ._sweep import ClusterSweep, run_sweep
 
 __all__ = ["LinearityNetwork"]
-
-_log = logging.getLogger(__name__)
-_AXES = "xyz"
-#: Smallest strongly connected component worth sharing across seeds (also
-#: at least 1 % of the vertices). Tests lower it to exercise the shortcut on
-#: small graphs.
-GIANT_MIN_VERTICES = 64
-GIANT_MIN_FRACTION = 0.01
-GIANT_CLIMB = True
-
-
-def _axis_index(axis, dim: int) -> int:
-    if isinstance(axis, str):
-        if axis not in _AXES[:dim]:
-            raise ValueError(f"The 'axis' parameter must be one of {list(_AXES[:dim])} or 0..{dim - 1}. Got {axis!r} instead.")
-        return _AXES.index(axis)
-    ax = int(axis)
-    if not 0 <= ax < dim:
-        raise ValueError(f"The 'axis' parameter must be one of {list(_AXES[:dim])} or 0..{dim - 1}. Got {axis!r} instead.")
-    return ax
 
 
 class LinearityNetwork:
@@ -80,10 +61,11 @@ class LinearityNetwork:
     Examples
     --------
     >>> import contactnet as cn
-    >>> from contactnet.graph import LinearityNetwork
-    >>> net = LinearityNetwork(cn.datasets.load("lattice-2d")[0])
+    >>> net = cn.LinearityNetwork(cn.datasets.load("lattice-2d")[0])
     >>> net.n_vertices == 2 * len(net.contact_rows)
     True
+    >>> net.threshold("y")  # straight wall-to-wall lines
+    1.0
     """
 
     def __init__(self, snapshot, *, contacts=None, keep_nonpositive: bool = False):
@@ -112,6 +94,7 @@ class LinearityNetwork:
         self.vertex_tail = ids[self._built.tail]
         self.vertex_head = ids[self._built.head]
         self._graph = None
+        self._paths = {}  # axis -> widest wall-to-wall path search (see _path_search)
         self._row_pos = np.full(m, -1, np.int64)
         self._row_pos[rows] = np.arange(rows.size)
         self._init_walls()
@@ -192,7 +175,7 @@ class LinearityNetwork:
         A contact touches a wall when either particle belongs to it
         (``snapshot.wall_sides()``, docs/definitions.md §5). Empty for periodic axes.
         """
-        ax = _axis_index(axis, self.snapshot.dim)
+        ax = axis_index(axis, self.snapshot.dim, "LinearityNetwork.wall_vertices")
         if ax not in self._wall_contact_masks:
             e = np.zeros(0, np.int64)
             return e, e
@@ -202,24 +185,33 @@ class LinearityNetwork:
             out.append(np.sort(np.concatenate([2 * q, 2 * q + 1])))
         return out[0], out[1]
 
-    def _axes(self, axis) -> list[int]:
+    def _axes(self, axis, who: str) -> list[int]:
         if axis is None:
             return sorted(self._wall_contact_masks)
-        return [_axis_index(axis, self.snapshot.dim)]
+        return [axis_index(axis, self.snapshot.dim, who)]
 
-    def _check_r(self, r) -> None:
-        r = np.asarray(r, dtype=np.float64)
-        if r.size and not np.all(np.isfinite(r)):
-            raise ValueError("The linearity values 'r' must be finite.")
-        if r.size and not self.keep_nonpositive and r.min() < 0:
-            raise ValueError(
-                f"Linearity r < 0 needs LinearityNetwork(..., keep_nonpositive=True) (edges with r_t < 0 are dropped). Got r = {r.min()!r}."
-            )
+    def _check_r(self, r, who: str, *, grid: bool = False):
+        """``r`` through :func:`check_r` / :func:`check_r_grid`: [0, 1], or [-1, 1] with ``keep_nonpositive``."""
+        if not grid and isinstance(r, np.ndarray) and r.ndim == 0:
+            r = r.item()
+        check = check_r_grid if grid else check_r
+        try:
+            return check(r, who, negative=self.keep_nonpositive)
+        except ParameterError as err:
+            if self.keep_nonpositive:
+                raise
+            outside = err
+        try:
+            check(r, who, negative=True)
+        except ParameterError:
+            raise outside from None  # outside [-1, 1] as well: the plain [0, 1] message
+        raise bad("r", who, "in [0, 1] (r < 0 needs LinearityNetwork(..., keep_nonpositive=True): "
+                  "triplets with r_t < 0 are dropped otherwise)", r)
 
     # ------------------------------------------------------------- subnetwork
     def subnetwork_contacts(self, r: float) -> np.ndarray:
         """Rows of ``snapshot.contacts`` in at least one triplet with ``r_t >= r`` (docs/definitions.md §3)."""
-        self._check_r(r)
+        r = self._check_r(r, "LinearityNetwork.subnetwork_contacts")
         bg = self._built
         keep = bg.weight >= r
         inv = np.zeros(self.n_vertices, bool)
@@ -235,7 +227,7 @@ class LinearityNetwork:
         both directions of the seed, as undirected contacts; empty when the
         seed has no kept triplet (it is then no cluster).
         """
-        self._check_r(r)
+        r = self._check_r(r, "LinearityNetwork.cluster_members")
         q = self._position_of_row(seed_row)
         if not self._contact_level[q] >= r:
             return np.zeros(0, np.int64)
@@ -245,6 +237,12 @@ class LinearityNetwork:
 
     # ------------------------------------------------------------- thresholds
     def _path_search(self, ax: int):
+        """``(r*, best high-wall vertex, widest-path tree)`` of axis ``ax``, searched once per axis."""
+        if ax not in self._paths:
+            self._paths[ax] = self._widest_wall_path(ax)
+        return self._paths[ax]
+
+    def _widest_wall_path(self, ax: int):
         lo, hi = self.wall_vertices(ax)
         if lo.size == 0 or hi.size == 0:
             return -np.inf, None, None
@@ -268,7 +266,7 @@ class LinearityNetwork:
             contact to a high-wall contact, i.e. the largest r at which a
             cluster seeded at a wall contact spans. ``"cluster"``: the largest
             r at which the cluster of some seed (any contact, or those in
-            ``seeds``, given as contact rows) spans: one widest-path search
+            ``seeds``, any explicit seeds of :meth:`seed_rows`) spans: one widest-path search
             from each wall, combined per contact. Always ``>=`` the path
             value (a "Y" from the bulk spans without a wall-to-wall path).
             P(r) uses ``"path"`` (the paper's wall-seeded subgraphs).
@@ -279,14 +277,16 @@ class LinearityNetwork:
             r* (dimensionless); ``-inf`` when no spanning cluster exists at
             any r (no walls on the axis, or no connection).
         """
+        who = "LinearityNetwork.threshold"
         if criterion not in ("path", "cluster"):
-            raise ValueError(f"The 'criterion' parameter of threshold must be 'path' or 'cluster'. Got {criterion!r} instead.")
+            raise bad("criterion", who, "'path' or 'cluster'", criterion)
+        q = None if seeds is None else self._seed_positions(seeds, 0.1, 0, who)
         best = -np.inf
-        for ax in self._axes(axis):
+        for ax in self._axes(axis, who):
             if criterion == "path":
                 v = self._path_search(ax)[0]
             else:
-                v = self._cluster_threshold(ax, seeds)
+                v = self._cluster_threshold(ax, q)
             best = max(best, v)
         return float(best)
 
@@ -294,7 +294,7 @@ class LinearityNetwork:
         """``{axis: r*}`` for every non-periodic axis (see :meth:`threshold`)."""
         return {ax: self.threshold(ax, criterion) for ax in sorted(self._wall_contact_masks)}
 
-    def _cluster_threshold(self, ax: int, seeds=None) -> float:
+    def _cluster_threshold(self, ax: int, seed_q=None) -> float:
         lo, hi = self.wall_vertices(ax)
         if lo.size == 0 or hi.size == 0:
             return -np.inf
@@ -306,9 +306,8 @@ class LinearityNetwork:
         a = np.maximum(wl[0::2], wl[1::2])
         b = np.maximum(wh[0::2], wh[1::2])
         val = np.minimum(np.minimum(a, b), self._contact_level)
-        if seeds is not None:
-            q = self._seed_positions(seeds)
-            val = val[q]
+        if seed_q is not None:
+            val = val[seed_q]
         return float(val.max()) if val.size else -np.inf
 
     def spanning_path(self, axis=None) -> np.ndarray:
@@ -318,7 +317,7 @@ class LinearityNetwork:
         linearity is r* (:meth:`threshold`). Empty when no path exists.
         """
         best, path = -np.inf, np.zeros(0, np.int64)
-        for ax in self._axes(axis):
+        for ax in self._axes(axis, "LinearityNetwork.spanning_path"):
             val, t, parent = self._path_search(ax)
             if parent is None or not np.isfinite(val) or val <= best:
                 continue
@@ -330,254 +329,135 @@ class LinearityNetwork:
         return path
 
     # ---------------------------------------------------------------- seeds
-    def _seed_positions(self, seeds, seed_fraction=0.1, seed=0, fn_threshold=None) -> np.ndarray:
-        """Positions (in ``contact_rows``) of the seed contacts."""
-        m = self.contact_rows.size
+    def seed_rows(self, seeds="random", *, seed_fraction: float = 0.1, seed=0) -> np.ndarray:
+        """Contact rows of ``snapshot.contacts`` that a seed option selects.
+
+        Parameters
+        ----------
+        seeds : {"random", "strong", "walls"} or array_like
+            ``"random"``: ``round(seed_fraction * m)`` (at least one) of the
+            network's ``m`` contacts, drawn without replacement with
+            ``numpy.random.default_rng(seed)``, sorted; ``"strong"``:
+            contacts with ``fn >=`` the mean ``fn`` of the network's contacts;
+            ``"walls"``: contacts
+            touching any wall; or explicit contacts: integer rows of
+            ``snapshot.contacts``, a boolean mask over them, or a (k, 2)
+            array of particle-id pairs (in any order within a pair).
+            Explicit seeds keep their order. Floats are refused.
+        seed_fraction : float
+            In (0, 1]; used by ``"random"`` only.
+        seed : int, numpy.random.SeedSequence or numpy.random.Generator
+            Used by ``"random"`` only.
+
+        Returns
+        -------
+        ndarray of int64
+            Rows of ``snapshot.contacts``, every one a contact of this network.
+
+        Raises
+        ------
+        ParameterError
+            On an unknown option, a mask of the wrong length, or a seed that
+            is not a contact of this network (wall-wall contacts never are).
+        TypeError
+            On float seeds.
+        """
+        return self.contact_rows[self._seed_positions(seeds, seed_fraction, seed, "LinearityNetwork.seed_rows")]
+
+    def _seed_positions(self, seeds, seed_fraction, seed, who: str) -> np.ndarray:
+        """Positions (in ``contact_rows``) of the seed contacts; see :meth:`seed_rows`."""
+        seeds = check_seeds(seeds, who)
         if isinstance(seeds, str):
-            if seeds == "random":
-                if not 0 < seed_fraction <= 1:
-                    raise ValueError(f"The 'seed_fraction' parameter must be in (0, 1]. Got {seed_fraction!r} instead.")
-                rng = np.random.default_rng(seed)
-                k = min(m, max(1, round(seed_fraction * m))) if m else 0
-                return np.sort(rng.choice(m, size=k, replace=False)).astype(np.int64)
-            if seeds == "strong":
-                fn = self.snapshot.contacts["fn"].to_numpy()[self.contact_rows]
-                if fn.size and np.isnan(fn).all():
-                    raise ValueError("The 'strong' seeds need normal forces, but this snapshot's contacts have none (fn is NaN).")
-                if fn.size == 0:
-                    return np.zeros(0, np.int64)
-                thr = np.nanmean(fn) if fn_threshold is None else fn_threshold
-                return np.flatnonzero(fn >= thr).astype(np.int64)
-            if seeds == "walls":
-                mk = np.zeros(m, bool)
-                for lo, hi in self._wall_contact_masks.values():
-                    mk |= lo | hi
-                return np.flatnonzero(mk).astype(np.int64)
-            raise ValueError(f"The 'seeds' parameter must be 'random', 'strong', 'walls' or an array of contact rows or (i, j) pairs. Got {seeds!r} instead.")
-        arr = np.asarray(seeds)
-        if arr.ndim == 2:
-            if arr.shape[1] != 2:
-                raise ValueError(f"Seed pairs must have shape (k, 2). Got {arr.shape} instead.")
-            a = np.minimum(arr[:, 0], arr[:, 1]).astype(np.int64)
-            b = np.maximum(arr[:, 0], arr[:, 1]).astype(np.int64)
-            c = self.snapshot.contacts
-            idx = pd.MultiIndex.from_arrays([c["i"].to_numpy(), c["j"].to_numpy()]).get_indexer(
-                pd.MultiIndex.from_arrays([a, b]))
-            if (idx < 0).any():
-                bad = [(int(x), int(y)) for x, y in zip(a[idx < 0][:5], b[idx < 0][:5], strict=True)]
-                raise ValueError(f"Seed pairs {bad} are not contacts of this snapshot.")
-            arr = idx
-        rows = arr.astype(np.int64).ravel()
-        return np.array([self._position_of_row(r) for r in rows], dtype=np.int64) if rows.size else rows
+            return self._named_seeds(seeds, seed_fraction, seed, who)
+        if seeds.dtype == bool:
+            m = self.snapshot.n_contacts
+            if seeds.shape != (m,):
+                raise bad("seeds", who, f"a boolean mask with one entry per contact ({m})", f"shape {seeds.shape}")
+            rows = np.flatnonzero(seeds)
+        elif seeds.ndim == 2:
+            rows = self._pair_rows(seeds)
+        else:
+            rows = seeds.ravel()
+        ok = (rows >= 0) & (rows < self._row_pos.size)
+        pos = np.full(rows.size, -1, np.int64)
+        pos[ok] = self._row_pos[rows[ok]]
+        if (pos < 0).any():
+            self._position_of_row(rows[pos < 0][0])  # raises, naming the row
+        return pos
+
+    def _named_seeds(self, name: str, seed_fraction, seed, who: str) -> np.ndarray:
+        m = self.contact_rows.size
+        if name == "random":
+            fraction = check_fraction(seed_fraction, who)
+            rng = np.random.default_rng(check_seed(seed, who))
+            k = min(m, max(1, round(fraction * m))) if m else 0
+            return np.sort(rng.choice(m, size=k, replace=False)).astype(np.int64)
+        if name == "strong":
+            fn = self.snapshot.contacts["fn"].to_numpy()[self.contact_rows]
+            if fn.size and np.isnan(fn).all():
+                raise ValueError("The 'strong' seeds need normal forces, but this snapshot's contacts have none (fn is NaN).")
+            if fn.size == 0:
+                return np.zeros(0, np.int64)
+            return np.flatnonzero(fn >= np.nanmean(fn)).astype(np.int64)
+        mk = np.zeros(m, bool)  # "walls"
+        for lo, hi in self._wall_contact_masks.values():
+            mk |= lo | hi
+        return np.flatnonzero(mk).astype(np.int64)
+
+    def _pair_rows(self, pairs: np.ndarray) -> np.ndarray:
+        a = np.minimum(pairs[:, 0], pairs[:, 1])
+        b = np.maximum(pairs[:, 0], pairs[:, 1])
+        c = self.snapshot.contacts
+        idx = pd.MultiIndex.from_arrays([c["i"].to_numpy(), c["j"].to_numpy()]).get_indexer(
+            pd.MultiIndex.from_arrays([a, b]))
+        if (idx < 0).any():
+            missing = [(int(x), int(y)) for x, y in zip(a[idx < 0][:5], b[idx < 0][:5], strict=True)]
+            raise ValueError(f"Seed pairs {missing} are not contacts of this snapshot.")
+        return idx.astype(np.int64)
 
     # ------------------------------------------------------ cluster statistics
-    def _giant_root(self, indptr, dst, lev, K):
-        """Root vertex z of the shared giant reach, or -1.
+    def sweep(self, r, seeds="random", *, seed_fraction: float = 0.1, seed=0,
+              share_giant: bool = True) -> ClusterSweep:
+        """The cluster of every seed at every linearity of ``r``, in one pass.
 
-        First the highest grid level ``L`` where the largest strongly
-        connected component has at least
-        ``max(GIANT_MIN_VERTICES, GIANT_MIN_FRACTION * n_vertices)`` vertices
-        (largest-SCC size only grows as r decreases, so this is a bisection
-        over the levels). Then z climbs: at each level above ``L``, keep the
-        largest strongly connected component *inside* the current one, while
-        it has at least ``GIANT_MIN_VERTICES // 4`` vertices. Every candidate
-        stays in the same component at level ``L`` and below, so the giant
-        below ``L`` is unchanged while seeds also share the work at the
-        higher levels.
+        The cluster of a seed contact at r is the union of the directed
+        reachability from both directions of the seed along triplet edges
+        with ``r_t >= r``, as undirected contacts (docs/definitions.md,
+        "Cluster of a seed contact"). One bottleneck search per seed gives it
+        at every r of the grid at once.
+
+        Parameters
+        ----------
+        r : float or array_like of float
+            Linearities (dimensionless), in [0, 1] ([-1, 1] with
+            ``keep_nonpositive=True``); sorted and made unique.
+        seeds, seed_fraction, seed
+            The seed contacts, as for :meth:`seed_rows`.
+        share_giant : bool
+            Search once from the largest strongly connected component and
+            share its reach among the seeds that enter it (exact, and much
+            faster on large graphs); ``False`` runs every seed's search in
+            full, for checks and benchmarks.
+
+        Returns
+        -------
+        ClusterSweep
+            Per seed and r: ``is_cluster``, ``size``, ``n_particles``,
+            ``fn_sum``, ``rg``, ``span``; per r the union of all the seeds'
+            clusters.
+
+        Examples
+        --------
+        >>> import contactnet as cn
+        >>> net = cn.LinearityNetwork(cn.datasets.load("lattice-2d")[0])
+        >>> sw = net.sweep([0.0, 0.5, 1.0], seeds="random", seed_fraction=0.2, seed=1)
+        >>> sw.size.shape == (sw.n_seeds, 3)
+        True
         """
-        from scipy.sparse import csr_matrix
-        from scipy.sparse.csgraph import connected_components
-
-        nv = self.n_vertices
-        need = max(GIANT_MIN_VERTICES, int(GIANT_MIN_FRACTION * nv))
-        if nv < need:
-            return -1
-        src = np.repeat(np.arange(nv), np.diff(indptr))
-
-        def labels(k):
-            # edges are sorted by source, so the kept ones form a CSR matrix directly
-            keep = lev >= k
-            ptr = np.zeros(nv + 1, np.int64)
-            np.cumsum(np.bincount(src[keep], minlength=nv), out=ptr[1:])
-            mat = csr_matrix((np.ones(int(keep.sum()), np.int8), dst[keep], ptr), shape=(nv, nv))
-            return connected_components(mat, directed=True, connection="strong")[1]
-
-        def largest(k):
-            lab = labels(k)
-            cnt = np.bincount(lab)
-            big = int(np.argmax(cnt))
-            return int(cnt[big]), lab == big
-
-        size, members = largest(1)
-        if size < need:
-            return -1
-        lo_k, hi_k = 1, K  # invariant: level lo_k has a giant
-        while lo_k < hi_k:
-            mid = (lo_k + hi_k + 1) // 2
-            s, mm = largest(mid)
-            if s >= need:
-                lo_k, members = mid, mm
-            else:
-                hi_k = mid - 1
-        climb = max(2, GIANT_MIN_VERTICES // 4)
-        for k in range(lo_k + 1, (K + 1) if GIANT_CLIMB else 0):
-            lab = labels(k)[members]
-            cnt = np.bincount(lab)
-            best = int(np.argmax(cnt))
-            if cnt[best] < climb:
-                break
-            idx = np.flatnonzero(members)
-            members = np.zeros(nv, bool)
-            members[idx[lab == best]] = True
-        return int(np.flatnonzero(members)[0])
-
-    def _level_stats(self, r_grid, seed_q, *, giant: bool | None = None) -> dict:
-        """Per-seed cluster statistics at every r of ``r_grid`` (ascending, unique).
-
-        Returns a dict of arrays of shape (n_seeds, K) (``size``, ``n_particles``,
-        ``fn_sum``, ``rg``, ``is_cluster``), ``span`` (n_seeds, K, dim) bools, and
-        per r ``union_contacts``/``union_fn``/``union_particles`` for the
-        union of all the seeds' clusters.
-        """
-        snap = self.snapshot
-        bg = self._built
-        r_grid = np.asarray(r_grid, dtype=np.float64)
-        self._check_r(r_grid)
-        K = r_grid.size
-        dim = snap.dim
-        nv = self.n_vertices
-        n_part = snap.n_particles
-        seed_q = np.asarray(seed_q, dtype=np.int64)
-        S = seed_q.size
-        lev_all = np.searchsorted(r_grid, bg.weight, side="right").astype(np.int32)
-        keep = lev_all > 0
-        indptr = np.zeros(nv + 1, np.int64)
-        np.cumsum(np.bincount(bg.src[keep], minlength=nv), out=indptr[1:])
-        dst = bg.dst[keep]
-        lev = lev_all[keep]
-        centre = snap.box.lo + snap.box.lengths / 2
-        pos = snap.positions - centre
-        # With periodic axes positions are unwrapped along the search trees.
-        unwrap = bool(snap.box.periodic.any())
-        use_giant = True if giant is None else bool(giant)
-        fn_all = snap.contacts["fn"].to_numpy(dtype=np.float64)
-        fn = fn_all[bg.rows]
-        z = self._giant_root(indptr, dst, lev, K) if (use_giant and S > 0) else -1
-        use_giant = z >= 0
-        m = bg.rows.size
-        ppos_z = pos
-        upz = None
-        if use_giant:
-            if unwrap:
-                fz, upz = bucket_maximin_unwrap(indptr, dst, lev, K, z, bg.head, bg.disp, pos)
-                # Each particle of z's reach placed from its best vertex (head or
-                # tail), i.e. along z's tree inside the reach at that level.
-                vz = np.flatnonzero(fz > 0)
-                cp = np.concatenate([bg.head[vz], bg.tail[vz]])
-                cl = np.concatenate([fz[vz], fz[vz]])
-                cx = np.concatenate([upz[vz], upz[vz] - bg.disp[vz]])
-                order = np.lexsort((-cl, cp))
-                first = order[np.r_[True, cp[order][1:] != cp[order][:-1]]] if order.size else order
-                ppos_z = pos.copy()
-                ppos_z[cp[first]] = cx[first]
-            else:
-                fz = bucket_maximin(indptr, dst, lev, K, np.array([z], np.int64))
-            fzr = bucket_maximin(indptr, dst, lev, K, np.array([z ^ 1], np.int64))
-            glevel = np.minimum(fz, fzr[np.arange(nv) ^ 1]).astype(np.int32)
-            rc = np.maximum(fz[0::2], fz[1::2]).astype(np.int32)
-            pr = np.zeros(n_part, np.int32)
-            np.maximum.at(pr, bg.tail[0::2], rc)
-            np.maximum.at(pr, bg.head[0::2], rc)
-        else:
-            fz = np.zeros(nv, np.int32)
-            glevel = fz
-            rc = np.zeros(m, np.int32)
-            pr = np.zeros(n_part, np.int32)
-
-        out_size = np.zeros((S, K + 1), np.int64)
-        out_np = np.zeros((S, K + 1), np.int64)
-        out_fn = np.zeros((S, K + 1))
-        out_sx = np.zeros((S, K + 1, dim))
-        out_sxx = np.zeros((S, K + 1))
-        out_span = np.zeros((S, 2 * dim), np.int32)
-        seedlev = np.zeros(S, np.int32)
-        hit = np.zeros(S, np.int32)
-        hitv = np.zeros(S, np.int64)
-        hitpos = np.zeros((S, dim))
-        cmax = np.zeros(m, np.int32)
-        pmax = np.zeros(n_part, np.int32)
-        fn_k = np.where(np.isnan(fn), 0.0, fn)
-        if S:
-            cluster_levels(indptr, dst, lev, K, seed_q, bg.head, bg.disp, pos, unwrap,
-                           fn_k, self._wallbits, dim, fz, glevel, rc, pr, use_giant,
-                           out_size, out_np, out_fn, out_sx, out_sxx, out_span, seedlev,
-                           hit, hitv, hitpos, cmax, pmax)
-        ks = np.arange(K + 1)
-        if use_giant:
-            # Totals of the shared reach of z at each level (suffix sums over levels).
-            def suffix(levels, weights=None):
-                h = np.bincount(levels, weights=weights, minlength=K + 1)
-                return np.cumsum(h[::-1])[::-1]
-
-            R_size = suffix(rc)
-            R_fn = suffix(rc, fn_k)
-            R_np = suffix(pr)
-            R_sx = np.stack([suffix(pr, ppos_z[:, a]) for a in range(dim)], axis=1)
-            R_sxx = suffix(pr, (ppos_z**2).sum(axis=1))
-            inR = ks[None, :] <= hit[:, None]  # (S, K+1): the seed holds z's reach
-            out_size += inR * R_size[None, :].astype(np.int64)
-            out_np += inR * R_np[None, :].astype(np.int64)
-            out_fn += inR * R_fn[None, :]
-            if upz is None:
-                out_sx += inR[:, :, None] * R_sx[None, :, :]
-                out_sxx += inR * R_sxx[None, :]
-            else:
-                # Shift z's frame onto the seed's at the vertex where they met
-                # (exact whenever the cluster does not wrap around the box).
-                shift = np.where(hit[:, None] > 0, hitpos - upz[hitv], 0.0)  # (S, dim)
-                sx = R_sx[None, :, :] + R_np[None, :, None] * shift[:, None, :]
-                sxx = (R_sxx[None, :] + 2 * np.einsum("kd,sd->sk", R_sx, shift)
-                       + R_np[None, :] * (shift**2).sum(axis=1)[:, None])
-                out_sx += inR[:, :, None] * sx
-                out_sxx += inR * sxx
-            H = int(hit.max()) if S else 0
-            cmax = np.maximum(cmax, np.minimum(H, rc))
-            pmax = np.maximum(pmax, np.minimum(H, pr))
-            for a in range(dim):
-                for side in (0, 1):
-                    mk = (self._wallbits >> (2 * a + side)) & 1 == 1
-                    rl = int(rc[mk].max()) if mk.any() else 0
-                    out_span[:, 2 * a + side] = np.maximum(out_span[:, 2 * a + side], np.minimum(hit, rl))
-        span_lev = np.minimum(out_span[:, 0::2], out_span[:, 1::2])  # (S, dim)
-        is_cluster = ks[None, 1:] <= seedlev[:, None]
-        n = np.maximum(out_np[:, 1:], 1)
-        mean = out_sx[:, 1:, :] / n[:, :, None]
-        rg2 = out_sxx[:, 1:] / n - (mean**2).sum(axis=2)
-        rg = np.sqrt(np.maximum(rg2, 0.0))
-        size = out_size[:, 1:] * is_cluster
-        with np.errstate(invalid="ignore", divide="ignore"):
-            fn_mean = np.where(is_cluster, out_fn[:, 1:] / np.maximum(size, 1), np.nan)
-        if np.isnan(fn).all() and fn.size:
-            fn_mean[:] = np.nan
-        span = (ks[None, 1:, None] <= span_lev[:, None, :]) & is_cluster[:, :, None]
-        # Union of all seeds' clusters per level.
-        cnt_c = np.bincount(cmax, minlength=K + 1)
-        union_contacts = np.cumsum(cnt_c[::-1])[::-1][1:]
-        union_fn = np.cumsum(np.bincount(cmax, weights=fn, minlength=K + 1)[::-1])[::-1][1:]
-        union_particles = np.cumsum(np.bincount(pmax, minlength=K + 1)[::-1])[::-1][1:]
-        return {
-            "size": size,
-            "n_particles": out_np[:, 1:] * is_cluster,
-            "fn_sum": out_fn[:, 1:],
-            "fn_mean": fn_mean,
-            "rg": np.where(is_cluster, rg, np.nan),
-            "is_cluster": is_cluster,
-            "span": span,
-            "union_contacts": union_contacts,
-            "union_fn": union_fn,
-            "union_particles": union_particles,
-            "giant_root": z,
-        }
+        who = "LinearityNetwork.sweep"
+        r_grid = self._check_r(r, who, grid=True)
+        return run_sweep(self.snapshot, self._built, self._wallbits, r_grid,
+                         self._seed_positions(seeds, seed_fraction, seed, who), share_giant=bool(share_giant))
 
     def clusters(self, r: float, seeds="random", *, seed_fraction: float = 0.1, seed=0) -> pd.DataFrame:
         """The clusters of the chosen seeds at linearity ``r`` (docs/definitions.md §4, §5, §7).
@@ -585,14 +465,16 @@ class LinearityNetwork:
         Parameters
         ----------
         r : float
-            Linearity: triplets with ``r_t >= r`` are kept.
+            Linearity: triplets with ``r_t >= r`` are kept; in [0, 1] ([-1, 1]
+            with ``keep_nonpositive=True``).
         seeds : {"random", "strong", "walls"} or array_like
             ``"random"``: a fraction ``seed_fraction`` of the network's
             contacts drawn with ``numpy.random.default_rng(seed)``;
             ``"strong"``: contacts with ``fn >=`` the mean ``fn`` of the
             network's contacts; ``"walls"``: contacts touching any wall; or
-            explicit contact rows of ``snapshot.contacts``, or a (k, 2) array
-            of particle-id pairs.
+            explicit contact rows of ``snapshot.contacts``, a boolean mask
+            over them, or a (k, 2) array of particle-id pairs (see
+            :meth:`seed_rows`).
 
         Returns
         -------
@@ -603,25 +485,27 @@ class LinearityNetwork:
             low and one touching the high wall), ``rg`` (radius of gyration
             of the cluster's particles, length unit, positions unwrapped along
             the cluster), ``fn_mean`` (mean fn over its contacts, NaN without
-            forces). Members: :meth:`cluster_members`.
+            forces). Members: :meth:`cluster_members`; every r at once:
+            :meth:`sweep`.
         """
-        q = self._seed_positions(seeds, seed_fraction, seed)
-        st = self._level_stats(np.array([float(r)]), q)
-        ok = st["is_cluster"][:, 0]
-        rows = self.contact_rows[q]
+        who = "LinearityNetwork.clusters"
+        r = self._check_r(r, who)
+        sw = run_sweep(self.snapshot, self._built, self._wallbits, np.array([r]),
+                       self._seed_positions(seeds, seed_fraction, seed, who))
+        ok = sw.is_cluster[:, 0]
+        rows = sw.seed_rows[ok]
         c = self.snapshot.contacts
-        dim = self.snapshot.dim
         out = {
-            "seed_row": rows[ok],
-            "seed_i": c["i"].to_numpy()[rows[ok]],
-            "seed_j": c["j"].to_numpy()[rows[ok]],
-            "size": st["size"][ok, 0],
-            "n_particles": st["n_particles"][ok, 0],
+            "seed_row": rows,
+            "seed_i": c["i"].to_numpy()[rows],
+            "seed_j": c["j"].to_numpy()[rows],
+            "size": sw.size[ok, 0],
+            "n_particles": sw.n_particles[ok, 0],
         }
         for a in range(3):
-            out[f"spans_{_AXES[a]}"] = st["span"][ok, 0, a] if a < dim else np.zeros(int(ok.sum()), bool)
-        out["rg"] = st["rg"][ok, 0]
-        out["fn_mean"] = st["fn_mean"][ok, 0]
+            out[f"spans_{AXES[a]}"] = sw.span[ok, 0, a] if a < sw.dim else np.zeros(rows.size, bool)
+        out["rg"] = sw.rg[ok, 0]
+        out["fn_mean"] = sw.fn_mean[ok, 0]
         return pd.DataFrame(out)
 
     def __repr__(self) -> str:
