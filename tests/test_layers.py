@@ -106,3 +106,166 @@ def test_plot_delegation_is_the_only_exception(tmp_path):
     found = list(_imports(src, "contactnet.analysis.y"))
     assert found == ["contactnet.plot"]  # g's import counts; R.plot's does not
     assert len(list(_imports(src, "contactnet.analysis.y", with_delegation=True))) == 2
+
+
+# ------------------------------------------------------------ private names
+# A module may use an underscore name (``x._name``, ``from m import _name``,
+# ``import m._mod``) only when it is defined in its own scope: its module, or
+# a module of the same subpackage (``contactnet.graph`` and everything under
+# it; the top-level modules of ``contactnet`` form one scope of their own).
+# ``self._x`` / ``cls._x``, dunders and the shared helpers below are fine.
+SHARED_HELPERS = {"contactnet._args", "contactnet._progress", "contactnet._repr", "contactnet._version",
+                  "contactnet.errors"}
+# Underscore names that are public API of the standard library / IPython, not ours.
+LIBRARY_NAMES = {"_replace", "_asdict", "_fields", "_make", "_field_defaults", "_getframe", "_exit",
+                 "_repr_html_", "_repr_png_", "_repr_svg_", "_ipython_display_", "_missing_", "_value_",
+                 "_name_", "_generate_next_value_"}
+# Known violations in modules this change does not own, for the integrator to
+# fix after merging (each: "<module> uses <name>"). Entries that no longer
+# occur fail the test too, so the list only shrinks.
+ALLOWED_VIOLATIONS = {
+    # cli: the subcommands use top-level private modules (report, VTK export,
+    # atomic writes) and io internals; they need public entry points or to
+    # move beside what they call.
+    "contactnet._cli.analyze uses contactnet._report.build_report",
+    "contactnet._cli.analyze uses contactnet._report.write_report",
+    "contactnet._cli.export_vtk uses contactnet._atomic.atomic_directory",
+    "contactnet._cli.export_vtk uses contactnet._export.to_vtk",  # public as contactnet.to_vtk
+    "contactnet._cli.ingest uses contactnet.io._registry.get_reader",
+    "contactnet._cli.ingest uses contactnet.io._resolve",
+    "contactnet._cli.ingest uses contactnet.io._scan.expand_paths",
+    # the report reads a helper of the forces analysis
+    "contactnet._report uses contactnet.analysis._forces.smoothed_maximum",
+    # the RGG ensemble runs its thresholds-only configurations on the same
+    # executor as percolation; map_configs (analysis/_ensemble.py) has no
+    # public name yet
+    "contactnet._rgg uses contactnet.analysis._ensemble.map_configs",
+    # io readers build id lookups with a private tables helper
+    "contactnet.io.lammps uses contactnet.tables._ids.IdLookup",
+    "contactnet.io.liggghts uses contactnet.tables._ids.id_rows",
+}
+
+
+def _private(name: str) -> bool:
+    return name.startswith("_") and not (name.startswith("__") and name.endswith("__"))
+
+
+def _scope(mod: str, is_package: bool) -> str:
+    """``contactnet.<sub>`` for modules inside subpackage ``sub``, ``contactnet`` for the top-level ones."""
+    parts = mod.split(".")
+    return ".".join((parts if is_package else parts[:-1])[:2])
+
+
+def _in_scope(owner: str, scope: str) -> bool:
+    return owner == scope if scope == "contactnet" else owner == scope or owner.startswith(scope + ".")
+
+
+def _private_owner(path: str):
+    """The package holding the first private component of a dotted path (None: nothing private)."""
+    parts = path.split(".")
+    for k, p in enumerate(parts):
+        if _private(p):
+            return ".".join(parts[:k])
+    return None
+
+
+def _defined_names(tree) -> set:
+    """Names a module defines: functions, classes, arguments, assigned names and attributes, aliases."""
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
+            out.add(node.name)
+        elif isinstance(node, ast.arg):
+            out.add(node.arg)
+        elif isinstance(node, ast.Name) and isinstance(node.ctx, ast.Store):
+            out.add(node.id)
+        elif isinstance(node, ast.Attribute) and isinstance(node.ctx, ast.Store):
+            out.add(node.attr)
+        elif isinstance(node, ast.alias):
+            out.add((node.asname or node.name).split(".")[0])
+    return out
+
+
+def _private_uses(tree, mod: str, is_package: bool):
+    """``(kind, used name, owner package or None)`` for every underscore name the module uses."""
+    pkg_parts = mod.split(".") if is_package else mod.split(".")[:-1]
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for a in node.names:
+                if a.name.startswith("contactnet"):
+                    yield "import", a.name, _private_owner(a.name)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                base = ".".join(pkg_parts[: len(pkg_parts) - node.level + 1] + ([node.module] if node.module else []))
+            if not base.startswith("contactnet"):
+                continue
+            for a in node.names:
+                full = f"{base}.{a.name}"
+                yield "import", full, _private_owner(full)
+        elif isinstance(node, ast.Attribute) and _private(node.attr):
+            if isinstance(node.value, ast.Name) and node.value.id in ("self", "cls"):
+                continue
+            yield "attribute", node.attr, None
+
+
+def _violations(sources):
+    """``sources``: {module: (path, is_package)}; returns sorted "<module> uses <name>" strings."""
+    trees = {mod: ast.parse(Path(path).read_text()) for mod, (path, _) in sources.items()}
+    scope = {mod: _scope(mod, pkg) for mod, (_, pkg) in sources.items()}
+    defined = {}
+    for mod, tree in trees.items():
+        defined.setdefault(scope[mod], set()).update(_defined_names(tree))
+    bad = set()
+    for mod, tree in trees.items():
+        sc = scope[mod]
+        for kind, name, owner in _private_uses(tree, mod, sources[mod][1]):
+            if kind == "import":
+                if owner is None or any(name == h or name.startswith(h + ".") for h in SHARED_HELPERS):
+                    continue
+                if sc != "contactnet" and name.startswith(sc + "."):
+                    continue  # inside the module's own subpackage (which may be private itself, _cli)
+                if not _in_scope(owner, sc):
+                    bad.add(f"{mod} uses {name}")
+            elif name not in LIBRARY_NAMES and name not in defined[sc]:
+                bad.add(f"{mod} uses .{name}")
+    return sorted(bad)
+
+
+def test_no_module_reaches_into_another_subpackages_private_names():
+    sources = {mod: (path, path.name == "__init__.py") for path, mod in _modules()}
+    found = set(_violations(sources))
+    new = sorted(found - ALLOWED_VIOLATIONS)
+    stale = sorted(ALLOWED_VIOLATIONS - found)
+    assert not new, "underscore names used outside their scope:\n" + "\n".join(new)
+    assert not stale, "fixed: remove from ALLOWED_VIOLATIONS:\n" + "\n".join(stale)
+
+
+def test_the_private_name_check_sees_violations(tmp_path):
+    pkg = tmp_path / "contactnet"
+    (pkg / "graph").mkdir(parents=True)
+    (pkg / "analysis").mkdir()
+    (pkg / "graph" / "_net.py").write_text("class N:\n    def f(self):\n        self._seeds = 1\n")
+    (pkg / "graph" / "_other.py").write_text("from ._net import N\n\ndef g(n):\n    return n._seeds\n")
+    (pkg / "analysis" / "_a.py").write_text(
+        "from ..graph._net import N\nfrom .._args import check_r\nfrom ._b import _h\n\n"
+        "def f(n, s):\n    return n._seeds, s._private_thing, s.__len__, n._replace\n")
+    (pkg / "analysis" / "_b.py").write_text("def _h():\n    pass\n")
+    (pkg / "cli.py").write_text("from ._cli import run\nfrom .graph._net import N\n")
+    (pkg / "_cli").mkdir()
+    (pkg / "_cli" / "a.py").write_text("from ._common import x\nfrom .._rgg import rgg\nfrom .. import rgg_ensemble\n")
+    sources = {
+        "contactnet.graph._net": (pkg / "graph" / "_net.py", False),
+        "contactnet.graph._other": (pkg / "graph" / "_other.py", False),
+        "contactnet.analysis._a": (pkg / "analysis" / "_a.py", False),
+        "contactnet.analysis._b": (pkg / "analysis" / "_b.py", False),
+        "contactnet.cli": (pkg / "cli.py", False),
+        "contactnet._cli.a": (pkg / "_cli" / "a.py", False),
+    }
+    assert _violations(sources) == [
+        "contactnet._cli.a uses contactnet._rgg.rgg",
+        "contactnet.analysis._a uses ._private_thing",
+        "contactnet.analysis._a uses ._seeds",
+        "contactnet.analysis._a uses contactnet.graph._net.N",
+        "contactnet.cli uses contactnet.graph._net.N",
+    ]
