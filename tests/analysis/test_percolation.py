@@ -10,7 +10,7 @@ import pytest
 sys.path.insert(0, str(pathlib.Path(__file__).parents[1] / "graph"))
 from _cn_graph_helpers import packing_snapshot, rgg_snapshot
 
-from contactnet.analysis._percolation import percolation
+from contactnet import percolation
 from contactnet.graph import LinearityNetwork
 from contactnet.graph._reference import reference_cluster
 from contactnet.tables import Dataset
@@ -187,3 +187,51 @@ def test_results_carry_dimension_and_grain_counts():
         assert (rows["n_particles"] == grains).all() and (rows["dim"] == 2).all()
         assert res.threshold_table.loc[k, "n_particles"] == grains
     assert grains == 280  # the sample's README: 280 discs between 92 wall discs
+
+
+def test_result_is_a_Result_with_summary_params_and_plot():
+    import inspect
+
+    from contactnet.analysis._result import Result
+
+    snaps = configs(2, 40)
+    res = percolation(snaps, r=R, seed=3, axis="y")
+    assert isinstance(res, Result)
+    s = res.summary()
+    assert s["configs"] == 2 and s["r values"] == R.size and s["r min"] == 0.0 and s["r max"] == 1.0
+    assert s["mean r*"] == pytest.approx(np.mean(res.thresholds[np.isfinite(res.thresholds)]))
+    assert res.params["seeds"] == "random" and res.params["seed"] == 3 and res.params["axis"] == "y"
+    assert np.array_equal(res.params["r"], R)
+    assert repr(res).startswith("<PercolationResult configs=2 r_values=21")
+    assert "PercolationResult" in res._repr_html_()
+    ax = res.plot(kind="S")
+    assert ax is not None
+    with pytest.raises(ValueError, match="'kind' parameter"):
+        res.plot(kind="Q")
+    # seeds and everything after r are keyword-only
+    params = inspect.signature(percolation).parameters
+    assert all(params[k].kind is inspect.Parameter.KEYWORD_ONLY for k in ("seeds", "seed_fraction", "seed", "axis"))
+
+
+def test_percolation_arguments_through_args():
+    from contactnet.errors import ParameterError
+
+    snaps = configs(1, 40)
+    with pytest.raises(ParameterError, match="'r' parameter of percolation"):
+        percolation(snaps, r=[0.2, 1.5])
+    with pytest.raises(TypeError, match="'seeds' parameter of percolation"):
+        percolation(snaps, r=R, seeds=np.array([0.0, 1.0]))
+    with pytest.raises(ParameterError, match="'axis' parameter of percolation"):
+        percolation(snaps, r=R, axis="w")
+    with pytest.raises(ParameterError, match="'axis' parameter of percolation"):
+        percolation(snaps, r=R, axis="z")  # 2-D configurations
+    with pytest.raises(TypeError, match="'seed' parameter of percolation"):
+        percolation(snaps, r=R, seed=np.random.default_rng(0))
+    # explicit seeds: a boolean mask and the equivalent rows give the same statistics
+    net = LinearityNetwork(snaps[0])
+    rows = net.contact_rows[::5]
+    mask = np.zeros(snaps[0].n_contacts, bool)
+    mask[rows] = True
+    a = percolation(snaps, r=R, seeds=rows).per_config
+    b = percolation(snaps, r=R, seeds=mask).per_config
+    assert a.equals(b) and a["n_seeds"].iloc[0] == rows.size
