@@ -115,7 +115,8 @@ def main() -> None:
     row("graph build (NumPy arrays)", t_build, f"{net.contact_rows.size} contacts, {net.n_vertices} vertices, {net.n_edges} edges")
     t_ig, _ = timed(lambda: LinearityNetwork(snap).graph, repeat=2)
     row("graph build + igraph.Graph", t_ig)
-    t_r, rstar = timed(lambda: net.threshold(), repeat=3)
+    fresh = iter([LinearityNetwork(snap) for _ in range(3)])  # a network caches its wall-to-wall searches
+    t_r, rstar = timed(lambda: next(fresh).threshold(), repeat=3)
     row("exact r* (widest path, both axes)", t_r, f"r* = {rstar:.6f}")
     r = np.linspace(0, 1, 101)
     t_perc, _ = timed(lambda: percolation(snap, r=r, seed=0), repeat=3)

@@ -109,7 +109,7 @@ def test_bool_mask_seeds_are_a_mask(net):
 
 
 def test_float_seeds_are_refused(net):
-    with pytest.raises(TypeError, match="'seeds' parameter of LinearityNetwork.clusters"):
+    with pytest.raises(TypeError, match=r"'seeds' parameter of LinearityNetwork\.clusters"):
         net.clusters(0.5, seeds=np.array([1.0, 2.0]))
     with pytest.raises(TypeError):
         net.sweep([0.5], seeds=[0.5])
@@ -134,11 +134,11 @@ def test_explicit_seeds_keep_their_order(net):
 
 def test_axis_goes_through_axis_index(net):
     assert [v.size for v in net.wall_vertices("y")] == [v.size for v in net.wall_vertices(1)]
-    with pytest.raises(TypeError, match="'axis' parameter of LinearityNetwork.wall_vertices"):
+    with pytest.raises(TypeError, match=r"'axis' parameter of LinearityNetwork\.wall_vertices"):
         net.wall_vertices(1.0)
-    with pytest.raises(ParameterError, match="'axis' parameter of LinearityNetwork.threshold"):
+    with pytest.raises(ParameterError, match=r"'axis' parameter of LinearityNetwork\.threshold"):
         net.threshold("z")  # a 2-D network
-    with pytest.raises(ParameterError, match="'axis' parameter of ClusterSweep.spans"):
+    with pytest.raises(ParameterError, match=r"'axis' parameter of ClusterSweep\.spans"):
         net.sweep([0.5]).spans("z")
     with pytest.raises(ParameterError, match="'criterion' parameter"):
         net.threshold(criterion="widest")

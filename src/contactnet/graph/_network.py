@@ -5,7 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from .._args import AXES, axis_index, bad, check_fraction, check_r, check_r_grid, check_seed, check_seeds
+from .._args import (
+    AXES,
+    axis_index,
+    bad,
+    check_fraction,
+    check_r,
+    check_r_grid,
+    check_seed,
+    check_seeds,
+)
 from ..errors import ParameterError
 from ._build import build_arrays
 from ._kernels import reach, widest
@@ -72,19 +81,7 @@ class LinearityNetwork:
         self.snapshot = snapshot
         self.keep_nonpositive = bool(keep_nonpositive)
         m = snapshot.n_contacts
-        mask = np.ones(m, bool)
-        if contacts is not None:
-            sel = np.asarray(contacts)
-            if sel.dtype == bool:
-                if sel.shape != (m,):
-                    raise ValueError(f"The 'contacts' mask must have one entry per contact ({m}). Got shape {sel.shape} instead.")
-                mask = sel.copy()
-            else:
-                sel = sel.astype(np.int64).ravel()
-                if sel.size and (sel.min() < 0 or sel.max() >= m):
-                    raise ValueError(f"The 'contacts' rows must be in [0, {m}). Got values outside that range.")
-                mask = np.zeros(m, bool)
-                mask[sel] = True
+        mask = np.ones(m, bool) if contacts is None else self._selection_mask(contacts, m)
         mask &= snapshot.network_mask()
         rows = np.flatnonzero(mask)
         self._built = build_arrays(snapshot, rows, keep_nonpositive=self.keep_nonpositive)
@@ -105,6 +102,25 @@ class LinearityNetwork:
         #: best out-edge weight of either direction of each kept contact: the
         #: seed is a cluster at r exactly when r <= this.
         self._contact_level = np.maximum(vmax[0::2], vmax[1::2]) if rows.size else np.zeros(0)
+
+    @staticmethod
+    def _selection_mask(contacts, m: int) -> np.ndarray:
+        """The ``contacts`` selection (bool mask or integer rows; floats refused) as a mask over the rows."""
+        who = "LinearityNetwork"
+        sel = np.asarray(contacts)
+        if sel.dtype != bool and sel.size and not np.issubdtype(sel.dtype, np.integer):
+            raise bad("contacts", who, "a boolean mask over the contacts or integer contact rows", contacts,
+                      cls=TypeError)
+        if sel.dtype == bool:
+            if sel.shape != (m,):
+                raise bad("contacts", who, f"a boolean mask with one entry per contact ({m})", f"shape {sel.shape}")
+            return sel.copy()
+        sel = sel.astype(np.int64).ravel()
+        if sel.size and (sel.min() < 0 or sel.max() >= m):
+            raise bad("contacts", who, f"contact rows in [0, {m})", sel)
+        mask = np.zeros(m, bool)
+        mask[sel] = True
+        return mask
 
     # ----------------------------------------------------------------- basics
     @property
