@@ -184,7 +184,8 @@ def rgg(L: float, *, density: float = 0.6363, mean_degree: float = 6.0,
 
     Examples
     --------
-    >>> g = rgg(10, seed=1)
+    >>> import contactnet as cn
+    >>> g = cn.rgg(10, seed=1)
     >>> g.n_particles
     191
     >>> sorted(g.wall_sides())
@@ -310,7 +311,7 @@ class RGGEnsemble(Mapping):
     def scaling(self, **kwargs):
         """:func:`contactnet.finite_size_scaling` of every configuration of every size.
 
-        Returns a :class:`contactnet.analysis._scaling.ScalingResult`.
+        Returns the ``ScalingResult`` of :func:`contactnet.finite_size_scaling`.
         """
         from .analysis import finite_size_scaling
 
