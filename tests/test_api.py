@@ -13,7 +13,7 @@ TOP = {
     "ContactnetError", "DataError", "DumpParseError", "FormatError", "ParameterError", "SchemaVersionError",
     "ValidationError",
     # the network and analyses
-    "LinearityNetwork", "PercolationResult", "percolation", "mean_force", "force_correlation",
+    "LinearityNetwork", "ClusterSweep", "PercolationResult", "percolation", "mean_force", "force_correlation",
     "force_distribution", "force_response", "cluster_orientation", "wall_profile",
     "max_linearity_path", "force_percolation", "stress_tensor", "fabric_tensor", "alignment",
     "finite_size_scaling", "rgg", "rgg_ensemble",
@@ -37,6 +37,8 @@ def test_tables_names():
     assert set(contactnet.tables.__all__) == {
         "CONTACTS", "FRAMES", "MANIFEST", "PARTICLES", "SCHEMA_VERSION", "Box", "Dataset", "Snapshot",
         "TableSpec", "WALL_SIDE_RULE", "open_dataset",
+        # helpers the readers share with the tables layer
+        "IdLookup", "id_rows", "find_contacts", "box_from_dimensions", "require_mdanalysis",
     }
 
 

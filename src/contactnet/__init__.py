@@ -33,6 +33,7 @@ from .tables import open_dataset as open
 # imported on first use, so that reading and converting dumps starts quickly.
 # Every name of __all__ not bound above lives in .analysis unless listed here.
 _ELSEWHERE = {
+    "ClusterSweep": ".graph",
     "LinearityNetwork": ".graph",
     "rgg": "._rgg",
     "rgg_ensemble": "._rgg",
@@ -66,6 +67,7 @@ __all__ = [
     "Box",
     "ChainOverlap",
     "ClusterOrientation",
+    "ClusterSweep",
     "ContactnetError",
     "DataError",
     "Dataset",

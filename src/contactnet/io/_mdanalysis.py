@@ -18,9 +18,7 @@ import pandas as pd
 
 from .._args import bad
 from ..errors import DataError
-from ..tables import Box, Snapshot
-from ..tables._mdanalysis import box_from_dimensions, require_mdanalysis
-from ..tables._overlap import find_contacts
+from ..tables import Box, Snapshot, box_from_dimensions, find_contacts, require_mdanalysis
 from ._walls import check_walls_spec, wall_mask
 
 __all__ = ["from_mdanalysis"]
@@ -202,9 +200,9 @@ def _numeric_types(atoms, n: int) -> np.ndarray:
 
 def _dump_local_contacts(path, step: int, parts: dict, box, columns, input_script) -> dict:
     """The contacts of timestep ``step`` in a LAMMPS dump local, on these particles."""
+    from ._atoms import iter_series
     from ._scan import expand_paths
     from ._script import parse_script
-    from ._atoms import iter_series
     from .lammps import (
         _HINT,
         FMT_LOCAL,

@@ -3,7 +3,7 @@
 A LAMMPS/LIGGGHTS ``dump custom`` without a contact dump is read frame by
 frame as the ``lammps`` reader reads its particles file, and each frame's
 contacts are built from the particle overlaps by
-:func:`contactnet.tables._overlap.find_contacts` (docs/positions-only.md).
+:func:`contactnet.find_contacts` (docs/positions-only.md).
 """
 
 from __future__ import annotations
@@ -12,11 +12,7 @@ import os
 from collections.abc import Iterator
 
 from .._args import bad
-from ..tables._overlap import find_contacts
-from ._registry import ReaderFormat
-from ._scan import expand_paths
-from ._script import parse_script
-from ._walls import check_walls_spec
+from ..tables import find_contacts
 from ._atoms import (
     FMT_ATOMS,
     particle_usecols,
@@ -25,6 +21,10 @@ from ._atoms import (
     static_from_blocks,
 )
 from ._core import build_snapshot
+from ._registry import ReaderFormat
+from ._scan import expand_paths
+from ._script import parse_script
+from ._walls import check_walls_spec
 
 __all__ = ["iter_read_positions", "positions_format"]
 

@@ -32,8 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..tables import Box, Snapshot
-from ..tables._ids import IdLookup
+from ..tables import Box, IdLookup, Snapshot
 from ._atoms import (
     int_column,
     matched_frames,

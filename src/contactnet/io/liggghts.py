@@ -36,8 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..tables import WALL_SIDE_RULE, Snapshot
-from ..tables._ids import id_rows
+from ..tables import WALL_SIDE_RULE, Snapshot, id_rows
 from ._atoms import (
     int_column,
     iter_series,

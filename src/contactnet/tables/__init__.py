@@ -6,6 +6,9 @@ This layer sits at the bottom of the package: it imports nothing from
 
 from ._box import Box
 from ._dataset import MANIFEST, Dataset, open_dataset
+from ._ids import IdLookup, id_rows
+from ._mdanalysis import box_from_dimensions, require_mdanalysis
+from ._overlap import find_contacts
 from ._schema import CONTACTS, FRAMES, PARTICLES, SCHEMA_VERSION, TableSpec
 from ._snapshot import WALL_SIDE_RULE, Snapshot
 
@@ -18,7 +21,12 @@ __all__ = [
     "WALL_SIDE_RULE",
     "Box",
     "Dataset",
+    "IdLookup",
     "Snapshot",
     "TableSpec",
+    "box_from_dimensions",
+    "find_contacts",
+    "id_rows",
     "open_dataset",
+    "require_mdanalysis",
 ]
