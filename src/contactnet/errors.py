@@ -10,8 +10,12 @@ from __future__ import annotations
 __all__ = [
     "ContactnetError",
     "DataError",
+    "DatasetIntegrityError",
     "DumpParseError",
     "FormatError",
+    "MissingPartError",
+    "OutputError",
+    "OutputLockedError",
     "ParameterError",
     "SchemaVersionError",
     "ValidationError",
@@ -76,3 +80,39 @@ class DumpParseError(ContactnetError, ValueError):
         self.path = path
         self.line = line
         self.timestep = timestep
+
+
+class OutputError(ContactnetError, FileExistsError):
+    """An output path cannot be written without putting someone's files at risk.
+
+    Raised before any work starts when the output is a directory contactnet
+    did not write (it is never deleted or replaced), a previous contactnet
+    output and overwriting was not asked for, ``.``, a parent of the inputs,
+    or an input itself.
+    """
+
+
+class OutputLockedError(ContactnetError, BlockingIOError):
+    """Another process is writing the same output right now."""
+
+
+class DatasetIntegrityError(ContactnetError, ValueError):
+    """A stored dataset is damaged: a part file is truncated, altered, lacks a
+    required column, or the manifest points at the wrong rows.
+
+    Attributes
+    ----------
+    path : str or None
+        The damaged file.
+    frame : int or None
+        The frame being read, where there is one.
+    """
+
+    def __init__(self, message: str, *, path=None, frame=None):
+        super().__init__(message)
+        self.path = None if path is None else str(path)
+        self.frame = frame
+
+
+class MissingPartError(DatasetIntegrityError, FileNotFoundError):
+    """A file the manifest of a dataset names does not exist."""

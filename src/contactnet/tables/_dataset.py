@@ -5,25 +5,30 @@ On-disk layout (one directory)::
     DATASET/
       frames.parquet                  # the manifest: canonical frames table plus
                                       # where each frame's rows are; its schema
-                                      # metadata holds the schema version and
-                                      # provenance. Replacing it commits a write.
-      part-<uuid>.particles.parquet   # one row group per frame
-      part-<uuid>.contacts.parquet    # one row group per frame
+                                      # metadata holds the schema version,
+                                      # provenance, and the size and SHA-256 of
+                                      # every part file. Replacing it commits a write.
+      part-<uuid>.particles.parquet   # one row group per frame, page checksums
+      part-<uuid>.contacts.parquet    # one row group per frame, page checksums
+      .contactnet-output              # marker: this directory is contactnet's
 
 Reading a frame opens the manifest and reads exactly one row group of each
-part file. Writes never modify a part file: new parts are written beside the
-old ones, then the manifest is replaced atomically (``os.replace``), then
-parts no longer referenced are removed. A new dataset is written in a hidden
-sibling directory and renamed into place. An exception or a kill at any point
-leaves the old dataset or the new one, never a mixture.
+part file. A new dataset, or one replacing an old one, is written complete in
+a hidden sibling directory and renamed into place (:mod:`contactnet._atomic`,
+which also holds the rule of what may be replaced and the writer lock).
+:meth:`Dataset.append` never modifies a part file: it writes new parts beside
+the old ones, then replaces the manifest atomically (``os.replace``). An
+exception or a kill at any point leaves the old dataset or the new one, never
+a mixture. docs/safety.md lists what is checked on read.
 """
 
 from __future__ import annotations
 
 import datetime as _dt
+import hashlib
 import json
+import logging
 import os
-import shutil
 import uuid
 from collections.abc import Iterable, Iterator
 from pathlib import Path
@@ -31,18 +36,32 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
+from .._atomic import atomic_directory, check_output, output_lock
 from .._version import __version__
-from ..errors import ContactnetError, SchemaVersionError, ValidationError
-from ._schema import FRAMES, SCHEMA_VERSION
+from ..errors import (
+    ContactnetError,
+    DatasetIntegrityError,
+    FormatError,
+    MissingPartError,
+    SchemaVersionError,
+    ValidationError,
+)
+from ._schema import CONTACTS, FRAMES, PARTICLES, SCHEMA_VERSION
 from ._snapshot import Snapshot
 
 __all__ = ["Dataset", "open_dataset"]
 
+log = logging.getLogger(__name__)
+
 MANIFEST = "frames.parquet"
 _META_KEY = b"contactnet"
 _PART_COL, _RG_COL = "_part", "_row_group"
+_KINDS = (("particles", PARTICLES), ("contacts", CONTACTS))
+_REINGEST = ("Re-create it from the engine's dumps: `contactnet ingest DUMP... -o DIR --overwrite` "
+             "(or Dataset.to_parquet(..., overwrite=True)).")
 
 
 def _manifest_schema() -> pa.Schema:
@@ -74,7 +93,17 @@ def _writer_options(schema: pa.Schema) -> dict:
     # kB with pyarrow's defaults, and half the write time.
     floats = [f.name for f in schema if pa.types.is_floating(f.type)]
     small = [f.name for f in schema if f.name in ("frame", "type", "wall", "wall_side")]
-    return {"compression": "zstd", "use_dictionary": small, "use_byte_stream_split": floats}
+    return {"compression": "zstd", "use_dictionary": small, "use_byte_stream_split": floats,
+            "write_page_checksum": True}
+
+
+def _file_record(path: Path) -> dict:
+    """Size and SHA-256 of a file, as recorded in the manifest."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        while chunk := f.read(1 << 20):
+            h.update(chunk)
+    return {"size": os.path.getsize(path), "sha256": h.hexdigest()}
 
 
 class _PartWriter:
@@ -82,7 +111,7 @@ class _PartWriter:
 
     def __init__(self, directory: Path, p_schema: pa.Schema, c_schema: pa.Schema):
         self.name = f"part-{uuid.uuid4().hex}"
-        self.paths = [directory / f"{self.name}.particles.parquet", directory / f"{self.name}.contacts.parquet"]
+        self.paths = [directory / _part_file(self.name, kind) for kind, _ in _KINDS]
         meta = {_META_KEY: json.dumps({"schema_version": SCHEMA_VERSION}).encode()}
         self.p_schema = p_schema.with_metadata(meta)
         self.c_schema = c_schema.with_metadata(meta)
@@ -105,51 +134,135 @@ class _PartWriter:
             w.close()
 
 
+def _part_file(part: str, kind: str) -> str:
+    return f"{part}.{kind}.parquet"
+
+
 def _open_parquet(path) -> pq.ParquetFile:
     # Single entry point for opening part files, so the cost of frame access can be measured.
-    return pq.ParquetFile(path)
+    return pq.ParquetFile(path, page_checksum_verification=True)
 
 
-def _write_manifest(directory: Path, records: list[dict], provenance: dict) -> None:
+def _write_manifest(directory: Path, records: list[dict], provenance: dict, parts: dict) -> None:
     table = pa.Table.from_pylist(records, schema=_manifest_schema()) if records else _manifest_schema().empty_table()
-    meta = {_META_KEY: json.dumps({"schema_version": SCHEMA_VERSION, "provenance": provenance}).encode()}
+    meta = {_META_KEY: json.dumps({"schema_version": SCHEMA_VERSION, "provenance": provenance,
+                                   "parts": parts}).encode()}
     table = table.replace_schema_metadata(meta)
     tmp = directory / f".{MANIFEST}.tmp-{uuid.uuid4().hex}"
     try:
-        pq.write_table(table, tmp)
+        pq.write_table(table, tmp, write_page_checksum=True)
         os.replace(tmp, directory / MANIFEST)
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
 
 
-def _read_manifest(path: Path) -> tuple[pd.DataFrame, dict]:
+def is_manifest(mpath: Path) -> bool:
+    """Whether ``mpath`` is a Parquet file carrying contactnet's metadata (a manifest)."""
+    try:
+        return mpath.is_file() and _META_KEY in (pq.read_schema(mpath).metadata or {})
+    except (OSError, pa.ArrowException):
+        return False
+
+
+def _schema_version(meta: dict, mpath: Path) -> int:
+    version = meta.get("schema_version")
+    if isinstance(version, bool) or not isinstance(version, int):
+        raise SchemaVersionError(
+            f"The manifest '{mpath}' has no valid schema version (found {version!r}); this contactnet "
+            f"{__version__} reads version {SCHEMA_VERSION}. {_REINGEST}"
+        )
+    if version > SCHEMA_VERSION:
+        raise SchemaVersionError(
+            f"The dataset '{mpath.parent}' uses schema version {version}, newer than the {SCHEMA_VERSION} this "
+            f"contactnet {__version__} reads. Upgrade contactnet (pip install -U contactnet)."
+        )
+    if version < 1:
+        raise SchemaVersionError(
+            f"The dataset '{mpath.parent}' has schema version {version}, which no contactnet wrote; this "
+            f"contactnet {__version__} reads version {SCHEMA_VERSION}. {_REINGEST}"
+        )
+    return version
+
+
+def _read_manifest(path: Path) -> tuple[pd.DataFrame, dict, dict | None]:
+    """Manifest table, provenance and recorded part files (``None`` before they were recorded).
+
+    Checks, each failing with a named error that names the file: the
+    manifest parses, carries contactnet metadata with a supported schema
+    version and the required columns, and every part file it names exists
+    with the recorded size.
+    """
     mpath = path / MANIFEST
     if not mpath.is_file():
-        raise ContactnetError(
+        raise FormatError(
             f"'{path}' is not a contactnet dataset: it has no {MANIFEST}. "
             "Create one with Dataset.to_parquet or `contactnet ingest`."
         )
-    table = pq.read_table(mpath)
+    try:
+        table = pq.read_table(mpath, page_checksum_verification=True)
+    except (OSError, pa.ArrowException) as e:
+        raise DatasetIntegrityError(f"The manifest '{mpath}' is damaged and cannot be read ({e}). {_REINGEST}",
+                                    path=mpath) from None
     raw = (table.schema.metadata or {}).get(_META_KEY)
     if raw is None:
         raise ContactnetError(f"'{mpath}' has no contactnet metadata; it was not written by contactnet.")
-    meta = json.loads(raw)
-    version = int(meta.get("schema_version", -1))
-    if version > SCHEMA_VERSION:
-        raise SchemaVersionError(
-            f"The dataset '{path}' uses schema version {version}, newer than the {SCHEMA_VERSION} this "
-            f"contactnet {__version__} reads. Upgrade contactnet (pip install -U contactnet)."
-        )
-    return table.to_pandas(), meta.get("provenance", {})
+    try:
+        meta = json.loads(raw)
+    except ValueError:
+        meta = None
+    if not isinstance(meta, dict):
+        raise DatasetIntegrityError(f"The contactnet metadata of '{mpath}' is damaged. {_REINGEST}", path=mpath)
+    _schema_version(meta, mpath)
+    missing = [c for c in [*FRAMES.required, _PART_COL, _RG_COL] if c not in table.column_names]
+    if missing:
+        raise DatasetIntegrityError(f"The manifest '{mpath}' lacks the columns {missing}. {_REINGEST}", path=mpath)
+    manifest = table.to_pandas()
+    parts = meta.get("parts")
+    if parts is not None and not isinstance(parts, dict):
+        raise DatasetIntegrityError(f"The part list in the metadata of '{mpath}' is damaged. {_REINGEST}",
+                                    path=mpath)
+    _check_part_files(path, manifest, parts)
+    return manifest, meta.get("provenance", {}), parts
+
+
+def _check_part_files(path: Path, manifest: pd.DataFrame, parts: dict | None) -> None:
+    """Every part file the manifest names exists, is recorded, and has its recorded size (one stat each)."""
+    if not len(manifest):
+        return
+    first = manifest.groupby(_PART_COL, sort=False)["frame"].first()
+    for part, frame in first.items():
+        for kind, _ in _KINDS:
+            name = _part_file(part, kind)
+            f = path / name
+            try:
+                size = f.stat().st_size
+            except FileNotFoundError:
+                raise MissingPartError(f"The part file '{f}' of the dataset '{path}' (frame {frame} and "
+                                       f"others) is missing. {_REINGEST}", path=f, frame=int(frame)) from None
+            if parts is None:
+                continue
+            rec = parts.get(name)
+            if not isinstance(rec, dict):
+                raise DatasetIntegrityError(f"The part file '{f}' is not recorded in the manifest of '{path}'. "
+                                            f"{_REINGEST}", path=f, frame=int(frame))
+            if size != rec.get("size"):
+                raise DatasetIntegrityError(
+                    f"The part file '{f}' has {size} bytes, not the {rec.get('size')} written (truncated or "
+                    f"altered; frame {frame} and others). {_REINGEST}", path=f, frame=int(frame))
 
 
 class _MemoryStore:
     def __init__(self, snapshots: list[Snapshot]):
         self.snapshots = snapshots
+        self.ids = {s.frame for s in snapshots}
 
     def __len__(self):
         return len(self.snapshots)
+
+    def add(self, snap: Snapshot) -> None:
+        self.snapshots.append(snap)
+        self.ids.add(snap.frame)
 
     def get(self, k: int) -> Snapshot:
         return self.snapshots[k]
@@ -165,28 +278,82 @@ class _MemoryStore:
 
 
 class _ParquetStore:
-    def __init__(self, path: Path, manifest: pd.DataFrame, files: dict | None = None, view=False):
+    def __init__(self, path: Path, manifest: pd.DataFrame, files: dict | None = None, view=False,
+                 parts: dict | None = None):
         self.path = path
         self.manifest = manifest.reset_index(drop=True)
         self._files = {} if files is None else files
         self.view = view
+        self.parts = parts
 
     def __len__(self):
         return len(self.manifest)
 
-    def _pair(self, part: str):
+    def _damaged(self, name: str, frame, what: str, exc=DatasetIntegrityError):
+        f = self.path / name
+        at = f", frame {frame}" if frame is not None else ""
+        return exc(f"The part file '{f}'{at}: {what}. {_REINGEST}", path=f, frame=frame)
+
+    def _pair(self, part: str, frame=None):
         if part not in self._files:
-            self._files[part] = (
-                _open_parquet(self.path / f"{part}.particles.parquet"),
-                _open_parquet(self.path / f"{part}.contacts.parquet"),
-            )
+            pair = []
+            for kind, spec in _KINDS:
+                name = _part_file(part, kind)
+                try:
+                    pf = _open_parquet(self.path / name)
+                except FileNotFoundError:
+                    raise self._damaged(name, frame, "missing", MissingPartError) from None
+                except (OSError, pa.ArrowException) as e:
+                    raise self._damaged(name, frame, f"cannot be read ({e})") from None
+                lacking = [c for c in spec.required if c not in pf.schema_arrow.names]
+                if lacking:
+                    raise self._damaged(name, frame, f"lacks the required {kind} columns {lacking}")
+                pair.append(pf)
+            self._files[part] = tuple(pair)
         return self._files[part]
 
     def get(self, k: int) -> Snapshot:
         row = self.manifest.iloc[k].to_dict()
-        pf, cf = self._pair(row[_PART_COL])
+        frame = int(row["frame"])
+        part = row[_PART_COL]
         rg = int(row[_RG_COL])
-        return Snapshot.from_arrow(row, pf.read_row_group(rg), cf.read_row_group(rg))
+        tables = []
+        for (kind, _), pf in zip(_KINDS, self._pair(part, frame)):
+            name = _part_file(part, kind)
+            if not 0 <= rg < pf.num_row_groups:
+                raise self._damaged(name, frame, f"has no row group {rg} (it has {pf.num_row_groups})")
+            try:
+                t = pf.read_row_group(rg)
+            except (OSError, pa.ArrowException) as e:
+                raise self._damaged(name, frame, f"row group {rg} is damaged ({e})") from None
+            ids = t.column("frame")
+            if len(ids) and not (pc.min(ids).as_py() == frame == pc.max(ids).as_py()):
+                raise self._damaged(name, frame, f"row group {rg} holds frame {pc.min(ids).as_py()}, "
+                                                 "not the frame the manifest points at")
+            tables.append(t)
+        return Snapshot.from_arrow(row, *tables)
+
+    def verify_files(self) -> int:
+        """Check the SHA-256 of every part file against the manifest; return the bytes read."""
+        if self.parts is None:
+            log.warning("The dataset '%s' records no part hashes (written by an older contactnet): only its "
+                        "page checksums can be checked. Re-write it to record them.", self.path)
+            return 0
+        nbytes = 0
+        first = self.manifest.groupby(_PART_COL, sort=False)["frame"].first()
+        for part, frame in first.items():
+            for kind, _ in _KINDS:
+                name = _part_file(part, kind)
+                try:
+                    got = _file_record(self.path / name)
+                except FileNotFoundError:
+                    raise self._damaged(name, int(frame), "missing", MissingPartError) from None
+                want = self.parts.get(name) or {}
+                if got != {"size": want.get("size"), "sha256": want.get("sha256")}:
+                    raise self._damaged(name, int(frame), "its content differs from what was written "
+                                                          "(SHA-256 mismatch)")
+                nbytes += got["size"]
+        return nbytes
 
     def frame_ids(self) -> np.ndarray:
         return self.manifest["frame"].to_numpy(dtype=np.int64)
@@ -195,7 +362,7 @@ class _ParquetStore:
         return self.manifest[FRAMES.columns].copy()
 
     def subset(self, idx) -> _ParquetStore:
-        return _ParquetStore(self.path, self.manifest.iloc[list(idx)], self._files, view=True)
+        return _ParquetStore(self.path, self.manifest.iloc[list(idx)], self._files, view=True, parts=self.parts)
 
 
 class Dataset:
@@ -303,20 +470,43 @@ class Dataset:
         """Add a frame at the end. On a disk-backed dataset it is written (atomically) at once."""
         if not isinstance(snapshot, Snapshot):
             raise TypeError(f"Dataset.append takes a Snapshot. Got {type(snapshot).__name__} instead.")
-        if np.any(self.frames == snapshot.frame):
+        known = (snapshot.frame in self._store.ids) if isinstance(self._store, _MemoryStore) \
+            else bool(np.any(self.frames == snapshot.frame))
+        if known:
             raise ValidationError(
                 f"The dataset already has a frame with id {snapshot.frame}. Frame ids must be unique.",
                 problem="duplicate_frames", rows=[snapshot.frame], count=1,
             )
         if isinstance(self._store, _MemoryStore):
-            self._store.snapshots.append(snapshot)
+            self._store.add(snapshot)
             return
         if self._store.view:
             raise ContactnetError("Cannot append to a slice of a disk-backed dataset; append to the dataset itself.")
         _append(self._store.path, snapshot, self.provenance)
-        manifest, prov = _read_manifest(self._store.path)
-        self._store = _ParquetStore(self._store.path, manifest, self._store._files)
+        manifest, prov, parts = _read_manifest(self._store.path)
+        self._store = _ParquetStore(self._store.path, manifest, self._store._files, parts=parts)
         self.provenance = prov
+
+    def validate(self) -> Dataset:
+        """Check every frame (:meth:`Snapshot.validate`) and, on disk, every stored byte.
+
+        For a disk-backed dataset every part file's size and SHA-256 are
+        compared with those recorded when it was written, and every frame is
+        read with its page checksums verified and its row group checked to
+        hold that frame. Reads the whole dataset once (docs/safety.md).
+
+        Raises
+        ------
+        DatasetIntegrityError
+            Naming the damaged file (and frame).
+        ValidationError
+            When a frame breaks the canonical schema's invariants.
+        """
+        if isinstance(self._store, _ParquetStore):
+            self._store.verify_files()
+        for snap in self:
+            snap.validate()
+        return self
 
     def to_parquet(self, path, *, overwrite: bool = False, progress=None) -> Dataset:
         """Write the dataset to a Parquet dataset directory; return the dataset backed by it.
@@ -339,11 +529,17 @@ def open_dataset(path) -> Dataset:
     Raises
     ------
     SchemaVersionError
-        When the dataset was written with a newer schema version.
+        When the dataset's schema version is newer than this contactnet
+        reads, or missing or invalid.
+    DatasetIntegrityError
+        When the manifest is damaged or lacks required columns, or a part
+        file is missing (:class:`MissingPartError`) or has another size than
+        was written. Contents are checked as frames are read (page
+        checksums) and in full by :meth:`Dataset.validate`.
     """
     path = Path(path)
-    manifest, prov = _read_manifest(path)
-    return Dataset._from_store(_ParquetStore(path, manifest), prov)
+    manifest, prov, parts = _read_manifest(path)
+    return Dataset._from_store(_ParquetStore(path, manifest, parts=parts), prov)
 
 
 # ------------------------------------------------------------- write paths
@@ -378,61 +574,29 @@ def _stream_parts(directory: Path, snapshots, records: list, written: list, prog
             writer.close()
 
 
-def _gc(directory: Path, keep_parts: set) -> None:
-    for f in directory.iterdir():
-        name = f.name
-        if name.startswith("part-") and name.split(".")[0] not in keep_parts:
-            f.unlink(missing_ok=True)
-        elif name.startswith(f".{MANIFEST}.tmp-"):
-            f.unlink(missing_ok=True)
-
-
 def _write(path: Path, snapshots, provenance: dict, *, overwrite: bool, progress=None, total=None) -> None:
-    if path.exists():
-        if not path.is_dir():
-            raise ContactnetError(f"Cannot write a dataset to '{path}': it exists and is not a directory.")
-        is_dataset = (path / MANIFEST).is_file()
-        if is_dataset and not overwrite:
-            raise ContactnetError(f"A dataset already exists at '{path}'. Pass overwrite=True to replace it.")
-        if not is_dataset and any(path.iterdir()):
-            raise ContactnetError(f"Cannot write a dataset to '{path}': it is a non-empty directory that is not a contactnet dataset.")
-        if is_dataset:
-            records: list = []
-            written: list = []
-            try:
-                _stream_parts(path, snapshots, records, written, progress, total)
-                _write_manifest(path, records, provenance)
-            except BaseException:
-                for f in written:
-                    Path(f).unlink(missing_ok=True)
-                raise
-            _gc(path, {r[_PART_COL] for r in records})
-            return
-        path.rmdir()
-    tmp = path.parent / f".{path.name}.tmp-{uuid.uuid4().hex}"
-    tmp.mkdir(parents=True)
-    try:
-        records = []
-        _stream_parts(tmp, snapshots, records, [], progress, total)
-        _write_manifest(tmp, records, provenance)
-        os.rename(tmp, path)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+    with atomic_directory(path, kind="dataset", overwrite=overwrite) as tmp:
+        records: list = []
+        written: list = []
+        _stream_parts(tmp, snapshots, records, written, progress, total)
+        _write_manifest(tmp, records, provenance, {Path(f).name: _file_record(f) for f in written})
 
 
 def _append(path: Path, snap: Snapshot, provenance: dict) -> None:
-    manifest, _ = _read_manifest(path)
-    records = [{k: (None if (isinstance(v, float) and np.isnan(v)) else v) for k, v in r.items()}
-               for r in manifest.to_dict("records")]
-    written: list = []
-    try:
-        _stream_parts(path, [snap], records, written)
-        provenance = dict(provenance)
-        provenance["modified"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
-        _write_manifest(path, records, provenance)
-    except BaseException:
-        for f in written:
-            Path(f).unlink(missing_ok=True)
-        raise
-
+    with output_lock(path):
+        check_output(path, kind="dataset", overwrite=True)
+        manifest, _, parts = _read_manifest(path)
+        records = [{k: (None if (isinstance(v, float) and np.isnan(v)) else v) for k, v in r.items()}
+                   for r in manifest.to_dict("records")]
+        written: list = []
+        try:
+            _stream_parts(path, [snap], records, written)
+            provenance = dict(provenance)
+            provenance["modified"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+            if parts is not None:
+                parts = {**parts, **{Path(f).name: _file_record(f) for f in written}}
+            _write_manifest(path, records, provenance, parts)
+        except BaseException:
+            for f in written:
+                Path(f).unlink(missing_ok=True)
+            raise
