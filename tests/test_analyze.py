@@ -1,7 +1,6 @@
 """`contactnet analyze` end to end: files written, numbers equal to the Python API."""
 
 import json
-import math
 
 import numpy as np
 import pytest
@@ -56,7 +55,7 @@ def test_report_on_each_engine_sample(tmp_path, name):
     if finite.size:
         assert summary["r_star_mean"] == pytest.approx(finite.mean())
     else:
-        assert math.isnan(summary["r_star_mean"])
+        assert summary["r_star_mean"] is None  # strict JSON: NaN is written as null
     for f in FIGURES:
         assert (out / f"{f}.png").exists(), f
     assert "summary" not in {p.name for p in tmp_path.glob(".*")}

@@ -39,7 +39,7 @@ def test_export_vtk_command_labels_clusters(tmp_path, capsys):
             "--input-script", opts["input_script"], "--walls", "types:2", "--r", "0.6"]
     assert main(argv) == 0
     ds = cn.read(path, **opts)
-    files = sorted(p.name for p in out.iterdir())
+    files = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))  # not the output marker
     assert len(files) == 2 * len(ds)
     snap = ds[0]
     cont = meshio.read(out / f"frame_{snap.frame}.contacts.vtu")

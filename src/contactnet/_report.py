@@ -7,8 +7,11 @@ place), so a failure never leaves a half-written report.
 
 from __future__ import annotations
 
+import html
 import json
 import logging
+import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -17,7 +20,7 @@ import pandas as pd
 
 from ._version import __version__
 
-__all__ = ["Report", "build_report", "write_report"]
+__all__ = ["Report", "build_report", "json_safe", "write_report"]
 
 log = logging.getLogger(__name__)
 
@@ -268,12 +271,43 @@ def _figures(report: Report, out: Path, formats=("png", "pdf")) -> list[str]:
     return made
 
 
+def json_safe(value):
+    """``value`` with every NaN or infinity (Python or NumPy) replaced by ``None``.
+
+    Strict JSON has no NaN: ``json.dumps`` would write a bare ``NaN`` that
+    strict parsers reject, so a missing number is written as ``null``.
+    """
+    if isinstance(value, dict):
+        return {str(k): json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_safe(v) for v in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+_MD_SPECIAL = re.compile(r"([\\`*_{}\[\]()#+\-.!|~])")
+
+
+def md_text(text) -> str:
+    """Text from the input (file names, sources) made inert in Markdown: no markup, no HTML.
+
+    Markdown punctuation is backslash-escaped and ``& < > " '`` become HTML
+    entities, so a file name such as ``<img src=x onerror=...>`` shows as
+    text instead of rendering; line breaks become spaces.
+    """
+    flat = " ".join(str(text).splitlines())
+    return html.escape(_MD_SPECIAL.sub(r"\\\1", flat), quote=True)
+
+
 def _fmt(v) -> str:
     if isinstance(v, float):
         return "n/a" if not np.isfinite(v) else f"{v:.4g}"
     if isinstance(v, list):
         return "[" + ", ".join(_fmt(x) for x in v) + "]"
-    return str(v)
+    return md_text(v)
 
 
 def _summary_md(report: Report, figures, source: str) -> str:
@@ -281,7 +315,7 @@ def _summary_md(report: Report, figures, source: str) -> str:
     lines = [
         "# contactnet analysis report",
         "",
-        f"Input: `{source}` — {s['frames']} frame(s), {s['dim']}-D, {s['particles_per_frame']} particles per frame. "
+        f"Input: {md_text(source)} — {s['frames']} frame(s), {s['dim']}-D, {s['particles_per_frame']} particles per frame. "
         f"contactnet {s['contactnet_version']}, seed {s['seed']}, random seeds {s['seed_fraction']:g} of the contacts.",
         "",
         "| quantity | value |",
@@ -318,17 +352,23 @@ def _summary_md(report: Report, figures, source: str) -> str:
     return "\n".join(lines)
 
 
-def write_report(report: Report, out_dir, *, source: str = "", overwrite: bool = True) -> Path:
-    """Write figures (PNG, PDF), tables (Parquet, CSV), summary.md and summary.json atomically."""
+def write_report(report: Report, out_dir, *, source: str = "", overwrite: bool = False, inputs=()) -> Path:
+    """Write figures (PNG, PDF), tables (Parquet, CSV), summary.md and summary.json atomically.
+
+    ``out_dir`` follows the output rule of :func:`contactnet._atomic.check_output`:
+    a previous report there is replaced only with ``overwrite=True``, and a
+    directory contactnet did not write, or one holding ``inputs``, never.
+    ``summary.json`` is strict JSON: a missing number (NaN) is ``null``.
+    """
     from ._atomic import atomic_directory
 
     out = Path(out_dir)
-    with atomic_directory(out, overwrite=overwrite) as tmp:
+    with atomic_directory(out, kind="report", overwrite=overwrite, inputs=inputs) as tmp:
         for name, table in report.tables.items():
             t = table.reset_index(drop=True)
             t.to_parquet(tmp / f"{name}.parquet", index=False)
             t.to_csv(tmp / f"{name}.csv", index=False)
         figs = _figures(report, tmp)
-        (tmp / "summary.json").write_text(json.dumps(report.summary, indent=2, allow_nan=True))
+        (tmp / "summary.json").write_text(json.dumps(json_safe(report.summary), indent=2, allow_nan=False))
         (tmp / "summary.md").write_text(_summary_md(report, figs, source))
     return out

@@ -12,6 +12,17 @@ from .errors import ContactnetError
 
 __all__ = ["build_parser", "main"]
 
+# Messages of the Python API name the keyword argument; on the command line name the flag.
+# (Only whole phrases known to be advice: a message quoting a Python call is left alone.)
+_KEYWORDS = {"overwrite=True": "--overwrite"}
+
+
+def cli_words(message: str) -> str:
+    """``Pass overwrite=True`` -> ``Pass --overwrite`` in an error message."""
+    for kw, flag in _KEYWORDS.items():
+        message = message.replace(kw, flag)
+    return message
+
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="contactnet", description="Contact-network analysis of DEM simulations.")
@@ -34,13 +45,14 @@ def main(argv=None) -> int:
         return int(args.func(args) or 0)
     except (ContactnetError, FileNotFoundError, ValueError) as exc:
         # ValueError: a parameter out of range, raised with a message meant for the user
-        print(f"contactnet {args.command}: error: {exc}", file=sys.stderr)
+        print(f"contactnet {args.command}: error: {cli_words(str(exc))}", file=sys.stderr)
         return 1
     except BrokenPipeError:  # output piped into head and closed early
         sys.stderr.close()
         return 0
     except KeyError as exc:
-        print(f"contactnet {args.command}: error: {exc.args[0] if exc.args else exc}", file=sys.stderr)
+        print(f"contactnet {args.command}: error: {cli_words(str(exc.args[0] if exc.args else exc))}",
+              file=sys.stderr)
         return 1
 
 

@@ -19,6 +19,8 @@ def register(sub) -> None:
                    help="contact dump(s), an engine export or a contactnet dataset; default: the bundled "
                         f"LAMMPS sample '{DEFAULT_SAMPLE}'")
     p.add_argument("-o", "--output", default="contactnet-report", help="report directory (default: %(default)s)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace a previous contactnet report at -o (never a directory contactnet did not write)")
     p.add_argument("--format", help="input format (detected when omitted)")
     p.add_argument("--particles", help="per-particle dump matching the contact dump")
     p.add_argument("--input-script", dest="input_script", help="engine input script or log naming the columns")
@@ -34,11 +36,15 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from .. import datasets
-    from .._report import build_report, write_report
+    from .._report import build_report, json_safe, write_report
     from ..io import iter_read, read
     from ..tables import Dataset
+    from ._common import check_output_first, require_files
     from .ingest import parse_walls
 
+    require_files(particles=args.particles, input_script=args.input_script)
+    inputs = [i for i in (*args.inputs, args.particles, args.input_script) if i]
+    check_output_first(args, "report", inputs)
     progress = False if args.no_progress else None
     if not args.inputs:
         ds = datasets.load(DEFAULT_SAMPLE)
@@ -54,8 +60,9 @@ def run(args) -> int:
         source = ", ".join(args.inputs)
     report = build_report(ds, seed=args.seed, axis=args.axis, seed_fraction=args.seed_fraction,
                           n_jobs=args.n_jobs, progress=progress)
-    out = write_report(report, args.output, source=source)
+    out = write_report(report, args.output, source=source, overwrite=args.overwrite, inputs=inputs)
     s = report.summary
     print(f"report: {out}/summary.md")
-    print(json.dumps({k: s[k] for k in ("frames", "r_star_mean", "r_c", "r_c_bootstrap_std", "r_analysis")}))
+    line = {k: s[k] for k in ("frames", "r_star_mean", "r_c", "r_c_bootstrap_std", "r_analysis")}
+    print(json.dumps(json_safe(line), allow_nan=False))
     return 0

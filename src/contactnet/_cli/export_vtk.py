@@ -7,6 +7,8 @@ def register(sub) -> None:
     p = sub.add_parser("export-vtk", help="write frames as VTK (particles as points, contacts as lines)")
     p.add_argument("input", help="contact dump, engine export or contactnet dataset")
     p.add_argument("-o", "--output", required=True, help="output directory (one pair of files per frame)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace a previous contactnet VTK export at -o (never a directory contactnet did not write)")
     p.add_argument("--format", help="input format (detected when omitted)")
     p.add_argument("--particles", help="per-particle dump matching the contact dump")
     p.add_argument("--input-script", dest="input_script", help="engine input script or log naming the columns")
@@ -25,8 +27,12 @@ def run(args) -> int:
     from .._export import to_vtk
     from .._progress import progress_bar
     from ..io import iter_read
+    from ._common import check_output_first, require_files
     from .ingest import parse_walls
 
+    require_files(particles=args.particles, input_script=args.input_script)
+    inputs = [i for i in (args.input, args.particles, args.input_script) if i]
+    check_output_first(args, "vtk", inputs)
     opts = {k: v for k, v in (("format", args.format), ("particles", args.particles),
                               ("input_script", args.input_script)) if v}
     if args.walls:
@@ -35,7 +41,7 @@ def run(args) -> int:
         opts["frames"] = args.frames
     out = Path(args.output)
     n = 0
-    with atomic_directory(out) as tmp:
+    with atomic_directory(out, kind="vtk", overwrite=args.overwrite, inputs=inputs) as tmp:
         for snap in progress_bar(iter_read(args.input, **opts), desc="export-vtk", unit="frame"):
             to_vtk(snap, tmp / (f"frame_{snap.frame}" + (".vtk" if args.legacy else "")), r=args.r)
             n += 1

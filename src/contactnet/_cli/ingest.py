@@ -88,7 +88,11 @@ def run(args) -> int:
     from ..io import _resolve, iter_read
     from ..io._registry import get_reader
     from ..tables import Dataset
+    from ._common import check_output_first, require_files
 
+    require_files(particles=args.particles, input_script=args.input_script, wall_contacts=args.wall_contacts)
+    inputs = [i for i in (*args.dump, *(args.particles or []), args.input_script, *(args.wall_contacts or [])) if i]
+    check_output_first(args, "dataset", inputs)
     dumps = args.dump if len(args.dump) > 1 else args.dump[0]
     opts = {}
     if args.particles:
