@@ -97,13 +97,31 @@ def _writer_options(schema: pa.Schema) -> dict:
             "write_page_checksum": True}
 
 
+def _footer_sha256(path: Path) -> str:
+    """SHA-256 of a Parquet file's footer (its metadata: schema, row-group offsets, statistics).
+
+    Page checksums cover the data pages only; the footer has none, and a
+    byte changed in a row-group offset can make a reader return other rows
+    without any error. The footer is read anyway to open the file, so
+    hashing it on open costs little.
+    """
+    with open(path, "rb") as f:
+        f.seek(-8, os.SEEK_END)
+        tail = f.read(8)
+        n = int.from_bytes(tail[:4], "little")
+        if tail[4:] != b"PAR1" or n + 8 > f.tell():
+            return ""
+        f.seek(-8 - n, os.SEEK_END)
+        return hashlib.sha256(f.read(n)).hexdigest()
+
+
 def _file_record(path: Path) -> dict:
-    """Size and SHA-256 of a file, as recorded in the manifest."""
+    """Size, SHA-256 and footer SHA-256 of a part file, as recorded in the manifest."""
     h = hashlib.sha256()
     with open(path, "rb") as f:
         while chunk := f.read(1 << 20):
             h.update(chunk)
-    return {"size": os.path.getsize(path), "sha256": h.hexdigest()}
+    return {"size": os.path.getsize(path), "sha256": h.hexdigest(), "footer_sha256": _footer_sha256(path)}
 
 
 class _PartWriter:
@@ -305,6 +323,9 @@ class _ParquetStore:
                     raise self._damaged(name, frame, "missing", MissingPartError) from None
                 except (OSError, pa.ArrowException) as e:
                     raise self._damaged(name, frame, f"cannot be read ({e})") from None
+                rec = (self.parts or {}).get(name)
+                if rec is not None and rec.get("footer_sha256") != _footer_sha256(self.path / name):
+                    raise self._damaged(name, frame, "its metadata (footer) differs from what was written")
                 lacking = [c for c in spec.required if c not in pf.schema_arrow.names]
                 if lacking:
                     raise self._damaged(name, frame, f"lacks the required {kind} columns {lacking}")
@@ -349,7 +370,7 @@ class _ParquetStore:
                 except FileNotFoundError:
                     raise self._damaged(name, int(frame), "missing", MissingPartError) from None
                 want = self.parts.get(name) or {}
-                if got != {"size": want.get("size"), "sha256": want.get("sha256")}:
+                if got != {k: want.get(k) for k in got}:
                     raise self._damaged(name, int(frame), "its content differs from what was written "
                                                           "(SHA-256 mismatch)")
                 nbytes += got["size"]
