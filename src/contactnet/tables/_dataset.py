@@ -318,14 +318,17 @@ class _ParquetStore:
             for kind, spec in _KINDS:
                 name = _part_file(part, kind)
                 try:
+                    rec = (self.parts or {}).get(name)
+                    if rec is not None and rec.get("footer_sha256") != _footer_sha256(self.path / name):
+                        raise self._damaged(name, frame, "its metadata (footer) differs from what was written")
                     pf = _open_parquet(self.path / name)
                 except FileNotFoundError:
                     raise self._damaged(name, frame, "missing", MissingPartError) from None
-                except (OSError, pa.ArrowException) as e:
+                except DatasetIntegrityError:
+                    raise
+                except (OSError, ValueError, pa.ArrowException) as e:
+                    # ValueError: pyarrow's ArrowInvalid, or a damaged column name (UnicodeDecodeError)
                     raise self._damaged(name, frame, f"cannot be read ({e})") from None
-                rec = (self.parts or {}).get(name)
-                if rec is not None and rec.get("footer_sha256") != _footer_sha256(self.path / name):
-                    raise self._damaged(name, frame, "its metadata (footer) differs from what was written")
                 lacking = [c for c in spec.required if c not in pf.schema_arrow.names]
                 if lacking:
                     raise self._damaged(name, frame, f"lacks the required {kind} columns {lacking}")
@@ -345,7 +348,7 @@ class _ParquetStore:
                 raise self._damaged(name, frame, f"has no row group {rg} (it has {pf.num_row_groups})")
             try:
                 t = pf.read_row_group(rg)
-            except (OSError, pa.ArrowException) as e:
+            except (OSError, ValueError, pa.ArrowException) as e:
                 raise self._damaged(name, frame, f"row group {rg} is damaged ({e})") from None
             ids = t.column("frame")
             if len(ids) and not (pc.min(ids).as_py() == frame == pc.max(ids).as_py()):
