@@ -262,16 +262,18 @@ def atomic_directory(out, *, kind: str, overwrite: bool = False, inputs=()):
         check_output(out, kind=kind, overwrite=overwrite, inputs=inputs)
         tmp = out.parent / f".{out.name}.tmp-{uuid.uuid4().hex}"
         tmp.mkdir()
+        old = None
         try:
             write_marker(tmp, kind)
             yield tmp
             if out.exists():
                 old = out.parent / f".{out.name}.old-{uuid.uuid4().hex}"
                 os.rename(out, old)
-                os.rename(tmp, out)
-                shutil.rmtree(old, ignore_errors=True)
-            else:
-                os.rename(tmp, out)
+            os.rename(tmp, out)
         except BaseException:
+            if old is not None and old.exists() and not out.exists():
+                os.rename(old, out)  # the new one did not go in: put the old one back
             shutil.rmtree(tmp, ignore_errors=True)
             raise
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)

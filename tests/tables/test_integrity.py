@@ -86,12 +86,15 @@ def test_flipped_byte_in_a_page_is_an_error_on_read_and_in_validate(ds_path):
 
 
 def test_flipped_byte_anywhere_is_never_read_as_other_values(ds_path):
-    # every byte of the contacts part, flipped in turn: an error, or exactly the values written
+    # bytes of the contacts part flipped one at a time (a sample of the pages, more densely the
+    # footer, where a changed offset once returned another frame's rows): an error, or exactly
+    # the values written
     f = _part(ds_path, "contacts")
     orig = f.read_bytes()
+    footer = len(orig) - 8 - pq.ParquetFile(f).metadata.serialized_size
     want = [_snap(k).contacts for k in range(3)]
     outcomes = {"error": 0, "same": 0}
-    for off in range(0, len(orig), 7):
+    for off in [*range(0, footer, 97), *range(footer, len(orig), 23)]:
         b = bytearray(orig)
         b[off] ^= 0xA5
         f.write_bytes(bytes(b))

@@ -22,7 +22,9 @@ def _range(v) -> str:
 def run(args) -> int:
     from .. import datasets
     from ..io import read
+    from ._common import require_files
 
+    require_files(particles=args.particles, input_script=args.input_script)
     if args.path is None:
         target, opts = datasets.path("lattice-2d"), datasets.options("lattice-2d")
         print(f"(no PATH given: the bundled sample 'lattice-2d' at {target})")
