@@ -5,6 +5,7 @@ import shutil
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
@@ -129,7 +130,7 @@ def test_deleted_part_is_refused_on_open(ds_path):
 def test_empty_or_garbage_manifest_is_refused(ds_path):
     m = ds_path / "frames.parquet"
     m.write_bytes(b"")
-    with pytest.raises(DatasetIntegrityError, match="frames.parquet") as e:
+    with pytest.raises(DatasetIntegrityError, match=r"frames\.parquet") as e:
         cn.open(ds_path)
     assert e.value.path == str(m)
     m.write_bytes(b"PAR1 not really PAR1")
@@ -164,15 +165,15 @@ def test_row_group_pointer_at_another_frame_is_refused(ds_path):
     t, meta = _meta(ds_path)
     rg = t.column("_row_group").to_pylist()
     t = t.set_column(t.column_names.index("_row_group"), "_row_group",
-                     __import__("pyarrow").array([rg[1], rg[0], rg[2]], type=t.schema.field("_row_group").type))
+                     pa.array([rg[1], rg[0], rg[2]], type=t.schema.field("_row_group").type))
     _put_meta(ds_path, t, meta)
     ds = cn.open(ds_path)
     assert ds[2].equals(_snap(2))
-    with pytest.raises(DatasetIntegrityError, match="frame 0.*holds frame 10"):
+    with pytest.raises(DatasetIntegrityError, match=r"frame 0.*holds frame 10"):
         ds[0]
     # and a pointer past the end
     t = t.set_column(t.column_names.index("_row_group"), "_row_group",
-                     __import__("pyarrow").array([0, 1, 7], type=t.schema.field("_row_group").type))
+                     pa.array([0, 1, 7], type=t.schema.field("_row_group").type))
     _put_meta(ds_path, t, meta)
     with pytest.raises(DatasetIntegrityError, match="no row group 7"):
         cn.open(ds_path)[2]
