@@ -38,7 +38,7 @@ def test_tables_names():
         "CONTACTS", "FRAMES", "MANIFEST", "PARTICLES", "SCHEMA_VERSION", "Box", "Dataset", "Snapshot",
         "TableSpec", "WALL_SIDE_RULE", "open_dataset",
         # helpers the readers share with the tables layer
-        "IdLookup", "id_rows", "find_contacts", "box_from_dimensions", "require_mdanalysis",
+        "IdLookup", "id_rows", "is_manifest", "find_contacts", "box_from_dimensions", "require_mdanalysis",
     }
 
 

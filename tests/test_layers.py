@@ -113,6 +113,10 @@ def test_plot_delegation_is_the_only_exception(tmp_path):
 # ``import m._mod``) only when it is defined in its own scope: its module, or
 # a module of the same subpackage (``contactnet.graph`` and everything under
 # it; the top-level modules of ``contactnet`` form one scope of their own).
+# The top-level private modules (``contactnet._report``, ``_atomic``,
+# ``_export``, ``_rgg``) are the package's internal application layer: any
+# module of the package may import their public names, never their
+# underscore names.
 # ``self._x`` / ``cls._x``, dunders and the shared helpers below are fine.
 SHARED_HELPERS = {"contactnet._args", "contactnet._progress", "contactnet._repr", "contactnet._version",
                   "contactnet.errors"}
@@ -124,16 +128,6 @@ LIBRARY_NAMES = {"_replace", "_asdict", "_fields", "_make", "_field_defaults", "
 # fix after merging (each: "<module> uses <name>"). Entries that no longer
 # occur fail the test too, so the list only shrinks.
 ALLOWED_VIOLATIONS = {
-    # cli: the subcommands use top-level private modules (report, VTK export,
-    # atomic writes) and io internals; they need public entry points or to
-    # move beside what they call.
-    "contactnet._cli.analyze uses contactnet._report.build_report",
-    "contactnet._cli.analyze uses contactnet._report.write_report",
-    "contactnet._cli.export_vtk uses contactnet._atomic.atomic_directory",
-    "contactnet._cli.export_vtk uses contactnet._export.to_vtk",  # public as contactnet.to_vtk
-    "contactnet._cli.ingest uses contactnet.io._registry.get_reader",
-    "contactnet._cli.ingest uses contactnet.io._resolve",
-    "contactnet._cli.ingest uses contactnet.io._scan.expand_paths",
     # the report reads a helper of the forces analysis
     "contactnet._report uses contactnet.analysis._forces.smoothed_maximum",
     # the RGG ensemble runs its thresholds-only configurations on the same
@@ -222,6 +216,8 @@ def _violations(sources):
                     continue
                 if sc != "contactnet" and name.startswith(sc + "."):
                     continue  # inside the module's own subpackage (which may be private itself, _cli)
+                if owner == "contactnet" and not _private(name.rsplit(".", 1)[-1]):
+                    continue  # a public name of a top-level private module
                 if not _in_scope(owner, sc):
                     bad.add(f"{mod} uses {name}")
             elif name not in LIBRARY_NAMES and name not in defined[sc]:
@@ -250,7 +246,7 @@ def test_the_private_name_check_sees_violations(tmp_path):
     (pkg / "analysis" / "_b.py").write_text("def _h():\n    pass\n")
     (pkg / "cli.py").write_text("from ._cli import run\nfrom .graph._net import N\n")
     (pkg / "_cli").mkdir()
-    (pkg / "_cli" / "a.py").write_text("from ._common import x\nfrom .._rgg import rgg\nfrom .. import rgg_ensemble\n")
+    (pkg / "_cli" / "a.py").write_text("from ._common import x\nfrom .._rgg import rgg, _helper\nfrom .. import rgg_ensemble\n")
     sources = {
         "contactnet.graph._net": (pkg / "graph" / "_net.py", False),
         "contactnet.graph._other": (pkg / "graph" / "_other.py", False),
@@ -260,7 +256,7 @@ def test_the_private_name_check_sees_violations(tmp_path):
         "contactnet._cli.a": (pkg / "_cli" / "a.py", False),
     }
     assert _violations(sources) == [
-        "contactnet._cli.a uses contactnet._rgg.rgg",
+        "contactnet._cli.a uses contactnet._rgg._helper",
         "contactnet.analysis._a uses ._private_thing",
         "contactnet.analysis._a uses ._seeds",
         "contactnet.analysis._a uses contactnet.graph._net.N",

@@ -71,7 +71,7 @@ def output_kind(directory) -> str | None:
     rec = _read_marker(directory)
     if rec is not None and isinstance(rec.get("kind"), str):
         return rec["kind"]
-    from .tables._dataset import MANIFEST, is_manifest
+    from .tables import MANIFEST, is_manifest
 
     if is_manifest(directory / MANIFEST):
         return "dataset"

@@ -77,7 +77,7 @@ def parse_walls(text: str | None):
 
 
 def _total_bytes(paths) -> int:
-    from ..io._scan import expand_paths
+    from ..io import expand_paths
 
     return sum(os.path.getsize(p) for p in expand_paths(paths))
 
@@ -85,8 +85,7 @@ def _total_bytes(paths) -> int:
 def run(args) -> int:
     from .._progress import progress_bar
     from ..errors import ContactnetError
-    from ..io import _resolve, iter_read
-    from ..io._registry import get_reader
+    from ..io import get_reader, iter_read, resolve_format
     from ..tables import Dataset
     from ._common import check_output_first, require_files
 
@@ -119,7 +118,7 @@ def run(args) -> int:
             raise ContactnetError(
                 f"--frames must be comma-separated integers. Got {args.frames!r}."
             ) from None
-    fmt = get_reader(args.format) if args.format else _resolve(dumps, None, args.input_script)
+    fmt = get_reader(args.format) if args.format else resolve_format(dumps, None, args.input_script)
     total = _total_bytes(dumps)
     bar = progress_bar(
         total=total, progress=args.progress, desc="ingest", unit="B", unit_scale=True

@@ -11,10 +11,21 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..tables import Dataset, open_dataset
+from ._core import expand_paths
 from ._parquet import sniff_parquet
 from ._registry import FORMATS, ReaderFormat, get_reader, read_head, register_format, sniff_format
 
-__all__ = ["FORMATS", "ReaderFormat", "iter_read", "read", "register_format", "write_lammps"]
+__all__ = [
+    "FORMATS",
+    "ReaderFormat",
+    "expand_paths",
+    "get_reader",
+    "iter_read",
+    "read",
+    "register_format",
+    "resolve_format",
+    "write_lammps",
+]
 
 
 def _sniff_lammps(path: Path, head: bytes) -> bool:
@@ -90,13 +101,18 @@ def _first_path(path):
         path = path[0]
     p = str(path)
     if "*" in p or "?" in p:
-        from ._scan import expand_paths
 
         p = expand_paths(p)[0]
     return Path(p)
 
 
-def _resolve(path, format, input_script=None):
+def resolve_format(path, format=None, input_script=None) -> ReaderFormat:
+    """The reader for ``path``: ``format`` by name when given, else sniffed from the file.
+
+    A dump header cannot tell LIGGGHTS from LAMMPS; with ``input_script`` the
+    script (or log) decides. Raises :class:`~contactnet.errors.FormatError`
+    listing the known formats when nothing matches.
+    """
     if format is not None:
         return get_reader(format)
     first = _first_path(path)
@@ -177,7 +193,7 @@ def iter_read(
     DumpParseError
         When a file is malformed (file, frame, line and what was expected).
     """
-    fmt = _resolve(path, format, input_script)
+    fmt = resolve_format(path, format, input_script)
     opts = _options(particles, columns, walls, input_script, frames, options)
     if contacts is not None:  # path is a particles file; contacts from the overlaps
         from ._positions import positions_format
@@ -217,7 +233,7 @@ def read(
     >>> ds[0].dim, bool(ds[0].particles["wall"].any())
     (2, True)
     """
-    fmt = _resolve(path, format, input_script)
+    fmt = resolve_format(path, format, input_script)
     opts = _options(particles, columns, walls, input_script, frames, options)
     if contacts is not None:  # path is a particles file; contacts from the overlaps
         from ._positions import positions_format

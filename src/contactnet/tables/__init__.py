@@ -5,7 +5,7 @@ This layer sits at the bottom of the package: it imports nothing from
 """
 
 from ._box import Box
-from ._dataset import MANIFEST, Dataset, open_dataset
+from ._dataset import MANIFEST, Dataset, is_manifest, open_dataset
 from ._ids import IdLookup, id_rows
 from ._mdanalysis import box_from_dimensions, require_mdanalysis
 from ._overlap import find_contacts
@@ -27,6 +27,7 @@ __all__ = [
     "box_from_dimensions",
     "find_contacts",
     "id_rows",
+    "is_manifest",
     "open_dataset",
     "require_mdanalysis",
 ]
