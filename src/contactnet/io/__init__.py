@@ -109,6 +109,14 @@ def _resolve(path, format, input_script=None):
     return fmt
 
 
+def _check_paths(particles, input_script, options) -> None:
+    from ._core import check_path_arg
+
+    check_path_arg("particles", particles)
+    check_path_arg("input_script", input_script)
+    check_path_arg("wall_contacts", options.get("wall_contacts"))
+
+
 def _options(particles, columns, walls, input_script, frames, options):
     out = dict(options)
     for k, v in (
@@ -167,16 +175,21 @@ def iter_read(
         (docs/positions-only.md).
     **options
         Engine-specific options (``dim``, LIGGGHTS ``wall_contacts``, YADE
-        ``box``; ``tolerance`` with ``contacts="overlap"``).
+        ``box``; ``tolerance`` with ``contacts="overlap"``) and, for every
+        text format, ``allow_truncated=True``: read a file whose last line
+        has no newline (refused as truncated by default).
 
     Raises
     ------
     FormatError
         When the format is unknown or cannot be detected; the message lists
         the known formats.
+    ParameterError
+        When ``particles``, ``input_script`` or ``wall_contacts`` is a directory.
     DumpParseError
         When a file is malformed (file, frame, line and what was expected).
     """
+    _check_paths(particles, input_script, options)
     fmt = _resolve(path, format, input_script)
     opts = _options(particles, columns, walls, input_script, frames, options)
     if contacts is not None:  # path is a particles file; contacts from the overlaps
@@ -217,6 +230,7 @@ def read(
     >>> ds[0].dim, bool(ds[0].particles["wall"].any())
     (2, True)
     """
+    _check_paths(particles, input_script, options)
     fmt = _resolve(path, format, input_script)
     opts = _options(particles, columns, walls, input_script, frames, options)
     if contacts is not None:  # path is a particles file; contacts from the overlaps

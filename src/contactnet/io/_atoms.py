@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import ValidationError
 from ..tables import Box
-from ._core import FrameMatcher, check_finite, check_integers
+from ._core import NO_TYPE, FrameMatcher, check_finite, check_integers
 from ._scan import Block, iter_blocks, parse_numeric, prefetch_blocks
 from ._walls import static_ids
 
@@ -122,11 +122,11 @@ def read_particle_block(block: Block, dim: int | None):
         )
     out = {"id": int_column(block, arr, cols["id"], "atom id")}
     n = len(out["id"])
-    out["type"] = (
-        int_column(block, arr, cols["type"], "atom type")
-        if "type" in cols
-        else np.ones(n, np.int64)
-    )
+    if "type" in cols:
+        out["type"] = int_column(block, arr, cols["type"], "atom type")
+    else:
+        out["type"] = np.ones(n, np.int64)
+        out[NO_TYPE] = block.where.at(block.header_line, "type")
     z_name = f"z{pos_kind}"
     has_z = z_name in cols
     s = np.zeros((n, 3))
@@ -155,35 +155,46 @@ def read_particle_block(block: Block, dim: int | None):
     return out, box_of(block, dim), dim
 
 
-def iter_series(paths: list[str], fmt: str, kind: str | None = None) -> Iterator[Block]:
-    """The frames of several dump files, one file after the other."""
+def iter_series(
+    paths: list[str], fmt: str, kind: str | None = None, allow_truncated: bool = False
+) -> Iterator[Block]:
+    """The frames of several dump files, one file after the other (``allow_truncated``: see
+    :func:`~contactnet.io._scan.iter_blocks`)."""
     for p in paths:
-        yield from iter_blocks(p, fmt=fmt, kind=kind)
+        yield from iter_blocks(p, fmt=fmt, kind=kind, allow_truncated=allow_truncated)
 
 
 def prefetch_series(
-    paths: list[str], fmt: str, kind: str | None = None, want=None, usecols=None
+    paths: list[str],
+    fmt: str,
+    kind: str | None = None,
+    want=None,
+    usecols=None,
+    allow_truncated: bool = False,
 ) -> Iterator[Block]:
     """:func:`iter_series` with the next frame scanned and parsed in a worker thread."""
     return prefetch_blocks(
-        lambda: iter_series(paths, fmt, kind),
+        lambda: iter_series(paths, fmt, kind, allow_truncated),
         None if want is None else (lambda t: t in want),
         usecols,
     )
 
 
-def particle_matcher(paths: list[str], want=None, usecols=None) -> FrameMatcher:
+def particle_matcher(
+    paths: list[str], want=None, usecols=None, allow_truncated: bool = False
+) -> FrameMatcher:
     """A :class:`FrameMatcher` over the ``dump custom`` files ``paths``, parsed ahead."""
     return FrameMatcher(
-        prefetch_series(paths, FMT_ATOMS, "atoms", want, usecols), ", ".join(paths)
+        prefetch_series(paths, FMT_ATOMS, "atoms", want, usecols, allow_truncated),
+        ", ".join(paths),
     )
 
 
-def static_from_blocks(paths: list[str], dim_hint) -> np.ndarray | None:
+def static_from_blocks(paths: list[str], dim_hint, allow_truncated: bool = False) -> np.ndarray | None:
     """Ids that keep their position in every particle frame (``walls="auto"``)."""
 
     def frames():
-        for b in iter_series(paths, FMT_ATOMS, "atoms"):
+        for b in iter_series(paths, FMT_ATOMS, "atoms", allow_truncated):
             parts, _box, _ = read_particle_block(b, dim_hint)
             yield parts["id"], np.column_stack([parts["x"], parts["y"], parts["z"]])
 

@@ -17,8 +17,9 @@ from __future__ import annotations
 
 import dataclasses
 import glob
-import gzip
+import os
 import re
+import zlib
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,12 +27,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..errors import DumpParseError, ValidationError
+from ..errors import DumpParseError, ParameterError, ValidationError
 from ..tables import Box, Snapshot
 from ._walls import wall_mask
 
 __all__ = [
     "FrameMatcher",
+    "GzipDamage",
     "Where",
     "build_snapshot",
     "check_finite",
@@ -43,6 +45,11 @@ __all__ = [
 ]
 
 _GZIP_MAGIC = b"\x1f\x8b"
+
+#: Key of a particle-column dict whose ``type`` was filled in (the file has no
+#: type column); its value is the :class:`Where` of the file's header, for the
+#: error ``walls={"types": ...}`` raises (:func:`contactnet.io._walls.wall_mask`).
+NO_TYPE = "_no_type"
 
 
 # ----------------------------------------------------------------- locations
@@ -127,11 +134,151 @@ def file_compression(path) -> str | None:
         return compression(f.read(2))
 
 
+class GzipDamage(OSError):
+    """A gzip file that cannot be decompressed further (damaged or truncated).
+
+    ``line`` is the line reached when decompression failed (1 + the newlines
+    of everything decompressed before), ``offset`` the decompressed bytes.
+    """
+
+    def __init__(self, message: str, line: int, offset: int):
+        super().__init__(message)
+        self.line = line
+        self.offset = offset
+
+
+class GzipReader:
+    """Read-only gzip stream that keeps every byte decompressed before a failure.
+
+    :func:`gzip.open` raises on a damaged block or a missing end marker and
+    discards what its last ``read`` had decompressed, and a damaged deflate
+    block escapes as a raw ``zlib.error``. This reader hands out all bytes
+    decompressed before the failure, then raises :class:`GzipDamage` with
+    the line reached. Multi-member files are read; output per input chunk is
+    bounded (no allocation for a gzip bomb).
+    """
+
+    _IN = 1 << 18
+    _OUT = 1 << 22
+
+    def __init__(self, path):
+        self.f = open(path, "rb")
+        self._d = zlib.decompressobj(16 + zlib.MAX_WBITS)
+        self._pending = bytearray()
+        self._newlines = 0  # in every byte decompressed so far
+        self._made = 0
+        self._pos = 0  # bytes delivered
+        self._error: GzipDamage | None = None
+        self._done = False
+
+    def _damage(self, what: str) -> GzipDamage:
+        return GzipDamage(what, self._newlines + 1, self._made)
+
+    def _more(self) -> None:
+        d = self._d
+        if d.eof:
+            rest = d.unused_data or self.f.read(self._IN)
+            if not rest.strip(b"\0"):  # end of the last member (zero padding allowed)
+                self._done = True
+                return
+            d = self._d = zlib.decompressobj(16 + zlib.MAX_WBITS)
+            chunk = rest
+        else:
+            chunk = d.unconsumed_tail or self.f.read(self._IN)
+            if not chunk:
+                raise self._damage(
+                    "the gzip data end before the end-of-stream marker (a truncated .gz file)"
+                )
+        try:
+            out = d.decompress(chunk, self._OUT)
+        except zlib.error as e:
+            raise self._damage(f"damaged gzip data ({e})") from None
+        self._newlines += out.count(b"\n")
+        self._made += len(out)
+        self._pending += out
+
+    def read(self, n: int = -1) -> bytes:
+        while (n < 0 or len(self._pending) < n) and not self._done and self._error is None:
+            try:
+                self._more()
+            except GzipDamage as e:
+                self._error = e
+        if not self._pending and self._error is not None:
+            raise self._error
+        k = len(self._pending) if n < 0 else min(n, len(self._pending))
+        out = bytes(self._pending[:k])
+        del self._pending[:k]
+        self._pos += k
+        return out
+
+    def tell(self) -> int:
+        return self._pos
+
+    def seek(self, offset: int) -> int:
+        """Forward to the decompressed ``offset`` (by decompressing up to it)."""
+        if offset < self._pos:
+            raise OSError("GzipReader seeks forward only")
+        while self._pos < offset and self.read(min(offset - self._pos, self._OUT)):
+            pass
+        return self._pos
+
+    def close(self) -> None:
+        self.f.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
 def open_binary(path: str):
-    """Open a file for reading bytes, decompressing gzip transparently."""
+    """Open a file for reading bytes, decompressing gzip transparently (:class:`GzipReader`)."""
     if file_compression(path) == "gzip":
-        return gzip.open(path, "rb")
+        return GzipReader(path)
     return open(path, "rb")
+
+
+def read_all(path: str, where: Where) -> bytes:
+    """The whole (decompressed) file; a damaged gzip file is a DumpParseError at the line reached."""
+    with open_binary(path) as f:
+        try:
+            return f.read()
+        except GzipDamage as e:
+            raise where.error(str(e), e.line) from None
+
+
+TRUNCATED = (
+    "the file ends inside this line, without the newline the engines end every line with: "
+    "a truncated file? (pass allow_truncated=True to read its last line as complete)"
+)
+
+
+def check_final_newline(raw: bytes, where: Where, allow_truncated: bool = False) -> None:
+    """Refuse a whole file ``raw`` whose last line has no newline (a cut file), naming that line."""
+    if raw and not raw.endswith(b"\n") and not allow_truncated:
+        raise where.error(TRUNCATED, raw.count(b"\n") + 1)
+
+
+def check_path_arg(name: str, value) -> None:
+    """Refuse a directory given as the file parameter ``name`` (``particles``, ``input_script``, ...)."""
+    if value is None:
+        return
+    for v in value if isinstance(value, list | tuple) else [value]:
+        p = os.fspath(v) if isinstance(v, str | os.PathLike) else None
+        if p is None or not os.path.isdir(p):
+            continue
+        if name == "input_script":
+            hint = f"give the input script or log file in it, e.g. {name}='{os.path.join(p, 'log.lammps')}'"
+        else:
+            hint = (
+                f"for a dump.* series in it pass a quoted pattern, e.g. "
+                f"{name}='{os.path.join(p, 'dump.*')}', or a list of files"
+            )
+        raise ParameterError(
+            f"The '{name}' parameter must be a file, a list of files or a glob pattern. "
+            f"Got the directory '{p}' instead; {hint}."
+        )
 
 
 def _num_key(path: str, pattern: str) -> tuple:
@@ -146,13 +293,17 @@ def _num_key(path: str, pattern: str) -> tuple:
     return tuple(key)
 
 
-def expand_paths(path) -> list[str]:
-    """One path, a list of paths, or a glob pattern with ``*`` (sorted numerically)."""
+def expand_paths(path, name: str = "path") -> list[str]:
+    """One path, a list of paths, or a glob pattern with ``*`` (sorted numerically).
+
+    ``name`` is the parameter, for the error on a directory.
+    """
     if isinstance(path, list | tuple):
         out = []
         for p in path:
-            out.extend(expand_paths(p))
+            out.extend(expand_paths(p, name))
         return out
+    check_path_arg(name, path)
     p = str(path)
     if "*" in p or "?" in p:
         found = glob.glob(p)
@@ -327,6 +478,7 @@ def build_snapshot(
     p = dict(parts)
     p["wall"] = wall_mask(walls, p, box.lo, box.hi, box.periodic, fixed=fixed, static=static)
     p.pop("fixed", None)
+    p.pop(NO_TYPE, None)
     # plain column arrays: from_pandas takes them without building a DataFrame first
     pdf = p
     if extra_parts is not None:

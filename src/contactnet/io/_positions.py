@@ -66,6 +66,7 @@ def iter_read_positions(
     dim: int | None = None,
     tolerance: float = 0.0,
     progress_callback=None,
+    allow_truncated: bool = False,
 ) -> Iterator:
     """Yield one Snapshot per frame of a ``dump custom``, contacts from the overlaps.
 
@@ -79,6 +80,8 @@ def iter_read_positions(
         dimension here).
     tolerance : float
         Gap still counted as a contact, see :func:`contactnet.find_contacts`.
+    allow_truncated : bool
+        Read a file whose last line has no newline (refused as truncated by default).
 
     Yields
     ------
@@ -91,8 +94,10 @@ def iter_read_positions(
     if dim is None and script is not None and script.is_2d:
         dim = 2
     want = None if frames is None else {int(f) for f in frames}
-    static = static_from_blocks(paths, dim) if walls == "auto" else None
-    blocks = prefetch_series(paths, FMT_ATOMS, "atoms", want, lambda b: particle_usecols(b, dim))
+    static = static_from_blocks(paths, dim, allow_truncated) if walls == "auto" else None
+    blocks = prefetch_series(
+        paths, FMT_ATOMS, "atoms", want, lambda b: particle_usecols(b, dim), allow_truncated
+    )
     try:
         for b in blocks:
             if progress_callback is not None and "bytes_read" in b.extra:

@@ -33,7 +33,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import DumpParseError
-from ._core import Where, expand_paths, file_compression, first_bad_row, open_binary, split_rows
+from ._core import (
+    TRUNCATED,
+    GzipDamage,
+    Where,
+    expand_paths,
+    file_compression,
+    first_bad_row,
+    open_binary,
+    split_rows,
+)
 
 __all__ = [
     "Block",
@@ -217,6 +226,8 @@ class _Stream:
         self.eof = False
         self.bytes_read = start
         self.lines = _Lines(path, None, (start, line))
+        self.where = Where(path, fmt)  # the frame being scanned, kept by iter_blocks
+        self.unterminated = False  # the last line read had no newline
 
     def tell(self) -> int:
         """Offset in the (decompressed) file of the next unread byte."""
@@ -237,8 +248,11 @@ class _Stream:
             return False
         try:
             data = self.f.read(_CHUNK)
+        except GzipDamage as e:
+            # the line reached when decompression failed, in the frame being scanned
+            raise self.where.error(str(e), e.line) from None
         except (OSError, EOFError) as e:
-            raise Where(self.path, self.fmt).error(
+            raise self.where.error(
                 f"the file cannot be read ({e}); a truncated or corrupt gzip file?", self.line
             ) from None
         if not data:
@@ -271,6 +285,7 @@ class _Stream:
                     out = bytes(self.buf[self.cur :])
                     self.cur = len(self.buf)
                     self.line += 1
+                    self.unterminated = True
                     return out.rstrip(b"\r")
                 return None
 
@@ -324,6 +339,8 @@ class _MappedStream:
         self.cur = start
         self._released = 0
         self.lines = _Lines(path, self.mm, (start, line))
+        self.where = Where(path, fmt)
+        self.unterminated = False
 
     @property
     def bytes_read(self) -> int:
@@ -359,6 +376,7 @@ class _MappedStream:
                     self.line,
                 )
             k = self.size
+            self.unterminated = True
         out = self.mm[self.cur : k]
         self.cur = min(k + 1, self.size)
         return out.rstrip(b"\r")
@@ -473,6 +491,7 @@ def iter_blocks(
     kind: str | None = None,
     start: tuple[int, int, int] | None = None,
     count_rows: bool = False,
+    allow_truncated: bool = False,
 ) -> Iterator[Block]:
     """Yield the frames of one dump file in order, rows unparsed.
 
@@ -491,6 +510,11 @@ def iter_blocks(
         Check each frame's row count against its header here. By default
         :func:`parse_numeric` checks it, so frames never parsed cost no
         counting.
+    allow_truncated : bool
+        Accept a file whose last line has no newline. The engines end every
+        line with one, so by default such a file is taken as truncated (a
+        cut inside the last number would read as a shorter number) and
+        refused.
 
     Raises
     ------
@@ -518,6 +542,7 @@ def iter_blocks(
                     )
                 return
             frame_off = off
+            s.where = Where(path, fmt, index)
             time = None
             # dump_modify units/time yes: LAMMPS writes these two items before ITEM: TIMESTEP
             while line is not None and _is_pre_item(line):
@@ -552,7 +577,7 @@ def iter_blocks(
                 raise Where(path, fmt, index).error(
                     f"expected an integer timestep, found {tline!r}", at(off)
                 )
-            where = Where(path, fmt, index, timestep)
+            where = s.where = Where(path, fmt, index, timestep)
 
             def fail(what, off, _w=where):
                 return _w.error(what, at(off))
@@ -617,6 +642,8 @@ def iter_blocks(
                 raise fail(f"the ITEM: {bkind.upper()} line names no columns", off)
             data_off = s.mark()
             data = s.read_rows()
+            if not allow_truncated and s.exhausted:
+                _check_final_newline(s, where, data, data_off, off)
             if n == 0 and not data.strip():
                 data = b""
             block = Block(
@@ -643,6 +670,19 @@ def iter_blocks(
             index += 1
     finally:
         s.close()
+
+
+def _check_final_newline(s, where: Where, data: bytes, data_off: int, header_off: int) -> None:
+    """Refuse a last line without its newline (a cut file), naming that line.
+
+    ``header_off`` is the offset of the frame's ``ITEM: ATOMS``/``ENTRIES`` line.
+    """
+    if data:
+        if data.endswith(b"\n"):
+            return
+        raise where.error(TRUNCATED, s.lines.at(data_off + data.rfind(b"\n") + 1))
+    if s.unterminated:  # the file ends in the ITEM: ENTRIES/ATOMS line
+        raise where.error(TRUNCATED, s.lines.at(header_off))
 
 
 def count_data_rows(data: bytes) -> int:

@@ -112,6 +112,13 @@ def wall_mask(
         return np.asarray(fixed, bool) if fixed is not None else np.zeros(n, bool)
     if isinstance(walls, Mapping):
         m = np.zeros(n, bool)
+        no_type = parts.get("_no_type")  # contactnet.io._core.NO_TYPE: the file has no type column
+        if "types" in walls and no_type is not None:
+            raise no_type.error(
+                f"walls={{'types': {list(walls['types'])}}} needs the particle types, but the file "
+                "has no 'type' column (every particle would be type 1); add the type to the export, "
+                "or name the walls by id: walls={'ids': [...]}"
+            )
         if "types" in walls:
             m |= np.isin(
                 np.asarray(parts["type"]), np.asarray(list(walls["types"]), dtype=np.int64)

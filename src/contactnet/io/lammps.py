@@ -219,6 +219,7 @@ def iter_read_lammps(
     frames=None,
     dim: int | None = None,
     progress_callback=None,
+    allow_truncated: bool = False,
 ) -> Iterator[Snapshot]:
     """Yield one Snapshot per frame of a LAMMPS ``dump local`` contact dump.
 
@@ -247,6 +248,11 @@ def iter_read_lammps(
     dim : {2, 3}, optional
         Override the dimension (default: 2 when the script says so or every
         z is equal).
+    allow_truncated : bool
+        Read a file whose last line has no newline as if it had one. LAMMPS
+        ends every line with a newline, so by default such a file is
+        truncated (a cut inside the last number reads as a shorter number)
+        and refused.
 
     Yields
     ------
@@ -265,7 +271,7 @@ def iter_read_lammps(
             "with id, positions and radius (the dump local has no positions). Got None instead."
         )
     cpaths = expand_paths(path)
-    ppaths = expand_paths(particles)
+    ppaths = expand_paths(particles, "particles")
     script = parse_script(input_script) if input_script else None
     if dim is None and script is not None and script.is_2d:
         dim = 2
@@ -276,7 +282,7 @@ def iter_read_lammps(
             for s in GRANULAR_STYLES
         )
     want = None if frames is None else {int(f) for f in frames}
-    static = static_from_blocks(ppaths, dim) if walls == "auto" else None
+    static = static_from_blocks(ppaths, dim, allow_truncated) if walls == "auto" else None
 
     def contact_cols(block):  # the worker parses only the columns the frame needs
         try:
@@ -284,8 +290,10 @@ def iter_read_lammps(
         except ValueError:
             return None  # the main thread reports the bad columns= when it gets there
 
-    matcher = particle_matcher(ppaths, want, lambda b: particle_usecols(b, dim))
-    blocks = prefetch_series(cpaths, FMT_LOCAL, want=want, usecols=contact_cols)
+    matcher = particle_matcher(ppaths, want, lambda b: particle_usecols(b, dim), allow_truncated)
+    blocks = prefetch_series(
+        cpaths, FMT_LOCAL, want=want, usecols=contact_cols, allow_truncated=allow_truncated
+    )
     try:
         yield from _lammps_frames(
             blocks, matcher, want, dim, columns, script, granular, walls, static, progress_callback

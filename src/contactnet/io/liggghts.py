@@ -317,6 +317,7 @@ def iter_read_liggghts(
     wall_columns=None,
     dim: int | None = None,
     progress_callback=None,
+    allow_truncated: bool = False,
 ) -> Iterator[Snapshot]:
     """Yield one Snapshot per frame of a LIGGGHTS ``compute pair/gran/local`` dump.
 
@@ -342,6 +343,9 @@ def iter_read_liggghts(
         Keywords of the wall compute (default: from ``input_script``).
     dim : {2, 3}, optional
         Override the dimension.
+    allow_truncated : bool
+        Read files whose last line has no newline (by default refused as
+        truncated; see the LAMMPS reader).
 
     Yields
     ------
@@ -359,14 +363,16 @@ def iter_read_liggghts(
             "The 'particles' parameter of the liggghts reader is required: the dump custom file "
             "with id, positions and radius. Got None instead."
         )
-    cpaths, ppaths = expand_paths(path), expand_paths(particles)
+    cpaths, ppaths = expand_paths(path), expand_paths(particles, "particles")
     wpaths = None
     if wall_contacts is not None:
         try:
-            wpaths = expand_paths(wall_contacts)
+            wpaths = expand_paths(wall_contacts, "wall_contacts")
         except FileNotFoundError:
             # a relative name (e.g. from a samples.json) is looked up beside the contact dump
-            wpaths = expand_paths(str(Path(cpaths[0]).parent / str(wall_contacts)))
+            wpaths = expand_paths(
+                str(Path(cpaths[0]).parent / str(wall_contacts)), "wall_contacts"
+            )
     script = parse_script(input_script) if input_script else None
     if dim is None and script is not None and script.is_2d:
         dim = 2
@@ -379,14 +385,16 @@ def iter_read_liggghts(
     if isinstance(wall_kw, dict) and not wall_kw:
         wall_kw = None
     want = None if frames is None else {int(f) for f in frames}
-    static = static_from_blocks(ppaths, dim) if walls == "auto" else None
-    pm = particle_matcher(ppaths, want)
+    static = static_from_blocks(ppaths, dim, allow_truncated) if walls == "auto" else None
+    pm = particle_matcher(ppaths, want, allow_truncated=allow_truncated)
     wm = (
-        FrameMatcher(iter_series(wpaths, FMT_WALL, "entries"), ", ".join(wpaths))
+        FrameMatcher(
+            iter_series(wpaths, FMT_WALL, "entries", allow_truncated), ", ".join(wpaths)
+        )
         if wpaths
         else None
     )
-    blocks = prefetch_series(cpaths, FMT_PAIR, want=want)
+    blocks = prefetch_series(cpaths, FMT_PAIR, want=want, allow_truncated=allow_truncated)
     try:
         yield from _liggghts_frames(
             blocks, pm, wm, want, dim, pair_kw, wall_kw, walls, static, progress_callback

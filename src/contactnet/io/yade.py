@@ -43,12 +43,14 @@ import numpy as np
 
 from ..tables import WALL_SIDE_RULE, Box, Snapshot
 from ._core import (
+    NO_TYPE,
     Where,
+    check_final_newline,
+    read_all,
     build_snapshot,
     check_finite,
     check_integers,
     expand_paths,
-    open_binary,
     parse_text_rows,
 )
 from ._walls import (
@@ -64,9 +66,10 @@ __all__ = ["iter_read_yade", "read_interactions", "read_spheres"]
 FMT = "yade export"
 
 
-def _read_text(path: str) -> bytes:
-    with open_binary(path) as f:
-        return f.read()
+def _read_text(where: Where, allow_truncated: bool = False) -> bytes:
+    raw = read_all(where.file, where)
+    check_final_newline(raw, where, allow_truncated)
+    return raw
 
 
 def _where(path: str) -> Where:
@@ -124,9 +127,8 @@ def read_spheres(path: str) -> dict:
     return _read_spheres(_where(path))
 
 
-def _read_spheres(where: Where) -> dict:
-    path = where.file
-    raw = _read_text(path)
+def _read_spheres(where: Where, allow_truncated: bool = False) -> dict:
+    raw = _read_text(where, allow_truncated)
     if raw.lstrip().startswith(b"# vtk DataFile"):
         return _vtk_spheres(where, raw)
     lines = raw.split(b"\n")
@@ -166,7 +168,11 @@ def _sphere_columns(where: Where, cols, first_line) -> dict:
     out = {
         "id": _ids(where, cols["id"], first_line) if "id" in cols else np.arange(n, dtype=np.int64)
     }
-    out["type"] = cols["type"].astype(np.int64) if "type" in cols else np.ones(n, np.int64)
+    if "type" in cols:
+        out["type"] = cols["type"].astype(np.int64)
+    else:
+        out["type"] = np.ones(n, np.int64)
+        out[NO_TYPE] = where.at(first_line - 1, "type")
     for a in "xyz":
         out[a] = cols[a]
     out["radius"] = cols["radius"]
@@ -316,9 +322,8 @@ def read_interactions(path: str) -> tuple[dict, dict]:
     return _read_interactions(_where(path))
 
 
-def _read_interactions(where: Where) -> tuple[dict, dict]:
-    path = where.file
-    raw = _read_text(path)
+def _read_interactions(where: Where, allow_truncated: bool = False) -> tuple[dict, dict]:
+    raw = _read_text(where, allow_truncated)
     if raw.lstrip().startswith(b"# vtk DataFile"):
         return _vtk_interactions(where, raw)
     lines = raw.split(b"\n")
@@ -339,6 +344,15 @@ def _read_interactions(where: Where) -> tuple[dict, dict]:
     if "iter" in meta:
         where = dataclasses.replace(where, timestep=int(meta["iter"][0]))
     arr = _numeric(where, b"\n".join(lines[k + 1 :]), _CSV_COLS, k + 2, sep=b",")
+    if "rows" in meta and len(arr) != int(meta["rows"][0]):
+        # '# rows=N' (written by the snippet): a file cut at a row boundary shows here
+        n = int(meta["rows"][0])
+        found = len(arr)
+        raise where.error(
+            f"the header says rows={n} but {found} interaction rows follow"
+            + (" (truncated?)" if found < n else ""),
+            k + 2 + min(found, n),
+        )
     cols = {c: arr[:, q] for q, c in enumerate(_CSV_COLS)}
     cols["_line"] = k + 2
     return cols, meta
@@ -412,6 +426,7 @@ def iter_read_yade(
     box=None,
     dim: int | None = None,
     progress_callback=None,
+    allow_truncated: bool = False,
 ) -> Iterator[Snapshot]:
     """Yield one Snapshot per YADE export (interactions file + spheres file).
 
@@ -432,6 +447,9 @@ def iter_read_yade(
         bounding box of the spheres (non-periodic).
     dim : {2, 3}, optional
         Default 2 when every z is equal.
+    allow_truncated : bool
+        Read files whose last line has no newline (refused as truncated by
+        default: the snippet and textExt end every line with one).
 
     Yields
     ------
@@ -454,7 +472,7 @@ def iter_read_yade(
             "The 'particles' parameter of the yade reader is required: the spheres export "
             "(textExt or VTK). Got None instead."
         )
-    ipaths, ppaths = expand_paths(path), expand_paths(particles)
+    ipaths, ppaths = expand_paths(path), expand_paths(particles, "particles")
     if len(ipaths) != len(ppaths):
         raise ValueError(
             f"{len(ipaths)} interactions files but {len(ppaths)} spheres files; expected one "
@@ -466,13 +484,15 @@ def iter_read_yade(
 
         def pos():
             for k, p in enumerate(ppaths):
-                s = _read_spheres(dataclasses.replace(_where(p), frame=k))
+                s = _read_spheres(dataclasses.replace(_where(p), frame=k), allow_truncated)
                 yield s["id"], np.column_stack([s["x"], s["y"], s["z"]])
 
         static = static_ids(pos())
     done = 0
     for k, (ip, pp) in enumerate(zip(ipaths, ppaths, strict=False)):
-        cons_raw, meta = _read_interactions(dataclasses.replace(_where(ip), frame=k))
+        cons_raw, meta = _read_interactions(
+            dataclasses.replace(_where(ip), frame=k), allow_truncated
+        )
         frame = int(meta["iter"][0]) if "iter" in meta else k
         where = Where(ip, FMT, k, frame, step="iteration")
         done += os.path.getsize(ip)
@@ -480,7 +500,7 @@ def iter_read_yade(
             progress_callback(done)
         if want is not None and frame not in want:
             continue
-        parts = _read_spheres(Where(pp, FMT, k, frame, step="iteration"))
+        parts = _read_spheres(Where(pp, FMT, k, frame, step="iteration"), allow_truncated)
         d = dim
         if d is None:
             z = parts["z"]
