@@ -15,7 +15,16 @@ import numpy as np
 
 from ..errors import ValidationError
 from ..tables import Box
-from ._core import NO_TYPE, FrameMatcher, check_finite, check_integers
+from ._core import (
+    NO_TYPE,
+    POS_EPS,
+    POS_ERR,
+    FrameMatcher,
+    check_finite,
+    check_integers,
+    position_error,
+    printed_eps,
+)
 from ._scan import Block, iter_blocks, parse_numeric, prefetch_blocks
 from ._walls import static_ids
 
@@ -139,14 +148,23 @@ def read_particle_block(block: Block, dim: int | None):
         if not has_z:
             dim = 2
     b = block.box
+    pcols = [cols[f"{a}{pos_kind}"] for a in "xyz" if f"{a}{pos_kind}" in cols]
+    rcol = cols["radius"] if "radius" in cols else cols["diameter"]
+    eps = printed_eps(block.data, [*pcols, rcol])
+    scaled = None
     if pos_kind in ("s", "su"):
         lo, hi = b.lo, b.hi
         L = hi - lo
         xy, xz, yz = b.tilt if b.tilt is not None else (0.0, 0.0, 0.0)
+        scaled = (L, (xy, xz, yz))
+    perr = position_error(eps, [s[:, q] for q in range(3)], scaled)
+    if scaled is not None:
         x = lo[0] + s[:, 0] * L[0] + s[:, 1] * xy + s[:, 2] * xz
         y = lo[1] + s[:, 1] * L[1] + s[:, 2] * yz
         z = lo[2] + s[:, 2] * L[2]
         s = np.column_stack([x, y, z])
+    out[POS_ERR] = perr
+    out[POS_EPS] = eps
     out["x"], out["y"], out["z"] = s[:, 0], s[:, 1], s[:, 2]
     out["radius"] = arr[:, cols["radius"]] if "radius" in cols else arr[:, cols["diameter"]] / 2
     for k in ("vx", "vy", "vz", "fx", "fy", "fz"):

@@ -401,6 +401,84 @@ def check_integers(v: np.ndarray, where: Where, first_line: int, what: str, colu
         )
 
 
+# ------------------------------------------- consistency with the particles
+#: Key of a particle-column dict holding, per axis, a bound on the error of the
+#: printed positions (:func:`position_error`); popped before the Snapshot.
+POS_ERR = "_pos_err"
+#: Key of the relative rounding of the particle file's numbers (:func:`printed_eps`).
+POS_EPS = "_eps"
+
+
+def printed_eps(data: bytes, cols=None, sep: bytes | None = None) -> float:
+    """Relative rounding of the numbers of ``data``: half a unit of the last printed digit.
+
+    ``p``, the most significant digits of the fields ``cols`` (whitespace
+    positions; all when None) in three 4 kB windows of ``data`` (start,
+    middle, end: the first rows of a dump are often lattice walls printed
+    with 2 digits), gives ``0.5 * 10**(1 - p)``: a number printed with ``p``
+    digits (``%g`` writes 6) is within that fraction of its value. Fewer
+    digits seen than written only loosens the bound.
+    """
+    p = 1
+    n = len(data)
+    for a in {0, max(0, n // 2 - 2048), max(0, n - 4096)}:
+        chunk = data[a : a + 4096]
+        lines = chunk.split(b"\n")[1 if a else 0 : -1]  # whole lines only
+        for line in lines:
+            words = (line.replace(sep, b" ") if sep else line).split()
+            for k in range(len(words)) if cols is None else cols:
+                if k < len(words):
+                    m = words[k].lstrip(b"+-").replace(b"E", b"e").split(b"e")[0]
+                    p = max(p, len(m.replace(b".", b"").lstrip(b"0")))
+    return 0.5 * 10.0 ** (1 - min(p, 6))
+
+
+def position_error(eps: float, coords, scaled=None) -> np.ndarray:
+    """Per-axis bound on the printing error of every particle's position.
+
+    ``coords`` are the printed coordinates per axis; a position printed with
+    relative rounding ``eps`` is off by at most ``eps * |x|``. For scaled
+    coordinates (``scaled = (L, tilt)``), ``x = lo + s L + ...`` is off by
+    ``eps (|s_x| L_x + |s_y| |xy| + |s_z| |xz|)`` (and likewise for y).
+    """
+    m = np.array([float(np.abs(c).max()) if len(c) else 0.0 for c in coords])
+    if scaled is None:
+        return eps * m
+    L, (xy, xz, yz) = scaled
+    return eps * np.array(
+        [m[0] * L[0] + m[1] * abs(xy) + m[2] * abs(xz), m[1] * L[1] + m[2] * abs(yz), m[2] * L[2]]
+    )
+
+
+def check_against_particles(
+    where: Where, first_line: int, i, j, found, expected, tol, what: str, rows=None
+) -> None:
+    """Refuse rows whose ``found`` (the contact file's) and ``expected`` (from the particles) differ by more than ``tol``.
+
+    Names the first few offending pairs and their lines (row ``r`` at
+    ``first_line + rows[r]``, ``rows`` default ``r``).
+    """
+    with np.errstate(invalid="ignore"):
+        bad = ~(np.abs(found - expected) <= tol)
+    if not bad.any():
+        return
+    k = np.flatnonzero(bad)
+    tol = np.broadcast_to(tol, bad.shape)
+    line = (lambda r: first_line + int(rows[r])) if rows is not None else (lambda r: first_line + int(r))
+    shown = "; ".join(
+        f"({i[r]}, {j[r]}) at line {line(r)}: {found[r]:.9g} here, {expected[r]:.9g} from the "
+        f"particles (tolerance {tol[r]:.2g})"
+        for r in k[:3]
+    )
+    raise where.error(
+        f"the {what} of {len(k)} of {len(bad)} rows disagree with the particles frame of the same "
+        f"timestep beyond the rounding of the printed numbers: {shown}"
+        f"{'; ...' if len(k) > 3 else ''}. Expected the contact and particle files of the same run "
+        "(a particles file of another run, or edited positions?)",
+        line(k[0]),
+    )
+
+
 # ------------------------------------------------------------------ frames
 def format_steps(s: list) -> str:
     """The first few timesteps of ``s`` for a message (``"none"`` when empty)."""
@@ -478,7 +556,8 @@ def build_snapshot(
     p = dict(parts)
     p["wall"] = wall_mask(walls, p, box.lo, box.hi, box.periodic, fixed=fixed, static=static)
     p.pop("fixed", None)
-    p.pop(NO_TYPE, None)
+    for k in (NO_TYPE, POS_ERR, POS_EPS):
+        p.pop(k, None)
     # plain column arrays: from_pandas takes them without building a DataFrame first
     pdf = p
     if extra_parts is not None:

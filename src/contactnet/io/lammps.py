@@ -43,7 +43,15 @@ from ._atoms import (
     read_particle_block,
     static_from_blocks,
 )
-from ._core import build_snapshot, check_finite, expand_paths
+from ._core import (
+    POS_ERR,
+    build_snapshot,
+    check_against_particles,
+    check_finite,
+    expand_paths,
+    position_error,
+    printed_eps,
+)
 from ._scan import Block, parse_numeric
 from ._script import ScriptInfo, parse_script
 from ._walls import check_walls_spec
@@ -144,6 +152,10 @@ def _local_frame(block: Block, kw: list, parts: dict, box: Box, granular: bool) 
 
     if "dist" in col:
         dist = arr[:, col["dist"]]
+        perr = parts.get(POS_ERR)
+        if perr is None:  # positions from elsewhere (MDAnalysis): as if printed with %g
+            perr = position_error(printed_eps(b""), [parts[a] for a in axes])
+        _check_dist(block, col["dist"], i, j, dist, separation(ri, rj), perr[:dim])
     else:
         dist = np.sqrt(sum(v * v for v in separation(ri, rj)))
     keep = dist < radsum
@@ -189,6 +201,22 @@ def _local_frame(block: Block, kw: list, parts: dict, box: Box, granular: bool) 
     elif granular and "p4" in col:
         out["ft"] = np.abs(sel["p4"])
     return out
+
+
+def _check_dist(block: Block, q: int, i, j, dist, sep, pos_err) -> None:
+    """The ``dist`` column against the centre distance of the particles file (minimum image).
+
+    Both are printed numbers: a coordinate within ``pos_err`` (per axis, see
+    :func:`~contactnet.io._core.position_error`) makes each separation
+    component within ``2 pos_err``, so the distance within ``2 sum(pos_err)``;
+    ``dist`` itself is within ``eps dist`` (``eps`` from its printed digits).
+    A larger difference is another run's particles or a moved particle.
+    """
+    d = np.sqrt(sum(v * v for v in sep))
+    tol = 2.0 * float(np.sum(pos_err)) + printed_eps(block.data, [q]) * np.abs(dist)
+    check_against_particles(
+        block.where, block.data_line, i, j, dist, d, tol * (1 + 1e-9) + 1e-300, "dist column"
+    )
 
 
 def _ensure_required(block: Block, kw: list, header_hint: str) -> None:

@@ -46,7 +46,16 @@ from ._atoms import (
     prefetch_series,
     static_from_blocks,
 )
-from ._core import FrameMatcher, build_snapshot, check_finite, expand_paths
+from ._core import (
+    POS_EPS,
+    POS_ERR,
+    FrameMatcher,
+    build_snapshot,
+    check_against_particles,
+    check_finite,
+    expand_paths,
+    printed_eps,
+)
 from ._scan import Block, parse_numeric
 from ._script import parse_script
 from ._walls import check_walls_spec, face_ids, virtual_particles, wall_mask
@@ -197,11 +206,49 @@ def _pair_frame(block, col, parts, box) -> dict:
             f"particles {i[r]} and {j[r]} are at the same position", block.data_line + r
         )
     n = d / dist[:, None]
+    _check_geometry(block, col, arr, parts, box, i, j, ri, rj, dist)
     out = _contact_columns(i, j, n, arr, col, dim)
     if all(k in col for k in ("cx", "cy", "cz")):
         for a in "xyz":
             out[f"c{a}"] = arr[:, col[f"c{a}"]]
     return out
+
+
+def _check_geometry(block, col, arr, parts, box, i, j, ri, rj, dist) -> None:
+    """The compute's ``pos`` (else ``delta``) against the particles file.
+
+    ``pos`` holds both centres: each must be the particle's position through
+    the minimum image, within the rounding of both files (a coordinate of
+    the particles file within ``pos_err`` per axis, see
+    :func:`~contactnet.io._core.position_error`, one of this file within
+    ``eps |x|``). ``delta`` must be ``r_i + r_j - |x_j - x_i|`` within
+    ``2 sum(pos_err)`` (the distance) ``+ eps (r_i + r_j + delta)``.
+    """
+    dim = box.dim
+    axes = "xyz"[:dim]
+    perr = parts[POS_ERR][:dim]
+    if all(f"{a}{k}" in col for a in axes for k in "12"):
+        qs = [col[f"{a}{k}"] for k in "12" for a in axes]
+        eps = printed_eps(block.data, qs)
+        off = np.zeros(len(i))
+        tol = float(np.sum(perr))
+        for k, rows in (("1", ri), ("2", rj)):
+            here = [arr[:, col[f"{a}{k}"]] for a in axes]
+            gap = box.minimum_image_columns([h - parts[a][rows] for h, a in zip(here, axes, strict=True)])
+            off = np.maximum(off, np.sqrt(sum(g * g for g in gap)))
+            tol = tol + eps * sum(np.abs(h) for h in here) / 2
+        check_against_particles(
+            block.where, block.data_line, i, j, off, np.zeros(len(i)), tol * (1 + 1e-9),
+            "distance from the pos centres to the particle positions",
+        )
+    elif "delta" in col:
+        delta = arr[:, col["delta"]]
+        rsum = parts["radius"][ri] + parts["radius"][rj]
+        eps = max(parts[POS_EPS], printed_eps(block.data, [col["delta"]]))
+        tol = 2 * float(np.sum(perr)) + eps * (rsum + np.abs(delta))
+        check_against_particles(
+            block.where, block.data_line, i, j, delta, rsum - dist, tol * (1 + 1e-9), "delta column"
+        )
 
 
 def _contact_columns(i, j, n, arr, col, dim) -> dict:

@@ -44,7 +44,12 @@ import numpy as np
 from ..tables import WALL_SIDE_RULE, Box, Snapshot
 from ._core import (
     NO_TYPE,
+    POS_EPS,
+    POS_ERR,
     Where,
+    check_against_particles,
+    position_error,
+    printed_eps,
     check_final_newline,
     read_all,
     build_snapshot,
@@ -158,12 +163,13 @@ def _read_spheres(where: Where, allow_truncated: bool = False) -> dict:
             f"unsupported textExt format {fmt!r}; expected one of {[*_TEXTEXT, 'x_y_z_r_attrs']}",
             1,
         )
-    arr = _numeric(where, b"\n".join(lines[k:]), names, k + 1)
+    body = b"\n".join(lines[k:])
+    arr = _numeric(where, body, names, k + 1)
     cols = {n: arr[:, q] for q, n in enumerate(names)}
-    return _sphere_columns(where, cols, k + 1)
+    return _sphere_columns(where, cols, k + 1, printed_eps(body, [0, 1, 2, 3]))
 
 
-def _sphere_columns(where: Where, cols, first_line) -> dict:
+def _sphere_columns(where: Where, cols, first_line, eps: float) -> dict:
     n = len(cols["x"])
     out = {
         "id": _ids(where, cols["id"], first_line) if "id" in cols else np.arange(n, dtype=np.int64)
@@ -179,6 +185,8 @@ def _sphere_columns(where: Where, cols, first_line) -> dict:
     for a in ("vx", "vy", "vz"):
         if a in cols:
             out[a] = cols[a]
+    out[POS_ERR] = position_error(eps, [cols[a] for a in "xyz"])
+    out[POS_EPS] = eps
     if "dynamic" in cols:
         out["fixed"] = cols["dynamic"] == 0
     return out
@@ -272,7 +280,7 @@ def _vtk_spheres(where: Where, raw) -> dict:
     for k, v in cols.items():
         if len(v) != len(x):
             raise where.error(f"array '{k}' has {len(v)} values for {len(x)} points")
-    return _sphere_columns(where, cols, sec.get("points_line", 1))
+    return _sphere_columns(where, cols, sec.get("points_line", 1), printed_eps(raw))
 
 
 # ------------------------------------------------------------- interactions
@@ -517,7 +525,9 @@ def iter_read_yade(
         nonspheres = meta.get("nonspheres", ())
         if cons_raw.get("_vtk") and "nonspheres" not in meta:
             nonspheres = _vtk_nonspheres(where, first_line, cons_raw, parts["id"])
-        cons, virt = _canonical(where, first_line, cons_raw, parts, bx, d, nonspheres)
+        it = meta.get("iter", [0])[0]
+        dt = t / it if t is not None and it > 0 else None  # the mean time step
+        cons, virt = _canonical(where, first_line, cons_raw, parts, bx, d, nonspheres, dt)
         if virt is not None:
             wall = wall_mask(walls, parts, bx.lo, bx.hi, bx.periodic, fixed=fixed, static=static)
             # the sphere walls get their sides from the rule, the virtual walls carry theirs
@@ -537,11 +547,14 @@ def iter_read_yade(
         )
 
 
-def _canonical(where, first_line, c, parts, box, dim, nonspheres=()) -> tuple[dict, dict | None]:
+def _canonical(
+    where, first_line, c, parts, box, dim, nonspheres=(), dt=None
+) -> tuple[dict, dict | None]:
     """Canonical contact columns, plus virtual wall particles for non-sphere bodies.
 
     ``where`` is the frame, ``first_line`` the line of the first interaction
-    (of its ``id1`` value in a VTK file).
+    (of its ``id1`` value in a VTK file), ``dt`` the time step when known
+    (for :func:`_check_penetration`).
     """
     i = _ids(where, c["id1"], first_line)
     j = _ids(where, c["id2"], first_line)
@@ -629,6 +642,8 @@ def _canonical(where, first_line, c, parts, box, dim, nonspheres=()) -> tuple[di
     sph = np.flatnonzero(~w1 & ~w2)
     out = {"i": i[sph], "j": j[sph], **columns(sph, np.zeros(len(sph), bool))}
     _check_normals_loose(where, first_line, out, parts, box, dim, rows=sph)
+    if pen is not None:
+        _check_penetration(where, first_line, out, parts, box, dim, sph, dt)
     wall_rows = np.flatnonzero(w1 ^ w2)  # wall-wall (facet-facet) pairs are no contacts
     if not len(ns):
         return out, None
@@ -721,6 +736,43 @@ def _vtk_nonspheres(where, first_line, c, sphere_ids) -> np.ndarray:
 
 #: Largest angle (rad) allowed between an exported normal and the centres' direction.
 NORMAL_LAG_TOL = 0.05
+
+
+def _check_penetration(where, first_line, cons, parts, box, dim, rows, dt) -> None:
+    """``penetrationDepth`` against ``r1 + r2 - |x2 - x1|`` from the spheres export.
+
+    Tolerance: the rounding of the printed numbers (positions within
+    ``pos_err`` per axis, so the distance within ``2 sum(pos_err)``; radii
+    and depth within ``eps`` of their value, :func:`printed_eps`), plus the
+    lag of ``ScGeom`` behind the exported positions (computed before
+    ``NewtonIntegrator`` moves the bodies): ``2 |v1 - v2| dt`` with ``dt``
+    the mean time step ``time / iter`` of the CSV header, or, without
+    velocities or a time (VTK exports), ``NORMAL_LAG_TOL (r1 + r2)``, the
+    allowance the normal gets.
+    """
+    if not len(cons["i"]):
+        return
+    ids = parts["id"]
+    order = np.argsort(ids, kind="stable")
+    ri = order[np.searchsorted(ids[order], cons["i"])]
+    rj = order[np.searchsorted(ids[order], cons["j"])]
+    axes = "xyz"[:dim]
+    d = box.minimum_image(np.column_stack([parts[a][rj] - parts[a][ri] for a in axes]))
+    rsum = parts["radius"][ri] + parts["radius"][rj]
+    expected = rsum - np.linalg.norm(d, axis=1)
+    pen = cons["overlap"]
+    eps = parts[POS_EPS]
+    tol = 2 * float(np.sum(parts[POS_ERR][:dim])) + eps * rsum + printed_eps(b"") * np.abs(pen)
+    vel = [f"v{a}" for a in axes]
+    if dt is not None and all(v in parts for v in vel):
+        dv = np.sqrt(sum((parts[v][rj] - parts[v][ri]) ** 2 for v in vel))
+        tol = tol + 2 * dv * dt
+    else:
+        tol = tol + NORMAL_LAG_TOL * rsum
+    check_against_particles(
+        where, first_line, cons["i"], cons["j"], pen, expected, tol * (1 + 1e-9),
+        "penetrationDepth", rows=rows,
+    )
 
 
 def _check_normals_loose(where, first_line, cons, parts, box, dim, rows=None) -> None:
