@@ -189,10 +189,17 @@ class GzipReader:
                 raise self._damage(
                     "the gzip data end before the end-of-stream marker (a truncated .gz file)"
                 )
+        saved = d.copy()
         try:
             out = d.decompress(chunk, self._OUT)
         except zlib.error as e:
+            # the failed call's output is lost: redo it in small steps to keep every byte
+            # decoded before the damage, so the error names the line it reached
+            self._take(_salvage(saved, chunk, self._OUT))
             raise self._damage(f"damaged gzip data ({e})") from None
+        self._take(out)
+
+    def _take(self, out: bytes) -> None:
         self._newlines += out.count(b"\n")
         self._made += len(out)
         self._pending += out
@@ -203,8 +210,8 @@ class GzipReader:
                 self._more()
             except GzipDamage as e:
                 self._error = e
-        if not self._pending and self._error is not None:
-            raise self._error
+        if self._error is not None and (n < 0 or not self._pending):
+            raise self._error  # read-all gets the error; a sized read gets the bytes first
         k = len(self._pending) if n < 0 else min(n, len(self._pending))
         out = bytes(self._pending[:k])
         del self._pending[:k]
@@ -230,6 +237,26 @@ class GzipReader:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def _salvage(d, chunk: bytes, limit: int) -> bytes:
+    """What ``d`` decodes from ``chunk`` before the byte at which it fails (at most ``limit`` bytes)."""
+    out = bytearray()
+    for a in range(0, len(chunk), 1024):
+        piece = chunk[a : a + 1024]
+        keep = d.copy()
+        try:
+            out += d.decompress(piece)
+        except zlib.error:
+            d = keep
+            for b in range(len(piece)):
+                try:
+                    out += d.decompress(piece[b : b + 1])
+                except zlib.error:
+                    return bytes(out[:limit])
+        if len(out) >= limit:
+            break
+    return bytes(out[:limit])
 
 
 def open_binary(path: str):

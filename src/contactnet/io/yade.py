@@ -641,9 +641,9 @@ def _canonical(
 
     sph = np.flatnonzero(~w1 & ~w2)
     out = {"i": i[sph], "j": j[sph], **columns(sph, np.zeros(len(sph), bool))}
-    _check_normals_loose(where, first_line, out, parts, box, dim, rows=sph)
-    if pen is not None:
+    if pen is not None:  # first: a position mismatch explains a wrong normal too
         _check_penetration(where, first_line, out, parts, box, dim, sph, dt)
+    _check_normals_loose(where, first_line, out, parts, box, dim, rows=sph)
     wall_rows = np.flatnonzero(w1 ^ w2)  # wall-wall (facet-facet) pairs are no contacts
     if not len(ns):
         return out, None
