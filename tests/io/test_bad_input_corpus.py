@@ -12,11 +12,10 @@ import gzip
 import re
 import zlib
 
-import numpy as np
 import pytest
 
 import contactnet as cn
-from contactnet.errors import ContactnetError, DumpParseError, ParameterError
+from contactnet.errors import DumpParseError, ParameterError
 
 from ._independent import SAMPLES
 
@@ -403,9 +402,7 @@ def test_duplicated_and_missing_rows(tmp_path, engine):
     dup = b"\n".join(lines[: k + 1] + [lines[k]] + lines[k + 1 :])
     err = refused(tmp_path, engine, dup)
     n = int(lines[3])
-    assert isinstance(err, ContactnetError)
-    if err.line is not None and "rows" in str(err):
-        located(err, 10 + n, frame=0)  # the first row past the header's count
+    located(err, 10 + n, frame=0)  # the first row past the header's count
     drop = b"\n".join(lines[:k] + lines[k + 1 :])
     err = refused(tmp_path, engine, drop)
     located(err, 10 + n - 1, frame=0)  # where the missing last row should be
@@ -429,5 +426,6 @@ def test_duplicate_particle_id(tmp_path):
     w[0] = lines[41].split()[0]
     lines[40] = b" ".join(w)
     err = refused(tmp_path, "lammps-particles", b"\n".join(lines))
-    assert isinstance(err, ContactnetError) and "frame 0" in str(err)
-    assert np.any([s in str(err) for s in ("duplicate", "unique", "twice")])
+    # lines[40] is line 41 and now carries the id of line 42: the second one is named
+    assert "appears twice" in str(err) and "also at line 41" in str(err)
+    located(err, 42, frame=0, timestep=176000)

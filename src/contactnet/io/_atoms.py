@@ -74,6 +74,35 @@ def int_column(block: Block, arr: np.ndarray, k: int, what: str) -> np.ndarray:
     return v.astype(np.int64)
 
 
+def check_unique_ids(block: Block, ids: np.ndarray) -> None:
+    """Refuse an atom id written twice in a frame, naming the line of its second row."""
+    if len(ids) < 2:
+        return
+    lo = int(ids.min())
+    if int(ids.max()) - lo < 4 * len(ids) + 1024:  # dense ids: one counting pass
+        counts = np.bincount(ids - lo)
+        if counts.max() <= 1:
+            return
+        dup = np.flatnonzero(counts > 1) + lo
+    else:
+        u, counts = np.unique(ids, return_counts=True)
+        if counts.max() <= 1:
+            return
+        dup = u[counts > 1]
+    rows = np.flatnonzero(np.isin(ids, dup))
+    first = {}
+    for r in rows:
+        v = int(ids[r])
+        if v in first:
+            raise block.where.error(
+                f"atom id {v} appears twice in the frame (also at line "
+                f"{block.data_line + first[v]}); expected each atom once",
+                block.data_line + int(r),
+                block.columns[block.columns.index("id")],
+            )
+        first[v] = int(r)
+
+
 _PARTICLE_COLUMNS = frozenset(
     {"id", "type", "radius", "diameter", "vx", "vy", "vz", "fx", "fy", "fz"}
     | {f"{a}{k}" for a in "xyz" for k in ("", "u", "s", "su")}
@@ -130,6 +159,7 @@ def read_particle_block(block: Block, dim: int | None):
             block.header_line,
         )
     out = {"id": int_column(block, arr, cols["id"], "atom id")}
+    check_unique_ids(block, out["id"])
     n = len(out["id"])
     if "type" in cols:
         out["type"] = int_column(block, arr, cols["type"], "atom type")
