@@ -485,8 +485,10 @@ def check_against_particles(
     Names the first few offending pairs and their lines (row ``r`` at
     ``first_line + rows[r]``, ``rows`` default ``r``).
     """
+    diff = np.subtract(found, expected)
+    np.abs(diff, out=diff)
     with np.errstate(invalid="ignore"):
-        bad = ~(np.abs(found - expected) <= tol)
+        bad = ~(diff <= tol)  # NaN is bad too
     if not bad.any():
         return
     k = np.flatnonzero(bad)

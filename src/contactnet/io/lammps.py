@@ -212,11 +212,15 @@ def _check_dist(block: Block, q: int, i, j, dist, sep, pos_err) -> None:
     ``dist`` itself is within ``eps dist`` (``eps`` from its printed digits).
     A larger difference is another run's particles or a moved particle.
     """
-    d = np.sqrt(sum(v * v for v in sep))
-    tol = 2.0 * float(np.sum(pos_err)) + printed_eps(block.data, [q]) * np.abs(dist)
-    check_against_particles(
-        block.where, block.data_line, i, j, dist, d, tol * (1 + 1e-9) + 1e-300, "dist column"
-    )
+    d = sep[0] * sep[0]
+    for v in sep[1:]:
+        d += v * v
+    np.sqrt(d, out=d)
+    # one bound for the frame (eps max|dist| instead of eps |dist| per row: looser by
+    # at most 5e-6 of the cutoff, and a scalar keeps the check at a few array passes)
+    eps = printed_eps(block.data, [q])
+    tol = (2.0 * float(np.sum(pos_err)) + eps * float(np.abs(dist).max(initial=0))) * (1 + 1e-9)
+    check_against_particles(block.where, block.data_line, i, j, dist, d, tol, "dist column")
 
 
 def _ensure_required(block: Block, kw: list, header_hint: str) -> None:
