@@ -344,10 +344,15 @@ def test_yade_rows_header_detects_a_cut_at_a_row_boundary(tmp_path):
     assert "rows=664" in str(err) and "355" in str(err)
 
 
-def test_yade_without_rows_header_still_reads_a_cut_file():
-    # documented limit: without '# rows=N' a cut at a row boundary cannot be seen
+def test_yade_without_rows_header_still_reads_a_cut_file(tmp_path):
+    # documented limit (docs/reading.md, YADE): without '# rows=N' a cut at a row
+    # boundary cannot be seen; the bundled real exports predate the line
     csv = ENGINES["yade"][0].read_bytes()
     assert b"rows=" not in csv
+    c, p = tmp_path / "c.csv", tmp_path / "p.txt"
+    c.write_bytes(b"\n".join(csv.split(b"\n")[:358]) + b"\n")
+    p.write_bytes(ENGINES["yade"][1].read_bytes())
+    assert cn.read(c, particles=p)[0].n_contacts == 355
 
 
 def test_export_snippet_writes_the_row_count():
