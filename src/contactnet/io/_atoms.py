@@ -15,7 +15,16 @@ import numpy as np
 
 from ..errors import ValidationError
 from ..tables import Box
-from ._core import FrameMatcher, check_finite, check_integers
+from ._core import (
+    NO_TYPE,
+    POS_EPS,
+    POS_ERR,
+    FrameMatcher,
+    check_finite,
+    check_integers,
+    position_error,
+    printed_eps,
+)
 from ._scan import Block, iter_blocks, parse_numeric, prefetch_blocks
 from ._walls import static_ids
 
@@ -63,6 +72,35 @@ def int_column(block: Block, arr: np.ndarray, k: int, what: str) -> np.ndarray:
                     name,
                 )
     return v.astype(np.int64)
+
+
+def check_unique_ids(block: Block, ids: np.ndarray) -> None:
+    """Refuse an atom id written twice in a frame, naming the line of its second row."""
+    if len(ids) < 2:
+        return
+    lo = int(ids.min())
+    if int(ids.max()) - lo < 4 * len(ids) + 1024:  # dense ids: one counting pass
+        counts = np.bincount(ids - lo)
+        if counts.max() <= 1:
+            return
+        dup = np.flatnonzero(counts > 1) + lo
+    else:
+        u, counts = np.unique(ids, return_counts=True)
+        if counts.max() <= 1:
+            return
+        dup = u[counts > 1]
+    rows = np.flatnonzero(np.isin(ids, dup))
+    first = {}
+    for r in rows:
+        v = int(ids[r])
+        if v in first:
+            raise block.where.error(
+                f"atom id {v} appears twice in the frame (also at line "
+                f"{block.data_line + first[v]}); expected each atom once",
+                block.data_line + int(r),
+                block.columns[block.columns.index("id")],
+            )
+        first[v] = int(r)
 
 
 _PARTICLE_COLUMNS = frozenset(
@@ -121,12 +159,13 @@ def read_particle_block(block: Block, dim: int | None):
             block.header_line,
         )
     out = {"id": int_column(block, arr, cols["id"], "atom id")}
+    check_unique_ids(block, out["id"])
     n = len(out["id"])
-    out["type"] = (
-        int_column(block, arr, cols["type"], "atom type")
-        if "type" in cols
-        else np.ones(n, np.int64)
-    )
+    if "type" in cols:
+        out["type"] = int_column(block, arr, cols["type"], "atom type")
+    else:
+        out["type"] = np.ones(n, np.int64)
+        out[NO_TYPE] = block.where.at(block.header_line, "type")
     z_name = f"z{pos_kind}"
     has_z = z_name in cols
     s = np.zeros((n, 3))
@@ -139,14 +178,23 @@ def read_particle_block(block: Block, dim: int | None):
         if not has_z:
             dim = 2
     b = block.box
+    pcols = [cols[f"{a}{pos_kind}"] for a in "xyz" if f"{a}{pos_kind}" in cols]
+    rcol = cols["radius"] if "radius" in cols else cols["diameter"]
+    eps = printed_eps(block.data, [*pcols, rcol])
+    scaled = None
     if pos_kind in ("s", "su"):
         lo, hi = b.lo, b.hi
         L = hi - lo
         xy, xz, yz = b.tilt if b.tilt is not None else (0.0, 0.0, 0.0)
+        scaled = (L, (xy, xz, yz))
+    perr = position_error(eps, [s[:, q] for q in range(3)], scaled)
+    if scaled is not None:
         x = lo[0] + s[:, 0] * L[0] + s[:, 1] * xy + s[:, 2] * xz
         y = lo[1] + s[:, 1] * L[1] + s[:, 2] * yz
         z = lo[2] + s[:, 2] * L[2]
         s = np.column_stack([x, y, z])
+    out[POS_ERR] = perr
+    out[POS_EPS] = eps
     out["x"], out["y"], out["z"] = s[:, 0], s[:, 1], s[:, 2]
     out["radius"] = arr[:, cols["radius"]] if "radius" in cols else arr[:, cols["diameter"]] / 2
     for k in ("vx", "vy", "vz", "fx", "fy", "fz"):
@@ -155,35 +203,46 @@ def read_particle_block(block: Block, dim: int | None):
     return out, box_of(block, dim), dim
 
 
-def iter_series(paths: list[str], fmt: str, kind: str | None = None) -> Iterator[Block]:
-    """The frames of several dump files, one file after the other."""
+def iter_series(
+    paths: list[str], fmt: str, kind: str | None = None, allow_truncated: bool = False
+) -> Iterator[Block]:
+    """The frames of several dump files, one file after the other (``allow_truncated``: see
+    :func:`~contactnet.io._scan.iter_blocks`)."""
     for p in paths:
-        yield from iter_blocks(p, fmt=fmt, kind=kind)
+        yield from iter_blocks(p, fmt=fmt, kind=kind, allow_truncated=allow_truncated)
 
 
 def prefetch_series(
-    paths: list[str], fmt: str, kind: str | None = None, want=None, usecols=None
+    paths: list[str],
+    fmt: str,
+    kind: str | None = None,
+    want=None,
+    usecols=None,
+    allow_truncated: bool = False,
 ) -> Iterator[Block]:
     """:func:`iter_series` with the next frame scanned and parsed in a worker thread."""
     return prefetch_blocks(
-        lambda: iter_series(paths, fmt, kind),
+        lambda: iter_series(paths, fmt, kind, allow_truncated),
         None if want is None else (lambda t: t in want),
         usecols,
     )
 
 
-def particle_matcher(paths: list[str], want=None, usecols=None) -> FrameMatcher:
+def particle_matcher(
+    paths: list[str], want=None, usecols=None, allow_truncated: bool = False
+) -> FrameMatcher:
     """A :class:`FrameMatcher` over the ``dump custom`` files ``paths``, parsed ahead."""
     return FrameMatcher(
-        prefetch_series(paths, FMT_ATOMS, "atoms", want, usecols), ", ".join(paths)
+        prefetch_series(paths, FMT_ATOMS, "atoms", want, usecols, allow_truncated),
+        ", ".join(paths),
     )
 
 
-def static_from_blocks(paths: list[str], dim_hint) -> np.ndarray | None:
+def static_from_blocks(paths: list[str], dim_hint, allow_truncated: bool = False) -> np.ndarray | None:
     """Ids that keep their position in every particle frame (``walls="auto"``)."""
 
     def frames():
-        for b in iter_series(paths, FMT_ATOMS, "atoms"):
+        for b in iter_series(paths, FMT_ATOMS, "atoms", allow_truncated):
             parts, _box, _ = read_particle_block(b, dim_hint)
             yield parts["id"], np.column_stack([parts["x"], parts["y"], parts["z"]])
 

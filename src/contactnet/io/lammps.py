@@ -42,7 +42,15 @@ from ._atoms import (
     read_particle_block,
     static_from_blocks,
 )
-from ._core import build_snapshot, check_finite, expand_paths
+from ._core import (
+    POS_ERR,
+    build_snapshot,
+    check_against_particles,
+    check_finite,
+    expand_paths,
+    position_error,
+    printed_eps,
+)
 from ._scan import Block, parse_numeric
 from ._script import ScriptInfo, parse_script
 from ._walls import check_walls_spec
@@ -143,6 +151,10 @@ def _local_frame(block: Block, kw: list, parts: dict, box: Box, granular: bool) 
 
     if "dist" in col:
         dist = arr[:, col["dist"]]
+        perr = parts.get(POS_ERR)
+        if perr is None:  # positions from elsewhere (MDAnalysis): as if printed with %g
+            perr = position_error(printed_eps(b""), [parts[a] for a in axes])
+        _check_dist(block, col["dist"], i, j, dist, separation(ri, rj), perr[:dim])
     else:
         dist = np.sqrt(sum(v * v for v in separation(ri, rj)))
     keep = dist < radsum
@@ -190,6 +202,26 @@ def _local_frame(block: Block, kw: list, parts: dict, box: Box, granular: bool) 
     return out
 
 
+def _check_dist(block: Block, q: int, i, j, dist, sep, pos_err) -> None:
+    """The ``dist`` column against the centre distance of the particles file (minimum image).
+
+    Both are printed numbers: a coordinate within ``pos_err`` (per axis, see
+    :func:`~contactnet.io._core.position_error`) makes each separation
+    component within ``2 pos_err``, so the distance within ``2 sum(pos_err)``;
+    ``dist`` itself is within ``eps dist`` (``eps`` from its printed digits).
+    A larger difference is another run's particles or a moved particle.
+    """
+    d = sep[0] * sep[0]
+    for v in sep[1:]:
+        d += v * v
+    np.sqrt(d, out=d)
+    # one bound for the frame (eps max|dist| instead of eps |dist| per row: looser by
+    # at most 5e-6 of the cutoff, and a scalar keeps the check at a few array passes)
+    eps = printed_eps(block.data, [q])
+    tol = (2.0 * float(np.sum(pos_err)) + eps * float(np.abs(dist).max(initial=0))) * (1 + 1e-9)
+    check_against_particles(block.where, block.data_line, i, j, dist, d, tol, "dist column")
+
+
 def _ensure_required(block: Block, kw: list, header_hint: str) -> None:
     missing = [k for k in ("patom1", "patom2") if k not in kw]
     if missing:
@@ -218,6 +250,7 @@ def iter_read_lammps(
     frames=None,
     dim: int | None = None,
     progress_callback=None,
+    allow_truncated: bool = False,
 ) -> Iterator[Snapshot]:
     """Yield one Snapshot per frame of a LAMMPS ``dump local`` contact dump.
 
@@ -246,6 +279,11 @@ def iter_read_lammps(
     dim : {2, 3}, optional
         Override the dimension (default: 2 when the script says so or every
         z is equal).
+    allow_truncated : bool
+        Read a file whose last line has no newline as if it had one. LAMMPS
+        ends every line with a newline, so by default such a file is
+        truncated (a cut inside the last number reads as a shorter number)
+        and refused.
 
     Yields
     ------
@@ -264,7 +302,7 @@ def iter_read_lammps(
             "with id, positions and radius (the dump local has no positions). Got None instead."
         )
     cpaths = expand_paths(path)
-    ppaths = expand_paths(particles)
+    ppaths = expand_paths(particles, "particles")
     script = parse_script(input_script) if input_script else None
     if dim is None and script is not None and script.is_2d:
         dim = 2
@@ -275,7 +313,7 @@ def iter_read_lammps(
             for s in GRANULAR_STYLES
         )
     want = None if frames is None else {int(f) for f in frames}
-    static = static_from_blocks(ppaths, dim) if walls == "auto" else None
+    static = static_from_blocks(ppaths, dim, allow_truncated) if walls == "auto" else None
 
     def contact_cols(block):  # the worker parses only the columns the frame needs
         try:
@@ -283,8 +321,10 @@ def iter_read_lammps(
         except ValueError:
             return None  # the main thread reports the bad columns= when it gets there
 
-    matcher = particle_matcher(ppaths, want, lambda b: particle_usecols(b, dim))
-    blocks = prefetch_series(cpaths, FMT_LOCAL, want=want, usecols=contact_cols)
+    matcher = particle_matcher(ppaths, want, lambda b: particle_usecols(b, dim), allow_truncated)
+    blocks = prefetch_series(
+        cpaths, FMT_LOCAL, want=want, usecols=contact_cols, allow_truncated=allow_truncated
+    )
     try:
         yield from _lammps_frames(
             blocks, matcher, want, dim, columns, script, granular, walls, static, progress_callback
