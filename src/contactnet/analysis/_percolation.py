@@ -15,14 +15,55 @@ from ._result import Result
 __all__ = ["PercolationResult", "percolation"]
 
 
-def _one_config(index: int, snap, *, r, seeds, seed_fraction, seed, axis) -> dict:
-    """Everything percolation needs from one configuration (small arrays only)."""
-    net = LinearityNetwork(snap)
+#: The three averages of the mean cluster force (docs/definitions.md §8): the mean over the sampled
+#: clusters of each cluster's own mean fn (the paper's "average cluster force"), the size-weighted
+#: pooled mean (sum of fn over the clusters / sum of their sizes) and the mean over the distinct
+#: contacts of the union of the clusters.
+AVERAGES = ("cluster", "pooled", "union")
+
+
+def force_sums(sw) -> dict:
+    """Numerators and denominators of the three F̄n averages of one sweep (every cluster, spanning included).
+
+    ``cluster``: sum over the clusters of ``fn_sum / size`` and their number;
+    ``pooled``: sum of ``fn_sum`` and of ``size`` over the clusters;
+    ``union``: ``union_fn`` and ``union_contacts``. Arrays of shape (K,).
+    """
+    ok = sw.is_cluster
+    with np.errstate(invalid="ignore", divide="ignore"):
+        means = np.where(ok, sw.fn_sum / np.maximum(sw.size, 1), 0.0)
+    out = {
+        "cluster": (means.sum(axis=0), ok.sum(axis=0)),
+        "pooled": (np.where(ok, sw.fn_sum, 0.0).sum(axis=0), np.where(ok, sw.size, 0).sum(axis=0)),
+        "union": (sw.union_fn, sw.union_contacts),
+    }
+    if not sw.forces:
+        out = {k: (np.full(num.shape, np.nan), den) for k, (num, den) in out.items()}
+    return out
+
+
+def _force_columns(out: dict, sums: dict, tag: str) -> None:
+    for avg, (num, den) in sums.items():
+        out[f"fn{tag}_{avg}_sum"] = np.asarray(num, dtype=np.float64)
+        out[f"fn{tag}_{avg}_count"] = np.asarray(den, dtype=np.int64)
+
+
+def config_sweeps(index: int, snap, net, *, r, seeds, seed_fraction, seed):
+    """The sweeps of configuration ``index``: the seeds asked for (drawn from ``SeedSequence([seed, index])``)
+    and the strong seeds (the same sweep when ``seeds="strong"``; None without forces)."""
+    rs = np.random.default_rng(np.random.SeedSequence([int(seed), int(index)]))
+    sw = net.sweep(r, seeds, seed_fraction=seed_fraction, seed=rs)
+    strong = None
+    if snap.has_forces:
+        strong = sw if isinstance(seeds, str) and seeds == "strong" else net.sweep(r, "strong")
+    return sw, strong
+
+
+def config_stats(snap, net, sw, strong, *, r, axis) -> dict:
+    """Everything percolation needs from one configuration's sweeps (small arrays only)."""
     ax = None if axis is None else axis_index(axis, snap.dim, "percolation")
     per_axis = net.thresholds("path")
     axes = sorted(per_axis) if ax is None else [ax]
-    rs = np.random.default_rng(np.random.SeedSequence([int(seed), int(index)]))
-    sw = net.sweep(r, seeds, seed_fraction=seed_fraction, seed=rs)
     span = sw.spans(axes)
     ok = sw.is_cluster & ~span
     size = np.where(ok, sw.size, 0).astype(np.float64)
@@ -39,17 +80,25 @@ def _one_config(index: int, snap, *, r, seeds, seed_fraction, seed, axis) -> dic
         "sum_s2": (size**2).sum(axis=0),
         "sum_rg": np.where(ok, sw.rg, 0.0).sum(axis=0),
         "N": sw.union_particles,
-        "fn_sum": sw.union_fn,
-        "fn_count": sw.union_contacts,
     }
-    if snap.has_forces:
-        strong = sw if isinstance(seeds, str) and seeds == "strong" else net.sweep(r, "strong")
-        out["fn_sum_strong"], out["fn_count_strong"] = strong.union_fn, strong.union_contacts
-    else:
-        out["fn_sum"] = np.full(r.size, np.nan)
-        out["fn_sum_strong"] = np.full(r.size, np.nan)
-        out["fn_count_strong"] = np.zeros(r.size, np.int64)
+    K = np.asarray(r).size
+    nan = {avg: (np.full(K, np.nan), np.zeros(K, np.int64)) for avg in AVERAGES}
+    _force_columns(out, force_sums(sw) if snap.has_forces else nan, "")
+    _force_columns(out, force_sums(strong) if strong is not None else nan, "_strong")
     return out
+
+
+def _one_config(index: int, snap, *, r, seeds, seed_fraction, seed, axis) -> dict:
+    """Everything percolation needs from one configuration (small arrays only)."""
+    net = LinearityNetwork(snap)
+    sw, strong = config_sweeps(index, snap, net, r=r, seeds=seeds, seed_fraction=seed_fraction, seed=seed)
+    return config_stats(snap, net, sw, strong, r=r, axis=axis)
+
+
+def mean_column(tag: str, average: str) -> str:
+    """Column of a mean cluster force: ``fn_mean`` + ``tag`` (``""`` or ``"_strong"``) + ``_<average>``
+    except for the per-cluster average (``fn_mean``, ``fn_mean_strong``)."""
+    return f"fn_mean{tag}" if average == "cluster" else f"fn_mean{tag}_{average}"
 
 
 def _ratio(num: np.ndarray, den: np.ndarray):
@@ -83,8 +132,17 @@ class PercolationResult(Result):
         ``r_star``, ``P`` (1.0 when ``r_star >= r``), ``n_seeds``,
         ``n_clusters`` (non-spanning sampled clusters), ``n_spanning``,
         ``sum_s``, ``sum_s2``, ``S``, ``S_site``, ``N``, ``sum_rg``, ``Rg``,
-        ``fn_sum``, ``fn_count``, ``fn_mean``, ``fn_sum_strong``,
-        ``fn_count_strong``, ``fn_mean_strong``.
+        and the sums of the three averages of the mean cluster force
+        (docs/definitions.md §8) for the seeds asked for and for the strong
+        seeds: ``fn_<avg>_sum`` / ``fn_<avg>_count`` and
+        ``fn_strong_<avg>_sum`` / ``fn_strong_<avg>_count`` with ``<avg>``
+        ``cluster`` (sum over the clusters of each one's mean fn / number of
+        clusters, spanning ones included), ``pooled`` (sum of fn over the
+        clusters / sum of their sizes) or ``union`` (sum of fn / number of
+        the distinct contacts of the union of the clusters), and the
+        configuration's ratios ``fn_mean`` (per-cluster), ``fn_mean_pooled``,
+        ``fn_mean_union`` and ``fn_mean_strong``, ``fn_mean_strong_pooled``,
+        ``fn_mean_strong_union``.
     thresholds : ndarray
         r* of each configuration (path criterion, best over the requested
         axes; ``-inf`` where nothing spans).
@@ -118,9 +176,15 @@ class PercolationResult(Result):
         (mean ``s`` over those clusters), ``N`` (mean over configurations of
         the number of distinct particles in the union of all sampled
         clusters), ``Rg`` (mean radius of gyration of the non-spanning
-        clusters), ``fn_mean`` / ``fn_mean_strong`` (mean ``fn`` over the
-        distinct contacts of the union of all clusters of the random / strong
-        seeds, pooled over configurations), ``n_clusters`` (mean number of
+        clusters), ``fn_mean`` / ``fn_mean_strong`` (the mean cluster force
+        of the seeds asked for / the strong seeds: the mean over the sampled
+        clusters of every configuration, spanning ones included, of each
+        cluster's own mean fn, pooled as ``sum of cluster means / number of
+        clusters``), ``fn_mean_pooled`` / ``fn_mean_strong_pooled`` (sum of
+        fn over the clusters / sum of their sizes), ``fn_mean_union`` /
+        ``fn_mean_strong_union`` (mean fn over the distinct contacts of the
+        union of the clusters; the ``fn_mean`` of earlier versions),
+        ``n_clusters`` (mean number of
         non-spanning clusters per configuration), each with ``<name>_err``,
         and ``n_configs``.
         """
@@ -142,8 +206,10 @@ class PercolationResult(Result):
         out["S_site"], out["S_site_err"] = _ratio(mat("sum_s"), mat("n_clusters"))
         out["N"], out["N_err"] = mean_err("N")
         out["Rg"], out["Rg_err"] = _ratio(mat("sum_rg"), mat("n_clusters"))
-        out["fn_mean"], out["fn_mean_err"] = _ratio(mat("fn_sum"), mat("fn_count"))
-        out["fn_mean_strong"], out["fn_mean_strong_err"] = _ratio(mat("fn_sum_strong"), mat("fn_count_strong"))
+        for tag in ("", "_strong"):
+            for avg in AVERAGES:
+                name = mean_column(tag, avg)
+                out[name], out[f"{name}_err"] = _ratio(mat(f"fn{tag}_{avg}_sum"), mat(f"fn{tag}_{avg}_count"))
         out["n_clusters"], out["n_clusters_err"] = mean_err("n_clusters")
         out["n_configs"] = np.full(K, n, np.int64)
         return pd.DataFrame(out)
@@ -197,12 +263,10 @@ def _config_rows(k: int, res: dict, r: np.ndarray) -> pd.DataFrame:
         "N": res["N"].astype(np.int64),
         "sum_rg": res["sum_rg"],
         "Rg": ratio(res["sum_rg"], res["n_clusters"]),
-        "fn_sum": res["fn_sum"],
-        "fn_count": res["fn_count"].astype(np.int64),
-        "fn_mean": ratio(res["fn_sum"], res["fn_count"]),
-        "fn_sum_strong": res["fn_sum_strong"],
-        "fn_count_strong": res["fn_count_strong"].astype(np.int64),
-        "fn_mean_strong": ratio(res["fn_sum_strong"], res["fn_count_strong"]),
+        **{k: v for tag in ("", "_strong") for avg in AVERAGES for k, v in (
+            (f"fn{tag}_{avg}_sum", res[f"fn{tag}_{avg}_sum"]),
+            (f"fn{tag}_{avg}_count", res[f"fn{tag}_{avg}_count"].astype(np.int64)),
+            (mean_column(tag, avg), ratio(res[f"fn{tag}_{avg}_sum"], res[f"fn{tag}_{avg}_count"])))},
     })
 
 
@@ -256,8 +320,9 @@ def percolation(data, r=None, *, seeds="random", seed_fraction: float = 0.1, see
     P(r) is exact for every r: it is the fraction of configurations whose
     threshold r* (the widest low-wall -> high-wall path, the paper's
     wall-seeded subgraphs) is ``>= r``. The sampled statistics (S, S_site,
-    Rg, n_clusters) exclude clusters spanning the chosen axes; N and the
-    mean forces use the union of all sampled clusters. The per-seed
+    Rg, n_clusters) exclude clusters spanning the chosen axes; N uses the
+    union of all sampled clusters; the mean cluster forces count every
+    cluster, spanning ones included (docs/definitions.md §8). The per-seed
     clusters come from :meth:`LinearityNetwork.sweep`.
     """
     who = "percolation"
@@ -273,11 +338,16 @@ def percolation(data, r=None, *, seeds="random", seed_fraction: float = 0.1, see
     results = map_configs(func, data, n_jobs=n_jobs, client=client, progress=progress, desc="percolation")
     if not results:
         raise bad("data", who, "one or more configurations", data)
+    params = {"r": r, "seeds": seeds if isinstance(seeds, str) else "explicit", "seed_fraction": seed_fraction,
+              "seed": seed, "axis": axis}
+    return percolation_result(results, r, params)
+
+
+def percolation_result(results: list, r: np.ndarray, params: dict) -> PercolationResult:
+    """The :class:`PercolationResult` of the per-configuration :func:`config_stats` dicts."""
     with np.errstate(invalid="ignore", divide="ignore"):
         blocks = [_config_rows(k, res, r) for k, res in enumerate(results)]
     trows = [{"config": k, "frame": res["frame"], "dim": res["dim"], "n_particles": res["n_particles"],
               "r_star": res["r_star"], **{f"r_star_{a}": v for a, v in res["r_star_axes"].items()}}
              for k, res in enumerate(results)]
-    params = {"r": r, "seeds": seeds if isinstance(seeds, str) else "explicit", "seed_fraction": seed_fraction,
-              "seed": seed, "axis": axis}
     return PercolationResult(r, pd.concat(blocks, ignore_index=True), pd.DataFrame(trows), params)
