@@ -248,17 +248,17 @@ def test_mean_force_is_percolation_fn_mean():
 
     frames = [_jittered_lattice(s) for s in range(3)]
     r = np.linspace(0.1, 0.9, 9)
-    mf = mean_force(frames, r, seed=4)
     p = percolation(frames, r, seed=4).to_frame()
-    t = mf.to_frame()
-    np.testing.assert_allclose(t["fn_mean"], p["fn_mean"])
-    np.testing.assert_allclose(t["fn_mean_strong"], p["fn_mean_strong"])
+    for average, col in (("cluster", "fn_mean"), ("union", "fn_mean_union"), ("pooled", "fn_mean_pooled")):
+        t = mean_force(frames, r, seed=4, average=average, null=0, n_boot=0).to_frame()
+        np.testing.assert_allclose(t["fn_mean"], p[col])
+        np.testing.assert_allclose(t["fn_mean_strong"], p[col.replace("fn_mean", "fn_mean_strong")])
+    mf = mean_force(frames, r, seed=4, null=0, n_boot=0)
     wall = [f.particles.set_index("id").wall for f in frames]
     allfn = np.concatenate([f.contacts.fn.to_numpy()[~(w[f.contacts.i].to_numpy() & w[f.contacts.j].to_numpy())]
                             for f, w in zip(frames, wall, strict=True)])
     assert mf.fn_all == pytest.approx(allfn.mean())
-    assert mf.r_c == pytest.approx(smoothed_maximum(r, t["fn_mean"])[0])
-    assert 0.1 <= mf.r_c <= 0.9
+    assert "null=0" in mf.r_c_reason or np.isnan(mf.r_c)
 
 
 def test_force_correlation_default_bins_and_no_errors():

@@ -86,10 +86,11 @@ def test_sampled_statistics_equal_reference(axis):
         ref = reference_stats(snap, random_seed_rows(net, 5, k, 0.3), R, axes)
         got = pc[pc["config"] == k].reset_index(drop=True)
         for i, row in enumerate(ref):
-            for key in ("n_clusters", "n_spanning", "N", "fn_count"):
-                assert got[key].iloc[i] == row[key], (k, i, key)
-            for key in ("sum_s", "sum_s2", "sum_rg", "fn_sum"):
-                assert got[key].iloc[i] == pytest.approx(row[key], rel=1e-9, abs=1e-9), (k, i, key)
+            # the reference's fn_sum / fn_count are over the union of the clusters
+            for key, col in (("n_clusters",) * 2, ("n_spanning",) * 2, ("N",) * 2, ("fn_count", "fn_union_count")):
+                assert got[col].iloc[i] == row[key], (k, i, key)
+            for key, col in (("sum_s",) * 2, ("sum_s2",) * 2, ("sum_rg",) * 2, ("fn_sum", "fn_union_sum")):
+                assert got[col].iloc[i] == pytest.approx(row[key], rel=1e-9, abs=1e-9), (k, i, key)
             if row["sum_s"] > 0:
                 assert got["S"].iloc[i] == pytest.approx(row["sum_s2"] / row["sum_s"])
                 assert got["S_site"].iloc[i] == pytest.approx(row["sum_s"] / row["n_clusters"])
@@ -105,7 +106,7 @@ def test_sampled_statistics_equal_reference(axis):
     assert np.allclose(df["S"], S, equal_nan=True)
     assert np.allclose(df["S_site"], S_site, equal_nan=True)
     assert np.allclose(df["Rg"], Rg, equal_nan=True)
-    assert np.allclose(df["fn_mean"], fn_mean, equal_nan=True)
+    assert np.allclose(df["fn_mean_union"], fn_mean, equal_nan=True)
     assert np.allclose(df["n_clusters"], A["n_clusters"].mean(0))
     # the standard error of a pooled ratio, written out (delta method over configurations)
     n = len(snaps)
@@ -127,11 +128,12 @@ def test_strong_seed_forces():
         fn_sum += [x["fn_sum"] for x in ref]
         fn_cnt += [x["fn_count"] for x in ref]
     with np.errstate(invalid="ignore"):
-        assert np.allclose(res.to_frame()["fn_mean_strong"], fn_sum / fn_cnt, equal_nan=True)
+        assert np.allclose(res.to_frame()["fn_mean_strong_union"], fn_sum / fn_cnt, equal_nan=True)
     # no forces: the force columns are NaN, the rest is unchanged
     nof = [rgg_snapshot(60, seed=100 + k, forces=False) for k in range(2)]
     df = percolation(nof, r=R, seed=1).to_frame()
-    assert df["fn_mean"].isna().all() and df["fn_mean_strong"].isna().all()
+    force_cols = [c for c in df.columns if c.startswith("fn_mean") and not c.endswith("_err")]
+    assert len(force_cols) == 6 and df[force_cols].isna().all().all()
     assert np.allclose(df["S"], res.to_frame()["S"], equal_nan=True)
 
 

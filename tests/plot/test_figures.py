@@ -119,7 +119,8 @@ def test_results_plot_delegates_and_has_notebook_repr():
     mf = cn.mean_force(ds, seed=0)
     ax = mf.plot(rg=False)
     np.testing.assert_allclose(ax.get_lines()[0].get_ydata(), mf.curve.fn_mean / mf.fn_all)
-    assert f"{mf.r_c:.4g}" in mf._repr_html_()
+    # a lattice has no peak of F̄n: r_c is NaN (shown "n/a") with its reason
+    assert (f"{mf.r_c:.4g}" if np.isfinite(mf.r_c) else "n/a") in mf._repr_html_()
 
 
 def test_fabric_notebook_repr_names_the_principal_values():

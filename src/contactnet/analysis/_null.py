@@ -24,14 +24,25 @@ __all__ = ["shuffle_forces"]
 FORCE_VECTOR_COLUMNS = ("fx", "fy", "fz")
 
 
+def network_permutation(snap: Snapshot, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """The network contact rows of a frame and the permutation ``rng`` draws for them.
+
+    Contact ``rows[i]`` receives the forces of ``rows[perm[i]]``; the one
+    draw :func:`shuffle_forces` makes, so that a null computed from the
+    permutation alone (``mean_force(..., null=K)``) uses the same shuffles.
+    """
+    rows = np.flatnonzero(snap.network_mask())
+    return rows, rng.permutation(rows.size)
+
+
 def shuffle_snapshot(snap: Snapshot, rng: np.random.Generator, who: str = "shuffle_forces") -> Snapshot:
     """One frame with its ``(fn, ft)`` pairs permuted among the network contacts by ``rng``."""
     c = snap.contacts
     require_forces(snap, who)
     fn = c["fn"].to_numpy(dtype=np.float64).copy()
     ft = c["ft"].to_numpy(dtype=np.float64).copy()
-    rows = np.flatnonzero(snap.network_mask())
-    take = rows[rng.permutation(rows.size)]
+    rows, perm = network_permutation(snap, rng)
+    take = rows[perm]
     fn[rows] = fn[take]
     ft[rows] = ft[take]
     out = c.drop(columns=[k for k in FORCE_VECTOR_COLUMNS if k in c.columns])
