@@ -28,13 +28,17 @@ def test_default_run_on_bundled_sample_matches_api(tmp_path, capsys):
 
     ds = cn.datasets.load("lammps-compress-2d")
     mf = cn.mean_force(ds, seed=0)
-    assert summary["r_c"] == pytest.approx(mf.r_c, abs=1e-12)
+    assert summary["r_c"] == pytest.approx(mf.r_c, abs=1e-12, nan_ok=True)
+    assert summary["r_c_reason"] == mf.r_c_reason
     perc = cn.percolation(ds, seed=0)
     np.testing.assert_allclose(summary["r_star_mean"], perc.thresholds.mean())
     # the exact threshold of each frame, recomputed from the network directly
     direct = [cn.LinearityNetwork(s).threshold() for s in ds]
     np.testing.assert_allclose(summary["r_star_mean"], np.mean(direct))
-    assert f"| critical linearity r_c | {mf.r_c:.4g} |" in md
+    assert f"| critical linearity r_c | {mf.r_c:.4g} |" in md or not np.isfinite(mf.r_c)
+    # the force statistics are computed where the frames percolate, and the report says where
+    assert summary["P_at_r_analysis"] > 0
+    assert f"r = {summary['r_analysis']:.4g}" in summary["r_c_method"] and "where P =" in md
     assert f"| exact percolation threshold r*, mean over frames | {np.mean(direct):.4g} |" in md
     fc = cn.force_correlation(ds, summary["r_analysis"], seed=0)
     b = fc.fits[(fc.fits.model == "power") & (fc.fits.parameter == "b")].value.iloc[0]
@@ -60,6 +64,22 @@ def test_report_on_each_engine_sample(tmp_path, name):
     for f in FIGURES:
         assert (out / f"{f}.png").exists(), f
     assert "summary" not in {p.name for p in tmp_path.glob(".*")}
+
+
+def test_r_c_falls_back_to_the_median_threshold_without_a_peak():
+    from types import SimpleNamespace
+
+    from contactnet._report import choose_r_c
+
+    ds = cn.datasets.load("dem-isotropic-2d")
+    perc = cn.percolation(ds, r=[0.5, 0.6, 0.7])
+    no_peak = SimpleNamespace(r_c=float("nan"), r_c_reason="no local maximum stands out of the noise",
+                              r_c_interval=(float("nan"), float("nan")))
+    rc = choose_r_c(no_peak, perc)
+    med = float(np.median(perc.thresholds[np.isfinite(perc.thresholds)]))
+    assert math.isnan(rc["r_c"]) and rc["r_analysis"] == pytest.approx(round(med, 4))
+    assert "median threshold" in rc["r_c_method"] and "no local maximum" in rc["r_c_method"]
+    assert rc["P_at_r_analysis"] >= 0.5
 
 
 def test_settled_bed_gets_a_free_surface():

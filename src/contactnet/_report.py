@@ -42,28 +42,60 @@ class Report:
     snapshot: object = None
 
 
-def _bootstrap_rc(perc, n_boot: int, seed: int, window: int) -> tuple[float, float, float]:
-    """Bootstrap over configurations of the r of the smoothed F̄n(r) maximum: (std, lo95, hi95)."""
-    from .analysis._forces import smoothed_maximum
+def choose_r_c(mf, perc, *, seed: int = 0) -> dict:
+    """Which r_c the report gives and at which r it computes the force statistics.
 
-    pc = perc.per_config
-    n, K = perc.n_configs, perc.r.size
-    if n < 3:
-        return float("nan"), float("nan"), float("nan")
-    fs = pc["fn_sum"].to_numpy(dtype=np.float64).reshape(n, K)
-    fc = pc["fn_count"].to_numpy(dtype=np.float64).reshape(n, K)
-    rng = np.random.default_rng(np.random.SeedSequence([seed, 7]))
-    est = []
-    for _ in range(n_boot):
-        k = rng.integers(0, n, n)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            y = fs[k].sum(0) / fc[k].sum(0)
-        est.append(smoothed_maximum(perc.r, y, window=window)[0])
-    est = np.asarray(est)
-    est = est[np.isfinite(est)]
-    if est.size < 3:
-        return float("nan"), float("nan"), float("nan")
-    return float(est.std(ddof=1)), float(np.percentile(est, 2.5)), float(np.percentile(est, 97.5))
+    1. Several system sizes (at least 3 distinct grain counts, 2 or more
+       configurations each): finite-size scaling of the exact thresholds
+       (docs/definitions.md §11).
+    2. Otherwise the peak of the mean cluster force F̄n(r) (``mf.r_c``: the
+       first significant peak where clusters are large, above the
+       force-shuffled null).
+    3. When that is NaN: the median of the per-frame thresholds r* (where
+       P(r) = 1/2), and the report says so.
+
+    Returns a dict with ``r_c``, ``r_c_method``, ``r_c_reason``,
+    ``r_c_ci95``, ``r_analysis``, ``P_at_r_analysis``.
+    """
+    thr = perc.thresholds
+    finite = thr[np.isfinite(thr)]
+    tt = perc.threshold_table
+    counts = tt["n_particles"].value_counts()
+    sizes = counts[counts >= 2]
+    out = {"r_c_reason": mf.r_c_reason, "r_c_ci95": list(mf.r_c_interval)}
+    if sizes.size >= 3:
+        from .analysis import finite_size_scaling
+
+        df = tt[tt["n_particles"].isin(sizes.index)].copy()
+        df["L"] = df["n_particles"].astype(float) ** (1.0 / df["dim"].astype(float))
+        fss = finite_size_scaling(df[["L", "config", "r_star", "n_particles", "dim"]], n_boot=200, seed=seed,
+                                  collapse=False, progress=False)
+        est = fss.estimates.set_index("quantity")
+        r_c = float(est.loc["r_c", "value"])
+        out.update(r_c=r_c, r_c_method=f"finite-size scaling of r* over {sizes.size} system sizes (eq. S11)",
+                   r_c_ci95=[float(est.loc["r_c", "ci_low"]), float(est.loc["r_c", "ci_high"])])
+    elif np.isfinite(mf.r_c):
+        r_c = float(mf.r_c)
+        out.update(r_c=r_c, r_c_method="peak of the mean cluster force F̄n(r), random seeds (paper Fig. 3b, "
+                   f"S2.1): {mf.r_c_reason}")
+    else:
+        r_c = float("nan")
+        out.update(r_c=r_c, r_c_method=f"no r_c from the mean cluster force ({mf.r_c_reason})")
+    if np.isfinite(r_c):
+        r_use, how = r_c, "r_c"
+    elif finite.size:
+        r_use, how = float(np.median(finite)), "the median threshold r* (P = 1/2), since r_c is undefined"
+    else:
+        r_use, how = 0.6, "r = 0.6 (no r_c and no frame spans)"
+    r_use = float(np.clip(np.round(r_use, 4), 0.01, 1.0))
+    P = float(np.mean(thr >= r_use))
+    note = f"force statistics at r = {r_use:.4g} ({how}), where P = {P:.3g}"
+    if P == 0:
+        note += "; no frame percolates there"
+        log.warning("contactnet analyze: %s", note)
+    out.update(r_analysis=r_use, P_at_r_analysis=P, r_analysis_method=note)
+    out["r_c_method"] += f"; {note}"
+    return out
 
 
 _AXES = "xyz"
@@ -164,16 +196,16 @@ def build_report(ds, *, seed: int = 0, axis=None, seed_fraction: float = 0.1, n_
         # lazily, one frame at a time: a disk-backed dataset is never held in memory
         ds = _FreeSurfaceView(ds)
     window = 5
-    mf = mean_force(ds, seed=seed, seed_fraction=seed_fraction, axis=axis, window=window,
+    mf = mean_force(ds, seed=seed, seed_fraction=seed_fraction, axis=axis, window=window, n_boot=n_boot,
                     progress=progress, n_jobs=n_jobs)
     perc = mf.percolation
     ptab = perc.to_frame()
     thr = perc.thresholds
     finite = thr[np.isfinite(thr)]
-    r_c = float(mf.r_c)
-    rc_std, rc_lo, rc_hi = _bootstrap_rc(perc, n_boot, seed, window)
-    r_use = r_c if np.isfinite(r_c) else (float(np.median(finite)) if finite.size else 0.6)
-    r_use = float(np.clip(np.round(r_use, 4), 0.01, 1.0))
+    rc = choose_r_c(mf, perc, seed=seed)
+    r_c, r_use = rc["r_c"], rc["r_analysis"]
+    boot = mf.r_c_boot[np.isfinite(mf.r_c_boot)]
+    rc_std = float(boot.std(ddof=1)) if boot.size > 1 else float("nan")
 
     fc = force_correlation(ds, r_use, seed=seed, progress=progress)
     fd = force_distribution(ds, r=[None, r_use], seed=seed, progress=progress).to_frame()
@@ -208,11 +240,14 @@ def build_report(ds, *, seed: int = 0, axis=None, seed_fraction: float = 0.1, n_
         "r_star_std": float(finite.std(ddof=1)) if finite.size > 1 else float("nan"),
         "frames_spanning_at_r0": int(finite.size),
         "r_c": r_c,
-        "r_c_method": "maximum of the smoothed mean cluster force F̄n(r), random seeds (paper Fig. S2.1)",
+        "r_c_method": rc["r_c_method"],
+        "r_c_reason": rc["r_c_reason"],
         "r_c_bootstrap_std": rc_std,
-        "r_c_ci95": [rc_lo, rc_hi],
+        "r_c_ci95": rc["r_c_ci95"],
+        "F_peak_rel": float(mf.peak.get("height", float("nan"))),
         "r_analysis": r_use,
-        "P_at_r_analysis": float(np.mean(thr >= r_use)),
+        "r_analysis_method": rc["r_analysis_method"],
+        "P_at_r_analysis": rc["P_at_r_analysis"],
         "fn_mean_all": float(mf.fn_all),
         "C_F_power_a": float(pw.get("a", float("nan"))),
         "C_F_power_b": float(pw.get("b", float("nan"))),
