@@ -869,7 +869,7 @@ def _mean_force_frame(index, snap, *, r, seeds, seed_fraction, seed, axis, avera
         return out
     fnp = np.empty((J, m))
     for j in range(J):
-        rows, perm = network_permutation(snap, frame_rng(null_seed + j, index))
+        _rows, perm = network_permutation(snap, frame_rng(null_seed + j, index))
         fnp[j] = fn_net[perm]  # rows == net.contact_rows: the forces shuffle_forces(seed=null_seed + j) gives
     # strong seeds of each shuffled frame, chosen as LinearityNetwork.seed_rows("strong") would
     strong_mask = np.stack([fnp[j] >= np.nanmean(fnp[j]) for j in range(J)])  # (J, m)
