@@ -1,6 +1,7 @@
 """`contactnet analyze` end to end: files written, numbers equal to the Python API."""
 
 import json
+import math
 
 import numpy as np
 import pytest

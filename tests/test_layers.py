@@ -128,8 +128,6 @@ LIBRARY_NAMES = {"_replace", "_asdict", "_fields", "_make", "_field_defaults", "
 # fix after merging (each: "<module> uses <name>"). Entries that no longer
 # occur fail the test too, so the list only shrinks.
 ALLOWED_VIOLATIONS = {
-    # the report reads a helper of the forces analysis
-    "contactnet._report uses contactnet.analysis._forces.smoothed_maximum",
     # the RGG ensemble runs its thresholds-only configurations on the same
     # executor as percolation; map_configs (analysis/_ensemble.py) has no
     # public name yet
