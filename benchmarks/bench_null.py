@@ -3,7 +3,7 @@
 ``mean_force(ds, null=K)`` computes the K null curves from the cluster
 memberships of the real run (one bucket search per seed that is random, or
 strong in some shuffle, then a sum over each cluster per shuffle;
-``contactnet.analysis._membership``). The alternative is K separate runs
+``LinearityNetwork.force_sums``). The alternative is K separate runs
 ``mean_force(shuffle_forces(ds, seed=k), null=0)``, each repeating every
 cluster search. Both give the same numbers (tests/analysis/test_mean_force.py);
 this times them in the same process, after a warm-up that compiles the numba

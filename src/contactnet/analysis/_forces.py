@@ -853,7 +853,6 @@ def smoothed_maximum(r, y, *, window: int = 5) -> tuple[float, np.ndarray]:
 
 def _mean_force_frame(index, snap, *, r, seeds, seed_fraction, seed, axis, average, null, null_seed) -> dict:
     """One frame: the percolation sums of both sweeps, ``<fn>`` sums, and the null sums of ``null`` shuffles."""
-    from ._membership import permuted_force_sums
     from ._null import network_permutation
     from ._percolation import config_stats, config_sweeps
 
@@ -879,11 +878,11 @@ def _mean_force_frame(index, snap, *, r, seeds, seed_fraction, seed, axis, avera
     else:
         main_pos, main_use = pos, np.ones((pos.size, J), bool)
     spos = np.flatnonzero(strong_mask.any(axis=0))
-    sums_strong = permuted_force_sums(net, r, spos, strong_mask[:, spos].T, fnp)[average]
+    sums_strong = net.force_sums(r, net.contact_rows[spos], fnp, use=strong_mask[:, spos].T)[average]
     if main_use is None:
         out["null"] = out["null_strong"] = sums_strong
     else:
-        out["null"] = permuted_force_sums(net, r, main_pos, main_use, fnp)[average]
+        out["null"] = net.force_sums(r, net.contact_rows[main_pos], fnp, use=main_use)[average]
         out["null_strong"] = sums_strong
     return out
 

@@ -426,3 +426,108 @@ def cluster_levels(indptr, dst, level, n_levels, seeds, head, disp, pos, unwrap,
             b[v] = 0
             done[v] = False
             parent[v] = -1
+
+
+@nb.njit(cache=True, nogil=True)
+def permuted_sums(indptr, dst, lev, K, seeds, use, fnp, mean_sum, n_cl, pooled_fn, pooled_size, union_level):
+    """Per-seed cluster levels by a bucket maximin search (reset per seed, O(edges reached)),
+    and the per-cluster, pooled and union force sums of J force assignments on them
+    (:meth:`LinearityNetwork.force_sums`)."""
+    nv = indptr.size - 1
+    J = fnp.shape[0]
+    best = np.zeros(nv, np.int32)
+    done = np.zeros(nv, np.bool_)
+    head = np.full(K + 1, -1, np.int64)
+    cap = dst.size + 2
+    ent_v = np.empty(cap, np.int64)
+    ent_nx = np.empty(cap, np.int64)
+    touched = np.empty(nv, np.int64)
+    clev = np.zeros(nv // 2, np.int32)
+    members = np.empty(nv // 2, np.int64)
+    hsum = np.zeros((J, K + 1))
+    hcnt = np.zeros(K + 1, np.int64)
+    for si in range(seeds.size):
+        q = seeds[si]
+        a, b = 2 * q, 2 * q + 1
+        sl = 0
+        for e in range(indptr[a], indptr[b + 1]):  # out-edges of both directions
+            if lev[e] > sl:
+                sl = lev[e]
+        if sl == 0:
+            continue
+        n_t = 0
+        n_e = 0
+        for v in (a, b):
+            best[v] = K
+            ent_v[n_e] = v
+            ent_nx[n_e] = head[K]
+            head[K] = n_e
+            n_e += 1
+        for L in range(K, 0, -1):
+            while head[L] != -1:
+                i = head[L]
+                head[L] = ent_nx[i]
+                v = ent_v[i]
+                if done[v] or best[v] != L:
+                    continue
+                done[v] = True
+                touched[n_t] = v
+                n_t += 1
+                for e in range(indptr[v], indptr[v + 1]):
+                    w = dst[e]
+                    nl = L if lev[e] > L else lev[e]
+                    if nl > best[w] and not done[w]:
+                        best[w] = nl
+                        if n_e >= cap:  # cannot happen: one entry per improving edge
+                            n_e = cap - 1
+                        ent_v[n_e] = w
+                        ent_nx[n_e] = head[nl]
+                        head[nl] = n_e
+                        n_e += 1
+        n_m = 0
+        for t in range(n_t):
+            v = touched[t]
+            c = v >> 1
+            if clev[c] == 0:
+                members[n_m] = c
+                n_m += 1
+            lv = best[v] if c != q else sl
+            if lv > sl:
+                lv = sl
+            if lv > clev[c]:
+                clev[c] = lv
+        for t in range(n_m):
+            c = members[t]
+            lv = clev[c]
+            hcnt[lv] += 1
+            for j in range(J):
+                if use[si, j]:
+                    hsum[j, lv] += fnp[j, c]
+                    if lv > union_level[j, c]:
+                        union_level[j, c] = lv
+        # suffix sums: the cluster at level k holds the contacts of level >= k
+        size = 0
+        acc = np.zeros(J)
+        for k in range(K, 0, -1):
+            size += hcnt[k]
+            for j in range(J):
+                acc[j] += hsum[j, k]
+            if k <= sl:
+                for j in range(J):
+                    if use[si, j]:
+                        n_cl[j, k - 1] += 1
+                        pooled_size[j, k - 1] += size
+                        pooled_fn[j, k - 1] += acc[j]
+                        mean_sum[j, k - 1] += acc[j] / size
+        # reset
+        for t in range(n_t):
+            v = touched[t]
+            best[v] = 0
+            done[v] = False
+        for t in range(n_m):
+            clev[members[t]] = 0
+        for k in range(K + 1):
+            hcnt[k] = 0
+            head[k] = -1
+            for j in range(J):
+                hsum[j, k] = 0.0

@@ -18,6 +18,7 @@ from .._args import (
 from ..errors import ParameterError
 from ._build import build_arrays
 from ._kernels import reach, widest
+from ._membership import force_sums
 from ._sweep import ClusterSweep, run_sweep
 
 __all__ = ["LinearityNetwork"]
@@ -432,6 +433,52 @@ class LinearityNetwork:
         return idx.astype(np.int64)
 
     # ------------------------------------------------------ cluster statistics
+    def force_sums(self, r, seeds, forces, *, use=None) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """Cluster force sums of J force assignments on the same clusters (docs/definitions.md §8, §12).
+
+        Clusters depend on the geometry alone, so the force-shuffled null of
+        the mean cluster force needs no new search per shuffle: each seed's
+        membership levels (the largest r at which a contact is in its
+        cluster) are found once and every assignment is summed over them.
+
+        Parameters
+        ----------
+        r : array_like of float
+            Linearities in [0, 1].
+        seeds : array_like of int
+            Seed contacts, as rows of ``snapshot.contacts`` in this network.
+        forces : array_like, shape (J, n_network_contacts)
+            Normal force of each network contact (in :attr:`contact_rows`
+            order) under each of J assignments, force units.
+        use : array_like of bool, shape (n_seeds, J), optional
+            Which seeds count for each assignment (default: all).
+
+        Returns
+        -------
+        dict
+            ``"cluster"``: (sum over clusters of each cluster's mean force,
+            number of clusters); ``"pooled"``: (sum of the forces over the
+            clusters, sum of their sizes); ``"union"``: (sum of the forces of
+            the distinct contacts of the union of the clusters, their
+            number); each array of shape (J, len(r)).
+
+        Notes
+        -----
+        One bucket search per seed, O(edges reached) each, without the giant
+        component sharing of :meth:`sweep`, plus O(cluster size) per seed and
+        assignment for the sums.
+        """
+        r_grid = check_r_grid(r, "LinearityNetwork.force_sums", negative=self.keep_nonpositive)
+        fnp = np.ascontiguousarray(np.atleast_2d(np.asarray(forces, dtype=np.float64)))
+        if fnp.shape[1] != self.contact_rows.size:
+            raise ParameterError(
+                f"The 'forces' parameter of LinearityNetwork.force_sums must have one column per network "
+                f"contact ({self.contact_rows.size}). Got shape {fnp.shape} instead.")
+        pos = np.array([self._position_of_row(q) for q in np.asarray(seeds, dtype=np.int64).ravel()], np.int64)
+        J = fnp.shape[0]
+        use = np.ones((pos.size, J), bool) if use is None else np.asarray(use, dtype=bool).reshape(pos.size, J)
+        return force_sums(self._built, r_grid, pos, np.ascontiguousarray(use), fnp)
+
     def sweep(self, r, seeds="random", *, seed_fraction: float = 0.1, seed=0,
               share_giant: bool = True) -> ClusterSweep:
         """The cluster of every seed at every linearity of ``r``, in one pass.
