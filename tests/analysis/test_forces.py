@@ -192,7 +192,7 @@ def test_force_correlation_matches_double_loop(which):
     snap = _jittered_lattice(1) if which == "lattice" else _with_random_forces(rgg(6, periodic=True, seed=2), 2)
     r = 0.7
     edges = np.linspace(0, 0.5 * snap.box.lengths.min(), 7)
-    res = force_correlation(snap, r, bins=edges)
+    res = force_correlation(snap, r, bins=edges, subnetwork="triplets")
     rows, net = _brute_subnetwork(snap, r)
     fn = snap.contacts.fn.to_numpy()
     w = fn - fn[net].mean()
@@ -297,8 +297,9 @@ def test_all_seeds_cover_the_subnetwork():
     # Every contact of the subnetwork seeds a cluster, and every cluster lies in the
     # subnetwork: with seed_fraction = 1 the union of the clusters is the subnetwork.
     snap = _jittered_lattice(8)
-    a = force_correlation(snap, 0.75, bins=[0, 2, 5]).to_frame()
-    b = force_correlation(snap, 0.75, bins=[0, 2, 5], seeds="random", seed_fraction=1.0).to_frame()
-    pd.testing.assert_frame_equal(a, b)
-    c = force_correlation(snap, 0.75, bins=[0, 2, 5], seeds="random", seed_fraction=0.2, seed=1).to_frame()
+    a = force_correlation(snap, 0.75, bins=[0, 2, 5], subnetwork="triplets").to_frame()
+    b = force_correlation(snap, 0.75, bins=[0, 2, 5], subnetwork="clusters", seed_fraction=1.0).to_frame()
+    assert (a["n_clusters"] == 0).all() and (b["n_clusters"] > 0).all()
+    pd.testing.assert_frame_equal(a.drop(columns="n_clusters"), b.drop(columns="n_clusters"))
+    c = force_correlation(snap, 0.75, bins=[0, 2, 5], subnetwork="clusters", seed_fraction=0.2, seed=1).to_frame()
     assert (c["n_contacts"] <= a["n_contacts"]).all()

@@ -28,6 +28,7 @@ __all__ = [
     "network",
     "r_list",
     "require_forces",
+    "sampled_clusters",
     "selected_rows",
 ]
 
@@ -118,19 +119,46 @@ def network(snap: Snapshot, **kwargs):
     return LinearityNetwork(snap, **kwargs)
 
 
+def sampled_clusters(net, r, *, seeds="random", seed_fraction=0.1, seed=0) -> tuple[list, np.ndarray]:
+    """The distinct sampled clusters at ``r`` and how many seeds grew each.
+
+    Every seed option of ``LinearityNetwork.clusters``; seeds that are no
+    cluster (no kept triplet) are left out. Seeds that grow the same set of
+    contacts (e.g. every seed in the giant strongly connected component)
+    give one entry. Returns ``(members, multiplicity)``: a list of sorted
+    contact-row arrays and an int64 array of the number of seeds behind each
+    (docs/definitions.md §4, §7).
+    """
+    cl = net.clusters(r, seeds=seeds, seed_fraction=seed_fraction, seed=seed)
+    index: dict = {}
+    members: list = []
+    mult: list = []
+    for s in cl["seed_row"].to_numpy():
+        m = np.sort(np.asarray(net.cluster_members(int(s), r), dtype=np.int64))
+        key = (m.size, m.tobytes())
+        k = index.get(key)
+        if k is None:
+            index[key] = len(members)
+            members.append(m)
+            mult.append(1)
+        else:
+            mult[k] += 1
+    return members, np.asarray(mult, dtype=np.int64)
+
+
 def selected_rows(net, r, *, seeds=None, seed_fraction=0.1, seed=0) -> np.ndarray:
     """Contact rows of the subnetwork at ``r`` (``seeds=None``) or of the sampled clusters.
 
     ``seeds=None`` gives the subnetwork of docs/definitions.md §3 (contacts in
     at least one triplet with ``r_t >= r``); any seed option of ``clusters``
-    gives the union of the contacts of the clusters grown from those seeds.
+    gives the union of the contacts of the clusters grown from those seeds
+    (:func:`sampled_clusters`).
     """
     if seeds is None:
         return np.asarray(net.subnetwork_contacts(r), dtype=np.int64)
-    cl = net.clusters(r, seeds=seeds, seed_fraction=seed_fraction, seed=seed)
-    if len(cl) == 0:
+    parts, _ = sampled_clusters(net, r, seeds=seeds, seed_fraction=seed_fraction, seed=seed)
+    if not parts:
         return np.zeros(0, np.int64)
-    parts = [np.asarray(net.cluster_members(int(s), r), dtype=np.int64) for s in cl["seed_row"].to_numpy()]
     return np.unique(np.concatenate(parts))
 
 

@@ -38,6 +38,7 @@ from ._common import (
     network,
     r_list,
     require_forces,
+    sampled_clusters,
     selected_rows,
 )
 from ._ensemble import iter_configs, resolve_config, run_ensemble
@@ -48,6 +49,7 @@ __all__ = [
     "ForceDistribution",
     "ForceResponse",
     "MeanForce",
+    "compare_fits",
     "fit_correlation",
     "force_correlation",
     "force_distribution",
@@ -56,6 +58,7 @@ __all__ = [
     "mean_force",
     "smoothed_maximum",
     "weighted_pair_sums",
+    "within_cluster_pair_sums",
 ]
 
 
@@ -148,6 +151,91 @@ def weighted_pair_sums(points, weights, edges, box, *, errors: bool = True) -> t
 
 
 
+#: Clusters up to this many contacts are pair-summed by explicit pair arrays
+#: (all their pairs at once, vectorised across clusters of one size); larger
+#: ones by the k-d tree of :func:`weighted_pair_sums`.
+SMALL_CLUSTER = 48
+_PAIR_CHUNK = 2_000_000
+
+
+def _bin_of(dist: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Bin index of each distance (``l_k < d <= l_{k+1}``, as the tree counts); -1 outside."""
+    k = np.searchsorted(edges, dist, side="left") - 1
+    return np.where((k >= 0) & (k < edges.size - 1), k, -1)
+
+
+def within_cluster_pair_sums(points, weights, clusters, multiplicity, edges, box, *,
+                             errors: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pair counts and sums of ``w_i w_j`` over pairs of contacts in the same cluster.
+
+    Each cluster contributes all unordered pairs of its distinct contacts,
+    times its ``multiplicity`` (the number of seeds that grew it); a pair in
+    two clusters counts twice (docs/definitions.md §8, "within").
+
+    Parameters
+    ----------
+    points : array_like, shape (m, dim)
+        Contact points of every contact of the frame (indexed by the rows in
+        ``clusters``).
+    weights : array_like, shape (m,)
+        The weight of each contact (``F'``).
+    clusters : list of int arrays
+        Contact rows of each cluster (distinct within a cluster).
+    multiplicity : array_like of int, shape (len(clusters),)
+        How many times each cluster counts.
+    edges, box, errors
+        As in :func:`weighted_pair_sums`.
+
+    Returns
+    -------
+    pairs, s1, s2 : numpy.ndarray, shape (n_bins,)
+        As :func:`weighted_pair_sums`, summed over the clusters.
+
+    Notes
+    -----
+    Clusters of at most ``SMALL_CLUSTER`` contacts are grouped by size and
+    all their pairs formed at once (``numpy.triu_indices``, minimum image,
+    ``numpy.bincount``); larger clusters go through the k-d tree of
+    :func:`weighted_pair_sums`. No Python loop over pairs.
+    """
+    edges = np.asarray(edges, dtype=np.float64)
+    nb = edges.size - 1
+    pts = np.asarray(points, dtype=np.float64)
+    w = np.asarray(weights, dtype=np.float64)
+    mult = np.asarray(multiplicity, dtype=np.float64)
+    _tree_points(pts[:1], box)  # refuses periodic triclinic boxes, as the tree does
+    n, s1, s2 = np.zeros(nb), np.zeros(nb), np.zeros(nb)
+    sizes = np.array([c.size for c in clusters], dtype=np.int64)
+    for k in np.flatnonzero(sizes > SMALL_CLUSTER):
+        c = np.asarray(clusters[k], dtype=np.int64)
+        a, b, e = weighted_pair_sums(pts[c], w[c], edges, box, errors=errors)
+        n += mult[k] * a
+        s1 += mult[k] * b
+        s2 += mult[k] * e
+    for size in np.unique(sizes[(sizes >= 2) & (sizes <= SMALL_CLUSTER)]):
+        ks = np.flatnonzero(sizes == size)
+        iu, ju = np.triu_indices(int(size), 1)
+        per_chunk = max(1, _PAIR_CHUNK // iu.size)
+        for lo in range(0, ks.size, per_chunk):
+            kk = ks[lo: lo + per_chunk]
+            rows = np.stack([np.asarray(clusters[k], dtype=np.int64) for k in kk])  # (nk, size)
+            A, B = rows[:, iu].ravel(), rows[:, ju].ravel()
+            d = box.minimum_image(pts[B] - pts[A])
+            binned = _bin_of(np.sqrt(np.einsum("ij,ij->i", d, d)), edges)
+            ok = binned >= 0
+            m = np.repeat(mult[kk], iu.size)[ok]
+            ww = (w[A] * w[B])[ok]
+            binned = binned[ok]
+            n += np.bincount(binned, weights=m, minlength=nb)
+            s1 += np.bincount(binned, weights=m * ww, minlength=nb)
+            if errors:
+                s2 += np.bincount(binned, weights=m * ww * ww, minlength=nb)
+    if not errors:
+        s2 = np.full(nb, np.nan)
+    return n, s1, s2
+
+
+
 def _powerlaw(ell, a, b):
     return a * np.power(ell, b)
 
@@ -156,7 +244,21 @@ def _exponential(ell, a, xi):
     return a * np.exp(-ell / xi)
 
 
-def fit_correlation(ell, C, C_err=None) -> pd.DataFrame:
+def _fit_points(ell, C, contiguous: bool) -> np.ndarray:
+    """Mask of the points a fit uses: finite, ``l > 0``, ``C > 0``; with
+    ``contiguous`` only the run from the first such point up to the first
+    bin after it where ``C <= 0`` (or is undefined)."""
+    ok = np.isfinite(ell) & np.isfinite(C) & (C > 0) & (ell > 0)
+    if contiguous and ok.any():
+        first = int(np.argmax(ok))
+        stop = np.flatnonzero(~ok[first:])
+        end = first + (int(stop[0]) if stop.size else ok.size - first)
+        ok = np.zeros_like(ok)
+        ok[first:end] = True
+    return ok
+
+
+def fit_correlation(ell, C, C_err=None, *, contiguous: bool = False) -> pd.DataFrame:
     """Fit ``C = a l^b`` and ``C = a exp(-l / xi)`` to a correlation function.
 
     Parameters
@@ -167,6 +269,10 @@ def fit_correlation(ell, C, C_err=None) -> pd.DataFrame:
     C_err : array_like, optional
         Standard errors used as ``sigma`` in the least squares; the fit is
         unweighted unless every fitted point has a positive finite error.
+    contiguous : bool
+        Fit only the leading run of positive points: from the first point
+        with ``C > 0`` up to the first one after it with ``C <= 0``, so that
+        the noise around zero past the decay does not enter.
 
     Returns
     -------
@@ -174,14 +280,18 @@ def fit_correlation(ell, C, C_err=None) -> pd.DataFrame:
         Long form, one row per parameter: ``model`` (``"power"`` or
         ``"exponential"``), ``parameter`` (``a``, ``b`` / ``a``, ``xi``),
         ``value``, ``error`` (square root of the covariance diagonal, scaled
-        by the reduced chi-square), ``n_points``. NaN where a fit needs more
-        points (at least 3) or does not converge.
+        by the reduced chi-square), ``n_points``, ``rss_log`` (residual sum
+        of squares of ``log C - log model`` over the fitted points) and
+        ``aic`` (``n log(rss_log / n) + 2 k``, ``k = 2``; the smaller the
+        better, and with two parameters each it orders the models as
+        ``rss_log`` does). NaN where a fit needs more points (at least 3) or
+        does not converge.
     """
     from scipy.optimize import curve_fit
 
     ell = np.asarray(ell, dtype=np.float64)
     C = np.asarray(C, dtype=np.float64)
-    ok = np.isfinite(ell) & np.isfinite(C) & (C > 0) & (ell > 0)
+    ok = _fit_points(ell, C, contiguous)
     sigma = None
     if C_err is not None:
         e = np.asarray(C_err, dtype=np.float64)[ok]
@@ -193,6 +303,7 @@ def fit_correlation(ell, C, C_err=None) -> pd.DataFrame:
     specs = (("power", _powerlaw, ("a", "b")), ("exponential", _exponential, ("a", "xi")))
     for name, f, pnames in specs:
         vals, errs = [np.nan, np.nan], [np.nan, np.nan]
+        rss = aic = np.nan
         if lx.size >= 3:
             # Starting values from the straight line in log-log (power) or log-lin (exponential).
             if name == "power":
@@ -208,11 +319,40 @@ def fit_correlation(ell, C, C_err=None) -> pd.DataFrame:
                 perr = np.sqrt(np.diag(pcov))
                 if np.all(np.isfinite(popt)):
                     vals, errs = list(popt), list(perr)
+                    with np.errstate(invalid="ignore", divide="ignore"):
+                        model = f(lx, *popt)
+                        rss = float(np.sum((np.log(cy) - np.log(model)) ** 2)) if np.all(model > 0) else np.nan
+                        aic = lx.size * np.log(rss / lx.size) + 4.0 if rss > 0 else np.nan
             except (RuntimeError, ValueError):
                 pass
         for pn, v, e in zip(pnames, vals, errs, strict=True):
             rows.append({"model": name, "parameter": pn, "value": float(v), "error": float(e),
-                         "n_points": int(lx.size)})
+                         "n_points": int(lx.size), "rss_log": float(rss), "aic": float(aic)})
+    return pd.DataFrame(rows)
+
+
+def compare_fits(fits: pd.DataFrame) -> pd.DataFrame:
+    """One row per ``r`` of a :func:`fit_correlation` table (with an ``r`` column): which model fits better.
+
+    Columns ``r``, ``n_points``, ``a_power``, ``b``, ``b_err``, ``a_exp``,
+    ``xi``, ``xi_err``, ``rss_power``, ``rss_exponential`` (log space),
+    ``aic_power``, ``aic_exponential`` and ``best`` (``"power"`` or
+    ``"exponential"``, the smaller ``rss_log``; ``""`` when a fit is
+    missing).
+    """
+    rows = []
+    for r, g in fits.groupby("r", sort=False, dropna=False):
+        v = {(m, p): (val, err) for m, p, val, err in g[["model", "parameter", "value", "error"]].itertuples(index=False)}
+        rss = g.groupby("model")["rss_log"].first()
+        aic = g.groupby("model")["aic"].first()
+        rp, re = float(rss.get("power", np.nan)), float(rss.get("exponential", np.nan))
+        best = "" if not (np.isfinite(rp) and np.isfinite(re)) else ("power" if rp <= re else "exponential")
+        rows.append({"r": r, "n_points": int(g["n_points"].iloc[0]),
+                     "a_power": v[("power", "a")][0], "b": v[("power", "b")][0], "b_err": v[("power", "b")][1],
+                     "a_exp": v[("exponential", "a")][0], "xi": v[("exponential", "xi")][0],
+                     "xi_err": v[("exponential", "xi")][1], "rss_power": rp, "rss_exponential": re,
+                     "aic_power": float(aic.get("power", np.nan)), "aic_exponential": float(aic.get("exponential", np.nan)),
+                     "best": best})
     return pd.DataFrame(rows)
 
 
@@ -226,14 +366,25 @@ class ForceCorrelation(Result):
         One row per ``r`` and distance bin: ``r``, ``l_lo``, ``l_hi``, ``l``
         (bin centre, length units), ``C`` (``<F'_i F'_j>``, force units
         squared), ``C_err`` (naive standard error ``sqrt((<(F'F')^2> - C^2) /
-        pairs)``, which ignores correlations between pairs), ``pairs``
-        (unordered contact pairs, pooled over frames), ``n_contacts``
-        (subnetwork contacts, pooled). The same table as :meth:`to_frame`.
+        pairs)``, which ignores correlations between pairs), ``C_norm`` and
+        ``C_norm_err`` (the same with each frame's ``F'`` divided by its
+        ``<fn>``: dimensionless, the paper's ``a = 0.11`` scale), ``pairs``
+        (contact pairs counted, pooled over frames), ``n_contacts`` (distinct
+        contacts of the subnetwork, pooled), ``n_clusters`` (sampled seeds
+        that grew a cluster, pooled; 0 for ``subnetwork="triplets"``). The
+        same table as :meth:`to_frame`.
     fits : pandas.DataFrame
-        Long form, one row per ``r``, model and parameter: ``r``, ``model``,
-        ``parameter``, ``value``, ``error``, ``n_points`` (:func:`fit_correlation`).
+        Long form, one row per ``r``, model and parameter, fitted to
+        ``C_norm`` (``a`` dimensionless): ``r``, ``model``, ``parameter``,
+        ``value``, ``error``, ``n_points``, ``rss_log``, ``aic``
+        (:func:`fit_correlation`).
+    comparison : pandas.DataFrame
+        One row per ``r``: both fits side by side and ``best``, the model
+        with the smaller residual sum of squares in log space
+        (:func:`compare_fits`).
     params : dict
-        ``r``, ``seeds``, ``seed_fraction``, ``seed``, ``fit_range``, ``errors``.
+        ``r``, ``subnetwork``, ``seeds``, ``seed_fraction``, ``seed``,
+        ``fit_range``, ``errors``.
     """
 
     title = "Force correlation C_F(l)"
@@ -242,6 +393,7 @@ class ForceCorrelation(Result):
         super().__init__(params)
         self.bins = bins
         self.fits = fits
+        self.comparison = compare_fits(fits) if len(fits) else pd.DataFrame()
 
     def to_frame(self) -> pd.DataFrame:
         """The binned correlation function, one row per r and distance bin."""
@@ -258,16 +410,23 @@ class ForceCorrelation(Result):
 
     def summary(self) -> dict:
         rs = sorted(self.bins["r"].unique().tolist())
-        out = {"r": _r_text(rs), "bins": int(self.bins.groupby("r").size().iloc[0]) if len(self.bins) else 0}
-        for _, f in self.fits[self.fits["model"] == "power"].iterrows():
-            out[f"power {f['parameter']} (r={f['r']:g})"] = float(f["value"])
+        out = {"r": _r_text(rs), "subnetwork": self.params.get("subnetwork", ""),
+               "bins": int(self.bins.groupby("r").size().iloc[0]) if len(self.bins) else 0}
+        for row in self.comparison.itertuples(index=False):
+            out[f"r={row.r:g}: b / xi / best"] = f"{row.b:.3g} / {row.xi:.3g} / {row.best or 'n/a'}"
         return out
 
     def plot(self, ax=None, *, fit: str | None = "power"):
-        """C_F(l) per r on log-log axes with a fit line (:func:`contactnet.plot.force_correlation`)."""
+        """C_F(l)/<fn>² per r on log-log axes with a fit line (:func:`contactnet.plot.force_correlation`)."""
+        from types import SimpleNamespace
+
         from ..plot import force_correlation
 
-        return force_correlation(self, ax=ax, fit=fit)
+        # The fits are of C_norm: draw C_norm with them.
+        view = SimpleNamespace(bins=self.bins.assign(C=self.bins["C_norm"]), fits=self.fits)
+        ax = force_correlation(view, ax=ax, fit=fit)
+        ax.set_ylabel(r"$C_F(l) / \langle F_n \rangle^2$")
+        return ax
 
 
 def _default_edges(snap: Snapshot, bins) -> np.ndarray:
@@ -298,20 +457,44 @@ def _plan_edges(configs, bins) -> np.ndarray:
     raise DataError("force_correlation needs a frame with network contacts (non wall-wall); none has any.")
 
 
-def _correlation_frame(index, snap, *, rs, edges, seeds, seed_fraction, seed, errors):
-    """Pair counts and sums per r of one frame: (n_contacts (n_r,), pairs, s1, s2 (n_r, n_bins))."""
+#: The subnetwork options of :func:`force_correlation` (docs/definitions.md §8).
+SUBNETWORKS = ("triplets", "clusters", "within")
+DEFAULT_SUBNETWORK = "within"
+
+
+def _correlation_frame(index, snap, *, rs, edges, subnetwork, seeds, seed_fraction, seed, errors):
+    """Pair counts and sums per r of one frame.
+
+    Returns ``(n_contacts, n_clusters (n_r,), pairs, s1, s2, s1_norm, s2_norm
+    (n_r, n_bins))``; the ``_norm`` sums use ``F' / <fn>``.
+    """
     nr, nb = len(rs), edges.size - 1
-    out = (np.zeros(nr), np.zeros((nr, nb)), np.zeros((nr, nb)), np.zeros((nr, nb)))
+    out = (np.zeros(nr), np.zeros(nr), *(np.zeros((nr, nb)) for _ in range(5)))
     fn, mean = mean_fn(snap, "force_correlation")
     if not np.isfinite(mean):
         return out  # no network contacts: no pairs
     net = network(snap)
     pts = snap.contact_points()
+    w = fn - mean
     for q, v in enumerate(rs):
-        rows = selected_rows(net, v, seeds=seeds, seed_fraction=seed_fraction, seed=frame_rng(seed, index))
-        out[0][q] = rows.size
-        out[1][q], out[2][q], out[3][q] = weighted_pair_sums(pts[rows], fn[rows] - mean, edges, snap.box,
-                                                             errors=errors)
+        if subnetwork == "within":
+            members, mult = sampled_clusters(net, v, seeds=seeds, seed_fraction=seed_fraction,
+                                             seed=frame_rng(seed, index))
+            out[0][q] = np.unique(np.concatenate(members)).size if members else 0
+            out[1][q] = mult.sum()
+            sums = within_cluster_pair_sums(pts, w, members, mult, edges, snap.box, errors=errors)
+        else:
+            if subnetwork == "triplets":
+                rows = selected_rows(net, v)
+            else:
+                members, mult = sampled_clusters(net, v, seeds=seeds, seed_fraction=seed_fraction,
+                                                 seed=frame_rng(seed, index))
+                rows = np.unique(np.concatenate(members)) if members else np.zeros(0, np.int64)
+                out[1][q] = mult.sum()
+            out[0][q] = rows.size
+            sums = weighted_pair_sums(pts[rows], w[rows], edges, snap.box, errors=errors)
+        out[2][q], out[3][q], out[4][q] = sums
+        out[5][q], out[6][q] = sums[1] / mean**2, sums[2] / mean**4
     return out
 
 
@@ -320,30 +503,37 @@ def _sum_frames(results):
     return tuple(np.sum([res[q] for res in results], axis=0) for q in range(len(results[0])))
 
 
+def _ratio_and_error(s1, s2, n):
+    with np.errstate(invalid="ignore", divide="ignore"):
+        C = np.where(n > 0, s1 / n, np.nan)
+        var = np.where(n > 0, s2 / n - C**2, np.nan)
+        return C, np.sqrt(np.clip(var, 0, None) / n)
+
+
 def _correlation_tables(sums, rs, edges, fit_range, errors) -> tuple[pd.DataFrame, pd.DataFrame]:
-    m, n, s1, s2 = sums
+    m, ncl, n, s1, s2, s1n, s2n = sums
     lo, hi = edges[:-1], edges[1:]
     mid = 0.5 * (lo + hi)
     sel = np.ones(mid.size, bool) if fit_range is None else (mid >= fit_range[0]) & (mid <= fit_range[1])
     frames, fits = [], []
     for q, v in enumerate(rs):
-        with np.errstate(invalid="ignore", divide="ignore"):
-            C = np.where(n[q] > 0, s1[q] / n[q], np.nan)
-            var = np.where(n[q] > 0, s2[q] / n[q] - C**2, np.nan)
-            err = np.sqrt(np.clip(var, 0, None) / n[q])
+        C, err = _ratio_and_error(s1[q], s2[q], n[q])
+        Cn, errn = _ratio_and_error(s1n[q], s2n[q], n[q])
         frames.append(pd.DataFrame({"r": v, "l_lo": lo, "l_hi": hi, "l": mid, "C": C, "C_err": err,
-                                    "pairs": n[q].astype(np.int64), "n_contacts": int(m[q])}))
-        f = fit_correlation(mid[sel], C[sel], err[sel] if errors else None)
+                                    "C_norm": Cn, "C_norm_err": errn, "pairs": n[q].astype(np.int64),
+                                    "n_contacts": int(m[q]), "n_clusters": int(ncl[q])}))
+        f = fit_correlation(mid[sel], Cn[sel], errn[sel] if errors else None, contiguous=fit_range is None)
         f.insert(0, "r", v)
         fits.append(f)
     return pd.concat(frames, ignore_index=True), pd.concat(fits, ignore_index=True)
 
 
-def force_correlation(data, r, bins=None, *, seeds=None, seed_fraction=0.1, seed=0, fit_range=None,
-                      errors: bool = True, progress=None, n_jobs=None, client=None) -> ForceCorrelation:
+def force_correlation(data, r, bins=None, *, subnetwork: str | None = None, seeds="random", seed_fraction=0.1,
+                      seed=0, fit_range=None, errors: bool = True, progress=None, n_jobs=None,
+                      client=None) -> ForceCorrelation:
     """Spatial correlation of the normal force in the subnetwork of linearity r.
 
-    ``C_F(l) = <F'_i F'_j>`` over unordered pairs of distinct contacts of the
+    ``C_F(l) = <F'_i F'_j>`` over pairs of distinct contacts of the
     subnetwork whose contact points are a distance in ``(l_lo, l_hi]`` apart
     (minimum image on periodic axes), with ``F' = fn - <fn>`` and ``<fn>`` the
     mean over all network contacts of the same frame (paper eq. 2;
@@ -364,16 +554,25 @@ def force_correlation(data, r, bins=None, *, seeds=None, seed_fraction=0.1, seed
         bin from 0 (log bins suit the power-law fit and keep the tree
         traversals cheap: their cost grows with the largest edge and the
         number of edges).
-    seeds : None or a seed option of ``LinearityNetwork.clusters``
-        ``None`` (default) uses the whole subnetwork (contacts in at least one
-        triplet with ``r_t >= r``); ``"random"``, ``"strong"``, ``"walls"``,
-        rows or pairs use the union of the sampled clusters' contacts.
+    subnetwork : {"within", "clusters", "triplets"}, optional
+        Which pairs count (docs/definitions.md §8). ``"within"`` (default):
+        pairs of contacts of the same sampled cluster, each seed's cluster
+        counted once (a pair in two sampled clusters counts twice);
+        ``"clusters"``: every pair of contacts of the union of the sampled
+        clusters; ``"triplets"``: every pair of contacts in at least one
+        triplet with ``r_t >= r`` (no seeds).
+    seeds : str or array_like
+        Seeds of the sampled clusters (``"random"``, ``"strong"``,
+        ``"walls"``, rows, a mask or pairs; ``LinearityNetwork.clusters``);
+        unused with ``subnetwork="triplets"``.
     seed_fraction : float
         Fraction of contacts drawn as random seeds, in (0, 1].
     seed : int
         Frame ``k`` draws from ``numpy.random.SeedSequence([seed, k])``.
     fit_range : (float, float), optional
-        Range of bin centres ``l`` (length units) used by the fits (default: all bins).
+        Range of bin centres ``l`` (length units) used by the fits. Default:
+        the leading run of bins with ``C_norm > 0`` (up to the first bin
+        where it is ``<= 0``).
     errors : bool
         Compute ``C_err`` (one more tree traversal, a third of the cost);
         without it ``C_err`` is NaN and the fits are unweighted.
@@ -384,37 +583,45 @@ def force_correlation(data, r, bins=None, *, seeds=None, seed_fraction=0.1, seed
     Returns
     -------
     ForceCorrelation
-        ``.to_frame()`` has columns ``r, l_lo, l_hi, l, C, C_err, pairs,
-        n_contacts``; ``.fits`` holds the power-law ``a l^b`` and exponential
-        ``a exp(-l/xi)`` fits with errors.
+        ``.to_frame()`` has columns ``r, l_lo, l_hi, l, C, C_err, C_norm,
+        C_norm_err, pairs, n_contacts, n_clusters``; ``.fits`` holds the
+        power-law ``a l^b`` and exponential ``a exp(-l/xi)`` fits of
+        ``C_norm`` with errors, ``.comparison`` one row per r with
+        ``best``.
 
     Notes
     -----
     Computed by weighted pair counts (``cKDTree.count_neighbors`` with
     ``weights`` and a periodic ``boxsize``; a dual-tree traversal whose cost
     grows with the number and size of the bin edges), never a loop over
-    pairs. Periodic triclinic boxes are not supported (the tree's
-    periodicity is orthogonal). With default bins the first frame is read
-    once more in this process, to fix the edges.
+    pairs; with ``"within"``, one tree per distinct large cluster and
+    explicit pair arrays for the small ones
+    (:func:`within_cluster_pair_sums`). Periodic triclinic boxes are not
+    supported (the tree's periodicity is orthogonal). With default bins the
+    first frame is read once more in this process, to fix the edges.
 
     Examples
     --------
     >>> import contactnet as cn
-    >>> fc = cn.force_correlation(cn.datasets.load("lattice-2d"), 0.6, bins=[0, 2, 4, 6])
+    >>> fc = cn.force_correlation(cn.datasets.load("lattice-2d"), 0.6, bins=[0, 2, 4, 6], subnetwork="triplets")
     >>> fc.to_frame()[["l_lo", "l_hi", "pairs"]].to_numpy().tolist()[0]
     [0.0, 2.0, 17367.0]
     """
     who = "force_correlation"
     rs = r_list(r, who)
-    seeds, seed_fraction, seed = check_seed_args(who, seeds, seed_fraction, seed, allow_none=True)
+    subnetwork = DEFAULT_SUBNETWORK if subnetwork is None else subnetwork
+    if subnetwork not in SUBNETWORKS:
+        raise bad("subnetwork", who, "'within', 'clusters' or 'triplets'", subnetwork)
+    seeds, seed_fraction, seed = check_seed_args(who, seeds, seed_fraction, seed)
     configs = _indexable(iter_configs(data))
     edges = _plan_edges(configs, bins)
-    func = functools.partial(_correlation_frame, rs=rs, edges=edges, seeds=seeds, seed_fraction=seed_fraction,
-                             seed=seed, errors=errors)
+    func = functools.partial(_correlation_frame, rs=rs, edges=edges, subnetwork=subnetwork, seeds=seeds,
+                             seed_fraction=seed_fraction, seed=seed, errors=errors)
     sums = run_ensemble(func, configs, _sum_frames, who=who, n_jobs=n_jobs, client=client, progress=progress)
     bins_t, fits = _correlation_tables(sums, rs, edges, fit_range, errors)
-    params = {"r": rs, "seeds": _seeds_param(seeds), "seed_fraction": seed_fraction, "seed": seed,
-              "fit_range": fit_range, "errors": errors}
+    params = {"r": rs, "subnetwork": subnetwork,
+              "seeds": None if subnetwork == "triplets" else _seeds_param(seeds),
+              "seed_fraction": seed_fraction, "seed": seed, "fit_range": fit_range, "errors": errors}
     return ForceCorrelation(bins_t, fits, params)
 
 
