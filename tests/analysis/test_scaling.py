@@ -266,3 +266,105 @@ def test_an_rgg_ensemble_passed_as_mapping_uses_every_configuration():
     tidy = finite_size_scaling(ens.to_frame(), n_boot=20, seed=0)
     assert direct.sizes["n_configs"].tolist() == [30, 30, 30]
     pd.testing.assert_frame_equal(direct.to_frame(), tidy.to_frame())
+
+
+# ------------------------------------------- fixed nu and the min_L table
+def logistic_thresholds(rc=RC, nu=4 / 3, *, sizes=(10, 20, 40, 80, 160), n=201, a=0.3, b=0.1, c=0.0,
+                        noise=False, seed=0):
+    """Thresholds whose P_L(r) is logistic((r_eff(L) - r) / (b L^(-1/nu))).
+
+    r_eff(L) = rc + a L^(-1/nu) + c L^(-2/nu) (c: a correction to scaling, felt at
+    small L). Without noise the thresholds are the exact quantiles
+    r_eff + scale logit((k - 1/2) / n), so their median is r_eff(L) and their
+    standard deviation is proportional to L^(-1/nu), both exactly; with noise,
+    n random logistic draws.
+    """
+    rng = np.random.default_rng(seed)
+    u = (np.arange(1, n + 1) - 0.5) / n
+    parts = []
+    for L in sizes:
+        loc = rc + a * L ** (-1 / nu) + c * L ** (-2 / nu)
+        scale = b * L ** (-1 / nu)
+        t = loc + scale * (rng.logistic(size=n) if noise else np.log(u / (1 - u)))
+        parts.append(pd.DataFrame({"L": L, "config": np.arange(n), "r_star": t,
+                                   "n_particles": _density() * L**2, "dim": 2}))
+    return pd.concat(parts, ignore_index=True)
+
+
+def test_fixed_nu_recovers_rc_exactly():
+    df = logistic_thresholds()
+    res = finite_size_scaling(df, nu=4 / 3, n_boot=50, collapse=False)
+    assert res["r_c"] == pytest.approx(RC, abs=1e-10)
+    assert res["nu"] == 4 / 3 and res.ci("nu") == (4 / 3, 4 / 3)
+    # The width estimate is still there, and exact on these quantiles.
+    assert res["nu_width"] == pytest.approx(4 / 3, rel=1e-9)
+    est = res.estimates.set_index("quantity")
+    assert "fixed" in est.loc["nu", "method"]
+    # Every row of the min_L table is exact too: no corrections to scaling here.
+    t = res.by_min_L()
+    assert t["min_L"].tolist() == [10, 20, 40]
+    assert t["n_sizes"].tolist() == [5, 4, 3]
+    np.testing.assert_allclose(t["r_c"], RC, atol=1e-10)
+    assert t["nu_fixed"].all() and (t["nu"] == 4 / 3).all()
+    # A wrong nu shifts r_c.
+    wrong = finite_size_scaling(df, nu=0.98, n_boot=20, collapse=False)
+    assert abs(wrong["r_c"] - RC) > 0.002
+
+
+def test_fixed_nu_with_noise_covers_rc_and_collapses():
+    df = logistic_thresholds(noise=True, n=400, seed=3)
+    res = finite_size_scaling(df, nu=4 / 3, n_boot=200, seed=1)
+    lo, hi = res.ci("r_c")
+    assert lo <= RC <= hi and hi - lo < 0.01
+    # The collapse at fixed nu only moves r_c.
+    assert res["nu_collapse"] == 4 / 3
+    assert abs(res["r_c_collapse"] - RC) < 3 * res.estimates.set_index("quantity").loc["r_c_collapse", "se"]
+    # Without nu the default estimator agrees within its interval.
+    free = finite_size_scaling(df, n_boot=200, seed=1, collapse=False)
+    lo, hi = free.ci("nu")
+    assert lo <= 4 / 3 <= hi
+    assert "nu_width" not in set(free.estimates["quantity"])
+
+
+def test_min_L_table_drifts_with_corrections_to_scaling():
+    # A correction c L^(-2/nu) pulls the small sizes off the straight line: the
+    # estimate from all sizes is off, and it approaches r_c as the smallest
+    # sizes are dropped.
+    df = logistic_thresholds(c=-1.0)
+    res = finite_size_scaling(df, nu=4 / 3, n_boot=50, collapse=False)
+    t = res.by_min_L()
+    err = np.abs(t["r_c"].to_numpy() - RC)
+    assert np.all(np.diff(err) < 0), t
+    assert err[0] > 0.002 and err[-1] < err[0] / 2
+    # The table's first row is the main estimate; min_L= gives the later rows (up
+    # to the fit weights, inverse bootstrap variances that a new run draws anew).
+    assert t["r_c"].iloc[0] == pytest.approx(res["r_c"])
+    for L, row, se in zip(t["min_L"].iloc[1:], t["r_c"].iloc[1:], t["r_c_se"].iloc[1:], strict=True):
+        sub = finite_size_scaling(df, nu=4 / 3, min_L=L, n_boot=50, collapse=False)
+        assert abs(sub["r_c"] - row) < se
+        assert sub.sizes["L"].min() == L
+    # Width exponents per row: exact here (the correction is in the location only).
+    np.testing.assert_allclose(t["nu_width"], 4 / 3, rtol=1e-9)
+
+
+def test_nu_and_min_L_arguments():
+    df = logistic_thresholds(n=21)
+    with pytest.raises(ValueError, match="'nu'"):
+        finite_size_scaling(df, nu=-1.0, n_boot=10)
+    with pytest.raises(ValueError, match="'nu'"):
+        finite_size_scaling(df, nu="4/3", n_boot=10)
+    with pytest.raises(ValueError, match="'min_L'"):
+        finite_size_scaling(df, min_L=80, n_boot=10)
+
+
+def test_min_L_table_on_small_rgg_ensemble():
+    # Thresholds only (no sampled statistics), 5 sizes: the estimates for each
+    # smallest size kept rise towards the large-L value, or stay within errors.
+    ens = rgg_ensemble([8, 12, 16, 24, 32], 60, r=R_SMALL, seed=1, progress=False)
+    for nu in (None, 4 / 3):
+        t = ens.scaling(nu=nu, n_boot=200, seed=0, collapse=False).by_min_L()
+        assert len(t) == 3
+        rc, se = t["r_c"].to_numpy(), t["r_c_se"].to_numpy()
+        step = np.diff(rc)
+        assert np.all((step >= 0) | (np.abs(step) <= 2 * np.hypot(se[1:], se[:-1]))), t
+        assert np.all(t["r_c_low"] <= t["r_c"]) and np.all(t["r_c"] <= t["r_c_high"])

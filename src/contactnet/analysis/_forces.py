@@ -446,14 +446,13 @@ def _default_edges(snap: Snapshot, bins) -> np.ndarray:
 
 
 
-def _plan_edges(configs, bins) -> np.ndarray:
-    """Bin edges of :func:`force_correlation`: given, or from the first frame with network contacts."""
-    if bins is not None and np.ndim(bins) != 0:
-        return _default_edges(None, bins)
+def _plan_edges(configs, bins) -> tuple[np.ndarray, float]:
+    """Bin edges of :func:`force_correlation` (given, or from the first frame with network
+    contacts) and that frame's mean particle diameter (where the default fits start)."""
     for item in configs:
         snap = resolve_config(item)
         if np.isfinite(mean_fn(snap, "force_correlation")[1]):
-            return _default_edges(snap, bins)
+            return _default_edges(snap, bins), 2.0 * float(snap.particles["radius"].mean())
     raise DataError("force_correlation needs a frame with network contacts (non wall-wall); none has any.")
 
 
@@ -510,11 +509,13 @@ def _ratio_and_error(s1, s2, n):
         return C, np.sqrt(np.clip(var, 0, None) / n)
 
 
-def _correlation_tables(sums, rs, edges, fit_range, errors) -> tuple[pd.DataFrame, pd.DataFrame]:
+def _correlation_tables(sums, rs, edges, fit_range, errors, fit_from) -> tuple[pd.DataFrame, pd.DataFrame]:
     m, ncl, n, s1, s2, s1n, s2n = sums
     lo, hi = edges[:-1], edges[1:]
     mid = 0.5 * (lo + hi)
-    sel = np.ones(mid.size, bool) if fit_range is None else (mid >= fit_range[0]) & (mid <= fit_range[1])
+    # Default: from one mean diameter on (below it C_F is the oscillating
+    # structure of contacts on the same and neighbouring particles).
+    sel = lo >= fit_from * (1 - 1e-9) if fit_range is None else (mid >= fit_range[0]) & (mid <= fit_range[1])
     frames, fits = [], []
     for q, v in enumerate(rs):
         C, err = _ratio_and_error(s1[q], s2[q], n[q])
@@ -571,8 +572,9 @@ def force_correlation(data, r, bins=None, *, subnetwork: str | None = None, seed
         Frame ``k`` draws from ``numpy.random.SeedSequence([seed, k])``.
     fit_range : (float, float), optional
         Range of bin centres ``l`` (length units) used by the fits. Default:
-        the leading run of bins with ``C_norm > 0`` (up to the first bin
-        where it is ``<= 0``).
+        the bins from one mean particle diameter (``l_lo >= 2 <radius>`` of
+        the first frame) on, and of those the leading run with
+        ``C_norm > 0`` (up to the first bin where it is ``<= 0``).
     errors : bool
         Compute ``C_err`` (one more tree traversal, a third of the cost);
         without it ``C_err`` is NaN and the fits are unweighted.
@@ -597,8 +599,8 @@ def force_correlation(data, r, bins=None, *, subnetwork: str | None = None, seed
     pairs; with ``"within"``, one tree per distinct large cluster and
     explicit pair arrays for the small ones
     (:func:`within_cluster_pair_sums`). Periodic triclinic boxes are not
-    supported (the tree's periodicity is orthogonal). With default bins the
-    first frame is read once more in this process, to fix the edges.
+    supported (the tree's periodicity is orthogonal). The first frame is
+    read once more in this process, to fix the edges and the fit range.
 
     Examples
     --------
@@ -614,11 +616,11 @@ def force_correlation(data, r, bins=None, *, subnetwork: str | None = None, seed
         raise bad("subnetwork", who, "'within', 'clusters' or 'triplets'", subnetwork)
     seeds, seed_fraction, seed = check_seed_args(who, seeds, seed_fraction, seed)
     configs = _indexable(iter_configs(data))
-    edges = _plan_edges(configs, bins)
+    edges, diameter = _plan_edges(configs, bins)
     func = functools.partial(_correlation_frame, rs=rs, edges=edges, subnetwork=subnetwork, seeds=seeds,
                              seed_fraction=seed_fraction, seed=seed, errors=errors)
     sums = run_ensemble(func, configs, _sum_frames, who=who, n_jobs=n_jobs, client=client, progress=progress)
-    bins_t, fits = _correlation_tables(sums, rs, edges, fit_range, errors)
+    bins_t, fits = _correlation_tables(sums, rs, edges, fit_range, errors, diameter)
     params = {"r": rs, "subnetwork": subnetwork,
               "seeds": None if subnetwork == "triplets" else _seeds_param(seeds),
               "seed_fraction": seed_fraction, "seed": seed, "fit_range": fit_range, "errors": errors}

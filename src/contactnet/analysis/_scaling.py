@@ -323,7 +323,26 @@ def _collapse_quality(sorted_t, steps, ranges, Ns, dim, rc, nu, n_grid=41):
     return float(np.sqrt(np.mean(P.var(axis=0, ddof=1))))
 
 
-def _best_collapse(sorted_t, steps, ranges, Ns, dim, rc0, nu0):
+def _best_collapse(sorted_t, steps, ranges, Ns, dim, rc0, nu0, nu_fixed=None):
+    if nu_fixed is not None:
+        # nu given: only r_c moves (a bounded 1-D search around the start).
+        if not np.isfinite(rc0):
+            return np.nan, np.nan, np.nan
+        def q1(x):
+            return _collapse_quality(sorted_t, steps, ranges, Ns, dim, x, nu_fixed)
+
+        # A coarse grid first (the spread is undefined far from the transition), then Brent
+        # between the neighbours of the best grid point.
+        grid = rc0 + np.linspace(-0.05, 0.05, 21)
+        vals = np.array([q1(x) for x in grid])
+        k = int(np.argmin(vals))
+        if not vals[k] < _COLLAPSE_PENALTY:
+            return np.nan, np.nan, np.nan
+        lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
+        res = optimize.minimize_scalar(q1, bounds=(lo, hi), method="bounded", options={"xatol": 1e-6})
+        x, f = (float(res.x), float(res.fun)) if res.fun <= vals[k] else (float(grid[k]), float(vals[k]))
+        return x, float(nu_fixed), f
+
     def q(p):
         return _collapse_quality(sorted_t, steps, ranges, Ns, dim, p[0], p[1])
 
@@ -344,8 +363,8 @@ class ScalingResult(Result):
     Attributes
     ----------
     estimates : pandas.DataFrame
-        One row per estimate: ``quantity`` (``r_c``, ``nu``, ``phi``,
-        ``phi_site``, ``r_c_mean``, ``r_c_fit3``, ``nu_fit3``,
+        One row per estimate: ``quantity`` (``r_c``, ``nu``, ``nu_width``
+        (only with a fixed ``nu``), ``phi``, ``phi_site``, ``r_c_mean``, ``r_c_fit3``, ``nu_fit3``,
         ``r_c_collapse``, ``nu_collapse``, ``collapse_quality``), ``value``,
         bootstrap ``se``, ``ci_low`` / ``ci_high`` (percentile interval at
         ``level``), ``reg_low`` / ``reg_high`` (classical regression
@@ -365,14 +384,23 @@ class ScalingResult(Result):
         ``y = S N^(-phi)`` (NaN on rows without them).
     replicates : pandas.DataFrame
         The bootstrap replicates of every estimate (one row each).
+    min_L_table : pandas.DataFrame
+        One row per smallest size kept (``L >= min_L``, at least 3 sizes),
+        from the same bootstrap replicates: ``min_L``, ``n_sizes``, ``nu``
+        (the exponent used: fixed, or the width exponent of those sizes),
+        ``nu_fixed``, ``nu_width`` with ``nu_width_low`` / ``nu_width_high``,
+        ``r_c`` (the straight-line intercept at ``nu``) with bootstrap
+        ``r_c_se``, ``r_c_low``, ``r_c_high``. Also :meth:`by_min_L`.
     level : float
         Confidence level of the intervals.
     """
 
     title = "Finite-size scaling"
 
-    def __init__(self, estimates, sizes, collapse, replicates, level, dim, params: dict | None = None):
+    def __init__(self, estimates, sizes, collapse, replicates, level, dim, params: dict | None = None, *,
+                 min_L_table: pd.DataFrame | None = None):
         super().__init__(params)
+        self.min_L_table = min_L_table if min_L_table is not None else pd.DataFrame()
         self.estimates = estimates
         self.sizes = sizes
         self.collapse = collapse
@@ -386,6 +414,11 @@ class ScalingResult(Result):
         if row.empty:
             raise KeyError(quantity)
         return float(row["value"].iloc[0])
+
+    def by_min_L(self) -> pd.DataFrame:
+        """The :attr:`min_L_table`: ``r_c`` (and ``nu``) for each smallest size kept, so the drift
+        of the estimate with the sizes used is visible (docs/scaling.md)."""
+        return self.min_L_table.copy()
 
     def ci(self, quantity: str) -> tuple[float, float]:
         """The bootstrap confidence interval of ``quantity``."""
@@ -419,7 +452,7 @@ class ScalingResult(Result):
 
 
 # --------------------------------------------------------------- the chain
-def _estimate(sizes: list[_Size], t_by_size, S_by_size, dim, w_reff, w_width, collapse):
+def _estimate(sizes: list[_Size], t_by_size, S_by_size, dim, w_reff, w_width, collapse, nu_fixed=None):
     """Every estimate from one (original or resampled) set of configurations.
 
     ``t_by_size``: list of threshold arrays; ``S_by_size``: list of dicts
@@ -433,6 +466,9 @@ def _estimate(sizes: list[_Size], t_by_size, S_by_size, dim, w_reff, w_width, co
     out = {}
     _, slope = _wls_line(np.log(L), np.log(width), w_width)
     nu = -1.0 / slope if slope < 0 else np.nan
+    if nu_fixed is not None:
+        out["nu_width"] = nu
+        nu = float(nu_fixed)
     out["nu"] = nu
     if np.isfinite(nu):
         x = L ** (-1.0 / nu)
@@ -467,13 +503,15 @@ def _estimate(sizes: list[_Size], t_by_size, S_by_size, dim, w_reff, w_width, co
     else:
         out["collapse_quality"] = np.nan
     if collapse:
-        out["r_c_collapse"], out["nu_collapse"], _ = _best_collapse(sorted_t, steps, ranges, N, dim, rc, nu)
+        out["r_c_collapse"], out["nu_collapse"], _ = _best_collapse(sorted_t, steps, ranges, N, dim, rc, nu,
+                                                                    nu_fixed)
     return out, dict(reff=reff, rmean=rmean, width=width, S_rc=S_rc)
 
 
 _METHOD = {
     "r_c": "intercept of r_eff(L) (P = 1/2) against L^(-1/nu), nu from the width",
     "nu": "width of the transition (std of r*) ~ L^(-1/nu), log-log line",
+    "nu_width": "width of the transition (std of r*) ~ L^(-1/nu), log-log line (not used: nu fixed)",
     "phi": "S(r_c) ~ N^phi, log-log line, S = sum s^2 n_s / sum s n_s",
     "phi_site": "S_site(r_c) ~ N^phi, log-log line, S_site = mean cluster size per seed",
     "r_c_mean": "intercept of the mean threshold against L^(-1/nu)",
@@ -486,6 +524,7 @@ _METHOD = {
 
 
 def finite_size_scaling(results_by_size, *, dim: int | None = None, n_particles: Mapping | None = None,
+                        nu: float | None = None, min_L: float | None = None,
                         n_boot: int = 1000, level: float = 0.95, seed=0, collapse: bool = True,
                         progress=None) -> ScalingResult:
     """Critical linearity and exponents from percolation at several sizes.
@@ -506,6 +545,17 @@ def finite_size_scaling(results_by_size, *, dim: int | None = None, n_particles:
     n_particles : mapping, optional
         ``L -> N`` particles per configuration (taken from the results when
         omitted).
+    nu : float, optional
+        Fix the exponent instead of estimating it from the widths: ``r_c``
+        (and ``r_c_mean``, the collapse abscissa, ``phi`` at that ``r_c``)
+        then use ``L^(-1/nu)`` with this ``nu``, ``r_c_collapse`` minimises
+        the collapse spread over ``r_c`` alone, and the width estimate is
+        still reported, as ``nu_width`` (e.g. ``nu=4/3``, random percolation
+        in 2-D).
+    min_L : float, optional
+        Leave out the sizes ``L < min_L`` (at least 3 must remain), to limit
+        corrections to scaling. ``.min_L_table`` shows how the estimates move
+        as the smallest sizes are dropped one by one.
     n_boot : int
         Bootstrap replicates: configurations of each size are resampled with
         replacement and every estimate recomputed.
@@ -524,7 +574,8 @@ def finite_size_scaling(results_by_size, *, dim: int | None = None, n_particles:
     ScalingResult
         ``.estimates`` (the table), ``.sizes`` (per-size effective
         thresholds, widths, ``S(r_c)``), ``.collapse`` (plot data),
-        ``.replicates``.
+        ``.replicates``, ``.min_L_table`` (``r_c`` and ``nu`` for each
+        smallest size kept; :meth:`ScalingResult.by_min_L`).
 
     Notes
     -----
@@ -550,7 +601,19 @@ def finite_size_scaling(results_by_size, *, dim: int | None = None, n_particles:
 
     seed = check_seed(seed, "finite_size_scaling")
     progress = check_progress(progress, "finite_size_scaling")
+    if nu is not None:
+        if isinstance(nu, bool) or not isinstance(nu, (int, float, np.integer, np.floating)) or not (
+                math.isfinite(float(nu)) and float(nu) > 0):
+            raise ValueError(f"The 'nu' parameter of finite_size_scaling must be None or a number > 0. "
+                             f"Got {nu!r} instead.")
+        nu = float(nu)
     sizes = _collect(results_by_size, dim, n_particles)
+    if min_L is not None:
+        kept = [s for s in sizes if s.L >= float(min_L)]
+        if len(kept) < 3:
+            raise ValueError(f"The 'min_L' parameter of finite_size_scaling must keep at least 3 system sizes. "
+                             f"Got {min_L!r} instead (sizes {[s.L for s in sizes]}).")
+        sizes = kept
     dim = sizes[0].dim
     rng = np.random.default_rng(seed)
     n_boot = int(n_boot)
@@ -591,12 +654,12 @@ def finite_size_scaling(results_by_size, *, dim: int | None = None, n_particles:
     w_reff = inv_var(reff_b)
     w_width = inv_var(np.log(width_b))
     S0 = [pooled(s) for s in sizes]
-    est, per = _estimate(sizes, [s.thresholds for s in sizes], S0, dim, w_reff, w_width, collapse)
+    est, per = _estimate(sizes, [s.thresholds for s in sizes], S0, dim, w_reff, w_width, collapse, nu)
 
     reps = []
     for b in progress_bar(range(n_boot), progress=progress, total=n_boot, desc="bootstrap", unit="rep"):
         Sb = [None if d is None else {k: v[b] for k, v in d.items()} for d in boot_S]
-        e, p = _estimate(sizes, [t[b] for t in boot_t], Sb, dim, w_reff, w_width, collapse)
+        e, p = _estimate(sizes, [t[b] for t in boot_t], Sb, dim, w_reff, w_width, collapse, nu)
         e["_S_rc"] = p["S_rc"]
         reps.append(e)
     # phi: log-log line of S(r_c) against N, each size weighted by the
@@ -630,7 +693,8 @@ def finite_size_scaling(results_by_size, *, dim: int | None = None, n_particles:
     reg = {}
     width = per["width"]
     _, (sl_lo, sl_hi) = _wls_ci(np.log(L), np.log(width), w_width, level)
-    reg["nu"] = tuple(sorted((-1 / sl_lo, -1 / sl_hi))) if sl_hi < 0 else (np.nan, np.nan)
+    reg["nu_width" if nu is not None else "nu"] = (tuple(sorted((-1 / sl_lo, -1 / sl_hi))) if sl_hi < 0
+                                                   else (np.nan, np.nan))
     if np.isfinite(est["nu"]):
         reg["r_c"] = _wls_ci(L ** (-1 / est["nu"]), per["reff"], w_reff, level)[0]
     if np.isfinite(per["S_rc"]["S"]).sum() >= 3:
@@ -639,7 +703,13 @@ def finite_size_scaling(results_by_size, *, dim: int | None = None, n_particles:
 
     a = (1 - level) / 2
     rows = []
-    for q in ("r_c", "nu", "phi", "phi_site", "r_c_mean", "r_c_fit3", "nu_fit3",
+    methods = dict(_METHOD)
+    if nu is not None:
+        methods["nu"] = f"fixed by the caller (nu={nu:g})"
+        methods["r_c"] = "intercept of r_eff(L) (P = 1/2) against L^(-1/nu), nu fixed"
+        methods["r_c_collapse"] = "r_c minimising the collapse spread, nu fixed"
+        methods["nu_collapse"] = "fixed by the caller"
+    for q in ("r_c", "nu", "nu_width", "phi", "phi_site", "r_c_mean", "r_c_fit3", "nu_fit3",
               "r_c_collapse", "nu_collapse", "collapse_quality"):
         if q not in est:
             continue
@@ -651,7 +721,7 @@ def finite_size_scaling(results_by_size, *, dim: int | None = None, n_particles:
         rl, rh = reg.get(q, (np.nan, np.nan))
         rows.append({"quantity": q, "value": float(est[q]), "se": float(np.std(v[ok], ddof=1)) if ok.sum() > 1 else np.nan,
                      "ci_low": float(lo), "ci_high": float(hi), "reg_low": float(rl), "reg_high": float(rh),
-                     "n_boot_ok": int(ok.sum()), "method": _METHOD[q]})
+                     "n_boot_ok": int(ok.sum()), "method": methods[q]})
     estimates = pd.DataFrame(rows)
 
     size_rows = []
@@ -665,8 +735,53 @@ def finite_size_scaling(results_by_size, *, dim: int | None = None, n_particles:
         })
     sizes_df = pd.DataFrame(size_rows)
     collapse_df = _collapse_frame(sizes, S0, est, dim)
-    params = {"dim": dim, "n_boot": n_boot, "level": level, "seed": seed, "collapse": collapse}
-    return ScalingResult(estimates, sizes_df, collapse_df, rep, level, dim, params)
+    min_L_table = _min_L_table(sizes, per, reff_b, width_b, w_reff, w_width, nu, level)
+    params = {"dim": dim, "n_boot": n_boot, "level": level, "seed": seed, "collapse": collapse, "nu": nu,
+              "min_L": min_L}
+    return ScalingResult(estimates, sizes_df, collapse_df, rep, level, dim, params, min_L_table=min_L_table)
+
+
+def _min_L_table(sizes, per, reff_b, width_b, w_reff, w_width, nu_fixed, level) -> pd.DataFrame:
+    """``r_c`` and ``nu`` (straight-line estimators) for each smallest size kept, at least 3 sizes.
+
+    The same bootstrap replicates as the main estimates, restricted to the
+    sizes ``L >= min_L``; ``nu`` is the width exponent of those sizes, or
+    the fixed one.
+    """
+    L = np.array([s.L for s in sizes])
+    a = (1 - level) / 2
+    rows = []
+
+    def interval(v):
+        ok = np.isfinite(v)
+        if ok.sum() < 2:
+            return np.nan, np.nan, np.nan
+        lo, hi = np.quantile(v[ok], [a, 1 - a])
+        return float(np.std(v[ok], ddof=1)), float(lo), float(hi)
+
+    for k in range(L.size - 2):
+        sl = slice(k, None)
+        Lk = L[sl]
+
+        def fit(reff, width):
+            # Replicates on the leading axis: reff, width (..., n_sizes).
+            _, slope = _wls_line(np.log(Lk), np.log(width), w_width[sl])
+            nu_w = np.where(slope < 0, -1.0 / np.where(slope < 0, slope, -1.0), np.nan)
+            nu_u = np.full_like(nu_w, nu_fixed) if nu_fixed is not None else nu_w
+            with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+                x = Lk ** (-1.0 / nu_u[..., None])
+                rc = _wls_line(x, reff, w_reff[sl])[0]
+            return nu_w, rc
+
+        nu_w, rc = fit(per["reff"][sl][None, :], per["width"][sl][None, :])
+        nu_wb, rc_b = fit(reff_b[sl].T, width_b[sl].T)
+        se, lo, hi = interval(rc_b)
+        _, nlo, nhi = interval(nu_wb)
+        rows.append({"min_L": float(Lk[0]), "n_sizes": int(Lk.size),
+                     "nu": float(nu_fixed if nu_fixed is not None else nu_w[0]), "nu_fixed": nu_fixed is not None,
+                     "nu_width": float(nu_w[0]), "nu_width_low": nlo, "nu_width_high": nhi,
+                     "r_c": float(rc[0]), "r_c_se": se, "r_c_low": lo, "r_c_high": hi})
+    return pd.DataFrame(rows)
 
 
 def _collapse_frame(sizes, S0, est, dim) -> pd.DataFrame:
