@@ -458,7 +458,7 @@ def _plan_edges(configs, bins) -> tuple[np.ndarray, float]:
 
 #: The subnetwork options of :func:`force_correlation` (docs/definitions.md §8).
 SUBNETWORKS = ("triplets", "clusters", "within")
-DEFAULT_SUBNETWORK = "within"
+DEFAULT_SUBNETWORK = "clusters"
 
 
 def _correlation_frame(index, snap, *, rs, edges, subnetwork, seeds, seed_fraction, seed, errors):
@@ -555,13 +555,14 @@ def force_correlation(data, r, bins=None, *, subnetwork: str | None = None, seed
         bin from 0 (log bins suit the power-law fit and keep the tree
         traversals cheap: their cost grows with the largest edge and the
         number of edges).
-    subnetwork : {"within", "clusters", "triplets"}, optional
-        Which pairs count (docs/definitions.md §8). ``"within"`` (default):
-        pairs of contacts of the same sampled cluster, each seed's cluster
-        counted once (a pair in two sampled clusters counts twice);
-        ``"clusters"``: every pair of contacts of the union of the sampled
-        clusters; ``"triplets"``: every pair of contacts in at least one
-        triplet with ``r_t >= r`` (no seeds).
+    subnetwork : {"clusters", "within", "triplets"}, optional
+        Which pairs count (docs/definitions.md §8, docs/forces.md "Which
+        option"). ``"clusters"`` (default): every pair of contacts of the
+        union of the sampled clusters; ``"within"``: pairs of contacts of the
+        same sampled cluster, each seed's cluster counted once (a pair in two
+        sampled clusters counts twice; slow below r_c on large packings, one
+        tree per distinct large cluster); ``"triplets"``: every pair of
+        contacts in at least one triplet with ``r_t >= r`` (no seeds).
     seeds : str or array_like
         Seeds of the sampled clusters (``"random"``, ``"strong"``,
         ``"walls"``, rows, a mask or pairs; ``LinearityNetwork.clusters``);
