@@ -42,7 +42,8 @@ def test_default_run_on_bundled_sample_matches_api(tmp_path, capsys):
     assert f"| exact percolation threshold r*, mean over frames | {np.mean(direct):.4g} |" in md
     fc = cn.force_correlation(ds, summary["r_analysis"], seed=0)
     b = fc.fits[(fc.fits.model == "power") & (fc.fits.parameter == "b")].value.iloc[0]
-    assert summary["C_F_power_b"] == pytest.approx(b)
+    # summary.json writes null for an undefined fit (too few positive bins on this small sample)
+    assert summary["C_F_power_b"] == (pytest.approx(b) if np.isfinite(b) else None)
     assert not list(tmp_path.glob(".report.tmp-*"))
 
 

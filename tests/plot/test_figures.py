@@ -59,7 +59,7 @@ def test_force_correlation_loglog_with_power_fit():
     ell = np.geomspace(1, 20, 10)
     bins = pd.DataFrame({"r": 0.6, "l": ell, "C": 0.11 * ell**-0.65, "l_lo": ell * 0.9, "l_hi": ell * 1.1})
     fits = pd.DataFrame({"r": [0.6, 0.6], "model": "power", "parameter": ["a", "b"], "value": [0.11, -0.65],
-                         "error": 0.0})
+                         "error": 0.0, "n_points": 10, "rss_log": 0.0, "aic": 0.0})
     ax = plot.force_correlation(ForceCorrelation(bins, fits))
     assert ax.get_xscale() == "log" and ax.get_yscale() == "log"
     pts, fit = ax.get_lines()[:2]
