@@ -171,6 +171,7 @@ def test_compression_wall_stress_matches_target(packing):
     assert max(spans.values()) / min(spans.values()) < 1.2
 
 
+@pytest.mark.filterwarnings("ignore:uniaxial_compression. not at rest:RuntimeWarning")  # 1.5 time units
 def test_same_seed_same_result():
     kw = dict(n_particles=40, dim=2, ramp_time=1.0, max_time=1.5, progress=False)
     a = uniaxial_compression(seed=5, **kw)

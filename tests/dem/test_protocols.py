@@ -63,6 +63,7 @@ def test_point_force_returns_both_states_and_loads_the_surface_grain():
     assert base_load(after) > base_load(before)
 
 
+@pytest.mark.filterwarnings("ignore:isotropic_compression. not at rest:RuntimeWarning")  # 2 time units
 def test_ensemble_collects_final_frames_deterministically():
     kw = dict(n_particles=30, dim=2, ramp_time=1.0, max_time=2.0)
     ds = ensemble(isotropic_compression, [3, 4], **kw)
@@ -138,3 +139,19 @@ def test_periodic_boxes_hold_the_loose_state(n, dim):
         lower = list(size)
         lower[1] -= 1.5
         assert math.prod(int(s // 1.5) for s in lower) < n
+
+
+def test_default_compression_ends_at_rest():
+    # With the default arguments the run must meet its own kinetic-energy criterion
+    # before max_time (without settling drag, 200 grains in 2-D ended at max_time = 40
+    # with KE 1e-5 per grain, carried by the rattlers, and static False).
+    ds = isotropic_compression(n_particles=200, dim=2, seed=1, progress=False)
+    assert ds.provenance["static"]
+    assert ds.provenance["kinetic_energy"] < ds.provenance["parameters"]["ke_threshold"]
+    assert ds.provenance["time"] < ds.provenance["parameters"]["max_time"]
+
+
+def test_a_run_that_ends_before_rest_warns():
+    with pytest.warns(RuntimeWarning, match=r"isotropic_compression: not at rest after max_time = 2 "):
+        ds = isotropic_compression(30, dim=2, seed=1, ramp_time=1.0, max_time=2.0, progress=False)
+    assert ds.provenance["static"] is False

@@ -15,6 +15,7 @@ def dem_output():
                                 frame_interval=10.0, progress=False)
 
 
+@pytest.mark.filterwarnings("ignore:uniaxial_compression. not at rest:RuntimeWarning")  # not needed here
 def test_dem_output_round_trips_through_lammps_dumps(dem_output, tmp_path):
     parts, cons = tmp_path / "dump.particles", tmp_path / "dump.contacts"
     io.write_lammps(dem_output, parts, cons)

@@ -20,8 +20,11 @@ def ensemble(protocol: Callable[..., Dataset], seeds: Iterable[int], *, path=Non
 
     Examples
     --------
+    >>> import warnings
     >>> from contactnet.dem import ensemble, isotropic_compression
-    >>> ds = ensemble(isotropic_compression, range(2), n_particles=30, ramp_time=1.0, max_time=2.0)
+    >>> with warnings.catch_warnings():  # runs this short end before rest, and say so
+    ...     warnings.filterwarnings("ignore", "isotropic_compression: not at rest", RuntimeWarning)
+    ...     ds = ensemble(isotropic_compression, range(2), n_particles=30, ramp_time=1.0, max_time=2.0)
     >>> ds.frames.tolist(), ds.provenance["seeds"]
     ([0, 1], [0, 1])
     """

@@ -51,6 +51,10 @@ PAPER_SILO_KE_THRESHOLD = 1e-12
 #: Kinetic energy per grain, pistons included (m_p g d_p), below which a compressed packing
 #: counts as jammed: per-face wall stress control and any requested settling drag start.
 JAMMED_KE = 1e-4
+#: Default ``settle_drag`` of the compressions (1/sqrt(d_p/g)): with the scaled-down default
+#: times, a packing without drag (the paper's model, 0) is still far from the kinetic-energy
+#: criterion at ``max_time`` (rattlers lose energy by collisions alone).
+DEFAULT_SETTLE_DRAG = 2.0
 #: Margin (d_p) by which walls overhang the box so that perpendicular walls cross at corners.
 _MARGIN = 2.0
 
@@ -206,6 +210,15 @@ def _run_until(system, t_end, *, chunk, ke_threshold=None, t_min=0.0, on_chunk=N
     return stopped
 
 
+def _warn_not_static(protocol, system, ke_threshold, max_time, hint, stacklevel):
+    """A run that hit its time limit before the kinetic-energy criterion: say so (provenance ``static`` False)."""
+    ke = system.kinetic_energy(walls=True)
+    warnings.warn(
+        f"{protocol}: not at rest after max_time = {max_time:g} (time {system.time:.4g}): kinetic energy "
+        f"per grain {ke:.2e} >= ke_threshold = {ke_threshold:g}; provenance['static'] is False. {hint}",
+        RuntimeWarning, stacklevel=stacklevel)
+
+
 def _dataset(snaps, protocol, params, extra=None):
     prov = {"engine": "contactnet.dem", "protocol": protocol, "units": "d_p = m_p = g = 1",
             "parameters": {k: (v if isinstance(v, int | float | str | bool | type(None) | list) else repr(v))
@@ -268,6 +281,10 @@ def _compression_dataset(system, box, name, params, *, stress, ramp_time, max_ti
     frames = []
     static = _compress(system, box, stress, ramp_time, max_time, ke_threshold, chunk, progress,
                        frames=frames, frame_interval=frame_interval, drag=drag)
+    if not static:
+        _warn_not_static(name, system, ke_threshold, max_time,
+                         "Raise max_time or settle_drag (rattlers lose energy by collisions alone when it is 0).",
+                         stacklevel=4)
     if not frames or frames[-1].frame != system.step:
         frames.append(system.snapshot())
     params = {**params, "dt": system.dt}
@@ -278,7 +295,8 @@ def _compression_dataset(system, box, name, params, *, stress, ramp_time, max_ti
                      "grain_coordination": grain_coordination(system)})
 
 
-def isotropic_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *, settle_drag: float = 0.0,
+def isotropic_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *,
+                          settle_drag: float = DEFAULT_SETTLE_DRAG,
                           wall_mass: float | None = None, stress: float = 2.45,
                           ramp_time: float = 10.0, max_time: float = 40.0, ke_threshold: float = 1e-9,
                           initial_fraction: float = 0.1, model: ContactModel | None = None,
@@ -321,9 +339,12 @@ def isotropic_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *
         Viscous drag rate (1/sqrt(d_p/g)) on the grains (force
         ``-settle_drag m v``), switched on in the hold phase once the kinetic
         energy per grain is below ``JAMMED_KE`` (1e-4: jammed, only rattlers
-        and creep left). 0, the paper's model, leaves rattlers to lose energy by
-        collisions alone, which takes very long (KE ~ 1/t^2); the drag brings
-        the jammed packing to rest quickly.
+        and creep left). Default ``DEFAULT_SETTLE_DRAG`` = 2, which brings the
+        jammed packing to rest quickly (the defaults end static at t ~ 20).
+        0, the paper's model, leaves rattlers to lose energy by collisions
+        alone, which takes very long (KE ~ 1/t^2): with the default
+        ``max_time`` the run then ends at ``max_time`` with KE per grain ~ 1e-5
+        (200 grains, 2-D).
     wall_mass : float, optional
         Mass of each wall piston (m_p); default the total mass of its
         particles. With ramps much shorter than the paper's, heavy pistons
@@ -336,12 +357,19 @@ def isotropic_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *
         ``packing_fraction``, ``kinetic_energy``, ``static`` (whether the
         kinetic-energy criterion was met), the wall ``spans`` and
         ``grain_coordination`` (grain-grain contacts per grain, see
-        :func:`grain_coordination`).
+        :func:`grain_coordination`). A ``RuntimeWarning`` says when the run
+        ended at ``max_time`` before the kinetic-energy criterion (``static``
+        False).
 
     Examples
     --------
+    >>> import warnings
     >>> from contactnet.dem import isotropic_compression
-    >>> ds = isotropic_compression(30, seed=1, ramp_time=1.0, max_time=2.0)
+    >>> with warnings.catch_warnings(record=True) as caught:  # 2 time units: not at rest yet
+    ...     warnings.simplefilter("always")
+    ...     ds = isotropic_compression(30, seed=1, ramp_time=1.0, max_time=2.0)
+    >>> ds.provenance["static"], [w.category.__name__ for w in caught]
+    (False, ['RuntimeWarning'])
     >>> snap = ds[len(ds) - 1]
     >>> {"fx", "fy", "fn", "ft"} <= set(snap.contacts.columns), sorted(snap.wall_sides())
     (True, [0, 1])
@@ -382,7 +410,8 @@ def _periodic_box_size(n_particles, dim, final_fraction, initial_fraction, lengt
     return size
 
 
-def uniaxial_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *, settle_drag: float = 0.0, stress: float = 0.75,
+def uniaxial_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *,
+                         settle_drag: float = DEFAULT_SETTLE_DRAG, stress: float = 0.75,
                          ramp_time: float = 10.0, max_time: float = 40.0, ke_threshold: float = 1e-9,
                          initial_fraction: float = 0.1, length: float | None = None,
                          model: ContactModel | None = None, dt: float | None = None,
@@ -394,7 +423,8 @@ def uniaxial_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *,
     ``sigma(t) L_x d_p`` (2-D) or ``sigma(t) L_x L_z`` (3-D), ramped to ``stress``
     (the paper's 0.75 m_p g/d_p^2) over ``ramp_time``, then held until the
     kinetic energy per grain is below ``ke_threshold``. Returns a Dataset like
-    :func:`isotropic_compression`.
+    :func:`isotropic_compression` (``settle_drag`` as there; a ``RuntimeWarning`` when not
+    at rest by ``max_time``).
     """
     _check_common(n_particles, dim)
     model = model or ContactModel()
@@ -608,7 +638,8 @@ def silo(n_particles: int = 300, dim: int = 2, seed: int = 0, *, width: float = 
     or after ``max_time`` more. The paper's 2-D silo is 2W = 40, H = 490; 3-D 2W = 20, L = 25,
     H = 265. Returns one frame (the settled state); the side walls carry
     ``wall_side`` bits of their axis, the base the low side of the vertical axis;
-    provenance says whether the kinetic-energy criterion was met (``static``).
+    provenance says whether the kinetic-energy criterion was met (``static``;
+    a ``RuntimeWarning`` when it was not).
     ``settle_drag`` (default 0, the paper's model) adds a viscous drag on the
     grains once all have been poured, to reach rest sooner.
     """
@@ -629,6 +660,9 @@ def _make_silo(n_particles, dim, seed, *, width, depth, pour_fraction=0.05, pour
     system.drag = settle_drag
     static = _run_until(system, system.time + max_time, chunk=chunk, ke_threshold=ke_threshold, progress=progress,
                         desc="settling")
+    if not static:
+        _warn_not_static("silo", system, ke_threshold, max_time,
+                         "Raise max_time or settle_drag.", stacklevel=4)
     params = dict(n_particles=n_particles, dim=dim, seed=seed, width=width, depth=float(size[0]) if dim == 3 else None,
                   pour_fraction=pour_fraction, pour_height=pour_height, gap=gap, max_time=max_time,
                   ke_threshold=ke_threshold, settle_drag=settle_drag, dt=system.dt, **_model_params(model))
@@ -685,6 +719,9 @@ def point_force(n_particles: int = 300, dim: int = 2, seed: int = 0, *, width: f
     system.set_extra_force(k, fvec)
     static = _run_until(system, system.time + load_time, chunk=chunk, ke_threshold=ke_threshold,
                         progress=progress, desc="point force")
+    if not static:
+        _warn_not_static("point_force (after loading)", system, ke_threshold, load_time,
+                         "Raise load_time.", stacklevel=3)
     after = system.snapshot(frame=1)
     prov = dict(ds.provenance)
     prov["protocol"] = "point_force"
