@@ -183,6 +183,7 @@ from contactnet._rgg import rgg_ensemble  # noqa: E402
 R_SMALL = [0.62, 0.64, 0.65, 0.66, 0.68]
 
 
+@pytest.mark.slow
 def test_small_rgg_ensemble_gives_paper_rc():
     # Thresholds of 40 graphs per size, sampled statistics for 2 of them:
     # the critical linearity of the paper, 0.646, within 0.03. L = 10 is left

@@ -241,7 +241,8 @@ def test_silo_janssen_saturation():
     assert w_base < 0.8 * weight
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
+# seed 0 in the default suite; the other two seeds (~5-8 s each) with the slow tests
+@pytest.mark.parametrize("seed", [0, pytest.param(1, marks=pytest.mark.slow), pytest.param(2, marks=pytest.mark.slow)])
 def test_3d_compression_load_is_carried_by_the_bulk_not_a_corner_wedge(seed):
     # A grain pressed into the edge where two rigid bumpy walls meet can lock
     # both (a frictional wedge: the normals to the bumps tilt by up to ~40 deg,
