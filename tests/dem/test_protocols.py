@@ -115,8 +115,9 @@ def test_plane_shear_3d_shears_at_the_target_volume_fraction_with_friction():
 
 def test_plane_shear_3d_warns_when_the_target_is_out_of_reach():
     # beyond random close packing (0.64) no compression of these spheres gets there
+    # (50 grains in a 4 x 4 periodic cross-section jam at 0.625, as 100 in 5 x 5 at 0.633)
     with pytest.warns(RuntimeWarning, match="target_fraction"):
-        ds = plane_shear(100, dim=3, seed=1, strain=0.05, n_frames=1, ramp_time=0.2, length=5.0,
+        ds = plane_shear(50, dim=3, seed=1, strain=0.05, n_frames=1, ramp_time=0.2, length=4.0,
                          target_fraction=0.75, progress=False)
     assert ds.provenance["target_reached"] is False
 
