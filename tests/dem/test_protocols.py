@@ -4,7 +4,13 @@ import numpy as np
 import pytest
 
 from contactnet import Dataset
-from contactnet.dem import ensemble, isotropic_compression, plane_shear, point_force
+from contactnet.dem import (
+    ensemble,
+    isotropic_compression,
+    plane_shear,
+    point_force,
+    uniaxial_compression,
+)
 
 
 def _check_tables(snap):
@@ -142,11 +148,13 @@ def test_periodic_boxes_hold_the_loose_state(n, dim):
         assert math.prod(int(s // 1.5) for s in lower) < n
 
 
-def test_default_compression_ends_at_rest():
+@pytest.mark.parametrize("protocol, seed", [(isotropic_compression, 1), (uniaxial_compression, 3)])
+def test_default_compression_ends_at_rest(protocol, seed):
     # With the default arguments the run must meet its own kinetic-energy criterion
     # before max_time (without settling drag, 200 grains in 2-D ended at max_time = 40
-    # with KE 1e-5 per grain, carried by the rattlers, and static False).
-    ds = isotropic_compression(n_particles=200, dim=2, seed=1, progress=False)
+    # with KE 1e-5 per grain, carried by the rattlers, and static False; uniaxial
+    # seed 3 with drag was still at KE 8e-5 at t = 40 and comes to rest at t = 43).
+    ds = protocol(n_particles=200, dim=2, seed=seed, progress=False)
     assert ds.provenance["static"]
     assert ds.provenance["kinetic_energy"] < ds.provenance["parameters"]["ke_threshold"]
     assert ds.provenance["time"] < ds.provenance["parameters"]["max_time"]

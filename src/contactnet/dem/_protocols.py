@@ -412,7 +412,7 @@ def _periodic_box_size(n_particles, dim, final_fraction, initial_fraction, lengt
 
 def uniaxial_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *,
                          settle_drag: float = DEFAULT_SETTLE_DRAG, stress: float = 0.75,
-                         ramp_time: float = 10.0, max_time: float = 40.0, ke_threshold: float = 1e-9,
+                         ramp_time: float = 10.0, max_time: float = 60.0, ke_threshold: float = 1e-9,
                          initial_fraction: float = 0.1, length: float | None = None,
                          model: ContactModel | None = None, dt: float | None = None,
                          frame_interval: float | None = None, chunk: int = 500, progress=None) -> Dataset:
@@ -424,7 +424,7 @@ def uniaxial_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *,
     (the paper's 0.75 m_p g/d_p^2) over ``ramp_time``, then held until the
     kinetic energy per grain is below ``ke_threshold``. Returns a Dataset like
     :func:`isotropic_compression` (``settle_drag`` as there; a ``RuntimeWarning`` when not
-    at rest by ``max_time``).
+    at rest by ``max_time``, whose default 60 leaves room: 200 grains come to rest at t ~ 40-45).
     """
     _check_common(n_particles, dim)
     model = model or ContactModel()
