@@ -171,6 +171,7 @@ def test_compression_wall_stress_matches_target(packing):
     assert max(spans.values()) / min(spans.values()) < 1.2
 
 
+@pytest.mark.filterwarnings("ignore:uniaxial_compression. not at rest:RuntimeWarning")  # 1.5 time units
 def test_same_seed_same_result():
     kw = dict(n_particles=40, dim=2, ramp_time=1.0, max_time=1.5, progress=False)
     a = uniaxial_compression(seed=5, **kw)
@@ -240,7 +241,8 @@ def test_silo_janssen_saturation():
     assert w_base < 0.8 * weight
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
+# seed 0 in the default suite; the other two seeds (~5-8 s each) with the slow tests
+@pytest.mark.parametrize("seed", [0, pytest.param(1, marks=pytest.mark.slow), pytest.param(2, marks=pytest.mark.slow)])
 def test_3d_compression_load_is_carried_by_the_bulk_not_a_corner_wedge(seed):
     # A grain pressed into the edge where two rigid bumpy walls meet can lock
     # both (a frictional wedge: the normals to the bumps tilt by up to ~40 deg,

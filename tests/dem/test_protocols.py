@@ -4,7 +4,13 @@ import numpy as np
 import pytest
 
 from contactnet import Dataset
-from contactnet.dem import ensemble, isotropic_compression, plane_shear, point_force
+from contactnet.dem import (
+    ensemble,
+    isotropic_compression,
+    plane_shear,
+    point_force,
+    uniaxial_compression,
+)
 
 
 def _check_tables(snap):
@@ -63,6 +69,7 @@ def test_point_force_returns_both_states_and_loads_the_surface_grain():
     assert base_load(after) > base_load(before)
 
 
+@pytest.mark.filterwarnings("ignore:isotropic_compression. not at rest:RuntimeWarning")  # 2 time units
 def test_ensemble_collects_final_frames_deterministically():
     kw = dict(n_particles=30, dim=2, ramp_time=1.0, max_time=2.0)
     ds = ensemble(isotropic_compression, [3, 4], **kw)
@@ -114,8 +121,9 @@ def test_plane_shear_3d_shears_at_the_target_volume_fraction_with_friction():
 
 def test_plane_shear_3d_warns_when_the_target_is_out_of_reach():
     # beyond random close packing (0.64) no compression of these spheres gets there
+    # (50 grains in a 4 x 4 periodic cross-section jam at 0.625, as 100 in 5 x 5 at 0.633)
     with pytest.warns(RuntimeWarning, match="target_fraction"):
-        ds = plane_shear(100, dim=3, seed=1, strain=0.05, n_frames=1, ramp_time=0.2, length=5.0,
+        ds = plane_shear(50, dim=3, seed=1, strain=0.05, n_frames=1, ramp_time=0.2, length=4.0,
                          target_fraction=0.75, progress=False)
     assert ds.provenance["target_reached"] is False
 
@@ -138,3 +146,21 @@ def test_periodic_boxes_hold_the_loose_state(n, dim):
         lower = list(size)
         lower[1] -= 1.5
         assert math.prod(int(s // 1.5) for s in lower) < n
+
+
+@pytest.mark.parametrize("protocol, seed", [(isotropic_compression, 1), (uniaxial_compression, 3)])
+def test_default_compression_ends_at_rest(protocol, seed):
+    # With the default arguments the run must meet its own kinetic-energy criterion
+    # before max_time (without settling drag, 200 grains in 2-D ended at max_time = 40
+    # with KE 1e-5 per grain, carried by the rattlers, and static False; uniaxial
+    # seed 3 with drag was still at KE 8e-5 at t = 40 and comes to rest at t = 43).
+    ds = protocol(n_particles=200, dim=2, seed=seed, progress=False)
+    assert ds.provenance["static"]
+    assert ds.provenance["kinetic_energy"] < ds.provenance["parameters"]["ke_threshold"]
+    assert ds.provenance["time"] < ds.provenance["parameters"]["max_time"]
+
+
+def test_a_run_that_ends_before_rest_warns():
+    with pytest.warns(RuntimeWarning, match=r"isotropic_compression: not at rest after max_time = 2 "):
+        ds = isotropic_compression(30, dim=2, seed=1, ramp_time=1.0, max_time=2.0, progress=False)
+    assert ds.provenance["static"] is False
