@@ -2,6 +2,7 @@
 
 import json
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -46,12 +47,19 @@ def test_default_run_on_bundled_sample_matches_api(tmp_path, capsys):
                                   "liggghts-settle-3d", "yade-settle-3d"])
 def test_report_on_each_engine_sample(tmp_path, name):
     ds = cn.datasets.load(name)
-    rep = build_report(ds, progress=False, n_boot=20)
+    if name in ("lammps-settle-3d", "liggghts-settle-3d"):  # frame 0: no grain contacts yet, skipped
+        with pytest.warns(cn.SkippedFramesWarning, match=r"frame 0\); 4 frames remain"):
+            rep = build_report(ds, progress=False, n_boot=20)
+    else:
+        rep = build_report(ds, progress=False, n_boot=20)
     out = write_report(rep, tmp_path / name, source=name)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["frames"] == len(ds)
-    # thresholds computed independently, on the same completed wall sides
-    direct = np.array([cn.LinearityNetwork(complete_free_surface(s)[0]).threshold() for s in ds])
+    # thresholds computed independently, on the same completed wall sides (-inf, and a warning,
+    # for a frame whose grains touch no wall)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", cn.NoWallsWarning)
+        direct = np.array([cn.LinearityNetwork(complete_free_surface(s)[0]).threshold() for s in ds])
     finite = direct[np.isfinite(direct)]
     if finite.size:
         assert summary["r_star_mean"] == pytest.approx(finite.mean())

@@ -12,6 +12,8 @@ TOP = {
     # errors
     "ContactnetError", "DataError", "DumpParseError", "FormatError", "ParameterError", "SchemaVersionError",
     "ValidationError",
+    # warnings
+    "ContactnetWarning", "NoWallsWarning", "SkippedFramesWarning",
     # the network and analyses
     "LinearityNetwork", "ClusterSweep", "PercolationResult", "percolation", "mean_force", "force_correlation",
     "force_distribution", "force_response", "cluster_orientation", "wall_profile",

@@ -18,11 +18,14 @@ from . import datasets
 from ._version import __version__
 from .errors import (
     ContactnetError,
+    ContactnetWarning,
     DataError,
     DumpParseError,
     FormatError,
+    NoWallsWarning,
     ParameterError,
     SchemaVersionError,
+    SkippedFramesWarning,
     ValidationError,
 )
 from .io import iter_read, read, write_lammps
@@ -69,6 +72,7 @@ __all__ = [
     "ClusterOrientation",
     "ClusterSweep",
     "ContactnetError",
+    "ContactnetWarning",
     "DataError",
     "Dataset",
     "DumpParseError",
@@ -81,11 +85,13 @@ __all__ = [
     "FormatError",
     "LinearityNetwork",
     "MeanForce",
+    "NoWallsWarning",
     "ParameterError",
     "PercolationResult",
     "Result",
     "ScalingResult",
     "SchemaVersionError",
+    "SkippedFramesWarning",
     "Snapshot",
     "ValidationError",
     "WallProfile",

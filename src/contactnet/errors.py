@@ -1,4 +1,4 @@
-"""Exceptions raised by contactnet.
+"""Exceptions raised and warnings issued by contactnet.
 
 Every exception subclasses both :class:`ContactnetError` and the builtin that
 fits it, so ``except ValueError`` keeps working for users who do not know the
@@ -9,11 +9,14 @@ from __future__ import annotations
 
 __all__ = [
     "ContactnetError",
+    "ContactnetWarning",
     "DataError",
     "DumpParseError",
     "FormatError",
+    "NoWallsWarning",
     "ParameterError",
     "SchemaVersionError",
+    "SkippedFramesWarning",
     "ValidationError",
 ]
 
@@ -86,3 +89,36 @@ class DumpParseError(ContactnetError, ValueError):
         self.path = path
         self.line = line
         self.timestep = timestep
+
+
+class ContactnetWarning(UserWarning):
+    """Base class of every warning contactnet issues on purpose.
+
+    Filter them all with ``warnings.simplefilter("ignore", cn.ContactnetWarning)``.
+    An ensemble analysis collects the warnings of its frames and issues each
+    kind once, naming the frames (docs/api.md, "Warnings").
+    """
+
+
+class SkippedFramesWarning(ContactnetWarning):
+    """An ensemble analysis left frames out of its estimates (no contacts, no walls,
+    all forces zero: whatever that analysis needs); the message names them and
+    says how many frames remain."""
+
+
+class NoWallsWarning(ContactnetWarning):
+    """A non-periodic axis has no wall particles on its low side, its high side or
+    both, so nothing can span it and the percolation threshold is ``-inf``.
+
+    Attributes
+    ----------
+    frame : int or None
+        The frame (``None`` in the message of an ensemble, which names them).
+    missing : dict
+        Axis name -> ``"low"``, ``"high"`` or ``"both"``: the sides without walls.
+    """
+
+    def __init__(self, message: str, *, frame=None, missing=None):
+        super().__init__(message)
+        self.frame = frame
+        self.missing = dict(missing or {})

@@ -10,7 +10,7 @@ import pytest
 sys.path.insert(0, str(pathlib.Path(__file__).parents[1] / "graph"))
 from _cn_graph_helpers import packing_snapshot, rgg_snapshot
 
-from contactnet import percolation
+from contactnet import DataError, NoWallsWarning, percolation
 from contactnet.graph import LinearityNetwork
 from contactnet.graph._reference import reference_cluster
 from contactnet.tables import Dataset
@@ -165,12 +165,13 @@ def test_empty_network_and_no_walls():
                           "wall": [True, True, False]})
     # the only contact is wall-wall: the network is empty (no vertex, no seed)
     only_ww = Snapshot.from_pandas(parts, pd.DataFrame({"i": [1], "j": [2], "fn": [1.0]}), Box([0, 0], [3, 1]))
-    df = percolation(only_ww, r=[0.0, 0.5]).to_frame()
-    assert df["P"].tolist() == [0.0, 0.0] and df["N"].tolist() == [0.0, 0.0]
-    assert df["n_clusters"].tolist() == [0.0, 0.0] and df["fn_mean_strong"].isna().all()
-    # a straight chain without walls: clusters but no threshold
+    # nothing to estimate from: the frame is skipped, and no frame is left
+    with pytest.raises(DataError, match=r"no frame to use: no grain contacts \(frame 0\)"):
+        percolation(only_ww, r=[0.0, 0.5])
+    # a straight chain without walls: clusters but no threshold (and a warning saying why)
     free = Snapshot.from_pandas(parts.assign(wall=False), pd.DataFrame({"i": [1, 2], "j": [2, 3]}), Box([0, 0], [3, 1]))
-    res = percolation(free, r=[0.5], seed_fraction=1.0)
+    with pytest.warns(NoWallsWarning, match="either side of x and either side of y"):
+        res = percolation(free, r=[0.5], seed_fraction=1.0)
     assert res.thresholds.tolist() == [-np.inf]
     assert res.to_frame()["S"].tolist() == [2.0]  # both seeds see the 2-contact chain
 

@@ -5,6 +5,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from contactnet import NoWallsWarning
 from contactnet.graph import LinearityNetwork
 from contactnet.tables import Box, Snapshot
 
@@ -192,7 +193,10 @@ def test_periodic_chain_across_boundary():
     assert df["rg"].iloc[0] == pytest.approx(rg_unwrapped, rel=1e-9)
     # without periodicity the same positions are a broken chain: the step across x = 0 is not a unit step
     nonper = chain(unwrapped % [L, 100.0], box=Box([0, 0], [L, 8.0], False))
-    assert LinearityNetwork(nonper).threshold("y") < np.cos(turn) - 0.1
+    # ... and the bottom wall's contact points away from the grains, so that wall is not found
+    # (docs/definitions.md §5): r* = -inf, said by a NoWallsWarning
+    with pytest.warns(NoWallsWarning, match="low side of y"):
+        assert LinearityNetwork(nonper).threshold("y") == -np.inf
 
 
 def test_seed_kinds():

@@ -7,17 +7,59 @@ callables are called inside the worker, so they are generated there and
 never shipped. Any randomness must be derived from ``index`` (e.g.
 ``numpy.random.SeedSequence([seed, index])``) so that every backend gives the
 same numbers.
+
+Frames an analysis cannot use (no contacts, no walls, all forces zero) are
+left out by returning :func:`skip` from the per-frame function;
+:func:`run_ensemble` drops them and issues one
+:class:`~contactnet.errors.SkippedFramesWarning` naming them. Warnings of
+the :class:`~contactnet.errors.ContactnetWarning` family issued inside the
+per-frame function are collected (also from worker processes and Dask) and
+issued once per kind by :func:`map_configs`, naming the frames.
 """
 
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Callable, Iterable
 from typing import Any
 
 from .._progress import progress_bar
+from ..errors import ContactnetWarning, DataError, NoWallsWarning, SkippedFramesWarning
 
-__all__ = ["iter_configs", "map_configs", "resolve_config", "run_ensemble"]
+__all__ = ["Skip", "frame_list", "iter_configs", "map_configs", "resolve_config", "run_ensemble", "skip"]
+
+
+class Skip:
+    """What a per-frame function returns for a frame the estimate must leave out.
+
+    Made by :func:`skip`; :func:`run_ensemble` drops it from the results and
+    names the frame in one :class:`~contactnet.errors.SkippedFramesWarning`.
+    """
+
+    __slots__ = ("frame", "reason")
+
+    def __init__(self, frame, reason: str):
+        self.frame = frame
+        self.reason = str(reason)
+
+    def __reduce__(self):
+        return (Skip, (self.frame, self.reason))
+
+    def __repr__(self) -> str:
+        return f"Skip(frame={self.frame!r}, reason={self.reason!r})"
+
+
+def skip(snap, reason: str) -> Skip:
+    """The marker of a frame left out of the ensemble, e.g. ``skip(snap, "no contacts")``."""
+    return Skip(getattr(snap, "frame", None), reason)
+
+
+def frame_list(frames, first: int = 5) -> str:
+    """``"0, 50000, 100000"``, or the first few and ``"... (12 frames)"``."""
+    frames = list(frames)
+    text = ", ".join(str(f) for f in frames[:first])
+    return text if len(frames) <= first else f"{text}, ... ({len(frames)} frames)"
 
 
 def iter_configs(data) -> Iterable:
@@ -56,8 +98,51 @@ def _bar(iterable, progress, **kw):
     return progress_bar(iterable, progress=True, **kw) if show else iterable
 
 
+def _frame_of(config, index):
+    if isinstance(config, tuple) and config:  # a pair of snapshots (force_response)
+        config = config[0]
+    frame = getattr(config, "frame", None)
+    return index if frame is None else frame
+
+
 def _call(func, index, item, resolve=resolve_config):
-    return func(index, resolve(item))
+    """``(func(index, config), warnings)``: the contactnet warnings the call issued, as
+    picklable records ``(category, message, frame, missing)``; other warnings pass on."""
+    config = resolve(item)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        out = func(index, config)
+    notes = []
+    for w in caught:
+        if issubclass(w.category, ContactnetWarning):
+            frame = getattr(w.message, "frame", None)
+            notes.append((w.category, str(w.message), _frame_of(config, index) if frame is None else frame,
+                          getattr(w.message, "missing", None)))
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
+    return out, notes
+
+
+def _reissue(notes: list, who: str | None, n_frames: int) -> None:
+    """Issue each kind of collected warning once: one frame's own message, or one naming the frames."""
+    by_kind: dict = {}
+    for cat, msg, frame, missing in notes:
+        by_kind.setdefault(cat, []).append((msg, frame, missing))
+    for cat, recs in by_kind.items():
+        frames = list(dict.fromkeys(f for _, f, _ in recs))
+        if issubclass(cat, NoWallsWarning) and (n_frames > 1 or len(recs) > 1):
+            from ..graph._network import no_walls_message
+
+            missing: dict = {}
+            for _, f, m in recs:
+                for ax, side in (m or {}).items():
+                    missing.setdefault((ax, side), []).append(f)
+            groups = {k: list(dict.fromkeys(v)) for k, v in missing.items()}
+            warnings.warn(NoWallsWarning(no_walls_message(who or "the ensemble", groups, frames, n_frames),
+                                         missing={ax: side for ax, side in groups}), stacklevel=4)
+            continue
+        for msg in dict.fromkeys(m for m, _, _ in recs):
+            warnings.warn(cat(msg), stacklevel=4)
 
 
 def map_configs(func: Callable[[int, Any], Any], items, *, n_jobs: int | None = None, client=None,
@@ -91,6 +176,14 @@ def map_configs(func: Callable[[int, Any], Any], items, *, n_jobs: int | None = 
     list
         The results in configuration order, identical for every backend.
     """
+    outcomes = _map_outcomes(func, items, n_jobs=n_jobs, client=client, progress=progress, desc=desc,
+                             resolve=resolve)
+    _reissue([n for _, notes in outcomes for n in notes], desc, len(outcomes))
+    return [out for out, _ in outcomes]
+
+
+def _map_outcomes(func, items, *, n_jobs, client, progress, desc, resolve) -> list:
+    """:func:`map_configs` before its warnings are issued: ``[(result, warning records), ...]``."""
     items = iter_configs(items)
     total = len(items) if hasattr(items, "__len__") else None
     if client is not None:
@@ -131,7 +224,8 @@ def _as_done(futs):
 
 
 def run_ensemble(func: Callable[[int, Any], Any], data, reduce: Callable[[list], Any], *, who: str,
-                 n_jobs=None, client=None, progress=None, resolve: Callable = resolve_config):
+                 n_jobs=None, client=None, progress=None, resolve: Callable = resolve_config,
+                 on_empty: Callable[[list], Any] | None = None):
     """The one ensemble runner: ``reduce([func(k, config_k) ...])``, map on the chosen backend.
 
     Every ensemble analysis is written as a per-frame function ``func(index,
@@ -143,10 +237,19 @@ def run_ensemble(func: Callable[[int, Any], Any], data, reduce: Callable[[list],
     from ``SeedSequence([seed, index])`` inside ``func``, serial, ``n_jobs``
     and Dask runs give identical numbers.
 
+    A frame for which ``func`` returns :func:`skip` is left out of ``reduce``;
+    the skipped frames are named in one
+    :class:`~contactnet.errors.SkippedFramesWarning` (the first few frame
+    numbers, each reason, and how many frames remain). When every frame is
+    skipped, ``on_empty(skips)`` gives the result (it may raise), and
+    without it a :class:`~contactnet.errors.DataError` names the reasons.
+
     Raises
     ------
     ParameterError
         ``data`` holds no configuration.
+    DataError
+        Every frame was skipped and there is no ``on_empty``.
     """
     from .._args import bad, check_client, check_n_jobs, check_progress
 
@@ -156,4 +259,25 @@ def run_ensemble(func: Callable[[int, Any], Any], data, reduce: Callable[[list],
     results = map_configs(func, data, n_jobs=n_jobs, client=client, progress=progress, desc=who, resolve=resolve)
     if not results:
         raise bad("data", who, "one configuration or more", [])
-    return reduce(results)
+    skips = [res for res in results if isinstance(res, Skip)]
+    if not skips:
+        return reduce(results)
+    kept = [res for res in results if not isinstance(res, Skip)]
+    if not kept:
+        if on_empty is None:
+            raise DataError(f"{who} has no frame to use: {_skip_text(skips)}.")
+        out = on_empty(skips)
+    else:
+        out = reduce(kept)
+    warnings.warn(SkippedFramesWarning(
+        f"{who} left {len(skips)} of {len(results)} frames out of its estimates: {_skip_text(skips)}; "
+        f"{len(kept)} frame{'' if len(kept) == 1 else 's'} remain{'s' if len(kept) == 1 else ''}."), stacklevel=3)
+    return out
+
+
+def _skip_text(skips: list) -> str:
+    """``"no contacts (frames 0, 7), all fn = 0 (frame 3)"``."""
+    by: dict = {}
+    for s in skips:
+        by.setdefault(s.reason, []).append(s.frame)
+    return ", ".join(f"{reason} (frame{'s' if len(fr) > 1 else ''} {frame_list(fr)})" for reason, fr in by.items())

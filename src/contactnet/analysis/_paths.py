@@ -26,7 +26,7 @@ import pandas as pd
 from .._args import axis_index, bad
 from ..errors import DataError
 from ._common import mean_fn, network
-from ._ensemble import run_ensemble
+from ._ensemble import run_ensemble, skip
 from ._result import Result
 
 __all__ = ["ForcePaths", "force_percolation", "force_threshold", "max_linearity_path"]
@@ -56,6 +56,9 @@ def force_threshold(snapshot, axis=None) -> float:
         low-wall particle to a high-wall particle (wall-wall contacts never
         count) of the minimum ``fn`` along the path. ``-inf`` when no path
         exists at all; ``+inf`` when one particle belongs to both walls.
+        Defined in force units also when every ``fn`` is 0 (then 0.0 where
+        a path exists); only ``F* / <fn>`` is undefined there, so the
+        ensemble functions skip such frames.
 
     Notes
     -----
@@ -166,19 +169,31 @@ class ForcePaths(Result):
         return max_linearity(self, ax=ax)
 
 
-def _paths_frame(index, snap, *, t, axis, with_rm: bool, who: str) -> tuple[dict, pd.DataFrame, bool]:
-    """One frame: its ``F*`` row, its per-threshold rows, and whether it has walls to span."""
+def _walled_axes(snap, axis, who: str) -> list[int]:
+    """The axes of ``axis`` (``None``: every non-periodic one) with wall particles on both sides."""
+    sides = snap.wall_sides()
+    return [ax for ax in _axis_list(snap, axis, who) if ax in sides and len(sides[ax][0]) and len(sides[ax][1])]
+
+
+_NO_WALLS = "no wall particles touching grains on both sides"
+_ZERO_FORCES = "all fn = 0 (<fn> = 0: F / <fn> undefined)"
+
+
+def _paths_frame(index, snap, *, t, axis, with_rm: bool, who: str):
+    """One frame: its ``F*`` row and its per-threshold rows; :func:`skip` for a frame
+    without grain contacts, without walls on both sides, or whose forces are all zero."""
     fn, mean = mean_fn(snap, who)
-    has_walls = bool(_axis_list(snap, axis, who))
+    if not np.isfinite(mean):
+        return skip(snap, "no grain contacts")
+    if not _walled_axes(snap, axis, who):
+        # e.g. grains not yet touching the floor: P_F of this frame would be 0 by construction
+        return skip(snap, _NO_WALLS + ("" if axis is None else f" of {axis!r}"))
+    if not mean > 0:
+        return skip(snap, _ZERO_FORCES)
     F = t * mean
     rec = {"frame": np.full(t.size, snap.frame), "F_rel": t, "F": F, "spans": np.zeros(t.size, bool)}
     if with_rm:
         rec["r_m"] = np.full(t.size, np.nan)
-    if not (np.isfinite(mean) and has_walls):
-        # no network contacts, or no walls on both sides in this frame (grains not yet
-        # touching the floor): nothing spans at any threshold
-        return ({"frame": snap.frame, "fn_mean": mean, "F_star": np.nan, "F_star_rel": np.nan},
-                pd.DataFrame(rec), has_walls)
     fstar = force_threshold(snap, axis)
     rec["spans"] = F <= fstar
     if with_rm:
@@ -187,17 +202,26 @@ def _paths_frame(index, snap, *, t, axis, with_rm: bool, who: str) -> tuple[dict
             v = network(snap, contacts=fn >= F[q], keep_nonpositive=True).threshold(axis)
             rec["r_m"][q] = v if np.isfinite(v) else np.nan
     return ({"frame": snap.frame, "fn_mean": mean, "F_star": fstar, "F_star_rel": fstar / mean},
-            pd.DataFrame(rec), has_walls)
+            pd.DataFrame(rec))
 
 
-def _paths_reduce(results, axis, who: str, params: dict) -> ForcePaths:
-    if not any(walled for _, _, walled in results):
+def _paths_reduce(results, params: dict) -> ForcePaths:
+    return ForcePaths(pd.concat([rows for _, rows in results], ignore_index=True),
+                      pd.DataFrame([f for f, _ in results]), params)
+
+
+def _paths_empty(skips, axis, with_rm: bool, who: str, params: dict) -> ForcePaths:
+    """Every frame skipped: a DataError unless some frame was left out for zero forces only
+    (then an empty result: the statistics are NaN, and the warning says why)."""
+    if not any(s.reason == _ZERO_FORCES for s in skips):
         raise DataError(
             f"{who} needs wall particles touching grains on both sides of a non-periodic axis"
             + ("" if axis is None else f" ({axis!r})") + "; no frame has them."
         )
-    return ForcePaths(pd.concat([rows for _, rows, _ in results], ignore_index=True),
-                      pd.DataFrame([f for f, _, _ in results]), params)
+    cols = ["frame", "F_rel", "F", "spans"] + (["r_m"] if with_rm else [])
+    return ForcePaths(pd.DataFrame({c: pd.Series(dtype=bool if c == "spans" else np.float64) for c in cols}),
+                      pd.DataFrame({c: pd.Series(dtype=np.float64) for c in ("frame", "fn_mean", "F_star",
+                                                                             "F_star_rel")}), params)
 
 
 def _run(data, fn_thresholds, axis, with_rm: bool, progress, n_jobs, client) -> ForcePaths:
@@ -205,8 +229,9 @@ def _run(data, fn_thresholds, axis, with_rm: bool, progress, n_jobs, client) -> 
     t = _thresholds(fn_thresholds)
     params = {"fn_thresholds": f"{t.size} in [{t.min():g}, {t.max():g}]", "axis": axis}
     func = functools.partial(_paths_frame, t=t, axis=axis, with_rm=with_rm, who=who)
-    return run_ensemble(func, data, functools.partial(_paths_reduce, axis=axis, who=who, params=params),
-                        who=who, n_jobs=n_jobs, client=client, progress=progress)
+    return run_ensemble(func, data, functools.partial(_paths_reduce, params=params), who=who, n_jobs=n_jobs,
+                        client=client, progress=progress,
+                        on_empty=functools.partial(_paths_empty, axis=axis, with_rm=with_rm, who=who, params=params))
 
 
 def force_percolation(data, fn_thresholds=None, *, axis=None, progress=None, n_jobs=None,
@@ -234,6 +259,16 @@ def force_percolation(data, fn_thresholds=None, *, axis=None, progress=None, n_j
     ForcePaths
         ``.to_frame()``: ``F_rel, F, P_F, n_frames``; ``.frame_thresholds``:
         each frame's exact ``F*``.
+
+    Warns
+    -----
+    SkippedFramesWarning
+        Frames that cannot enter P_F are left out, named in one warning:
+        frames without grain contacts, without wall particles on both sides
+        (of ``axis``), and frames whose forces are all zero (``<fn> = 0``,
+        so ``F / <fn>`` is undefined). When every frame is skipped and some
+        for zero forces, the result is empty (its statistics are NaN);
+        otherwise a :class:`~contactnet.DataError` says that no frame has walls.
 
     Examples
     --------
@@ -267,7 +302,9 @@ def max_linearity_path(data, fn_thresholds=None, *, axis=None, progress=None, n_
     -------
     ForcePaths
         ``.to_frame()``: ``F_rel, F, P_F, n_frames, r_m, r_m_std, n_paths``
-        (``r_m`` averaged over the frames with a spanning path).
+        (``r_m`` averaged over the frames with a spanning path). Frames are
+        skipped as in :func:`force_percolation` (one
+        :class:`~contactnet.SkippedFramesWarning`).
 
     Examples
     --------

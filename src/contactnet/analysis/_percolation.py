@@ -3,23 +3,29 @@
 from __future__ import annotations
 
 import functools
+import warnings
 
 import numpy as np
 import pandas as pd
 
 from .._args import AXES, axis_index, bad, check_fraction, check_r_grid, check_seed, check_seeds
+from ..errors import NoWallsWarning
 from ..graph import LinearityNetwork
-from ._ensemble import map_configs
+from ._ensemble import run_ensemble, skip
 from ._result import Result
 
 __all__ = ["PercolationResult", "percolation"]
 
 
 def _one_config(index: int, snap, *, r, seeds, seed_fraction, seed, axis) -> dict:
-    """Everything percolation needs from one configuration (small arrays only)."""
+    """Everything percolation needs from one configuration (small arrays only); an empty frame is skipped."""
+    if not snap.network_mask().any():
+        return skip(snap, "no grain contacts")
     net = LinearityNetwork(snap)
     ax = None if axis is None else axis_index(axis, snap.dim, "percolation")
-    per_axis = net.thresholds("path")
+    with warnings.catch_warnings():  # the table's -inf per axis; r_star below warns when it is -inf
+        warnings.simplefilter("ignore", NoWallsWarning)
+        per_axis = net.thresholds("path")
     axes = sorted(per_axis) if ax is None else [ax]
     rs = np.random.default_rng(np.random.SeedSequence([int(seed), int(index)]))
     sw = net.sweep(r, seeds, seed_fraction=seed_fraction, seed=rs)
@@ -259,6 +265,12 @@ def percolation(data, r=None, *, seeds="random", seed_fraction: float = 0.1, see
     Rg, n_clusters) exclude clusters spanning the chosen axes; N and the
     mean forces use the union of all sampled clusters. The per-seed
     clusters come from :meth:`LinearityNetwork.sweep`.
+
+    Frames without network contacts are left out of every statistic, with
+    one :class:`~contactnet.SkippedFramesWarning` naming them. Frames with
+    no wall particles on a side of an axis stay in with ``r* = -inf``
+    (nothing spans: P = 0 there), with one :class:`~contactnet.NoWallsWarning`
+    naming them and what to pass.
     """
     who = "percolation"
     r = check_r_grid(r, who, default=np.linspace(0.0, 1.0, 101))
@@ -270,9 +282,9 @@ def percolation(data, r=None, *, seeds="random", seed_fraction: float = 0.1, see
     if axis is not None:
         axis_index(axis, 3, who)  # early; each configuration checks it against its own dimension
     func = functools.partial(_one_config, r=r, seeds=seeds, seed_fraction=seed_fraction, seed=seed, axis=axis)
-    results = map_configs(func, data, n_jobs=n_jobs, client=client, progress=progress, desc="percolation")
-    if not results:
-        raise bad("data", who, "one or more configurations", data)
+    # frames without network contacts are left out (one SkippedFramesWarning); frames without walls
+    # stay in (r* = -inf there, one NoWallsWarning)
+    results = run_ensemble(func, data, list, who=who, n_jobs=n_jobs, client=client, progress=progress)
     with np.errstate(invalid="ignore", divide="ignore"):
         blocks = [_config_rows(k, res, r) for k, res in enumerate(results)]
     trows = [{"config": k, "frame": res["frame"], "dim": res["dim"], "n_particles": res["n_particles"],

@@ -15,12 +15,43 @@ from .._args import (
     check_seed,
     check_seeds,
 )
-from ..errors import ParameterError
+from ..errors import NoWallsWarning, ParameterError
 from ._build import build_arrays
 from ._kernels import reach, widest
 from ._sweep import ClusterSweep, run_sweep
 
-__all__ = ["LinearityNetwork"]
+__all__ = ["LinearityNetwork", "no_walls_message"]
+
+_NO_WALLS_ADVICE = (
+    'Mark the walls when reading (walls={"types": [...]} or {"ids": [...]}, or walls="auto"), or give a free '
+    "surface (a silo, a settled bed) as a slab with Snapshot.with_wall_sides, e.g. "
+    '{"z": (floor_ids, ("slab", top - d, top))}, as contactnet analyze does for an open side (the grains '
+    "within one mean diameter of the outermost one).")
+
+
+def _sides_text(ax: str, side: str) -> str:
+    return f"either side of {ax}" if side == "both" else f"the {side} side of {ax}"
+
+
+def no_walls_message(who: str, missing: dict, frames=None, n_frames: int | None = None) -> str:
+    """The text of a :class:`~contactnet.errors.NoWallsWarning`.
+
+    ``missing``: axis name -> ``"low"``/``"high"``/``"both"`` for one frame
+    (``frames`` its number), or ``(axis, side) -> [frames]`` for an ensemble
+    (``frames`` every frame concerned, ``n_frames`` how many frames in all).
+    """
+    from ..analysis._ensemble import frame_list
+
+    if n_frames is None:
+        where = " and ".join(_sides_text(ax, side) for ax, side in missing.items())
+        return (f"{who}: frame {frames} has no wall particles on {where} (not periodic), so nothing can "
+                f"span it and r* = -inf. {_NO_WALLS_ADVICE}")
+    groups = "; ".join(f"{_sides_text(ax, side)} in frame{'s' if len(fr) > 1 else ''} {frame_list(fr)}"
+                       for (ax, side), fr in missing.items())
+    have = "has" if len(frames) == 1 else "have"
+    return (f"{who}: {len(frames)} of {n_frames} frames {have} no wall particles on a side of an axis that is not "
+            f"periodic ({groups}), so nothing spans there and r* = -inf (P = 0 in those frames). "
+            f"{_NO_WALLS_ADVICE}")
 
 
 class LinearityNetwork:
@@ -169,7 +200,11 @@ class LinearityNetwork:
         ti, hj = bg.tail[0::2], bg.head[0::2]
         self._wall_contact_masks = {}
         bits = np.zeros(bg.rows.size, np.int64)
-        for ax, (lo_ids, hi_ids) in snap.wall_sides().items():
+        sides = snap.wall_sides()
+        #: non-periodic axes whose low / high / both sides have no wall particles
+        self._missing_walls = {ax: ("both" if not (len(lo) or len(hi)) else "low" if not len(lo) else "high")
+                               for ax, (lo, hi) in sides.items() if not (len(lo) and len(hi))}
+        for ax, (lo_ids, hi_ids) in sides.items():
             masks = []
             for side, sel in enumerate((lo_ids, hi_ids)):
                 onwall = np.zeros(ids.size, bool)
@@ -292,23 +327,49 @@ class LinearityNetwork:
         float
             r* (dimensionless); ``-inf`` when no spanning cluster exists at
             any r (no walls on the axis, or no connection).
+
+        Warns
+        -----
+        NoWallsWarning
+            r* is ``-inf`` and a side of a requested non-periodic axis has
+            no wall particles (walls not marked when reading, or a free
+            surface): one warning per call, naming the axes and sides.
         """
         who = "LinearityNetwork.threshold"
         if criterion not in ("path", "cluster"):
             raise bad("criterion", who, "'path' or 'cluster'", criterion)
         q = None if seeds is None else self._seed_positions(seeds, 0.1, 0, who)
-        best = -np.inf
-        for ax in self._axes(axis, who):
-            if criterion == "path":
-                v = self._path_search(ax)[0]
-            else:
-                v = self._cluster_threshold(ax, q)
-            best = max(best, v)
+        axes = self._axes(axis, who)
+        best = max((self._axis_threshold(ax, criterion, q) for ax in axes), default=-np.inf)
+        if best == -np.inf:
+            self._warn_no_walls(axes, who)
         return float(best)
 
     def thresholds(self, criterion: str = "path") -> dict[int, float]:
-        """``{axis: r*}`` for every non-periodic axis (see :meth:`threshold`)."""
-        return {ax: self.threshold(ax, criterion) for ax in sorted(self._wall_contact_masks)}
+        """``{axis: r*}`` for every non-periodic axis (see :meth:`threshold`).
+
+        Warns :class:`~contactnet.errors.NoWallsWarning` once when some axis
+        lacks wall particles on a side (its r* is ``-inf``).
+        """
+        who = "LinearityNetwork.thresholds"
+        if criterion not in ("path", "cluster"):
+            raise bad("criterion", who, "'path' or 'cluster'", criterion)
+        axes = sorted(self._wall_contact_masks)
+        self._warn_no_walls(axes, who)
+        return {ax: float(self._axis_threshold(ax, criterion)) for ax in axes}
+
+    def _axis_threshold(self, ax: int, criterion: str, seed_q=None) -> float:
+        return self._path_search(ax)[0] if criterion == "path" else self._cluster_threshold(ax, seed_q)
+
+    def _warn_no_walls(self, axes, who: str) -> None:
+        """One :class:`NoWallsWarning` naming the sides of ``axes`` without wall particles, if any."""
+        import warnings
+
+        missing = {AXES[ax]: self._missing_walls[ax] for ax in axes if ax in self._missing_walls}
+        if missing:
+            frame = self.snapshot.frame
+            warnings.warn(NoWallsWarning(no_walls_message(who, missing, frame), frame=frame, missing=missing),
+                          stacklevel=3)
 
     def _cluster_threshold(self, ax: int, seed_q=None) -> float:
         lo, hi = self.wall_vertices(ax)
