@@ -304,7 +304,9 @@ def _summary_md(report: Report, figures, source: str) -> str:
         "r_m_at_F_star": "maximal linearity r_m at the largest F with P_F >= 1/2",
     }
     for k, lab in labels.items():
-        lines.append(f"| {lab} | {_fmt(s[k])} |")
+        # never an interval or error beside an estimate the report calls n/a
+        na = k in ("r_c_bootstrap_std", "r_c_ci95") and _fmt(s["r_c"]) == "n/a"
+        lines.append(f"| {lab} | {'n/a' if na else _fmt(s[k])} |")
     lines += ["", f"r_c method: {s['r_c_method']}."]
     if not s["spanning_axes"]:
         lines.append("No axis has walls on both sides (e.g. a fully periodic cell): nothing can span, so P(r) = 0 "

@@ -210,3 +210,38 @@ def test_paths_need_walls_and_forces():
     nof = Snapshot.from_pandas(snap.particles, pd.DataFrame({"i": [1], "j": [2]}), box)
     with pytest.raises(cn.ContactnetError, match="no 'fn'"):
         max_linearity_path(nof)
+
+
+def _with_fn(snap, fn):
+    return Snapshot(snap.particles, snap.contacts.assign(fn=fn), snap.box, snap.frame)
+
+
+def test_zero_force_frames_are_skipped_not_divided_by():
+    # issue item 13: F* / <fn> with <fn> = 0 was a ZeroDivisionError
+    a, b = cn.datasets.load("lammps-compress-2d")
+    zero = _with_fn(b, 0.0)
+    assert force_threshold(zero) == 0.0  # defined in force units
+    t = [0.0, 0.5, 1.0]
+    for func in (force_percolation, max_linearity_path):
+        with pytest.warns(cn.SkippedFramesWarning, match=r"left 1 of 2 frames .*all fn = 0 .*\(frame 180000\); "
+                                                         r"1 frame remains") as rec:
+            res = func([a, zero], t)
+        assert len(rec) == 1
+        pd.testing.assert_frame_equal(res.to_frame(), func(a, t).to_frame())
+        # every frame zero: an empty result (NaN statistics), the warning says why
+        with pytest.warns(cn.SkippedFramesWarning, match="0 frames remain"):
+            empty = func([zero], t)
+        assert len(empty.to_frame()) == 0 and np.isnan(empty.frame_thresholds["F_star_rel"].mean())
+
+
+def test_frames_without_walls_or_contacts_are_skipped():
+    a, b = cn.datasets.load("lammps-compress-2d")
+    free = Snapshot(b.particles.assign(wall=False), b.contacts, b.box, b.frame)
+    none = Snapshot(b.particles, b.contacts.iloc[:0], b.box, 5)
+    with pytest.warns(cn.SkippedFramesWarning) as rec:
+        res = force_percolation([a, free, none], [0.0, 1.0])
+    assert len(rec) == 1
+    msg = str(rec[0].message)
+    assert "no wall particles touching grains on both sides (frame 180000)" in msg
+    assert "no grain contacts (frame 5)" in msg and "1 frame remains" in msg
+    assert res.to_frame()["n_frames"].tolist() == [1, 1]  # P_F over the frame that can span
