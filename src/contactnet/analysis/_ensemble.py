@@ -106,29 +106,36 @@ def _frame_of(config, index):
 
 
 def _call(func, index, item, resolve=resolve_config):
-    """``(func(index, config), warnings)``: the contactnet warnings the call issued, as
-    picklable records ``(category, message, frame, missing)``; other warnings pass on."""
+    """``(func(index, config), warnings)``: the warnings the call issued, as picklable records
+    ``(category, message, frame, missing, (filename, lineno))``, issued in the caller by
+    :func:`_reissue` (so that those of worker processes are not lost)."""
     config = resolve(item)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         out = func(index, config)
     notes = []
     for w in caught:
-        if issubclass(w.category, ContactnetWarning):
-            frame = getattr(w.message, "frame", None)
-            notes.append((w.category, str(w.message), _frame_of(config, index) if frame is None else frame,
-                          getattr(w.message, "missing", None)))
-        else:
-            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
+        frame = getattr(w.message, "frame", None)
+        notes.append((w.category, str(w.message), _frame_of(config, index) if frame is None else frame,
+                      getattr(w.message, "missing", None), (w.filename, w.lineno)))
     return out, notes
 
 
 def _reissue(notes: list, who: str | None, n_frames: int) -> None:
-    """Issue each kind of collected warning once: one frame's own message, or one naming the frames."""
+    """Issue each kind of collected warning once: a contactnet warning with one frame's own message or
+    one naming the frames; any other warning as if it had not been caught, once per text and place."""
     by_kind: dict = {}
-    for cat, msg, frame, missing in notes:
+    for cat, msg, frame, missing, where in notes:
+        if not issubclass(cat, ContactnetWarning):
+            by_kind.setdefault((cat, msg, where), [])
+            continue
         by_kind.setdefault(cat, []).append((msg, frame, missing))
-    for cat, recs in by_kind.items():
+    for kind, recs in by_kind.items():
+        if isinstance(kind, tuple):
+            cat, msg, (filename, lineno) = kind
+            warnings.warn_explicit(msg, cat, filename, lineno)
+            continue
+        cat = kind
         frames = list(dict.fromkeys(f for _, f, _ in recs))
         if issubclass(cat, NoWallsWarning) and (n_frames > 1 or len(recs) > 1):
             from ..graph._network import no_walls_message
