@@ -18,7 +18,7 @@ PKG = Path(contactnet.__file__).resolve().parent
 ORDER = ["tables", "io", "graph", "analysis", "plot"]
 PRODUCERS = {"dem", "_rgg"}
 # Helper modules every layer may use.
-SHARED = {"errors", "_version", "_progress", "_args", "_repr"}
+SHARED = {"errors", "_version", "_progress", "_args", "_repr", "_messages"}
 
 
 def _layer_of(module: str):
@@ -118,7 +118,7 @@ def test_plot_delegation_is_the_only_exception(tmp_path):
 # module of the package may import their public names, never their
 # underscore names.
 # ``self._x`` / ``cls._x``, dunders and the shared helpers below are fine.
-SHARED_HELPERS = {"contactnet._args", "contactnet._progress", "contactnet._repr", "contactnet._version",
+SHARED_HELPERS = {"contactnet._args", "contactnet._messages", "contactnet._progress", "contactnet._repr", "contactnet._version",
                   "contactnet.errors"}
 # Underscore names that are public API of the standard library / IPython, not ours.
 LIBRARY_NAMES = {"_replace", "_asdict", "_fields", "_make", "_field_defaults", "_getframe", "_exit",

@@ -41,7 +41,7 @@ from ._common import (
     sampled_clusters,
     selected_rows,
 )
-from ._ensemble import iter_configs, resolve_config, run_ensemble
+from ._ensemble import iter_configs, resolve_config, run_ensemble, skip
 from ._result import Result
 
 __all__ = [
@@ -1068,6 +1068,8 @@ def _mean_force_frame(index, snap, *, r, seeds, seed_fraction, seed, axis, avera
     from ._null import network_permutation
     from ._percolation import config_stats, config_sweeps
 
+    if not snap.network_mask().any():
+        return skip(snap, "no grain contacts")
     fn = require_forces(snap, "mean_force")
     net = network(snap)
     sw, strong = config_sweeps(index, snap, net, r=r, seeds=seeds, seed_fraction=seed_fraction, seed=seed)

@@ -15,14 +15,14 @@ from .._args import (
     check_seed,
     check_seeds,
 )
-from ..errors import ParameterError
+from .._messages import no_walls_message
+from ..errors import NoWallsWarning, ParameterError
 from ._build import build_arrays
 from ._kernels import reach, widest
 from ._membership import force_sums
 from ._sweep import ClusterSweep, run_sweep
 
 __all__ = ["LinearityNetwork"]
-
 
 class LinearityNetwork:
     """Directed contacts as vertices, triplets as weighted edges (docs/definitions.md §1-6).
@@ -170,7 +170,11 @@ class LinearityNetwork:
         ti, hj = bg.tail[0::2], bg.head[0::2]
         self._wall_contact_masks = {}
         bits = np.zeros(bg.rows.size, np.int64)
-        for ax, (lo_ids, hi_ids) in snap.wall_sides().items():
+        sides = snap.wall_sides()
+        #: non-periodic axes whose low / high / both sides have no wall particles
+        self._missing_walls = {ax: ("both" if not (len(lo) or len(hi)) else "low" if not len(lo) else "high")
+                               for ax, (lo, hi) in sides.items() if not (len(lo) and len(hi))}
+        for ax, (lo_ids, hi_ids) in sides.items():
             masks = []
             for side, sel in enumerate((lo_ids, hi_ids)):
                 onwall = np.zeros(ids.size, bool)
@@ -293,23 +297,49 @@ class LinearityNetwork:
         float
             r* (dimensionless); ``-inf`` when no spanning cluster exists at
             any r (no walls on the axis, or no connection).
+
+        Warns
+        -----
+        NoWallsWarning
+            r* is ``-inf`` and a side of a requested non-periodic axis has
+            no wall particles (walls not marked when reading, or a free
+            surface): one warning per call, naming the axes and sides.
         """
         who = "LinearityNetwork.threshold"
         if criterion not in ("path", "cluster"):
             raise bad("criterion", who, "'path' or 'cluster'", criterion)
         q = None if seeds is None else self._seed_positions(seeds, 0.1, 0, who)
-        best = -np.inf
-        for ax in self._axes(axis, who):
-            if criterion == "path":
-                v = self._path_search(ax)[0]
-            else:
-                v = self._cluster_threshold(ax, q)
-            best = max(best, v)
+        axes = self._axes(axis, who)
+        best = max((self._axis_threshold(ax, criterion, q) for ax in axes), default=-np.inf)
+        if best == -np.inf:
+            self._warn_no_walls(axes, who)
         return float(best)
 
     def thresholds(self, criterion: str = "path") -> dict[int, float]:
-        """``{axis: r*}`` for every non-periodic axis (see :meth:`threshold`)."""
-        return {ax: self.threshold(ax, criterion) for ax in sorted(self._wall_contact_masks)}
+        """``{axis: r*}`` for every non-periodic axis (see :meth:`threshold`).
+
+        Warns :class:`~contactnet.errors.NoWallsWarning` once when some axis
+        lacks wall particles on a side (its r* is ``-inf``).
+        """
+        who = "LinearityNetwork.thresholds"
+        if criterion not in ("path", "cluster"):
+            raise bad("criterion", who, "'path' or 'cluster'", criterion)
+        axes = sorted(self._wall_contact_masks)
+        self._warn_no_walls(axes, who)
+        return {ax: float(self._axis_threshold(ax, criterion)) for ax in axes}
+
+    def _axis_threshold(self, ax: int, criterion: str, seed_q=None) -> float:
+        return self._path_search(ax)[0] if criterion == "path" else self._cluster_threshold(ax, seed_q)
+
+    def _warn_no_walls(self, axes, who: str) -> None:
+        """One :class:`NoWallsWarning` naming the sides of ``axes`` without wall particles, if any."""
+        import warnings
+
+        missing = {AXES[ax]: self._missing_walls[ax] for ax in axes if ax in self._missing_walls}
+        if missing:
+            frame = self.snapshot.frame
+            warnings.warn(NoWallsWarning(no_walls_message(who, missing, frame), frame=frame, missing=missing),
+                          stacklevel=3)
 
     def _cluster_threshold(self, ax: int, seed_q=None) -> float:
         lo, hi = self.wall_vertices(ax)
