@@ -27,6 +27,7 @@ Conventions (observed in the bundled real dumps, ``data_samples/lammps/``):
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 
@@ -222,15 +223,34 @@ def _check_dist(block: Block, q: int, i, j, dist, sep, pos_err) -> None:
     check_against_particles(block.where, block.data_line, i, j, dist, d, tol, "dist column")
 
 
-def _ensure_required(block: Block, kw: list, header_hint: str) -> None:
+def _ensure_required(block: Block, kw: list, script: ScriptInfo | str | None) -> None:
+    """Refuse a frame without patom1/patom2; ``script`` (or a fixed hint string) says what to pass."""
     missing = [k for k in ("patom1", "patom2") if k not in kw]
     if missing:
         unknown = [h for h, k in zip(block.columns, kw, strict=False) if k is None]
         raise block.where.error(
             f"cannot tell which columns hold {', '.join(missing)} (the pair's atom ids). The header has "
-            f"{' '.join(block.columns)}; unresolved: {' '.join(unknown) or 'none'}. {header_hint}",
+            f"{' '.join(block.columns)}; unresolved: {' '.join(unknown) or 'none'}. "
+            + (script if isinstance(script, str) else _hint(unknown, script)),
             block.header_line,
         )
+
+
+def _hint(unknown: list, script: ScriptInfo | None) -> str:
+    """What to pass: the computes the script lacks, or LIGGGHTS when one compute makes every column."""
+    ids = sorted({m.group(1) for h in unknown if (m := re.fullmatch(r"c_([^\[]+)(\[\d+\])?", h))})
+    if script is not None:
+        lost = [c for c in ids if c not in script.computes]
+        if lost:
+            return "; ".join(script.not_found(c) for c in lost) + "."
+        return _HINT
+    if len(ids) == 1 and len(unknown) >= 3:
+        return (
+            f"Every column is from compute '{ids[0]}': the file may be a LIGGGHTS pair/gran/local "
+            "dump (read it with format='liggghts', or pass its input_script=) or a LAMMPS one "
+            "(pass input_script= with the compute lines, or columns=)."
+        )
+    return _HINT
 
 
 _HINT = (
@@ -342,7 +362,7 @@ def _lammps_frames(
     )
     for cb, parts, box in frames:
         kw = resolve_local_columns(cb.columns, columns, script)
-        _ensure_required(cb, kw, _HINT)
+        _ensure_required(cb, kw, script)
         cons = _local_frame(cb, kw, parts, box, granular)
         src = f"lammps {os.path.basename(cb.path)}"
         yield build_snapshot(
