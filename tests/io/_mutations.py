@@ -128,7 +128,7 @@ def run(tmp_dir: Path, key: str, mutated: bytes, gz: bool = False, must_fail: bo
             snaps = list(cn.iter_read(c, particles=p, **opts))
         except ContactnetError:
             return None
-        except Exception as e:  # noqa: BLE001 -- the escapes being counted
+        except Exception as e:
             tb = traceback.extract_tb(e.__traceback__)[-1]
             return f"{type(e).__name__} at {Path(tb.filename).name}:{tb.lineno}: {str(e)[:100]}"
         try:

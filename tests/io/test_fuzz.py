@@ -6,9 +6,10 @@ them with a large budget (``--n 10000``).
 
 from __future__ import annotations
 
-import contactnet as cn
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+
+import contactnet as cn
 
 from ._mutations import (
     GZIP_OPS,

@@ -108,9 +108,16 @@ def test_force_balance_with_gravity_and_the_mesh(ds3d):
     assert -p.loc[~real, "fz"].sum() == pytest.approx(weight, rel=1e-3)
 
 
-def test_columns_needed_without_script():
+def test_columns_needed_without_script(tmp_path):
+    # the bundled layouts are recognised without a script (test_sniffing.py); one outside the
+    # common keyword sets (pos id force force_normal force_tangential: delta cut off) is not
+    lines = (D / "contacts2d.dump").read_text().splitlines()
+    cut = [" ".join(ln.split()[:-1]) if not ln.startswith("ITEM") and len(ln.split()) == 19
+           else ln.replace(" c_cpg[19]", "") for ln in lines]  # fmt: skip
+    p = tmp_path / "c.dump"
+    p.write_text("\n".join(cut) + "\n")
     with pytest.raises(DumpParseError, match="input_script"):
-        cn.read(D / "contacts2d.dump", format="liggghts", particles=D / "particles2d.dump")
+        cn.read(p, format="liggghts", particles=D / "particles2d.dump")
 
 
 def test_log_file_selects_the_liggghts_reader():

@@ -30,14 +30,20 @@ __all__ = [
 
 def _sniff_lammps(path: Path, head: bytes) -> bool:
     # dump_modify units/time yes puts ITEM: UNITS / ITEM: TIME before the timestep
-    return path.is_file() and head.lstrip().startswith(
-        (b"ITEM: TIMESTEP", b"ITEM: UNITS", b"ITEM: TIME")
+    return (
+        path.is_file()
+        and head.lstrip().startswith((b"ITEM: TIMESTEP", b"ITEM: UNITS", b"ITEM: TIME"))
+        and not _sniff_liggghts(path, head)
     )
 
 
-def _sniff_never(path: Path, head: bytes) -> bool:
-    # LIGGGHTS dumps have the same header as LAMMPS ones; format='liggghts' or a LIGGGHTS script/log decides.
-    return False
+def _sniff_liggghts(path: Path, head: bytes) -> bool:
+    # the header is LAMMPS's; the rows of one pair/gran/local compute show its layout
+    if b"ITEM: ENTRIES c_" not in head or not path.is_file():
+        return False
+    from .liggghts import sniff_liggghts
+
+    return sniff_liggghts(path, head)
 
 
 def _sniff_yade(path: Path, head: bytes) -> bool:
@@ -90,7 +96,7 @@ register_format(
         name="liggghts",
         description="LIGGGHTS dump local of compute pair/gran/local (+ wall_contacts=), particles= dump custom",
         target="contactnet.io.liggghts:iter_read_liggghts",
-        sniff=_sniff_never,
+        sniff=_sniff_liggghts,
         engine="liggghts",
     )
 )
@@ -101,7 +107,6 @@ def _first_path(path):
         path = path[0]
     p = str(path)
     if "*" in p or "?" in p:
-
         p = expand_paths(p)[0]
     return Path(p)
 
@@ -109,7 +114,8 @@ def _first_path(path):
 def resolve_format(path, format=None, input_script=None) -> ReaderFormat:
     """The reader for ``path``: ``format`` by name when given, else sniffed from the file.
 
-    A dump header cannot tell LIGGGHTS from LAMMPS; with ``input_script`` the
+    A dump header cannot tell LIGGGHTS from LAMMPS: a dump local whose rows
+    show a ``pair/gran/local`` layout is LIGGGHTS; with ``input_script`` the
     script (or log) decides. Raises :class:`~contactnet.errors.FormatError`
     listing the known formats when nothing matches.
     """
@@ -117,11 +123,16 @@ def resolve_format(path, format=None, input_script=None) -> ReaderFormat:
         return get_reader(format)
     first = _first_path(path)
     fmt = sniff_format(first)
-    if fmt.name == "lammps" and input_script:
-        # a dump header cannot tell LIGGGHTS from LAMMPS; its script or log can
+    if fmt.name in ("lammps", "liggghts") and input_script:
+        # the script or log names the engine better than the rows do
         head = read_head(Path(input_script), 1 << 16)
         if b"LIGGGHTS" in head or b"pair/gran/local" in head or b"wall/gran/local" in head:
             return get_reader("liggghts")
+        from ._script import parse_script, script_engine
+
+        engine = script_engine(parse_script(input_script))
+        if engine is not None:
+            return get_reader(engine)
     return fmt
 
 

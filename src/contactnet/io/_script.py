@@ -73,7 +73,9 @@ class ScriptInfo:
         """Why ``compute cid`` is unknown, and what to pass instead."""
         name = Path(self.path).name
         if cid in self.ambiguous:
-            msg = f"compute '{cid}' is defined differently in the branches of {self.ambiguous[cid]}"
+            msg = (
+                f"compute '{cid}' is defined differently in the branches of {self.ambiguous[cid]}"
+            )
         else:
             msg = f"compute '{cid}' is not found in {name}"
         if self.notes:
@@ -117,7 +119,7 @@ def _tokens(text: str) -> list:
 class _Expr:
     """Recursive descent over LAMMPS's equal-style precedence (``^`` binds tightest)."""
 
-    _LEVELS = [("||",), ("&&",), ("==", "!="), ("<", "<=", ">", ">="), ("+", "-"), ("*", "/", "%")]
+    _LEVELS = (("||",), ("&&",), ("==", "!="), ("<", "<=", ">", ">="), ("+", "-"), ("*", "/", "%"))
 
     def __init__(self, toks, lookup):
         self.t, self.k, self.lookup = toks, 0, lookup
@@ -431,7 +433,9 @@ class _Runner:
     def include(self, name: str, path: Path, where: Where, depth: int) -> None:
         target = Path(name) if Path(name).is_absolute() else path.parent / name
         if "$" in name:
-            self.info.notes.append(f"include {name} at {path.name} line {where.line} names an unknown variable")
+            self.info.notes.append(
+                f"include {name} at {path.name} line {where.line} names an unknown variable"
+            )
             return
         if depth >= _MAX_INCLUDE:
             raise where.error(

@@ -226,8 +226,17 @@ def _check_dist(block: Block, q: int, i, j, dist, sep, pos_err) -> None:
 def _ensure_required(block: Block, kw: list, script: ScriptInfo | str | None) -> None:
     """Refuse a frame without patom1/patom2; ``script`` (or a fixed hint string) says what to pass."""
     missing = [k for k in ("patom1", "patom2") if k not in kw]
+    unknown = [h for h, k in zip(block.columns, kw, strict=False) if k is None]
+    if not missing and isinstance(script, ScriptInfo) and unknown:
+        lost = _lost_computes(unknown, script)
+        if lost:  # the columns of a compute the script does not define would be dropped unread
+            raise block.where.error(
+                f"cannot tell what the columns {' '.join(unknown)} are: "
+                + "; ".join(script.not_found(c) for c in lost)
+                + ".",
+                block.header_line,
+            )
     if missing:
-        unknown = [h for h, k in zip(block.columns, kw, strict=False) if k is None]
         raise block.where.error(
             f"cannot tell which columns hold {', '.join(missing)} (the pair's atom ids). The header has "
             f"{' '.join(block.columns)}; unresolved: {' '.join(unknown) or 'none'}. "
@@ -238,9 +247,9 @@ def _ensure_required(block: Block, kw: list, script: ScriptInfo | str | None) ->
 
 def _hint(unknown: list, script: ScriptInfo | None) -> str:
     """What to pass: the computes the script lacks, or LIGGGHTS when one compute makes every column."""
-    ids = sorted({m.group(1) for h in unknown if (m := re.fullmatch(r"c_([^\[]+)(\[\d+\])?", h))})
+    ids = _compute_ids(unknown)
     if script is not None:
-        lost = [c for c in ids if c not in script.computes]
+        lost = _lost_computes(unknown, script)
         if lost:
             return "; ".join(script.not_found(c) for c in lost) + "."
         return _HINT
@@ -251,6 +260,14 @@ def _hint(unknown: list, script: ScriptInfo | None) -> str:
             "(pass input_script= with the compute lines, or columns=)."
         )
     return _HINT
+
+
+def _compute_ids(columns: list) -> list[str]:
+    return sorted({m.group(1) for h in columns if (m := re.fullmatch(r"c_([^\[]+)(\[\d+\])?", h))})
+
+
+def _lost_computes(columns: list, script: ScriptInfo) -> list[str]:
+    return [c for c in _compute_ids(columns) if c not in script.computes]
 
 
 _HINT = (

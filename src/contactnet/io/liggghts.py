@@ -59,7 +59,7 @@ from ._scan import Block, parse_numeric
 from ._script import parse_script
 from ._walls import check_walls_spec, face_ids, virtual_particles, wall_mask
 
-__all__ = ["iter_read_liggghts", "sniff_liggghts"]
+__all__ = ["COMMON_KEYWORDS", "infer_keywords", "iter_read_liggghts", "sniff_liggghts"]
 
 FMT_PAIR = "liggghts pair/gran/local"
 FMT_WALL = "liggghts wall/gran/local"
@@ -101,9 +101,165 @@ _NAMES_WALL = dict(
 _WALL_SIDE_BITS = {"low": 0, "high": 1}
 
 
+#: Keyword sets tried, in this order, when neither ``columns=`` nor a script names the
+#: columns of a pair/gran/local dump (the default set first; each made by LIGGGHTS 3.8.0 for
+#: the tests). A file fits one when its column count is the set's and its rows show the
+#: set's ``id`` block (two integer ids >= 1, then a 0/1 periodic flag) and ``pos`` block
+#: (inside the box bounds) where the set puts them.
+COMMON_KEYWORDS = [
+    [],
+    ["pos", "id", "force"],
+    ["pos", "id", "force", "delta"],
+    ["pos", "id", "force", "contactArea"],
+    ["pos", "vel", "id", "force"],
+    ["pos", "id", "force_normal", "force_tangential"],
+    ["pos", "id", "force", "force_normal", "force_tangential", "delta"],
+    ["pos", "id", "force", "delta", "contactPoint"],
+    ["id", "force"],
+    ["id", "force", "delta"],
+    ["id", "force", "contactArea"],
+]
+_COMPUTE_COL = re.compile(r"c_([A-Za-z0-9_\-]+)\[(\d+)\]")
+
+
+def _one_compute(columns: list[str]) -> str | None:
+    """The compute ID when the columns are exactly ``c_ID[1] ... c_ID[n]``, else None."""
+    ms = [_COMPUTE_COL.fullmatch(c) for c in columns]
+    if not ms or not all(ms) or len({m.group(1) for m in ms}) != 1:
+        return None
+    if [int(m.group(2)) for m in ms] != list(range(1, len(ms) + 1)):
+        return None
+    return ms[0].group(1)
+
+
+def fitting_keywords(ncols: int, rows: np.ndarray, lo, hi) -> list[list[str]]:
+    """The :data:`COMMON_KEYWORDS` sets whose layout the rows (n x ncols) show."""
+    out = []
+    span = np.asarray(hi, float) - np.asarray(lo, float)
+    for kws in COMMON_KEYWORDS:
+        try:
+            names = expand_keywords(kws, ncols, _NAMES_PAIR)
+        except ValueError:
+            continue
+        if len(names) != ncols:
+            continue
+        if not len(rows):  # an empty frame shows nothing but the width
+            out.append(kws)
+            continue
+        q = names.index("id1")
+        ids, flag = rows[:, q : q + 2], rows[:, q + 2]
+        if not (
+            np.all(ids == np.round(ids)) and np.all(ids >= 1) and np.all(ids[:, 0] != ids[:, 1])
+            and np.all((flag == 0) | (flag == 1))
+        ):  # fmt: skip
+            continue
+        if "x1" in names:
+            pos = rows[:, :6].reshape(-1, 2, 3)
+            tol = 1e-3 * span + 1e-12
+            if np.any(pos < np.asarray(lo) - tol) or np.any(pos > np.asarray(hi) + tol):
+                continue
+        out.append(kws)
+    return out
+
+
 def sniff_liggghts(path, head: bytes) -> bool:
-    # The header cannot tell LIGGGHTS from LAMMPS; only a log beside the dump can.
+    """A dump local whose columns are one compute's ``c_ID[1..n]`` and whose first rows
+    show a pair/gran/local layout (:func:`fitting_keywords`)."""
+    text = head.decode("ascii", "replace").split("\n")
+    if len(head) >= 8192:
+        text = text[:-1]  # the last line may be cut
+    k = 0
+    while k < len(text):
+        if text[k].startswith("ITEM: ENTRIES"):
+            cols = text[k].split()[2:]
+            if _one_compute(cols) is None:
+                return False
+            bounds = []
+            for b in range(k - 1, max(k - 5, -1), -1):
+                if text[b].startswith("ITEM: BOX BOUNDS"):
+                    bounds = [ln.split()[:2] for ln in text[b + 1 : b + 4]]
+                    break
+            rows = []
+            for ln in text[k + 1 : k + 21]:
+                if ln.startswith("ITEM:"):
+                    break
+                rows.append(ln.split())
+            if rows and len(bounds) == 3:
+                try:
+                    arr = np.array(rows, dtype=float)
+                    lo, hi = np.array(bounds, dtype=float).T
+                except ValueError:
+                    return False
+                if arr.ndim != 2 or arr.shape[1] != len(cols):
+                    return False
+                return bool(fitting_keywords(len(cols), arr, lo, hi))
+        k += 1
     return False
+
+
+def infer_keywords(block: Block, arr: np.ndarray, parts: dict, box) -> list[str]:
+    """The keywords of a pair/gran/local dump given without columns= or script.
+
+    The rows' layout selects among :data:`COMMON_KEYWORDS`; where two sets differ only
+    in ``delta`` against ``contactArea``, the one column that equals ``r_i + r_j - d``
+    (the particles file's overlap) is ``delta``.
+    """
+    cid = _one_compute(block.columns)
+    name = f"compute '{cid}'" if cid else "the compute"
+    tried = "; ".join(" ".join(k) or "(default)" for k in COMMON_KEYWORDS)
+    if cid is None:
+        raise block.where.error(
+            f"the columns {' '.join(block.columns[:4])} ... are not one compute's c_ID[1..n], so no "
+            "pair/gran/local layout can be recognised; pass columns=[<keywords>] or input_script=",
+            block.header_line,
+        )
+    fits = fitting_keywords(len(block.columns), arr[:50], block.box.lo, block.box.hi)
+    if len(fits) > 1 and len(arr):
+        fits = [k for k in fits if _delta_fits(k, arr, parts, box) is not False]
+    if len(fits) == 1 or (fits and not len(arr)):
+        return fits[0]
+    if not fits:
+        raise block.where.error(
+            f"the {len(block.columns)} columns of {name} fit none of the common pair/gran/local "
+            f"keyword sets ({tried}); the file may be a LAMMPS dump (pass format='lammps' with "
+            "input_script=) or LIGGGHTS with other keywords (pass format='liggghts' with "
+            "columns=[<keywords>] or input_script=)",
+            block.header_line,
+        )
+    alts = " / ".join(" ".join(k) or "(default)" for k in fits)
+    raise block.where.error(
+        f"the {len(block.columns)} columns of {name} fit several pair/gran/local keyword sets "
+        f"({alts}); pass columns=[<keywords>] or input_script= (the script or log with the "
+        "compute line)",
+        block.header_line,
+    )
+
+
+def _delta_fits(kws, arr, parts, box):
+    """True when the set's ``delta`` column is the overlap, False when its ``delta`` is not, or its
+    ``contactArea`` column is; None when the set has neither."""
+    names = expand_keywords(kws, arr.shape[1], _NAMES_PAIR)
+    q = (
+        names.index("delta")
+        if "delta" in names
+        else names.index("area")
+        if "area" in names
+        else None
+    )
+    if q is None:
+        return None
+    qi = names.index("id1")
+    ri = id_rows(parts["id"], arr[:, qi].astype(np.int64))
+    rj = id_rows(parts["id"], arr[:, qi + 1].astype(np.int64))
+    if (ri < 0).any() or (rj < 0).any():
+        return None
+    dim = box.dim
+    d = box.minimum_image_columns([parts[a][rj] - parts[a][ri] for a in "xyz"[:dim]])
+    rsum = parts["radius"][ri] + parts["radius"][rj]
+    gap = rsum - np.sqrt(sum(v * v for v in d))
+    tol = 2 * float(np.sum(parts[POS_ERR][:dim])) + 1e-5 * rsum
+    is_delta = bool(np.all(np.abs(arr[:, q] - gap) <= tol))
+    return is_delta if "delta" in names else not is_delta
 
 
 def expand_keywords(
@@ -142,7 +298,7 @@ def expand_keywords(
     return out
 
 
-def _column_map(block: Block, keywords, names) -> dict:
+def _column_map(block: Block, keywords, names, script=None) -> dict:
     style = block.fmt.split()[-1]
     ids = set()
     ks = []
@@ -161,6 +317,10 @@ def _column_map(block: Block, keywords, names) -> dict:
         )
     cid = ids.pop()
     kw = keywords.get(cid) if isinstance(keywords, dict) else keywords
+    if kw is None and script is not None:
+        raise block.where.error(
+            script.not_found(cid) + f"; or pass columns=[<keywords of {cid}>]", block.header_line
+        )
     if kw is None:
         raise block.where.error(
             f"the meaning of the columns of compute '{cid}' is unknown; pass input_script= (the script or log "
@@ -233,11 +393,19 @@ def _check_geometry(block, col, arr, parts, box, i, j, ri, rj, dist) -> None:
         tol = float(np.sum(perr))
         for k, rows in (("1", ri), ("2", rj)):
             here = [arr[:, col[f"{a}{k}"]] for a in axes]
-            gap = box.minimum_image_columns([h - parts[a][rows] for h, a in zip(here, axes, strict=True)])
+            gap = box.minimum_image_columns(
+                [h - parts[a][rows] for h, a in zip(here, axes, strict=True)]
+            )
             off = np.maximum(off, np.sqrt(sum(g * g for g in gap)))
             tol = tol + eps * sum(np.abs(h) for h in here) / 2
         check_against_particles(
-            block.where, block.data_line, i, j, off, np.zeros(len(i)), tol * (1 + 1e-9),
+            block.where,
+            block.data_line,
+            i,
+            j,
+            off,
+            np.zeros(len(i)),
+            tol * (1 + 1e-9),
             "distance from the pos centres to the particle positions",
         )
     elif "delta" in col:
@@ -246,7 +414,14 @@ def _check_geometry(block, col, arr, parts, box, i, j, ri, rj, dist) -> None:
         eps = max(parts[POS_EPS], printed_eps(block.data, [col["delta"]]))
         tol = 2 * float(np.sum(perr)) + eps * (rsum + np.abs(delta))
         check_against_particles(
-            block.where, block.data_line, i, j, delta, rsum - dist, tol * (1 + 1e-9), "delta column"
+            block.where,
+            block.data_line,
+            i,
+            j,
+            delta,
+            rsum - dist,
+            tol * (1 + 1e-9),
+            "delta column",
         )
 
 
@@ -434,16 +609,14 @@ def iter_read_liggghts(
     static = static_from_blocks(ppaths, dim, allow_truncated) if walls == "auto" else None
     pm = particle_matcher(ppaths, want, allow_truncated=allow_truncated)
     wm = (
-        FrameMatcher(
-            iter_series(wpaths, FMT_WALL, "entries", allow_truncated), ", ".join(wpaths)
-        )
+        FrameMatcher(iter_series(wpaths, FMT_WALL, "entries", allow_truncated), ", ".join(wpaths))
         if wpaths
         else None
     )
     blocks = prefetch_series(cpaths, FMT_PAIR, want=want, allow_truncated=allow_truncated)
     try:
         yield from _liggghts_frames(
-            blocks, pm, wm, want, dim, pair_kw, wall_kw, walls, static, progress_callback
+            blocks, pm, wm, want, dim, pair_kw, wall_kw, walls, static, progress_callback, script
         )
     finally:
         for it in (pm, wm, blocks):
@@ -452,36 +625,67 @@ def iter_read_liggghts(
 
 
 def _liggghts_frames(
-    blocks, pm, wm, want, dim, pair_kw, wall_kw, walls, static, progress_callback
+    blocks, pm, wm, want, dim, pair_kw, wall_kw, walls, static, progress_callback, script=None
 ):
     frames = matched_frames(blocks, pm, want, dim, "pair/gran/local dump local", progress_callback)
+    if pair_kw is not None or script is not None:
+        for cb, parts, box in frames:
+            yield _snapshot(cb, parts, box, pair_kw, wm, wall_kw, walls, static, script)
+        return
+    # neither columns= nor a script: the rows show the layout. Empty frames (which show only
+    # the width) wait for the first frame with rows, so every frame is read with one layout.
+    found, waiting = {}, []
     for cb, parts, box in frames:
-        col = _column_map(cb, pair_kw, _NAMES_PAIR)
-        cons = _pair_frame(cb, col, parts, box)
-        src = f"liggghts {os.path.basename(cb.path)}"
-        if wm is None:
-            yield build_snapshot(
-                parts, cons, box, cb.where, time=cb.time, walls=walls, static=static, source=src
+        key = tuple(cb.columns)
+        if key not in found:
+            if not cb.n:
+                waiting.append((cb, parts, box))
+                continue
+            found[key] = infer_keywords(cb, parse_numeric(cb), parts, box)
+        for w in waiting + [(cb, parts, box)]:
+            kw = found.get(tuple(w[0].columns)) or infer_keywords(
+                w[0], parse_numeric(w[0]), *w[1:]
             )
-            continue
-        wb = wm.get(cb.where, cb.line)
-        wcol = _column_map(wb, wall_kw, _NAMES_WALL)
-        base = int(parts["id"].max()) + 1 if len(parts["id"]) else 1
-        wcons, virt = _wall_frame(wb, wcol, parts, box, base)
-        p = dict(parts)
-        wall = wall_mask(walls, p, box.lo, box.hi, box.periodic, static=static)
-        # the particle walls get their sides from the rule, the mesh walls carry theirs
-        p["wall_side"] = np.where(wall, WALL_SIDE_RULE, 0).astype(np.int8)
-        merged = {k: np.concatenate([cons[k], wcons[k]]) for k in cons if k in wcons}
-        yield build_snapshot(
-            p,
-            merged,
-            box,
-            cb.where,
-            time=cb.time,
-            walls=walls,
-            static=static,
-            source=src,
-            check_normals=False,
-            extra_parts=virt,
+            yield _snapshot(*w, kw, wm, wall_kw, walls, static, script)
+        waiting = []
+    for w in waiting:  # no frame with rows at all
+        yield _snapshot(
+            *w,
+            infer_keywords(w[0], parse_numeric(w[0]), *w[1:]),
+            wm,
+            wall_kw,
+            walls,
+            static,
+            script,
         )
+
+
+def _snapshot(cb, parts, box, pair_kw, wm, wall_kw, walls, static, script):
+    col = _column_map(cb, pair_kw, _NAMES_PAIR, script)
+    cons = _pair_frame(cb, col, parts, box)
+    src = f"liggghts {os.path.basename(cb.path)}"
+    if wm is None:
+        return build_snapshot(
+            parts, cons, box, cb.where, time=cb.time, walls=walls, static=static, source=src
+        )
+    wb = wm.get(cb.where, cb.line)
+    wcol = _column_map(wb, wall_kw, _NAMES_WALL, script)
+    base = int(parts["id"].max()) + 1 if len(parts["id"]) else 1
+    wcons, virt = _wall_frame(wb, wcol, parts, box, base)
+    p = dict(parts)
+    wall = wall_mask(walls, p, box.lo, box.hi, box.periodic, static=static)
+    # the particle walls get their sides from the rule, the mesh walls carry theirs
+    p["wall_side"] = np.where(wall, WALL_SIDE_RULE, 0).astype(np.int8)
+    merged = {k: np.concatenate([cons[k], wcons[k]]) for k in cons if k in wcons}
+    return build_snapshot(
+        p,
+        merged,
+        box,
+        cb.where,
+        time=cb.time,
+        walls=walls,
+        static=static,
+        source=src,
+        check_normals=False,
+        extra_parts=virt,
+    )
