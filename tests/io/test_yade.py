@@ -86,12 +86,12 @@ def test_periodic_cell_and_static_force_balance_3d():
 
 
 def test_vtk_interactions_need_ids(tmp_path):
+    # an export without both ids is matched by its end points
+    # (test_yade_user_exports.py); one with only id2 is refused
     src = sorted(D.glob("yade2d-intrs-*.vtk"))[0].read_text()
     cut = src.index("SCALARS id1")
     end = src.index("SCALARS id2")
-    (tmp_path / "x-intrs-1.vtk").write_text(
-        src[:cut] + src[end:].replace("SCALARS id2", "SCALARS idB", 1)
-    )
+    (tmp_path / "x-intrs-1.vtk").write_text(src[:cut] + src[end:])
     sph = sorted(D.glob("yade2d-spheres-*.vtk"))[0]
     with pytest.raises(DumpParseError, match=re.escape("id1='i.id1'")):
         cn.read(tmp_path / "x-intrs-1.vtk", particles=sph)

@@ -58,6 +58,8 @@ from ._core import (
     expand_paths,
     parse_text_rows,
 )
+from ._yade_csv import body_columns, interaction_columns
+from ._yade_vtk import match_end_points, peri_cell
 from ._walls import (
     check_walls_spec,
     face_ids,
@@ -109,7 +111,7 @@ def _ids(where: Where, v, first_line):
     return v.astype(np.int64)
 
 
-def read_spheres(path: str) -> dict:
+def read_spheres(path: str, columns=None) -> dict:
     """Particle columns from a textExt or VTK spheres file.
 
     Parameters
@@ -129,19 +131,18 @@ def read_spheres(path: str) -> dict:
     DumpParseError
         On a malformed file (file, line and what was expected).
     """
-    return _read_spheres(_where(path))
+    return _read_spheres(_where(path), columns=columns)
 
 
-def _read_spheres(where: Where, allow_truncated: bool = False) -> dict:
+def _read_spheres(where: Where, allow_truncated: bool = False, columns=None) -> dict:
     raw = _read_text(where, allow_truncated)
     if raw.lstrip().startswith(b"# vtk DataFile"):
         return _vtk_spheres(where, raw)
     lines = raw.split(b"\n")
-    if not lines or not lines[0].startswith(b"#format"):
-        raise where.error(
-            "expected a yade.export.textExt file starting with '#format ...' or a VTK spheres file",
-            1,
-        )
+    if not lines[0].startswith(b"#format"):
+        # a bodies file of the user's own script: a header and delimited rows
+        cols, first, eps = body_columns(where, raw, columns)
+        return _sphere_columns(where, cols, first, eps)
     fmt = lines[0].split()[1].decode("ascii", "replace") if len(lines[0].split()) > 1 else ""
     k = 1
     comments = []
@@ -230,6 +231,12 @@ def _vtk_sections(where: Where, raw: bytes):
                 n = int(w[1])
             except (IndexError, ValueError):
                 raise where.error("expected 'LINES <n> <size>'", k + 1) from None
+            if n > len(lines):
+                raise where.error(
+                    f"LINES claims {n} lines but the file has only {len(lines)} lines", k + 1
+                )
+            out["lines"] = _numeric(where, take(n, k + 1), ["2", "point1", "point2"], k + 2)
+            out["lines_line"] = k + 2
             k += n + 1
         elif head in (b"SCALARS", b"VECTORS", b"TENSORS"):
             name = w[1].decode("ascii", "replace") if len(w) > 1 else ""
@@ -306,7 +313,7 @@ _CSV_COLS = [
 ]
 
 
-def read_interactions(path: str) -> tuple[dict, dict]:
+def read_interactions(path: str, columns=None) -> tuple[dict, dict]:
     """Interaction columns and header facts of a CSV or VTK interactions export.
 
     Parameters
@@ -327,20 +334,19 @@ def read_interactions(path: str) -> tuple[dict, dict]:
     DumpParseError
         On a malformed file (file, iteration when known, line, what was expected).
     """
-    return _read_interactions(_where(path))
+    return _read_interactions(_where(path), columns=columns)
 
 
-def _read_interactions(where: Where, allow_truncated: bool = False) -> tuple[dict, dict]:
+def _read_interactions(where: Where, allow_truncated: bool = False, columns=None) -> tuple[dict, dict]:
     raw = _read_text(where, allow_truncated)
     if raw.lstrip().startswith(b"# vtk DataFile"):
         return _vtk_interactions(where, raw)
     lines = raw.split(b"\n")
     if not lines[0].startswith(b"# contactnet-yade-interactions"):
-        raise where.error(
-            "expected the contactnet YADE interactions CSV ('# contactnet-yade-interactions 1' "
-            "first line, see docs/reading.md) or a VTKExporter interactions file",
-            1,
-        )
+        # an interactions file of the user's own script: a header and delimited rows
+        cols, first = interaction_columns(where, raw, columns)
+        cols["_line"] = first
+        return cols, {}
     meta = {}
     k = 1
     while k < len(lines) and lines[k].startswith(b"#"):
@@ -373,14 +379,10 @@ def _vtk_interactions(where: Where, raw) -> tuple[dict, dict]:
         where = dataclasses.replace(where, timestep=int(m.group(1)))
     sec = _vtk_sections(where, raw)
     f = sec["fields"]
-    if "id1" not in f or "id2" not in f:
-        raise where.error(
-            "a VTKExporter interactions file needs the body ids: export with "
-            "what=dict(id1='i.id1', id2='i.id2', normal='i.geom.normal', normalForce='i.phys.normalForce', "
-            "shearForce='i.phys.shearForce', penetrationDepth='i.geom.penetrationDepth', "
-            "contactPoint='i.geom.contactPoint')",
-        )
-    cols = {"id1": f["id1"][0], "id2": f["id2"][0], "_line": f["id1"][1]}
+    if "id1" in f and "id2" in f:
+        cols = {"id1": f["id1"][0], "id2": f["id2"][0], "_line": f["id1"][1]}
+    else:
+        cols = _vtk_end_points(where, sec, f)
     for name, keys in (
         ("normal", ("nx", "ny", "nz")),
         ("contactPoint", ("cx", "cy", "cz")),
@@ -392,11 +394,45 @@ def _vtk_interactions(where: Where, raw) -> tuple[dict, dict]:
                 cols[kk] = f[name][0][:, q]
     if "penetrationDepth" in f:
         cols["penetrationDepth"] = f["penetrationDepth"][0]
-    if "points" in sec and len(sec["points"]) == 2 * len(cols["id1"]):
-        # second endpoint = pos(id2) + hSize.cellDist: its offset from pos(id2) gives the image
-        cols["_p1"], cols["_p2"] = sec["points"][0::2], sec["points"][1::2]
     cols["_vtk"] = True  # no list of the non-sphere bodies: _vtk_nonspheres infers it
     return cols, meta
+
+
+def _vtk_end_points(where: Where, sec, f) -> dict:
+    """The end points of an export without ``id1``/``id2`` (YADE's default ``what``), for
+    :func:`contactnet.io._yade_vtk.match_end_points`; interaction ``r`` is at the line of
+    its ``LINES`` entry."""
+    if "id1" in f or "id2" in f:
+        raise where.error(
+            f"the interactions export has '{'id1' if 'id1' in f else 'id2'}' but not "
+            f"'{'id2' if 'id1' in f else 'id1'}': export both (what=dict(id1='i.id1', id2='i.id2', ...))",
+            (f.get("id1") or f.get("id2"))[1],
+        )
+    if "lines" not in sec or "points" not in sec:
+        raise where.error(
+            "expected a VTKExporter interactions file (POINTS and LINES, or the arrays "
+            "id1 and id2)"
+        )
+    lines, pts = sec["lines"], sec["points"]
+    n = len(lines)
+    want = np.column_stack([np.full(n, 2.0), 2.0 * np.arange(n), 2.0 * np.arange(n) + 1])
+    if len(pts) != 2 * n or not np.array_equal(lines, want):
+        bad = np.flatnonzero(np.any(lines != want, axis=1)) if len(pts) == 2 * n else [0]
+        raise where.error(
+            f"expected {n} lines '2 2k 2k+1' joining {2 * n} points, as VTKExporter writes them "
+            f"(found {len(pts)} points); the end points of each interaction are read as its bodies",
+            sec["lines_line"] + int(bad[0]),
+        )
+    for name, (v, line) in f.items():
+        if len(v) != n:
+            raise where.error(f"array '{name}' has {len(v)} values for {n} interactions", line)
+    return {
+        "_p1": pts[0::2],
+        "_p2": pts[1::2],
+        "_points_line": sec["points_line"],
+        "_line": sec["lines_line"],
+        "_noids": True,
+    }
 
 
 # ------------------------------------------------------------------- reader
@@ -435,6 +471,7 @@ def iter_read_yade(
     dim: int | None = None,
     progress_callback=None,
     allow_truncated: bool = False,
+    cell=None,
 ) -> Iterator[Snapshot]:
     """Yield one Snapshot per YADE export (interactions file + spheres file).
 
@@ -471,9 +508,15 @@ def iter_read_yade(
         On malformed or inconsistent input (file, iteration, line and what was expected).
     """
     check_walls_spec(walls)
-    if columns is not None or input_script is not None:
+    if input_script is not None:
         raise ValueError(
-            "The yade reader takes neither columns= nor input_script=: exports name their columns."
+            "The yade reader takes no input_script=: exports name their columns (a user's CSV "
+            "through its header and columns=)."
+        )
+    if columns is not None and not isinstance(columns, dict):
+        raise ValueError(
+            "The yade reader's 'columns' parameter must be a mapping {header name: YADE name}, "
+            f"e.g. {{'Fn': 'normalForce', 'a': 'id1'}}; got {type(columns).__name__}."
         )
     if particles is None:
         raise ValueError(
@@ -486,20 +529,21 @@ def iter_read_yade(
             f"{len(ipaths)} interactions files but {len(ppaths)} spheres files; expected one "
             "spheres export per interactions export."
         )
+    cpaths = _cell_paths(cell, ipaths)
     want = None if frames is None else {int(f) for f in frames}
     static = None
     if walls == "auto" and len(ppaths) > 1:
 
         def pos():
             for k, p in enumerate(ppaths):
-                s = _read_spheres(dataclasses.replace(_where(p), frame=k), allow_truncated)
+                s = _read_spheres(dataclasses.replace(_where(p), frame=k), allow_truncated, columns)
                 yield s["id"], np.column_stack([s["x"], s["y"], s["z"]])
 
         static = static_ids(pos())
     done = 0
     for k, (ip, pp) in enumerate(zip(ipaths, ppaths, strict=False)):
         cons_raw, meta = _read_interactions(
-            dataclasses.replace(_where(ip), frame=k), allow_truncated
+            dataclasses.replace(_where(ip), frame=k), allow_truncated, columns
         )
         frame = int(meta["iter"][0]) if "iter" in meta else k
         where = Where(ip, FMT, k, frame, step="iteration")
@@ -508,7 +552,13 @@ def iter_read_yade(
             progress_callback(done)
         if want is not None and frame not in want:
             continue
-        parts = _read_spheres(Where(pp, FMT, k, frame, step="iteration"), allow_truncated)
+        parts = _read_spheres(Where(pp, FMT, k, frame, step="iteration"), allow_truncated, columns)
+        if cpaths[k] is not None and "hSize" not in meta:
+            meta["periodic"], meta["hSize"] = [1.0], list(
+                _read_cell(Where(cpaths[k], FMT, k, frame, step="iteration")).ravel()
+            )
+        if cons_raw.get("_noids"):
+            _ids_from_end_points(where, cons_raw, parts, meta, box)
         d = dim
         if d is None:
             z = parts["z"]
@@ -545,6 +595,79 @@ def iter_read_yade(
             source=f"yade {os.path.basename(ip)}",
             check_normals=False,
         )
+
+
+def _cell_paths(cell, ipaths) -> list:
+    """The ``exportPeriodicCell`` file of each interactions file: ``cell=`` (one file for
+    all, or one per file), else the file beside it whose name has ``-periCell-`` for
+    ``-intrs-`` (VTKExporter's names, same label), else None."""
+    if cell is not None:
+        cp = expand_paths(cell, "cell")
+        if len(cp) == 1:
+            return cp * len(ipaths)
+        if len(cp) != len(ipaths):
+            raise ValueError(
+                f"{len(ipaths)} interactions files but {len(cp)} cell files; expected one "
+                "exportPeriodicCell file, or one per interactions export."
+            )
+        return cp
+    out = []
+    for ip in ipaths:
+        d, name = os.path.split(ip)
+        sib = os.path.join(d, name.replace("-intrs-", "-periCell-")) if "-intrs-" in name else None
+        out.append(sib if sib is not None and os.path.isfile(sib) else None)
+    return out
+
+
+def _read_cell(where: Where) -> np.ndarray:
+    """``hSize`` of a ``VTKExporter.exportPeriodicCell`` file."""
+    raw = _read_text(where)
+    if not raw.lstrip().startswith(b"# vtk DataFile"):
+        raise where.error("expected a VTKExporter.exportPeriodicCell file ('# vtk DataFile' first line)", 1)
+    sec = _vtk_sections(where, raw)
+    if "points" not in sec:
+        raise where.error("expected the POINTS of the cell's 8 vertices (VTKExporter.exportPeriodicCell)")
+    h = peri_cell(where, sec["points"], sec["points_line"])
+    if np.any(h - np.diag(np.diag(h)) != 0):
+        raise where.error(
+            "the periodic cell is sheared (off-diagonal hSize): interactions without ids are matched "
+            "in an orthogonal cell only; export with what=dict(id1='i.id1', id2='i.id2', ...)",
+            sec["points_line"],
+        )
+    return h
+
+
+def _ids_from_end_points(where, c, parts, meta, box_opt) -> None:
+    """Set ``id1``/``id2`` of an interactions export without ids from its end points."""
+    cell = None
+    if box_opt is not None:
+        b = box_opt if isinstance(box_opt, Box) else Box(*box_opt)
+        lo, hi = np.zeros(3), np.zeros(3)
+        lo[: b.dim], hi[: b.dim] = b.lo, b.hi
+        if any(b.periodic):
+            if not all(b.periodic) or b.dim != 3:
+                raise ValueError(
+                    "Matching the end points of an interactions export without ids needs a box= "
+                    "periodic along all three axes (YADE's cell), or a non-periodic one."
+                )
+            cell = (lo, hi - lo)
+    elif meta.get("periodic", [0])[0] and "hSize" in meta:
+        h = np.array(meta["hSize"]).reshape(3, 3)
+        cell = (np.zeros(3), np.diag(h).copy())
+    x = np.column_stack([parts[a] for a in "xyz"])
+    hint = (
+        "" if cell is not None else
+        "; in a periodic run give the cell: the VTKExporter.exportPeriodicCell file of the same "
+        "iteration beside the interactions file (the name with '-periCell-' for '-intrs-') or as "
+        "cell=, or box="
+    )
+    c["id1"], c["id2"] = (
+        v.astype(np.float64)
+        for v in match_end_points(
+            where, c["_p1"], c["_p2"], c["_line"], c["_points_line"], x, parts["id"],
+            max(parts[POS_EPS], 0.5e-5), cell, hint,  # the end points: %g
+        )
+    )
 
 
 def _canonical(
