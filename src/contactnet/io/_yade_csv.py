@@ -94,9 +94,8 @@ def read_table(where: Where, raw: bytes, what: str) -> Table:
     if k == len(lines):
         raise where.error(f"expected a {what} with a header line naming its columns; found no rows", 1)
     first = lines[k].rstrip("\r")
-    sep = "," if "," in first else "\t" if "\t" in first else ";" if ";" in first else None
-    first_fields = _split(first, sep)
-    if all(_is_number(f) for f in first_fields):
+    lead = re.split(r"[,\t; ]", first.strip(), maxsplit=1)[0].strip('"')
+    if _is_number(lead):  # rows start with an id, a header with a name
         if comment is None:
             raise where.error(
                 f"expected a header line naming the columns of the {what} (e.g. 'id1,id2,nx,ny,nz,...'), "
@@ -108,7 +107,9 @@ def read_table(where: Where, raw: bytes, what: str) -> Table:
     else:
         header_line, head = k + 1, first
         start = k + 1
-    header = [h.strip().strip('"').strip() for h in _split(head.rstrip("\r"), sep)]
+    head = head.rstrip("\r")
+    sep = "," if "," in head else "\t" if "\t" in head else ";" if ";" in head else None
+    header = [h.strip().strip('"').strip() for h in _split(head, sep)]
     rows, at = [], []
     body = [(q, ln.rstrip("\r")) for q, ln in enumerate(lines[start:], start + 1)]
     body = [(q, ln) for q, ln in body if ln.strip() and not ln.lstrip().startswith("#")]
