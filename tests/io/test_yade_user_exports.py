@@ -137,12 +137,12 @@ def test_3d_periodic_without_ids_equals_the_reference_with_ids(ref3, spheres):
     assert np.allclose(s.contacts[["fx", "fy", "fz"]].to_numpy(), f_i, rtol=1e-12, atol=0)
 
 
-def test_3d_periodic_sample_finds_its_cell_and_crosses_the_boundary(ref3):
-    ds = cn.datasets.load("yade-vtk-default-3d-periodic")
-    s = ds[0]
-    assert s.box.periodic.tolist() == [True] * 3
-    si, sj = _pairs(s)
-    assert (si == ref3[0]).all() and (sj == ref3[1]).all()
+def test_3d_periodic_samples_find_their_cell_and_cross_the_boundary(ref3):
+    for s in (cn.datasets.load("yade-vtk-noids-3d-periodic")[0],
+              _read(f"idless3dp-intrs-{IT3:08d}.vtk", f"idless3dp-spheres-{IT3:08d}.vtk")):
+        assert s.box.periodic.tolist() == [True] * 3
+        si, sj = _pairs(s)
+        assert (si == ref3[0]).all() and (sj == ref3[1]).all()
     # the sample matters: pairs across the cell boundary, and unwrapped positions out of the cell
     sph = _vtk(D / f"idless3dpref-spheres-{IT3:08d}.vtk")  # wrapped positions
     pos = dict(zip(sph["arrays"]["id"].astype(int), sph["points"], strict=True))
@@ -153,9 +153,11 @@ def test_3d_periodic_sample_finds_its_cell_and_crosses_the_boundary(ref3):
 
 
 def test_periodic_without_the_cell_is_refused_with_a_hint(tmp_path):
-    # the forces export has no '-periCell-' file beside it
+    # no '-periCell-' file beside this copy
+    src = D / f"idless3dpforces-intrs-{IT3:08d}.vtk"
+    (tmp_path / src.name).write_bytes(src.read_bytes())
     with pytest.raises(DumpParseError, match="exportPeriodicCell") as e:
-        _read(f"idless3dpforces-intrs-{IT3:08d}.vtk", f"idless3dp-spheres-{IT3:08d}.vtk")
+        cn.read(tmp_path / src.name, particles=D / f"idless3dp-spheres-{IT3:08d}.vtk", format="yade")
     assert "idless3dpforces-intrs" in str(e.value) and "iteration 7046" in str(e.value)
 
 
@@ -211,7 +213,8 @@ def test_user_csv_reads_as_written(ref2):
     head, rows = _user_csv(D / f"user2d.{IT2}.intrs.csv")
     assert head == ["id1", "id2", "nx", "ny", "nz", "fnx", "fny", "fnz", "fsx", "fsy", "fsz"]
     i, j, fn, f_i = _canonical_by_hand(rows[:, 0], rows[:, 1], rows[:, 2:5], rows[:, 5:8], rows[:, 8:11])
-    s = cn.datasets.load("yade-user-csv-2d")[0]
+    s = _read(f"user2d.{IT2}.intrs.csv", f"user2d.{IT2}.bodies.csv")
+    assert cn.datasets.load("yade-vtk-noids-2d")[0].contacts[["i", "j"]].equals(s.contacts[["i", "j"]])
     si, sj = _pairs(s)
     assert (si == i).all() and (sj == j).all()
     assert (si == ref2[0]).all() and (sj == ref2[1]).all()  # the snippet's pairs, same run
@@ -239,7 +242,7 @@ def user_rows():
 
 
 def _same_as_sample(s):
-    ref = cn.datasets.load("yade-user-csv-2d")[0]
+    ref = _read(f"user2d.{IT2}.intrs.csv", f"user2d.{IT2}.bodies.csv")
     assert s.contacts[["i", "j"]].equals(ref.contacts[["i", "j"]])
     assert np.allclose(s.contacts["fn"], ref.contacts["fn"], rtol=1e-12)
     assert (s.particles["wall"].to_numpy() == ref.particles["wall"].to_numpy()).all()
