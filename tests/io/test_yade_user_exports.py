@@ -168,7 +168,7 @@ def _shifted(tmp_path, src, point, delta):
     k = v["points_line"] - 1 + point
     x = [float(t) for t in lines[k].split()]
     x[0] += delta
-    lines[k] = "%g %g %g" % tuple(x)
+    lines[k] = " ".join(f"{v:g}" for v in x)
     out = tmp_path / src.name
     out.write_text("\n".join(lines))
     return out, v
@@ -185,7 +185,7 @@ def test_unmatched_end_point_names_file_and_interaction_line(tmp_path):
 def test_ambiguous_end_point_is_refused(tmp_path):
     src = (D / f"idless2d.{IT2}.xyzr.txt").read_text().split("\n")
     x, y, z, r = (float(t) for t in src[2].split("\t"))
-    src.append("%g\t%g\t%g\t%g" % (x + 1e-6, y, z, r))  # a second sphere on the first one
+    src.append(f"{x + 1e-6:g}\t{y:g}\t{z:g}\t{r:g}")  # a second sphere on the first one
     sph = tmp_path / "s.txt"
     sph.write_text("\n".join(src) + "\n")
     with pytest.raises(DumpParseError, match=r"within the tolerance .* of two spheres, (0 and 372|372 and 0)"):
@@ -203,7 +203,7 @@ def test_sheared_cell_and_bad_cell_are_refused(tmp_path):
     for p in pts:  # shear: x += 0.5 z / 34
         p[0] += 0.5 * p[2] / 34
     sheared = tmp_path / "s.vtk"
-    sheared.write_text("\n".join(lines[:6] + ["%g %g %g" % tuple(p) for p in pts] + lines[14:]))
+    sheared.write_text("\n".join(lines[:6] + [" ".join(f"{v:g}" for v in p) for p in pts] + lines[14:]))
     with pytest.raises(DumpParseError, match="sheared"):
         _read(f"idless3dp-intrs-{IT3:08d}.vtk", f"idless3dp-spheres-{IT3:08d}.vtk", cell=sheared)
 
@@ -252,7 +252,7 @@ def test_user_files_other_spellings(tmp_path, user_rows):
     """Tabs, a numpy.savetxt '#' header, vector cells, a vector named once over three fields,
     other YADE names (cpx.., blockedDOFs, dynamic) and columns= for the user's own names."""
     it, bo = user_rows
-    vec = lambda r, a: "Vector3(%r,%r,%r)" % tuple(float(v) for v in r[a : a + 3])  # noqa: E731
+    vec = lambda r, a: "Vector3({!r},{!r},{!r})".format(*(float(v) for v in r[a : a + 3]))  # noqa: E731
     # tab-separated, numpy.savetxt header, vectors as one cell each
     i1 = _rewrite(tmp_path, "a.txt", ["id1", "id2", "normal", "normalForce", "shearForce"],
                   [[repr(int(r[0])), repr(int(r[1])), vec(r, 2), vec(r, 5), vec(r, 8)] for r in it],

@@ -7,13 +7,18 @@ snippet, ``data_samples/yade/contactnet_export.py``). Readable here:
   ``x_y_z_r_matId``, ``id_x_y_z_r_matId`` or ``x_y_z_r_attrs`` whose header
   comment names ``id``, ``dynamic``, ``vx vy vz``), or ``VTKExporter``
   ``*-spheres-*.vtk`` files (with ``what=dict(id='b.id', dynamic='b.dynamic',
-  vel='b.state.vel')``). Without an ``id`` column the row index is the body
-  id, which holds when every body is a sphere.
-* interactions: the snippet's CSV (``# contactnet-yade-interactions 1``), or
-  ``VTKExporter.exportInteractions`` files whose ``what`` holds at least
-  ``id1='i.id1', id2='i.id2'`` (and ``normal``, ``normalForce``,
-  ``shearForce``, ``penetrationDepth``, ``contactPoint`` for the geometry and
-  forces).
+  vel='b.state.vel')`` or the default ``what``), or a bodies file of the
+  user's own script (any delimited file with a header: :mod:`._yade_csv`).
+  Without an ``id`` column the row index is the body id, which holds when
+  every body is a sphere.
+* interactions: the snippet's CSV (``# contactnet-yade-interactions 1``),
+  ``VTKExporter.exportInteractions`` files (with ``id1='i.id1',
+  id2='i.id2'`` in ``what``, or without them: the bodies are then matched by
+  the lines' end points, :mod:`._yade_vtk`, in the periodic cell of
+  ``exportPeriodicCell``, ``cell=`` or ``box=``; ``normal``,
+  ``normalForce``, ``shearForce``, ``penetrationDepth``, ``contactPoint``
+  give the geometry and forces), or an interactions file of the user's own
+  script, its columns named by its header and ``columns=``.
 
 Non-spherical bodies (facets, boxes, ``utils.wall``) become virtual wall
 particles (:func:`_canonical`). The CSV names them (``# nonspheres=``); a VTK
@@ -47,19 +52,17 @@ from ._core import (
     POS_EPS,
     POS_ERR,
     Where,
-    check_against_particles,
-    position_error,
-    printed_eps,
-    check_final_newline,
-    read_all,
     build_snapshot,
+    check_against_particles,
+    check_final_newline,
     check_finite,
     check_integers,
     expand_paths,
     parse_text_rows,
+    position_error,
+    printed_eps,
+    read_all,
 )
-from ._yade_csv import body_columns, interaction_columns
-from ._yade_vtk import match_end_points, peri_cell
 from ._walls import (
     check_walls_spec,
     face_ids,
@@ -67,6 +70,8 @@ from ._walls import (
     virtual_particles,
     wall_mask,
 )
+from ._yade_csv import body_columns, interaction_columns
+from ._yade_vtk import match_end_points, peri_cell
 
 __all__ = ["iter_read_yade", "read_interactions", "read_spheres"]
 
@@ -495,6 +500,13 @@ def iter_read_yade(
     allow_truncated : bool
         Read files whose last line has no newline (refused as truncated by
         default: the snippet and textExt end every line with one).
+    columns : dict, optional
+        ``{header name: YADE name}`` for a user's own CSV files (both the
+        interactions and the bodies file; ``None`` ignores a column).
+    cell : str, path-like, list or glob pattern, optional
+        ``VTKExporter.exportPeriodicCell`` file(s): one for every frame or
+        one per frame. Default: the file beside each VTK interactions file
+        named with ``-periCell-`` for ``-intrs-``, when there is one.
 
     Yields
     ------
