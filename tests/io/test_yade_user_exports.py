@@ -250,7 +250,7 @@ def _same_as_sample(s):
 
 def test_user_files_other_spellings(tmp_path, user_rows):
     """Tabs, a numpy.savetxt '#' header, vector cells, a vector named once over three fields,
-    other YADE names (cpx.., blockedDOFs, dynamic) and columns= for the user's own names."""
+    other YADE names (pos, blockedDOFs, dynamic) and columns= for the user's own names."""
     it, bo = user_rows
     vec = lambda r, a: "Vector3({!r},{!r},{!r})".format(*(float(v) for v in r[a : a + 3]))  # noqa: E731
     # tab-separated, numpy.savetxt header, vectors as one cell each

@@ -258,10 +258,10 @@ def _gather(where, t: Table, found, header, vectors, keys: dict) -> dict:
             v = _vector_cells(where, t, k, header[k])
             for a in range(3):
                 cols[keys[q][a]] = v[:, a]
+        elif q == "blockedDOFs":  # fixed when the three translations are blocked
+            cols[q] = np.array([all(a in r[k] for a in "xyz") for r in t.rows])
         elif c is None:
-            cols[q] = None if q == "blockedDOFs" else _numbers(where, t, k, header[k])
-            if q == "blockedDOFs":
-                cols[q] = np.array([all(a in r[k] for a in "xyz") for r in t.rows])
+            cols[q] = _numbers(where, t, k, header[k])
         else:
             cols[keys[q][c]] = _numbers(where, t, k, header[k])
     return cols
