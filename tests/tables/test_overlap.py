@@ -232,6 +232,7 @@ def engine_overlapping(s: Snapshot) -> np.ndarray:
 
 
 @pytest.mark.parametrize("name", SAMPLES)
+@pytest.mark.filterwarnings("ignore::contactnet.NoWallsWarning")  # settled beds have no top wall; r* is compared
 def test_engine_contacts_that_overlap_are_found_exactly(name):
     ds = cn.datasets.load(name)
     same = 0
