@@ -190,12 +190,17 @@ class Block:
     @property
     def data_line(self) -> int:
         if self._data_line is None:
-            self._data_line = self._lines.at(self.data_offset) if self._lines is not None else 1
+            if self._lines is None:
+                self._data_line = 1
+            else:
+                assert self.data_offset is not None, "a Block with lines= has a data_offset"
+                self._data_line = self._lines.at(self.data_offset)
         return self._data_line
 
     @property
     def line(self) -> int:
         if self._line is None:
+            assert self._lines is not None, "line=None is kept only when lines= is given"
             self._line = self._lines.at(self.offset)
         return self._line
 
@@ -368,6 +373,7 @@ class _MappedStream:
     def readline(self) -> bytes | None:
         if self.cur >= self.size:
             return None
+        assert self.mm is not None  # mm is None only for an empty file (size 0)
         k = self.mm.find(b"\n", self.cur, self.cur + (1 << 20) + 1)
         if k < 0:
             if self.size - self.cur > 1 << 20:
@@ -384,6 +390,7 @@ class _MappedStream:
     def _next_item(self, a: int) -> int:
         # 'I' occurs in numeric rows only in a stray 'Inf', so memchr for it and check
         mm = self.mm
+        assert mm is not None  # called only with bytes left, so the file is not empty
         while True:
             k = mm.find(b"I", a)
             if k < 0:
@@ -393,7 +400,10 @@ class _MappedStream:
             a = k + 1
 
     def read_rows(self) -> bytes:
-        if self.cur >= self.size or self.mm[self.cur : self.cur + 5] == _ITEM:
+        if self.cur >= self.size:
+            return b""
+        assert self.mm is not None  # mm is None only for an empty file (size 0)
+        if self.mm[self.cur : self.cur + 5] == _ITEM:
             return b""
         end = self._next_item(self.cur)
         out = self.mm[self.cur : end]
@@ -407,6 +417,7 @@ class _MappedStream:
         upto = self.cur // mmap.PAGESIZE * mmap.PAGESIZE
         advice = getattr(mmap, "MADV_DONTNEED", None)  # not on every platform
         if upto - self._released >= 1 << 24 and advice is not None:
+            assert self.mm is not None  # pages were read, so the file is not empty
             self.mm.madvise(advice, self._released, upto - self._released)
             self._released = upto
 
@@ -470,6 +481,8 @@ def _is_pre_item(line: bytes) -> bool:
 
 def _parse_time(v: bytes | None, where: Where, at, off: int) -> float:
     try:
+        if v is None:  # the file ends after ITEM: TIME
+            raise ValueError
         return float(v.strip())
     except (ValueError, AttributeError):
         raise where.error(f"expected a number after ITEM: TIME, found {v!r}", at(off)) from None
@@ -631,6 +644,7 @@ def iter_blocks(
             if n is None or box is None:
                 missing = [k for k, v in (("NUMBER OF", n), ("BOX BOUNDS", box)) if v is None]
                 raise fail(f"the frame header lacks ITEM: {', '.join(missing)}", off)
+            assert bkind is not None  # set together with columns, which ended the loop
             if kind is not None and bkind != kind:
                 want = (
                     "ITEM: ATOMS (a dump custom/atom file)"

@@ -110,7 +110,6 @@ def read_table(where: Where, raw: bytes, what: str) -> Table:
     head = head.rstrip("\r")
     sep = "," if "," in head else "\t" if "\t" in head else ";" if ";" in head else None
     header = [h.strip().strip('"').strip() for h in _split(head, sep)]
-    rows, at = [], []
     body = [(q, ln.rstrip("\r")) for q, ln in enumerate(lines[start:], start + 1)]
     body = [(q, ln) for q, ln in body if ln.strip() and not ln.lstrip().startswith("#")]
     split = (lambda ls: list(csv.reader(ls, delimiter=sep))) if sep else (lambda ls: [s.split() for s in ls])
@@ -168,7 +167,7 @@ def _map_header(where: Where, t: Table, columns, names: dict, vectors: dict, wha
         )
     header = list(t.header)
     ncols = max((len(r) for r in t.rows), default=len(header))
-    got = []
+    got: list[tuple[str, int | None] | None] = []  # (quantity, component) of each column
     for name in header:
         target = columns.get(name, name) if columns else name
         if target is None:
@@ -184,7 +183,7 @@ def _map_header(where: Where, t: Table, columns, names: dict, vectors: dict, wha
     # a vector named once in the header but written as three fields
     whole = [k for k, g in enumerate(got) if g is not None and g[1] is None and g[0] in vectors]
     if ncols == len(header) + 2 * len(whole) and whole:
-        wide = []
+        wide: list[tuple[str, int | None] | None] = []
         for g in got:
             wide.extend([(g[0], q) for q in range(3)] if g is not None and g[1] is None and g[0] in vectors else [g])
         got = wide
@@ -196,7 +195,7 @@ def _map_header(where: Where, t: Table, columns, names: dict, vectors: dict, wha
                 f"found {len(r)}",
                 int(q),
             )
-    out = {}
+    out: dict[tuple[str, int | None], int] = {}
     for k, g in enumerate(got):
         if g is None:
             continue

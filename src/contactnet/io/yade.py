@@ -43,6 +43,7 @@ import os
 import re
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -205,7 +206,7 @@ def _vtk_sections(where: Where, raw: bytes):
     what ``VTKExporter`` writes (docs/reading.md, "YADE").
     """
     lines = raw.split(b"\n")
-    out = {"fields": {}}
+    out: dict[str, Any] = {"fields": {}}  # arrays, line numbers, the count and the fields
     k = 0
     n_lines = len(lines)
 
