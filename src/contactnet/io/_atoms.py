@@ -9,7 +9,8 @@ columns from here; what differs, the meaning of the contact columns, stays in
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Generator, Iterator
+from typing import Any
 
 import numpy as np
 
@@ -90,7 +91,7 @@ def check_unique_ids(block: Block, ids: np.ndarray) -> None:
             return
         dup = u[counts > 1]
     rows = np.flatnonzero(np.isin(ids, dup))
-    first = {}
+    first: dict[int, int] = {}  # atom id -> its first row
     for r in rows:
         v = int(ids[r])
         if v in first:
@@ -158,7 +159,8 @@ def read_particle_block(block: Block, dim: int | None):
             f"{' '.join(block.columns)}. Add them to the dump custom command.",
             block.header_line,
         )
-    out = {"id": int_column(block, arr, cols["id"], "atom id")}
+    # columns, plus the Where of a missing type column (NO_TYPE) and the printed eps (POS_EPS)
+    out: dict[str, Any] = {"id": int_column(block, arr, cols["id"], "atom id")}
     check_unique_ids(block, out["id"])
     n = len(out["id"])
     if "type" in cols:
@@ -219,7 +221,7 @@ def prefetch_series(
     want=None,
     usecols=None,
     allow_truncated: bool = False,
-) -> Iterator[Block]:
+) -> Generator[Block, None, None]:  # a generator: callers close() it
     """:func:`iter_series` with the next frame scanned and parsed in a worker thread."""
     return prefetch_blocks(
         lambda: iter_series(paths, fmt, kind, allow_truncated),

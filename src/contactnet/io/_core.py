@@ -533,7 +533,7 @@ class FrameMatcher:
         self.it = frames
         self.ppath = other_path
         self.pending = None
-        self.seen = []
+        self.seen: list[int] = []  # timesteps read from the other stream
 
     def close(self) -> None:
         """Close the other stream now (its file), not whenever the generator is collected."""
@@ -591,6 +591,7 @@ def build_snapshot(
     pdf = p
     if extra_parts is not None:
         pdf = pd.concat([pd.DataFrame(p), pd.DataFrame(extra_parts)], ignore_index=True)
+    assert where.timestep is not None  # a frame's Where carries its timestep
     try:
         return Snapshot.from_pandas(
             pdf,

@@ -27,7 +27,7 @@ import io
 import mmap
 import os
 import re
-from collections.abc import Iterator
+from collections.abc import Generator, Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -823,7 +823,9 @@ def _parse_pyarrow(data: bytes, ncols: int, usecols=None):
 _DONE = object()
 
 
-def prefetch_blocks(blocks_factory, want=None, usecols=None, workers: int = 2) -> Iterator[Block]:
+def prefetch_blocks(
+    blocks_factory, want=None, usecols=None, workers: int = 2
+) -> Generator[Block, None, None]:
     """Scan ahead in a worker thread and parse the next frames in a small pool.
 
     Parameters

@@ -112,6 +112,7 @@ def _tokens(text: str) -> list:
             raise _Unknown(text)
         pos = m.end()
         kind = m.lastgroup
+        assert kind is not None  # every alternative of _TOKEN is a named group
         out.append((kind, m.group(kind)))
     return out
 
@@ -455,7 +456,8 @@ class _Runner:
             raise where.error(
                 f"expected 'if \"condition\" then \"command\" ...', found '{' '.join(w[:4])}'"
             )
-        arms, k = [(w[1], [])], 3
+        arms: list[tuple[str | None, list[str]]] = [(w[1], [])]  # (condition, commands); None: else
+        k = 3
         while k < len(w):
             if w[k] == "elif" and k + 1 < len(w):
                 arms.append((w[k + 1], []))

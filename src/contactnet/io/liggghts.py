@@ -124,8 +124,11 @@ _COMPUTE_COL = re.compile(r"c_([A-Za-z0-9_\-]+)\[(\d+)\]")
 
 def _one_compute(columns: list[str]) -> str | None:
     """The compute ID when the columns are exactly ``c_ID[1] ... c_ID[n]``, else None."""
-    ms = [_COMPUTE_COL.fullmatch(c) for c in columns]
-    if not ms or not all(ms) or len({m.group(1) for m in ms}) != 1:
+    found = [_COMPUTE_COL.fullmatch(c) for c in columns]
+    if not found or not all(found):
+        return None
+    ms = [m for m in found if m is not None]  # all of them, as all(found)
+    if len({m.group(1) for m in ms}) != 1:
         return None
     if [int(m.group(2)) for m in ms] != list(range(1, len(ms) + 1)):
         return None
