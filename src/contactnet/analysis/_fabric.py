@@ -203,7 +203,7 @@ class Fabric(Result):
                              "n": self.n})
 
     def summary(self) -> dict:
-        out = {"kind": self.kind}
+        out: dict[str, str | float | int] = {"kind": self.kind}
         if self.r is not None:
             out["r"] = float(self.r)
         out["n"] = self.n

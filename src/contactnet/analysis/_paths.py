@@ -105,8 +105,8 @@ def force_threshold(snapshot, axis=None) -> float:
         path = [high_node]
         while path[-1] != low_node:
             path.append(p[path[-1]])
-        path = np.asarray(path)
-        wts = np.asarray(sym[path[:-1], path[1:]]).ravel()
+        nodes = np.asarray(path)
+        wts = np.asarray(sym[nodes[:-1], nodes[1:]]).ravel()
         real = wts[wts >= 2.0]
         if real.size == 0:
             return float("inf")

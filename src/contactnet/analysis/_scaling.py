@@ -117,7 +117,7 @@ def _moment_specs(df) -> dict:
     per-configuration values ``S`` / ``S_site`` alone (then averaged).
     """
     cols = set(df.columns)
-    out = {}
+    out: dict[str, tuple[str, str | None]] = {}  # None: per-configuration values, no denominator
     if {"sum_s2", "sum_s"} <= cols:
         out["S"] = ("sum_s2", "sum_s")
         if "n_clusters" in cols:
@@ -443,7 +443,7 @@ class ScalingResult(Result):
         return scaling(self, kind=kind, ax=ax)
 
     def summary(self) -> dict:
-        out = {"sizes": ", ".join(f"{L:g}" for L in self.sizes["L"])}
+        out: dict[str, str | float] = {"sizes": ", ".join(f"{L:g}" for L in self.sizes["L"])}
         for q, v, lo, hi in self.estimates[["quantity", "value", "ci_low", "ci_high"]].itertuples(index=False):
             if q in ("r_c", "nu", "phi"):
                 out[q] = float(v)
@@ -485,6 +485,7 @@ def _estimate(sizes: list[_Size], t_by_size, S_by_size, dim, w_reff, w_width, co
             if Sd is None or name not in Sd or not np.isfinite(rc):
                 vals.append(np.nan)
                 continue
+            assert s.r is not None  # S statistics come with their r grid (_size_from_frame)
             curve = Sd[name]
             ok = np.isfinite(curve) & (curve > 0)
             if ok.sum() < 2 or not (s.r[ok][0] <= rc <= s.r[ok][-1]):
@@ -492,8 +493,7 @@ def _estimate(sizes: list[_Size], t_by_size, S_by_size, dim, w_reff, w_width, co
                 continue
             # S grows steeply near r_c: interpolate log S, not S.
             vals.append(math.exp(np.interp(rc, s.r[ok], np.log(curve[ok]))))
-        vals = np.array(vals)
-        S_rc[name] = vals
+        S_rc[name] = np.array(vals)
     sorted_t = [np.sort(t[np.isfinite(t)]) for t in t_by_size]
     n_tot = [t.size for t in t_by_size]
     ranges = [_transition_range(t, n) for t, n in zip(sorted_t, n_tot, strict=True)]
