@@ -161,7 +161,7 @@ def _open_parquet(path) -> pq.ParquetFile:
     return pq.ParquetFile(path, page_checksum_verification=True)
 
 
-def _write_manifest(directory: Path, records: list[dict], provenance: dict, parts: dict) -> None:
+def _write_manifest(directory: Path, records: list[dict], provenance: dict, parts: dict | None) -> None:
     table = pa.Table.from_pylist(records, schema=_manifest_schema()) if records else _manifest_schema().empty_table()
     meta = {_META_KEY: json.dumps({"schema_version": SCHEMA_VERSION, "provenance": provenance,
                                    "parts": parts}).encode()}

@@ -48,6 +48,7 @@ class IdLookup:
             ok = (query >= 0) & (query < len(self._table))
             out[ok] = self._table[query[ok]]
             return out
+        assert self._sorted is not None  # n > 0 without a lookup table: the sparse path
         pos = np.searchsorted(self._sorted, query).clip(0, self.n - 1)
         found = self._sorted[pos] == query
         out[found] = pos[found] if self._order is None else self._order[pos[found]]
