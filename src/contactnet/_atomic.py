@@ -29,6 +29,7 @@ import logging
 import os
 import shutil
 import socket
+import sys
 import uuid
 from pathlib import Path
 
@@ -130,9 +131,7 @@ def check_output(out, *, kind: str, overwrite: bool = False, inputs=()) -> Path:
 
 
 def _lock_fd(fd: int) -> bool:
-    try:
-        import fcntl
-    except ImportError:  # Windows
+    if sys.platform == "win32":  # no fcntl; a platform check, which type checkers follow
         import msvcrt
 
         try:
@@ -140,6 +139,8 @@ def _lock_fd(fd: int) -> bool:
         except OSError:
             return False
         return True
+    import fcntl
+
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:
@@ -212,7 +213,7 @@ def clean_stale(out) -> list[Path]:
     and removed otherwise.
     """
     out = Path(out)
-    removed = []
+    removed: list[Path] = []
     host = socket.gethostname()
     parent = out.parent if out.parent.exists() else None
     if parent is None:

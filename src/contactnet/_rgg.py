@@ -213,7 +213,7 @@ def rgg(L: float, *, density: float = 0.6363, mean_degree: float = 6.0,
     pairs = tree.query_pairs(R, output_type="ndarray")
 
     ids = np.arange(n, dtype=np.int64)
-    parts = {"id": ids}
+    parts: dict[str, np.ndarray] = {"id": ids}
     for k in range(dim):
         parts[AXES[k]] = x[:, k]
     parts["radius"] = np.full(n, R / 2.0)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+from typing import Any
 
 
 def register(sub) -> None:
@@ -132,7 +133,7 @@ def run(args) -> int:
             bar.update(step)
             done[0] += step
 
-    prov = {
+    prov: dict[str, Any] = {  # str values and the source_files list
         "engine": fmt.engine or fmt.name,
         "format": fmt.name,
         "source_files": [str(d) for d in (args.dump + (args.particles or []))],

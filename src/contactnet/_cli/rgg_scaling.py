@@ -146,6 +146,7 @@ def run(args) -> int:
                            client=client, progress=progress)
     finally:
         if client is not None:
+            assert cluster is not None  # _dask_client makes both
             client.close()
             cluster.close()
     t_ens = time.perf_counter() - t0
