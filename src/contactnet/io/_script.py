@@ -456,7 +456,8 @@ class _Runner:
             raise where.error(
                 f"expected 'if \"condition\" then \"command\" ...', found '{' '.join(w[:4])}'"
             )
-        arms: list[tuple[str | None, list[str]]] = [(w[1], [])]  # (condition, commands); None: else
+        # (condition, commands) of each arm; condition None: the else arm
+        arms: list[tuple[str | None, list[str]]] = [(w[1], [])]
         k = 3
         while k < len(w):
             if w[k] == "elif" and k + 1 < len(w):
