@@ -132,12 +132,11 @@ def _reissue(notes: list, who: str | None, n_frames: int) -> None:
         cat = kind
         frames = list(dict.fromkeys(f for _, f, _ in recs))
         if issubclass(cat, NoWallsWarning) and (n_frames > 1 or len(recs) > 1):
-
-            missing: dict = {}
+            sides: dict = {}
             for _, f, m in recs:
                 for ax, side in (m or {}).items():
-                    missing.setdefault((ax, side), []).append(f)
-            groups = {k: list(dict.fromkeys(v)) for k, v in missing.items()}
+                    sides.setdefault((ax, side), []).append(f)
+            groups = {k: list(dict.fromkeys(v)) for k, v in sides.items()}
             warnings.warn(NoWallsWarning(no_walls_message(who or "the ensemble", groups, frames, n_frames),
                                          missing={ax: side for ax, side in groups}), stacklevel=4)
             continue

@@ -55,8 +55,11 @@ class Result:
         """Key numbers of the result, in display order (used by the reprs)."""
         return {}
 
-    def plot(self, ax=None, **kwargs):
-        """Draw the result on ``ax`` (a new figure when None) and return the Axes."""
+    def plot(self, *args, **kwargs):
+        """Draw the result on ``ax=`` (a new figure when None) and return the Axes.
+
+        Subclasses take ``ax=None`` and their own options (e.g. ``kind``).
+        """
         raise NotImplementedError(f"{type(self).__name__} has no figure.")
 
     def __repr__(self) -> str:

@@ -781,7 +781,7 @@ def _canonical(
         _check_penetration(where, first_line, out, parts, box, dim, sph, dt)
     _check_normals_loose(where, first_line, out, parts, box, dim, rows=sph)
     wall_rows = np.flatnonzero(w1 ^ w2)  # wall-wall (facet-facet) pairs are no contacts
-    if not len(ns):
+    if not len(ns) or not len(wall_rows):  # no contact with a non-sphere body: no virtual walls
         return out, None
     wc = columns(wall_rows, w2[wall_rows] == False)  # noqa: E712 -- flip when the sphere is id2
     sphere_id = np.where(w1[wall_rows], j[wall_rows], i[wall_rows])
@@ -791,6 +791,7 @@ def _canonical(
             "contacts with non-sphere bodies need the normal and the contact point",
             first_line + int(wall_rows[0]),
         )
+    assert n is not None and cp is not None  # refused above when wall contacts lack them
     base = int(max(ids.max() if len(ids) else 0, ns.max())) + 1
     nn = np.column_stack([wc[f"n{a}"] for a in "xyz"[:dim]])
     wid = face_ids(nn, np.searchsorted(ns, body), base)
