@@ -21,7 +21,7 @@ def test_default_run_on_bundled_sample_matches_api(tmp_path, capsys):
     out = tmp_path / "report"
     assert main(["analyze", "-o", str(out), "--no-progress"]) == 0
     for f in FIGURES + ["max_linearity_path"]:
-        assert (out / f"{f}.png").stat().st_size > 1000 and (out / f"{f}.pdf").exists(), f
+        assert (out / f"{f}.png").stat().st_size > 1000 and not (out / f"{f}.pdf").exists(), f  # PNG by default
     for t in TABLES:
         assert (out / f"{t}.parquet").exists() and (out / f"{t}.csv").exists(), t
     summary = json.loads((out / "summary.json").read_text())
@@ -113,3 +113,41 @@ def test_bad_input_exits_nonzero_and_writes_nothing(tmp_path, capsys):
     assert main(["analyze", str(bad), "-o", str(out), "--no-progress"]) == 1
     assert "error" in capsys.readouterr().err
     assert not out.exists() and not list(tmp_path.glob(".rep*"))
+
+
+def test_formats_option_writes_pdf_and_svg_too(tmp_path):
+    out = tmp_path / "report"
+    assert main(["analyze", "-o", str(out), "--no-progress", "--formats", "png,pdf,svg"]) == 0
+    for f in FIGURES:
+        for ext in ("png", "pdf", "svg"):
+            assert (out / f"{f}.{ext}").stat().st_size > 1000, (f, ext)
+
+
+def test_unknown_format_is_refused_before_any_work(tmp_path, capsys):
+    out = tmp_path / "report"
+    assert main(["analyze", "-o", str(out), "--no-progress", "--formats", "png,gif"]) != 0
+    assert "formats" in capsys.readouterr().err and not out.exists()
+
+
+@pytest.mark.parametrize("name", ["lammps-settle-3d", "liggghts-settle-3d", "yade-settle-3d", "dem-silo-3d"])
+def test_3d_report_figures_have_data_or_a_reason(tmp_path, name):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from contactnet._report import _figure_specs
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", cn.ContactnetWarning)
+        rep = build_report(cn.datasets.load(name), progress=False, n_boot=20)
+    md = None
+    for fname, caption, draw in _figure_specs(rep):
+        ax = draw()
+        if isinstance(ax, str):  # no data: the reason goes into summary.md instead of a blank figure
+            md = md or (write_report(rep, tmp_path / name) / "summary.md").read_text()
+            assert f"No {fname} figure: {ax}" in md
+            continue
+        drawn = [a for a in ax.figure.axes if a.lines or a.collections or a.containers]
+        assert drawn, fname
+        data = [np.asarray(ln.get_ydata(), float) for a in ax.figure.axes for ln in a.lines]
+        assert any(np.isfinite(y).sum() >= 2 for y in data) or fname == "force_chains", fname
+        matplotlib.pyplot.close(ax.figure)

@@ -272,39 +272,86 @@ def build_report(ds, *, seed: int = 0, axis=None, seed_fraction: float = 0.1, n_
     return Report(summary, tables, results, snapshot=ds[len(ds) - 1])
 
 
-def _figures(report: Report, out: Path, formats=("png", "pdf")) -> list[str]:
+#: Figure formats written by default (``--formats`` adds ``pdf``, ``svg``).
+DEFAULT_FORMATS = ("png",)
+FIGURE_FORMATS = ("png", "pdf", "svg")
+
+
+def _figure_specs(report: Report):
+    """(file name, caption, draw) per figure; ``draw()`` returns the Axes, or a string: why there is none."""
+    from . import plot
+
+    s, t, res = report.summary, report.tables, report.results
+    snap = report.snapshot
+    p = snap.particles
+    grains = p[~p["wall"]] if (~p["wall"]).any() else p
+    d = 2 * float(grains["radius"].mean()) if len(grains) else None
+    perc, mf, fc = t["percolation"], res["mean_force"], res["force_correlation"]
+    fd, orient, paths = t["force_distribution"], t["orientation"], t["max_linearity_path"]
+
+    def need(ok, reason, draw):
+        return draw if ok else (lambda: reason)
+
+    finite = lambda v: bool(np.isfinite(np.asarray(v, dtype=float)).any())  # noqa: E731
+    curve = mf.curve
+    no_paths = ("no frame has walls on both sides of an axis, so no path can span (no r_m or force percolation)"
+                if not s["spanning_axes"] else "no frame gave a maximal-linearity path")
+    return [
+        ("percolation_probability", "Percolation probability P(r), exact from r* per frame (standard errors over "
+         "frames); dashed: r_c.",
+         need(finite(perc["P"]), "no percolation probability (no frame with grain contacts)",
+              lambda: plot.percolation_probability(perc, r_c=s["r_c"]))),
+        ("cluster_size", "Mean cluster size S(r) (eq. S10); band: standard error over frames.",
+         need(bool((perc["S"] > 0).any()), "no clusters at any r (S = 0), so no cluster-size curve",
+              lambda: plot.cluster_size(perc))),
+        ("mean_force", "Mean cluster force F̄n(r)/⟨Fn⟩ for random and strong seeds (bands: standard errors), "
+         "r_c dashed, R_g of the non-spanning clusters in grey.",
+         need(finite(curve["fn_mean"]) or finite(curve["fn_mean_strong"]),
+              "no mean cluster force at any r (no sampled cluster has contacts), so no F̄n(r) figure",
+              lambda: plot.mean_force(mf))),
+        ("force_correlation", f"Force correlation C_F(l) at r = {s['r_analysis']:.3g}, l in mean grain diameters d "
+         "(positive bins; error bars: standard errors).",
+         need(bool((fc.bins["C"] > 0).any()), "C_F(l) is not positive in any distance bin, so nothing to draw "
+              "on log axes", lambda: plot.force_correlation(fc, d=d))),
+        ("force_distribution", "Distribution of the normal force, all contacts and the subnetwork at "
+         f"r = {s['r_analysis']:.3g}.",
+         need(bool((fd["P"] > 0).any()), "no contact force to histogram", lambda: plot.force_distribution(fd))),
+        ("orientation", "Orientation of the clusters and of the contact normals"
+         + (" (θ: polar angle from z)." if s["dim"] == 3 else " (θ from the x axis)."),
+         need(bool((orient["P"] > 0).any()), "no cluster or contact orientation to draw",
+              lambda: plot.cluster_orientation(orient))),
+        ("max_linearity_path", "Maximal linearity r_m (band: spread over frames) and force-percolation probability "
+         "P_F against F/⟨Fn⟩.",
+         need(len(paths) > 0 and finite(paths["P_F"]), no_paths, lambda: plot.max_linearity(paths))),
+        ("force_chains", f"Frame {snap.frame}: contacts drawn with width and colour by Fn; the subnetwork at "
+         f"r = {s['r_analysis']:.3g} in colour, the other contacts grey.",
+         lambda: plot.packing(snap, r=s["r_analysis"])),
+    ]
+
+
+def _figures(report: Report, out: Path, formats=DEFAULT_FORMATS, *, progress=None):
+    """Write the report's figures; return ``[(file, caption)]`` written and ``{name: reason}`` left out."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
-    from . import plot
+    from ._progress import progress_bar
+    from .plot import style
 
-    made = []
-
-    def save(ax, name, title):
-        ax.set_title(title, fontsize=10)
-        for ext in formats:
-            ax.figure.savefig(out / f"{name}.{ext}", dpi=150)
-        plt.close(ax.figure)
-        made.append(f"{name}.png")
-
-    s, t, res = report.summary, report.tables, report.results
-    save(plot.percolation_probability(t["percolation"], r_c=s["r_c"]), "percolation_probability",
-         "Percolation probability (exact, from r* per frame)")
-    save(plot.cluster_size(t["percolation"]), "cluster_size", "Mean cluster size S(r)")
-    save(plot.mean_force(res["mean_force"]), "mean_force", "Mean cluster force and radius of gyration")
-    save(plot.force_correlation(res["force_correlation"]), "force_correlation",
-         f"Force correlation at r = {s['r_analysis']:.3f}")
-    save(plot.force_distribution(t["force_distribution"]), "force_distribution", "Normal force distribution")
-    save(plot.cluster_orientation(t["orientation"]), "orientation", "Cluster orientation and contact normals")
-    if len(t["max_linearity_path"]):
-        save(plot.max_linearity(t["max_linearity_path"]), "max_linearity_path",
-             "Maximal linearity and force percolation")
-    _, ax = plt.subplots(figsize=(6, 6), layout="constrained")
-    save(plot.packing(report.snapshot, ax=ax, r=s["r_analysis"]), "force_chains",
-         f"Frame {report.snapshot.frame}: subnetwork at r = {s['r_analysis']:.3f} in colour")
-    return made
+    made, omitted = [], {}
+    specs = _figure_specs(report)
+    with style():
+        for name, caption, draw in progress_bar(specs, progress=progress, desc="figures", unit="figure"):
+            ax = draw()
+            if isinstance(ax, str):
+                omitted[name] = ax
+                continue
+            for ext in formats:
+                ax.figure.savefig(out / f"{name}.{ext}")
+            plt.close(ax.figure)
+            made.append((f"{name}.{formats[0]}", caption))
+    return made, omitted
 
 
 def json_safe(value):
@@ -346,7 +393,7 @@ def _fmt(v) -> str:
     return md_text(v)
 
 
-def _summary_md(report: Report, figures, source: str) -> str:
+def _summary_md(report: Report, figures, source: str, omitted=None) -> str:
     s = report.summary
     lines = [
         "# contactnet analysis report",
@@ -384,14 +431,22 @@ def _summary_md(report: Report, figures, source: str) -> str:
         lines.append(f"Axes with walls on one side only ({', '.join(s['free_surface_axes'])}): the other side is "
                      "the free surface, the particles within one mean diameter of the outermost one.")
     lines.append("")
-    for f in figures:
-        lines += [f"![{f[:-4]}]({f})", ""]
+    for f, caption in figures:
+        lines += [f"![{f.rsplit('.', 1)[0]}]({f})", "", caption, ""]
+    for name, reason in (omitted or {}).items():
+        lines += [f"No {name} figure: {reason}.", ""]
     lines += ["Tables: " + ", ".join(f"`{k}.parquet` / `{k}.csv`" for k in report.tables), ""]
     return "\n".join(lines)
 
 
-def write_report(report: Report, out_dir, *, source: str = "", overwrite: bool = False, inputs=()) -> Path:
-    """Write figures (PNG, PDF), tables (Parquet, CSV), summary.md and summary.json atomically.
+def write_report(report: Report, out_dir, *, source: str = "", overwrite: bool = False, inputs=(),
+                 formats=DEFAULT_FORMATS, progress=None) -> Path:
+    """Write figures, tables (Parquet, CSV), summary.md and summary.json atomically.
+
+    ``formats``: the figure formats, any of ``"png"``, ``"pdf"``, ``"svg"``
+    (default PNG only; every extra format costs about as much again). A
+    figure without data is not written: summary.md gives the reason instead.
+    ``progress``: a bar for the figure stage (``None``: on a terminal).
 
     ``out_dir`` follows the output rule of :func:`contactnet._atomic.check_output`:
     a previous report there is replaced only with ``overwrite=True``, and a
@@ -400,13 +455,27 @@ def write_report(report: Report, out_dir, *, source: str = "", overwrite: bool =
     """
     from ._atomic import atomic_directory
 
+    formats = _check_formats(formats)
     out = Path(out_dir)
     with atomic_directory(out, kind="report", overwrite=overwrite, inputs=inputs) as tmp:
         for name, table in report.tables.items():
             t = table.reset_index(drop=True)
             t.to_parquet(tmp / f"{name}.parquet", index=False)
             t.to_csv(tmp / f"{name}.csv", index=False)
-        figs = _figures(report, tmp)
+        figs, omitted = _figures(report, tmp, formats, progress=progress)
         (tmp / "summary.json").write_text(json.dumps(json_safe(report.summary), indent=2, allow_nan=False))
-        (tmp / "summary.md").write_text(_summary_md(report, figs, source))
+        (tmp / "summary.md").write_text(_summary_md(report, figs, source, omitted))
+    return out
+
+
+def _check_formats(formats) -> tuple[str, ...]:
+    if isinstance(formats, str):
+        formats = formats.split(",")
+    out = tuple(dict.fromkeys(f.strip().lower().lstrip(".") for f in formats if f.strip()))
+    bad = [f for f in out if f not in FIGURE_FORMATS]
+    if bad or not out:
+        from .errors import ParameterError
+
+        raise ParameterError(f"The 'formats' parameter of write_report must be a non-empty list of "
+                             f"{', '.join(map(repr, FIGURE_FORMATS))}. Got {formats!r} instead.")
     return out

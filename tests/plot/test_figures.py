@@ -73,7 +73,7 @@ def test_force_distribution_one_curve_per_r():
                    pd.DataFrame({"r": 0.6, "x": x, "P": np.exp(-x / 2) / 2})])
     ax = plot.force_distribution(t)
     labels = [ln.get_label() for ln in ax.get_lines()]
-    assert labels == ["all contacts", "r = 0.6"]
+    assert labels == ["all contacts", "$r$ = 0.6"]
     np.testing.assert_allclose(ax.get_lines()[1].get_ydata(), np.exp(-x / 2) / 2)
 
 
@@ -152,3 +152,34 @@ def test_every_result_plots():
                 cn.wall_profile(snap, "x-low", r=0.8), cn.fabric_tensor(snap), cn.alignment(snap, 0.8)):
         ax = res.plot()
         assert ax.figure is not None, type(res).__name__
+
+
+def test_every_plot_draws_in_the_package_style():
+    import matplotlib as mpl
+
+    before = mpl.rcParams["font.size"]
+    ax = plot.cluster_size(perc_table())
+    assert ax.figure.get_size_inches()[0] == pytest.approx(plot.ONE_COLUMN)
+    assert ax.get_title() == ""
+    assert ax.get_lines()[0].get_color().lower() == plot.OKABE_ITO[0].lower()
+    assert mpl.rcParams["font.size"] == before  # the style is a context, not a global change
+    with plot.style():
+        assert mpl.rcParams["font.size"] == 8
+
+
+def test_cluster_size_band_is_the_standard_error():
+    t = perc_table()
+    t["S_err"] = 0.1 * t.S
+    ax = plot.cluster_size(t)
+    band = ax.collections[0].get_paths()[0].vertices
+    assert band[:, 1].max() == pytest.approx((t.S + t.S_err).max())
+
+
+def test_orientation_3d_names_the_polar_angle_and_hides_radial_labels():
+    edges = np.linspace(0, np.pi / 2, 4)
+    t = pd.DataFrame({"kind": "cluster", "r": 0.6, "angle": "theta", "lo": edges[:-1], "hi": edges[1:],
+                      "mid": (edges[:-1] + edges[1:]) / 2, "P": [1.0, 2.0, 3.0]})
+    ax = plot.cluster_orientation(t)
+    assert "from $z$" in ax.get_xlabel()
+    assert all(lab.get_text() == "" for lab in ax.get_yticklabels())
+    np.testing.assert_allclose(ax.get_lines()[0].get_ydata()[:6], [1, 2, 3, 3, 2, 1])

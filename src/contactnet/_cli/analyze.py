@@ -30,19 +30,23 @@ def register(sub) -> None:
     p.add_argument("--seed-fraction", type=float, default=0.1, dest="seed_fraction",
                    help="fraction of contacts used as seeds (default: %(default)s)")
     p.add_argument("--n-jobs", type=int, default=None, dest="n_jobs", help="local worker processes")
+    p.add_argument("--formats", default="png",
+                   help="figure formats, comma-separated, of png, pdf, svg (default: %(default)s; "
+                        "e.g. png,pdf for print)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     from .. import datasets
-    from .._report import build_report, json_safe, write_report
+    from .._report import _check_formats, build_report, json_safe, write_report
     from ..io import iter_read, read
     from ..tables import Dataset
     from ._common import check_output_first, require_files
     from .ingest import parse_walls
 
     require_files(particles=args.particles, input_script=args.input_script)
+    formats = _check_formats(args.formats)
     inputs = [i for i in (*args.inputs, args.particles, args.input_script) if i]
     check_output_first(args, "report", inputs)
     progress = False if args.no_progress else None
@@ -60,7 +64,8 @@ def run(args) -> int:
         source = ", ".join(args.inputs)
     report = build_report(ds, seed=args.seed, axis=args.axis, seed_fraction=args.seed_fraction,
                           n_jobs=args.n_jobs, progress=progress)
-    out = write_report(report, args.output, source=source, overwrite=args.overwrite, inputs=inputs)
+    out = write_report(report, args.output, source=source, overwrite=args.overwrite, inputs=inputs,
+                       formats=formats, progress=progress)
     s = report.summary
     print(f"report: {out}/summary.md")
     line = {k: s[k] for k in ("frames", "r_star_mean", "r_c", "r_c_bootstrap_std", "r_analysis")}

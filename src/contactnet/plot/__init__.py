@@ -1,7 +1,8 @@
 """Figures: the packing with its force network, and the paper's figures for your data.
 
-Every function takes ``ax=None`` (a new figure when omitted), returns the
-Axes and never calls ``show()``.
+Every function takes ``ax=None`` (a new one-column figure when omitted),
+returns the Axes, never calls ``show()`` and draws inside :func:`style`
+(the package style, also usable around your own figures).
 """
 
 from ._figures import (
@@ -17,8 +18,12 @@ from ._figures import (
     wall_profile,
 )
 from ._packing import packing
+from ._style import OKABE_ITO, ONE_COLUMN, TWO_COLUMN, style
 
 __all__ = [
+    "OKABE_ITO",
+    "ONE_COLUMN",
+    "TWO_COLUMN",
     "cluster_orientation",
     "cluster_size",
     "fabric",
@@ -29,5 +34,6 @@ __all__ = [
     "packing",
     "percolation_probability",
     "scaling",
+    "style",
     "wall_profile",
 ]
