@@ -13,7 +13,8 @@ OUT = Path(__file__).resolve().parent / "img"
 
 
 def save(ax, name):
-    ax.figure.savefig(OUT / f"{name}.png", dpi=70)
+    with cn.plot.style():  # tight margins
+        ax.figure.savefig(OUT / f"{name}.png", dpi=100)
     plt.close(ax.figure)
 
 
@@ -23,8 +24,7 @@ def main():
     snap = ds[-1]
     res = cn.percolation(ds, seed=0)
     r_star = float(res.thresholds.mean())
-    fig, ax = plt.subplots(figsize=(5, 5), layout="constrained")
-    save(cn.plot.packing(snap, ax=ax, r=r_star), "force_chains")
+    save(cn.plot.packing(snap, r=r_star), "force_chains")
     save(res.plot(), "percolation_probability")
     mf = cn.mean_force(ds, seed=0)
     save(mf.plot(), "mean_force")
@@ -36,6 +36,7 @@ def main():
     ens = cn.rgg_ensemble([10, 20, 40], {10: 400, 20: 200, 40: 100}, n_stats=20, seed=0, progress=False)
     fss = cn.finite_size_scaling(ens, n_boot=100)
     ax = cn.plot.scaling(fss, "P")
+    ax.legend(loc="lower left")  # the inset takes the upper right
     ax.axvline(fss["r_c"], ls="--", c="k", lw=0.8)
     inset = ax.inset_axes([0.6, 0.5, 0.37, 0.4])
     cn.plot.scaling(fss, "collapse", ax=inset, legend=False)
@@ -47,8 +48,7 @@ def main():
 
     # a built-in DEM packing
     dem = cn.datasets.load("dem-isotropic-2d")[0]
-    fig, ax = plt.subplots(figsize=(5, 5), layout="constrained")
-    save(cn.plot.packing(dem, ax=ax, r=0.61), "dem_packing")
+    save(cn.plot.packing(dem, r=0.61), "dem_packing")
 
 
 if __name__ == "__main__":

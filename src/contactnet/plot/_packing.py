@@ -148,7 +148,7 @@ def packing(snapshot, ax=None, *, r: float | None = None, highlight=None, slab=N
         fn = c["fn"].to_numpy()[seg_rows]
         has_f = snapshot.has_forces
         if has_f:
-            fmax = np.nanmax(c["fn"].to_numpy()) or 1.0
+            fmax = np.nanmax(fn) or 1.0  # of the contacts shown (a 3-D slab holds a part of the range)
             widths = 0.2 + (max_width - 0.2) * fn / fmax
             norm = mcolors.Normalize(vmin=0.0, vmax=fmax)
         else:
