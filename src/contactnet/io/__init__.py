@@ -13,6 +13,7 @@ from pathlib import Path
 from ..tables import Dataset, open_dataset
 from ._core import expand_paths
 from ._parquet import sniff_parquet
+from ._walls import DEFAULT_WALLS
 from ._registry import FORMATS, ReaderFormat, get_reader, read_head, register_format, sniff_format
 
 __all__ = [
@@ -144,6 +145,10 @@ def _check_paths(particles, input_script, options) -> None:
     check_path_arg("wall_contacts", options.get("wall_contacts"))
 
 
+#: ``walls=`` when the caller gives nothing (resolved to :data:`~contactnet.io._walls.DEFAULT_WALLS`).
+_UNSET = object()
+
+
 def _options(particles, columns, walls, input_script, frames, options):
     out = dict(options)
     for k, v in (
@@ -153,9 +158,34 @@ def _options(particles, columns, walls, input_script, frames, options):
         ("input_script", input_script),
         ("frames", frames),
     ):
-        if v is not None:
+        if v is not None and v is not _UNSET:
             out[k] = v
     return out
+
+
+def _default_walls(fmt, opts, walls) -> None:
+    """``walls="auto"`` (motion evidence only) for an engine format when the caller named none."""
+    if walls is _UNSET and fmt.name != "parquet":
+        opts["walls"] = DEFAULT_WALLS
+
+
+def _free_surfaces(snaps, free_surface, depth):
+    """Each snapshot with :meth:`Snapshot.with_free_surface` applied (unchanged for ``None``)."""
+    if free_surface is None or free_surface is False:
+        yield from snaps
+        return
+    for snap in snaps:
+        yield snap.with_free_surface(free_surface, depth=depth)
+
+
+def _check_free_surface(free_surface) -> None:
+    from ..errors import ParameterError
+    from ..tables._snapshot import _free_surface_spec
+
+    try:
+        _free_surface_spec(free_surface, 3)
+    except ValueError as err:
+        raise ParameterError(str(err)) from None
 
 
 def iter_read(
@@ -164,10 +194,12 @@ def iter_read(
     *,
     particles=None,
     columns=None,
-    walls=None,
+    walls=_UNSET,
     input_script=None,
     frames=None,
     contacts=None,
+    free_surface=None,
+    free_surface_depth=None,
     **options,
 ):
     """Yield the snapshots in ``path`` one at a time (one frame in memory).
@@ -186,9 +218,15 @@ def iter_read(
         The per-particle file(s): ``dump custom`` or YADE spheres export.
     columns : dict or list, optional
         Meaning of anonymous ``c_ID[k]`` columns (see the engine readers).
-    walls : None, "auto" or dict, optional
-        Wall particles: ``{"types": [...]}``, ``{"ids": [...]}`` or ``"auto"``
-        (see :mod:`contactnet.io._walls`).
+    walls : "auto", None, False or dict, optional
+        Wall particles: ``{"types": [...]}`` and/or ``{"ids": [...]}``, or
+        ``"auto"``: the source's fixed flag, else particles whose velocity is
+        exactly 0 and (with two or more particle frames) that never move,
+        else (explicit ``"auto"`` only) particles on a non-periodic box face.
+        Not given: ``"auto"`` without the box-face guess. ``None``: none but
+        the source's own fixed bodies (YADE); ``False``: none at all (see
+        :mod:`contactnet.io._walls`). Ignored for a contactnet dataset, which
+        keeps its walls.
     input_script : str or path-like, optional
         The engine input script or log; ``compute`` lines name the columns.
     frames : iterable of int, optional
@@ -200,6 +238,15 @@ def iter_read(
         are the particle overlaps, :func:`contactnet.find_contacts`, with
         ``fn``/``ft`` NaN; the option ``tolerance=`` passes its gap
         (docs/positions-only.md).
+    free_surface : None, "auto", "top", "bottom" or mapping, optional
+        Free surfaces given to every frame as wall sides
+        (:meth:`Snapshot.with_free_surface`, docs/definitions.md §5):
+        ``"top"`` the high side of the gravity axis (z in 3-D, y in 2-D),
+        ``{"z": "high"}`` named sides, ``"auto"`` a free top for a settled
+        bed (a floor of walls, no wall particles on the high side). Default
+        none, as in the file.
+    free_surface_depth : float, optional
+        Depth of a free surface: default one mean grain diameter.
     **options
         Engine-specific options (``dim``, LIGGGHTS ``wall_contacts``, YADE
         ``box``; ``tolerance`` with ``contacts="overlap"``) and, for every
@@ -217,13 +264,15 @@ def iter_read(
         When a file is malformed (file, frame, line and what was expected).
     """
     _check_paths(particles, input_script, options)
+    _check_free_surface(free_surface)
     fmt = resolve_format(path, format, input_script)
     opts = _options(particles, columns, walls, input_script, frames, options)
     if contacts is not None:  # path is a particles file; contacts from the overlaps
         from ._positions import positions_format
 
         fmt = positions_format(fmt, contacts, opts)
-    yield from fmt.load()(path, **opts)
+    _default_walls(fmt, opts, walls)
+    yield from _free_surfaces(fmt.load()(path, **opts), free_surface, free_surface_depth)
 
 
 def read(
@@ -232,10 +281,12 @@ def read(
     *,
     particles=None,
     columns=None,
-    walls=None,
+    walls=_UNSET,
     input_script=None,
     frames=None,
     contacts=None,
+    free_surface=None,
+    free_surface_depth=None,
     **options,
 ) -> Dataset:
     """Read ``path`` into a :class:`~contactnet.Dataset`.
@@ -258,20 +309,23 @@ def read(
     (2, True)
     """
     _check_paths(particles, input_script, options)
+    _check_free_surface(free_surface)
     fmt = resolve_format(path, format, input_script)
     opts = _options(particles, columns, walls, input_script, frames, options)
     if contacts is not None:  # path is a particles file; contacts from the overlaps
         from ._positions import positions_format
 
         fmt = positions_format(fmt, contacts, opts)
-    if fmt.name == "parquet" and not opts:
+    _default_walls(fmt, opts, walls)
+    if fmt.name == "parquet" and not opts and free_surface in (None, False):
         return open_dataset(path)
     first = _first_path(path)
     prov = {"engine": fmt.engine or fmt.name, "format": fmt.name, "source_files": [str(first)]}
     for key in ("particles", "input_script", "wall_contacts"):
         if opts.get(key):
             prov["source_files"].append(str(opts[key]))
-    return Dataset(list(fmt.load()(path, **opts)), provenance=prov)
+    snaps = _free_surfaces(fmt.load()(path, **opts), free_surface, free_surface_depth)
+    return Dataset(list(snaps), provenance=prov)
 
 
 def write_lammps(data, particles_path, contacts_path, **kwargs) -> None:

@@ -2,8 +2,12 @@
 
 ``walls`` may be
 
+* not given — :data:`DEFAULT_WALLS`: ``"auto"`` by the evidence of motion
+  only (rules 1 and 2 below), never the box-face guess of rule 3, which a
+  reader applies only when asked for ``walls="auto"`` explicitly;
 * ``None`` — no wall particles, unless the source itself marks fixed bodies
   (YADE's ``dynamic`` flag);
+* ``False`` — no wall particles at all, not even the source's fixed bodies;
 * ``{"types": [...]}`` and/or ``{"ids": [...]}`` — those particles;
 * ``"auto"`` — detected, in this order of evidence:
 
@@ -17,9 +21,12 @@
      touches a non-periodic face of the box (centre within its radius of the
      face), which suits shrink-wrapped boxes.
 
+  When the evidence marks every particle of a frame (a packing frozen in all
+  dumped frames, or a first frame where nothing moves yet and there is one
+  frame), there is no grain to be walled in: "auto" then marks no walls.
+
   Limits: walls that move (a compressing piston) are not "auto" walls: name
-  them by type or id. A packing frozen in every dumped frame (no velocities)
-  would be all walls: give the types.
+  them by type or id.
 
 Wall sides follow docs/definitions.md §5 in :meth:`Snapshot.wall_sides`; readers only
 add an explicit ``wall_side`` for virtual walls (LIGGGHTS meshes).
@@ -31,12 +38,31 @@ from collections.abc import Mapping
 
 import numpy as np
 
-__all__ = ["check_walls_spec", "static_ids", "wall_mask"]
+__all__ = ["DEFAULT_WALLS", "check_walls_spec", "static_ids", "wall_mask"]
+
+
+class _DefaultAuto(str):
+    """``"auto"`` as the readers' default: equal to ``"auto"``, without the box-face guess."""
+
+    __slots__ = ()
+
+    def __reduce__(self):  # pickles (worker processes) back to the one default
+        return (_default_walls, ())
+
+
+def _default_walls():
+    return DEFAULT_WALLS
+
+
+#: The ``walls=`` value when the user gives none: ``"auto"`` from the source's
+#: fixed flag or from particles that never move (rules 1-2), not from the box
+#: faces (rule 3).
+DEFAULT_WALLS = _DefaultAuto("auto")
 
 
 def check_walls_spec(walls) -> None:
     """Raise ValueError for a ``walls=`` value that is none of the documented forms."""
-    if walls is None or walls == "auto":
+    if walls is None or walls is False or walls == "auto":
         return
     if isinstance(walls, Mapping) and walls and set(walls) <= {"types", "ids"}:
         for k, v in walls.items():
@@ -48,7 +74,7 @@ def check_walls_spec(walls) -> None:
                 ) from None
         return
     raise ValueError(
-        "The 'walls' parameter must be None, 'auto', or a dict with 'types' and/or 'ids' lists "
+        "The 'walls' parameter must be None, False, 'auto', or a dict with 'types' and/or 'ids' lists "
         f"(e.g. walls={{'types': [2]}}). Got {walls!r} instead."
     )
 
@@ -108,6 +134,8 @@ def wall_mask(
     """
     ids = np.asarray(parts["id"])
     n = len(ids)
+    if walls is False:
+        return np.zeros(n, bool)
     if walls is None:
         return np.asarray(fixed, bool) if fixed is not None else np.zeros(n, bool)
     if isinstance(walls, Mapping):
@@ -140,7 +168,9 @@ def wall_mask(
         have_evidence = True
         m &= np.isin(ids, static)
     if have_evidence:
-        return m
+        return m if not m.all() else np.zeros(n, bool)  # all "walls": nothing moves yet, no walls
+    if isinstance(walls, _DefaultAuto):
+        return np.zeros(n, bool)  # the box-face guess only when walls="auto" is asked for
     lo, hi = np.asarray(box_lo), np.asarray(box_hi)
     r = np.asarray(parts["radius"])
     m = np.zeros(n, bool)
@@ -149,7 +179,7 @@ def wall_mask(
             continue
         c = np.asarray(parts[a])
         m |= (c - lo[ax] <= r * (1 + 1e-9)) | (hi[ax] - c <= r * (1 + 1e-9))
-    return m
+    return m if not m.all() else np.zeros(n, bool)
 
 
 # ------------------------------------------------------------ virtual walls

@@ -37,6 +37,33 @@ def _fail(problem: str, what: str, rows, count: int, hint: str = "") -> None:
     raise ValidationError(msg, problem=problem, rows=rows, count=count)
 
 
+def _axis_index(k) -> int:
+    return _AXES.index(k) if isinstance(k, str) else int(k)
+
+
+def _free_surface_spec(free_surface, dim: int):
+    """``None``, ``"auto"`` or ``{axis name: "low"/"high"}`` from a ``free_surface=`` value."""
+    if free_surface is None or free_surface is False:
+        return None
+    if isinstance(free_surface, str):
+        g = _AXES[dim - 1]
+        named = {"auto": "auto", "top": {g: "high"}, "bottom": {g: "low"}}
+        if free_surface in named:
+            return named[free_surface]
+    elif isinstance(free_surface, Mapping) and free_surface:
+        out = {}
+        for k, v in free_surface.items():
+            ok = (k in _AXES[:dim] or (isinstance(k, int | np.integer) and 0 <= k < dim)) and v in ("low", "high")
+            if not ok:
+                break
+            out[_AXES[_axis_index(k)]] = v
+        else:
+            return out
+    raise ValueError(
+        "The 'free_surface' parameter must be None, False, 'auto', 'top', 'bottom' or a mapping of axes "
+        f"to 'low'/'high' such as {{'{_AXES[dim - 1]}': 'high'}}. Got {free_surface!r} instead.")
+
+
 def _pairs(i, j, mask) -> list:
     return [(int(a), int(b)) for a, b in zip(i[mask][:_MAX_SHOWN], j[mask][:_MAX_SHOWN])]
 
@@ -316,23 +343,28 @@ class Snapshot:
             out[ax] = (faces[0], faces[1])
         return out
 
-    def with_wall_sides(self, sides: Mapping[int | str, tuple]) -> Snapshot:
+    def with_wall_sides(self, sides: Mapping[int | str, tuple], *, depth: float | None = None) -> Snapshot:
         """Return a copy with the wall sides given explicitly.
 
         Parameters
         ----------
         sides : mapping
             ``axis -> (low, high)`` where axis is 0/1/2 or ``"x"/"y"/"z"`` and
-            each of ``low`` and ``high`` is an array of particle ids or a slab
-            ``("slab", lo, hi)`` of coordinates along that axis (for a free
-            surface, e.g. the particles within 1.5 d of the highest one). Axes
-            not named keep the sides they had.
+            each of ``low`` and ``high`` is an array of particle ids, a slab
+            ``("slab", lo, hi)`` of coordinates along that axis, or
+            ``"free"``: a free surface, the grains whose centre lies within
+            ``depth`` of the outermost grain on that side (docs/definitions.md
+            §5). Axes not named keep the sides they had.
+        depth : float, optional
+            Depth of a ``"free"`` side; default one mean grain diameter.
         """
         cur = self.wall_sides()
         p = self.particles.copy()
         ids = p["id"].to_numpy()
         bits = np.zeros(len(p), dtype=np.int8)
-        named = {(_AXES.index(k) if isinstance(k, str) else int(k)): v for k, v in sides.items()}
+        named = {_axis_index(k): v for k, v in sides.items()}
+        named = {ax: tuple(self._free_slab(ax, side, depth) if isinstance(spec, str) and spec == "free" else spec
+                           for side, spec in enumerate(v)) for ax, v in named.items()}
         for ax, (lo_ids, hi_ids) in cur.items():
             if ax not in named:
                 bits |= (np.isin(ids, lo_ids) << (2 * ax)).astype(np.int8)
@@ -347,6 +379,64 @@ class Snapshot:
                 bits |= (mask.astype(np.int8) << (2 * ax + side)).astype(np.int8)
         p["wall_side"] = bits
         return Snapshot(p, self.contacts, self.box, self.frame, time=self.time, source=self.source)
+
+    # ---------------------------------------------------------- free surfaces
+    def _free_slab(self, ax: int, side: int, depth: float | None) -> tuple:
+        """``("slab", lo, hi)``: the grains within ``depth`` of the outermost grain on ``side`` of ``ax``."""
+        p = self.particles
+        grain = ~p["wall"].to_numpy()
+        if not grain.any():
+            return ("slab", np.inf, -np.inf)  # no grains: an empty side
+        d = 2 * float(p["radius"].to_numpy()[grain].mean()) if depth is None else float(depth)
+        c = p[_AXES[ax]].to_numpy()[grain]
+        return ("slab", c.max() - d, c.max()) if side else ("slab", c.min(), c.min() + d)
+
+    def free_surfaces(self, free_surface="auto") -> dict[str, str]:
+        """The free surfaces that ``free_surface`` names for this frame: ``{axis: "low"/"high"}``.
+
+        Parameters
+        ----------
+        free_surface : None, False, "auto", "top", "bottom" or mapping
+            ``None``/``False``: none. ``"top"``: the high side of the gravity
+            axis (the last axis: z in 3-D, y in 2-D); ``"bottom"`` its low side.
+            A mapping ``{"z": "high"}`` names axes and sides (``"low"``,
+            ``"high"``). ``"auto"``: a gravity-settled bed — the gravity axis
+            is not periodic, has wall particles on its low side (a floor,
+            :meth:`wall_sides`) and none on its high side — gets a free top;
+            any other frame gets none (docs/definitions.md §5).
+        """
+        spec = _free_surface_spec(free_surface, self.dim)
+        if spec is None or not (~self.particles["wall"].to_numpy()).any():
+            return {}
+        sides = self.wall_sides()
+        g = self.dim - 1
+        if spec == "auto":
+            if g in sides and len(sides[g][0]) and not len(sides[g][1]):
+                return {_AXES[g]: "high"}
+            return {}
+        for a in spec:
+            if self.box.periodic[_AXES.index(a)]:
+                raise ValueError(f"The 'free_surface' parameter names axis {a!r}, which is periodic "
+                                 "(a periodic axis has no sides).")
+        return spec
+
+    def with_free_surface(self, free_surface="auto", *, depth: float | None = None) -> Snapshot:
+        """A copy whose free surfaces (:meth:`free_surfaces`) are wall sides; ``self`` when there are none.
+
+        A free surface is the grains whose centre lies within ``depth``
+        (default one mean grain diameter) of the outermost grain on that side;
+        it replaces whatever wall particles that side had. The other sides
+        keep theirs.
+        """
+        free = self.free_surfaces(free_surface)
+        if not free:
+            return self
+        cur = self.wall_sides()
+        sides = {}
+        for a, side in free.items():
+            lo, hi = cur.get(_AXES.index(a), (self.particles["id"].to_numpy()[:0],) * 2)
+            sides[a] = ("free", hi) if side == "low" else (lo, "free")
+        return self.with_wall_sides(sides, depth=depth)
 
     # ------------------------------------------------------------ conversion
     def frame_row(self) -> dict:
