@@ -14,9 +14,9 @@ def frame_list(frames, first: int = 5) -> str:
 
 _NO_WALLS_ADVICE = (
     'Mark the walls when reading (walls={"types": [...]} or {"ids": [...]}, or walls="auto"), or give a free '
-    "surface (a silo, a settled bed) as a slab with Snapshot.with_wall_sides, e.g. "
-    '{"z": (floor_ids, ("slab", top - d, top))}, as contactnet analyze does for an open side (the grains '
-    "within one mean diameter of the outermost one).")
+    'surface (a silo, a settled bed): cn.read(..., free_surface="auto") or "top", or '
+    'Snapshot.with_free_surface("top"), as contactnet analyze does for an open top (the grains within one mean '
+    "diameter of the highest one).")
 
 
 def _sides_text(ax: str, side: str) -> str:

@@ -104,58 +104,42 @@ def choose_r_c(mf, perc, *, seed: int = 0) -> dict:
 _AXES = "xyz"
 
 
-def complete_free_surface(snap, depth: float | None = None):
-    """Give a free surface to every non-periodic axis that has walls on one side only.
+def complete_free_surface(snap, depth: float | None = None, free_surface="auto"):
+    """``snap`` with its free surfaces as wall sides, and the axes given one.
 
-    A settled bed or a silo has a floor but no lid. docs/definitions.md §5: the top
-    boundary is then the non-wall particles whose centre lies within
-    ``depth`` (default one mean diameter) of the highest one (likewise a
-    bottom surface below a lid). Returns the snapshot (a copy with explicit
-    wall sides when anything changed) and the axes completed.
+    The rule is :meth:`Snapshot.with_free_surface` (docs/definitions.md §5),
+    the same as ``cn.read(..., free_surface="auto")``: a settled bed (a floor
+    of walls, no wall particles on the high side of the gravity axis) gets a
+    free top, the grains within ``depth`` (default one mean diameter) of the
+    highest one. Returns the snapshot (a copy when anything changed) and the
+    axes completed.
     """
-    sides = snap.wall_sides()
-    p = snap.particles
-    free = ~p["wall"].to_numpy()
-    if not free.any():
+    axes = sorted(snap.free_surfaces(free_surface))
+    if not axes:
         return snap, []
-    d = 2 * float(p["radius"][free].mean()) if depth is None else float(depth)
-    new, done = {}, []
-    for ax, (lo, hi) in sides.items():
-        if (len(lo) == 0) == (len(hi) == 0):
-            continue
-        c = p[_AXES[ax]].to_numpy()[free]
-        if len(hi) == 0:
-            top = c.max()
-            new[ax] = (lo, ("slab", top - d, top))
-        else:
-            bottom = c.min()
-            new[ax] = (("slab", bottom, bottom + d), hi)
-        done.append(_AXES[ax])
-    if not new:
-        return snap, []
-    out = snap.with_wall_sides(new)
-    return out, done
+    return snap.with_free_surface(free_surface, depth=depth), axes
 
 
 class _FreeSurfaceView:
     """The frames of a dataset with :func:`complete_free_surface` applied, read lazily."""
 
-    def __init__(self, ds):
-        self._ds = ds
+    def __init__(self, ds, free_surface="auto"):
+        self._ds, self._free = ds, free_surface
 
     def __len__(self) -> int:
         return len(self._ds)
 
     def __iter__(self):
         for snap in self._ds:
-            yield complete_free_surface(snap)[0]
+            yield complete_free_surface(snap, free_surface=self._free)[0]
 
     def __getitem__(self, k):
-        return complete_free_surface(self._ds[k])[0]
+        return complete_free_surface(self._ds[k], free_surface=self._free)[0]
 
 
 def build_report(ds, *, seed: int = 0, axis=None, seed_fraction: float = 0.1, n_jobs=None,
-                 progress=None, n_boot: int = 200) -> Report:
+                 progress=None, n_boot: int = 200, free_surface="auto", frames=None, last=None,
+                 static: bool = False, static_threshold=None) -> Report:
     """Compute the paper's statistics for a dataset.
 
     Parameters
@@ -172,6 +156,13 @@ def build_report(ds, *, seed: int = 0, axis=None, seed_fraction: float = 0.1, n_
         Local worker processes for the ensemble steps.
     n_boot : int
         Bootstrap resamples for the r_c uncertainty.
+    free_surface : None, "auto", "top" or mapping
+        Free surfaces (:meth:`Snapshot.with_free_surface`); ``"auto"``: a
+        settled bed's open top.
+    frames, last, static, static_threshold
+        Frame selection (:func:`contactnet._frames.select_frames`): frame
+        ids, the last N, static frames only. The summary records
+        ``frames_used`` and ``frames_left_out`` with the reasons.
 
     Returns
     -------
@@ -189,15 +180,19 @@ def build_report(ds, *, seed: int = 0, axis=None, seed_fraction: float = 0.1, n_
         from .errors import ContactnetError
 
         raise ContactnetError("The input has no frames to analyse.")
+    from ._frames import select_frames
+
+    n_input = len(ds)
+    ds, selection = select_frames(ds, frames=frames, last=last, static=static, static_threshold=static_threshold)
     first = ds[0]
     if not any(snap.has_forces for snap in ds):
         from .errors import ContactnetError
 
         raise ContactnetError("The input has no contact forces (fn); contactnet analyze needs them.")
-    free_axes = {a for snap in ds for a in complete_free_surface(snap)[1]}
+    free_axes = {a for snap in ds for a in snap.free_surfaces(free_surface)}
     if free_axes:
         # lazily, one frame at a time: a disk-backed dataset is never held in memory
-        ds = _FreeSurfaceView(ds)
+        ds = _FreeSurfaceView(ds, free_surface)
     window = 5
     mf = mean_force(ds, seed=seed, seed_fraction=seed_fraction, axis=axis, window=window, n_boot=n_boot,
                     progress=progress, n_jobs=n_jobs)
@@ -232,6 +227,10 @@ def build_report(ds, *, seed: int = 0, axis=None, seed_fraction: float = 0.1, n_
     summary = {
         "contactnet_version": __version__,
         "frames": len(ds),
+        "frames_in_input": n_input,
+        "frames_used": selection["frames_used"],
+        "frames_left_out": selection["frames_left_out"],
+        "frame_selection": selection["frame_selection"],
         "dim": first.dim,
         "particles_per_frame": int(first.n_particles),
         "contacts_first_frame": int(first.n_contacts),
@@ -346,6 +345,19 @@ def _fmt(v) -> str:
     return md_text(v)
 
 
+def _id_ranges(ids) -> str:
+    """``[3, 5, 6, 7]`` -> ``"3, 5-7"`` for consecutive ids, else the ids."""
+    ids = [int(i) for i in ids]
+    if not ids:
+        return "none"
+    out, start = [], ids[0]
+    for a, b in zip(ids, [*ids[1:], None], strict=True):
+        if b != a + 1:
+            out.append(str(start) if start == a else f"{start}-{a}")
+            start = b
+    return ", ".join(out)
+
+
 def _summary_md(report: Report, figures, source: str) -> str:
     s = report.summary
     lines = [
@@ -381,8 +393,14 @@ def _summary_md(report: Report, figures, source: str) -> str:
         lines.append("No axis has walls on both sides (e.g. a fully periodic cell): nothing can span, so P(r) = 0 "
                      "and there are no path or force-percolation statistics.")
     if s["free_surface_axes"]:
-        lines.append(f"Axes with walls on one side only ({', '.join(s['free_surface_axes'])}): the other side is "
-                     "the free surface, the particles within one mean diameter of the outermost one.")
+        lines.append(f"Free surface on {', '.join(s['free_surface_axes'])} (a floor of walls and no wall particles "
+                     "above it): the top side is the particles within one mean diameter of the highest grain "
+                     "(docs/definitions.md §5).")
+    used = s["frames_used"]
+    lines.append(f"Frames used ({len(used)} of {s['frames_in_input']}, {md_text(s['frame_selection'])}): "
+                 f"{md_text(_id_ranges(used))}.")
+    for g in s["frames_left_out"]:
+        lines.append(f"- frame {g['frame']} left out: {md_text(g['reason'])}")
     lines.append("")
     for f in figures:
         lines += [f"![{f[:-4]}]({f})", ""]

@@ -26,3 +26,55 @@ def check_output_first(args, kind: str, inputs) -> None:
     from .._atomic import check_output
 
     check_output(args.output, kind=kind, overwrite=args.overwrite, inputs=inputs)
+
+
+def parse_walls(text: str | None):
+    """``'auto'``, ``'none'``, ``'types:2,3'`` or ``'ids:1000-1131,5'`` (joined by ``;``) -> ``walls=``.
+
+    Lists are integers and inclusive ranges ``a-b``. ``None`` (no flag) stays
+    ``None``: the reader's default (``walls="auto"`` by motion evidence).
+    """
+    from .._frames import parse_id_list
+    from ..errors import ContactnetError
+
+    if text is None:
+        return None
+    if text in ("auto", "none"):
+        return "auto" if text == "auto" else False
+    out = {}
+    for part in text.split(";"):
+        key, _, vals = part.partition(":")
+        if key not in ("types", "ids") or not vals:
+            raise ContactnetError(
+                f"--walls must be 'auto', 'none', 'types:2,3' or 'ids:1000-1131,5'. Got {text!r} instead."
+            )
+        out[key] = parse_id_list(vals, f"--walls {key}")
+    return out
+
+
+def parse_free_surface(text: str | None):
+    """``--free-surface``: ``auto``, ``none``, ``top``, ``bottom`` or ``z:high`` (joined by ``,``)."""
+    from ..errors import ParameterError
+
+    if text is None or text == "auto":
+        return "auto"
+    if text in ("none", "top", "bottom"):
+        return None if text == "none" else text
+    out = {}
+    for part in text.split(","):
+        ax, _, side = part.partition(":")
+        if ax not in ("x", "y", "z") or side not in ("low", "high"):
+            raise ParameterError(f"--free-surface must be 'auto', 'none', 'top', 'bottom' or axis:side such as "
+                                 f"'z:high'. Got {text!r} instead.")
+        out[ax] = side
+    return out
+
+
+def reader_options(args) -> dict:
+    """The ``cn.read`` options of the shared input flags (--format, --particles, --input-script, --walls)."""
+    walls = parse_walls(getattr(args, "walls", None))
+    opts = {k: v for k, v in (("format", args.format), ("particles", args.particles),
+                              ("input_script", args.input_script)) if v}
+    if walls is not None:
+        opts["walls"] = walls
+    return opts

@@ -24,7 +24,19 @@ def register(sub) -> None:
     p.add_argument("--format", help="input format (detected when omitted)")
     p.add_argument("--particles", help="per-particle dump matching the contact dump")
     p.add_argument("--input-script", dest="input_script", help="engine input script or log naming the columns")
-    p.add_argument("--walls", help="wall particles: 'auto', 'types:2,3' or 'ids:1,2,3' (joined by ';')")
+    p.add_argument("--walls", help="wall particles: 'auto' (default: particles that never move), 'none', "
+                                   "'types:2,3' or 'ids:1000-1131,5' (ranges and lists, joined by ';')")
+    p.add_argument("--free-surface", dest="free_surface", default="auto",
+                   help="free surfaces: 'auto' (default: a settled bed's open top), 'none', 'top', 'bottom' or "
+                        "'z:high' (docs/definitions.md §5)")
+    p.add_argument("--frames", help="frame ids to analyse: '3,5-8' (ids and inclusive ranges, as `contactnet info`"
+                                    " lists them)")
+    p.add_argument("--last", type=int, help="only the last N frames (after --frames)")
+    p.add_argument("--static", action="store_true",
+                   help="only static frames: force-balance residual mean|F_i|/<fn> <= threshold (particle "
+                        "forces), else kinetic energy per grain / the run's largest <= threshold (velocities)")
+    p.add_argument("--static-threshold", type=float, dest="static_threshold",
+                   help="threshold of --static (default 1e-2 for forces, 1e-4 for velocities; docs/api.md)")
     p.add_argument("--axis", help="spanning axis (x, y or z; default: any non-periodic axis with walls)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
     p.add_argument("--seed-fraction", type=float, default=0.1, dest="seed_fraction",
@@ -39,30 +51,32 @@ def run(args) -> int:
     from .._report import build_report, json_safe, write_report
     from ..io import iter_read, read
     from ..tables import Dataset
-    from ._common import check_output_first, require_files
-    from .ingest import parse_walls
+    from .._frames import parse_id_list
+    from ._common import check_output_first, parse_free_surface, reader_options, require_files
 
     require_files(particles=args.particles, input_script=args.input_script)
     inputs = [i for i in (*args.inputs, args.particles, args.input_script) if i]
     check_output_first(args, "report", inputs)
     progress = False if args.no_progress else None
+    free_surface = parse_free_surface(args.free_surface)
+    frames = parse_id_list(args.frames, "--frames") if args.frames else None
     if not args.inputs:
         ds = datasets.load(DEFAULT_SAMPLE)
         source = f"bundled sample {DEFAULT_SAMPLE} ({datasets.path(DEFAULT_SAMPLE).name})"
         print(f"(no INPUT given: analysing the bundled sample '{DEFAULT_SAMPLE}')")
     else:
-        opts = {k: v for k, v in (("format", args.format), ("particles", args.particles),
-                                  ("input_script", args.input_script), ("walls", parse_walls(args.walls))) if v}
+        opts = reader_options(args)
         if len(args.inputs) == 1:
             ds = read(args.inputs[0], **opts)
         else:
             ds = Dataset([s for path in args.inputs for s in iter_read(path, **opts)])
         source = ", ".join(args.inputs)
     report = build_report(ds, seed=args.seed, axis=args.axis, seed_fraction=args.seed_fraction,
-                          n_jobs=args.n_jobs, progress=progress)
+                          n_jobs=args.n_jobs, progress=progress, free_surface=free_surface, frames=frames,
+                          last=args.last, static=args.static, static_threshold=args.static_threshold)
     out = write_report(report, args.output, source=source, overwrite=args.overwrite, inputs=inputs)
     s = report.summary
     print(f"report: {out}/summary.md")
-    line = {k: s[k] for k in ("frames", "r_star_mean", "r_c", "r_c_bootstrap_std", "r_analysis")}
+    line = {k: s[k] for k in ("frames", "frames_used", "r_star_mean", "r_c", "r_c_bootstrap_std", "r_analysis")}
     print(json.dumps(json_safe(line), allow_nan=False))
     return 0

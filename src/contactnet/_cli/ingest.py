@@ -10,6 +10,8 @@ from __future__ import annotations
 import json
 import os
 
+from ._common import parse_walls
+
 
 def register(sub) -> None:
     p = sub.add_parser(
@@ -31,7 +33,7 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--walls",
-        help="'auto', 'types:2,3' or 'ids:1,2,3' (default: none / the engine's fixed flag)",
+        help="'auto', 'none', 'types:2,3' or 'ids:1000-1131,5' (default: 'auto' from particles that never move)",
     )
     p.add_argument(
         "--wall-contacts",
@@ -50,30 +52,6 @@ def register(sub) -> None:
         help="never show the progress bar",
     )
     p.set_defaults(func=run)
-
-
-def parse_walls(text: str | None):
-    """``'auto'``, ``'types:2,3'`` or ``'ids:1,5'`` (joined by ``;``) -> the ``walls=`` value."""
-    from ..errors import ContactnetError
-
-    if text is None:
-        return None
-    if text == "auto":
-        return "auto"
-    out = {}
-    for part in text.split(";"):
-        key, _, vals = part.partition(":")
-        if key not in ("types", "ids") or not vals:
-            raise ContactnetError(
-                f"--walls must be 'auto', 'types:2,3' or 'ids:1,2'. Got {text!r} instead."
-            )
-        try:
-            out[key] = [int(v) for v in vals.split(",") if v]
-        except ValueError:
-            raise ContactnetError(
-                f"--walls lists must be integers. Got {text!r} instead."
-            ) from None
-    return out
 
 
 def _total_bytes(paths) -> int:
