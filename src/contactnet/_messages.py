@@ -15,7 +15,7 @@ def frame_list(frames, first: int = 5) -> str:
 _NO_WALLS_ADVICE = (
     'Mark the walls when reading (walls={"types": [...]} or {"ids": [...]}, or walls="auto"), or give a free '
     'surface (a silo, a settled bed): cn.read(..., free_surface="auto") or "top", or '
-    'Snapshot.with_free_surface("top"), as contactnet analyze does for an open top (the grains within one mean '
+    'Snapshot.with_free_surface("top") (or explicit sides with Snapshot.with_wall_sides), as contactnet analyze does for an open top (the grains within one mean '
     "diameter of the highest one).")
 
 
