@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .._frames import select_frames, static_frames
 from ..tables import Dataset, open_dataset
 from ._core import expand_paths
 from ._parquet import sniff_parquet
@@ -25,6 +26,8 @@ __all__ = [
     "read",
     "register_format",
     "resolve_format",
+    "select_frames",
+    "static_frames",
     "write_lammps",
 ]
 
