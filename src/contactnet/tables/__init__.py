@@ -10,7 +10,7 @@ from ._ids import IdLookup, id_rows
 from ._mdanalysis import box_from_dimensions, require_mdanalysis
 from ._overlap import find_contacts
 from ._schema import CONTACTS, FRAMES, PARTICLES, SCHEMA_VERSION, TableSpec
-from ._snapshot import WALL_SIDE_RULE, Snapshot
+from ._snapshot import WALL_SIDE_RULE, Snapshot, free_surface_spec
 
 __all__ = [
     "CONTACTS",
@@ -26,6 +26,7 @@ __all__ = [
     "TableSpec",
     "box_from_dimensions",
     "find_contacts",
+    "free_surface_spec",
     "id_rows",
     "is_manifest",
     "open_dataset",

@@ -455,6 +455,19 @@ class Dataset:
         for k in range(len(self._store)):
             yield self._store.get(k)
 
+    def take(self, positions) -> Dataset:
+        """The frames at these positions (0 .. len - 1), in the order given, as a Dataset.
+
+        A disk-backed dataset stays lazy: only the chosen frames are read
+        when used.
+        """
+        idx = [int(k) for k in positions]
+        n = len(self)
+        bad = [k for k in idx if not 0 <= k < n]
+        if bad:
+            raise IndexError(f"Dataset positions {bad[:5]} are out of range for a dataset of {n} frames.")
+        return Dataset._from_store(self._store.subset(idx), self.provenance)
+
     def __getitem__(self, k):
         if isinstance(k, slice):
             return Dataset._from_store(self._store.subset(range(*k.indices(len(self)))), self.provenance)
