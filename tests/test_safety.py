@@ -104,6 +104,25 @@ def test_the_same_rule_holds_for_ingest_export_and_to_parquet(tmp_path, capsys):
     assert (foreign / "notes.txt").read_text() == "keep me"
 
 
+def test_rgg_scaling_follows_the_output_rule(tmp_path, capsys):
+    argv = ["rgg-scaling", "--sizes", "8", "10", "12", "--configs", "6", "--stats", "3", "--n-boot", "20"]
+    foreign = tmp_path / "mine"
+    foreign.mkdir()
+    (foreign / "estimates.csv").write_text("my own table")
+    assert main([*argv, "--out", str(foreign), "--overwrite"]) == 1
+    assert "never deletes or replaces" in capsys.readouterr().err
+    assert (foreign / "estimates.csv").read_text() == "my own table"
+    out = tmp_path / "fss"
+    assert main([*argv, "--out", str(out)]) == 0
+    written = sorted(p.name for p in out.iterdir())
+    assert {"estimates.csv", "sizes.csv", "collapse.parquet", "per_config.parquet", MARKER} <= set(written)
+    first = _snapshot(out)
+    assert main([*argv, "--out", str(out)]) == 1  # no silent overwrite
+    assert "Pass --overwrite" in capsys.readouterr().err and _snapshot(out) == first
+    assert main([*argv, "--out", str(out), "--overwrite"]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fss", "mine"]  # no temporary, no lock left
+
+
 def test_a_previous_output_is_replaced_only_with_overwrite(tmp_path, capsys):
     out = tmp_path / "vtk"
     argv = ["export-vtk", str(SAMPLE), "--particles", OPTS["particles"], "--input-script", OPTS["input_script"],

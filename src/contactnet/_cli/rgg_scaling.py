@@ -40,7 +40,9 @@ def register(sub) -> None:
     p.add_argument("--boundary", type=float, default=1.0,
                    help="thickness of the boundary layers in units of R (default 1)")
     p.add_argument("--axis", default=None, help="spanning axis (x or y; default: either)")
-    p.add_argument("--out", default=None, help="directory for the tables (estimates, sizes, collapse, per-config)")
+    p.add_argument("--out", default=None, help="directory for the tables (estimates, sizes, collapse, per-config); "
+                                               "never a folder contactnet did not write")
+    p.add_argument("--overwrite", action="store_true", help="replace a previous rgg-scaling output at --out")
     p.add_argument("--compare-backends", dest="compare", type=int, default=0, metavar="N",
                    help="first time N configurations serially, with 2 processes and on a 2-worker Dask "
                         "cluster, and check the results are identical")
@@ -123,6 +125,10 @@ def run(args) -> int:
             return dict(zip(sizes, values, strict=True))
         raise SystemExit(f"contactnet rgg-scaling: --{name} takes one number or one per size")
 
+    if args.out:  # the output rule before any work (docs/safety.md)
+        from .._atomic import check_output
+
+        check_output(args.out, kind="rgg-scaling", overwrite=args.overwrite)
     counts = per_size(args.configs, "configs")
     n_stats = {L: min(v, counts[L]) for L, v in per_size(args.stats, "stats").items()}
     r = np.round(np.arange(args.r_min, args.r_max + args.r_step / 2, args.r_step), 6)
@@ -151,14 +157,6 @@ def run(args) -> int:
             cluster.close()
     t_ens = time.perf_counter() - t0
     frame = ens.to_frame()
-    out = None
-    if args.out:
-        from pathlib import Path
-
-        # The ensemble is the expensive part: keep it before analysing it.
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        frame.to_parquet(out / "per_config.parquet")
     t0 = time.perf_counter()
     res = finite_size_scaling(frame, n_boot=args.n_boot, seed=args.seed, progress=progress)
     t_fss = time.perf_counter() - t0
@@ -189,11 +187,16 @@ def run(args) -> int:
             print()
             print(f"the same without L = {min(sizes):g} (corrections to scaling):")
             print(paper_table(res_big).to_string(index=False))
-    if out is not None:
-        res.estimates.to_csv(out / "estimates.csv", index=False)
-        if res_big is not None:
-            res_big.estimates.to_csv(out / "estimates_without_smallest.csv", index=False)
-        res.sizes.to_csv(out / "sizes.csv", index=False)
-        res.collapse.to_parquet(out / "collapse.parquet")
-        print(f"\ntables written to {out}")
+    if args.out:
+        from .._atomic import atomic_directory
+
+        # one complete write, atomically, or nothing (the output lock and rule as for every writer)
+        with atomic_directory(args.out, kind="rgg-scaling", overwrite=args.overwrite) as tmp:
+            frame.to_parquet(tmp / "per_config.parquet")
+            res.estimates.to_csv(tmp / "estimates.csv", index=False)
+            if res_big is not None:
+                res_big.estimates.to_csv(tmp / "estimates_without_smallest.csv", index=False)
+            res.sizes.to_csv(tmp / "sizes.csv", index=False)
+            res.collapse.to_parquet(tmp / "collapse.parquet")
+        print(f"\ntables written to {args.out}")
     return 0
