@@ -200,24 +200,29 @@ def test_neighbour_list_finds_every_contact_periodic():
     assert got == want and len(want) > 100
 
 
-def test_silo_janssen_saturation():
-    # A column 6 d_p wide filled ~ 5.5 widths high: friction on the side walls
-    # carries part of the weight, so the load transmitted through a horizontal
-    # cut, L(z) = weight above z - wall friction above z, grows ever more
-    # slowly with depth (Janssen: L -> const beyond a few widths).
-    ds = silo(200, dim=2, seed=2, width=6.0, pour_fraction=0.3, pour_height=8.0, gap=3.0, max_time=30.0,
-              ke_threshold=1e-10, settle_drag=2.0, progress=False)
-    assert ds.provenance["static"]
+# The Janssen test silo: 2W = 6 d_p, 200 grains filled ~ 5.5 widths high (~19 s per seed).
+SILO = dict(dim=2, width=6.0, pour_fraction=0.3, pour_height=8.0, gap=3.0, max_time=30.0,
+            ke_threshold=1e-10, settle_drag=2.0, progress=False)
+
+
+def _silo_loads(seed, n_cuts=4):
+    """Weight, side-wall and base loads of one test silo, and the load through horizontal cuts.
+
+    ``profile[k]`` is the vertical load transmitted through a horizontal cut at
+    depth k/n_cuts of the fill height, L(z) = weight above z - the side walls'
+    vertical force on the grains above z, in units of the total weight
+    (profile[0] = 0 at the free surface, profile[-1] = the base load).
+    """
+    ds = silo(200, seed=seed, **SILO)
     snap = ds[0]
     p, c = snap.particles, snap.contacts
-    ids = p["id"].to_numpy()
-    walls = p["wall"].to_numpy()
-    y = p["y"].to_numpy()
-    x = p["x"].to_numpy()
+    ids, walls = p["id"].to_numpy(), p["wall"].to_numpy()
+    x, y = p["x"].to_numpy(), p["y"].to_numpy()
     mass = (2 * p["radius"].to_numpy()) ** 3
     grains = ~walls
-    side_ids = ids[walls & ((x < 0) | (x > 6.0))]
-    base_ids = ids[walls & (y < 0) & (x >= 0) & (x <= 6.0)]
+    width = SILO["width"]
+    side_ids = ids[walls & ((x < 0) | (x > width))]
+    base_ids = ids[walls & (y < 0) & (x >= 0) & (x <= width)]
     f = c[["fx", "fy"]].to_numpy()  # force on i from j
     ci, cj = snap.contact_index()
     on_side_i = np.isin(c["i"].to_numpy(), side_ids)
@@ -226,19 +231,50 @@ def test_silo_janssen_saturation():
     fy_side = np.concatenate([f[on_side_i, 1], -f[on_side_j, 1]])
     z_side = np.concatenate([y[cj[on_side_i]], y[ci[on_side_j]]])
     weight = mass[grains].sum()
-    w_side = -fy_side.sum()  # friction: the grains drag the walls down
-    w_base = -_force_on(snap, base_ids)[1]
-    # static: the walls carry the whole weight
-    assert w_side + w_base == pytest.approx(weight, rel=1e-3)
-    assert 0.05 * weight < w_side < 0.95 * weight
     top = y[grains].max()
-    zs = np.linspace(0.0, top, 5)  # cuts at the quarters of the fill height
+    zs = np.linspace(top, 0.0, n_cuts + 1)  # from the surface down
     load = np.array([mass[grains & (y > z)].sum() + fy_side[z_side > z].sum() for z in zs])
-    load = load[::-1]  # from the surface down
-    # Hydrostatic (no wall friction) would add the same weight per quarter;
-    # Janssen bends the profile over: the bottom quarter adds much less than the top one.
-    assert load[-1] - load[-2] < 0.5 * (load[1] - load[0])
-    assert w_base < 0.8 * weight
+    return dict(static=bool(ds.provenance["static"]), weight=weight, side=-fy_side.sum() / weight,
+                base=-_force_on(snap, base_ids)[1] / weight, profile=load / weight)
+
+
+def test_silo_walls_and_base_carry_the_weight():
+    # One silo, only what holds seed by seed: static, and the side walls and the
+    # base together carry the whole weight. Which share goes to the walls is NOT
+    # a per-seed property of this silo: the side walls are lines of unit spheres,
+    # grains sit in the gaps, and the walls' vertical load is the small remainder
+    # of large normal forces on the bumps (friction barely engaged), so the base
+    # share ranged 0.28-1.07 of the weight over seeds 0-15 and the load added per
+    # quarter of the height swung by +-0.2 of the weight. Janssen saturation is an
+    # ensemble statement: test_silo_janssen_saturation_ensemble (slow).
+    r = _silo_loads(2)
+    assert r["static"]
+    # seeds 0-15: |side + base - 1| <= 1.1e-3 (the residual motion at KE/grain 1e-10)
+    assert r["side"] + r["base"] == pytest.approx(1.0, abs=3e-3)
+    assert 0.1 < r["base"] < 1.5  # seeds 0-15: 0.28-1.07
+    assert r["profile"][-1] == pytest.approx(r["base"], abs=3e-3)  # the cut below everything is the base
+
+
+@pytest.mark.slow
+def test_silo_janssen_saturation_ensemble():
+    # Janssen: friction on the side walls carries part of the weight, so the load
+    # through a horizontal cut grows ever more slowly with depth and the base
+    # carries well below the weight. Averaged over seeds 0-15 of this silo (this
+    # machine): base 0.591 +- 0.052 (standard error) of the weight, 7.9 standard
+    # errors below hydrostatic (1) and 4.0 below the bound 0.8; mean load through
+    # cuts at depths 0, 1/8, ..., 1 of the fill: 0, 0.13, 0.26, 0.35, 0.49, 0.51,
+    # 0.58, 0.56, 0.59 (a plateau from half depth down); the top half adds 0.485 +- 0.050 (hydrostatic ~0.5), the bottom half
+    # 0.106 +- 0.079 (hydrostatic ~0.5), 3.1 standard errors below the bound 0.35.
+    # Single seeds are a coin flip (3 of seeds 0-7 failed a per-seed version).
+    runs = [_silo_loads(seed) for seed in range(16)]
+    assert all(r["static"] for r in runs)
+    base = np.array([r["base"] for r in runs])
+    prof = np.array([r["profile"] for r in runs]).mean(axis=0)  # depth 0, 1/4, 1/2, 3/4, 1
+    top_half, bottom_half = prof[2] - prof[0], prof[4] - prof[2]
+    assert base.mean() < 0.8
+    assert top_half > 0.3  # the upper bed is nearly hydrostatic ...
+    assert bottom_half < 0.35  # ... the lower half adds far less: the load saturates
+    assert bottom_half < top_half
 
 
 # seed 0 in the default suite; the other two seeds (~5-8 s each) with the slow tests
