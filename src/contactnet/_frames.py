@@ -107,14 +107,16 @@ def static_frames(ds, *, threshold: float | None = None, criterion: str = "auto"
     rows = [(k, int(s.frame), *_grain_measures(s)) for k, s in enumerate(ds)]
     t = pd.DataFrame(rows, columns=["index", "frame", "residual", "kinetic", "n_grain_contacts"])
     has_f, has_v = t["residual"].notna().any(), t["kinetic"].notna().any()
-    if criterion == "auto":
-        criterion = "force" if has_f else "velocity" if has_v else None
-    if criterion is None or (criterion == "force" and not has_f) or (criterion == "velocity" and not has_v):
-        what = "particle forces (fx fy fz) and grain contacts" if criterion == "force" else \
-            "particle velocities (vx vy vz)" if criterion == "velocity" else \
+    crit: str | None = criterion
+    if crit == "auto":
+        crit = "force" if has_f else "velocity" if has_v else None
+    if crit is None or (crit == "force" and not has_f) or (crit == "velocity" and not has_v):
+        what = "particle forces (fx fy fz) and grain contacts" if crit == "force" else \
+            "particle velocities (vx vy vz)" if crit == "velocity" else \
             "particle forces (fx fy fz) or velocities (vx vy vz)"
         raise DataError(f"static_frames needs {what} in the particle file to tell static frames; "
                         "this input has none. Choose the frames by id or --last instead.")
+    criterion = crit
     thr = STATIC_THRESHOLDS[criterion] if threshold is None else float(threshold)
     if criterion == "force":
         value = t["residual"].to_numpy()

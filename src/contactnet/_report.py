@@ -14,6 +14,7 @@ import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -42,7 +43,7 @@ class Report:
     summary: dict
     tables: dict = field(default_factory=dict)
     results: dict = field(default_factory=dict)
-    snapshot: object = None
+    snapshot: Any = None
 
 
 def choose_r_c(mf, perc, *, seed: int = 0) -> dict:

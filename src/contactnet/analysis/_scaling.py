@@ -763,7 +763,7 @@ def _min_L_table(sizes, per, reff_b, width_b, w_reff, w_width, nu_fixed, level) 
         sl = slice(k, None)
         Lk = L[sl]
 
-        def fit(reff, width):
+        def fit(reff, width, Lk=Lk, sl=sl):
             # Replicates on the leading axis: reff, width (..., n_sizes).
             _, slope = _wls_line(np.log(Lk), np.log(width), w_width[sl])
             nu_w = np.where(slope < 0, -1.0 / np.where(slope < 0, slope, -1.0), np.nan)

@@ -518,7 +518,7 @@ def plane_shear(n_particles: int = 200, dim: int = 2, seed: int = 0, *, stress: 
     t0 = system.time
     t_end = t0 + strain * gap / (2.0 * wall_velocity)
     times = list(t0 + (t_end - t0) * (0.5 + 0.5 * np.arange(1, n_frames + 1) / n_frames))
-    frames = []
+    frames: list = []
     _run_until(system, t_end, chunk=chunk, on_chunk=on_chunk, frames=frames, frame_times=times,
                progress=progress, desc="shear")
     if not frames or frames[-1].frame != system.step:

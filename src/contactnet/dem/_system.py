@@ -106,6 +106,8 @@ class System:
     0.77
     """
 
+    _start: np.ndarray  # CSR neighbour-list offsets, built on first use (_prime)
+
     def __init__(self, dim: int, lo, hi, periodic=False, *, model: ContactModel | None = None,
                  gravity=None, dt: float | None = None, skin: float = 0.2):
         if dim not in (2, 3):

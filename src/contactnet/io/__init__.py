@@ -9,6 +9,7 @@ dumps that the ``lammps`` reader reads back.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from .._frames import select_frames, static_frames
 from ..tables import Dataset, open_dataset
@@ -323,7 +324,7 @@ def read(
     if fmt.name == "parquet" and not opts and free_surface in (None, False):
         return open_dataset(path)
     first = _first_path(path)
-    prov = {"engine": fmt.engine or fmt.name, "format": fmt.name, "source_files": [str(first)]}
+    prov: dict[str, Any] = {"engine": fmt.engine or fmt.name, "format": fmt.name, "source_files": [str(first)]}
     for key in ("particles", "input_script", "wall_contacts"):
         if opts.get(key):
             prov["source_files"].append(str(opts[key]))

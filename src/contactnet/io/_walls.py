@@ -103,12 +103,13 @@ def static_ids(position_frames) -> np.ndarray | None:
             ref_ids, ref_x = ids, x
             still = np.ones(len(ids), bool)
             continue
+        assert ref_x is not None  # set with ref_ids from the first frame
         pos = np.searchsorted(ids, ref_ids).clip(0, max(len(ids) - 1, 0))
         found = (ids[pos] == ref_ids) if len(ids) else np.zeros(len(ref_ids), bool)
         same = found.copy()
         same[found] = np.all(x[pos[found]] == ref_x[found], axis=1)
         still &= same
-    if nframes < 2:
+    if nframes < 2 or ref_ids is None:
         return None
     return ref_ids[still]
 

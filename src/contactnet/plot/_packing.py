@@ -164,7 +164,7 @@ def packing(snapshot, ax=None, *, r: float | None = None, highlight=None, slab=N
             if has_f:
                 lines.set_array(fn[h])
         else:
-            lines = LineCollection(segs, linewidths=widths, zorder=3, cmap=cmap if has_f else None,
+            lines = LineCollection(list(segs), linewidths=widths, zorder=3, cmap=cmap if has_f else None,
                                    norm=norm, colors=None if has_f else "k")
             if has_f:
                 lines.set_array(fn)

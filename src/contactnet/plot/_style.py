@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 from contextlib import contextmanager
+from typing import Any
 
 __all__ = ["OKABE_ITO", "ONE_COLUMN", "TWO_COLUMN", "new_axes", "style", "styled"]
 
@@ -86,6 +87,6 @@ def new_axes(ax=None, *, width: float = ONE_COLUMN, aspect: float = 0.75, polar:
         return ax
     import matplotlib.pyplot as plt
 
-    kw = {"subplot_kw": {"projection": "polar"}} if polar else {}
+    kw: dict[str, Any] = {"subplot_kw": {"projection": "polar"}} if polar else {}
     _, ax = plt.subplots(figsize=(width, aspect * width), **kw)
     return ax

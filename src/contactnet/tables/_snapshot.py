@@ -132,7 +132,7 @@ class Snapshot:
         self.frame = int(frame)
         self.time = None if time is None or (isinstance(time, float) and np.isnan(time)) else float(time)
         self.source = source
-        self._index_cache = None
+        self._index_cache: tuple[np.ndarray, np.ndarray] | None = None
 
     # ------------------------------------------------------------------ build
     @classmethod
@@ -217,8 +217,8 @@ class Snapshot:
         """
         if self._index_cache is None:
             ids = self.particles["id"].to_numpy()
-            self._index_cache = IdLookup(ids, ids_sorted=True)(
-                self.contacts["i"].to_numpy(), self.contacts["j"].to_numpy())
+            ri, rj = IdLookup(ids, ids_sorted=True)(self.contacts["i"].to_numpy(), self.contacts["j"].to_numpy())
+            self._index_cache = (ri, rj)
         return self._index_cache
 
     def network_mask(self) -> np.ndarray:
@@ -432,7 +432,7 @@ class Snapshot:
         if not free:
             return self
         cur = self.wall_sides()
-        sides = {}
+        sides: dict[int | str, tuple] = {}
         for a, side in free.items():
             lo, hi = cur.get(_AXES.index(a), (self.particles["id"].to_numpy()[:0],) * 2)
             sides[a] = ("free", hi) if side == "low" else (lo, "free")
@@ -669,7 +669,7 @@ def _canonical_contacts(contacts, parts: pd.DataFrame, box: Box, frame: int, che
         _fail("self_contacts", "The contacts table has self-contacts (i == j)", _pairs(i, j, self_c),
               int(self_c.sum()), "A particle cannot touch itself.")
 
-    out = {"frame": np.full(m, frame, dtype=np.int64)}
+    out: dict[str, np.ndarray] = {"frame": np.full(m, frame, dtype=np.int64)}
     flip = i > j
     si, sj = np.where(flip, j, i), np.where(flip, i, j)
     pi = np.where(flip, pos_j, pos_i)
@@ -720,7 +720,7 @@ def _canonical_contacts(contacts, parts: pd.DataFrame, box: Box, frame: int, che
         if bad.any():
             _fail("coincident", "The contacts table has pairs at zero distance, whose normal is undefined (i, j)",
                   _pairs(out["i"], out["j"], bad), int(bad.sum()))
-        n = [v / dist for v in d]
+        n = [np.asarray(v / dist, dtype=np.float64) for v in d]
     for q, k in enumerate(["nx", "ny", "nz"]):
         out[k] = n[q] if q < dim else np.zeros(m)
 
