@@ -115,20 +115,37 @@ def weighted_pair_sums(points, weights, edges, box, *, errors: bool = True) -> t
     pairs including ``i == j`` (at distance 0, so below ``l_1`` whenever
     ``l_0 >= 0``); halving the ordered counts gives unordered pairs.
     """
-    from scipy.spatial import cKDTree
+    w = np.asarray(weights, dtype=np.float64)
+    n, s1, s2 = _pair_sums(points, w[None, :], edges, box, errors=errors)
+    return n, s1[0], s2
 
+
+def _check_edges(edges) -> np.ndarray:
     edges = np.asarray(edges, dtype=np.float64)
     if edges.ndim != 1 or edges.size < 2 or np.any(np.diff(edges) <= 0) or edges[0] < 0:
         raise ValueError(
             "The 'bins' edges must be a 1-D increasing array of at least 2 non-negative distances. "
             f"Got {edges.tolist()[:6]} instead."
         )
-    w = np.asarray(weights, dtype=np.float64)
-    m = w.size
+    return edges
+
+
+def _pair_sums(points, W, edges, box, *, errors: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`weighted_pair_sums` for several weight sets on the same points and one tree.
+
+    ``W`` (J, m): returns ``pairs`` (n_bins,), ``s1`` (J, n_bins) and ``s2``
+    (n_bins,) of the first row only (NaN without ``errors``): one traversal
+    for the counts, one per row, one for ``s2`` (the force-shuffled null
+    changes the weights only).
+    """
+    from scipy.spatial import cKDTree
+
+    edges = _check_edges(edges)
+    W = np.asarray(W, dtype=np.float64)
+    J, m = W.shape
     nb = edges.size - 1
     if m < 2:
-        z = np.zeros(nb)
-        return z, z.copy(), z.copy()
+        return np.zeros(nb), np.zeros((J, nb)), np.zeros(nb)
     x, boxsize = _tree_points(points, box)
     if boxsize is not None:
         half = 0.5 * boxsize[boxsize > 0].min()
@@ -137,18 +154,17 @@ def weighted_pair_sums(points, weights, edges, box, *, errors: bool = True) -> t
                 f"Bins reach l = {edges[-1]:g}, beyond half the shortest periodic length ({half:g}); "
                 "counts there are cut by the minimum image.",
                 RuntimeWarning,
-                stacklevel=3,
+                stacklevel=4,
             )
     tree = cKDTree(x, boxsize=boxsize)
     # Non-cumulative counts: entry 0 is d <= edges[0], entry k is edges[k-1] < d <= edges[k].
     n = tree.count_neighbors(tree, edges, cumulative=False)[1:].astype(np.float64)
-    s1 = tree.count_neighbors(tree, edges, weights=w, cumulative=False)[1:]
+    s1 = np.stack([np.asarray(tree.count_neighbors(tree, edges, weights=w, cumulative=False)[1:]) for w in W])
     if errors:
-        s2 = np.asarray(tree.count_neighbors(tree, edges, weights=w * w, cumulative=False)[1:]) / 2.0
+        s2 = np.asarray(tree.count_neighbors(tree, edges, weights=W[0] * W[0], cumulative=False)[1:]) / 2.0
     else:
         s2 = np.full(nb, np.nan)
-    return n / 2.0, np.asarray(s1) / 2.0, s2
-
+    return n / 2.0, s1 / 2.0, s2
 
 
 #: Clusters up to this many contacts are pair-summed by explicit pair arrays
@@ -198,24 +214,37 @@ def within_cluster_pair_sums(points, weights, clusters, multiplicity, edges, box
     ``numpy.bincount``); larger clusters go through the k-d tree of
     :func:`weighted_pair_sums`. No Python loop over pairs.
     """
-    edges = np.asarray(edges, dtype=np.float64)
+    w = np.asarray(weights, dtype=np.float64)
+    n, s1, s2 = _within_sums(points, w[None, :], clusters, multiplicity, edges, box, errors=errors)
+    return n, s1[0], s2
+
+
+def _within_sums(points, W, clusters, multiplicity, edges, box, *, errors: bool):
+    """:func:`within_cluster_pair_sums` for several weight sets ``W`` (J, m) on the same clusters.
+
+    Returns ``pairs`` (n_bins,), ``s1`` (J, n_bins), ``s2`` (n_bins,) of the
+    first row: each large cluster's tree and each size group's pair arrays
+    are built once for all rows.
+    """
+    edges = _check_edges(edges)
     nb = edges.size - 1
     pts = np.asarray(points, dtype=np.float64)
-    w = np.asarray(weights, dtype=np.float64)
+    W = np.asarray(W, dtype=np.float64)
+    J = W.shape[0]
     mult = np.asarray(multiplicity, dtype=np.float64)
     _tree_points(pts[:1], box)  # refuses periodic triclinic boxes, as the tree does
-    n, s1, s2 = np.zeros(nb), np.zeros(nb), np.zeros(nb)
+    n, s1, s2 = np.zeros(nb), np.zeros((J, nb)), np.zeros(nb)
     sizes = np.array([c.size for c in clusters], dtype=np.int64)
     for k in np.flatnonzero(sizes > SMALL_CLUSTER):
         c = np.asarray(clusters[k], dtype=np.int64)
-        a, b, e = weighted_pair_sums(pts[c], w[c], edges, box, errors=errors)
+        a, b, e = _pair_sums(pts[c], W[:, c], edges, box, errors=errors)
         n += mult[k] * a
         s1 += mult[k] * b
         s2 += mult[k] * e
     for size in np.unique(sizes[(sizes >= 2) & (sizes <= SMALL_CLUSTER)]):
         ks = np.flatnonzero(sizes == size)
         iu, ju = np.triu_indices(int(size), 1)
-        per_chunk = max(1, _PAIR_CHUNK // iu.size)
+        per_chunk = max(1, _PAIR_CHUNK // (iu.size * J))
         for lo in range(0, ks.size, per_chunk):
             kk = ks[lo: lo + per_chunk]
             rows = np.stack([np.asarray(clusters[k], dtype=np.int64) for k in kk])  # (nk, size)
@@ -224,11 +253,12 @@ def within_cluster_pair_sums(points, weights, clusters, multiplicity, edges, box
             binned = _bin_of(np.sqrt(np.einsum("ij,ij->i", d, d)), edges)
             ok = binned >= 0
             m = np.repeat(mult[kk], iu.size)[ok]
-            ww = (w[A] * w[B])[ok]
-            binned = binned[ok]
+            A, B, binned = A[ok], B[ok], binned[ok]
             n += np.bincount(binned, weights=m, minlength=nb)
-            s1 += np.bincount(binned, weights=m * ww, minlength=nb)
+            for j in range(J):
+                s1[j] += np.bincount(binned, weights=m * (W[j, A] * W[j, B]), minlength=nb)
             if errors:
+                ww = W[0, A] * W[0, B]
                 s2 += np.bincount(binned, weights=m * ww * ww, minlength=nb)
     if not errors:
         s2 = np.full(nb, np.nan)
@@ -373,8 +403,11 @@ class ForceCorrelation(Result):
         ``<fn>``: dimensionless, the paper's ``a = 0.11`` scale), ``pairs``
         (contact pairs counted, pooled over frames), ``n_contacts`` (distinct
         contacts of the subnetwork, pooled), ``n_clusters`` (sampled seeds
-        that grew a cluster, pooled; 0 for ``subnetwork="triplets"``). The
-        same table as :meth:`to_frame`.
+        that grew a cluster, pooled; 0 for ``subnetwork="triplets"``); with
+        ``null=K``, ``C_norm_null_mean``, ``C_norm_null_lo``,
+        ``C_norm_null_hi`` (the force-shuffled band of ``C_norm``: mean,
+        2.5 % and 97.5 % quantiles over the K copies). The same table as
+        :meth:`to_frame`.
     fits : pandas.DataFrame
         Long form, one row per ``r``, model and parameter, fitted to
         ``C_norm`` (``a`` dimensionless): ``r``, ``model``, ``parameter``,
@@ -384,18 +417,23 @@ class ForceCorrelation(Result):
         One row per ``r``: both fits side by side and ``best``, the model
         with the smaller residual sum of squares in log space
         (:func:`compare_fits`).
+    null_curves : pandas.DataFrame
+        One row per shuffled copy, r and bin: ``shuffle`` (the ``seed`` of
+        :func:`shuffle_forces`), ``r``, ``l``, ``C_norm``; empty with
+        ``null=0``.
     params : dict
         ``r``, ``subnetwork``, ``seeds``, ``seed_fraction``, ``seed``,
-        ``fit_range``, ``errors``.
+        ``fit_range``, ``errors`` (and ``null``, ``null_seed`` with a null).
     """
 
     title = "Force correlation C_F(l)"
 
-    def __init__(self, bins: pd.DataFrame, fits: pd.DataFrame, params: dict | None = None):
+    def __init__(self, bins: pd.DataFrame, fits: pd.DataFrame, params: dict | None = None, *, null_curves=None):
         super().__init__(params)
         self.bins = bins
         self.fits = fits
         self.comparison = compare_fits(fits) if len(fits) else pd.DataFrame()
+        self.null_curves = pd.DataFrame() if null_curves is None else null_curves
 
     def to_frame(self) -> pd.DataFrame:
         """The binned correlation function, one row per r and distance bin."""
@@ -463,27 +501,45 @@ SUBNETWORKS = ("triplets", "clusters", "within")
 DEFAULT_SUBNETWORK = "clusters"
 
 
-def _correlation_frame(index, snap, *, rs, edges, subnetwork, seeds, seed_fraction, seed, errors):
+def _null_forces(snap: Snapshot, fn: np.ndarray, null: int, null_seed: int, index: int) -> np.ndarray:
+    """``fn`` of every contact in each of ``null`` force-shuffled copies, shape (null, n_contacts).
+
+    Copy ``j`` is frame ``index`` of ``shuffle_forces(data, seed=null_seed + j)``:
+    the same :func:`~contactnet.analysis._null.network_permutation`.
+    """
+    from ._null import network_permutation
+
+    out = np.tile(fn, (int(null), 1))
+    for j in range(int(null)):
+        rows, perm = network_permutation(snap, frame_rng(null_seed + j, index))
+        out[j, rows] = fn[rows[perm]]
+    return out
+
+
+def _correlation_frame(index, snap, *, rs, edges, subnetwork, seeds, seed_fraction, seed, errors, null=0,
+                       null_seed=0):
     """Pair counts and sums per r of one frame.
 
     Returns ``(n_contacts, n_clusters (n_r,), pairs, s1, s2, s1_norm, s2_norm
-    (n_r, n_bins))``; the ``_norm`` sums use ``F' / <fn>``.
+    (n_r, n_bins), s1_norm_null (n_r, null, n_bins))``; the ``_norm`` sums
+    use ``F' / <fn>``, the null ones the forces of ``null`` shuffled copies
+    on the same contacts and pairs (a permutation keeps ``<fn>``).
     """
     nr, nb = len(rs), edges.size - 1
-    out = (np.zeros(nr), np.zeros(nr), *(np.zeros((nr, nb)) for _ in range(5)))
+    out = (np.zeros(nr), np.zeros(nr), *(np.zeros((nr, nb)) for _ in range(5)), np.zeros((nr, int(null), nb)))
     fn, mean = mean_fn(snap, "force_correlation")
     if not np.isfinite(mean):
         return out  # no network contacts: no pairs
     net = network(snap)
     pts = snap.contact_points()
-    w = fn - mean
+    W = np.vstack([fn, _null_forces(snap, fn, null, null_seed, index)]) - mean  # row 0: the real F'
     for q, v in enumerate(rs):
         if subnetwork == "within":
             members, mult = sampled_clusters(net, v, seeds=seeds, seed_fraction=seed_fraction,
                                              seed=frame_rng(seed, index))
             out[0][q] = np.unique(np.concatenate(members)).size if members else 0
             out[1][q] = mult.sum()
-            sums = within_cluster_pair_sums(pts, w, members, mult, edges, snap.box, errors=errors)
+            n, s1, s2 = _within_sums(pts, W, members, mult, edges, snap.box, errors=errors)
         else:
             if subnetwork == "triplets":
                 rows = selected_rows(net, v)
@@ -493,9 +549,10 @@ def _correlation_frame(index, snap, *, rs, edges, subnetwork, seeds, seed_fracti
                 rows = np.unique(np.concatenate(members)) if members else np.zeros(0, np.int64)
                 out[1][q] = mult.sum()
             out[0][q] = rows.size
-            sums = weighted_pair_sums(pts[rows], w[rows], edges, snap.box, errors=errors)
-        out[2][q], out[3][q], out[4][q] = sums
-        out[5][q], out[6][q] = sums[1] / mean**2, sums[2] / mean**4
+            n, s1, s2 = _pair_sums(pts[rows], W[:, rows], edges, snap.box, errors=errors)
+        out[2][q], out[3][q], out[4][q] = n, s1[0], s2
+        out[5][q], out[6][q] = s1[0] / mean**2, s2 / mean**4
+        out[7][q] = s1[1:] / mean**2
     return out
 
 
@@ -511,29 +568,47 @@ def _ratio_and_error(s1, s2, n):
         return C, np.sqrt(np.clip(var, 0, None) / n)
 
 
-def _correlation_tables(sums, rs, edges, fit_range, errors, fit_from) -> tuple[pd.DataFrame, pd.DataFrame]:
-    m, ncl, n, s1, s2, s1n, s2n = sums
+def _band(curves: np.ndarray, axis: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mean, 2.5 % and 97.5 % quantiles of null curves along ``axis`` (NaN-aware)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return (np.nanmean(curves, axis), np.nanpercentile(curves, 2.5, axis),
+                np.nanpercentile(curves, 97.5, axis))
+
+
+def _correlation_tables(sums, rs, edges, fit_range, errors, fit_from, null_seed=0):
+    """The bins table (with the null band when the sums have null curves), the fits and the null curves."""
+    m, ncl, n, s1, s2, s1n, s2n, s1null = sums
+    J = s1null.shape[1]
     lo, hi = edges[:-1], edges[1:]
     mid = 0.5 * (lo + hi)
     # Default: from one mean diameter on (below it C_F is the oscillating
     # structure of contacts on the same and neighbouring particles).
     sel = lo >= fit_from * (1 - 1e-9) if fit_range is None else (mid >= fit_range[0]) & (mid <= fit_range[1])
-    frames, fits = [], []
+    frames, fits, nulls = [], [], []
     for q, v in enumerate(rs):
         C, err = _ratio_and_error(s1[q], s2[q], n[q])
         Cn, errn = _ratio_and_error(s1n[q], s2n[q], n[q])
-        frames.append(pd.DataFrame({"r": v, "l_lo": lo, "l_hi": hi, "l": mid, "C": C, "C_err": err,
-                                    "C_norm": Cn, "C_norm_err": errn, "pairs": n[q].astype(np.int64),
-                                    "n_contacts": int(m[q]), "n_clusters": int(ncl[q])}))
+        t = pd.DataFrame({"r": v, "l_lo": lo, "l_hi": hi, "l": mid, "C": C, "C_err": err,
+                          "C_norm": Cn, "C_norm_err": errn, "pairs": n[q].astype(np.int64),
+                          "n_contacts": int(m[q]), "n_clusters": int(ncl[q])})
+        if J:
+            with np.errstate(invalid="ignore", divide="ignore"):
+                curves = np.where(n[q] > 0, s1null[q] / np.where(n[q] > 0, n[q], 1), np.nan)  # (J, n_bins)
+            t["C_norm_null_mean"], t["C_norm_null_lo"], t["C_norm_null_hi"] = _band(curves)
+            nulls.append(pd.DataFrame({"shuffle": np.repeat(null_seed + np.arange(J), mid.size), "r": v,
+                                       "l": np.tile(mid, J), "C_norm": curves.ravel()}))
+        frames.append(t)
         f = fit_correlation(mid[sel], Cn[sel], errn[sel] if errors else None, contiguous=fit_range is None)
         f.insert(0, "r", v)
         fits.append(f)
-    return pd.concat(frames, ignore_index=True), pd.concat(fits, ignore_index=True)
+    null_curves = pd.concat(nulls, ignore_index=True) if nulls else None
+    return pd.concat(frames, ignore_index=True), pd.concat(fits, ignore_index=True), null_curves
 
 
 def force_correlation(data, r, bins=None, *, subnetwork: str | None = None, seeds="random", seed_fraction=0.1,
-                      seed=0, fit_range=None, errors: bool = True, progress=None, n_jobs=None,
-                      client=None) -> ForceCorrelation:
+                      seed=0, fit_range=None, errors: bool = True, null: int = 0, null_seed: int = 0,
+                      progress=None, n_jobs=None, client=None) -> ForceCorrelation:
     """Spatial correlation of the normal force in the subnetwork of linearity r.
 
     ``C_F(l) = <F'_i F'_j>`` over pairs of distinct contacts of the
@@ -581,6 +656,14 @@ def force_correlation(data, r, bins=None, *, subnetwork: str | None = None, seed
     errors : bool
         Compute ``C_err`` (one more tree traversal, a third of the cost);
         without it ``C_err`` is NaN and the fits are unweighted.
+    null : int
+        Force-shuffled copies for the null band of ``C_norm`` (0, the
+        default: none). Copy ``j`` is ``shuffle_forces(data, seed=null_seed
+        + j)``, computed on the same contacts, pairs and tree as the real
+        curve (clusters depend on geometry only; a permutation keeps
+        ``<fn>``): one more weighted traversal per copy and r.
+    null_seed : int
+        Seed of the first shuffled copy.
     progress, n_jobs, client
         Progress bar, local processes, Dask client (docs/dask.md); every
         backend gives the same numbers.
@@ -592,7 +675,10 @@ def force_correlation(data, r, bins=None, *, subnetwork: str | None = None, seed
         C_norm_err, pairs, n_contacts, n_clusters``; ``.fits`` holds the
         power-law ``a l^b`` and exponential ``a exp(-l/xi)`` fits of
         ``C_norm`` with errors, ``.comparison`` one row per r with
-        ``best``.
+        ``best``. With ``null=K`` also ``C_norm_null_mean``,
+        ``C_norm_null_lo``, ``C_norm_null_hi`` (mean, 2.5 % and 97.5 %
+        quantiles over the K copies, each pooled over frames as ``C_norm``)
+        and ``.null_curves`` (long: ``shuffle, r, l, C_norm``).
 
     Notes
     -----
@@ -604,6 +690,9 @@ def force_correlation(data, r, bins=None, *, subnetwork: str | None = None, seed
     (:func:`within_cluster_pair_sums`). Periodic triclinic boxes are not
     supported (the tree's periodicity is orthogonal). The first frame is
     read once more in this process, to fix the edges and the fit range.
+    ``null=K`` adds K weighted traversals per r and frame (no cluster
+    search, no tree build, no error traversal): about ``K / 3`` times the
+    real curve's traversals (``benchmarks/bench_null.py``).
 
     Examples
     --------
@@ -618,16 +707,27 @@ def force_correlation(data, r, bins=None, *, subnetwork: str | None = None, seed
     if subnetwork not in SUBNETWORKS:
         raise bad("subnetwork", who, "'within', 'clusters' or 'triplets'", subnetwork)
     seeds, seed_fraction, seed = check_seed_args(who, seeds, seed_fraction, seed)
+    null, null_seed = _check_null(who, null, null_seed)
     configs = _indexable(iter_configs(data))
     edges, diameter = _plan_edges(configs, bins)
     func = functools.partial(_correlation_frame, rs=rs, edges=edges, subnetwork=subnetwork, seeds=seeds,
-                             seed_fraction=seed_fraction, seed=seed, errors=errors)
+                             seed_fraction=seed_fraction, seed=seed, errors=errors, null=null, null_seed=null_seed)
     sums = run_ensemble(func, configs, _sum_frames, who=who, n_jobs=n_jobs, client=client, progress=progress)
-    bins_t, fits = _correlation_tables(sums, rs, edges, fit_range, errors, diameter)
+    bins_t, fits, null_curves = _correlation_tables(sums, rs, edges, fit_range, errors, diameter, null_seed)
     params = {"r": rs, "subnetwork": subnetwork,
               "seeds": None if subnetwork == "triplets" else _seeds_param(seeds),
               "seed_fraction": seed_fraction, "seed": seed, "fit_range": fit_range, "errors": errors}
-    return ForceCorrelation(bins_t, fits, params)
+    if null:
+        params.update(null=null, null_seed=null_seed)
+    return ForceCorrelation(bins_t, fits, params, null_curves=null_curves)
+
+
+def _check_null(who: str, null, null_seed) -> tuple[int, int]:
+    """``null`` and ``null_seed`` as ints >= 0."""
+    for name, v in (("null", null), ("null_seed", null_seed)):
+        if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 0:
+            raise bad(name, who, "an int >= 0", v)
+    return int(null), int(null_seed)
 
 
 def _indexable(configs):
