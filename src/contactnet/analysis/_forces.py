@@ -749,12 +749,23 @@ class ForceDistribution(TableResult):
         The :meth:`to_frame` table, one row per ``r`` and bin: ``r`` (NaN: every
         network contact), ``x_lo, x_hi, x`` (``fn / <fn>``, dimensionless), ``P``
         (density, normalised over all ``n`` contacts, also those past the last
-        edge), ``count``, ``n``.
+        edge), ``count``, ``n``; with ``null=K``, ``P_null_mean``,
+        ``P_null_lo``, ``P_null_hi`` (mean, 2.5 % and 97.5 % quantiles of
+        ``P`` over the K force-shuffled copies).
+    null_curves : pandas.DataFrame
+        One row per shuffled copy, r and bin: ``shuffle`` (the ``seed`` of
+        :func:`shuffle_forces`), ``r``, ``x``, ``P``, ``count``; empty with
+        ``null=0``.
     params : dict
-        ``r``, ``seeds``, ``seed_fraction``, ``seed``.
+        ``r``, ``seeds``, ``seed_fraction``, ``seed`` (and ``null``,
+        ``null_seed`` with a null).
     """
 
     title = "Force distribution P(fn / <fn>, r)"
+
+    def __init__(self, table: pd.DataFrame, params: dict | None = None, *, null_curves=None):
+        super().__init__(table, params)
+        self.null_curves = pd.DataFrame() if null_curves is None else null_curves
 
     def summary(self) -> dict:
         g = self.table.groupby("r", dropna=False, sort=False)["n"].first()
@@ -768,21 +779,25 @@ class ForceDistribution(TableResult):
         return force_distribution(self, ax=ax)
 
 
-def _distribution_frame(index, snap, *, rs, edges, seeds, seed_fraction, seed):
-    """Histogram counts (n_r, n_bins) of ``fn / <fn>`` and contacts counted (n_r,) in one frame."""
+def _distribution_frame(index, snap, *, rs, edges, seeds, seed_fraction, seed, null=0, null_seed=0):
+    """Histogram counts (n_r, n_bins) of ``fn / <fn>``, contacts counted (n_r,) and the counts
+    of ``null`` force-shuffled copies on the same contacts (n_r, null, n_bins) in one frame."""
     counts = np.zeros((len(rs), edges.size - 1), np.int64)
     n = np.zeros(len(rs), np.int64)
+    cnull = np.zeros((len(rs), int(null), edges.size - 1), np.int64)
     fn, mean = mean_fn(snap, "force_distribution")
     if not np.isfinite(mean):
-        return counts, n  # no network contacts
-    x = fn / mean
+        return counts, n, cnull  # no network contacts
+    X = np.vstack([fn, _null_forces(snap, fn, null, null_seed, index)]) / mean  # row 0: the real forces
     net = network(snap) if any(v is not None for v in rs) else None
     for q, v in enumerate(rs):
         rows = np.flatnonzero(snap.network_mask()) if v is None else selected_rows(
             net, v, seeds=seeds, seed_fraction=seed_fraction, seed=frame_rng(seed, index))
-        counts[q] = np.histogram(x[rows], bins=edges)[0]
+        counts[q] = np.histogram(X[0, rows], bins=edges)[0]
         n[q] = rows.size
-    return counts, n
+        for j in range(int(null)):
+            cnull[q, j] = np.histogram(X[1 + j, rows], bins=edges)[0]
+    return counts, n, cnull
 
 
 def _edges(bins, default_top: float, default_n: int, who: str) -> np.ndarray:
@@ -797,8 +812,8 @@ def _edges(bins, default_top: float, default_n: int, who: str) -> np.ndarray:
     return e
 
 
-def force_distribution(data, r=None, bins=None, *, seeds=None, seed_fraction=0.1, seed=0,
-                       progress=None, n_jobs=None, client=None) -> ForceDistribution:
+def force_distribution(data, r=None, bins=None, *, seeds=None, seed_fraction=0.1, seed=0, null: int = 0,
+                       null_seed: int = 0, progress=None, n_jobs=None, client=None) -> ForceDistribution:
     """Distribution of the scaled normal force ``fn / <fn>`` in subnetworks of linearity r.
 
     See docs/forces.md "Force distributions" and docs/definitions.md §8.
@@ -816,6 +831,14 @@ def force_distribution(data, r=None, bins=None, *, seeds=None, seed_fraction=0.1
         Edges in units of ``<fn>``; default 60 bins on [0, 6].
     seeds, seed_fraction, seed
         As in :func:`force_correlation`: ``None`` is the whole subnetwork.
+    null, null_seed
+        Force-shuffled copies for the null band of ``P`` (0, the default:
+        none): copy ``j`` is ``shuffle_forces(data, seed=null_seed + j)``,
+        histogrammed over the same contacts as the real forces (one
+        permutation and one histogram per copy, r and frame; no new
+        subnetwork or cluster search). For ``r=None`` the band is ``P``
+        itself (a permutation among the network contacts keeps their
+        histogram).
     progress, n_jobs, client
         As in :func:`force_correlation`.
 
@@ -825,7 +848,10 @@ def force_distribution(data, r=None, bins=None, *, seeds=None, seed_fraction=0.1
         ``.to_frame()``: one row per ``r`` and bin, ``r, x_lo, x_hi, x, P,
         count, n`` where ``P`` is the probability density of ``fn / <fn>``
         (normalised over all ``n`` contacts of the subnetwork, including
-        values beyond the last edge) and ``count`` the contacts in the bin.
+        values beyond the last edge) and ``count`` the contacts in the bin;
+        with ``null=K`` also ``P_null_mean, P_null_lo, P_null_hi`` (mean,
+        2.5 % and 97.5 % quantiles over the K copies) and ``.null_curves``
+        (long: ``shuffle, r, x, P, count``).
 
     Examples
     --------
@@ -837,14 +863,27 @@ def force_distribution(data, r=None, bins=None, *, seeds=None, seed_fraction=0.1
     who = "force_distribution"
     rs = r_list(r, who, allow_none=True)
     seeds, seed_fraction, seed = check_seed_args(who, seeds, seed_fraction, seed, allow_none=True)
+    null, null_seed = _check_null(who, null, null_seed)
     edges = _edges(bins, 6.0, 60, who)
     func = functools.partial(_distribution_frame, rs=rs, edges=edges, seeds=seeds, seed_fraction=seed_fraction,
-                             seed=seed)
-    counts, n = run_ensemble(func, data, _sum_frames, who=who, n_jobs=n_jobs, client=client, progress=progress)
-    table = pd.concat([histogram_rows(counts[q], edges, int(n[q]), r=np.nan if v is None else v)
-                       for q, v in enumerate(rs)], ignore_index=True)
-    return ForceDistribution(table, {"r": rs, "seeds": _seeds_param(seeds), "seed_fraction": seed_fraction,
-                                     "seed": seed})
+                             seed=seed, null=null, null_seed=null_seed)
+    counts, n, cnull = run_ensemble(func, data, _sum_frames, who=who, n_jobs=n_jobs, client=client,
+                                    progress=progress)
+    tables, nulls = [], []
+    for q, v in enumerate(rs):
+        label = np.nan if v is None else v
+        t = histogram_rows(counts[q], edges, int(n[q]), r=label)
+        if null:
+            curves = [histogram_rows(cnull[q, j], edges, int(n[q]), shuffle=null_seed + j, r=label)
+                      for j in range(null)]
+            t["P_null_mean"], t["P_null_lo"], t["P_null_hi"] = _band(np.stack([c["P"].to_numpy() for c in curves]))
+            nulls += [c[["shuffle", "r", "x", "P", "count"]] for c in curves]
+        tables.append(t)
+    params = {"r": rs, "seeds": _seeds_param(seeds), "seed_fraction": seed_fraction, "seed": seed}
+    if null:
+        params.update(null=null, null_seed=null_seed)
+    return ForceDistribution(pd.concat(tables, ignore_index=True), params,
+                             null_curves=pd.concat(nulls, ignore_index=True) if nulls else None)
 
 
 # ============================================================ force response
