@@ -45,6 +45,7 @@ __all__ = [
     "axis_index",
     "bad",
     "check_client",
+    "check_count",
     "check_fraction",
     "check_n_jobs",
     "check_progress",
@@ -111,6 +112,13 @@ def check_fraction(value, who: str, name: str = "seed_fraction") -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real) or not 0 < float(value) <= 1:
         raise bad(name, who, "in (0, 1]", value)
     return float(value)
+
+
+def check_count(value, who: str, name: str) -> int:
+    """A count (of shuffles, bootstrap replicates, ...): an int >= 0."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or int(value) < 0:
+        raise bad(name, who, "an int >= 0", value)
+    return int(value)
 
 
 def check_seed(seed, who: str):

@@ -26,7 +26,7 @@ import warnings
 import numpy as np
 import pandas as pd
 
-from .._args import bad, check_r_grid
+from .._args import bad, check_count, check_r_grid
 from ..errors import DataError
 from ..tables import Snapshot
 from ._common import (
@@ -724,10 +724,7 @@ def force_correlation(data, r, bins=None, *, subnetwork: str | None = None, seed
 
 def _check_null(who: str, null, null_seed) -> tuple[int, int]:
     """``null`` and ``null_seed`` as ints >= 0."""
-    for name, v in (("null", null), ("null_seed", null_seed)):
-        if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 0:
-            raise bad(name, who, "an int >= 0", v)
-    return int(null), int(null_seed)
+    return check_count(null, who, "null"), check_count(null_seed, who, "null_seed")
 
 
 def _indexable(configs):
@@ -1360,9 +1357,7 @@ def _null_band(num, den, fn_all):
     with np.errstate(invalid="ignore", divide="ignore"):
         sd = den.sum(axis=0)
         curves = np.where(sd > 0, num.sum(axis=0) / np.where(sd > 0, sd, 1), np.nan) / fn_all  # (J, K)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        return curves, np.nanmean(curves, 0), np.nanpercentile(curves, 2.5, 0), np.nanpercentile(curves, 97.5, 0)
+    return (curves, *_band(curves, 0))
 
 
 def _mean_force_result(results, *, rs, seeds, seed_fraction, seed, axis, window, average, null, null_seed,
@@ -1509,9 +1504,8 @@ def mean_force(data, r=None, *, seeds="random", seed_fraction=0.1, seed=0, axis=
     seeds, seed_fraction, seed = check_seed_args(who, seeds, seed_fraction, seed)
     if average not in ("cluster", "pooled", "union"):
         raise bad("average", who, "'cluster', 'pooled' or 'union'", average)
-    for name, v in (("null", null), ("null_seed", null_seed), ("n_boot", n_boot)):
-        if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 0:
-            raise bad(name, who, "an int >= 0", v)
+    null, null_seed = _check_null(who, null, null_seed)
+    n_boot = check_count(n_boot, who, "n_boot")
     if not (isinstance(extent, int | float) and 0 < extent < 1):
         raise bad("extent", who, "a number in (0, 1)", extent)
     func = functools.partial(_mean_force_frame, r=rs, seeds=seeds, seed_fraction=seed_fraction, seed=seed, axis=axis,
