@@ -66,8 +66,19 @@ def style(**overrides):
 
     rc = dict(_RC, **{"axes.prop_cycle": cycler(color=list(OKABE_ITO))})
     rc.update(overrides)
-    with mpl.rc_context(rc):
-        yield
+    # rc_context restores every rcParam on exit, "interactive" too: a first figure that pyplot
+    # switched to interactive mode inside (the notebook inline backend) must keep it, or the
+    # notebook shows no later figure.
+    interactive = None
+    try:
+        with mpl.rc_context(rc):
+            try:
+                yield
+            finally:
+                interactive = mpl.is_interactive()
+    finally:
+        if interactive is not None:
+            mpl.interactive(interactive)
 
 
 def styled(fn):
