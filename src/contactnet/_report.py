@@ -405,6 +405,24 @@ def _id_ranges(ids) -> str:
     return ", ".join(out)
 
 
+#: The headline numbers of the report, in order, with their labels (summary.md, report.html).
+SUMMARY_LABELS = {
+    "r_star_mean": "exact percolation threshold r*, mean over frames",
+    "r_star_median": "r*, median (P(r) = 1/2)",
+    "r_star_std": "r*, standard deviation over frames",
+    "r_c": "critical linearity r_c",
+    "r_c_bootstrap_std": "r_c bootstrap standard error (over frames)",
+    "r_c_ci95": "r_c 95 % bootstrap interval",
+    "r_analysis": "linearity used for the statistics below",
+    "P_at_r_analysis": "P at that linearity",
+    "fn_mean_all": "<F_n> over all contacts",
+    "C_F_power_a": "C_F(l) power-law fit a (a l^b)",
+    "C_F_power_b": "C_F(l) power-law fit b",
+    "F_star_rel_mean": "force-percolation threshold F*/<F_n>, mean",
+    "r_m_at_F_star": "maximal linearity r_m at the largest F with P_F >= 1/2",
+}
+
+
 def _summary_md(report: Report, figures, source: str, omitted=None) -> str:
     s = report.summary
     lines = [
@@ -416,22 +434,7 @@ def _summary_md(report: Report, figures, source: str, omitted=None) -> str:
         "| quantity | value |",
         "|---|---|",
     ]
-    labels = {
-        "r_star_mean": "exact percolation threshold r*, mean over frames",
-        "r_star_median": "r*, median (P(r) = 1/2)",
-        "r_star_std": "r*, standard deviation over frames",
-        "r_c": "critical linearity r_c",
-        "r_c_bootstrap_std": "r_c bootstrap standard error (over frames)",
-        "r_c_ci95": "r_c 95 % bootstrap interval",
-        "r_analysis": "linearity used for the statistics below",
-        "P_at_r_analysis": "P at that linearity",
-        "fn_mean_all": "<F_n> over all contacts",
-        "C_F_power_a": "C_F(l) power-law fit a (a l^b)",
-        "C_F_power_b": "C_F(l) power-law fit b",
-        "F_star_rel_mean": "force-percolation threshold F*/<F_n>, mean",
-        "r_m_at_F_star": "maximal linearity r_m at the largest F with P_F >= 1/2",
-    }
-    for k, lab in labels.items():
+    for k, lab in SUMMARY_LABELS.items():
         # never an interval or error beside an estimate the report calls n/a
         na = k in ("r_c_bootstrap_std", "r_c_ci95") and _fmt(s["r_c"]) == "n/a"
         lines.append(f"| {lab} | {'n/a' if na else _fmt(s[k])} |")
@@ -458,13 +461,19 @@ def _summary_md(report: Report, figures, source: str, omitted=None) -> str:
 
 
 def write_report(report: Report, out_dir, *, source: str = "", overwrite: bool = False, inputs=(),
-                 formats=DEFAULT_FORMATS, progress=None) -> Path:
-    """Write figures, tables (Parquet, CSV), summary.md and summary.json atomically.
+                 formats=DEFAULT_FORMATS, progress=None, warnings=(), parameters=None) -> Path:
+    """Write figures, tables (Parquet, CSV), summary.md, summary.json and report.html atomically.
 
     ``formats``: the figure formats, any of ``"png"``, ``"pdf"``, ``"svg"``
     (default PNG only; every extra format costs about as much again). A
     figure without data is not written: summary.md gives the reason instead.
     ``progress``: a bar for the figure stage (``None``: on a terminal).
+
+    ``report.html`` is one self-contained page (:mod:`contactnet._html`):
+    the figures embedded (PNG, else SVG), sortable tables, the estimates
+    with their intervals, the run's ``parameters``, provenance (``source``,
+    ``inputs``, versions) and ``warnings`` (lines, e.g. from
+    :func:`contactnet._html.recording_warnings` around :func:`build_report`).
 
     ``out_dir`` follows the output rule of :func:`contactnet._atomic.check_output`:
     a previous report there is replaced only with ``overwrite=True``, and a
@@ -472,17 +481,27 @@ def write_report(report: Report, out_dir, *, source: str = "", overwrite: bool =
     ``summary.json`` is strict JSON: a missing number (NaN) is ``null``.
     """
     from ._atomic import atomic_directory
+    from ._html import render_html
 
     formats = check_formats(formats)
+    # the page embeds PNG (else SVG); for a PDF-only report the PNGs are drawn for the page alone
+    embed = "png" if "png" in formats else "svg" if "svg" in formats else None
     out = Path(out_dir)
     with atomic_directory(out, kind="report", overwrite=overwrite, inputs=inputs) as tmp:
         for name, table in report.tables.items():
             t = table.reset_index(drop=True)
             t.to_parquet(tmp / f"{name}.parquet", index=False)
             t.to_csv(tmp / f"{name}.csv", index=False)
-        figs, omitted = _figures(report, tmp, formats, progress=progress)
+        figs, omitted = _figures(report, tmp, formats if embed else (*formats, "png"), progress=progress)
         (tmp / "summary.json").write_text(json.dumps(json_safe(report.summary), indent=2, allow_nan=False))
         (tmp / "summary.md").write_text(_summary_md(report, figs, source, omitted))
+        shown = [(f"{f.rsplit('.', 1)[0]}.{embed or 'png'}", caption) for f, caption in figs]
+        page = render_html(report, tmp, shown, omitted, source=source, inputs=inputs, warnings=warnings,
+                           parameters=parameters)
+        (tmp / "report.html").write_text(page, encoding="utf-8")
+        if embed is None:
+            for f, _ in shown:
+                (tmp / f).unlink()
     return out
 
 

@@ -54,6 +54,7 @@ def register(sub) -> None:
 def run(args) -> int:
     from .. import datasets
     from .._frames import parse_id_list
+    from .._html import recording_warnings
     from .._report import build_report, check_formats, json_safe, write_report
     from ..io import iter_read, read
     from ..tables import Dataset
@@ -77,13 +78,17 @@ def run(args) -> int:
         else:
             ds = Dataset([s for path in args.inputs for s in iter_read(path, **opts)])
         source = ", ".join(args.inputs)
-    report = build_report(ds, seed=args.seed, axis=args.axis, seed_fraction=args.seed_fraction,
-                          n_jobs=args.n_jobs, progress=progress, free_surface=free_surface, frames=frames,
-                          last=args.last, static=args.static, static_threshold=args.static_threshold)
+    with recording_warnings() as caught:  # for report.html; still shown on the terminal
+        report = build_report(ds, seed=args.seed, axis=args.axis, seed_fraction=args.seed_fraction,
+                              n_jobs=args.n_jobs, progress=progress, free_surface=free_surface, frames=frames,
+                              last=args.last, static=args.static, static_threshold=args.static_threshold)
+    options = ("format", "particles", "input_script", "walls", "wall_contacts", "free_surface", "frames", "last",
+               "static", "static_threshold", "axis", "n_jobs", "formats")
     out = write_report(report, args.output, source=source, overwrite=args.overwrite, inputs=inputs,
-                       formats=formats, progress=progress)
+                       formats=formats, progress=progress, warnings=caught,
+                       parameters={k: getattr(args, k) for k in options})
     s = report.summary
-    print(f"report: {out}/summary.md")
+    print(f"report: {out}/summary.md, {out}/report.html")
     line = {k: s[k] for k in ("frames", "frames_used", "r_star_mean", "r_c", "r_c_bootstrap_std", "r_analysis")}
     print(json.dumps(json_safe(line), allow_nan=False))
     return 0
