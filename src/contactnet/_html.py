@@ -34,12 +34,16 @@ _R_C_ERRORS = ("r_c_bootstrap_std", "r_c_ci95")
 
 
 class _ListHandler(logging.Handler):
-    def __init__(self, sink: list):
+    """Keeps WARNING records; passes them on to logging's last resort when nothing else would show them."""
+
+    def __init__(self, sink: list, last_resort: bool):
         super().__init__(logging.WARNING)
-        self._sink = sink
+        self._sink, self._last_resort = sink, last_resort
 
     def emit(self, record: logging.LogRecord) -> None:
         self._sink.append(f"{record.levelname.lower()}: {record.getMessage()}")
+        if self._last_resort and logging.lastResort is not None:
+            logging.lastResort.handle(record)
 
 
 @contextlib.contextmanager
@@ -52,16 +56,17 @@ def recording_warnings():
     """
     caught: list[str] = []
     logger = logging.getLogger("contactnet")
-    handler = _ListHandler(caught)
+    handler = _ListHandler(caught, last_resort=not logger.hasHandlers())
     logger.addHandler(handler)
+    ws: list = []
     try:
         with warnings.catch_warnings(record=True) as ws:
             yield caught
-    finally:
+    finally:  # also when the block fails: what it warned before is still shown
         logger.removeHandler(handler)
-    for w in ws:
-        caught.append(f"{w.category.__name__}: {w.message}")
-        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+        for w in ws:
+            caught.append(f"{w.category.__name__}: {w.message}")
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
 
 def _finite(v) -> bool:
