@@ -313,7 +313,8 @@ def test_writer_killed_between_its_renames_gets_the_old_output_back(tmp_path):
 # ------------------------------------------------------------ report content
 def _fake_report():
     nan = float("nan")
-    summary = {"contactnet_version": cn.__version__, "frames": 2, "dim": 2, "particles_per_frame": 10,
+    summary = {"contactnet_version": cn.__version__, "frames": 2, "frames_in_input": 2, "frames_used": [0, 1],
+               "frames_left_out": [], "frame_selection": "all frames", "dim": 2, "particles_per_frame": 10,
                "contacts_first_frame": 5, "seed": 0, "seed_fraction": 0.1, "free_surface_axes": [],
                "r_star_mean": nan, "r_star_median": nan, "r_star_std": np.float64("nan"),
                "frames_spanning_at_r0": 0, "r_c": nan, "r_c_method": "test", "r_c_bootstrap_std": nan,
@@ -330,7 +331,7 @@ def _strict(text):
 
 
 def test_summary_json_and_cli_line_are_strict_json(tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr(_report, "_figures", lambda report, out: [])
+    monkeypatch.setattr(_report, "_figures", lambda report, out, *args, **kwargs: ([], {}))
     monkeypatch.setattr(_report, "build_report", lambda ds, **kw: _fake_report())
     out = tmp_path / "rep"
     assert main(["analyze", "-o", str(out), "--no-progress"]) == 0
@@ -345,7 +346,7 @@ def test_summary_json_and_cli_line_are_strict_json(tmp_path, monkeypatch, capsys
 
 
 def test_input_names_are_escaped_in_summary_md(tmp_path, monkeypatch):
-    monkeypatch.setattr(_report, "_figures", lambda report, out: [])
+    monkeypatch.setattr(_report, "_figures", lambda report, out, *args, **kwargs: ([], {}))
     evil = "run_<img src=x onerror=alert(1)>`|*.dump"
     out = _report.write_report(_fake_report(), tmp_path / "rep", source=evil)
     md = (out / "summary.md").read_text()
@@ -353,3 +354,5 @@ def test_input_names_are_escaped_in_summary_md(tmp_path, monkeypatch):
     assert "`|" not in md
     line = next(ln for ln in md.splitlines() if ln.startswith("Input:"))
     assert line.count("|") == line.count("\\|")  # no table cell opened by the name
+    page = (out / "report.html").read_text(encoding="utf-8")
+    assert "<img" not in page and "run_&lt;img src=x onerror=alert(1)&gt;`|*.dump" in page
