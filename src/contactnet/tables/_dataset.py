@@ -87,13 +87,30 @@ def _default_provenance(provenance) -> dict:
 
 
 def _writer_options(schema: pa.Schema) -> dict:
-    # Row groups are single frames, so dictionaries of float columns (nearly all
-    # values distinct) only cost space; byte-stream-split floats compress ~5 %
-    # better under zstd. Measured on 2,000-particle frames: 177 kB/frame vs 225
-    # kB with pyarrow's defaults, and half the write time.
-    floats = [f.name for f in schema if pa.types.is_floating(f.type)]
-    small = [f.name for f in schema if f.name in ("frame", "type", "wall", "wall_side")]
-    return {"compression": "zstd", "use_dictionary": small, "use_byte_stream_split": floats,
+    """Parquet writer settings of part files (docs/performance.md, "Ingest and store").
+
+    Row groups are single frames, so a dictionary rarely pays: float columns
+    have nearly all values distinct within a frame, and the small integer
+    columns (frame, type, wall_side) are as small delta-encoded. So no
+    dictionaries; floats byte-stream-split (zstd then sees the exponent bytes
+    together: ~5 % smaller than plain), integers delta-binary-packed (sorted
+    ids and a constant frame column shrink to a few bits a row), booleans
+    run-length encoded; zstd level 3 (1 % smaller than level 1 at the same
+    speed; higher levels cost 2-5x the time for < 1 %). Statistics only for
+    ``frame``: nothing reads the others, and they are ~1 kB of footer per
+    frame and file (hashed on every open).
+    """
+    def encoding(f: pa.Field) -> str:
+        if pa.types.is_floating(f.type):
+            return "BYTE_STREAM_SPLIT"
+        if pa.types.is_boolean(f.type):
+            return "RLE"
+        if pa.types.is_integer(f.type):
+            return "DELTA_BINARY_PACKED"
+        return "PLAIN"
+
+    return {"compression": "zstd", "compression_level": 3, "use_dictionary": False,
+            "column_encoding": {f.name: encoding(f) for f in schema}, "write_statistics": ["frame"],
             "write_page_checksum": True}
 
 
