@@ -597,11 +597,77 @@ def open_dataset(path) -> Dataset:
 
 
 # ------------------------------------------------------------- write paths
+class _BackgroundWriter:
+    """Converts and writes frames in one background thread while the caller parses the next.
+
+    Arrow conversion and Parquet encoding release the GIL for most of their
+    time, so on two cores parsing and writing overlap. The queue holds at
+    most ``depth`` frames: the memory in flight is bounded by a few frames
+    whatever the number of frames. The first error in the thread is raised in
+    the caller at its next :meth:`put` or at :meth:`close`. Frames are written
+    in the order given, so row groups and manifest records keep that order.
+    """
+
+    _STOP = object()
+
+    def __init__(self, directory: Path, records: list, written: list, depth: int = 2):
+        import queue
+        import threading
+
+        self.directory, self.records, self.written = directory, records, written
+        self._q: queue.Queue = queue.Queue(maxsize=depth)
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._run, name="contactnet-parquet-writer", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        writer = None
+        try:
+            while (item := self._q.get()) is not self._STOP:
+                if self._error is not None:
+                    continue  # drain: the caller stops at its next put
+                snap, rec = item
+                pt, ct = snap.to_arrow()
+                if writer is not None and (pt.schema.names != writer.p_schema.names
+                                           or ct.schema.names != writer.c_schema.names):
+                    writer.close()
+                    writer = None
+                if writer is None:
+                    writer = _PartWriter(self.directory, pt.schema, ct.schema)
+                    self.written.extend(writer.paths)
+                rec[_PART_COL], rec[_RG_COL] = writer.name, writer.write(pt, ct)
+                self.records.append(rec)
+        except BaseException as e:  # noqa: BLE001 - handed to the caller
+            self._error = e
+            while self._q.get() is not self._STOP:
+                pass
+        finally:
+            if writer is not None:
+                try:
+                    writer.close()
+                except BaseException as e:  # noqa: BLE001
+                    self._error = self._error or e
+
+    def _raise(self) -> None:
+        if self._error is not None:
+            raise self._error
+
+    def put(self, snap: Snapshot, rec: dict) -> None:
+        self._raise()
+        self._q.put((snap, rec))
+
+    def close(self) -> None:
+        """Wait for every frame to be written and the files closed; raise the thread's error."""
+        self._q.put(self._STOP)
+        self._thread.join()
+        self._raise()
+
+
 def _stream_parts(directory: Path, snapshots, records: list, written: list, progress=None, total=None):
     from .._progress import progress_bar
 
-    writer = None
     seen = {r["frame"] for r in records}
+    writer = _BackgroundWriter(directory, records, written)
     try:
         for snap in progress_bar(snapshots, progress=progress, total=total, desc="writing frames", unit="frame"):
             if not isinstance(snap, Snapshot):
@@ -612,20 +678,14 @@ def _stream_parts(directory: Path, snapshots, records: list, written: list, prog
                     problem="duplicate_frames", rows=[snap.frame], count=1,
                 )
             seen.add(snap.frame)
-            pt, ct = snap.to_arrow()
-            if writer is not None and (pt.schema.names != writer.p_schema.names or ct.schema.names != writer.c_schema.names):
-                writer.close()
-                writer = None
-            if writer is None:
-                writer = _PartWriter(directory, pt.schema, ct.schema)
-                written.extend(writer.paths)
-            rg = writer.write(pt, ct)
-            rec = _frame_record(snap)
-            rec[_PART_COL], rec[_RG_COL] = writer.name, rg
-            records.append(rec)
-    finally:
-        if writer is not None:
-            writer.close()
+            writer.put(snap, _frame_record(snap))
+    except BaseException:
+        try:
+            writer.close()  # the files must be closed before the caller removes them
+        except BaseException:  # noqa: BLE001, S110 - the first error is the one to report
+            pass
+        raise
+    writer.close()
 
 
 def _write(path: Path, snapshots, provenance: dict, *, overwrite: bool, progress=None, total=None) -> None:
