@@ -7,7 +7,8 @@ copy) and perturbs every float by a relative 1e-6 so no two frames are equal;
 a matching ``dump custom`` particles file is written beside it.
 
 Reports MB/s for ``contactnet.read``, ``contactnet.iter_read`` (streaming,
-nothing kept), ``pyarrow.csv.read_csv`` of exactly the same numeric rows
+nothing kept), ingest (``iter_read`` streamed into a Parquet dataset, what
+``contactnet ingest`` does; its ratio to ``iter_read`` is printed), ``pyarrow.csv.read_csv`` of exactly the same numeric rows
 (headers stripped; the practical limit for text parsing), and a plain Python
 line parser (timed on the first 20 MB of each file), plus the peak RSS of a
 streaming pass in a fresh process.
@@ -179,6 +180,10 @@ def main(argv=None) -> int:
             for _s in cn.iter_read(cpath, **kw):
                 pass
 
+        def ingest():
+            # what `contactnet ingest` does: stream the frames into a Parquet dataset
+            cn.Dataset.from_snapshots(cn.iter_read(cpath, **kw), path=tmp / "store", overwrite=True)
+
         def scan_parse():
             for b in iter_blocks(str(cpath)):
                 parse_numeric(b)
@@ -186,6 +191,7 @@ def main(argv=None) -> int:
         res = {
             "contactnet.read": _best(lambda: cn.read(cpath, **kw), args.repeat),
             "contactnet.iter_read": _best(stream, args.repeat),
+            "contactnet ingest (iter_read -> Parquet dataset)": _best(ingest, args.repeat),
             "scanner + parse_numeric (contacts only)": _best(scan_parse, args.repeat),
             "pyarrow contact rows": _best(lambda: _arrow_rows(rpath, 12, True), args.repeat),
             "pyarrow particle rows": _best(lambda: _arrow_rows(qpath, 12, False), args.repeat),
@@ -209,7 +215,7 @@ def main(argv=None) -> int:
     # wall time is what a user waits; CPU time (all threads) is steadier on a shared machine
     print("| reader | input | MB/s wall | MB/s CPU |")
     print("|---|---|---|---|")
-    for k in ("contactnet.read", "contactnet.iter_read"):
+    for k in ("contactnet.read", "contactnet.iter_read", "contactnet ingest (iter_read -> Parquet dataset)"):
         w, c = res[k]
         print(f"| {k} | contacts + particles, {total:.0f} MB | {total / w:.0f} | {total / c:.0f} |")
     print(f"| pyarrow.csv.read_csv | the same rows of both files, {rows:.0f} MB | {rows / arrow[0]:.0f} "
@@ -226,6 +232,9 @@ def main(argv=None) -> int:
         print(f"{name}: iter_read / pyarrow.csv = {it / (rows / arrow[q]):.2f} (contact file alone: "
               f"{cmb / res['contactnet.iter_read'][q] / (rmb / res['pyarrow contact rows'][q]):.2f}), "
               f"iter_read / line parser = {it / line[q]:.0f}x")
+    ing = res["contactnet ingest (iter_read -> Parquet dataset)"]
+    print("ingest / iter_read throughput: wall {:.2f}, CPU {:.2f} (same file, same run)".format(
+        res["contactnet.iter_read"][0] / ing[0], res["contactnet.iter_read"][1] / ing[1]))
     print(
         f"streaming peak RSS: {peak:.0f} MB; {base:.0f} MB after `import contactnet`, {first:.0f} MB "
         f"after the first frame (reader modules loaded), so {peak - first:.0f} MB more over the other "

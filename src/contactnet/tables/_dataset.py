@@ -364,7 +364,8 @@ class _ParquetStore:
             if not 0 <= rg < pf.num_row_groups:
                 raise self._damaged(name, frame, f"has no row group {rg} (it has {pf.num_row_groups})")
             try:
-                t = pf.read_row_group(rg)
+                # one frame's row group is small: a thread per column costs more than it saves
+                t = pf.read_row_group(rg, use_threads=False)
             except (OSError, ValueError, pa.ArrowException) as e:
                 raise self._damaged(name, frame, f"row group {rg} is damaged ({e})") from None
             ids = t.column("frame")
