@@ -85,7 +85,7 @@ def main() -> None:
         target = nf // 2
         t_one, snap = best(lambda: cn.open(tmp / "ds").frame(target), args.repeat)
         assert snap.frame == target
-        t_all, n_read = best(lambda: sum(1 for _ in ds), 1)
+        t_all, n_read = best(lambda: sum(1 for _ in ds), args.repeat)
         assert n_read == nf
 
         # baseline: plain pyarrow, all frames in one table per kind
@@ -113,7 +113,7 @@ def main() -> None:
             b = pq.read_table(tmp / "plain_contacts.parquet").to_pandas()
             return len(a) + len(b)
 
-        t_all_plain, _ = best(read_plain_all, 1)
+        t_all_plain, _ = best(read_plain_all, args.repeat)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
