@@ -2,11 +2,12 @@
 
 :class:`LinearityNetwork` is the graph of one snapshot; its
 :meth:`~LinearityNetwork.sweep` (the cluster engine) returns a
-:class:`ClusterSweep`. Imports from ``tables`` only (never from ``analysis``
+:class:`ClusterSweep`; :meth:`~LinearityNetwork.accumulate` the per-r
+:class:`SweepSums` without per-seed arrays. Imports from ``tables`` only (never from ``analysis``
 or ``plot``).
 """
 
 from ._network import LinearityNetwork
-from ._sweep import ClusterSweep
+from ._sweep import ClusterSweep, SweepSums
 
-__all__ = ["ClusterSweep", "LinearityNetwork"]
+__all__ = ["ClusterSweep", "LinearityNetwork", "SweepSums"]

@@ -20,7 +20,7 @@ from ..errors import NoWallsWarning, ParameterError
 from ._build import build_arrays
 from ._kernels import reach, widest
 from ._membership import force_sums
-from ._sweep import ClusterSweep, run_sweep
+from ._sweep import ClusterSweep, SweepSums, run_accumulate, run_sweep, span_axes
 
 __all__ = ["LinearityNetwork"]
 
@@ -510,7 +510,8 @@ class LinearityNetwork:
         return force_sums(self._built, r_grid, pos, np.ascontiguousarray(use), fnp)
 
     def sweep(self, r, seeds="random", *, seed_fraction: float = 0.1, seed=0,
-              share_giant: bool = True) -> ClusterSweep:
+              share_giant: bool = True, per_seed: bool = True, axes=None,
+              seed_block: int | None = None) -> ClusterSweep | SweepSums:
         """The cluster of every seed at every linearity of ``r``, in one pass.
 
         The cluster of a seed contact at r is the union of the directed
@@ -531,13 +532,20 @@ class LinearityNetwork:
             share its reach among the seeds that enter it (exact, and much
             faster on large graphs); ``False`` runs every seed's search in
             full, for checks and benchmarks.
+        per_seed : bool
+            ``True`` (default): keep every seed's cluster, a :class:`ClusterSweep`
+            (memory O(seeds x len(r))); ``False``: only the per-r sums, as
+            :meth:`accumulate` (``axes`` and ``seed_block`` apply then).
+        axes, seed_block
+            See :meth:`accumulate`; only with ``per_seed=False``.
 
         Returns
         -------
-        ClusterSweep
+        ClusterSweep or SweepSums
             Per seed and r: ``is_cluster``, ``size``, ``n_particles``,
             ``fn_sum``, ``rg``, ``span``; per r the union of all the seeds'
-            clusters.
+            clusters. With ``per_seed=False`` the :class:`SweepSums` of
+            :meth:`accumulate`.
 
         Examples
         --------
@@ -548,9 +556,63 @@ class LinearityNetwork:
         True
         """
         who = "LinearityNetwork.sweep"
+        if not per_seed:
+            return self._accumulate(r, seeds, seed_fraction, seed, share_giant, axes, seed_block, who)
+        if axes is not None or seed_block is not None:
+            raise ParameterError(f"The 'axes' and 'seed_block' parameters of {who} apply only with "
+                                 "per_seed=False (use LinearityNetwork.accumulate).")
         r_grid = self._check_r(r, who, grid=True)
         return run_sweep(self.snapshot, self._built, self._wallbits, r_grid,
                          self._seed_positions(seeds, seed_fraction, seed, who), share_giant=bool(share_giant))
+
+    def accumulate(self, r, seeds="random", *, seed_fraction: float = 0.1, seed=0, axes=None,
+                   share_giant: bool = True, seed_block: int | None = None) -> SweepSums:
+        """The per-r sums of :meth:`sweep` over the seeds' clusters, without per-seed arrays.
+
+        The seeds run in blocks of ``seed_block`` and each block is folded
+        into the sums, so memory is O(edges + contacts + particles +
+        seed_block x len(r)) instead of O(seeds x len(r)); the numbers equal
+        ``sweep(...).sums(axes)`` bit for bit. This is what
+        :func:`contactnet.percolation` and :func:`contactnet.mean_force` use.
+
+        Parameters
+        ----------
+        r, seeds, seed_fraction, seed, share_giant
+            As in :meth:`sweep`.
+        axes : int, str, sequence of them, or None
+            Axes whose spanning counts (``n_clusters``, ``sum_s``, ... are
+            over the clusters spanning none of them); ``None``: any axis
+            (periodic axes never span).
+        seed_block : int, optional
+            Seeds per block (default ``contactnet.graph._sweep.SEED_BLOCK``,
+            2048); the result does not depend on it.
+
+        Returns
+        -------
+        SweepSums
+
+        Examples
+        --------
+        >>> import contactnet as cn
+        >>> net = cn.LinearityNetwork(cn.datasets.load("lattice-2d")[0])
+        >>> acc = net.accumulate([0.0, 0.5, 1.0], seeds="random", seed_fraction=0.2, seed=1)
+        >>> sw = net.sweep([0.0, 0.5, 1.0], seeds="random", seed_fraction=0.2, seed=1)
+        >>> bool((acc.sum_s == sw.sums().sum_s).all())
+        True
+        """
+        return self._accumulate(r, seeds, seed_fraction, seed, share_giant, axes, seed_block,
+                                "LinearityNetwork.accumulate")
+
+    def _accumulate(self, r, seeds, seed_fraction, seed, share_giant, axes, seed_block, who) -> SweepSums:
+        r_grid = self._check_r(r, who, grid=True)
+        if seed_block is not None and (isinstance(seed_block, bool) or not isinstance(seed_block, int | np.integer)
+                                       or seed_block < 1):
+            raise ParameterError(f"The 'seed_block' parameter of {who} must be an int >= 1 or None. "
+                                 f"Got {seed_block!r} instead.")
+        sel = span_axes(axes, self.snapshot.dim, who)
+        return run_accumulate(self.snapshot, self._built, self._wallbits, r_grid,
+                              self._seed_positions(seeds, seed_fraction, seed, who), sel,
+                              share_giant=bool(share_giant), block=seed_block)
 
     def clusters(self, r: float, seeds="random", *, seed_fraction: float = 0.1, seed=0) -> pd.DataFrame:
         """The clusters of the chosen seeds at linearity ``r`` (docs/definitions.md §4, §5, §7).

@@ -15,10 +15,14 @@ steps, each a function here:
    from a :class:`UnionLevels` (one level per contact and per particle) that
    every block updates.
 
-Memory is O(edges + seeds x K) for the per-seed arrays; the per-r union
-statistics need only O(contacts + particles). A reduction that keeps per-r
-sums instead of per-seed arrays would call :func:`seed_block` on chunks of
-seeds and fold each block into its sums; nothing else changes.
+Memory: the per-seed arrays of a :class:`ClusterSweep` are O(seeds x K)
+(about 12.5 KB per seed at K = 101 in 2-D). :func:`run_accumulate`
+(``LinearityNetwork.accumulate``, ``sweep(per_seed=False)``) instead runs
+:func:`seed_block` on blocks of ``SEED_BLOCK`` seeds and folds each block into
+the per-r sums of a :class:`SweepSums` (:class:`SumsAccumulator`), so it needs
+O(edges + contacts + particles + SEED_BLOCK x K) whatever the number of seeds.
+The fold adds the seeds in order (a running sum down the seed axis), so the
+sums equal those of :meth:`ClusterSweep.sums` on the whole sweep, bit for bit.
 """
 
 from __future__ import annotations
@@ -31,7 +35,7 @@ import numpy as np
 from .._args import axis_index
 from ._kernels import bucket_maximin, bucket_maximin_unwrap, cluster_levels
 
-__all__ = ["ClusterSweep"]
+__all__ = ["ClusterSweep", "SweepSums"]
 
 #: Smallest strongly connected component worth sharing across seeds (also
 #: at least 1 % of the vertices). Tests lower it to exercise the shortcut on
@@ -39,6 +43,9 @@ __all__ = ["ClusterSweep"]
 GIANT_MIN_VERTICES = 64
 GIANT_MIN_FRACTION = 0.01
 GIANT_CLIMB = True
+#: Seeds per call of the kernel when accumulating (``LinearityNetwork.accumulate``):
+#: the per-block arrays are about SEED_BLOCK x 12.5 KB at K = 101.
+SEED_BLOCK = 2048
 
 
 # --------------------------------------------------------------- the result
@@ -159,16 +166,152 @@ class ClusterSweep:
             ``"x"``, ``"y"``, ``"z"`` or ``0 .. dim - 1``; ``None``: any axis
             (periodic axes never span); an empty sequence gives all false.
         """
-        if axes is None:
-            sel = list(range(self.dim))
-        else:
-            seq = [axes] if isinstance(axes, str | int | np.integer) else list(axes)
-            sel = [axis_index(a, self.dim, "ClusterSweep.spans") for a in seq]
-        return self.span[:, :, sel].any(axis=2)
+        return self.span[:, :, list(span_axes(axes, self.dim, "ClusterSweep.spans"))].any(axis=2)
+
+    def sums(self, axes=None) -> SweepSums:
+        """The per-r sums of this sweep (what :meth:`LinearityNetwork.accumulate` gives without
+        keeping the per-seed arrays); ``axes`` are the axes whose spanning counts, as in :meth:`spans`."""
+        sel = span_axes(axes, self.dim, "ClusterSweep.sums")
+        acc = SumsAccumulator(self.r.size, sel)
+        acc.add({f.name: getattr(self, f.name) for f in fields(self)})
+        return acc.result(self.r, self.seed_rows, **{k: getattr(self, k) for k in UNION_FIELDS})
 
     def __repr__(self) -> str:
         rng = f" in [{self.r[0]:g}, {self.r[-1]:g}]" if self.r.size else ""
         return f"<ClusterSweep seeds={self.n_seeds} r={self.r.size}{rng} dim={self.dim}>"
+
+
+def span_axes(axes, dim: int, who: str) -> tuple[int, ...]:
+    """``axes`` of :meth:`ClusterSweep.spans` as a tuple of indices (``None``: every axis)."""
+    if axes is None:
+        return tuple(range(dim))
+    seq = [axes] if isinstance(axes, str | int | np.integer) else list(axes)
+    return tuple(sorted({axis_index(a, dim, who) for a in seq}))
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class SweepSums:
+    """Per-r sums over the seeds' clusters, without per-seed arrays (:meth:`LinearityNetwork.accumulate`).
+
+    Everything :func:`contactnet.percolation` and :func:`contactnet.mean_force`
+    need from a sweep; equal, bit for bit, to :meth:`ClusterSweep.sums` of the
+    per-seed sweep of the same seeds. Arrays of shape (K,), read-only.
+    "Spanning" means spanning one of :attr:`axes`.
+
+    Attributes
+    ----------
+    r, seed_rows, union_contacts, union_fn, union_particles, forces, shared_root
+        As in :class:`ClusterSweep`.
+    axes : tuple of int
+        The axes whose spanning counts (periodic axes never span).
+    n_clusters : ndarray of int64
+        Seeds that are clusters and do not span.
+    n_spanning : ndarray of int64
+        Seeds that are clusters and span.
+    sum_s, sum_s2, sum_rg : ndarray of float64
+        Sums of ``size``, ``size**2`` and ``rg`` over the non-spanning clusters.
+    n_all : ndarray of int64
+        Seeds that are clusters (``n_clusters + n_spanning``).
+    fn_cluster_sum : ndarray of float64
+        Sum over all clusters (spanning included) of each one's mean fn,
+        ``fn_sum / size`` (force unit; contacts without a force count 0).
+    fn_pooled_sum : ndarray of float64
+        Sum of ``fn_sum`` over all clusters (force unit).
+    size_pooled : ndarray of int64
+        Sum of ``size`` over all clusters.
+
+    Examples
+    --------
+    >>> import contactnet as cn
+    >>> net = cn.LinearityNetwork(cn.datasets.load("lattice-2d")[0])
+    >>> acc = net.accumulate([0.5, 1.0], seeds="walls", axes="y")
+    >>> bool((acc.n_spanning > 0).all()), acc.n_clusters.shape
+    (True, (2,))
+    """
+
+    r: np.ndarray
+    seed_rows: np.ndarray
+    axes: tuple
+    n_clusters: np.ndarray
+    n_spanning: np.ndarray
+    sum_s: np.ndarray
+    sum_s2: np.ndarray
+    sum_rg: np.ndarray
+    n_all: np.ndarray
+    fn_cluster_sum: np.ndarray
+    fn_pooled_sum: np.ndarray
+    size_pooled: np.ndarray
+    union_contacts: np.ndarray
+    union_fn: np.ndarray
+    union_particles: np.ndarray
+    forces: bool = True
+    shared_root: int = field(default=-1)
+
+    __post_init__ = ClusterSweep.__post_init__
+
+    @property
+    def n_seeds(self) -> int:
+        """Number of seeds ``S``."""
+        return int(self.seed_rows.size)
+
+    @property
+    def union_fn_mean(self) -> np.ndarray:
+        """Mean ``fn`` over the distinct contacts of the union, shape (K,); NaN where it is empty."""
+        return ClusterSweep.union_fn_mean.fget(self)
+
+    def __repr__(self) -> str:
+        rng = f" in [{self.r[0]:g}, {self.r[-1]:g}]" if self.r.size else ""
+        return f"<SweepSums seeds={self.n_seeds} r={self.r.size}{rng} axes={list(self.axes)}>"
+
+
+UNION_FIELDS = ("union_contacts", "union_fn", "union_particles", "forces", "shared_root")
+
+
+class SumsAccumulator:
+    """Folds blocks of per-seed arrays (:func:`per_seed_arrays`) into the sums of a :class:`SweepSums`.
+
+    Integer sums are exact in any order; the float sums are running sums
+    down the seed axis (``cumsum``), the order in which ``ndarray.sum(axis=0)``
+    adds the rows of a C-ordered (S, K) array for K > 1, so blocking does not
+    change a bit. (For K = 1 NumPy sums a column pairwise; the fold stays
+    sequential, so a single-r grid can differ from ``sum`` in the last bit.)
+    """
+
+    INT = ("n_clusters", "n_spanning", "n_all", "size_pooled")
+    FLOAT = ("sum_s", "sum_s2", "sum_rg", "fn_cluster_sum", "fn_pooled_sum")
+
+    def __init__(self, n_levels: int, axes: tuple):
+        self.axes = tuple(axes)
+        self.sums = {k: np.zeros(n_levels, np.int64) for k in self.INT}
+        self.sums.update({k: np.zeros(n_levels) for k in self.FLOAT})
+
+    def _fold(self, name: str, block: np.ndarray) -> None:
+        if name in self.INT:
+            self.sums[name] += block.sum(axis=0, dtype=np.int64)
+        elif block.shape[0]:
+            self.sums[name] = np.cumsum(np.concatenate([self.sums[name][None, :], block]), axis=0)[-1]
+
+    def add(self, arrays: dict) -> None:
+        ic = arrays["is_cluster"]
+        span = arrays["span"][:, :, list(self.axes)].any(axis=2)
+        ok = ic & ~span
+        size = np.where(ok, arrays["size"], 0).astype(np.float64)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            means = np.where(ic, arrays["fn_sum"] / np.maximum(arrays["size"], 1), 0.0)
+        self._fold("n_clusters", ok)
+        self._fold("n_spanning", ic & span)
+        self._fold("sum_s", size)
+        self._fold("sum_s2", size**2)
+        self._fold("sum_rg", np.where(ok, arrays["rg"], 0.0))
+        self._fold("n_all", ic)
+        self._fold("fn_cluster_sum", means)
+        self._fold("fn_pooled_sum", np.where(ic, arrays["fn_sum"], 0.0))
+        self._fold("size_pooled", np.where(ic, arrays["size"], 0))
+
+    def result(self, r, seed_rows, union_contacts, union_fn, union_particles, forces, shared_root) -> SweepSums:
+        return SweepSums(r=r, seed_rows=seed_rows, axes=self.axes, **self.sums, union_contacts=union_contacts,
+                         union_fn=union_fn, union_particles=union_particles, forces=bool(forces),
+                         shared_root=int(shared_root))
 
 
 # ------------------------------------------------------ step 1: level graph
@@ -466,6 +609,13 @@ def seed_block(sw: Sweep, seed_q: np.ndarray, union: UnionLevels) -> dict:
     return per_seed_arrays(sums)
 
 
+def _union_result(sw: Sweep, union: UnionLevels) -> dict:
+    u_contacts, u_fn, u_particles = union.totals(sw.fn, sw.lg.n_levels)
+    forces = not (sw.fn.size and np.isnan(sw.fn).all())
+    return {"union_contacts": u_contacts, "union_fn": u_fn, "union_particles": u_particles,
+            "forces": bool(forces), "shared_root": sw.shared.root}
+
+
 def run_sweep(snapshot, built, wallbits, r_grid: np.ndarray, seed_q: np.ndarray, *,
               share_giant: bool = True) -> ClusterSweep:
     """All three steps for the seeds at positions ``seed_q`` and the ascending, unique ``r_grid``."""
@@ -473,8 +623,17 @@ def run_sweep(snapshot, built, wallbits, r_grid: np.ndarray, seed_q: np.ndarray,
     sw = prepare(snapshot, built, wallbits, r_grid, share_giant=share_giant, any_seeds=seed_q.size > 0)
     union = UnionLevels(built.rows.size, snapshot.n_particles)
     arrays = seed_block(sw, seed_q, union)
-    u_contacts, u_fn, u_particles = union.totals(sw.fn, sw.lg.n_levels)
-    forces = not (sw.fn.size and np.isnan(sw.fn).all())
-    return ClusterSweep(r=r_grid, seed_rows=built.rows[seed_q], **arrays, union_contacts=u_contacts,
-                        union_fn=u_fn, union_particles=u_particles, forces=bool(forces),
-                        shared_root=sw.shared.root)
+    return ClusterSweep(r=r_grid, seed_rows=built.rows[seed_q], **arrays, **_union_result(sw, union))
+
+
+def run_accumulate(snapshot, built, wallbits, r_grid: np.ndarray, seed_q: np.ndarray, axes: tuple, *,
+                   share_giant: bool = True, block: int | None = None) -> SweepSums:
+    """:func:`run_sweep` folded into per-r sums block by block (``block`` seeds, default ``SEED_BLOCK``)."""
+    seed_q = np.asarray(seed_q, dtype=np.int64)
+    block = SEED_BLOCK if block is None else max(1, int(block))
+    sw = prepare(snapshot, built, wallbits, r_grid, share_giant=share_giant, any_seeds=seed_q.size > 0)
+    union = UnionLevels(built.rows.size, snapshot.n_particles)
+    acc = SumsAccumulator(r_grid.size, axes)
+    for start in range(0, seed_q.size, block):
+        acc.add(seed_block(sw, seed_q[start:start + block], union))
+    return acc.result(r_grid, built.rows[seed_q], **_union_result(sw, union))
