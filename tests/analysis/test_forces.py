@@ -248,7 +248,7 @@ def test_mean_force_is_percolation_fn_mean():
 
     frames = [_jittered_lattice(s) for s in range(3)]
     r = np.linspace(0.1, 0.9, 9)
-    p = percolation(frames, r, seed=4).to_frame()
+    p = percolation(frames, r, seed=4, strong=True).to_frame()
     for average, col in (("cluster", "fn_mean"), ("union", "fn_mean_union"), ("pooled", "fn_mean_pooled")):
         t = mean_force(frames, r, seed=4, average=average, null=0, n_boot=0).to_frame()
         np.testing.assert_allclose(t["fn_mean"], p[col])

@@ -5,6 +5,7 @@ import pathlib
 import sys
 
 import numpy as np
+import pandas as pd
 import pytest
 
 sys.path.insert(0, str(pathlib.Path(__file__).parents[1] / "graph"))
@@ -118,7 +119,17 @@ def test_sampled_statistics_equal_reference(axis):
 
 def test_strong_seed_forces():
     snaps = configs(2)
-    res = percolation(snaps, r=R, seed=1)
+    # by default the strong-seed columns are only computed for seeds="strong"
+    lazy = percolation(snaps, r=R, seed=1).to_frame()
+    assert lazy["fn_mean_strong_union"].isna().all() and (lazy.filter(like="fn_mean_strong").isna()).all().all()
+    res = percolation(snaps, r=R, seed=1, strong=True)
+    assert res.params["strong"] and not percolation(snaps, r=R, seed=1, strong=False).params["strong"]
+    pd.testing.assert_frame_equal(res.to_frame().drop(columns=list(lazy.filter(like="fn_mean_strong"))),
+                                  lazy.drop(columns=list(lazy.filter(like="fn_mean_strong"))))
+    same = percolation(snaps, r=R, seed=1, seeds="strong").to_frame()
+    for avg in ("", "_pooled", "_union"):
+        np.testing.assert_array_equal(same[f"fn_mean_strong{avg}"], same[f"fn_mean{avg}"])
+        np.testing.assert_array_equal(same[f"fn_mean_strong{avg}"], res.to_frame()[f"fn_mean_strong{avg}"])
     fn_sum, fn_cnt = np.zeros(R.size), np.zeros(R.size)
     for snap in snaps:
         net = LinearityNetwork(snap)

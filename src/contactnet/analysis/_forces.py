@@ -1072,7 +1072,8 @@ def _mean_force_frame(index, snap, *, r, seeds, seed_fraction, seed, axis, avera
         return skip(snap, "no grain contacts")
     fn = require_forces(snap, "mean_force")
     net = network(snap)
-    sw, strong = config_sweeps(index, snap, net, r=r, seeds=seeds, seed_fraction=seed_fraction, seed=seed)
+    sw, strong = config_sweeps(index, snap, net, r=r, seeds=seeds, seed_fraction=seed_fraction, seed=seed,
+                               axis=axis, strong=True)  # accumulated sums; the strong curve is always drawn
     out = config_stats(snap, net, sw, strong, r=r, axis=axis)
     fn_net = fn[net.contact_rows]
     out["fn_total"], out["fn_n"] = float(fn_net.sum()), int(fn_net.size)
@@ -1235,7 +1236,8 @@ def _mean_force_result(results, *, rs, seeds, seed_fraction, seed, axis, window,
     if fn_n.sum() == 0:
         raise DataError("mean_force got no configurations with network contacts.")
     fn_all = float(fn_tot.sum() / fn_n.sum())
-    pparams = {"r": rs, "seeds": _seeds_param(seeds), "seed_fraction": seed_fraction, "seed": seed, "axis": axis}
+    pparams = {"r": rs, "seeds": _seeds_param(seeds), "seed_fraction": seed_fraction, "seed": seed, "axis": axis,
+               "strong": True}
     perc = percolation_result(results, rs, pparams)
     t = perc.to_frame()
     out = pd.DataFrame({"r": t["r"].to_numpy()})

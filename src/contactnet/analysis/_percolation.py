@@ -24,22 +24,20 @@ __all__ = ["PercolationResult", "percolation"]
 AVERAGES = ("cluster", "pooled", "union")
 
 
-def force_sums(sw) -> dict:
-    """Numerators and denominators of the three F̄n averages of one sweep (every cluster, spanning included).
+def force_sums(sums) -> dict:
+    """Numerators and denominators of the three F̄n averages of one sweep's
+    :class:`~contactnet.graph.SweepSums` (every cluster, spanning included).
 
     ``cluster``: sum over the clusters of ``fn_sum / size`` and their number;
     ``pooled``: sum of ``fn_sum`` and of ``size`` over the clusters;
     ``union``: ``union_fn`` and ``union_contacts``. Arrays of shape (K,).
     """
-    ok = sw.is_cluster
-    with np.errstate(invalid="ignore", divide="ignore"):
-        means = np.where(ok, sw.fn_sum / np.maximum(sw.size, 1), 0.0)
     out = {
-        "cluster": (means.sum(axis=0), ok.sum(axis=0)),
-        "pooled": (np.where(ok, sw.fn_sum, 0.0).sum(axis=0), np.where(ok, sw.size, 0).sum(axis=0)),
-        "union": (sw.union_fn, sw.union_contacts),
+        "cluster": (sums.fn_cluster_sum, sums.n_all),
+        "pooled": (sums.fn_pooled_sum, sums.size_pooled),
+        "union": (sums.union_fn, sums.union_contacts),
     }
-    if not sw.forces:
+    if not sums.forces:
         out = {k: (np.full(num.shape, np.nan), den) for k, (num, den) in out.items()}
     return out
 
@@ -50,55 +48,69 @@ def _force_columns(out: dict, sums: dict, tag: str) -> None:
         out[f"fn{tag}_{avg}_count"] = np.asarray(den, dtype=np.int64)
 
 
-def config_sweeps(index: int, snap, net, *, r, seeds, seed_fraction, seed):
-    """The sweeps of configuration ``index``: the seeds asked for (drawn from ``SeedSequence([seed, index])``)
-    and the strong seeds (the same sweep when ``seeds="strong"``; None without forces)."""
-    rs = np.random.default_rng(np.random.SeedSequence([int(seed), int(index)]))
-    sw = net.sweep(r, seeds, seed_fraction=seed_fraction, seed=rs)
-    strong = None
-    if snap.has_forces:
-        strong = sw if isinstance(seeds, str) and seeds == "strong" else net.sweep(r, "strong")
-    return sw, strong
-
-
-def config_stats(snap, net, sw, strong, *, r, axis) -> dict:
-    """Everything percolation needs from one configuration's sweeps (small arrays only)."""
+def _span_axes(snap, net, axis) -> tuple[dict, list]:
+    """r* per non-periodic axis (path criterion) and the axes whose spanning counts."""
     ax = None if axis is None else axis_index(axis, snap.dim, "percolation")
-    with warnings.catch_warnings():  # the table's -inf per axis; r_star below warns when it is -inf
+    with warnings.catch_warnings():  # the table's -inf per axis; r_star in config_stats warns when it is -inf
         warnings.simplefilter("ignore", NoWallsWarning)
         per_axis = net.thresholds("path")
-    axes = sorted(per_axis) if ax is None else [ax]
-    span = sw.spans(axes)
-    ok = sw.is_cluster & ~span
-    size = np.where(ok, sw.size, 0).astype(np.float64)
+    return per_axis, (sorted(per_axis) if ax is None else [ax])
+
+
+def wants_strong(seeds, strong) -> bool:
+    """Whether the strong-seed sums are computed: ``strong=True``, or ``None`` with ``seeds="strong"``."""
+    is_strong = isinstance(seeds, str) and seeds == "strong"
+    return bool(strong) if strong is not None else is_strong
+
+
+def config_sweeps(index: int, snap, net, *, r, seeds, seed_fraction, seed, axis, strong=None):
+    """The accumulated sweeps (:meth:`LinearityNetwork.accumulate`) of configuration ``index``: the seeds
+    asked for (drawn from ``SeedSequence([seed, index])``) and, when :func:`wants_strong`, the strong seeds
+    (the same sums when ``seeds="strong"``); the second is None without forces or when not wanted."""
+    rs = np.random.default_rng(np.random.SeedSequence([int(seed), int(index)]))
+    _, axes = _span_axes(snap, net, axis)
+    sums = net.accumulate(r, seeds, seed_fraction=seed_fraction, seed=rs, axes=axes)
+    strong_sums = None
+    if snap.has_forces and wants_strong(seeds, strong):
+        is_strong = isinstance(seeds, str) and seeds == "strong"
+        strong_sums = sums if is_strong else net.accumulate(r, "strong", axes=axes)
+    return sums, strong_sums
+
+
+def config_stats(snap, net, sums, strong, *, r, axis) -> dict:
+    """Everything percolation needs from one configuration's :func:`config_sweeps` (small arrays only);
+    the ``_strong`` force columns are NaN (count 0) when ``strong`` is None."""
+    ax = None if axis is None else axis_index(axis, snap.dim, "percolation")
+    per_axis, _ = _span_axes(snap, net, axis)
     out = {
         "frame": snap.frame,
         "dim": snap.dim,
         "n_particles": int(np.count_nonzero(~snap.particles["wall"].to_numpy())),
         "r_star": net.threshold(ax),  # the best of per_axis over the requested axes (searched once)
         "r_star_axes": {AXES[a]: float(v) for a, v in per_axis.items()},
-        "n_seeds": sw.n_seeds,
-        "n_clusters": ok.sum(axis=0),
-        "n_spanning": (sw.is_cluster & span).sum(axis=0),
-        "sum_s": size.sum(axis=0),
-        "sum_s2": (size**2).sum(axis=0),
-        "sum_rg": np.where(ok, sw.rg, 0.0).sum(axis=0),
-        "N": sw.union_particles,
+        "n_seeds": sums.n_seeds,
+        "n_clusters": sums.n_clusters,
+        "n_spanning": sums.n_spanning,
+        "sum_s": sums.sum_s,
+        "sum_s2": sums.sum_s2,
+        "sum_rg": sums.sum_rg,
+        "N": sums.union_particles,
     }
     K = np.asarray(r).size
     nan = {avg: (np.full(K, np.nan), np.zeros(K, np.int64)) for avg in AVERAGES}
-    _force_columns(out, force_sums(sw) if snap.has_forces else nan, "")
+    _force_columns(out, force_sums(sums) if snap.has_forces else nan, "")
     _force_columns(out, force_sums(strong) if strong is not None else nan, "_strong")
     return out
 
 
-def _one_config(index: int, snap, *, r, seeds, seed_fraction, seed, axis) -> dict:
+def _one_config(index: int, snap, *, r, seeds, seed_fraction, seed, axis, strong) -> dict:
     """Everything percolation needs from one configuration (small arrays only); an empty frame is skipped."""
     if not snap.network_mask().any():
         return skip(snap, "no grain contacts")
     net = LinearityNetwork(snap)
-    sw, strong = config_sweeps(index, snap, net, r=r, seeds=seeds, seed_fraction=seed_fraction, seed=seed)
-    return config_stats(snap, net, sw, strong, r=r, axis=axis)
+    sums, strong_sums = config_sweeps(index, snap, net, r=r, seeds=seeds, seed_fraction=seed_fraction,
+                                      seed=seed, axis=axis, strong=strong)
+    return config_stats(snap, net, sums, strong_sums, r=r, axis=axis)
 
 
 def mean_column(tag: str, average: str) -> str:
@@ -140,7 +152,8 @@ class PercolationResult(Result):
         ``sum_s``, ``sum_s2``, ``S``, ``S_site``, ``N``, ``sum_rg``, ``Rg``,
         and the sums of the three averages of the mean cluster force
         (docs/definitions.md §8) for the seeds asked for and for the strong
-        seeds: ``fn_<avg>_sum`` / ``fn_<avg>_count`` and
+        seeds (NaN sums, counts 0, unless ``params["strong"]``; see
+        :func:`percolation`'s ``strong``): ``fn_<avg>_sum`` / ``fn_<avg>_count`` and
         ``fn_strong_<avg>_sum`` / ``fn_strong_<avg>_count`` with ``<avg>``
         ``cluster`` (sum over the clusters of each one's mean fn / number of
         clusters, spanning ones included), ``pooled`` (sum of fn over the
@@ -157,7 +170,8 @@ class PercolationResult(Result):
         ``r_star_<axis>`` per non-periodic axis.
     params : dict
         ``r``, ``seeds`` (``"explicit"`` for given contacts),
-        ``seed_fraction``, ``seed`` and ``axis`` of the run.
+        ``seed_fraction``, ``seed``, ``axis`` and ``strong`` (whether the
+        strong-seed columns were computed) of the run.
     """
 
     title = "PercolationResult: linearity percolation"
@@ -183,7 +197,8 @@ class PercolationResult(Result):
         the number of distinct particles in the union of all sampled
         clusters), ``Rg`` (mean radius of gyration of the non-spanning
         clusters), ``fn_mean`` / ``fn_mean_strong`` (the mean cluster force
-        of the seeds asked for / the strong seeds: the mean over the sampled
+        of the seeds asked for / the strong seeds, NaN unless
+        ``params["strong"]``: the mean over the sampled
         clusters of every configuration, spanning ones included, of each
         cluster's own mean fn, pooled as ``sum of cluster means / number of
         clusters``), ``fn_mean_pooled`` / ``fn_mean_strong_pooled`` (sum of
@@ -277,7 +292,8 @@ def _config_rows(k: int, res: dict, r: np.ndarray) -> pd.DataFrame:
 
 
 def percolation(data, r=None, *, seeds="random", seed_fraction: float = 0.1, seed: int = 0,
-                axis=None, progress=None, n_jobs: int | None = None, client=None) -> PercolationResult:
+                axis=None, strong: bool | None = None, progress=None, n_jobs: int | None = None,
+                client=None) -> PercolationResult:
     """Linearity percolation probability and cluster statistics (docs/definitions.md §6, §7).
 
     Parameters
@@ -291,8 +307,7 @@ def percolation(data, r=None, *, seeds="random", seed_fraction: float = 0.1, see
         Sorted and made unique.
     seeds : {"random", "strong", "walls"} or array_like
         Seed contacts of the sampled statistics (see
-        :meth:`LinearityNetwork.seed_rows`). ``fn_mean_strong`` always uses
-        the strong seeds.
+        :meth:`LinearityNetwork.seed_rows`).
     seed_fraction : float
         Fraction of contacts drawn as random seeds, in (0, 1].
     seed : int
@@ -301,6 +316,13 @@ def percolation(data, r=None, *, seeds="random", seed_fraction: float = 0.1, see
         Dask runs give the same numbers.
     axis : int, str or None
         Axis whose spanning counts; ``None``: any non-periodic axis.
+    strong : bool or None
+        Also the mean cluster forces of the strong seeds (``fn >= <fn>``),
+        the ``fn_mean_strong*`` columns: ``None`` (default) only when
+        ``seeds="strong"`` (then they are the same sweep, at no cost),
+        ``True`` always (one more sweep per configuration, from about a
+        third of the contacts; :func:`mean_force` asks for it), ``False``
+        never. Columns not computed are NaN (counts 0).
     progress : bool or None
         Progress bar over configurations.
     n_jobs : int, optional
@@ -328,8 +350,10 @@ def percolation(data, r=None, *, seeds="random", seed_fraction: float = 0.1, see
     wall-seeded subgraphs) is ``>= r``. The sampled statistics (S, S_site,
     Rg, n_clusters) exclude clusters spanning the chosen axes; N uses the
     union of all sampled clusters; the mean cluster forces count every
-    cluster, spanning ones included (docs/definitions.md §8). The per-seed
-    clusters come from :meth:`LinearityNetwork.sweep`.
+    cluster, spanning ones included (docs/definitions.md §8). The clusters
+    come from :meth:`LinearityNetwork.accumulate` (the per-r sums of
+    :meth:`LinearityNetwork.sweep` without its per-seed arrays: memory
+    O(contacts + len(r)) per configuration, not O(seeds x len(r))).
 
     Frames without network contacts are left out of every statistic, with
     one :class:`~contactnet.SkippedFramesWarning` naming them. Frames with
@@ -346,14 +370,17 @@ def percolation(data, r=None, *, seeds="random", seed_fraction: float = 0.1, see
                   cls=TypeError)
     if axis is not None:
         axis_index(axis, 3, who)  # early; each configuration checks it against its own dimension
-    func = functools.partial(_one_config, r=r, seeds=seeds, seed_fraction=seed_fraction, seed=seed, axis=axis)
+    if strong is not None and not isinstance(strong, bool | np.bool_):
+        raise bad("strong", who, "True, False or None", strong, cls=TypeError)
+    func = functools.partial(_one_config, r=r, seeds=seeds, seed_fraction=seed_fraction, seed=seed, axis=axis,
+                             strong=strong)
     # frames without network contacts are left out (one SkippedFramesWarning); frames without walls
     # stay in (r* = -inf there, one NoWallsWarning)
     results = run_ensemble(func, data, list, who=who, n_jobs=n_jobs, client=client, progress=progress)
     if not results:
         raise bad("data", who, "one or more configurations", data)
     params = {"r": r, "seeds": seeds if isinstance(seeds, str) else "explicit", "seed_fraction": seed_fraction,
-              "seed": seed, "axis": axis}
+              "seed": seed, "axis": axis, "strong": wants_strong(seeds, strong)}
     return percolation_result(results, r, params)
 
 
