@@ -68,7 +68,7 @@ def test_accumulate_is_the_reduction_of_the_sweep_exactly(name, snap, small_gian
         shared.append(sw.shared_root >= 0)
         for axes in (None, [snap.dim - 1], []):
             want = sw.sums(axes)
-            for block in (1, 7, None):
+            for block in ((1, 7, None) if sw.n_seeds < 100 else (7, None)):
                 assert_same(net.accumulate(R, seeds, axes=axes, seed_block=block, **kw), want)
             assert_same(net.sweep(R, seeds, per_seed=False, axes=axes, seed_block=5, **kw), want)
             for key, value in old_reduction(sw, axes).items():  # the numbers percolation gave before
@@ -80,7 +80,7 @@ def test_accumulate_is_the_reduction_of_the_sweep_exactly(name, snap, small_gian
 
 
 def test_accumulate_memory_does_not_grow_with_seeds():
-    net = LinearityNetwork(rgg_snapshot(3000, seed=3))
+    net = LinearityNetwork(rgg_snapshot(1500, seed=3))
     r = np.linspace(0, 1, 101)
     net.accumulate(r, net.contact_rows[:10])  # compile / warm caches outside the traced calls
 

@@ -49,8 +49,42 @@ SEED_BLOCK = 2048
 
 
 # --------------------------------------------------------------- the result
-@dataclass(frozen=True, eq=False, repr=False)
-class ClusterSweep:
+@dataclass(frozen=True, eq=False, repr=False, kw_only=True)
+class _SweepResult:
+    """What :class:`ClusterSweep` and :class:`SweepSums` share: the grid, the seeds, the union, flags."""
+
+    r: np.ndarray
+    seed_rows: np.ndarray
+    union_contacts: np.ndarray
+    union_fn: np.ndarray
+    union_particles: np.ndarray
+    forces: bool = True
+    shared_root: int = field(default=-1)
+
+    def __post_init__(self):
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, np.ndarray):
+                value.flags.writeable = False
+
+    @property
+    def n_seeds(self) -> int:
+        """Number of seeds ``S``."""
+        return int(self.seed_rows.size)
+
+    @property
+    def union_fn_mean(self) -> np.ndarray:
+        """Mean ``fn`` over the distinct contacts of the union, shape (K,); NaN where it is empty."""
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(self.union_contacts > 0, self.union_fn / np.maximum(self.union_contacts, 1), np.nan)
+
+
+#: The fields of :class:`_SweepResult` after ``r`` and ``seed_rows``.
+UNION_FIELDS = ("union_contacts", "union_fn", "union_particles", "forces", "shared_root")
+
+
+@dataclass(frozen=True, eq=False, repr=False, kw_only=True)
+class ClusterSweep(_SweepResult):
     """Every seed's cluster at every linearity of a grid (:meth:`LinearityNetwork.sweep`).
 
     The cluster of a seed contact at r is what a directed search reaches from
@@ -108,30 +142,12 @@ class ClusterSweep:
     True
     """
 
-    r: np.ndarray
-    seed_rows: np.ndarray
     is_cluster: np.ndarray
     size: np.ndarray
     n_particles: np.ndarray
     fn_sum: np.ndarray
     rg: np.ndarray
     span: np.ndarray
-    union_contacts: np.ndarray
-    union_fn: np.ndarray
-    union_particles: np.ndarray
-    forces: bool = True
-    shared_root: int = field(default=-1)
-
-    def __post_init__(self):
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, np.ndarray):
-                value.flags.writeable = False
-
-    @property
-    def n_seeds(self) -> int:
-        """Number of seeds ``S``."""
-        return int(self.seed_rows.size)
 
     @property
     def dim(self) -> int:
@@ -150,12 +166,6 @@ class ClusterSweep:
         if not self.forces:
             out[:] = np.nan
         return out
-
-    @property
-    def union_fn_mean(self) -> np.ndarray:
-        """Mean ``fn`` over the distinct contacts of the union, shape (K,); NaN where it is empty."""
-        with np.errstate(invalid="ignore", divide="ignore"):
-            return np.where(self.union_contacts > 0, self.union_fn / np.maximum(self.union_contacts, 1), np.nan)
 
     def spans(self, axes=None) -> np.ndarray:
         """Whether each cluster spans any of ``axes``, shape (S, K) bool.
@@ -189,8 +199,8 @@ def span_axes(axes, dim: int, who: str) -> tuple[int, ...]:
     return tuple(sorted({axis_index(a, dim, who) for a in seq}))
 
 
-@dataclass(frozen=True, eq=False, repr=False)
-class SweepSums:
+@dataclass(frozen=True, eq=False, repr=False, kw_only=True)
+class SweepSums(_SweepResult):
     """Per-r sums over the seeds' clusters, without per-seed arrays (:meth:`LinearityNetwork.accumulate`).
 
     Everything :func:`contactnet.percolation` and :func:`contactnet.mean_force`
@@ -229,8 +239,6 @@ class SweepSums:
     (True, (2,))
     """
 
-    r: np.ndarray
-    seed_rows: np.ndarray
     axes: tuple
     n_clusters: np.ndarray
     n_spanning: np.ndarray
@@ -241,30 +249,10 @@ class SweepSums:
     fn_cluster_sum: np.ndarray
     fn_pooled_sum: np.ndarray
     size_pooled: np.ndarray
-    union_contacts: np.ndarray
-    union_fn: np.ndarray
-    union_particles: np.ndarray
-    forces: bool = True
-    shared_root: int = field(default=-1)
-
-    __post_init__ = ClusterSweep.__post_init__
-
-    @property
-    def n_seeds(self) -> int:
-        """Number of seeds ``S``."""
-        return int(self.seed_rows.size)
-
-    @property
-    def union_fn_mean(self) -> np.ndarray:
-        """Mean ``fn`` over the distinct contacts of the union, shape (K,); NaN where it is empty."""
-        return ClusterSweep.union_fn_mean.fget(self)
 
     def __repr__(self) -> str:
         rng = f" in [{self.r[0]:g}, {self.r[-1]:g}]" if self.r.size else ""
         return f"<SweepSums seeds={self.n_seeds} r={self.r.size}{rng} axes={list(self.axes)}>"
-
-
-UNION_FIELDS = ("union_contacts", "union_fn", "union_particles", "forces", "shared_root")
 
 
 class SumsAccumulator:
