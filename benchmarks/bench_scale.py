@@ -14,6 +14,9 @@ process so that its peak RSS is its own:
   Python heap; the compiled kernels' scratch arrays are not traced) of one
   per-seed ``net.sweep`` and, where present, one ``net.accumulate`` of the
   same seeds;
+* sizes above ``--full-max`` (default 50,000) only time build, r* and
+  ``percolation()`` and trace ``accumulate`` (the per-seed sweep and the
+  strong-seed run would take too long on a shared machine);
 * the fitted exponents ``t ~ n^a`` and ``peak RSS ~ n^b`` (least squares in
   log-log over the sizes run);
 * a plain baseline measured in the same run, at the smallest size only: a
@@ -97,7 +100,7 @@ def igraph_baseline(net, seed_rows, n_sub: int = 200, r_sub=(0.3, 0.6, 0.9)) -> 
     return {"wall": wall * scale, "cpu": cpu * scale, "from": f"{sub.size} seeds x {len(r_sub)} r"}
 
 
-def one_size(n: int, baseline: bool) -> dict:
+def one_size(n: int, baseline: bool, lean: bool = False) -> dict:
     import contactnet
     from contactnet import LinearityNetwork, percolation
 
@@ -109,16 +112,18 @@ def one_size(n: int, baseline: bool) -> dict:
     out["contacts"], out["edges"] = int(net.contact_rows.size), int(net.n_edges)
     stage(out, "percolation", lambda: percolation(snap, r=R, seed=0, progress=False))
     has_strong = "strong" in inspect.signature(percolation).parameters
-    if has_strong:
+    if has_strong and not lean:
         stage(out, "percolation_strong", lambda: percolation(snap, r=R, seed=0, progress=False, strong=True))
     seed_rows = net.seed_rows("random", seed=np.random.default_rng(np.random.SeedSequence([0, 0])))
     out["seeds"] = int(seed_rows.size)
     out["strong_seeds"] = int(net.seed_rows("strong").size)
-    out["sweep_traced_mib"] = traced_peak_mib(lambda: net.sweep(R, seed_rows))
     if hasattr(net, "accumulate"):
         out["accumulate_traced_mib"] = traced_peak_mib(lambda: net.accumulate(R, seed_rows))
-        stage(out, "accumulate", lambda: net.accumulate(R, seed_rows))
-    stage(out, "sweep", lambda: net.sweep(R, seed_rows))
+    if not lean:
+        out["sweep_traced_mib"] = traced_peak_mib(lambda: net.sweep(R, seed_rows))
+        if hasattr(net, "accumulate"):
+            stage(out, "accumulate", lambda: net.accumulate(R, seed_rows))
+        stage(out, "sweep", lambda: net.sweep(R, seed_rows))
     if baseline:
         out["igraph_bfs"] = igraph_baseline(net, seed_rows)
     out["rss_peak_mib"] = rss_mib()
@@ -147,16 +152,19 @@ def report(rows: list[dict]) -> None:
           f" {'sweep traced':>13s} {'accum traced':>13s}   (MiB)")
     for d in rows:
         acc = d.get("accumulate_traced_mib", float("nan"))
-        print(f"{d['n']:9d} " + " ".join(f"{d[s]['rss_mib']:13.0f}" for s in stages if s in rows[0]) +
-              f" {d['sweep_traced_mib']:13.1f} {acc:13.1f}")
+        print(f"{d['n']:9d} " + " ".join(f"{d[s]['rss_mib']:13.0f}" if s in d else f"{'-':>13s}"
+                                         for s in stages if s in rows[0]) +
+              f" {d.get('sweep_traced_mib', float('nan')):13.1f} {acc:13.1f}")
     ns = [d["n"] for d in rows]
     for s in ("build", "thresholds", "percolation", "percolation_strong", "sweep", "accumulate"):
         if all(s in d for d in rows):
             print(f"exponent: {s} CPU ~ n^{slope(ns, [d[s]['cpu'] for d in rows]):.2f}")
-    print(f"exponent: peak RSS ~ n^{slope(ns, [d['rss_peak_mib'] for d in rows]):.2f}; "
-          f"sweep traced ~ n^{slope(ns, [d['sweep_traced_mib'] for d in rows]):.2f}" +
-          (f"; accumulate traced ~ n^{slope(ns, [d['accumulate_traced_mib'] for d in rows]):.2f}"
-           if all("accumulate_traced_mib" in d for d in rows) else ""))
+    def mib(key):
+        return [d.get(key, float("nan")) for d in rows]
+
+    print(f"exponent: peak RSS ~ n^{slope(ns, mib('rss_peak_mib')):.2f}; "
+          f"sweep traced ~ n^{slope(ns, mib('sweep_traced_mib')):.2f}; "
+          f"accumulate traced ~ n^{slope(ns, mib('accumulate_traced_mib')):.2f}")
     for d in rows:
         if "igraph_bfs" in d:
             b = d["igraph_bfs"]
@@ -172,14 +180,18 @@ def main() -> None:
     ap.add_argument("--one", type=int, help=argparse.SUPPRESS)
     ap.add_argument("--baseline", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--json", help="also write the measurements here")
+    ap.add_argument("--full-max", type=int, default=50_000,
+                    help="larger sizes only time build, r* and percolation() and trace accumulate "
+                         "(no per-seed sweep, no strong=True run)")
     args = ap.parse_args()
     if args.one:
-        print(json.dumps(one_size(args.one, args.baseline)))
+        print(json.dumps(one_size(args.one, args.baseline, lean=args.one > args.full_max)))
         return
     sizes = sorted(set(args.sizes + ([1_000_000] if args.million else [])))
     rows = []
     for k, n in enumerate(sizes):
-        cmd = [sys.executable, __file__, "--one", str(n)] + (["--baseline"] if k == 0 else [])
+        cmd = ([sys.executable, __file__, "--one", str(n), "--full-max", str(args.full_max)]
+               + (["--baseline"] if k == 0 and n <= args.full_max else []))
         res = subprocess.run(cmd, capture_output=True, text=True, check=True)
         rows.append(json.loads(res.stdout.strip().splitlines()[-1]))
         print(f"  done {n} points", file=sys.stderr, flush=True)
