@@ -112,7 +112,9 @@ def _summary(**kw):
          "seed_fraction": 0.1, "r_star_mean": 0.9, "r_star_median": 0.9, "r_star_std": 0.01, "r_c": 0.907,
          "r_c_method": "m", "r_c_bootstrap_std": 0.01, "r_c_ci95": [0.93, 0.98], "r_analysis": 0.9,
          "P_at_r_analysis": 0.5, "fn_mean_all": 1.0, "C_F_power_a": 1.0, "C_F_power_b": -1.0,
-         "spanning_axes": ["z"], "free_surface_axes": [], "F_star_rel_mean": 1.0, "r_m_at_F_star": 0.1}
+         "spanning_axes": ["z"], "free_surface_axes": [], "F_star_rel_mean": 1.0, "r_m_at_F_star": 0.1,
+         "frames_used": list(range(9)), "frames_in_input": 9, "frame_selection": "all frames",
+         "frames_left_out": []}
     s.update(kw)
     return Report(s)
 
