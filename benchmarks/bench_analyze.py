@@ -56,12 +56,17 @@ def main(argv=None) -> None:
     has_formats = "formats" in inspect.signature(_report._figures).parameters
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
-        variants = [("figures, png + pdf", ("png", "pdf")), ("figures, png", ("png",))] if has_formats else \
-            [("figures (this version's default)", None)]
+        variants = (
+            [("figures, png + pdf", ("png", "pdf")), ("figures, png", ("png",))]
+            if has_formats
+            else [("figures (this version's default)", None)]
+        )
         for label, formats in variants:
             kw = {} if formats is None else {"formats": formats}
             _report._figures(report, out, **kw)  # warm-up: font cache, mathtext
-            rows.append((label, _best(lambda kw=kw: _report._figures(report, out, **kw), args.repeat)[0]))
+            rows.append(
+                (label, _best(lambda kw=kw: _report._figures(report, out, **kw), args.repeat)[0])
+            )
 
         def tables():
             for name, table in report.tables.items():
@@ -71,7 +76,9 @@ def main(argv=None) -> None:
 
         rows.append(("tables (parquet + csv)", _best(tables, args.repeat)[0]))
     w = max(len(r[0]) for r in rows)
-    print(f"contactnet analyze stages on {args.sample!r}, best of {args.repeat} after a warm-up (wall s)")
+    print(
+        f"contactnet analyze stages on {args.sample!r}, best of {args.repeat} after a warm-up (wall s)"
+    )
     print(f"{'stage':<{w}}  seconds")
     print(f"{'-' * w}  -------")
     for name, t in rows:

@@ -28,14 +28,24 @@ from contactnet.tables import _dataset
 
 
 def small(f: int) -> cn.Snapshot:
-    p = pd.DataFrame({"id": [1, 2, 3], "x": [0.0, 0.9, 1.8], "y": [0.0, 0.0, 0.0], "radius": [0.5] * 3})
-    return cn.Snapshot.from_pandas(p, pd.DataFrame({"i": [1, 2], "j": [2, 3]}), cn.Box([-1, -1], [3, 3]), frame=f)
+    p = pd.DataFrame(
+        {"id": [1, 2, 3], "x": [0.0, 0.9, 1.8], "y": [0.0, 0.0, 0.0], "radius": [0.5] * 3}
+    )
+    return cn.Snapshot.from_pandas(
+        p, pd.DataFrame({"i": [1, 2], "j": [2, 3]}), cn.Box([-1, -1], [3, 3]), frame=f
+    )
 
 
 def big(f: int, n=2000) -> cn.Snapshot:
     rng = np.random.default_rng(f)
-    p = pd.DataFrame({"id": np.arange(1, n + 1), "x": rng.uniform(0, 50, n), "y": rng.uniform(0, 50, n),
-                      "radius": rng.uniform(0.4, 0.6, n)})
+    p = pd.DataFrame(
+        {
+            "id": np.arange(1, n + 1),
+            "x": rng.uniform(0, 50, n),
+            "y": rng.uniform(0, 50, n),
+            "radius": rng.uniform(0.4, 0.6, n),
+        }
+    )
     m = 2 * n
     i = rng.integers(1, n, m)
     c = pd.DataFrame({"i": i, "j": i + 1, "fn": rng.uniform(0, 1, m), "ft": rng.uniform(0, 1, m)})
@@ -83,16 +93,20 @@ def main():
         t_write = time.perf_counter() - t0
         _dataset._file_record = real
         size = sum(p.stat().st_size for p in (tmp / "d").iterdir())
-        print(f"write {a.big} frames of 2,000 particles ({size / 1e6:.1f} MB): {t_write:.2f} s, of which "
-              f"hashing {sum(hashed):.3f} s ({100 * sum(hashed) / t_write:.1f} %)")
+        print(
+            f"write {a.big} frames of 2,000 particles ({size / 1e6:.1f} MB): {t_write:.2f} s, of which "
+            f"hashing {sum(hashed):.3f} s ({100 * sum(hashed) / t_write:.1f} %)"
+        )
         t_open = best(lambda: cn.open(tmp / "d"), a.repeat)
         print(f"open (manifest + one stat and size check per part): {1e3 * t_open:.1f} ms")
         d = cn.open(tmp / "d")
         t_hash = best(lambda: d._store.verify_files(), a.repeat)
         t_read = best(lambda: [None for _ in cn.open(tmp / "d")], a.repeat)
         t_val = best(lambda: cn.open(tmp / "d").validate(), a.repeat)
-        print(f"validate(): {t_val:.2f} s = hashes {t_hash:.3f} s ({size / 1e6 / t_hash:.0f} MB/s) + reading "
-              f"every frame {t_read:.2f} s + Snapshot.validate")
+        print(
+            f"validate(): {t_val:.2f} s = hashes {t_hash:.3f} s ({size / 1e6 / t_hash:.0f} MB/s) + reading "
+            f"every frame {t_read:.2f} s + Snapshot.validate"
+        )
     finally:
         shutil.rmtree(tmp)
 

@@ -40,8 +40,16 @@ def make_problem(dim, n, seed=0):
     then pushes the walls on from that dense, contact-rich state.
     """
     # start denser than the protocol's 0.1 and stop once jammed (KE/grain < 1e-5)
-    ds = isotropic_compression(n, dim, seed=seed, ramp_time=3.0, max_time=80.0, ke_threshold=1e-5,
-                               initial_fraction=0.3 if dim == 2 else 0.15, progress=True)
+    ds = isotropic_compression(
+        n,
+        dim,
+        seed=seed,
+        ramp_time=3.0,
+        max_time=80.0,
+        ke_threshold=1e-5,
+        initial_fraction=0.3 if dim == 2 else 0.15,
+        progress=True,
+    )
     snap = ds[len(ds) - 1]
     p = snap.particles
     axes = list("xyz"[:dim])
@@ -86,7 +94,12 @@ def _lammps_input(problem, dim, steps, folder: Path, dt):
     n_wall = sum(len(p) for _, _, p in allw)
     lines += [f"{n_grain + n_wall} atoms", "2 atom types", ""]
     lines += [f"{lo} {hi} xlo xhi", f"{lo} {hi} ylo yhi"]
-    lines += [f"{lo if dim == 3 else -0.5} {hi if dim == 3 else 0.5} zlo zhi", "", "Atoms # sphere", ""]
+    lines += [
+        f"{lo if dim == 3 else -0.5} {hi if dim == 3 else 0.5} zlo zhi",
+        "",
+        "Atoms # sphere",
+        "",
+    ]
     k = 1
     rho = 6 / math.pi  # mass of a sphere of diameter d: d^3
     for i in range(n_grain):
@@ -124,7 +137,9 @@ def _lammps_input(problem, dim, steps, folder: Path, dt):
         vel = [0.0, 0.0, 0.0]
         vel[ax] = WALL_SPEED if sd == 0 else -WALL_SPEED
         inp.append(f"group w{gi} id {a}:{b}")
-        inp.append(f"fix m{gi} w{gi} move linear {vel[0]} {vel[1]} {vel[2] if dim == 3 else 'NULL'}")
+        inp.append(
+            f"fix m{gi} w{gi} move linear {vel[0]} {vel[1]} {vel[2] if dim == 3 else 'NULL'}"
+        )
     if dim == 2:
         inp.append("fix 2d all enforce2d")
     inp += ["thermo 1000", "run 10", "reset_timestep 0", f"run {steps}"]
@@ -136,8 +151,13 @@ def run_lammps(problem, dim, steps, lmp, dt):
         folder = Path(tmp)
         _lammps_input(problem, dim, steps, folder, dt)
         env = dict(os.environ, OMP_NUM_THREADS="1")
-        out = subprocess.run([lmp, "-in", "in.bench", "-log", "log.lammps", "-screen", "none"], cwd=folder,
-                             env=env, capture_output=True, text=True)
+        out = subprocess.run(
+            [lmp, "-in", "in.bench", "-log", "log.lammps", "-screen", "none"],
+            cwd=folder,
+            env=env,
+            capture_output=True,
+            text=True,
+        )
         log = (folder / "log.lammps").read_text() if (folder / "log.lammps").exists() else ""
         if out.returncode != 0:
             raise RuntimeError(f"lmp failed: {out.stderr[-2000:]} {log[-2000:]}")
@@ -150,15 +170,19 @@ def run_lammps(problem, dim, steps, lmp, dt):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--steps", type=int, default=2000)
     ap.add_argument("--only", choices=list(CASES), action="append")
     ap.add_argument("--lmp", default=shutil.which("lmp"))
     args = ap.parse_args(argv)
     dt = ContactModel().time_step()
     rows = []
-    print(f"{'case':10s} {'atoms':>7s} {'contacts/grain':>14s} {'steps':>6s} {'contactnet p-steps/s':>21s} "
-          f"{'LAMMPS p-steps/s':>17s} {'LAMMPS/contactnet':>17s}")
+    print(
+        f"{'case':10s} {'atoms':>7s} {'contacts/grain':>14s} {'steps':>6s} {'contactnet p-steps/s':>21s} "
+        f"{'LAMMPS p-steps/s':>17s} {'LAMMPS/contactnet':>17s}"
+    )
     for name in args.only or CASES:
         dim, n = CASES[name]
         prob = make_problem(dim, n)
@@ -169,7 +193,10 @@ def main(argv=None):
             lrate, _ = run_lammps(prob, dim, args.steps, args.lmp, dt)
         ratio = lrate / rate
         rows.append((name, s.n, cpg, args.steps, rate, lrate, ratio))
-        print(f"{name:10s} {s.n:7d} {cpg:14.2f} {args.steps:6d} {rate:21.3e} {lrate:17.3e} {ratio:17.2f}", flush=True)
+        print(
+            f"{name:10s} {s.n:7d} {cpg:14.2f} {args.steps:6d} {rate:21.3e} {lrate:17.3e} {ratio:17.2f}",
+            flush=True,
+        )
     return rows
 
 

@@ -85,11 +85,11 @@ def brute_numpy(x, w, edges, box):
     n = np.zeros(nb)
     s = np.zeros(nb)
     for i in range(len(x) - 1):
-        d = np.linalg.norm(box.minimum_image(x[i + 1:] - x[i]), axis=1)
+        d = np.linalg.norm(box.minimum_image(x[i + 1 :] - x[i]), axis=1)
         k = np.searchsorted(edges, d, side="left") - 1
         ok = (k >= 0) & (k < nb)
         n += np.bincount(k[ok], minlength=nb)
-        s += np.bincount(k[ok], weights=w[i] * w[i + 1:][ok], minlength=nb)
+        s += np.bincount(k[ok], weights=w[i] * w[i + 1 :][ok], minlength=nb)
     return n, s
 
 
@@ -126,8 +126,12 @@ def numba_pairs():
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--L", type=float, default=81.0, help="box side in units of the connection distance")
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument(
+        "--L", type=float, default=81.0, help="box side in units of the connection distance"
+    )
     ap.add_argument("--r", type=float, default=0.65, help="linearity of the C_F subnetwork")
     ap.add_argument("--subset", type=int, default=1500, help="contacts in the brute-force subset")
     ap.add_argument("--repeat", type=int, default=3)
@@ -139,7 +143,9 @@ def main():
     pts = per.contact_points()[rows]
     fn = per.contacts["fn"].to_numpy()
     w = fn[rows] - fn.mean()
-    edges = _default_edges(per, None)  # force_correlation's default: 0, then 20 log-spaced edges to L/2
+    edges = _default_edges(
+        per, None
+    )  # force_correlation's default: 0, then 20 log-spaced edges to L/2
     lin = np.linspace(0, 0.5 * per.box.lengths.min(), 31)
     M = rows.size
     t_tree, res = best(lambda: weighted_pair_sums(pts, w, edges, per.box), a.repeat)
@@ -149,7 +155,9 @@ def main():
     rng = np.random.default_rng(0)
     sub = rng.choice(M, size=min(a.subset, M), replace=False)
     m = sub.size
-    t_py, (n_py, s_py) = best(lambda: brute_python(pts[sub], w[sub], edges, per.box.lengths, per.box.periodic), 1)
+    t_py, (n_py, s_py) = best(
+        lambda: brute_python(pts[sub], w[sub], edges, per.box.lengths, per.box.periodic), 1
+    )
     t_np, (n_np, s_np) = best(lambda: brute_numpy(pts[sub], w[sub], edges, per.box), 1)
     n_t, s_t, _ = weighted_pair_sums(pts[sub], w[sub], edges, per.box)
     assert np.array_equal(n_t, n_np) and np.allclose(s_t, s_np), "tree and brute force disagree"
@@ -159,34 +167,63 @@ def main():
     kern(pts[sub], w[sub], edges, per.box.lengths, per.box.periodic)  # compile
     t_nb, (n_nb, s_nb, _) = best(lambda: kern(pts, w, edges, per.box.lengths, per.box.periodic), 1)
     n_full, s_full, _ = res
-    assert np.array_equal(n_nb, n_full) and np.allclose(s_nb, s_full), "tree and numba kernel disagree"
+    assert np.array_equal(n_nb, n_full) and np.allclose(s_nb, s_full), (
+        "tree and numba kernel disagree"
+    )
 
     walled = with_forces(rgg(a.L, periodic=(True, False), seed=2), 2)
     thr = np.arange(50) * 0.05
     t_rm, rm = best(lambda: max_linearity_path(walled, thr, axis="y"), 1)
     t_pf, _ = best(lambda: force_percolation(walled, thr, axis="y"), a.repeat)
-    t_net, _ = best(lambda: LinearityNetwork(walled, keep_nonpositive=True).threshold("y"), a.repeat)
+    t_net, _ = best(
+        lambda: LinearityNetwork(walled, keep_nonpositive=True).threshold("y"), a.repeat
+    )
     built = int(rm.per_frame["spans"].sum())
 
-    print(f"C_F configuration: {per.n_particles} points, {per.n_contacts} contacts, periodic RGG; "
-          f"subnetwork r = {a.r}: M = {M} contacts; default bins (first bin from 0, then 20 log-spaced edges to L/2)")
-    print(f"r_m configuration: {walled.n_particles} points, {walled.n_contacts} contacts, x periodic, y walls; "
-          f"F* = {rm.frame_thresholds['F_star_rel'].iloc[0]:.3f} <fn>\n")
+    print(
+        f"C_F configuration: {per.n_particles} points, {per.n_contacts} contacts, periodic RGG; "
+        f"subnetwork r = {a.r}: M = {M} contacts; default bins (first bin from 0, then 20 log-spaced edges to L/2)"
+    )
+    print(
+        f"r_m configuration: {walled.n_particles} points, {walled.n_contacts} contacts, x periodic, y walls; "
+        f"F* = {rm.frame_thresholds['F_star_rel'].iloc[0]:.3f} <fn>\n"
+    )
     print("| task | method | time (s) | note |")
     print("|---|---|---:|---|")
-    print(f"| C_F, M = {M} | cKDTree weighted count_neighbors, 3 traversals (with C_err) | {t_tree:.2f} | measured, best of {a.repeat} |")
-    print(f"| C_F, M = {M} | cKDTree, 2 traversals (errors=False) | {t_tree2:.2f} | measured, best of {a.repeat} |")
-    print(f"| C_F, M = {M}, 30 linear bins to L/2 | cKDTree, 3 traversals | {t_lin:.2f} | measured, 1 run |")
+    print(
+        f"| C_F, M = {M} | cKDTree weighted count_neighbors, 3 traversals (with C_err) | {t_tree:.2f} | measured, best of {a.repeat} |"
+    )
+    print(
+        f"| C_F, M = {M} | cKDTree, 2 traversals (errors=False) | {t_tree2:.2f} | measured, best of {a.repeat} |"
+    )
+    print(
+        f"| C_F, M = {M}, 30 linear bins to L/2 | cKDTree, 3 traversals | {t_lin:.2f} | measured, 1 run |"
+    )
     print(f"| C_F, m = {m} subset | pure-Python pair loop | {t_py:.2f} | measured |")
-    print(f"| C_F, M = {M} | pure-Python pair loop | {t_py * scale:.0f} | extrapolated x (M/m)^2 = {scale:.0f} |")
+    print(
+        f"| C_F, M = {M} | pure-Python pair loop | {t_py * scale:.0f} | extrapolated x (M/m)^2 = {scale:.0f} |"
+    )
     print(f"| C_F, m = {m} subset | NumPy row loop (O(M^2)) | {t_np:.2f} | measured |")
-    print(f"| C_F, M = {M} | NumPy row loop (O(M^2)) | {t_np * scale:.1f} | extrapolated x (M/m)^2 |")
-    print(f"| C_F, M = {M} | numba O(M^2) pair loop (benchmark only, not in the library) | {t_nb:.2f} | measured, 1 run, after compiling |")
-    print(f"| r_m(F), 50 thresholds | max_linearity_path | {t_rm:.2f} | {built} networks built (F <= F*), 1 run |")
-    print(f"| one threshold | LinearityNetwork build + widest path | {t_net:.3f} | best of {a.repeat} |")
-    print(f"| P_F(F), 50 thresholds | force_percolation (maximum spanning tree) | {t_pf:.3f} | best of {a.repeat} |")
+    print(
+        f"| C_F, M = {M} | NumPy row loop (O(M^2)) | {t_np * scale:.1f} | extrapolated x (M/m)^2 |"
+    )
+    print(
+        f"| C_F, M = {M} | numba O(M^2) pair loop (benchmark only, not in the library) | {t_nb:.2f} | measured, 1 run, after compiling |"
+    )
+    print(
+        f"| r_m(F), 50 thresholds | max_linearity_path | {t_rm:.2f} | {built} networks built (F <= F*), 1 run |"
+    )
+    print(
+        f"| one threshold | LinearityNetwork build + widest path | {t_net:.3f} | best of {a.repeat} |"
+    )
+    print(
+        f"| P_F(F), 50 thresholds | force_percolation (maximum spanning tree) | {t_pf:.3f} | best of {a.repeat} |"
+    )
     rmv = rm.to_frame()
-    print("\nr_m(F) (first rows): " + ", ".join(f"{f:.2f}:{v:.3f}" for f, v in zip(rmv.F_rel[:8], rmv.r_m[:8], strict=True)))
+    print(
+        "\nr_m(F) (first rows): "
+        + ", ".join(f"{f:.2f}:{v:.3f}" for f, v in zip(rmv.F_rel[:8], rmv.r_m[:8], strict=True))
+    )
 
 
 if __name__ == "__main__":

@@ -51,20 +51,27 @@ def main(argv=None):
     t1, mf = best_of(lambda: cn.mean_force(ds, null=K, n_boot=0, progress=False), a.repeat)
 
     def explicit():
-        return [cn.mean_force(cn.shuffle_forces(ds, seed=k), null=0, n_boot=0, progress=False) for k in range(K)]
+        return [
+            cn.mean_force(cn.shuffle_forces(ds, seed=k), null=0, n_boot=0, progress=False)
+            for k in range(K)
+        ]
 
     t2, runs = best_of(explicit, a.repeat)
     want = np.array([m.curve["fn_mean_scaled"].to_numpy() for m in runs])
     got = mf.null_curves["fn_mean_scaled"].to_numpy().reshape(K, -1)
     diff = float(np.nanmax(np.abs(got - want)))
     m = sum(int(s.network_mask().sum()) for s in ds)
-    print(f"{a.dataset}: {len(ds)} frames, {m} network contacts in all, {K} shuffles, best of {a.repeat}")
+    print(
+        f"{a.dataset}: {len(ds)} frames, {m} network contacts in all, {K} shuffles, best of {a.repeat}"
+    )
     print("| task | time (s) |")
     print("|---|---:|")
     print(f"| mean_force(ds, null=0) | {t0:.3f} |")
     print(f"| mean_force(ds, null={K}) (memberships) | {t1:.3f} |")
     print(f"| {K} x mean_force(shuffle_forces(ds, seed=k), null=0) | {t2:.3f} |")
-    print(f"null cost over the plain run: {t1 - t0:.3f} s; explicit runs / membership null: {t2 / max(t1 - t0, 1e-9):.1f}x")
+    print(
+        f"null cost over the plain run: {t1 - t0:.3f} s; explicit runs / membership null: {t2 / max(t1 - t0, 1e-9):.1f}x"
+    )
     print(f"largest difference of the null curves: {diff:.2e}")
     bench_correlation(ds, K, a.repeat, a.r)
     return base
@@ -76,7 +83,10 @@ def bench_correlation(ds, K, repeat, r):
     t1, fc = best_of(lambda: cn.force_correlation(ds, r, null=K, progress=False), repeat)
 
     def explicit():
-        return [cn.force_correlation(cn.shuffle_forces(ds, seed=k), r, progress=False) for k in range(K)]
+        return [
+            cn.force_correlation(cn.shuffle_forces(ds, seed=k), r, progress=False)
+            for k in range(K)
+        ]
 
     t2, runs = best_of(explicit, repeat)
     want = np.array([f.bins["C_norm"].to_numpy() for f in runs])
@@ -88,7 +98,9 @@ def bench_correlation(ds, K, repeat, r):
     print(f"| force_correlation(ds, {r:g}) | {t0:.3f} |")
     print(f"| force_correlation(ds, {r:g}, null={K}) (same contacts and trees) | {t1:.3f} |")
     print(f"| {K} x force_correlation(shuffle_forces(ds, seed=k), {r:g}) | {t2:.3f} |")
-    print(f"null cost over the plain run: {t1 - t0:.3f} s; explicit runs / shared null: {t2 / max(t1 - t0, 1e-9):.1f}x")
+    print(
+        f"null cost over the plain run: {t1 - t0:.3f} s; explicit runs / shared null: {t2 / max(t1 - t0, 1e-9):.1f}x"
+    )
     print(f"largest difference of the null curves: {diff:.2e}")
 
 

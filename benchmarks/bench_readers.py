@@ -58,7 +58,12 @@ def build(tmp: Path, target_mb: float, tile: int, seed: int = 0) -> tuple[Path, 
     W = pb.box.hi - pb.box.lo
     cpath, ppath = tmp / "contacts.dump", tmp / "particles.dump"
     rpath, qpath = tmp / "rows.csv", tmp / "prows.csv"
-    with open(cpath, "w") as fc, open(ppath, "w") as fp, open(rpath, "w") as fr, open(qpath, "w") as fq:
+    with (
+        open(cpath, "w") as fc,
+        open(ppath, "w") as fp,
+        open(rpath, "w") as fr,
+        open(qpath, "w") as fq,
+    ):
         step = 0
         while cpath.stat().st_size < target_mb * 1e6 if cpath.exists() else True:
             step += 1000
@@ -169,7 +174,9 @@ def main(argv=None) -> int:
         cpath, ppath, rpath, qpath = build(tmp, args.mb, args.tile)
         cmb, pmb = cpath.stat().st_size / 1e6, ppath.stat().st_size / 1e6
         rmb, qmb = rpath.stat().st_size / 1e6, qpath.stat().st_size / 1e6
-        print(f"built {cmb:.0f} MB contacts + {pmb:.0f} MB particles in {time.perf_counter() - t:.0f} s")
+        print(
+            f"built {cmb:.0f} MB contacts + {pmb:.0f} MB particles in {time.perf_counter() - t:.0f} s"
+        )
         script = SAMPLE / "in.compress2d"
         kw = dict(particles=ppath, input_script=script, walls={"types": [2]})
         ds = cn.read(cpath, **kw)
@@ -182,7 +189,9 @@ def main(argv=None) -> int:
 
         def ingest():
             # what `contactnet ingest` does: stream the frames into a Parquet dataset
-            cn.Dataset.from_snapshots(cn.iter_read(cpath, **kw), path=tmp / "store", overwrite=True)
+            cn.Dataset.from_snapshots(
+                cn.iter_read(cpath, **kw), path=tmp / "store", overwrite=True
+            )
 
         def scan_parse():
             for b in iter_blocks(str(cpath)):
@@ -196,7 +205,10 @@ def main(argv=None) -> int:
             "pyarrow contact rows": _best(lambda: _arrow_rows(rpath, 12, True), args.repeat),
             "pyarrow particle rows": _best(lambda: _arrow_rows(qpath, 12, False), args.repeat),
         }
-        arrow = tuple(a + b for a, b in zip(res["pyarrow contact rows"], res["pyarrow particle rows"], strict=True))
+        arrow = tuple(
+            a + b
+            for a, b in zip(res["pyarrow contact rows"], res["pyarrow particle rows"], strict=True)
+        )
         nc, tc = line_parser(cpath, 20_000_000)
         npp, tp = line_parser(ppath, 20_000_000)
         line = ((nc + npp) / 1e6 / (tc[0] + tp[0]), (nc + npp) / 1e6 / (tc[1] + tp[1]))
@@ -210,31 +222,51 @@ def main(argv=None) -> int:
         peak, base, first = float(out[1]), float(out[2]), float(out[3])
 
     total, rows = cmb + pmb, rmb + qmb
-    print(f"{frames} frames, {contacts} contacts; per frame {cmb / frames:.1f} MB contacts + "
-          f"{pmb / frames:.1f} MB particles\n")
+    print(
+        f"{frames} frames, {contacts} contacts; per frame {cmb / frames:.1f} MB contacts + "
+        f"{pmb / frames:.1f} MB particles\n"
+    )
     # wall time is what a user waits; CPU time (all threads) is steadier on a shared machine
     print("| reader | input | MB/s wall | MB/s CPU |")
     print("|---|---|---|---|")
-    for k in ("contactnet.read", "contactnet.iter_read", "contactnet ingest (iter_read -> Parquet dataset)"):
+    for k in (
+        "contactnet.read",
+        "contactnet.iter_read",
+        "contactnet ingest (iter_read -> Parquet dataset)",
+    ):
         w, c = res[k]
-        print(f"| {k} | contacts + particles, {total:.0f} MB | {total / w:.0f} | {total / c:.0f} |")
-    print(f"| pyarrow.csv.read_csv | the same rows of both files, {rows:.0f} MB | {rows / arrow[0]:.0f} "
-          f"| {rows / arrow[1]:.0f} |")
+        print(
+            f"| {k} | contacts + particles, {total:.0f} MB | {total / w:.0f} | {total / c:.0f} |"
+        )
+    print(
+        f"| pyarrow.csv.read_csv | the same rows of both files, {rows:.0f} MB | {rows / arrow[0]:.0f} "
+        f"| {rows / arrow[1]:.0f} |"
+    )
     print(f"| line-by-line Python | first 20 MB of each file | {line[0]:.1f} | {line[1]:.1f} |")
     w, c = res["contactnet.iter_read"]
-    print(f"| contactnet.iter_read, counting the contact file only | {cmb:.0f} MB | {cmb / w:.0f} | {cmb / c:.0f} |")
-    for k, size in (("scanner + parse_numeric (contacts only)", cmb), ("pyarrow contact rows", rmb)):
+    print(
+        f"| contactnet.iter_read, counting the contact file only | {cmb:.0f} MB | {cmb / w:.0f} | {cmb / c:.0f} |"
+    )
+    for k, size in (
+        ("scanner + parse_numeric (contacts only)", cmb),
+        ("pyarrow contact rows", rmb),
+    ):
         w, c = res[k]
         print(f"| {k} | {size:.0f} MB | {size / w:.0f} | {size / c:.0f} |")
     print()
     for q, name in ((0, "wall"), (1, "CPU")):
         it = total / res["contactnet.iter_read"][q]
-        print(f"{name}: iter_read / pyarrow.csv = {it / (rows / arrow[q]):.2f} (contact file alone: "
-              f"{cmb / res['contactnet.iter_read'][q] / (rmb / res['pyarrow contact rows'][q]):.2f}), "
-              f"iter_read / line parser = {it / line[q]:.0f}x")
+        print(
+            f"{name}: iter_read / pyarrow.csv = {it / (rows / arrow[q]):.2f} (contact file alone: "
+            f"{cmb / res['contactnet.iter_read'][q] / (rmb / res['pyarrow contact rows'][q]):.2f}), "
+            f"iter_read / line parser = {it / line[q]:.0f}x"
+        )
     ing = res["contactnet ingest (iter_read -> Parquet dataset)"]
-    print("ingest / iter_read throughput: wall {:.2f}, CPU {:.2f} (same file, same run)".format(
-        res["contactnet.iter_read"][0] / ing[0], res["contactnet.iter_read"][1] / ing[1]))
+    print(
+        "ingest / iter_read throughput: wall {:.2f}, CPU {:.2f} (same file, same run)".format(
+            res["contactnet.iter_read"][0] / ing[0], res["contactnet.iter_read"][1] / ing[1]
+        )
+    )
     print(
         f"streaming peak RSS: {peak:.0f} MB; {base:.0f} MB after `import contactnet`, {first:.0f} MB "
         f"after the first frame (reader modules loaded), so {peak - first:.0f} MB more over the other "

@@ -45,7 +45,7 @@ import tracemalloc
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_percolation import rgg as rgg_points  # noqa: E402  (the same RGGs as the percolation benchmark)
+from bench_percolation import rgg as rgg_points
 
 R = np.linspace(0, 1, 101)
 
@@ -67,7 +67,11 @@ def rss_mib() -> float:
 def stage(out: dict, name: str, f):
     t, c = time.perf_counter(), time.process_time()
     val = f()
-    out[name] = {"wall": time.perf_counter() - t, "cpu": time.process_time() - c, "rss_mib": rss_mib()}
+    out[name] = {
+        "wall": time.perf_counter() - t,
+        "cpu": time.process_time() - c,
+        "rss_mib": rss_mib(),
+    }
     return val
 
 
@@ -92,7 +96,12 @@ def igraph_baseline(net, seed_rows, n_sub: int = 200, r_sub=(0.3, 0.6, 0.9)) -> 
         w_sub, c_sub = time.perf_counter() - t, time.process_time() - c
         t, c = time.perf_counter(), time.process_time()
         for q in sub:
-            np.unique(np.concatenate([h.subcomponent(2 * q, mode="out"), h.subcomponent(2 * q + 1, mode="out")]) >> 1)
+            np.unique(
+                np.concatenate(
+                    [h.subcomponent(2 * q, mode="out"), h.subcomponent(2 * q + 1, mode="out")]
+                )
+                >> 1
+            )
         w_bfs, c_bfs = time.perf_counter() - t, time.process_time() - c
         wall += w_sub + w_bfs * q_all.size / sub.size
         cpu += c_sub + c_bfs * q_all.size / sub.size
@@ -105,7 +114,11 @@ def one_size(n: int, baseline: bool, lean: bool = False) -> dict:
     from contactnet import LinearityNetwork, percolation
 
     percolation(rgg(600, 2, 0.6363, 6.0, seed=2))  # load the cached compiled kernels
-    out: dict = {"n": n, "contactnet": os.path.dirname(contactnet.__file__), "rss_start_mib": rss_mib()}
+    out: dict = {
+        "n": n,
+        "contactnet": os.path.dirname(contactnet.__file__),
+        "rss_start_mib": rss_mib(),
+    }
     snap = stage(out, "generate", lambda: rgg(n, 2, 0.6363, 6.0, seed=1))
     net = stage(out, "build", lambda: LinearityNetwork(snap))
     stage(out, "thresholds", lambda: net.thresholds())
@@ -113,7 +126,11 @@ def one_size(n: int, baseline: bool, lean: bool = False) -> dict:
     stage(out, "percolation", lambda: percolation(snap, r=R, seed=0, progress=False))
     has_strong = "strong" in inspect.signature(percolation).parameters
     if has_strong and not lean:
-        stage(out, "percolation_strong", lambda: percolation(snap, r=R, seed=0, progress=False, strong=True))
+        stage(
+            out,
+            "percolation_strong",
+            lambda: percolation(snap, r=R, seed=0, progress=False, strong=True),
+        )
     seed_rows = net.seed_rows("random", seed=np.random.default_rng(np.random.SeedSequence([0, 0])))
     out["seeds"] = int(seed_rows.size)
     out["strong_seeds"] = int(net.seed_rows("strong").size)
@@ -139,38 +156,69 @@ def slope(ns, ys) -> float:
 
 def report(rows: list[dict]) -> None:
     print(f"contactnet scale benchmark: {rows[0]['contactnet']}")
-    print("2-D RGG, density 0.6363, mean degree 6, 101 r, 10 % random seeds, one thread; "
-          f"{os.cpu_count()} CPUs shared with other sessions, load {os.getloadavg()[0]:.1f}")
-    stages = ["generate", "build", "thresholds", "percolation", "percolation_strong", "accumulate", "sweep"]
-    print(f"{'points':>9s} {'contacts':>9s} {'seeds':>7s} {'strong':>7s} " +
-          " ".join(f"{s[:12]:>12s}" for s in stages) + "   (wall s / CPU s)")
+    print(
+        "2-D RGG, density 0.6363, mean degree 6, 101 r, 10 % random seeds, one thread; "
+        f"{os.cpu_count()} CPUs shared with other sessions, load {os.getloadavg()[0]:.1f}"
+    )
+    stages = [
+        "generate",
+        "build",
+        "thresholds",
+        "percolation",
+        "percolation_strong",
+        "accumulate",
+        "sweep",
+    ]
+    print(
+        f"{'points':>9s} {'contacts':>9s} {'seeds':>7s} {'strong':>7s} "
+        + " ".join(f"{s[:12]:>12s}" for s in stages)
+        + "   (wall s / CPU s)"
+    )
     for d in rows:
-        cells = [f"{d[s]['wall']:5.1f}/{d[s]['cpu']:5.1f}" if s in d else f"{'-':>11s}" for s in stages]
-        print(f"{d['n']:9d} {d['contacts']:9d} {d['seeds']:7d} {d['strong_seeds']:7d} " +
-              " ".join(f"{c:>12s}" for c in cells))
-    print(f"{'points':>9s} " + " ".join(f"{'RSS>' + s[:8]:>13s}" for s in stages if s in rows[0]) +
-          f" {'sweep traced':>13s} {'accum traced':>13s}   (MiB)")
+        cells = [
+            f"{d[s]['wall']:5.1f}/{d[s]['cpu']:5.1f}" if s in d else f"{'-':>11s}" for s in stages
+        ]
+        print(
+            f"{d['n']:9d} {d['contacts']:9d} {d['seeds']:7d} {d['strong_seeds']:7d} "
+            + " ".join(f"{c:>12s}" for c in cells)
+        )
+    print(
+        f"{'points':>9s} "
+        + " ".join(f"{'RSS>' + s[:8]:>13s}" for s in stages if s in rows[0])
+        + f" {'sweep traced':>13s} {'accum traced':>13s}   (MiB)"
+    )
     for d in rows:
         acc = d.get("accumulate_traced_mib", float("nan"))
-        print(f"{d['n']:9d} " + " ".join(f"{d[s]['rss_mib']:13.0f}" if s in d else f"{'-':>13s}"
-                                         for s in stages if s in rows[0]) +
-              f" {d.get('sweep_traced_mib', float('nan')):13.1f} {acc:13.1f}")
+        print(
+            f"{d['n']:9d} "
+            + " ".join(
+                f"{d[s]['rss_mib']:13.0f}" if s in d else f"{'-':>13s}"
+                for s in stages
+                if s in rows[0]
+            )
+            + f" {d.get('sweep_traced_mib', float('nan')):13.1f} {acc:13.1f}"
+        )
     ns = [d["n"] for d in rows]
     for s in ("build", "thresholds", "percolation", "percolation_strong", "sweep", "accumulate"):
         if all(s in d for d in rows):
             print(f"exponent: {s} CPU ~ n^{slope(ns, [d[s]['cpu'] for d in rows]):.2f}")
+
     def mib(key):
         return [d.get(key, float("nan")) for d in rows]
 
-    print(f"exponent: peak RSS ~ n^{slope(ns, mib('rss_peak_mib')):.2f}; "
-          f"sweep traced ~ n^{slope(ns, mib('sweep_traced_mib')):.2f}; "
-          f"accumulate traced ~ n^{slope(ns, mib('accumulate_traced_mib')):.2f}")
+    print(
+        f"exponent: peak RSS ~ n^{slope(ns, mib('rss_peak_mib')):.2f}; "
+        f"sweep traced ~ n^{slope(ns, mib('sweep_traced_mib')):.2f}; "
+        f"accumulate traced ~ n^{slope(ns, mib('accumulate_traced_mib')):.2f}"
+    )
     for d in rows:
         if "igraph_bfs" in d:
             b = d["igraph_bfs"]
-            print(f"baseline at {d['n']} points: igraph BFS per seed per r, all seeds x 101 r "
-                  f"[extrapolated from {b['from']}]: {b['wall']:.0f} s wall / {b['cpu']:.0f} s CPU; "
-                  f"percolation() CPU is {b['cpu'] / d['percolation']['cpu']:,.0f}x less")
+            print(
+                f"baseline at {d['n']} points: igraph BFS per seed per r, all seeds x 101 r "
+                f"[extrapolated from {b['from']}]: {b['wall']:.0f} s wall / {b['cpu']:.0f} s CPU; "
+                f"percolation() CPU is {b['cpu'] / d['percolation']['cpu']:,.0f}x less"
+            )
 
 
 def main() -> None:
@@ -180,9 +228,13 @@ def main() -> None:
     ap.add_argument("--one", type=int, help=argparse.SUPPRESS)
     ap.add_argument("--baseline", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--json", help="also write the measurements here")
-    ap.add_argument("--full-max", type=int, default=50_000,
-                    help="larger sizes only time build, r* and percolation() and trace accumulate "
-                         "(no per-seed sweep, no strong=True run)")
+    ap.add_argument(
+        "--full-max",
+        type=int,
+        default=50_000,
+        help="larger sizes only time build, r* and percolation() and trace accumulate "
+        "(no per-seed sweep, no strong=True run)",
+    )
     args = ap.parse_args()
     if args.one:
         print(json.dumps(one_size(args.one, args.baseline, lean=args.one > args.full_max)))
@@ -190,8 +242,9 @@ def main() -> None:
     sizes = sorted(set(args.sizes + ([1_000_000] if args.million else [])))
     rows = []
     for k, n in enumerate(sizes):
-        cmd = ([sys.executable, __file__, "--one", str(n), "--full-max", str(args.full_max)]
-               + (["--baseline"] if k == 0 and n <= args.full_max else []))
+        cmd = [sys.executable, __file__, "--one", str(n), "--full-max", str(args.full_max)] + (
+            ["--baseline"] if k == 0 and n <= args.full_max else []
+        )
         res = subprocess.run(cmd, capture_output=True, text=True, check=True)
         rows.append(json.loads(res.stdout.strip().splitlines()[-1]))
         print(f"  done {n} points", file=sys.stderr, flush=True)

@@ -37,10 +37,24 @@ def base_snapshot(n=2000, seed=0) -> cn.Snapshot:
     keep = pairs[np.linalg.norm(x[pairs[:, 0]] - x[pairs[:, 1]], axis=1) < 1.05]
     # thin to ~2 contacts per particle (z = 4)
     keep = keep[rng.permutation(len(keep))[: 2 * n]]
-    p = pd.DataFrame({"id": np.arange(1, n + 1), "x": x[:, 0], "y": x[:, 1], "radius": r,
-                      "vx": rng.normal(size=n), "vy": rng.normal(size=n)})
-    c = pd.DataFrame({"i": keep[:, 0] + 1, "j": keep[:, 1] + 1, "fn": rng.exponential(1.0, len(keep)),
-                      "ft": rng.exponential(0.2, len(keep))})
+    p = pd.DataFrame(
+        {
+            "id": np.arange(1, n + 1),
+            "x": x[:, 0],
+            "y": x[:, 1],
+            "radius": r,
+            "vx": rng.normal(size=n),
+            "vy": rng.normal(size=n),
+        }
+    )
+    c = pd.DataFrame(
+        {
+            "i": keep[:, 0] + 1,
+            "j": keep[:, 1] + 1,
+            "fn": rng.exponential(1.0, len(keep)),
+            "ft": rng.exponential(0.2, len(keep)),
+        }
+    )
     return cn.Snapshot.from_pandas(p, c, cn.Box([0, 0], [L, L], [True, True]))
 
 
@@ -50,8 +64,13 @@ def frames(base: cn.Snapshot, n_frames: int):
     for f in range(n_frames):
         # every float column changes from frame to frame, as in a real run
         n, m = len(p0), len(c0)
-        p = p0.assign(frame=f, x=p0.x + rng.normal(0, 1e-3, n), y=p0.y + rng.normal(0, 1e-3, n),
-                      vx=rng.normal(size=n), vy=rng.normal(size=n))
+        p = p0.assign(
+            frame=f,
+            x=p0.x + rng.normal(0, 1e-3, n),
+            y=p0.y + rng.normal(0, 1e-3, n),
+            vx=rng.normal(size=n),
+            vy=rng.normal(size=n),
+        )
         c = c0.assign(frame=f, fn=rng.exponential(1.0, m), ft=rng.exponential(0.2, m))
         yield cn.Snapshot(p, c, base.box, frame=f)
 
@@ -79,7 +98,9 @@ def main() -> None:
     nf = args.frames
     tmp = Path(tempfile.mkdtemp(prefix="cn-bench-store-"))
     try:
-        t_write, _ = best(lambda: cn.Dataset.from_snapshots(frames(base, nf), path=tmp / "ds", overwrite=True), 1)
+        t_write, _ = best(
+            lambda: cn.Dataset.from_snapshots(frames(base, nf), path=tmp / "ds", overwrite=True), 1
+        )
         size = dir_size(tmp / "ds")
         ds = cn.open(tmp / "ds")
         target = nf // 2
@@ -95,11 +116,17 @@ def main() -> None:
                 pt, ct = s.to_arrow()
                 ps.append(pt)
                 cs.append(ct)
-            pq.write_table(pa.concat_tables(ps), tmp / "plain_particles.parquet", compression="zstd")
-            pq.write_table(pa.concat_tables(cs), tmp / "plain_contacts.parquet", compression="zstd")
+            pq.write_table(
+                pa.concat_tables(ps), tmp / "plain_particles.parquet", compression="zstd"
+            )
+            pq.write_table(
+                pa.concat_tables(cs), tmp / "plain_contacts.parquet", compression="zstd"
+            )
 
         t_write_plain, _ = best(write_plain, 1)
-        size_plain = (tmp / "plain_particles.parquet").stat().st_size + (tmp / "plain_contacts.parquet").stat().st_size
+        size_plain = (tmp / "plain_particles.parquet").stat().st_size + (
+            tmp / "plain_contacts.parquet"
+        ).stat().st_size
 
         def read_plain_one():
             a = pq.read_table(tmp / "plain_particles.parquet", filters=[("frame", "=", target)])
@@ -117,8 +144,10 @@ def main() -> None:
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
-    print(f"contactnet store benchmark: {nf} frames x {base.n_particles} particles, {base.n_contacts} contacts "
-          f"(shared 2-core machine; best of {args.repeat} for reads)")
+    print(
+        f"contactnet store benchmark: {nf} frames x {base.n_particles} particles, {base.n_contacts} contacts "
+        f"(shared 2-core machine; best of {args.repeat} for reads)"
+    )
     rows = [
         ("size on disk (MB)", size / 1e6, size_plain / 1e6),
         ("write all frames (s)", t_write, t_write_plain),
@@ -129,9 +158,13 @@ def main() -> None:
     for name, a, b in rows:
         ratio = b / a if np.isfinite(b) and a > 0 else float("nan")
         print(f"{name:28} {a:12.3f} {b:14.3f} {ratio:8.2f}")
-    print("ratio = baseline / contactnet (> 1: contactnet faster or smaller). The baseline reads all frames")
+    print(
+        "ratio = baseline / contactnet (> 1: contactnet faster or smaller). The baseline reads all frames"
+    )
     print("into memory at once; contactnet streams Snapshots one frame at a time.")
-    print(f"read all: {nf / t_all:.0f} frames/s, {(base.n_particles + base.n_contacts) * nf / t_all / 1e6:.2f} M rows/s")
+    print(
+        f"read all: {nf / t_all:.0f} frames/s, {(base.n_particles + base.n_contacts) * nf / t_all / 1e6:.2f} M rows/s"
+    )
 
 
 if __name__ == "__main__":

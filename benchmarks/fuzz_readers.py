@@ -20,7 +20,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tests.io._mutations import (  # noqa: E402
+from tests.io._mutations import (
     GZIP_OPS,
     LINE_OPS,
     SOURCES,

@@ -23,9 +23,12 @@ import pandas as pd
 import contactnet as cn
 
 OUT = Path(__file__).resolve().parent / "img"
-R = {"triplets": [0.5, 0.6, 0.7, 0.8], "clusters": [0.5, 0.6, 0.7, 0.8],
-     # "within" below r_c costs one k-d tree per distinct large cluster (minutes per frame at n = 4096).
-     "within": [0.6, 0.7, 0.8]}
+R = {
+    "triplets": [0.5, 0.6, 0.7, 0.8],
+    "clusters": [0.5, 0.6, 0.7, 0.8],
+    # "within" below r_c costs one k-d tree per distinct large cluster (minutes per frame at n = 4096).
+    "within": [0.6, 0.7, 0.8],
+}
 
 
 def packings(n, k, cache):
@@ -59,8 +62,22 @@ def main():
     OUT.mkdir(exist_ok=True)
     fig.savefig(OUT / "force_correlation_options.png", dpi=70)
     with pd.option_context("display.width", 200):
-        print(pd.concat(tables)[["subnetwork", "r", "n_points", "b", "b_err", "xi", "xi_err", "rss_power",
-                                 "rss_exponential", "best"]].to_string(index=False))
+        print(
+            pd.concat(tables)[
+                [
+                    "subnetwork",
+                    "r",
+                    "n_points",
+                    "b",
+                    "b_err",
+                    "xi",
+                    "xi_err",
+                    "rss_power",
+                    "rss_exponential",
+                    "best",
+                ]
+            ].to_string(index=False)
+        )
 
 
 if __name__ == "__main__":

@@ -29,11 +29,16 @@ def main():
     mf = cn.mean_force(ds, seed=0)
     save(mf.plot(), "mean_force")
     save(cn.force_correlation(ds, r_star, seed=0).plot(), "force_correlation")
-    save(cn.plot.cluster_orientation(cn.cluster_orientation(ds, [r_star - 0.1, r_star], seed=0)), "orientation")
+    save(
+        cn.plot.cluster_orientation(cn.cluster_orientation(ds, [r_star - 0.1, r_star], seed=0)),
+        "orientation",
+    )
     save(cn.max_linearity_path(ds).plot(), "max_linearity_path")
 
     # finite-size scaling of a small RGG ensemble (the full run: examples/rgg_critical_linearity.py)
-    ens = cn.rgg_ensemble([10, 20, 40], {10: 400, 20: 200, 40: 100}, n_stats=20, seed=0, progress=False)
+    ens = cn.rgg_ensemble(
+        [10, 20, 40], {10: 400, 20: 200, 40: 100}, n_stats=20, seed=0, progress=False
+    )
     fss = cn.finite_size_scaling(ens, n_boot=100)
     ax = cn.plot.scaling(fss, "P")
     ax.legend(loc="lower left")  # the inset takes the upper right

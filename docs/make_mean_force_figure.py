@@ -19,7 +19,9 @@ for ax, average in zip(axes, ("cluster", "pooled", "union"), strict=True):
     t = mf.to_frame()
     ax.fill_between(t.r, t.null_lo, t.null_hi, color="0.85", label="shuffled forces, 95 %")
     ax.plot(t.r, t.fn_mean_scaled, "s-", ms=3, label="random seeds")
-    ax.plot(t.r, t.fn_mean_strong_scaled, "o-", ms=3, label=r"seeds with $F_n \geq \langle F_n\rangle$")
+    ax.plot(
+        t.r, t.fn_mean_strong_scaled, "o-", ms=3, label=r"seeds with $F_n \geq \langle F_n\rangle$"
+    )
     if mf.r_c == mf.r_c:
         ax.axvline(mf.r_c, color="k", ls="--", lw=0.8, label=f"$r_c$ = {mf.r_c:.3f}")
     ax.set_title(f'average="{average}"', fontsize=10)

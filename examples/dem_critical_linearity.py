@@ -36,7 +36,9 @@ import contactnet as cn
 from contactnet.dem import isotropic_compression
 
 #: The protocol of docs/dem.md ("Linearity percolation of built-in packings").
-PROTOCOL = dict(dim=2, stress=2.45, ramp_time=40.0, max_time=200.0, ke_threshold=1e-12, settle_drag=2.0)
+PROTOCOL = dict(
+    dim=2, stress=2.45, ramp_time=40.0, max_time=200.0, ke_threshold=1e-12, settle_drag=2.0
+)
 
 
 def make(n: int, seed: int, out: str) -> str:
@@ -54,8 +56,11 @@ def main() -> None:
     ap.add_argument("--n-jobs", type=int, default=1, help="local worker processes")
     ap.add_argument("--out", default="dem-ensembles", help="directory of the packings")
     ap.add_argument("--boot", type=int, default=200, help="bootstrap replicates")
-    ap.add_argument("--sizes", default="150:16,300:16,1000:12,2000:8,4000:6,8000:4",
-                    help="N:configurations,... (default %(default)s)")
+    ap.add_argument(
+        "--sizes",
+        default="150:16,300:16,1000:12,2000:8,4000:6,8000:4",
+        help="N:configurations,... (default %(default)s)",
+    )
     args = ap.parse_args()
 
     sizes = "100:6,200:6,400:4" if args.quick else args.sizes
@@ -81,21 +86,36 @@ def main() -> None:
             ds = cn.open(p)
             prov = ds.provenance
             snaps.append(ds[0])
-            meta.append((seed, prov["packing_fraction"], prov["static"], prov["grain_coordination"],
-                         math.sqrt(float(np.prod(prov["spans"])))))
+            meta.append(
+                (
+                    seed,
+                    prov["packing_fraction"],
+                    prov["static"],
+                    prov["grain_coordination"],
+                    math.sqrt(float(np.prod(prov["spans"]))),
+                )
+            )
         res = cn.percolation(snaps, seeds="walls", progress=False)
         L = float(np.mean([m[4] for m in meta]))
         results[L] = res
         phi = np.array([m[1] for m in meta])
-        rows.append({"N": n, "L": round(L, 1), "configurations": len(snaps),
-                     "area fraction": f"{phi.mean():.3f} ± {phi.std(ddof=1) / math.sqrt(len(phi)):.3f}",
-                     "static": sum(m[2] for m in meta),
-                     "grain coordination (min)": round(min(m[3] for m in meta), 2),
-                     "median r*": round(float(np.median(res.thresholds)), 3),
-                     "width of r*": round(float(np.std(res.thresholds, ddof=1)), 3)})
+        rows.append(
+            {
+                "N": n,
+                "L": round(L, 1),
+                "configurations": len(snaps),
+                "area fraction": f"{phi.mean():.3f} ± {phi.std(ddof=1) / math.sqrt(len(phi)):.3f}",
+                "static": sum(m[2] for m in meta),
+                "grain coordination (min)": round(min(m[3] for m in meta), 2),
+                "median r*": round(float(np.median(res.thresholds)), 3),
+                "width of r*": round(float(np.std(res.thresholds, ddof=1)), 3),
+            }
+        )
     print(f"compressions: {t1 - t0:.0f} s")
     print(pd.DataFrame(rows).to_string(index=False))
-    fss = cn.finite_size_scaling(results, n_boot=args.boot, seed=0)  # N and d come with the results
+    fss = cn.finite_size_scaling(
+        results, n_boot=args.boot, seed=0
+    )  # N and d come with the results
     print(fss.estimates.to_string(index=False))
     print("paper: r_c = 0.609 at area fraction 0.8132 (L up to 100 d_p)")
 

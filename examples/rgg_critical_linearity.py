@@ -40,9 +40,15 @@ def main() -> None:
 
     sizes = [10, 20, 40, 80]
     if args.quick:
-        configs, stats = dict(zip(sizes, (400, 200, 100, 40), strict=True)), dict(zip(sizes, (100, 50, 20, 6), strict=True))
+        configs, stats = (
+            dict(zip(sizes, (400, 200, 100, 40), strict=True)),
+            dict(zip(sizes, (100, 50, 20, 6), strict=True)),
+        )
     else:
-        configs, stats = dict(zip(sizes, (10000, 6000, 3000, 1200), strict=True)), dict(zip(sizes, (1500, 800, 400, 150), strict=True))
+        configs, stats = (
+            dict(zip(sizes, (10000, 6000, 3000, 1200), strict=True)),
+            dict(zip(sizes, (1500, 800, 400, 150), strict=True)),
+        )
     # Sampled statistics on a fine grid around the critical linearity (for phi);
     # the percolation probability is exact at every r whatever the grid.
     r = np.round(np.arange(0.60, 0.70 + 1e-9, 0.0025), 6)

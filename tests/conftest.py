@@ -8,5 +8,7 @@ def pytest_terminal_summary(terminalreporter, exitstatus, config):
     deselected = terminalreporter.stats.get("deselected", [])
     slow = [item for item in deselected if item.get_closest_marker("slow") is not None]
     if slow and "slow" in (config.getoption("markexpr") or ""):
-        terminalreporter.write_line(f"{len(slow)} slow validation tests deselected; "
-                                    "run them with benchmarks/run_slow_tests.sh")
+        terminalreporter.write_line(
+            f"{len(slow)} slow validation tests deselected; "
+            "run them with benchmarks/run_slow_tests.sh"
+        )

@@ -11,17 +11,34 @@ import contactnet as cn
 from contactnet._report import build_report, complete_free_surface, write_report
 from contactnet.cli import main
 
-FIGURES = ["percolation_probability", "cluster_size", "mean_force", "force_correlation", "force_distribution",
-           "orientation", "force_chains"]
-TABLES = ["percolation", "thresholds", "mean_force", "force_correlation", "force_correlation_fits",
-          "force_distribution", "orientation", "max_linearity_path"]
+FIGURES = [
+    "percolation_probability",
+    "cluster_size",
+    "mean_force",
+    "force_correlation",
+    "force_distribution",
+    "orientation",
+    "force_chains",
+]
+TABLES = [
+    "percolation",
+    "thresholds",
+    "mean_force",
+    "force_correlation",
+    "force_correlation_fits",
+    "force_distribution",
+    "orientation",
+    "max_linearity_path",
+]
 
 
 def test_default_run_on_bundled_sample_matches_api(tmp_path, capsys):
     out = tmp_path / "report"
     assert main(["analyze", "-o", str(out), "--no-progress"]) == 0
     for f in FIGURES + ["max_linearity_path"]:
-        assert (out / f"{f}.png").stat().st_size > 1000 and not (out / f"{f}.pdf").exists(), f  # PNG by default
+        assert (out / f"{f}.png").stat().st_size > 1000 and not (out / f"{f}.pdf").exists(), (
+            f
+        )  # PNG by default
     for t in TABLES:
         assert (out / f"{t}.parquet").exists() and (out / f"{t}.csv").exists(), t
     summary = json.loads((out / "summary.json").read_text())
@@ -48,11 +65,22 @@ def test_default_run_on_bundled_sample_matches_api(tmp_path, capsys):
     assert not list(tmp_path.glob(".report.tmp-*"))
 
 
-@pytest.mark.parametrize("name", ["liggghts-compress-2d", "yade-compress-2d", "lammps-settle-3d",
-                                  "liggghts-settle-3d", "yade-settle-3d"])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "liggghts-compress-2d",
+        "yade-compress-2d",
+        "lammps-settle-3d",
+        "liggghts-settle-3d",
+        "yade-settle-3d",
+    ],
+)
 def test_report_on_each_engine_sample(tmp_path, name):
     ds = cn.datasets.load(name)
-    if name in ("lammps-settle-3d", "liggghts-settle-3d"):  # frame 0: no grain contacts yet, skipped
+    if name in (
+        "lammps-settle-3d",
+        "liggghts-settle-3d",
+    ):  # frame 0: no grain contacts yet, skipped
         with pytest.warns(cn.SkippedFramesWarning, match=r"frame 0\); 4 frames remain"):
             rep = build_report(ds, progress=False, n_boot=20)
     else:
@@ -64,7 +92,9 @@ def test_report_on_each_engine_sample(tmp_path, name):
     # for a frame whose grains touch no wall)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", cn.NoWallsWarning)
-        direct = np.array([cn.LinearityNetwork(complete_free_surface(s)[0]).threshold() for s in ds])
+        direct = np.array(
+            [cn.LinearityNetwork(complete_free_surface(s)[0]).threshold() for s in ds]
+        )
     finite = direct[np.isfinite(direct)]
     if finite.size:
         assert summary["r_star_mean"] == pytest.approx(finite.mean())
@@ -82,8 +112,11 @@ def test_r_c_falls_back_to_the_median_threshold_without_a_peak():
 
     ds = cn.datasets.load("dem-isotropic-2d")
     perc = cn.percolation(ds, r=[0.5, 0.6, 0.7])
-    no_peak = SimpleNamespace(r_c=float("nan"), r_c_reason="no local maximum stands out of the noise",
-                              r_c_interval=(float("nan"), float("nan")))
+    no_peak = SimpleNamespace(
+        r_c=float("nan"),
+        r_c_reason="no local maximum stands out of the noise",
+        r_c_interval=(float("nan"), float("nan")),
+    )
     rc = choose_r_c(no_peak, perc)
     med = float(np.median(perc.thresholds[np.isfinite(perc.thresholds)]))
     assert math.isnan(rc["r_c"]) and rc["r_analysis"] == pytest.approx(round(med, 4))
@@ -108,7 +141,9 @@ def test_settled_bed_gets_a_free_surface():
 
 def test_bad_input_exits_nonzero_and_writes_nothing(tmp_path, capsys):
     bad = tmp_path / "broken.dump"
-    bad.write_text("ITEM: TIMESTEP\n100\nITEM: NUMBER OF ENTRIES\n5\nITEM: BOX BOUNDS pp pp pp\n0 1\n")
+    bad.write_text(
+        "ITEM: TIMESTEP\n100\nITEM: NUMBER OF ENTRIES\n5\nITEM: BOX BOUNDS pp pp pp\n0 1\n"
+    )
     out = tmp_path / "rep"
     assert main(["analyze", str(bad), "-o", str(out), "--no-progress"]) == 1
     assert "error" in capsys.readouterr().err
@@ -129,7 +164,9 @@ def test_unknown_format_is_refused_before_any_work(tmp_path, capsys):
     assert "formats" in capsys.readouterr().err and not out.exists()
 
 
-@pytest.mark.parametrize("name", ["lammps-settle-3d", "liggghts-settle-3d", "yade-settle-3d", "dem-silo-3d"])
+@pytest.mark.parametrize(
+    "name", ["lammps-settle-3d", "liggghts-settle-3d", "yade-settle-3d", "dem-silo-3d"]
+)
 def test_3d_report_figures_have_data_or_a_reason(tmp_path, name):
     import matplotlib
 
@@ -140,9 +177,11 @@ def test_3d_report_figures_have_data_or_a_reason(tmp_path, name):
         warnings.simplefilter("ignore", cn.ContactnetWarning)
         rep = build_report(cn.datasets.load(name), progress=False, n_boot=20)
     md = None
-    for fname, caption, draw in _figure_specs(rep):
+    for fname, _caption, draw in _figure_specs(rep):
         ax = draw()
-        if isinstance(ax, str):  # no data: the reason goes into summary.md instead of a blank figure
+        if isinstance(
+            ax, str
+        ):  # no data: the reason goes into summary.md instead of a blank figure
             md = md or (write_report(rep, tmp_path / name) / "summary.md").read_text()
             assert f"No {fname} figure: {ax}" in md
             continue

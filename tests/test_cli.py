@@ -12,7 +12,10 @@ def test_info_on_bundled_sample_prints_the_dataset(capsys):
     out = capsys.readouterr().out
     snap = cn.datasets.load("lattice-2d")[0]
     assert "frames: 3" in out
-    assert f"particles per frame: {snap.n_particles} (wall particles {int(snap.particles.wall.sum())})" in out
+    assert (
+        f"particles per frame: {snap.n_particles} (wall particles {int(snap.particles.wall.sum())})"
+        in out
+    )
     assert f"contacts per frame: {snap.n_contacts}" in out
     assert "dimension: 2" in out and "periodic: none" in out
     assert "engine: contactnet (hand-built)" in out
@@ -42,5 +45,10 @@ def test_version_and_console_entry_point():
     with pytest.raises(SystemExit) as e:
         main(["--version"])
     assert e.value.code == 0
-    r = subprocess.run([sys.executable, "-m", "contactnet", "--version"], capture_output=True, text=True, check=True)
+    r = subprocess.run(
+        [sys.executable, "-m", "contactnet", "--version"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     assert r.stdout.strip() == f"contactnet {cn.__version__}"

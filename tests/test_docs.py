@@ -35,7 +35,9 @@ SRC = ROOT / "src" / "contactnet"
 FENCE = re.compile(r"^```[ \t]*([\w+-]*)[^\n]*\n(.*?)^```[ \t]*$", re.M | re.S)
 NOT_RUN = re.compile(r"<!--\s*docs-test:\s*not run", re.I)
 # string literals naming a file the reader has to supply
-USER_FILE = re.compile(r"""["'][^"'\n]*\.(?:dump|cnet|run|in|data|vtk|vtu|csv|parquet|xyz|txt|h5)["']""")
+USER_FILE = re.compile(
+    r"""["'][^"'\n]*\.(?:dump|cnet|run|in|data|vtk|vtu|csv|parquet|xyz|txt|h5)["']"""
+)
 # public names used in the docs that do not exist yet on this branch (none today)
 NOT_YET = set()
 
@@ -46,7 +48,9 @@ def _blocks(path: Path):
     out = []
     for m in FENCE.finditer(text):
         before = text[: m.start()].rstrip().splitlines()
-        out.append((m.group(1).lower(), m.group(2), bool(before) and bool(NOT_RUN.search(before[-1]))))
+        out.append(
+            (m.group(1).lower(), m.group(2), bool(before) and bool(NOT_RUN.search(before[-1])))
+        )
     return out
 
 
@@ -99,7 +103,11 @@ def _used(code: str):
                     names[a.name] = "import"
                     if a.asname:
                         aliases[a.asname] = a.name
-        elif isinstance(node, ast.ImportFrom) and node.module and node.module.split(".")[0] == "contactnet":
+        elif (
+            isinstance(node, ast.ImportFrom)
+            and node.module
+            and node.module.split(".")[0] == "contactnet"
+        ):
             names[node.module] = "import"
             for a in node.names:
                 names[f"{node.module}.{a.name}"] = "import"
@@ -148,25 +156,47 @@ def test_public_names_resolve(label, code):
         try:
             _resolve(name, how)
         except (AttributeError, ImportError) as err:
-            pytest.fail(f"{label} uses {name}, which does not exist after `import contactnet as cn`: {err}")
+            pytest.fail(
+                f"{label} uses {name}, which does not exist after `import contactnet as cn`: {err}"
+            )
 
 
 def test_name_collection():
-    code = ("import contactnet as cn\nfrom contactnet.dem import silo\n"
-            "cn.plot.packing(s)\ncn.dem.isotropic_compression(10)\nres.to_frame()\ncn.mean_force(ds).r_c\n")
-    assert package_names(code) == {"contactnet.plot.packing", "contactnet.dem.isotropic_compression",
-                                   "contactnet.dem.silo", "contactnet.mean_force"}
+    code = (
+        "import contactnet as cn\nfrom contactnet.dem import silo\n"
+        "cn.plot.packing(s)\ncn.dem.isotropic_compression(10)\nres.to_frame()\ncn.mean_force(ds).r_c\n"
+    )
+    assert package_names(code) == {
+        "contactnet.plot.packing",
+        "contactnet.dem.isotropic_compression",
+        "contactnet.dem.silo",
+        "contactnet.mean_force",
+    }
     assert _resolve("contactnet.dem.isotropic_compression") is cn.dem.isotropic_compression
     with pytest.raises(AttributeError):
         _resolve("contactnet.no_such_thing")
     with pytest.raises(ImportError):
         _resolve("contactnet.no_such_module.x", "import")
-    assert _used("import contactnet.plot as p\np.packing(s)") == {"contactnet.plot.packing": "attr"}
+    assert _used("import contactnet.plot as p\np.packing(s)") == {
+        "contactnet.plot.packing": "attr"
+    }
 
 
 # --------------------------------------------------------------- (b) citations
 INTERNAL = re.compile(r"\bDESIGN\b|\bSTYLE\.md\b|\.\./shared\b|/work/shared\b")
-TEXT_SUFFIXES = {".md", ".py", ".ipynb", ".txt", ".rst", ".toml", ".cfg", ".json", ".in", ".sh", ""}
+TEXT_SUFFIXES = {
+    ".md",
+    ".py",
+    ".ipynb",
+    ".txt",
+    ".rst",
+    ".toml",
+    ".cfg",
+    ".json",
+    ".in",
+    ".sh",
+    "",
+}
 
 
 def _user_files():
@@ -181,7 +211,10 @@ USER_FILES = _user_files()
 @pytest.mark.parametrize("path", USER_FILES, ids=[str(p.relative_to(ROOT)) for p in USER_FILES])
 def test_no_internal_citations(path):
     text = path.read_text(encoding="utf-8", errors="replace")
-    hits = [f"line {text.count(chr(10), 0, m.start()) + 1}: {m.group(0)}" for m in INTERNAL.finditer(text)]
+    hits = [
+        f"line {text.count(chr(10), 0, m.start()) + 1}: {m.group(0)}"
+        for m in INTERNAL.finditer(text)
+    ]
     rel = str(path.relative_to(ROOT))
     assert not hits, f"{rel} cites files users do not have (cite docs/definitions.md §N): {hits}"
 
@@ -196,7 +229,7 @@ def test_internal_pattern():
 def _section(text: str, title: str) -> str:
     start = text.index(f"## {title}")
     nxt = text.find("\n## ", start + 3)
-    return text[start: nxt if nxt >= 0 else len(text)]
+    return text[start : nxt if nxt >= 0 else len(text)]
 
 
 def _readme_using_it():
@@ -232,8 +265,11 @@ def test_readme_examples_run(tmp_path, monkeypatch):
     assert namespace["res"].to_frame()["P"].between(0, 1).all()
 
 
-DOC_BLOCKS = [(f"{p.relative_to(ROOT)}#{k}", code) for p in [README, *DOC_PAGES]
-              for k, (code, _) in enumerate(_python_blocks(p))]
+DOC_BLOCKS = [
+    (f"{p.relative_to(ROOT)}#{k}", code)
+    for p in [README, *DOC_PAGES]
+    for k, (code, _) in enumerate(_python_blocks(p))
+]
 
 
 @pytest.mark.parametrize("label,code", DOC_BLOCKS, ids=[b[0] for b in DOC_BLOCKS])
@@ -252,4 +288,6 @@ def test_definitions_sections_match_the_citations():
         for m in re.finditer(r"definitions\.md\s*§(\d+)(?:\s*[-–]\s*(\d+))?", src):
             cited.update(range(int(m.group(1)), int(m.group(2) or m.group(1)) + 1))
     assert cited, "the docstrings no longer cite docs/definitions.md"
-    assert cited <= set(sections), f"docstrings cite sections that do not exist: {sorted(cited - set(sections))}"
+    assert cited <= set(sections), (
+        f"docstrings cite sections that do not exist: {sorted(cited - set(sections))}"
+    )

@@ -9,7 +9,8 @@ import pytest
 import contactnet
 
 MODULES = ["contactnet"] + sorted(
-    m.name for m in pkgutil.walk_packages(contactnet.__path__, prefix="contactnet.")
+    m.name
+    for m in pkgutil.walk_packages(contactnet.__path__, prefix="contactnet.")
     if ".data_samples" not in m.name and not m.name.endswith("__main__")
 )
 
@@ -29,5 +30,7 @@ def test_docstring_examples(name):
 def test_the_examples_are_there():
     # guard against a finder that finds nothing: the package documents itself with examples
     finder = doctest.DocTestFinder(exclude_empty=True)
-    total = sum(len(t.examples) for n in MODULES for t in finder.find(importlib.import_module(n), n))
+    total = sum(
+        len(t.examples) for n in MODULES for t in finder.find(importlib.import_module(n), n)
+    )
     assert total >= 50

@@ -35,11 +35,25 @@ def test_export_vtk_command_labels_clusters(tmp_path, capsys):
     path = cn.datasets.path("lammps-compress-2d")
     opts = cn.datasets.options("lammps-compress-2d")
     out = tmp_path / "vtk"
-    argv = ["export-vtk", str(path), "-o", str(out), "--particles", opts["particles"],
-            "--input-script", opts["input_script"], "--walls", "types:2", "--r", "0.6"]
+    argv = [
+        "export-vtk",
+        str(path),
+        "-o",
+        str(out),
+        "--particles",
+        opts["particles"],
+        "--input-script",
+        opts["input_script"],
+        "--walls",
+        "types:2",
+        "--r",
+        "0.6",
+    ]
     assert main(argv) == 0
     ds = cn.read(path, **opts)
-    files = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))  # not the output marker
+    files = sorted(
+        p.name for p in out.iterdir() if not p.name.startswith(".")
+    )  # not the output marker
     assert len(files) == 2 * len(ds)
     snap = ds[0]
     cont = meshio.read(out / f"frame_{snap.frame}.contacts.vtu")
@@ -54,8 +68,14 @@ def test_cluster_labels_join_contacts_sharing_a_kept_triplet():
     # a straight chain of 4 discs and a separate pair: one piece of 3 contacts at r = 0.9
     import pandas as pd
 
-    p = pd.DataFrame({"id": [1, 2, 3, 4, 5, 6], "x": [0, 0.9, 1.8, 2.7, 0.0, 0.9], "y": [0, 0, 0, 0, 3, 3],
-                      "radius": 0.5})
+    p = pd.DataFrame(
+        {
+            "id": [1, 2, 3, 4, 5, 6],
+            "x": [0, 0.9, 1.8, 2.7, 0.0, 0.9],
+            "y": [0, 0, 0, 0, 3, 3],
+            "radius": 0.5,
+        }
+    )
     c = pd.DataFrame({"i": [1, 2, 3, 5], "j": [2, 3, 4, 6], "fn": 1.0, "ft": 0.0})
     snap = cn.Snapshot.from_pandas(p, c, cn.Box([-1, -1], [4, 4]))
     from contactnet._export import _weak_labels

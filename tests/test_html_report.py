@@ -35,8 +35,24 @@ def report_dir(tmp_path_factory):
     for f in ("particles2d.dump", "in.compress2d"):
         shutil.copy(sample / f, tmp / f)
     out = tmp / "report"
-    assert main(["analyze", str(dump), "--particles", str(tmp / "particles2d.dump"), "--input-script",
-                 str(tmp / "in.compress2d"), "--walls", "types:2", "-o", str(out), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "analyze",
+                str(dump),
+                "--particles",
+                str(tmp / "particles2d.dump"),
+                "--input-script",
+                str(tmp / "in.compress2d"),
+                "--walls",
+                "types:2",
+                "-o",
+                str(out),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     return out
 
 
@@ -65,7 +81,12 @@ def test_page_parses_embeds_every_figure_and_escapes_input_names(report_dir):
         assert head == "data:image/png;base64"
         assert base64.b64decode(data) == (report_dir / img["data-file"]).read_bytes()
     assert EVIL not in text and "&lt;img onerror=alert(1)&gt;" in text
-    assert page.scripts == 1 and "<script src" not in text and "http://" not in text and "https://" not in text
+    assert (
+        page.scripts == 1
+        and "<script src" not in text
+        and "http://" not in text
+        and "https://" not in text
+    )
     # the estimates, the methods and the run's parameters are on the page
     summary = json.loads((report_dir / "summary.json").read_text())
     for label in SUMMARY_LABELS.values():
@@ -75,12 +96,19 @@ def test_page_parses_embeds_every_figure_and_escapes_input_names(report_dir):
 
 
 def test_warnings_of_the_run_are_on_the_page_and_still_shown(tmp_path):
-    ds = cn.datasets.load("lammps-settle-3d")  # frame 0 has no grain contacts: left out, with a warning
-    with pytest.warns(cn.SkippedFramesWarning, match="frame 0") as shown, recording_warnings() as caught:
+    ds = cn.datasets.load(
+        "lammps-settle-3d"
+    )  # frame 0 has no grain contacts: left out, with a warning
+    with (
+        pytest.warns(cn.SkippedFramesWarning, match="frame 0") as shown,
+        recording_warnings() as caught,
+    ):
         rep = build_report(ds, progress=False, n_boot=20)
     assert len(caught) == len(shown) >= 1
     assert all(line.startswith("SkippedFramesWarning: ") for line in caught)
-    text = (write_report(rep, tmp_path / "r", warnings=caught) / "report.html").read_text(encoding="utf-8")
+    text = (write_report(rep, tmp_path / "r", warnings=caught) / "report.html").read_text(
+        encoding="utf-8"
+    )
     assert 'id="warning-list"' in text and "left 1 of 5 frames out" in text
 
 
@@ -112,7 +140,10 @@ def _driver():
 def _column(driver, table_id, col):
     return driver.execute_script(
         "return Array.from(document.getElementById(arguments[0]).tBodies[0].rows)"
-        ".map(r => r.cells[arguments[1]].getAttribute('data-value'));", table_id, col)
+        ".map(r => r.cells[arguments[1]].getAttribute('data-value'));",
+        table_id,
+        col,
+    )
 
 
 def _sorted_key(values):
@@ -132,7 +163,8 @@ def test_page_in_a_headless_browser(report_dir):
 
         # every figure is decoded and displayed
         imgs = driver.execute_script(
-            "return Array.from(document.images).map(i => [i.complete, i.naturalWidth, i.naturalHeight]);")
+            "return Array.from(document.images).map(i => [i.complete, i.naturalWidth, i.naturalHeight]);"
+        )
         assert len(imgs) == len(list(report_dir.glob("*.png"))) == 8
         assert all(done and w > 0 and h > 0 for done, w, h in imgs), imgs
         assert all(img.is_displayed() for img in driver.find_elements(By.TAG_NAME, "img"))
@@ -148,7 +180,9 @@ def test_page_in_a_headless_browser(report_dir):
         assert nums != sorted(nums), "pick a column the table does not come sorted by"
         heads[col].click()
         after = _column(driver, "table-percolation", col)
-        assert [float(v) for v in after[: len(nums)]] == sorted(nums) and after.count("") == n_missing
+        assert [float(v) for v in after[: len(nums)]] == sorted(nums) and after.count(
+            ""
+        ) == n_missing
         assert heads[col].get_attribute("aria-sort") == "ascending"
         heads[col].click()
         again = _column(driver, "table-percolation", col)
@@ -163,7 +197,10 @@ def test_page_in_a_headless_browser(report_dir):
         for cell in cells:
             key, want = cell.get_attribute("data-key"), summary[cell.get_attribute("data-key")]
             if isinstance(want, list):
-                low, high = float(cell.get_attribute("data-low")), float(cell.get_attribute("data-high"))
+                low, high = (
+                    float(cell.get_attribute("data-low")),
+                    float(cell.get_attribute("data-high")),
+                )
                 assert [low, high] == want, key
                 assert cell.text == f"[{want[0]:.4g}, {want[1]:.4g}]", key
             elif want is None:
@@ -172,7 +209,8 @@ def test_page_in_a_headless_browser(report_dir):
                 assert float(cell.get_attribute("data-value")) == want and math.isfinite(want), key
                 assert cell.text == (f"{want:.4g}" if isinstance(want, float) else str(want)), key
         assert driver.find_element(By.ID, "frames_used").text == "176000, 180000"
-        assert EVIL in driver.find_element(By.ID, "source").text  # shown as text, not run as markup
+        assert (
+            EVIL in driver.find_element(By.ID, "source").text
+        )  # shown as text, not run as markup
     finally:
         driver.quit()
-

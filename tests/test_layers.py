@@ -87,7 +87,11 @@ def test_layers_import_only_to_their_left():
             target = _layer_of(imp)
             if target is None:
                 continue
-            if target in PRODUCERS or (target in ORDER and target not in allowed) or target in {"cli", "_cli", "datasets"}:
+            if (
+                target in PRODUCERS
+                or (target in ORDER and target not in allowed)
+                or target in {"cli", "_cli", "datasets"}
+            ):
                 bad.append(f"{mod} imports {imp}")
     assert not bad, "\n".join(bad)
 
@@ -102,7 +106,9 @@ def test_the_check_sees_a_violation(tmp_path):
 
 def test_plot_delegation_is_the_only_exception(tmp_path):
     src = tmp_path / "y.py"
-    src.write_text("class R:\n    def plot(self):\n        from ..plot import f\n\ndef g():\n    from ..plot import h\n")
+    src.write_text(
+        "class R:\n    def plot(self):\n        from ..plot import f\n\ndef g():\n    from ..plot import h\n"
+    )
     found = list(_imports(src, "contactnet.analysis.y"))
     assert found == ["contactnet.plot"]  # g's import counts; R.plot's does not
     assert len(list(_imports(src, "contactnet.analysis.y", with_delegation=True))) == 2
@@ -118,12 +124,32 @@ def test_plot_delegation_is_the_only_exception(tmp_path):
 # module of the package may import their public names, never their
 # underscore names.
 # ``self._x`` / ``cls._x``, dunders and the shared helpers below are fine.
-SHARED_HELPERS = {"contactnet._args", "contactnet._messages", "contactnet._progress", "contactnet._repr", "contactnet._version",
-                  "contactnet.errors"}
+SHARED_HELPERS = {
+    "contactnet._args",
+    "contactnet._messages",
+    "contactnet._progress",
+    "contactnet._repr",
+    "contactnet._version",
+    "contactnet.errors",
+}
 # Underscore names that are public API of the standard library / IPython, not ours.
-LIBRARY_NAMES = {"_replace", "_asdict", "_fields", "_make", "_field_defaults", "_getframe", "_exit",
-                 "_repr_html_", "_repr_png_", "_repr_svg_", "_ipython_display_", "_missing_", "_value_",
-                 "_name_", "_generate_next_value_"}
+LIBRARY_NAMES = {
+    "_replace",
+    "_asdict",
+    "_fields",
+    "_make",
+    "_field_defaults",
+    "_getframe",
+    "_exit",
+    "_repr_html_",
+    "_repr_png_",
+    "_repr_svg_",
+    "_ipython_display_",
+    "_missing_",
+    "_value_",
+    "_name_",
+    "_generate_next_value_",
+}
 # Known violations in modules this change does not own, for the integrator to
 # fix after merging (each: "<module> uses <name>"). Entries that no longer
 # occur fail the test too, so the list only shrinks.
@@ -146,7 +172,11 @@ def _scope(mod: str, is_package: bool) -> str:
 
 
 def _in_scope(owner: str, scope: str) -> bool:
-    return owner == scope if scope == "contactnet" else owner == scope or owner.startswith(scope + ".")
+    return (
+        owner == scope
+        if scope == "contactnet"
+        else owner == scope or owner.startswith(scope + ".")
+    )
 
 
 def _private_owner(path: str):
@@ -186,7 +216,10 @@ def _private_uses(tree, mod: str, is_package: bool):
         elif isinstance(node, ast.ImportFrom):
             base = node.module or ""
             if node.level:
-                base = ".".join(pkg_parts[: len(pkg_parts) - node.level + 1] + ([node.module] if node.module else []))
+                base = ".".join(
+                    pkg_parts[: len(pkg_parts) - node.level + 1]
+                    + ([node.module] if node.module else [])
+                )
             if not base.startswith("contactnet"):
                 continue
             for a in node.names:
@@ -210,7 +243,9 @@ def _violations(sources):
         sc = scope[mod]
         for kind, name, owner in _private_uses(tree, mod, sources[mod][1]):
             if kind == "import":
-                if owner is None or any(name == h or name.startswith(h + ".") for h in SHARED_HELPERS):
+                if owner is None or any(
+                    name == h or name.startswith(h + ".") for h in SHARED_HELPERS
+                ):
                     continue
                 if sc != "contactnet" and name.startswith(sc + "."):
                     continue  # inside the module's own subpackage (which may be private itself, _cli)
@@ -237,14 +272,19 @@ def test_the_private_name_check_sees_violations(tmp_path):
     (pkg / "graph").mkdir(parents=True)
     (pkg / "analysis").mkdir()
     (pkg / "graph" / "_net.py").write_text("class N:\n    def f(self):\n        self._seeds = 1\n")
-    (pkg / "graph" / "_other.py").write_text("from ._net import N\n\ndef g(n):\n    return n._seeds\n")
+    (pkg / "graph" / "_other.py").write_text(
+        "from ._net import N\n\ndef g(n):\n    return n._seeds\n"
+    )
     (pkg / "analysis" / "_a.py").write_text(
         "from ..graph._net import N\nfrom .._args import check_r\nfrom ._b import _h\n\n"
-        "def f(n, s):\n    return n._seeds, s._private_thing, s.__len__, n._replace\n")
+        "def f(n, s):\n    return n._seeds, s._private_thing, s.__len__, n._replace\n"
+    )
     (pkg / "analysis" / "_b.py").write_text("def _h():\n    pass\n")
     (pkg / "cli.py").write_text("from ._cli import run\nfrom .graph._net import N\n")
     (pkg / "_cli").mkdir()
-    (pkg / "_cli" / "a.py").write_text("from ._common import x\nfrom .._rgg import rgg, _helper\nfrom .. import rgg_ensemble\n")
+    (pkg / "_cli" / "a.py").write_text(
+        "from ._common import x\nfrom .._rgg import rgg, _helper\nfrom .. import rgg_ensemble\n"
+    )
     sources = {
         "contactnet.graph._net": (pkg / "graph" / "_net.py", False),
         "contactnet.graph._other": (pkg / "graph" / "_other.py", False),

@@ -85,7 +85,9 @@ def test_expected_mean_degree_tends_to_requested_value():
     t = 0.3
     a, b = rng.random((2, 400_000, 2))
     mc = (np.linalg.norm(a - b, axis=1) <= t).mean()
-    assert mc == pytest.approx(math.pi * t**2 - 8 / 3 * t**3 + t**4 / 2, abs=4 * math.sqrt(mc / 4e5))
+    assert mc == pytest.approx(
+        math.pi * t**2 - 8 / 3 * t**3 + t**4 / 2, abs=4 * math.sqrt(mc / 4e5)
+    )
     a, b = rng.random((2, 400_000, 3))
     mc = (np.linalg.norm(a - b, axis=1) <= t).mean()
     want = 4 / 3 * math.pi * t**3 - 1.5 * math.pi * t**4 + 1.6 * t**5 - t**6 / 6
@@ -129,8 +131,15 @@ def test_same_seed_same_graph():
 
 @pytest.mark.parametrize(
     "kwargs",
-    [dict(L=0), dict(L=5, density=-1), dict(L=5, mean_degree=0), dict(L=5, dim=4),
-     dict(L=5, boundary=0), dict(L=5, n_points="grid"), dict(L=float("nan"))],
+    [
+        dict(L=0),
+        dict(L=5, density=-1),
+        dict(L=5, mean_degree=0),
+        dict(L=5, dim=4),
+        dict(L=5, boundary=0),
+        dict(L=5, n_points="grid"),
+        dict(L=float("nan")),
+    ],
 )
 def test_bad_parameters(kwargs):
     with pytest.raises(ValueError):

@@ -40,8 +40,15 @@ def run_dir(tmp_path):
 
 
 def _inputs(d):
-    return [str(d / SAMPLE.name), "--particles", str(d / Path(OPTS["particles"]).name),
-            "--input-script", str(d / Path(OPTS["input_script"]).name), "--walls", "types:2"]
+    return [
+        str(d / SAMPLE.name),
+        "--particles",
+        str(d / Path(OPTS["particles"]).name),
+        "--input-script",
+        str(d / Path(OPTS["input_script"]).name),
+        "--walls",
+        "types:2",
+    ]
 
 
 def _snapshot(d: Path):
@@ -51,8 +58,10 @@ def _snapshot(d: Path):
 @pytest.fixture
 def no_analysis(monkeypatch):
     """Fail the test if the analysis starts: refusals must come before any work."""
+
     def boom(*a, **k):
         raise AssertionError("the analysis ran before the output was checked")
+
     monkeypatch.setattr(_report, "build_report", boom)
 
 
@@ -72,10 +81,16 @@ def test_analyze_never_deletes_a_foreign_directory(tmp_path, capsys, no_analysis
 
 @pytest.mark.parametrize("command", ["analyze", "export-vtk", "ingest"])
 @pytest.mark.parametrize("where", ["input folder", "parent of inputs", ".", "..", "an input"])
-def test_output_naming_the_inputs_or_cwd_is_refused_before_work(run_dir, monkeypatch, capsys, no_analysis,
-                                                                  command, where):
-    out = {"input folder": str(run_dir), "parent of inputs": str(run_dir.parent), ".": ".", "..": "..",
-           "an input": str(run_dir / SAMPLE.name)}[where]
+def test_output_naming_the_inputs_or_cwd_is_refused_before_work(
+    run_dir, monkeypatch, capsys, no_analysis, command, where
+):
+    out = {
+        "input folder": str(run_dir),
+        "parent of inputs": str(run_dir.parent),
+        ".": ".",
+        "..": "..",
+        "an input": str(run_dir / SAMPLE.name),
+    }[where]
     monkeypatch.chdir(run_dir)
     before = _snapshot(run_dir.parent)
     argv = [command, *_inputs(run_dir), "-o", out, "--overwrite"]
@@ -91,10 +106,31 @@ def test_the_same_rule_holds_for_ingest_export_and_to_parquet(tmp_path, capsys):
     foreign = tmp_path / "mine"
     foreign.mkdir()
     (foreign / "notes.txt").write_text("keep me")
-    for argv in (["ingest", str(SAMPLE), "--particles", OPTS["particles"], "--input-script",
-                  OPTS["input_script"], "-o", str(foreign), "--overwrite", "--no-progress"],
-                 ["export-vtk", str(SAMPLE), "--particles", OPTS["particles"], "--input-script",
-                  OPTS["input_script"], "-o", str(foreign), "--overwrite"]):
+    for argv in (
+        [
+            "ingest",
+            str(SAMPLE),
+            "--particles",
+            OPTS["particles"],
+            "--input-script",
+            OPTS["input_script"],
+            "-o",
+            str(foreign),
+            "--overwrite",
+            "--no-progress",
+        ],
+        [
+            "export-vtk",
+            str(SAMPLE),
+            "--particles",
+            OPTS["particles"],
+            "--input-script",
+            OPTS["input_script"],
+            "-o",
+            str(foreign),
+            "--overwrite",
+        ],
+    ):
         assert main(argv) == 1
         assert "not a contactnet" in capsys.readouterr().err
     with pytest.raises(OutputError, match="never deletes") as e:
@@ -105,7 +141,19 @@ def test_the_same_rule_holds_for_ingest_export_and_to_parquet(tmp_path, capsys):
 
 
 def test_rgg_scaling_follows_the_output_rule(tmp_path, capsys):
-    argv = ["rgg-scaling", "--sizes", "8", "10", "12", "--configs", "6", "--stats", "3", "--n-boot", "20"]
+    argv = [
+        "rgg-scaling",
+        "--sizes",
+        "8",
+        "10",
+        "12",
+        "--configs",
+        "6",
+        "--stats",
+        "3",
+        "--n-boot",
+        "20",
+    ]
     foreign = tmp_path / "mine"
     foreign.mkdir()
     (foreign / "estimates.csv").write_text("my own table")
@@ -115,18 +163,33 @@ def test_rgg_scaling_follows_the_output_rule(tmp_path, capsys):
     out = tmp_path / "fss"
     assert main([*argv, "--out", str(out)]) == 0
     written = sorted(p.name for p in out.iterdir())
-    assert {"estimates.csv", "sizes.csv", "collapse.parquet", "per_config.parquet", MARKER} <= set(written)
+    assert {"estimates.csv", "sizes.csv", "collapse.parquet", "per_config.parquet", MARKER} <= set(
+        written
+    )
     first = _snapshot(out)
     assert main([*argv, "--out", str(out)]) == 1  # no silent overwrite
     assert "Pass --overwrite" in capsys.readouterr().err and _snapshot(out) == first
     assert main([*argv, "--out", str(out), "--overwrite"]) == 0
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["fss", "mine"]  # no temporary, no lock left
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "fss",
+        "mine",
+    ]  # no temporary, no lock left
 
 
 def test_a_previous_output_is_replaced_only_with_overwrite(tmp_path, capsys):
     out = tmp_path / "vtk"
-    argv = ["export-vtk", str(SAMPLE), "--particles", OPTS["particles"], "--input-script", OPTS["input_script"],
-            "-o", str(out), "--frames", str(cn.read(SAMPLE, **OPTS).frames[0])]
+    argv = [
+        "export-vtk",
+        str(SAMPLE),
+        "--particles",
+        OPTS["particles"],
+        "--input-script",
+        OPTS["input_script"],
+        "-o",
+        str(out),
+        "--frames",
+        str(cn.read(SAMPLE, **OPTS).frames[0]),
+    ]
     assert main(argv) == 0
     assert json.loads((out / MARKER).read_text())["kind"] == "vtk"
     first = _snapshot(out)
@@ -135,7 +198,9 @@ def test_a_previous_output_is_replaced_only_with_overwrite(tmp_path, capsys):
     assert "Pass --overwrite to replace it" in err and "overwrite=True" not in err
     assert _snapshot(out) == first
     assert main([*argv, "--overwrite"]) == 0
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["vtk"]  # no temporary, no old copy, no lock
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "vtk"
+    ]  # no temporary, no old copy, no lock
     # a contactnet output of another kind is not replaced either
     ds_dir = tmp_path / "ds"
     cn.datasets.load("lattice-2d").to_parquet(ds_dir)
@@ -157,7 +222,10 @@ def test_failed_replacement_keeps_the_old_output(tmp_path, monkeypatch):
         return real(a, b)
 
     monkeypatch.setattr(os, "rename", flaky)
-    with pytest.raises(OSError, match="injected"), atomic_directory(out, kind="report", overwrite=True) as d:
+    with (
+        pytest.raises(OSError, match="injected"),
+        atomic_directory(out, kind="report", overwrite=True) as d,
+    ):
         (d / "a.txt").write_text("new")
     monkeypatch.undo()
     assert (out / "a.txt").read_text() == "old"
@@ -170,9 +238,14 @@ def test_symlink_and_file_outputs_are_refused(tmp_path):
     (tmp_path / "link").symlink_to(tmp_path / "target")
     (tmp_path / "file").write_text("f")
     for name in ("link", "file"):
-        with pytest.raises(OutputError), atomic_directory(tmp_path / name, kind="report", overwrite=True):
+        with (
+            pytest.raises(OutputError),
+            atomic_directory(tmp_path / name, kind="report", overwrite=True),
+        ):
             pass
-    assert (tmp_path / "target" / "x").read_text() == "x" and (tmp_path / "file").read_text() == "f"
+    assert (tmp_path / "target" / "x").read_text() == "x" and (
+        tmp_path / "file"
+    ).read_text() == "f"
 
 
 # ------------------------------------------------------ files given as flags
@@ -226,8 +299,12 @@ def test_second_writer_fails_clearly_and_the_dataset_is_one_complete_write(tmp_p
         assert isinstance(e.value, BlockingIOError)
         if existing:
             with pytest.raises(OutputLockedError):
-                p = pd.DataFrame({"id": [1, 2], "x": [0.0, 0.9], "y": [0.0, 0.0], "radius": [0.5, 0.5]})
-                cn.open(path).append(cn.Snapshot.from_pandas(p, None, cn.Box([-1, -1], [2, 2]), frame=99))
+                p = pd.DataFrame(
+                    {"id": [1, 2], "x": [0.0, 0.9], "y": [0.0, 0.0], "radius": [0.5, 0.5]}
+                )
+                cn.open(path).append(
+                    cn.Snapshot.from_pandas(p, None, cn.Box([-1, -1], [2, 2]), frame=99)
+                )
     finally:
         assert proc.wait(timeout=120) == 0
     ds = cn.open(path).validate()
@@ -237,12 +314,32 @@ def test_second_writer_fails_clearly_and_the_dataset_is_one_complete_write(tmp_p
 
 def test_concurrent_cli_ingests_leave_exactly_one_complete_dataset(tmp_path):
     out = tmp_path / "ds"
-    argv = [sys.executable, "-m", "contactnet", "ingest", str(SAMPLE), "--particles", OPTS["particles"],
-            "--input-script", OPTS["input_script"], "-o", str(out), "--no-progress"]
+    argv = [
+        sys.executable,
+        "-m",
+        "contactnet",
+        "ingest",
+        str(SAMPLE),
+        "--particles",
+        OPTS["particles"],
+        "--input-script",
+        OPTS["input_script"],
+        "-o",
+        str(out),
+        "--no-progress",
+    ]
     n_frames = len(cn.read(SAMPLE, **OPTS))
     for overwrite in ([], ["--overwrite"], ["--overwrite"]):
-        procs = [subprocess.Popen(argv + overwrite, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                  text=True) for _ in range(2)]
+        procs = [
+            subprocess.Popen(
+                argv + overwrite,
+                env=ENV,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+                text=True,
+            )
+            for _ in range(2)
+        ]
         results = [(p.wait(timeout=300), p.stderr.read()) for p in procs]
         for p in procs:
             p.stdout.close()
@@ -250,7 +347,7 @@ def test_concurrent_cli_ingests_leave_exactly_one_complete_dataset(tmp_path):
         for rc, err in results:
             assert rc in (0, 1), err
             if rc:
-                assert ("is writing" in err or "already exists" in err), err
+                assert "is writing" in err or "already exists" in err, err
                 assert "Traceback" not in err and "OSError" not in err, err
         assert any(rc == 0 for rc, _ in results) or overwrite == []
         ds = cn.open(out).validate()
@@ -272,7 +369,9 @@ def _fake_temporary(out: Path, pid: int, host=None):
 
     tmp = out.parent / f".{out.name}.tmp-0123456789abcdef"
     tmp.mkdir()
-    (tmp / MARKER).write_text(json.dumps({"kind": "dataset", "pid": pid, "host": host or socket.gethostname()}))
+    (tmp / MARKER).write_text(
+        json.dumps({"kind": "dataset", "pid": pid, "host": host or socket.gethostname()})
+    )
     (tmp / "part-x.particles.parquet").write_bytes(b"half written")
     return tmp
 
@@ -332,20 +431,43 @@ def test_writer_killed_between_its_renames_gets_the_old_output_back(tmp_path):
 # ------------------------------------------------------------ report content
 def _fake_report():
     nan = float("nan")
-    summary = {"contactnet_version": cn.__version__, "frames": 2, "frames_in_input": 2, "frames_used": [0, 1],
-               "frames_left_out": [], "frame_selection": "all frames", "dim": 2, "particles_per_frame": 10,
-               "contacts_first_frame": 5, "seed": 0, "seed_fraction": 0.1, "free_surface_axes": [],
-               "r_star_mean": nan, "r_star_median": nan, "r_star_std": np.float64("nan"),
-               "frames_spanning_at_r0": 0, "r_c": nan, "r_c_method": "test", "r_c_bootstrap_std": nan,
-               "r_c_ci95": [nan, float("inf")], "r_analysis": 0.6, "P_at_r_analysis": 0.0, "fn_mean_all": 1.0,
-               "C_F_power_a": nan, "C_F_power_b": nan, "spanning_axes": [], "F_star_rel_mean": nan,
-               "r_m_at_F_star": nan}
+    summary = {
+        "contactnet_version": cn.__version__,
+        "frames": 2,
+        "frames_in_input": 2,
+        "frames_used": [0, 1],
+        "frames_left_out": [],
+        "frame_selection": "all frames",
+        "dim": 2,
+        "particles_per_frame": 10,
+        "contacts_first_frame": 5,
+        "seed": 0,
+        "seed_fraction": 0.1,
+        "free_surface_axes": [],
+        "r_star_mean": nan,
+        "r_star_median": nan,
+        "r_star_std": np.float64("nan"),
+        "frames_spanning_at_r0": 0,
+        "r_c": nan,
+        "r_c_method": "test",
+        "r_c_bootstrap_std": nan,
+        "r_c_ci95": [nan, float("inf")],
+        "r_analysis": 0.6,
+        "P_at_r_analysis": 0.0,
+        "fn_mean_all": 1.0,
+        "C_F_power_a": nan,
+        "C_F_power_b": nan,
+        "spanning_axes": [],
+        "F_star_rel_mean": nan,
+        "r_m_at_F_star": nan,
+    }
     return _report.Report(summary, {"percolation": pd.DataFrame({"r": [0.5], "P": [nan]})})
 
 
 def _strict(text):
     def refuse(name):
         raise ValueError(f"not strict JSON: {name}")
+
     return json.loads(text, parse_constant=refuse)
 
 

@@ -32,7 +32,9 @@ def test_tutorial_committed_without_outputs():
     nb = nbformat.read(NOTEBOOK, as_version=4)
     code = [c for c in nb.cells if c.cell_type == "code"]
     assert code
-    assert not [c for c in code if c.get("outputs")], "clear the notebook's outputs before committing"
+    assert not [c for c in code if c.get("outputs")], (
+        "clear the notebook's outputs before committing"
+    )
     assert NOTEBOOK.stat().st_size < 50_000
 
 
@@ -42,8 +44,9 @@ def test_tutorial_notebook_executes(tmp_path, monkeypatch):
     # the suite sets MPLBACKEND=Agg; a notebook kernel should use its inline backend
     monkeypatch.delenv("MPLBACKEND", raising=False)
     nb = nbformat.read(NOTEBOOK, as_version=4)
-    client = nbclient.NotebookClient(nb, timeout=300, kernel_name="python3",
-                                     resources={"metadata": {"path": str(tmp_path)}})
+    client = nbclient.NotebookClient(
+        nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
+    )
     client.execute()
     code = [c for c in nb.cells if c.cell_type == "code"]
     outputs = [o for c in code for o in c.get("outputs", [])]
@@ -72,7 +75,9 @@ def test_tutorial_notebook_executes(tmp_path, monkeypatch):
 
     # the report was written by `contactnet analyze` in the user's folder
     report = _text(_cell(nb, 'main(["analyze"'))
-    summary = json.loads(report[report.index("{"):report.rindex("}") + 1])
+    summary = json.loads(report[report.index("{") : report.rindex("}") + 1])
     assert summary["frames"] == 2
     assert summary["r_star_mean"] == pytest.approx(expected)
-    assert "exact percolation threshold r*" in str(_cell(nb, "summary.md").outputs[0]["data"]["text/markdown"])
+    assert "exact percolation threshold r*" in str(
+        _cell(nb, "summary.md").outputs[0]["data"]["text/markdown"]
+    )

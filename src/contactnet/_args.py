@@ -142,8 +142,12 @@ def check_seeds(seeds, who: str):
     """
     if isinstance(seeds, str):
         if seeds not in SEED_CHOICES:
-            raise bad("seeds", who, "'random', 'strong', 'walls', contact rows, a boolean mask or (i, j) pairs",
-                      seeds)
+            raise bad(
+                "seeds",
+                who,
+                "'random', 'strong', 'walls', contact rows, a boolean mask or (i, j) pairs",
+                seeds,
+            )
         return seeds
     arr = np.asarray(seeds)
     if arr.dtype == bool:
@@ -153,11 +157,21 @@ def check_seeds(seeds, who: str):
     if arr.size == 0:
         return np.zeros(0, np.int64)
     if not np.issubdtype(arr.dtype, np.integer):
-        raise bad("seeds", who, "'random', 'strong', 'walls', integer contact rows, a boolean mask or integer "
-                  "(i, j) pairs", arr, cls=TypeError)
+        raise bad(
+            "seeds",
+            who,
+            "'random', 'strong', 'walls', integer contact rows, a boolean mask or integer "
+            "(i, j) pairs",
+            arr,
+            cls=TypeError,
+        )
     if arr.ndim > 2 or (arr.ndim == 2 and arr.shape[1] != 2):
-        raise bad("seeds", who, "1-D contact rows or a (k, 2) array of particle-id pairs",
-                  f"an array of shape {arr.shape}")
+        raise bad(
+            "seeds",
+            who,
+            "1-D contact rows or a (k, 2) array of particle-id pairs",
+            f"an array of shape {arr.shape}",
+        )
     return arr.astype(np.int64)
 
 

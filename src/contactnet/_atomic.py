@@ -36,7 +36,14 @@ from pathlib import Path
 from ._version import __version__
 from .errors import OutputError, OutputLockedError
 
-__all__ = ["MARKER", "atomic_directory", "check_output", "clean_stale", "output_kind", "output_lock"]
+__all__ = [
+    "MARKER",
+    "atomic_directory",
+    "check_output",
+    "clean_stale",
+    "output_kind",
+    "output_lock",
+]
 
 log = logging.getLogger(__name__)
 
@@ -45,9 +52,13 @@ MARKER = ".contactnet-output"
 
 
 def _writer_record(kind: str) -> dict:
-    return {"kind": kind, "contactnet_version": __version__, "pid": os.getpid(),
-            "host": socket.gethostname(),
-            "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}
+    return {
+        "kind": kind,
+        "contactnet_version": __version__,
+        "pid": os.getpid(),
+        "host": socket.gethostname(),
+        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+    }
 
 
 def write_marker(directory: Path, kind: str) -> None:
@@ -97,18 +108,26 @@ def check_output(out, *, kind: str, overwrite: bool = False, inputs=()) -> Path:
     where = out.resolve()
     cwd = Path.cwd().resolve()
     if where == cwd or where in cwd.parents:
-        raise OutputError(f"Cannot write a {kind} to '{out}': it is the current directory or one of its "
-                          "parents. Name a new directory for the output.")
+        raise OutputError(
+            f"Cannot write a {kind} to '{out}': it is the current directory or one of its "
+            "parents. Name a new directory for the output."
+        )
     for text in inputs:
         inp = _input_dir(text)
         if inp == where or where in inp.parents:
-            raise OutputError(f"Cannot write a {kind} to '{out}': it holds the input '{text}'. "
-                              "Name a directory apart from the inputs.")
+            raise OutputError(
+                f"Cannot write a {kind} to '{out}': it holds the input '{text}'. "
+                "Name a directory apart from the inputs."
+            )
         if inp.is_dir() and inp in where.parents:
-            raise OutputError(f"Cannot write a {kind} to '{out}': it lies inside the input directory "
-                              f"'{text}'. Name a directory apart from the inputs.")
+            raise OutputError(
+                f"Cannot write a {kind} to '{out}': it lies inside the input directory "
+                f"'{text}'. Name a directory apart from the inputs."
+            )
     if out.is_symlink():
-        raise OutputError(f"Cannot write a {kind} to '{out}': it is a symbolic link. Name a directory.")
+        raise OutputError(
+            f"Cannot write a {kind} to '{out}': it is a symbolic link. Name a directory."
+        )
     if not out.exists():
         return out
     if not out.is_dir():
@@ -123,10 +142,14 @@ def check_output(out, *, kind: str, overwrite: bool = False, inputs=()) -> Path:
             "directory, even with overwrite=True. Name another directory."
         )
     if found != kind:
-        raise OutputError(f"Cannot write a {kind} to '{out}': it holds a contactnet {found}. "
-                          "Name another directory.")
+        raise OutputError(
+            f"Cannot write a {kind} to '{out}': it holds a contactnet {found}. "
+            "Name another directory."
+        )
     if not overwrite:
-        raise OutputError(f"A contactnet {kind} already exists at '{out}'. Pass overwrite=True to replace it.")
+        raise OutputError(
+            f"A contactnet {kind} already exists at '{out}'. Pass overwrite=True to replace it."
+        )
     return out
 
 
@@ -170,7 +193,9 @@ def output_lock(out):
             except ValueError:
                 holder = {}
             os.close(fd)
-            who = f" (pid {holder.get('pid')} on {holder.get('host')})" if holder.get("pid") else ""
+            who = (
+                f" (pid {holder.get('pid')} on {holder.get('host')})" if holder.get("pid") else ""
+            )
             raise OutputLockedError(
                 f"Another contactnet process{who} is writing '{out}' right now. Wait for it to finish, "
                 "or write to another directory."
@@ -222,17 +247,28 @@ def clean_stale(out) -> list[Path]:
     for p in sorted(parent.iterdir()):
         if not p.name.startswith(prefix) or not p.is_dir() or p.is_symlink():
             continue
-        rest = p.name[len(prefix):]
+        rest = p.name[len(prefix) :]
         if rest.startswith("tmp-"):
             rec = _read_marker(p) or {}
             pid = rec.get("pid")
-            if rec.get("host") == host and isinstance(pid, int) and pid != os.getpid() and not _pid_alive(pid):
+            if (
+                rec.get("host") == host
+                and isinstance(pid, int)
+                and pid != os.getpid()
+                and not _pid_alive(pid)
+            ):
                 shutil.rmtree(p, ignore_errors=True)
                 removed.append(p)
                 log.info("removed %s, left by writer pid %s that is no longer running", p, pid)
             else:
-                log.warning("left %s in place: its writer (pid %s on %s) may still be running; remove it by "
-                            "hand if no contactnet process is writing '%s'", p, pid, rec.get("host"), out)
+                log.warning(
+                    "left %s in place: its writer (pid %s on %s) may still be running; remove it by "
+                    "hand if no contactnet process is writing '%s'",
+                    p,
+                    pid,
+                    rec.get("host"),
+                    out,
+                )
         elif rest.startswith("old-"):
             if not out.exists():
                 os.rename(p, out)

@@ -62,8 +62,12 @@ def to_vtk(snapshot, path, *, r: float | None = None, binary: bool = True) -> tu
     x = snapshot.positions
     pts = np.zeros((len(p), 3))
     pts[:, :dim] = x
-    pdata = {"radius": p["radius"].to_numpy(), "id": p["id"].to_numpy(np.int64),
-             "type": p["type"].to_numpy(np.int32), "wall": p["wall"].to_numpy().astype(np.int8)}
+    pdata = {
+        "radius": p["radius"].to_numpy(),
+        "id": p["id"].to_numpy(np.int64),
+        "type": p["type"].to_numpy(np.int32),
+        "wall": p["wall"].to_numpy().astype(np.int8),
+    }
     for col in ("vx", "vy", "vz", "fx", "fy", "fz"):
         if col in p.columns:
             pdata[col] = p[col].to_numpy()
@@ -76,8 +80,12 @@ def to_vtk(snapshot, path, *, r: float | None = None, binary: bool = True) -> tu
     cpts = np.zeros((2 * m, 3))
     cpts[0::2, :dim] = x[ci]
     cpts[1::2, :dim] = x[ci] + d
-    cdata = {"fn": c["fn"].to_numpy(), "ft": c["ft"].to_numpy(),
-             "i": c["i"].to_numpy(np.int64), "j": c["j"].to_numpy(np.int64)}
+    cdata = {
+        "fn": c["fn"].to_numpy(),
+        "ft": c["ft"].to_numpy(),
+        "i": c["i"].to_numpy(np.int64),
+        "j": c["j"].to_numpy(np.int64),
+    }
     if r is not None:
         from .graph import LinearityNetwork
 
@@ -87,8 +95,11 @@ def to_vtk(snapshot, path, *, r: float | None = None, binary: bool = True) -> tu
         labels[rows] = _weak_labels(net, rows, r)
         cdata["cluster"] = labels
         cdata["linearity_subnetwork"] = (labels >= 0).astype(np.int8)
-    lines = meshio.Mesh(cpts, [("line", np.arange(2 * m).reshape(-1, 2))],
-                        cell_data={k: [v] for k, v in cdata.items()})
+    lines = meshio.Mesh(
+        cpts,
+        [("line", np.arange(2 * m).reshape(-1, 2))],
+        cell_data={k: [v] for k, v in cdata.items()},
+    )
     out_p = base.with_name(base.name + ".particles" + ext)
     out_c = base.with_name(base.name + ".contacts" + ext)
     fmt = "vtu" if ext == ".vtu" else "vtk"

@@ -33,8 +33,10 @@ def parse_id_list(text: str, what: str) -> list[int]:
             a = int(lo)
             b = int(hi) if sep else a
         except ValueError:
-            raise ParameterError(f"{what} must be integers and ranges a-b joined by commas (e.g. '3,5-8'). "
-                                 f"Got {text!r} instead.") from None
+            raise ParameterError(
+                f"{what} must be integers and ranges a-b joined by commas (e.g. '3,5-8'). "
+                f"Got {text!r} instead."
+            ) from None
         if b < a:
             raise ParameterError(f"{what}: the range {part!r} ends below its start. Got {text!r}.")
         out.extend(range(a, b + 1))
@@ -100,10 +102,14 @@ def static_frames(ds, *, threshold: float | None = None, criterion: str = "auto"
     from .errors import DataError, ParameterError
 
     if criterion not in ("auto", "force", "velocity"):
-        raise ParameterError(f"The 'criterion' parameter of static_frames must be 'auto', 'force' or "
-                             f"'velocity'. Got {criterion!r} instead.")
+        raise ParameterError(
+            f"The 'criterion' parameter of static_frames must be 'auto', 'force' or "
+            f"'velocity'. Got {criterion!r} instead."
+        )
     if threshold is not None and not threshold >= 0:
-        raise ParameterError(f"The 'threshold' parameter of static_frames must be >= 0. Got {threshold!r} instead.")
+        raise ParameterError(
+            f"The 'threshold' parameter of static_frames must be >= 0. Got {threshold!r} instead."
+        )
     rows = [(k, int(s.frame), *_grain_measures(s)) for k, s in enumerate(ds)]
     t = pd.DataFrame(rows, columns=["index", "frame", "residual", "kinetic", "n_grain_contacts"])
     has_f, has_v = t["residual"].notna().any(), t["kinetic"].notna().any()
@@ -111,11 +117,17 @@ def static_frames(ds, *, threshold: float | None = None, criterion: str = "auto"
     if crit == "auto":
         crit = "force" if has_f else "velocity" if has_v else None
     if crit is None or (crit == "force" and not has_f) or (crit == "velocity" and not has_v):
-        what = "particle forces (fx fy fz) and grain contacts" if crit == "force" else \
-            "particle velocities (vx vy vz)" if crit == "velocity" else \
-            "particle forces (fx fy fz) or velocities (vx vy vz)"
-        raise DataError(f"static_frames needs {what} in the particle file to tell static frames; "
-                        "this input has none. Choose the frames by id or --last instead.")
+        what = (
+            "particle forces (fx fy fz) and grain contacts"
+            if crit == "force"
+            else "particle velocities (vx vy vz)"
+            if crit == "velocity"
+            else "particle forces (fx fy fz) or velocities (vx vy vz)"
+        )
+        raise DataError(
+            f"static_frames needs {what} in the particle file to tell static frames; "
+            "this input has none. Choose the frames by id or --last instead."
+        )
     criterion = crit
     thr = STATIC_THRESHOLDS[criterion] if threshold is None else float(threshold)
     if criterion == "force":
@@ -127,15 +139,37 @@ def static_frames(ds, *, threshold: float | None = None, criterion: str = "auto"
         value = kin / peak if peak > 0 else np.where(np.isfinite(kin), 0.0, np.nan)
         label = "kinetic energy per grain / the run's largest"
     static = np.isfinite(value) & (value <= thr) & (t["n_grain_contacts"].to_numpy() > 0)
-    reason = np.where(t["n_grain_contacts"].to_numpy() == 0, "no grain contacts",
-                      np.where(~np.isfinite(value), f"no {criterion} data",
-                               np.where(static, "", [f"moving: {label} = {v:.3g} > {thr:g}" for v in value])))
-    return pd.DataFrame({"index": t["index"], "frame": t["frame"], "criterion": criterion, "value": value,
-                         "threshold": thr, "static": static, "reason": reason})
+    reason = np.where(
+        t["n_grain_contacts"].to_numpy() == 0,
+        "no grain contacts",
+        np.where(
+            ~np.isfinite(value),
+            f"no {criterion} data",
+            np.where(static, "", [f"moving: {label} = {v:.3g} > {thr:g}" for v in value]),
+        ),
+    )
+    return pd.DataFrame(
+        {
+            "index": t["index"],
+            "frame": t["frame"],
+            "criterion": criterion,
+            "value": value,
+            "threshold": thr,
+            "static": static,
+            "reason": reason,
+        }
+    )
 
 
-def select_frames(ds, *, frames=None, last: int | None = None, static: bool = False,
-                  static_threshold: float | None = None, static_criterion: str = "auto"):
+def select_frames(
+    ds,
+    *,
+    frames=None,
+    last: int | None = None,
+    static: bool = False,
+    static_threshold: float | None = None,
+    static_criterion: str = "auto",
+):
     """The frames of ``ds`` kept by ``frames`` (ids), then ``last`` (the last N), then ``static``.
 
     Returns
@@ -148,23 +182,29 @@ def select_frames(ds, *, frames=None, last: int | None = None, static: bool = Fa
     from .errors import DataError, ParameterError
     from .tables import Dataset
 
-    ids = np.asarray(ds.frames if isinstance(ds, Dataset) else [s.frame for s in ds], dtype=np.int64)
+    ids = np.asarray(
+        ds.frames if isinstance(ds, Dataset) else [s.frame for s in ds], dtype=np.int64
+    )
     keep = list(range(len(ids)))
     left, rules = [], []
     if frames is not None:
         want = {int(f) for f in frames}
         missing = sorted(want - set(ids.tolist()))
         if len(missing) == len(want):
-            raise DataError(f"None of the frames asked for ({sorted(want)[:5]}) is in the input "
-                            f"(frame ids: {ids[:5].tolist()}{' ...' if len(ids) > 5 else ''}).")
+            raise DataError(
+                f"None of the frames asked for ({sorted(want)[:5]}) is in the input "
+                f"(frame ids: {ids[:5].tolist()}{' ...' if len(ids) > 5 else ''})."
+            )
         left += [(k, "not in --frames") for k in keep if ids[k] not in want]
         keep = [k for k in keep if ids[k] in want]
         rules.append(f"frame ids {sorted(want)[:5]}{' ...' if len(want) > 5 else ''}")
     if last is not None:
         if int(last) < 1:
-            raise ParameterError(f"--last must be a positive number of frames. Got {last!r} instead.")
+            raise ParameterError(
+                f"--last must be a positive number of frames. Got {last!r} instead."
+            )
         left += [(k, f"before the last {int(last)}") for k in keep[: -int(last)]]
-        keep = keep[-int(last):]
+        keep = keep[-int(last) :]
         rules.append(f"the last {int(last)}")
     if static:
         # judged over the whole input, so the velocity criterion's reference is the run, not the selection
@@ -175,8 +215,10 @@ def select_frames(ds, *, frames=None, last: int | None = None, static: bool = Fa
         rules.append(f"static frames ({c} criterion, threshold {thr:g}; docs/api.md)")
         keep = [k for k in keep if ok[k]]
         if not keep:
-            raise DataError("No frame is static by the --static criterion: "
-                            + "; ".join(f"frame {int(ids[k])}: {r}" for k, r in sorted(left)[:5]))
+            raise DataError(
+                "No frame is static by the --static criterion: "
+                + "; ".join(f"frame {int(ids[k])}: {r}" for k, r in sorted(left)[:5])
+            )
     record = {
         "frames_used": ids[keep].tolist(),
         "frames_left_out": [{"frame": int(ids[k]), "reason": r} for k, r in sorted(left)],

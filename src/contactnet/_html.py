@@ -94,9 +94,17 @@ def _estimates(s: dict) -> list[dict]:
         row = {"key": key, "label": label, "low": None, "high": None}
         if isinstance(v, list | tuple):  # an interval
             ends = [_value(x) for x in v]
-            shown = "n/a" if undefined or any(e[1] == "" for e in ends) else f"[{ends[0][0]}, {ends[1][0]}]"
-            row.update(text=shown, value="", low=ends[0][1] if len(ends) else "",
-                       high=ends[1][1] if len(ends) > 1 else "")
+            shown = (
+                "n/a"
+                if undefined or any(e[1] == "" for e in ends)
+                else f"[{ends[0][0]}, {ends[1][0]}]"
+            )
+            row.update(
+                text=shown,
+                value="",
+                low=ends[0][1] if len(ends) else "",
+                high=ends[1][1] if len(ends) > 1 else "",
+            )
         else:
             text, value = ("n/a", "") if undefined else _value(v)
             row.update(text=text, value=value)
@@ -115,7 +123,12 @@ def _table(name: str, df) -> dict:
 def _figure(directory: Path, file: str, caption: str) -> dict:
     name, ext = file.rsplit(".", 1)
     data = base64.b64encode((directory / file).read_bytes()).decode("ascii")
-    return {"name": name, "caption": caption, "file": file, "src": f"data:{_MIME[ext]};base64,{data}"}
+    return {
+        "name": name,
+        "caption": caption,
+        "file": file,
+        "src": f"data:{_MIME[ext]};base64,{data}",
+    }
 
 
 def _versions() -> list[tuple[str, str]]:
@@ -123,13 +136,28 @@ def _versions() -> list[tuple[str, str]]:
     import pandas
     import scipy
 
-    return [("contactnet", __version__), ("Python", platform.python_version()), ("NumPy", np.__version__),
-            ("SciPy", scipy.__version__), ("pandas", pandas.__version__), ("Matplotlib", matplotlib.__version__),
-            ("platform", f"{platform.system()} {platform.machine()}")]
+    return [
+        ("contactnet", __version__),
+        ("Python", platform.python_version()),
+        ("NumPy", np.__version__),
+        ("SciPy", scipy.__version__),
+        ("pandas", pandas.__version__),
+        ("Matplotlib", matplotlib.__version__),
+        ("platform", f"{platform.system()} {platform.machine()}"),
+    ]
 
 
-def render_html(report, directory, figures, omitted=None, *, source: str = "", inputs=(), warnings=(),
-                parameters=None) -> str:
+def render_html(
+    report,
+    directory,
+    figures,
+    omitted=None,
+    *,
+    source: str = "",
+    inputs=(),
+    warnings=(),
+    parameters=None,
+) -> str:
     """The page of ``report``, whose figures ``[(file, caption)]`` are PNG or SVG files in ``directory``.
 
     ``inputs``: the input files (named in the provenance); ``warnings``: the
@@ -139,13 +167,23 @@ def render_html(report, directory, figures, omitted=None, *, source: str = "", i
     import jinja2
 
     s = report.summary
-    env = jinja2.Environment(loader=jinja2.PackageLoader("contactnet", "templates"),
-                             autoescape=True, undefined=jinja2.StrictUndefined)
-    params = {"seed": s["seed"], "seed_fraction": s["seed_fraction"], "frame_selection": s["frame_selection"],
-              "free_surface_axes": ", ".join(s["free_surface_axes"]) or "none",
-              "spanning_axes": ", ".join(s["spanning_axes"]) or "none"}
+    env = jinja2.Environment(
+        loader=jinja2.PackageLoader("contactnet", "templates"),
+        autoescape=True,
+        undefined=jinja2.StrictUndefined,
+    )
+    params = {
+        "seed": s["seed"],
+        "seed_fraction": s["seed_fraction"],
+        "frame_selection": s["frame_selection"],
+        "free_surface_axes": ", ".join(s["free_surface_axes"]) or "none",
+        "spanning_axes": ", ".join(s["spanning_axes"]) or "none",
+    }
     params.update({str(k): v for k, v in (parameters or {}).items() if v is not None})
-    params = {k: ", ".join(map(str, v)) if isinstance(v, list | tuple) else v for k, v in json_safe(params).items()}
+    params = {
+        k: ", ".join(map(str, v)) if isinstance(v, list | tuple) else v
+        for k, v in json_safe(params).items()
+    }
     return env.get_template("report.html.j2").render(
         s=s,
         source=source,

@@ -16,7 +16,8 @@ _NO_WALLS_ADVICE = (
     'Mark the walls when reading (walls={"types": [...]} or {"ids": [...]}, or walls="auto"), or give a free '
     'surface (a silo, a settled bed): cn.read(..., free_surface="auto") or "top", or '
     'Snapshot.with_free_surface("top") (or explicit sides with Snapshot.with_wall_sides), as contactnet analyze does for an open top (the grains within one mean '
-    "diameter of the highest one).")
+    "diameter of the highest one)."
+)
 
 
 def _sides_text(ax: str, side: str) -> str:
@@ -32,11 +33,17 @@ def no_walls_message(who: str, missing: dict, frames=None, n_frames: int | None 
     """
     if n_frames is None:
         where = " and ".join(_sides_text(ax, side) for ax, side in missing.items())
-        return (f"{who}: frame {frames} has no wall particles on {where} (not periodic), so nothing can "
-                f"span it and r* = -inf. {_NO_WALLS_ADVICE}")
-    groups = "; ".join(f"{_sides_text(ax, side)} in frame{'s' if len(fr) > 1 else ''} {frame_list(fr)}"
-                       for (ax, side), fr in missing.items())
+        return (
+            f"{who}: frame {frames} has no wall particles on {where} (not periodic), so nothing can "
+            f"span it and r* = -inf. {_NO_WALLS_ADVICE}"
+        )
+    groups = "; ".join(
+        f"{_sides_text(ax, side)} in frame{'s' if len(fr) > 1 else ''} {frame_list(fr)}"
+        for (ax, side), fr in missing.items()
+    )
     have = "has" if len(frames) == 1 else "have"
-    return (f"{who}: {len(frames)} of {n_frames} frames {have} no wall particles on a side of an axis that is not "
-            f"periodic ({groups}), so nothing spans there and r* = -inf (P = 0 in those frames). "
-            f"{_NO_WALLS_ADVICE}")
+    return (
+        f"{who}: {len(frames)} of {n_frames} frames {have} no wall particles on a side of an axis that is not "
+        f"periodic ({groups}), so nothing spans there and r* = -inf (P = 0 in those frames). "
+        f"{_NO_WALLS_ADVICE}"
+    )

@@ -72,23 +72,37 @@ def choose_r_c(mf, perc, *, seed: int = 0) -> dict:
 
         df = tt[tt["n_particles"].isin(sizes.index)].copy()
         df["L"] = df["n_particles"].astype(float) ** (1.0 / df["dim"].astype(float))
-        fss = finite_size_scaling(df[["L", "config", "r_star", "n_particles", "dim"]], n_boot=200, seed=seed,
-                                  collapse=False, progress=False)
+        fss = finite_size_scaling(
+            df[["L", "config", "r_star", "n_particles", "dim"]],
+            n_boot=200,
+            seed=seed,
+            collapse=False,
+            progress=False,
+        )
         est = fss.estimates.set_index("quantity")
         r_c = float(est.loc["r_c", "value"])
-        out.update(r_c=r_c, r_c_method=f"finite-size scaling of r* over {sizes.size} system sizes (eq. S11)",
-                   r_c_ci95=[float(est.loc["r_c", "ci_low"]), float(est.loc["r_c", "ci_high"])])
+        out.update(
+            r_c=r_c,
+            r_c_method=f"finite-size scaling of r* over {sizes.size} system sizes (eq. S11)",
+            r_c_ci95=[float(est.loc["r_c", "ci_low"]), float(est.loc["r_c", "ci_high"])],
+        )
     elif np.isfinite(mf.r_c):
         r_c = float(mf.r_c)
-        out.update(r_c=r_c, r_c_method="peak of the mean cluster force F̄n(r), random seeds (paper Fig. 3b, "
-                   f"S2.1): {mf.r_c_reason}")
+        out.update(
+            r_c=r_c,
+            r_c_method="peak of the mean cluster force F̄n(r), random seeds (paper Fig. 3b, "
+            f"S2.1): {mf.r_c_reason}",
+        )
     else:
         r_c = float("nan")
         out.update(r_c=r_c, r_c_method=f"no r_c from the mean cluster force ({mf.r_c_reason})")
     if np.isfinite(r_c):
         r_use, how = r_c, "r_c"
     elif finite.size:
-        r_use, how = float(np.median(finite)), "the median threshold r* (P = 1/2), since r_c is undefined"
+        r_use, how = (
+            float(np.median(finite)),
+            "the median threshold r* (P = 1/2), since r_c is undefined",
+        )
     else:
         r_use, how = 0.6, "r = 0.6 (no r_c and no frame spans)"
     r_use = float(np.clip(np.round(r_use, 4), 0.01, 1.0))
@@ -138,9 +152,21 @@ class _FreeSurfaceView:
         return complete_free_surface(self._ds[k], free_surface=self._free)[0]
 
 
-def build_report(ds, *, seed: int = 0, axis=None, seed_fraction: float = 0.1, n_jobs=None,
-                 progress=None, n_boot: int = 200, free_surface="auto", frames=None, last=None,
-                 static: bool = False, static_threshold=None) -> Report:
+def build_report(
+    ds,
+    *,
+    seed: int = 0,
+    axis=None,
+    seed_fraction: float = 0.1,
+    n_jobs=None,
+    progress=None,
+    n_boot: int = 200,
+    free_surface="auto",
+    frames=None,
+    last=None,
+    static: bool = False,
+    static_threshold=None,
+) -> Report:
     """Compute the paper's statistics for a dataset.
 
     Parameters
@@ -184,19 +210,31 @@ def build_report(ds, *, seed: int = 0, axis=None, seed_fraction: float = 0.1, n_
     from ._frames import select_frames
 
     n_input = len(ds)
-    ds, selection = select_frames(ds, frames=frames, last=last, static=static, static_threshold=static_threshold)
+    ds, selection = select_frames(
+        ds, frames=frames, last=last, static=static, static_threshold=static_threshold
+    )
     first = ds[0]
     if not any(snap.has_forces for snap in ds):
         from .errors import ContactnetError
 
-        raise ContactnetError("The input has no contact forces (fn); contactnet analyze needs them.")
+        raise ContactnetError(
+            "The input has no contact forces (fn); contactnet analyze needs them."
+        )
     free_axes = {a for snap in ds for a in snap.free_surfaces(free_surface)}
     if free_axes:
         # lazily, one frame at a time: a disk-backed dataset is never held in memory
         ds = _FreeSurfaceView(ds, free_surface)
     window = 5
-    mf = mean_force(ds, seed=seed, seed_fraction=seed_fraction, axis=axis, window=window, n_boot=n_boot,
-                    progress=progress, n_jobs=n_jobs)
+    mf = mean_force(
+        ds,
+        seed=seed,
+        seed_fraction=seed_fraction,
+        axis=axis,
+        window=window,
+        n_boot=n_boot,
+        progress=progress,
+        n_jobs=n_jobs,
+    )
     perc = mf.percolation
     ptab = perc.to_frame()
     thr = perc.thresholds
@@ -209,18 +247,34 @@ def build_report(ds, *, seed: int = 0, axis=None, seed_fraction: float = 0.1, n_
     fc = force_correlation(ds, r_use, seed=seed, progress=progress)
     fd = force_distribution(ds, r=[None, r_use], seed=seed, progress=progress).to_frame()
     r_below = float(np.clip(np.round(r_use - 0.1, 4), 0.01, 1.0))
-    orient = cluster_orientation(ds, [r_below, r_use], seed=seed, seed_fraction=seed_fraction,
-                                 progress=progress).to_frame()
-    spanning_axes = sorted({_AXES[ax] for snap in ds for ax, (lo, hi) in snap.wall_sides().items()
-                            if len(lo) and len(hi)})
+    orient = cluster_orientation(
+        ds, [r_below, r_use], seed=seed, seed_fraction=seed_fraction, progress=progress
+    ).to_frame()
+    spanning_axes = sorted(
+        {
+            _AXES[ax]
+            for snap in ds
+            for ax, (lo, hi) in snap.wall_sides().items()
+            if len(lo) and len(hi)
+        }
+    )
     if spanning_axes:
         paths = max_linearity_path(ds, axis=axis, progress=progress)
         ptable = paths.to_frame()
     else:
         # Nothing can span (e.g. a fully periodic cell): no path statistics.
         paths = None
-        ptable = pd.DataFrame({"F_rel": [], "F": [], "P_F": [], "n_frames": [], "r_m": [], "r_m_std": [],
-                               "n_paths": []})
+        ptable = pd.DataFrame(
+            {
+                "F_rel": [],
+                "F": [],
+                "P_F": [],
+                "n_frames": [],
+                "r_m": [],
+                "r_m_std": [],
+                "n_paths": [],
+            }
+        )
 
     power = fc.fits[(fc.fits["model"] == "power")]
     pw = dict(zip(power["parameter"], power["value"], strict=True)) if len(power) else {}
@@ -255,8 +309,12 @@ def build_report(ds, *, seed: int = 0, axis=None, seed_fraction: float = 0.1, n_
         "C_F_power_a": float(pw.get("a", float("nan"))),
         "C_F_power_b": float(pw.get("b", float("nan"))),
         "spanning_axes": spanning_axes,
-        "F_star_rel_mean": float(paths.frame_thresholds["F_star_rel"].mean()) if paths else float("nan"),
-        "r_m_at_F_star": float(spans["r_m"].iloc[-1]) if len(spans) and "r_m" in spans else float("nan"),
+        "F_star_rel_mean": float(paths.frame_thresholds["F_star_rel"].mean())
+        if paths
+        else float("nan"),
+        "r_m_at_F_star": float(spans["r_m"].iloc[-1])
+        if len(spans) and "r_m" in spans
+        else float("nan"),
     }
     tables = {
         "percolation": ptab,
@@ -294,38 +352,87 @@ def _figure_specs(report: Report):
 
     finite = lambda v: bool(np.isfinite(np.asarray(v, dtype=float)).any())  # noqa: E731
     curve = mf.curve
-    no_paths = ("no frame has walls on both sides of an axis, so no path can span (no r_m or force percolation)"
-                if not s["spanning_axes"] else "no frame gave a maximal-linearity path")
+    no_paths = (
+        "no frame has walls on both sides of an axis, so no path can span (no r_m or force percolation)"
+        if not s["spanning_axes"]
+        else "no frame gave a maximal-linearity path"
+    )
     return [
-        ("percolation_probability", "Percolation probability P(r), exact from r* per frame (standard errors over "
-         "frames); dashed: r_c.",
-         need(finite(perc["P"]), "no percolation probability (no frame with grain contacts)",
-              lambda: plot.percolation_probability(perc, r_c=s["r_c"]))),
-        ("cluster_size", "Mean cluster size S(r) (eq. S10); band: standard error over frames.",
-         need(bool((perc["S"] > 0).any()), "no clusters at any r (S = 0), so no cluster-size curve",
-              lambda: plot.cluster_size(perc))),
-        ("mean_force", "Mean cluster force F̄n(r)/⟨Fn⟩ for random and strong seeds (bands: standard errors), "
-         "r_c dashed, R_g of the non-spanning clusters in grey.",
-         need(finite(curve["fn_mean"]) or finite(curve["fn_mean_strong"]),
-              "no mean cluster force at any r (no sampled cluster has contacts), so no F̄n(r) figure",
-              lambda: plot.mean_force(mf))),
-        ("force_correlation", f"Force correlation C_F(l) at r = {s['r_analysis']:.3g}, l in mean grain diameters d "
-         "(positive bins; error bars: standard errors).",
-         need(bool((fc.bins["C"] > 0).any()), "C_F(l) is not positive in any distance bin, so nothing to draw "
-              "on log axes", lambda: plot.force_correlation(fc, d=d))),
-        ("force_distribution", "Distribution of the normal force, all contacts and the subnetwork at "
-         f"r = {s['r_analysis']:.3g}.",
-         need(bool((fd["P"] > 0).any()), "no contact force to histogram", lambda: plot.force_distribution(fd))),
-        ("orientation", "Orientation of the clusters and of the contact normals"
-         + (" (θ: polar angle from z)." if s["dim"] == 3 else " (θ from the x axis)."),
-         need(bool((orient["P"] > 0).any()), "no cluster or contact orientation to draw",
-              lambda: plot.cluster_orientation(orient))),
-        ("max_linearity_path", "Maximal linearity r_m (band: spread over frames) and force-percolation probability "
-         "P_F against F/⟨Fn⟩.",
-         need(len(paths) > 0 and finite(paths["P_F"]), no_paths, lambda: plot.max_linearity(paths))),
-        ("force_chains", f"Frame {snap.frame}: contacts drawn with width and colour by Fn; the subnetwork at "
-         f"r = {s['r_analysis']:.3g} in colour, the other contacts grey.",
-         lambda: plot.packing(snap, r=s["r_analysis"])),
+        (
+            "percolation_probability",
+            "Percolation probability P(r), exact from r* per frame (standard errors over "
+            "frames); dashed: r_c.",
+            need(
+                finite(perc["P"]),
+                "no percolation probability (no frame with grain contacts)",
+                lambda: plot.percolation_probability(perc, r_c=s["r_c"]),
+            ),
+        ),
+        (
+            "cluster_size",
+            "Mean cluster size S(r) (eq. S10); band: standard error over frames.",
+            need(
+                bool((perc["S"] > 0).any()),
+                "no clusters at any r (S = 0), so no cluster-size curve",
+                lambda: plot.cluster_size(perc),
+            ),
+        ),
+        (
+            "mean_force",
+            "Mean cluster force F̄n(r)/⟨Fn⟩ for random and strong seeds (bands: standard errors), "
+            "r_c dashed, R_g of the non-spanning clusters in grey.",
+            need(
+                finite(curve["fn_mean"]) or finite(curve["fn_mean_strong"]),
+                "no mean cluster force at any r (no sampled cluster has contacts), so no F̄n(r) figure",
+                lambda: plot.mean_force(mf),
+            ),
+        ),
+        (
+            "force_correlation",
+            f"Force correlation C_F(l) at r = {s['r_analysis']:.3g}, l in mean grain diameters d "
+            "(positive bins; error bars: standard errors).",
+            need(
+                bool((fc.bins["C"] > 0).any()),
+                "C_F(l) is not positive in any distance bin, so nothing to draw on log axes",
+                lambda: plot.force_correlation(fc, d=d),
+            ),
+        ),
+        (
+            "force_distribution",
+            "Distribution of the normal force, all contacts and the subnetwork at "
+            f"r = {s['r_analysis']:.3g}.",
+            need(
+                bool((fd["P"] > 0).any()),
+                "no contact force to histogram",
+                lambda: plot.force_distribution(fd),
+            ),
+        ),
+        (
+            "orientation",
+            "Orientation of the clusters and of the contact normals"
+            + (" (θ: polar angle from z)." if s["dim"] == 3 else " (θ from the x axis)."),
+            need(
+                bool((orient["P"] > 0).any()),
+                "no cluster or contact orientation to draw",
+                lambda: plot.cluster_orientation(orient),
+            ),
+        ),
+        (
+            "max_linearity_path",
+            "Maximal linearity r_m (band: spread over frames) and force-percolation probability "
+            "P_F against F/⟨Fn⟩.",
+            need(
+                len(paths) > 0 and finite(paths["P_F"]),
+                no_paths,
+                lambda: plot.max_linearity(paths),
+            ),
+        ),
+        (
+            "force_chains",
+            f"Frame {snap.frame}: contacts drawn with width and colour by Fn; the subnetwork at "
+            f"r = {s['r_analysis']:.3g} in colour, the other contacts grey.",
+            lambda: plot.packing(snap, r=s["r_analysis"]),
+        ),
     ]
 
 
@@ -342,7 +449,9 @@ def _figures(report: Report, out: Path, formats=DEFAULT_FORMATS, *, progress=Non
     made, omitted = [], {}
     specs = _figure_specs(report)
     with style():
-        for name, caption, draw in progress_bar(specs, progress=progress, desc="figures", unit="figure"):
+        for name, caption, draw in progress_bar(
+            specs, progress=progress, desc="figures", unit="figure"
+        ):
             ax = draw()
             if isinstance(ax, str):
                 omitted[name] = ax
@@ -441,15 +550,21 @@ def _summary_md(report: Report, figures, source: str, omitted=None) -> str:
         lines.append(f"| {lab} | {'n/a' if na else _fmt(s[k])} |")
     lines += ["", f"r_c method: {s['r_c_method']}."]
     if not s["spanning_axes"]:
-        lines.append("No axis has walls on both sides (e.g. a fully periodic cell): nothing can span, so P(r) = 0 "
-                     "and there are no path or force-percolation statistics.")
+        lines.append(
+            "No axis has walls on both sides (e.g. a fully periodic cell): nothing can span, so P(r) = 0 "
+            "and there are no path or force-percolation statistics."
+        )
     if s["free_surface_axes"]:
-        lines.append(f"Free surface on {', '.join(s['free_surface_axes'])} (a floor of walls and no wall particles "
-                     "above it): the top side is the particles within one mean diameter of the highest grain "
-                     "(docs/definitions.md §5).")
+        lines.append(
+            f"Free surface on {', '.join(s['free_surface_axes'])} (a floor of walls and no wall particles "
+            "above it): the top side is the particles within one mean diameter of the highest grain "
+            "(docs/definitions.md §5)."
+        )
     used = s["frames_used"]
-    lines.append(f"Frames used ({len(used)} of {s['frames_in_input']}, {md_text(s['frame_selection'])}): "
-                 f"{md_text(_id_ranges(used))}.")
+    lines.append(
+        f"Frames used ({len(used)} of {s['frames_in_input']}, {md_text(s['frame_selection'])}): "
+        f"{md_text(_id_ranges(used))}."
+    )
     for g in s["frames_left_out"]:
         lines.append(f"- frame {g['frame']} left out: {md_text(g['reason'])}")
     lines.append("")
@@ -461,8 +576,18 @@ def _summary_md(report: Report, figures, source: str, omitted=None) -> str:
     return "\n".join(lines)
 
 
-def write_report(report: Report, out_dir, *, source: str = "", overwrite: bool = False, inputs=(),
-                 formats=DEFAULT_FORMATS, progress=None, warnings=(), parameters=None) -> Path:
+def write_report(
+    report: Report,
+    out_dir,
+    *,
+    source: str = "",
+    overwrite: bool = False,
+    inputs=(),
+    formats=DEFAULT_FORMATS,
+    progress=None,
+    warnings=(),
+    parameters=None,
+) -> Path:
     """Write figures, tables (Parquet, CSV), summary.md, summary.json and report.html atomically.
 
     ``formats``: the figure formats, any of ``"png"``, ``"pdf"``, ``"svg"``
@@ -493,12 +618,24 @@ def write_report(report: Report, out_dir, *, source: str = "", overwrite: bool =
             t = table.reset_index(drop=True)
             t.to_parquet(tmp / f"{name}.parquet", index=False)
             t.to_csv(tmp / f"{name}.csv", index=False)
-        figs, omitted = _figures(report, tmp, formats if embed else (*formats, "png"), progress=progress)
-        (tmp / "summary.json").write_text(json.dumps(json_safe(report.summary), indent=2, allow_nan=False))
+        figs, omitted = _figures(
+            report, tmp, formats if embed else (*formats, "png"), progress=progress
+        )
+        (tmp / "summary.json").write_text(
+            json.dumps(json_safe(report.summary), indent=2, allow_nan=False)
+        )
         (tmp / "summary.md").write_text(_summary_md(report, figs, source, omitted))
         shown = [(f"{f.rsplit('.', 1)[0]}.{embed or 'png'}", caption) for f, caption in figs]
-        page = render_html(report, tmp, shown, omitted, source=source, inputs=inputs, warnings=warnings,
-                           parameters=parameters)
+        page = render_html(
+            report,
+            tmp,
+            shown,
+            omitted,
+            source=source,
+            inputs=inputs,
+            warnings=warnings,
+            parameters=parameters,
+        )
         (tmp / "report.html").write_text(page, encoding="utf-8")
         if embed is None:
             for f, _ in shown:
@@ -514,6 +651,8 @@ def check_formats(formats) -> tuple[str, ...]:
     if bad or not out:
         from .errors import ParameterError
 
-        raise ParameterError(f"The 'formats' parameter of write_report must be a non-empty list of "
-                             f"{', '.join(map(repr, FIGURE_FORMATS))}. Got {formats!r} instead.")
+        raise ParameterError(
+            f"The 'formats' parameter of write_report must be a non-empty list of "
+            f"{', '.join(map(repr, FIGURE_FORMATS))}. Got {formats!r} instead."
+        )
     return out

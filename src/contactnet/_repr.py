@@ -16,6 +16,8 @@ def _fmt(v) -> str:
 
 def html_summary(title: str, rows: dict) -> str:
     """A small two-column HTML table (key numbers of a result) for ``_repr_html_``."""
-    body = "".join(f"<tr><th style='text-align:left'>{html.escape(str(k))}</th><td>{_fmt(v)}</td></tr>"
-                   for k, v in rows.items())
+    body = "".join(
+        f"<tr><th style='text-align:left'>{html.escape(str(k))}</th><td>{_fmt(v)}</td></tr>"
+        for k, v in rows.items()
+    )
     return f"<div><b>{html.escape(title)}</b><table>{body}</table></div>"

@@ -67,12 +67,18 @@ def _pair_probability(r: float, dim: int) -> float:
     # coordinate differences.
     if dim == 2:
         return math.pi * r**2 - 8.0 / 3.0 * r**3 + 0.5 * r**4
-    return (4.0 * math.pi / 3.0 * r**3 - 1.5 * math.pi * r**4 + 1.6 * r**5 - r**6 / 6.0)
+    return 4.0 * math.pi / 3.0 * r**3 - 1.5 * math.pi * r**4 + 1.6 * r**5 - r**6 / 6.0
 
 
-def expected_mean_degree(L: float, *, mean_degree: float = 6.0, density: float = 0.6363,
-                         periodic: bool | Sequence[bool] = False, dim: int = 2,
-                         n_points: int | None = None) -> float:
+def expected_mean_degree(
+    L: float,
+    *,
+    mean_degree: float = 6.0,
+    density: float = 0.6363,
+    periodic: bool | Sequence[bool] = False,
+    dim: int = 2,
+    n_points: int | None = None,
+) -> float:
     """Expected mean degree of a fixed-``N`` RGG from :func:`rgg`.
 
     With ``N`` points uniform in a box of side ``L R`` the expected degree of
@@ -105,16 +111,29 @@ def expected_mean_degree(L: float, *, mean_degree: float = 6.0, density: float =
         p = _unit_ball_volume(dim) / L**dim
     elif not per.any():
         if L < 1:
-            raise ValueError(f"The 'L' parameter of expected_mean_degree must be >= 1 without periodic axes. Got {L} instead.")
+            raise ValueError(
+                f"The 'L' parameter of expected_mean_degree must be >= 1 without periodic axes. Got {L} instead."
+            )
         p = _pair_probability(1.0 / L, dim)
     else:
-        raise ValueError("expected_mean_degree covers fully periodic or fully non-periodic boxes only.")
+        raise ValueError(
+            "expected_mean_degree covers fully periodic or fully non-periodic boxes only."
+        )
     return (n - 1) * p
 
 
-def rgg(L: float, *, density: float = 0.6363, mean_degree: float = 6.0,
-        periodic: bool | Sequence[bool] = False, dim: int = 2, seed=None,
-        boundary: float = 1.0, n_points: str = "fixed", frame: int = 0) -> Snapshot:
+def rgg(
+    L: float,
+    *,
+    density: float = 0.6363,
+    mean_degree: float = 6.0,
+    periodic: bool | Sequence[bool] = False,
+    dim: int = 2,
+    seed=None,
+    boundary: float = 1.0,
+    n_points: str = "fixed",
+    frame: int = 0,
+) -> Snapshot:
     """A random geometric graph as a contact-network snapshot.
 
     ``N`` points are placed uniformly at random in a square (``dim=2``) or
@@ -193,11 +212,20 @@ def rgg(L: float, *, density: float = 0.6363, mean_degree: float = 6.0,
     """
     if dim not in (2, 3):
         raise ValueError(f"The 'dim' parameter of rgg must be 2 or 3. Got {dim!r} instead.")
-    for name, v in (("L", L), ("density", density), ("mean_degree", mean_degree), ("boundary", boundary)):
+    for name, v in (
+        ("L", L),
+        ("density", density),
+        ("mean_degree", mean_degree),
+        ("boundary", boundary),
+    ):
         if not (np.isfinite(v) and v > 0):
-            raise ValueError(f"The '{name}' parameter of rgg must be a positive number. Got {v!r} instead.")
+            raise ValueError(
+                f"The '{name}' parameter of rgg must be a positive number. Got {v!r} instead."
+            )
     if n_points not in ("fixed", "poisson"):
-        raise ValueError(f"The 'n_points' parameter of rgg must be 'fixed' or 'poisson'. Got {n_points!r} instead.")
+        raise ValueError(
+            f"The 'n_points' parameter of rgg must be 'fixed' or 'poisson'. Got {n_points!r} instead."
+        )
     per = np.broadcast_to(np.asarray(periodic, dtype=bool), (dim,)).copy()
     rng = np.random.default_rng(seed)
     R = connection_distance(density, mean_degree, dim)
@@ -228,8 +256,10 @@ def rgg(L: float, *, density: float = 0.6363, mean_degree: float = 6.0,
     particles = pd.DataFrame(parts)
     contacts = pd.DataFrame({"i": pairs[:, 0].astype(np.int64), "j": pairs[:, 1].astype(np.int64)})
     box = Box(np.zeros(dim), np.full(dim, side), per)
-    source = (f"rgg(L={L:g}, density={density:g}, mean_degree={mean_degree:g}, dim={dim}, "
-              f"periodic={per.tolist()}, boundary={boundary:g}, n_points={n_points}, seed={seed!r})")
+    source = (
+        f"rgg(L={L:g}, density={density:g}, mean_degree={mean_degree:g}, dim={dim}, "
+        f"periodic={per.tolist()}, boundary={boundary:g}, n_points={n_points}, seed={seed!r})"
+    )
     return Snapshot.from_pandas(particles, contacts, box, frame, source=source)
 
 
@@ -249,9 +279,11 @@ def _threshold_only(index: int, snap, *, axis) -> dict:
 
     net = LinearityNetwork(snap)
     per_axis = net.thresholds("path")
-    return {"r_star": net.threshold(axis),  # best of per_axis over the axes (searched once)
-            **{f"r_star_{AXES[a]}": float(v) for a, v in per_axis.items()},
-            "n_particles": snap.n_particles}
+    return {
+        "r_star": net.threshold(axis),  # best of per_axis over the axes (searched once)
+        **{f"r_star_{AXES[a]}": float(v) for a, v in per_axis.items()},
+        "n_particles": snap.n_particles,
+    }
 
 
 class RGGEnsemble(Mapping):
@@ -303,7 +335,9 @@ class RGGEnsemble(Mapping):
         for L, th in self.thresholds.items():
             pc = self._results[L].per_config
             have = set(pc["config"].unique().tolist())
-            stats = pc.drop(columns=["r_star", "n_particles", "dim"], errors="ignore").merge(th, on="config", how="left")
+            stats = pc.drop(columns=["r_star", "n_particles", "dim"], errors="ignore").merge(
+                th, on="config", how="left"
+            )
             rest = th[~th["config"].isin(have)].assign(r=np.nan)
             parts.append(pd.concat([stats, rest], ignore_index=True).assign(L=L, dim=self.dim))
         return pd.concat(parts, ignore_index=True)
@@ -318,15 +352,33 @@ class RGGEnsemble(Mapping):
         return finite_size_scaling(self.to_frame(), **kwargs)
 
     def __repr__(self) -> str:
-        sizes = ", ".join(f"{L:g}: {len(self.thresholds[L])} ({r.n_configs} with statistics)"
-                          for L, r in self._results.items())
+        sizes = ", ".join(
+            f"{L:g}: {len(self.thresholds[L])} ({r.n_configs} with statistics)"
+            for L, r in self._results.items()
+        )
         return f"<RGGEnsemble dim={self.dim} configs per L {{{sizes}}}>"
 
 
-def rgg_ensemble(sizes, n_configs, *, n_stats=None, r=None, seed: int = 0, density: float = 0.6363,
-                 mean_degree: float = 6.0, dim: int = 2, periodic=False, boundary: float = 1.0,
-                 n_points: str = "fixed", seeds="random", seed_fraction: float = 0.1, axis=None,
-                 n_jobs: int | None = None, client=None, progress=None) -> RGGEnsemble:
+def rgg_ensemble(
+    sizes,
+    n_configs,
+    *,
+    n_stats=None,
+    r=None,
+    seed: int = 0,
+    density: float = 0.6363,
+    mean_degree: float = 6.0,
+    dim: int = 2,
+    periodic=False,
+    boundary: float = 1.0,
+    n_points: str = "fixed",
+    seeds="random",
+    seed_fraction: float = 0.1,
+    axis=None,
+    n_jobs: int | None = None,
+    client=None,
+    progress=None,
+) -> RGGEnsemble:
     """Linearity percolation of random-geometric-graph ensembles at several sizes.
 
     For each ``L`` in ``sizes``, ``n_configs`` graphs ``rgg(L, ...)`` get
@@ -385,21 +437,46 @@ def rgg_ensemble(sizes, n_configs, *, n_stats=None, r=None, seed: int = 0, densi
     n_st = {L: min(per_size(n_stats, L, counts[L]), counts[L]) for L in sizes}
     for L in sizes:
         if n_st[L] < 1:
-            raise ValueError(f"rgg_ensemble needs at least one configuration with statistics per size. Got {n_st[L]} for L={L:g}.")
+            raise ValueError(
+                f"rgg_ensemble needs at least one configuration with statistics per size. Got {n_st[L]} for L={L:g}."
+            )
     R = connection_distance(density, mean_degree, dim)
     results, thresholds, n_part, timings = {}, {}, {}, {}
     for L in sizes:
-        make = functools.partial(rgg, L, density=density, mean_degree=mean_degree, dim=dim,
-                                 periodic=periodic, boundary=boundary, n_points=n_points)
+        make = functools.partial(
+            rgg,
+            L,
+            density=density,
+            mean_degree=mean_degree,
+            dim=dim,
+            periodic=periodic,
+            boundary=boundary,
+            n_points=n_points,
+        )
         items = [functools.partial(make, seed=_rgg_seed(seed, L, k)) for k in range(counts[L])]
         t0 = time.perf_counter()
-        res = percolation(items[: n_st[L]], r, seeds=seeds, seed_fraction=seed_fraction, seed=seed,
-                          axis=axis, progress=progress, n_jobs=n_jobs, client=client)
+        res = percolation(
+            items[: n_st[L]],
+            r,
+            seeds=seeds,
+            seed_fraction=seed_fraction,
+            seed=seed,
+            axis=axis,
+            progress=progress,
+            n_jobs=n_jobs,
+            client=client,
+        )
         t1 = time.perf_counter()
         rest = []
         if counts[L] > n_st[L]:
-            rest = map_configs(functools.partial(_threshold_only, axis=axis), items[n_st[L]:],
-                               n_jobs=n_jobs, client=client, progress=progress, desc=f"thresholds L={L:g}")
+            rest = map_configs(
+                functools.partial(_threshold_only, axis=axis),
+                items[n_st[L] :],
+                n_jobs=n_jobs,
+                client=client,
+                progress=progress,
+                desc=f"thresholds L={L:g}",
+            )
         t2 = time.perf_counter()
         tt = res.threshold_table.drop(columns=["frame", "dim"])
         npart = [make(seed=_rgg_seed(seed, L, 0)).n_particles] if n_points == "fixed" else None
@@ -414,7 +491,19 @@ def rgg_ensemble(sizes, n_configs, *, n_stats=None, r=None, seed: int = 0, densi
         results[L], thresholds[L] = res, tt
         n_part[L] = float(tt["n_particles"].mean())
         timings[L] = (t1 - t0, t2 - t1)
-    params = dict(sizes=sizes, n_configs=counts, n_stats=n_st, seed=seed, density=density,
-                  mean_degree=mean_degree, dim=dim, periodic=periodic, boundary=boundary,
-                  n_points=n_points, seeds=seeds, seed_fraction=seed_fraction, axis=axis)
+    params = dict(
+        sizes=sizes,
+        n_configs=counts,
+        n_stats=n_st,
+        seed=seed,
+        density=density,
+        mean_degree=mean_degree,
+        dim=dim,
+        periodic=periodic,
+        boundary=boundary,
+        n_points=n_points,
+        seeds=seeds,
+        seed_fraction=seed_fraction,
+        axis=axis,
+    )
     return RGGEnsemble(results, thresholds, n_part, dim, params, timings)

@@ -25,7 +25,9 @@ def cli_words(message: str) -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="contactnet", description="Contact-network analysis of DEM simulations.")
+    p = argparse.ArgumentParser(
+        prog="contactnet", description="Contact-network analysis of DEM simulations."
+    )
     p.add_argument("--version", action="version", version=f"contactnet {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     for info in sorted(pkgutil.iter_modules(_cli.__path__), key=lambda m: m.name):
@@ -51,8 +53,10 @@ def main(argv=None) -> int:
         sys.stderr.close()
         return 0
     except KeyError as exc:
-        print(f"contactnet {args.command}: error: {cli_words(str(exc.args[0] if exc.args else exc))}",
-              file=sys.stderr)
+        print(
+            f"contactnet {args.command}: error: {cli_words(str(exc.args[0] if exc.args else exc))}",
+            file=sys.stderr,
+        )
         return 1
 
 

@@ -18,9 +18,13 @@ def _snap(xy, pairs, fn, wall=None, box=None, periodic=False):
     """Discs of radius R at ``xy`` (ids 0..), contacts ``pairs`` with normal forces ``fn``."""
     xy = np.asarray(xy, dtype=float)
     dim = xy.shape[1]
-    parts = pd.DataFrame({"id": np.arange(len(xy)), "radius": R, **{a: xy[:, k] for k, a in enumerate("xyz"[:dim])}})
+    parts = pd.DataFrame(
+        {"id": np.arange(len(xy)), "radius": R, **{a: xy[:, k] for k, a in enumerate("xyz"[:dim])}}
+    )
     parts["wall"] = np.zeros(len(xy), bool) if wall is None else np.asarray(wall)
-    cons = pd.DataFrame(pairs, columns=["i", "j"]).assign(fn=np.broadcast_to(fn, len(pairs)).astype(float), ft=0.0)
+    cons = pd.DataFrame(pairs, columns=["i", "j"]).assign(
+        fn=np.broadcast_to(fn, len(pairs)).astype(float), ft=0.0
+    )
     if box is None:
         box = Box(xy.min(0) - 1, xy.max(0) + 1, periodic)
     return Snapshot.from_pandas(parts, cons, box)
@@ -101,8 +105,14 @@ def test_c_unloaded_packing_has_no_chains():
     fc = cn.force_chains(snap)
     assert fc.n_chains == 0
     t = fc.to_frame()
-    assert len(t) == 0 and list(t.columns) == ["chain", "particles", "length", "mean_stress", "orientation",
-                                                 "extent"]
+    assert len(t) == 0 and list(t.columns) == [
+        "chain",
+        "particles",
+        "length",
+        "mean_stress",
+        "orientation",
+        "extent",
+    ]
     assert len(fc.particles_frame()) == 0 and fc.contact_rows.size == 0
     assert fc.summary()["chains"] == 0
     assert not fc.particle_stress()["stressed"].any()
@@ -119,7 +129,9 @@ def _bent(n1=4, n2=4, turn=60.0):
 
 
 def test_d_bent_chain_is_split_beyond_the_angle():
-    snap = _bent()  # the bend grain is id 4; its principal axis bisects the two lines, 30 degrees off each
+    snap = (
+        _bent()
+    )  # the bend grain is id 4; its principal axis bisects the two lines, 30 degrees off each
     # A stress threshold every grain passes isolates the angle criterion.
     whole = cn.force_chains(snap, angle=45.0, stress=0.1).to_frame()
     assert whole["particles"].tolist() == [(1, 2, 3, 4, 5, 6, 7, 8)]
@@ -131,8 +143,9 @@ def test_d_bent_chain_is_split_beyond_the_angle():
     assert st.loc[4, "sigma1"] == pytest.approx(0.75 * st.loc[2, "sigma1"])
     assert cn.force_chains(snap).to_frame()["particles"].tolist() == [(1, 2, 3), (5, 6, 7, 8)]
     # min_length drops the short piece.
-    assert cn.force_chains(snap, angle=25.0, stress=0.1, min_length=4).to_frame()["particles"].tolist() == [
-        (5, 6, 7, 8)]
+    assert cn.force_chains(snap, angle=25.0, stress=0.1, min_length=4).to_frame()[
+        "particles"
+    ].tolist() == [(5, 6, 7, 8)]
 
 
 def test_periodic_ring_is_opened_once():
@@ -141,7 +154,11 @@ def test_periodic_ring_is_opened_once():
     box = Box([-1.0, 0.0], [1.0, float(n)], [False, True])
     snap = _snap(xy, [(k, (k + 1) % n) for k in range(n)], 1.0, box=box)
     t = cn.force_chains(snap).to_frame()
-    assert len(t) == 1 and t.iloc[0]["length"] == n and sorted(t.iloc[0]["particles"]) == list(range(n))
+    assert (
+        len(t) == 1
+        and t.iloc[0]["length"] == n
+        and sorted(t.iloc[0]["particles"]) == list(range(n))
+    )
     assert t.iloc[0]["extent"] == pytest.approx(n - 1)  # summed through the minimum image
     assert t.iloc[0]["orientation"] == pytest.approx(90.0)
 
@@ -158,7 +175,9 @@ def test_loop_opened_at_its_weakest_link():
 
 def test_three_d_column_polar_angle():
     xyz = [(0.0, 0.0, float(k)) for k in range(6)]
-    snap = _snap(xyz, [(k, k + 1) for k in range(5)], 1.0, wall=[True, False, False, False, False, True])
+    snap = _snap(
+        xyz, [(k, k + 1) for k in range(5)], 1.0, wall=[True, False, False, False, False, True]
+    )
     t = cn.force_chains(snap).to_frame()
     assert t["particles"].tolist() == [(1, 2, 3, 4)]
     assert t.iloc[0]["orientation"] == pytest.approx(0.0)
@@ -168,8 +187,11 @@ def test_three_d_column_polar_angle():
 
 def test_arguments():
     snap = _column(3)
-    with pytest.raises(ParameterError, match=r"^The 'angle' parameter of force_chains must be in \(0, 90\)\. "
-                                             r"Got 120 instead\.$"):
+    with pytest.raises(
+        ParameterError,
+        match=r"^The 'angle' parameter of force_chains must be in \(0, 90\)\. "
+        r"Got 120 instead\.$",
+    ):
         cn.force_chains(snap, angle=120)
     with pytest.raises(ParameterError, match="'stress' parameter of force_chains"):
         cn.force_chains(snap, stress="median")
@@ -214,7 +236,9 @@ def test_e_real_sample_stress_by_a_plain_loop(sample):
         sig = _sigma_loop(sample, pid)
         w, v = np.linalg.eigh(0.5 * (sig + sig.T))
         assert st.loc[pid, "sigma1"] == pytest.approx(w[-1], rel=1e-9)
-        assert abs(v[:, -1] @ st.loc[pid, ["d_x", "d_y"]].to_numpy(float)) == pytest.approx(1.0, abs=1e-9)
+        assert abs(v[:, -1] @ st.loc[pid, ["d_x", "d_y"]].to_numpy(float)) == pytest.approx(
+            1.0, abs=1e-9
+        )
     assert fc.threshold == pytest.approx(st.loc[grains, "sigma1"].mean())
 
 
@@ -234,7 +258,10 @@ def test_e_real_sample_chain_invariants(sample):
     assert fc.n_chains > 5
     st = fc.particle_stress().set_index("id")
     p = sample.particles.set_index("id")
-    pairs = {(i, j): k for k, (i, j) in enumerate(zip(sample.contacts["i"], sample.contacts["j"], strict=True))}
+    pairs = {
+        (i, j): k
+        for k, (i, j) in enumerate(zip(sample.contacts["i"], sample.contacts["j"], strict=True))
+    }
     seen, links = set(), []
     for ch in t.itertuples():
         assert ch.length == len(ch.particles) >= 3
@@ -249,8 +276,12 @@ def test_e_real_sample_chain_invariants(sample):
                 assert st.loc[q, "stressed"] and not st.loc[q, "wall"]
                 d = st.loc[q, ["d_x", "d_y"]].to_numpy(float)
                 assert abs(u @ d) > math.cos(math.radians(angle))
-        e = np.array([p.loc[ch.particles[-1], "x"] - p.loc[ch.particles[0], "x"],
-                      p.loc[ch.particles[-1], "y"] - p.loc[ch.particles[0], "y"]])
+        e = np.array(
+            [
+                p.loc[ch.particles[-1], "x"] - p.loc[ch.particles[0], "x"],
+                p.loc[ch.particles[-1], "y"] - p.loc[ch.particles[0], "y"],
+            ]
+        )
         assert e[1] > 0 or (e[1] == 0 and e[0] > 0)  # ordered so the end-to-end vector points up
         assert ch.orientation == pytest.approx(math.degrees(math.atan2(e[1], e[0])))
     assert sorted(links) == fc.contact_rows.tolist()

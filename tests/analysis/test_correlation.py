@@ -21,8 +21,8 @@ from contactnet.analysis._forces import (
 from contactnet.graph import LinearityNetwork
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
-from _analysis_helpers import jittered_lattice  # noqa: E402
-from test_forces import _brute_pairs, _brute_subnetwork  # noqa: E402
+from _analysis_helpers import jittered_lattice
+from test_forces import _brute_pairs, _brute_subnetwork
 
 
 def _brute_clusters(snap, r, seed_rows):
@@ -35,7 +35,10 @@ def _brute_clusters(snap, r, seed_rows):
     wall = dict(zip(p.id, p.wall, strict=True))
     c = snap.contacts
     ci, cj = c.i.to_numpy(), c.j.to_numpy()
-    pos = {int(i): np.array(row) for i, row in zip(p.id, p[["x", "y", "z"][: snap.dim]].to_numpy(), strict=True)}
+    pos = {
+        int(i): np.array(row)
+        for i, row in zip(p.id, p[["x", "y", "z"][: snap.dim]].to_numpy(), strict=True)
+    }
     unit, at = {}, {}
     for k in range(len(c)):
         if wall[ci[k]] and wall[cj[k]]:
@@ -147,7 +150,7 @@ def test_within_pair_sums_small_and_large_paths_agree(monkeypatch):
         got = within_cluster_pair_sums(pts, w, clusters, mult, edges, snap.box)
         for g, v in zip(got, want, strict=True):
             np.testing.assert_allclose(g, v, rtol=1e-10, atol=1e-12)
-    n, s1, s2 = within_cluster_pair_sums(pts, w, clusters, mult, edges, snap.box, errors=False)
+    n, _s1, s2 = within_cluster_pair_sums(pts, w, clusters, mult, edges, snap.box, errors=False)
     assert np.isnan(s2).all() and np.allclose(n, want[0])
 
 
@@ -155,7 +158,10 @@ def test_option_checked():
     snap = CASES["lattice"]()
     with pytest.raises(ValueError, match="'subnetwork'"):
         force_correlation(snap, 0.6, subnetwork="union")
-    assert force_correlation(snap, 0.6, bins=[0, 2, 4]).params["subnetwork"] == _forces.DEFAULT_SUBNETWORK
+    assert (
+        force_correlation(snap, 0.6, bins=[0, 2, 4]).params["subnetwork"]
+        == _forces.DEFAULT_SUBNETWORK
+    )
 
 
 def test_fit_comparison_picks_the_generating_model():
@@ -176,7 +182,9 @@ def test_fit_comparison_picks_the_generating_model():
     f = fits[0]
     a, b = f.loc[(f.model == "power"), "value"].to_numpy()
     C = 0.11 * ell**-0.65 * noise
-    assert f.loc[f.model == "power", "rss_log"].iloc[0] == pytest.approx(np.sum((np.log(C) - np.log(a * ell**b)) ** 2))
+    assert f.loc[f.model == "power", "rss_log"].iloc[0] == pytest.approx(
+        np.sum((np.log(C) - np.log(a * ell**b)) ** 2)
+    )
     assert (cmp["aic_power"] < cmp["aic_exponential"]).tolist() == [True, False]
 
 

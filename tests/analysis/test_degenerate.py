@@ -48,7 +48,11 @@ def test_an_empty_frame_does_not_turn_r_c_into_nan(frames):
     # exactly one warning, naming the frame and how many frames remain
     assert [w.category for w in rec] == [cn.SkippedFramesWarning]
     msg = str(rec[0].message)
-    assert "1 of 3 frames" in msg and "no grain contacts (frame 7)" in msg and "2 frames remain" in msg
+    assert (
+        "1 of 3 frames" in msg
+        and "no grain contacts (frame 7)" in msg
+        and "2 frames remain" in msg
+    )
     assert issubclass(cn.SkippedFramesWarning, cn.ContactnetWarning)
     assert issubclass(cn.ContactnetWarning, UserWarning)
 
@@ -74,16 +78,23 @@ def _frame_or_skip(index, snap):
 def test_runner_skips_once_on_every_backend(frames):
     data = frames + frames
     for n_jobs in (None, 2):
-        with pytest.warns(cn.SkippedFramesWarning, match=r"left 2 of 4 frames .*odd \(frames 180000, 180000\); "
-                                                         r"2 frames remain") as rec:
-            out = run_ensemble(_frame_or_skip, data, list, who="test", n_jobs=n_jobs, progress=False)
+        with pytest.warns(
+            cn.SkippedFramesWarning,
+            match=r"left 2 of 4 frames .*odd \(frames 180000, 180000\); "
+            r"2 frames remain",
+        ) as rec:
+            out = run_ensemble(
+                _frame_or_skip, data, list, who="test", n_jobs=n_jobs, progress=False
+            )
         assert len(rec) == 1
         assert out == [176000, 176000]
 
 
 def test_runner_with_every_frame_skipped(frames):
     func = functools.partial(lambda k, s: skip(s, "no use"))
-    with pytest.raises(cn.DataError, match=r"test has no frame to use: no use \(frames 176000, 180000\)"):
+    with pytest.raises(
+        cn.DataError, match=r"test has no frame to use: no use \(frames 176000, 180000\)"
+    ):
         run_ensemble(func, frames, list, who="test", progress=False)
     with pytest.warns(cn.SkippedFramesWarning, match="0 frames remain"):
         assert run_ensemble(func, frames, list, who="test", progress=False, on_empty=len) == 2
@@ -94,34 +105,66 @@ def test_runner_with_every_frame_skipped(frames):
 def test_all_zero_forces_report_runs_the_geometric_statistics(frames):
     # item 13: was a ZeroDivisionError in the force paths
     zero = [_zero_forces(s) for s in frames]
-    with pytest.warns(cn.SkippedFramesWarning, match=r"all fn = 0 \(<fn> = 0: F / <fn> undefined\) "
-                                                     r"\(frames 176000, 180000\); 0 frames remain"):
+    with pytest.warns(
+        cn.SkippedFramesWarning,
+        match=r"all fn = 0 \(<fn> = 0: F / <fn> undefined\) "
+        r"\(frames 176000, 180000\); 0 frames remain",
+    ):
         rep = build_report(zero, progress=False, n_boot=5)
     s = rep.summary
     r_star = [cn.LinearityNetwork(f).threshold() for f in frames]
-    assert s["r_star_mean"] == pytest.approx(np.mean(r_star))  # geometric: the forces do not matter
+    assert s["r_star_mean"] == pytest.approx(
+        np.mean(r_star)
+    )  # geometric: the forces do not matter
     assert np.isnan(s["F_star_rel_mean"]) and np.isnan(s["r_m_at_F_star"])
     assert len(rep.tables["max_linearity_path"]) == 0
-    pd.testing.assert_frame_equal(rep.tables["percolation"][["r", "P", "S", "S_site", "N"]],
-                                  cn.percolation(frames, r=rep.tables["percolation"]["r"])
-                                  .to_frame()[["r", "P", "S", "S_site", "N"]])
+    pd.testing.assert_frame_equal(
+        rep.tables["percolation"][["r", "P", "S", "S_site", "N"]],
+        cn.percolation(frames, r=rep.tables["percolation"]["r"]).to_frame()[
+            ["r", "P", "S", "S_site", "N"]
+        ],
+    )
 
 
 def _summary(**kw):
-    s = {"contactnet_version": "0", "frames": 9, "dim": 3, "particles_per_frame": 100, "seed": 0,
-         "seed_fraction": 0.1, "r_star_mean": 0.9, "r_star_median": 0.9, "r_star_std": 0.01, "r_c": 0.907,
-         "r_c_method": "m", "r_c_bootstrap_std": 0.01, "r_c_ci95": [0.93, 0.98], "r_analysis": 0.9,
-         "P_at_r_analysis": 0.5, "fn_mean_all": 1.0, "C_F_power_a": 1.0, "C_F_power_b": -1.0,
-         "spanning_axes": ["z"], "free_surface_axes": [], "F_star_rel_mean": 1.0, "r_m_at_F_star": 0.1,
-         "frames_used": list(range(9)), "frames_in_input": 9, "frame_selection": "all frames",
-         "frames_left_out": []}
+    s = {
+        "contactnet_version": "0",
+        "frames": 9,
+        "dim": 3,
+        "particles_per_frame": 100,
+        "seed": 0,
+        "seed_fraction": 0.1,
+        "r_star_mean": 0.9,
+        "r_star_median": 0.9,
+        "r_star_std": 0.01,
+        "r_c": 0.907,
+        "r_c_method": "m",
+        "r_c_bootstrap_std": 0.01,
+        "r_c_ci95": [0.93, 0.98],
+        "r_analysis": 0.9,
+        "P_at_r_analysis": 0.5,
+        "fn_mean_all": 1.0,
+        "C_F_power_a": 1.0,
+        "C_F_power_b": -1.0,
+        "spanning_axes": ["z"],
+        "free_surface_axes": [],
+        "F_star_rel_mean": 1.0,
+        "r_m_at_F_star": 0.1,
+        "frames_used": list(range(9)),
+        "frames_in_input": 9,
+        "frame_selection": "all frames",
+        "frames_left_out": [],
+    }
     s.update(kw)
     return Report(s)
 
 
 def test_report_prints_no_interval_beside_n_a():
     ok = _summary_md(_summary(), [], "x")
-    assert "| critical linearity r_c | 0.907 |" in ok and "| r_c 95 % bootstrap interval | [0.93, 0.98] |" in ok
+    assert (
+        "| critical linearity r_c | 0.907 |" in ok
+        and "| r_c 95 % bootstrap interval | [0.93, 0.98] |" in ok
+    )
     na = _summary_md(_summary(r_c=float("nan")), [], "x")
     assert "| critical linearity r_c | n/a |" in na
     assert "| r_c 95 % bootstrap interval | n/a |" in na

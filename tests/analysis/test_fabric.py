@@ -23,9 +23,14 @@ def _lattice(vectors, n, *, bonds=None, angle=0.0, periodic=True):
         for k, i in zip(idx, ids, strict=True):
             j = lookup[tuple((k + b) % n)]
             cons.append((i, j))
-    parts = pd.DataFrame({"id": ids, "radius": 0.5, **{a: x[:, q] for q, a in enumerate("xyz"[:dim])}})
-    return Snapshot.from_pandas(parts, pd.DataFrame(cons, columns=["i", "j"]).assign(fn=1.0),
-                                Box(np.zeros(dim), L, periodic))
+    parts = pd.DataFrame(
+        {"id": ids, "radius": 0.5, **{a: x[:, q] for q, a in enumerate("xyz"[:dim])}}
+    )
+    return Snapshot.from_pandas(
+        parts,
+        pd.DataFrame(cons, columns=["i", "j"]).assign(fn=1.0),
+        Box(np.zeros(dim), L, periodic),
+    )
 
 
 def test_fabric_square_and_cubic_lattices():
@@ -56,8 +61,12 @@ def test_fabric_triangular_lattice():
     snap0 = Snapshot.from_pandas(parts, None, box)
     from scipy.spatial import cKDTree
 
-    pairs = cKDTree(snap0.positions, boxsize=box.lengths).query_pairs(1.0 + 1e-9, output_type="ndarray")
-    snap = Snapshot.from_pandas(parts, pd.DataFrame({"i": pairs[:, 0], "j": pairs[:, 1], "fn": 1.0}), box)
+    pairs = cKDTree(snap0.positions, boxsize=box.lengths).query_pairs(
+        1.0 + 1e-9, output_type="ndarray"
+    )
+    snap = Snapshot.from_pandas(
+        parts, pd.DataFrame({"i": pairs[:, 0], "j": pairs[:, 1], "fn": 1.0}), box
+    )
     assert len(pairs) == 3 * len(x)
     f = fabric_tensor(snap)
     np.testing.assert_allclose(f.tensor, np.eye(2) / 2, atol=1e-12)
@@ -85,14 +94,37 @@ def _walled_square(a, b, n=4, tangential=False):
                 continue
             k += 1
             pid[(m, q)] = k
-            parts.append({"id": k, "x": float(m), "y": float(q), "radius": 0.5,
-                          "wall": m in (0, n + 1) or q in (0, n + 1)})
+            parts.append(
+                {
+                    "id": k,
+                    "x": float(m),
+                    "y": float(q),
+                    "radius": 0.5,
+                    "wall": m in (0, n + 1) or q in (0, n + 1),
+                }
+            )
     for q in range(1, n + 1):
         for m in range(n + 1):
-            cons.append({"i": pid[(m, q)], "j": pid[(m + 1, q)], "fn": float(a[q - 1]), "fx": -float(a[q - 1]), "fy": 0.0})
+            cons.append(
+                {
+                    "i": pid[(m, q)],
+                    "j": pid[(m + 1, q)],
+                    "fn": float(a[q - 1]),
+                    "fx": -float(a[q - 1]),
+                    "fy": 0.0,
+                }
+            )
     for m in range(1, n + 1):
         for q in range(n + 1):
-            cons.append({"i": pid[(m, q)], "j": pid[(m, q + 1)], "fn": float(b[m - 1]), "fx": 0.0, "fy": -float(b[m - 1])})
+            cons.append(
+                {
+                    "i": pid[(m, q)],
+                    "j": pid[(m, q + 1)],
+                    "fn": float(b[m - 1]),
+                    "fx": 0.0,
+                    "fy": -float(b[m - 1]),
+                }
+            )
     c = pd.DataFrame(cons)
     if not tangential:
         c = c.drop(columns=["fx", "fy"])
@@ -120,7 +152,14 @@ def test_stress_virial_identity_on_lattice_sample():
     snap = cn.datasets.load("lattice-2d")[1]
     p = snap.particles.set_index("id")
     F = {w: np.zeros(2) for w in p.index[p.wall]}
-    for i, j, fn, nx, ny in zip(snap.contacts.i, snap.contacts.j, snap.contacts.fn, snap.contacts.nx, snap.contacts.ny, strict=True):
+    for i, j, fn, nx, ny in zip(
+        snap.contacts.i,
+        snap.contacts.j,
+        snap.contacts.fn,
+        snap.contacts.nx,
+        snap.contacts.ny,
+        strict=True,
+    ):
         if p.wall[i] and p.wall[j]:
             continue
         f_on_i = -fn * np.array([nx, ny])
@@ -172,7 +211,9 @@ def _rotated_chains(angle_deg):
         for m in range(q % 3, n, 3):  # staggered: no two vertical contacts in line
             cons.append((q * n + m, (q + 1) * n + m, 1.0))
     parts = pd.DataFrame({"id": ids, "x": x[:, 0], "y": x[:, 1], "radius": 0.5})
-    return Snapshot.from_pandas(parts, pd.DataFrame(cons, columns=["i", "j", "fn"]), Box([0, 0], [40, 40], False))
+    return Snapshot.from_pandas(
+        parts, pd.DataFrame(cons, columns=["i", "j", "fn"]), Box([0, 0], [40, 40], False)
+    )
 
 
 @pytest.mark.parametrize("angle", [0.0, 30.0, 115.0])
@@ -201,12 +242,14 @@ def test_stress_matches_lammps_pressure_of_bundled_sample():
     # LAMMPS's thermo Press (2-D, static, T ~ 0) is the pair virial over the box area,
     # every pair counted (wall-wall too): -trace(sum f (x) l) / (2 A).
     ds = cn.datasets.load("lammps-compress-2d")
-    log = (cn.datasets.path("lammps-compress-2d").parent / "log.compress2d").read_text().splitlines()
+    log = (
+        (cn.datasets.path("lammps-compress-2d").parent / "log.compress2d").read_text().splitlines()
+    )
     press = {}
     for k, line in enumerate(log):
         if line.split()[:1] == ["Step"] and "Press" in line:
             col = line.split().index("Press")
-            for row in log[k + 1:]:
+            for row in log[k + 1 :]:
                 f = row.split()
                 if not f or not f[0].isdigit():
                     break
@@ -223,9 +266,13 @@ def test_stress_matches_lammps_pressure_of_bundled_sample():
 def test_alignment_pools_frames_like_fabric_tensor():
     ds = cn.datasets.load("lammps-compress-2d")
     t = alignment(ds, 0.7, seed=3).to_frame().set_index("fabric")
-    assert t.loc["clusters", "anisotropy"] == pytest.approx(fabric_tensor(ds, "clusters", 0.7, seed=3).anisotropy)
+    assert t.loc["clusters", "anisotropy"] == pytest.approx(
+        fabric_tensor(ds, "clusters", 0.7, seed=3).anisotropy
+    )
     assert t.loc["contacts", "anisotropy"] == pytest.approx(fabric_tensor(ds).anisotropy)
     sig = np.mean([stress_tensor(s).to_numpy() for s in ds], axis=0)
     w = np.linalg.eigvalsh(0.5 * (sig + sig.T))  # the symmetric part (tangential forces)
-    assert t.loc["contacts", "stress_anisotropy"] == pytest.approx((w[1] - w[0]) / (np.trace(sig) / 2))
+    assert t.loc["contacts", "stress_anisotropy"] == pytest.approx(
+        (w[1] - w[0]) / (np.trace(sig) / 2)
+    )
     assert ((t["angle_deg"] >= 0) & (t["angle_deg"] <= 90)).all()

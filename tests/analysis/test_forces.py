@@ -38,7 +38,9 @@ def _brute_pairs(x, w, edges, box):
     return n, s1, s2
 
 
-@pytest.mark.parametrize("periodic", [[False, False], [True, True], [True, False], [False, True, True]])
+@pytest.mark.parametrize(
+    "periodic", [[False, False], [True, True], [True, False], [False, True, True]]
+)
 def test_pair_sums_match_double_loop(periodic):
     rng = np.random.default_rng(len(periodic) * 10 + sum(periodic))
     dim = len(periodic)
@@ -74,7 +76,9 @@ def test_fits_recover_power_and_exponential():
     p = dict(zip(f[f.model == "power"].parameter, f[f.model == "power"].value, strict=True))
     assert p["a"] == pytest.approx(0.11, rel=1e-6) and p["b"] == pytest.approx(-0.65, rel=1e-6)
     f = fit_correlation(ell, 2.0 * np.exp(-ell / 3.0), C_err=np.full(ell.size, 1e-3))
-    p = dict(zip(f[f.model == "exponential"].parameter, f[f.model == "exponential"].value, strict=True))
+    p = dict(
+        zip(f[f.model == "exponential"].parameter, f[f.model == "exponential"].value, strict=True)
+    )
     assert p["a"] == pytest.approx(2.0, rel=1e-6) and p["xi"] == pytest.approx(3.0, rel=1e-6)
     # Non-positive C cannot enter either model; too few points give NaN.
     f = fit_correlation([1, 2, 3], [-1, 0.5, -2])
@@ -95,16 +99,32 @@ def test_smoothed_maximum_of_noisy_parabola():
 
 def _pair_of_snapshots():
     """Four discs in a row plus one above; the 'after' state adds a load on top."""
-    parts = pd.DataFrame({"id": [1, 2, 3, 4, 5], "x": [0.0, 1.0, 2.0, 3.0, 1.5],
-                          "y": [0.0, 0.0, 0.0, 0.0, 0.866], "radius": 0.5})
+    parts = pd.DataFrame(
+        {
+            "id": [1, 2, 3, 4, 5],
+            "x": [0.0, 1.0, 2.0, 3.0, 1.5],
+            "y": [0.0, 0.0, 0.0, 0.0, 0.866],
+            "radius": 0.5,
+        }
+    )
     box = Box([-1, -1], [5, 3], False)
-    before = Snapshot.from_pandas(parts, pd.DataFrame({
-        "i": [1, 2, 3, 2, 3], "j": [2, 3, 4, 5, 5], "fn": [1.0, 2.0, 1.0, 0.5, 0.5]}), box)
+    before = Snapshot.from_pandas(
+        parts,
+        pd.DataFrame(
+            {"i": [1, 2, 3, 2, 3], "j": [2, 3, 4, 5, 5], "fn": [1.0, 2.0, 1.0, 0.5, 0.5]}
+        ),
+        box,
+    )
     # Contact (3, 4) listed as (4, 3): matching must use the canonical pair.
     # (1, 2) loses force, (2, 3) gains 1.5, (3, 4) gains 0.25, (2, 5) unchanged,
     # (3, 5) gains 2, (1, 5) is new... not touching: it is absent, (4, 5) absent.
-    after = Snapshot.from_pandas(parts, pd.DataFrame({
-        "i": [1, 2, 4, 2, 5], "j": [2, 3, 3, 5, 3], "fn": [0.5, 3.5, 1.25, 0.5, 2.5]}), box)
+    after = Snapshot.from_pandas(
+        parts,
+        pd.DataFrame(
+            {"i": [1, 2, 4, 2, 5], "j": [2, 3, 3, 5, 3], "fn": [0.5, 3.5, 1.25, 0.5, 2.5]}
+        ),
+        box,
+    )
     return before, after
 
 
@@ -134,7 +154,9 @@ def test_force_response_keeps_only_positive_increments():
 
 def test_force_response_new_contacts():
     before, after = _pair_of_snapshots()
-    b2 = Snapshot.from_pandas(before.particles, before.contacts[before.contacts.j != 5], before.box)
+    b2 = Snapshot.from_pandas(
+        before.particles, before.contacts[before.contacts.j != 5], before.box
+    )
     m = match_contacts(b2, after, include_new=True)
     new = m[m.new]
     assert sorted(zip(new.i, new.j, new.dfn, strict=True)) == [(2, 5, 0.5), (3, 5, 2.5)]
@@ -158,7 +180,10 @@ def _brute_subnetwork(snap, r):
     p = snap.particles
     wall = dict(zip(p.id, p.wall, strict=True))
     c = snap.contacts
-    pos = {int(i): np.array(row) for i, row in zip(p.id, p[["x", "y", "z"][: snap.dim]].to_numpy(), strict=True)}
+    pos = {
+        int(i): np.array(row)
+        for i, row in zip(p.id, p[["x", "y", "z"][: snap.dim]].to_numpy(), strict=True)
+    }
     net = [k for k in range(len(c)) if not (wall[c.i[k]] and wall[c.j[k]])]
     unit, at = {}, {}
     for k in net:
@@ -189,7 +214,11 @@ _jittered_lattice = jittered_lattice
 
 @pytest.mark.parametrize("which", ["lattice", "periodic_rgg"])
 def test_force_correlation_matches_double_loop(which):
-    snap = _jittered_lattice(1) if which == "lattice" else _with_random_forces(rgg(6, periodic=True, seed=2), 2)
+    snap = (
+        _jittered_lattice(1)
+        if which == "lattice"
+        else _with_random_forces(rgg(6, periodic=True, seed=2), 2)
+    )
     r = 0.7
     edges = np.linspace(0, 0.5 * snap.box.lengths.min(), 7)
     res = force_correlation(snap, r, bins=edges, subnetwork="triplets")
@@ -240,7 +269,9 @@ def test_force_response_by_linearity():
     np.testing.assert_array_equal(m.loc[m.r == 0.8, "in_subnetwork"].to_numpy(), want_in)
     np.testing.assert_array_equal(m.loc[m.r == 0.8, "i"].to_numpy(), res.contacts["i"].to_numpy())
     g = res.to_frame()
-    np.testing.assert_array_equal(g[g.r == 0.8]["count"], np.histogram(dfn[keep][want_in], bins=[0, 0.5, 1, 2])[0])
+    np.testing.assert_array_equal(
+        g[g.r == 0.8]["count"], np.histogram(dfn[keep][want_in], bins=[0, 0.5, 1, 2])[0]
+    )
 
 
 def test_mean_force_is_percolation_fn_mean():
@@ -249,14 +280,24 @@ def test_mean_force_is_percolation_fn_mean():
     frames = [_jittered_lattice(s) for s in range(3)]
     r = np.linspace(0.1, 0.9, 9)
     p = percolation(frames, r, seed=4, strong=True).to_frame()
-    for average, col in (("cluster", "fn_mean"), ("union", "fn_mean_union"), ("pooled", "fn_mean_pooled")):
+    for average, col in (
+        ("cluster", "fn_mean"),
+        ("union", "fn_mean_union"),
+        ("pooled", "fn_mean_pooled"),
+    ):
         t = mean_force(frames, r, seed=4, average=average, null=0, n_boot=0).to_frame()
         np.testing.assert_allclose(t["fn_mean"], p[col])
-        np.testing.assert_allclose(t["fn_mean_strong"], p[col.replace("fn_mean", "fn_mean_strong")])
+        np.testing.assert_allclose(
+            t["fn_mean_strong"], p[col.replace("fn_mean", "fn_mean_strong")]
+        )
     mf = mean_force(frames, r, seed=4, null=0, n_boot=0)
     wall = [f.particles.set_index("id").wall for f in frames]
-    allfn = np.concatenate([f.contacts.fn.to_numpy()[~(w[f.contacts.i].to_numpy() & w[f.contacts.j].to_numpy())]
-                            for f, w in zip(frames, wall, strict=True)])
+    allfn = np.concatenate(
+        [
+            f.contacts.fn.to_numpy()[~(w[f.contacts.i].to_numpy() & w[f.contacts.j].to_numpy())]
+            for f, w in zip(frames, wall, strict=True)
+        ]
+    )
     assert mf.fn_all == pytest.approx(allfn.mean())
     assert "null=0" in mf.r_c_reason or np.isnan(mf.r_c)
 
@@ -268,7 +309,9 @@ def test_force_correlation_default_bins_and_no_errors():
     assert len(a) == 20 and a["l_lo"].iloc[0] == 0.0
     assert a["l_hi"].iloc[0] == pytest.approx(snap.particles.radius.mean())
     assert a["l_hi"].iloc[-1] == pytest.approx(snap.box.lengths.min() / 2)
-    np.testing.assert_allclose(np.diff(np.log(a["l_hi"])), np.log(a["l_hi"]).diff().iloc[1], rtol=1e-9)
+    np.testing.assert_allclose(
+        np.diff(np.log(a["l_hi"])), np.log(a["l_hi"]).diff().iloc[1], rtol=1e-9
+    )
     np.testing.assert_array_equal(a["C"], b["C"])
     assert b["C_err"].isna().all() and a["C_err"].notna().any()
 
@@ -285,8 +328,12 @@ def test_result_plots_return_axes():
     c = snap.contacts.copy()
     c["fn"] = c["fn"] * 1.5
     after = Snapshot.from_pandas(snap.particles, c, snap.box)
-    for res in (force_correlation(snap, [0.5, 0.8]), mean_force(snap, np.linspace(0.2, 0.9, 8)),
-                force_response(snap, after, r=[0.6]), max_linearity_path(snap, [0.0, 0.5, 1.0])):
+    for res in (
+        force_correlation(snap, [0.5, 0.8]),
+        mean_force(snap, np.linspace(0.2, 0.9, 8)),
+        force_response(snap, after, r=[0.6]),
+        max_linearity_path(snap, [0.0, 0.5, 1.0]),
+    ):
         ax = res.plot()
         assert ax.figure is not None
         plt.close(ax.figure)
@@ -298,8 +345,12 @@ def test_all_seeds_cover_the_subnetwork():
     # subnetwork: with seed_fraction = 1 the union of the clusters is the subnetwork.
     snap = _jittered_lattice(8)
     a = force_correlation(snap, 0.75, bins=[0, 2, 5], subnetwork="triplets").to_frame()
-    b = force_correlation(snap, 0.75, bins=[0, 2, 5], subnetwork="clusters", seed_fraction=1.0).to_frame()
+    b = force_correlation(
+        snap, 0.75, bins=[0, 2, 5], subnetwork="clusters", seed_fraction=1.0
+    ).to_frame()
     assert (a["n_clusters"] == 0).all() and (b["n_clusters"] > 0).all()
     pd.testing.assert_frame_equal(a.drop(columns="n_clusters"), b.drop(columns="n_clusters"))
-    c = force_correlation(snap, 0.75, bins=[0, 2, 5], subnetwork="clusters", seed_fraction=0.2, seed=1).to_frame()
+    c = force_correlation(
+        snap, 0.75, bins=[0, 2, 5], subnetwork="clusters", seed_fraction=0.2, seed=1
+    ).to_frame()
     assert (c["n_contacts"] <= a["n_contacts"]).all()

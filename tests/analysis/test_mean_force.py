@@ -36,7 +36,9 @@ def test_per_cluster_mean_equals_brute_force(ds):
     mf = cn.mean_force(frames, r=R, seed=0, null=0, n_boot=0)
     t = mf.to_frame()
     np.testing.assert_allclose(t["fn_mean"], _brute_cluster_mean(frames, R, "random"), rtol=1e-12)
-    np.testing.assert_allclose(t["fn_mean_strong"], _brute_cluster_mean(frames, R, "strong"), rtol=1e-12)
+    np.testing.assert_allclose(
+        t["fn_mean_strong"], _brute_cluster_mean(frames, R, "strong"), rtol=1e-12
+    )
     assert mf.average == "cluster"
     p = mf.percolation.to_frame()
     np.testing.assert_allclose(p["fn_mean"], t["fn_mean"])
@@ -54,7 +56,9 @@ def test_union_variant_equals_earlier_versions(ds):
     # the pooled (size-weighted) variant, written out from the sweeps
     num = den = 0
     for k, snap in enumerate(ds):
-        sw = cn.LinearityNetwork(snap).sweep(R, seed=np.random.default_rng(np.random.SeedSequence([0, k])))
+        sw = cn.LinearityNetwork(snap).sweep(
+            R, seed=np.random.default_rng(np.random.SeedSequence([0, k]))
+        )
         num = num + np.where(sw.is_cluster, sw.fn_sum, 0).sum(0)
         den = den + np.where(sw.is_cluster, sw.size, 0).sum(0)
     np.testing.assert_allclose(p["fn_mean_pooled"], num / den)
@@ -71,7 +75,9 @@ def test_null_band_from_memberships_equals_explicit_shuffles(ds):
         assert m.fn_all == pytest.approx(mf.fn_all)
         got = nc[nc.shuffle == 5 + j]
         np.testing.assert_allclose(got["fn_mean_scaled"], m.curve["fn_mean_scaled"], rtol=1e-12)
-        np.testing.assert_allclose(got["fn_mean_strong_scaled"], m.curve["fn_mean_strong_scaled"], rtol=1e-12)
+        np.testing.assert_allclose(
+            got["fn_mean_strong_scaled"], m.curve["fn_mean_strong_scaled"], rtol=1e-12
+        )
         explicit.append(m.curve["fn_mean_scaled"].to_numpy())
         # geometry is untouched: P, S, R_g, N identical
         a, b = mf.percolation.to_frame(), m.percolation.to_frame()
@@ -89,10 +95,16 @@ def test_null_of_other_averages_equals_explicit_shuffles(ds):
     for average in ("union", "pooled"):
         mf = cn.mean_force(frames, r=R, null=2, n_boot=0, average=average)
         for j in range(2):
-            m = cn.mean_force(cn.shuffle_forces(frames, seed=j), r=R, null=0, n_boot=0, average=average)
+            m = cn.mean_force(
+                cn.shuffle_forces(frames, seed=j), r=R, null=0, n_boot=0, average=average
+            )
             got = mf.null_curves[mf.null_curves.shuffle == j]
-            np.testing.assert_allclose(got["fn_mean_scaled"], m.curve["fn_mean_scaled"], rtol=1e-12)
-            np.testing.assert_allclose(got["fn_mean_strong_scaled"], m.curve["fn_mean_strong_scaled"], rtol=1e-12)
+            np.testing.assert_allclose(
+                got["fn_mean_scaled"], m.curve["fn_mean_scaled"], rtol=1e-12
+            )
+            np.testing.assert_allclose(
+                got["fn_mean_strong_scaled"], m.curve["fn_mean_strong_scaled"], rtol=1e-12
+            )
 
 
 def test_r_c_peak_and_nan_with_reason_on_shuffled_data(ds):

@@ -38,8 +38,9 @@ def test_wall_wall_contacts_and_geometry_unchanged(frames):
     null = cn.shuffle_forces(s, seed=0)
     ww = ~s.network_mask()
     assert ww.any()  # the sample has wall-wall contacts
-    pd.testing.assert_frame_equal(null.contacts.loc[ww, ["i", "j", "fn", "ft"]],
-                                  s.contacts.loc[ww, ["i", "j", "fn", "ft"]])
+    pd.testing.assert_frame_equal(
+        null.contacts.loc[ww, ["i", "j", "fn", "ft"]], s.contacts.loc[ww, ["i", "j", "fn", "ft"]]
+    )
     geometry = ["frame", "i", "j", "nx", "ny", "nz", "overlap"]
     pd.testing.assert_frame_equal(null.contacts[geometry], s.contacts[geometry])
     pd.testing.assert_frame_equal(null.particles, s.particles)
@@ -53,8 +54,10 @@ def test_geometry_only_quantity_unchanged(frames):
     s = frames[0]
     null = cn.shuffle_forces(s, seed=5)
     assert cn.LinearityNetwork(null).threshold() == cn.LinearityNetwork(s).threshold()
-    np.testing.assert_array_equal(cn.LinearityNetwork(null).subnetwork_contacts(0.6),
-                                  cn.LinearityNetwork(s).subnetwork_contacts(0.6))
+    np.testing.assert_array_equal(
+        cn.LinearityNetwork(null).subnetwork_contacts(0.6),
+        cn.LinearityNetwork(s).subnetwork_contacts(0.6),
+    )
 
 
 def test_seeding(frames):
@@ -67,7 +70,9 @@ def test_seeding(frames):
     # Frame k draws from SeedSequence([seed, k]), whatever else is in the ensemble.
     rows = np.flatnonzero(s.network_mask())
     perm = np.random.default_rng(np.random.SeedSequence([7, 0])).permutation(rows.size)
-    np.testing.assert_array_equal(a.contacts["fn"].to_numpy()[rows], s.contacts["fn"].to_numpy()[rows[perm]])
+    np.testing.assert_array_equal(
+        a.contacts["fn"].to_numpy()[rows], s.contacts["fn"].to_numpy()[rows[perm]]
+    )
     # A Generator is accepted; a bad seed is refused with the package's message.
     cn.shuffle_forces(s, seed=np.random.default_rng(1))
     with pytest.raises(ParameterError, match="The 'seed' parameter of shuffle_forces"):
@@ -83,8 +88,9 @@ def test_ensembles(frames):
         # Frame k of the ensemble is the single-frame shuffle with SeedSequence([seed, k]).
         rows = np.flatnonzero(orig.network_mask())
         perm = np.random.default_rng(np.random.SeedSequence([2, k])).permutation(rows.size)
-        np.testing.assert_array_equal(null.contacts["fn"].to_numpy()[rows],
-                                      orig.contacts["fn"].to_numpy()[rows[perm]])
+        np.testing.assert_array_equal(
+            null.contacts["fn"].to_numpy()[rows], orig.contacts["fn"].to_numpy()[rows[perm]]
+        )
     as_list = cn.shuffle_forces(list(frames), seed=2)
     assert isinstance(as_list, list)
     assert all(x.equals(y) for x, y in zip(as_list, ds, strict=True))

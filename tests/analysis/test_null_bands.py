@@ -37,8 +37,12 @@ def test_correlation_null_curves_equal_explicit_shuffled_runs(ds, subnetwork):
     want = np.stack([run["C_norm"].to_numpy() for run in runs])
     t = fc.to_frame()
     np.testing.assert_allclose(t["C_norm_null_mean"], np.nanmean(want, 0), rtol=1e-9, atol=1e-14)
-    np.testing.assert_allclose(t["C_norm_null_lo"], np.nanpercentile(want, 2.5, 0), rtol=1e-9, atol=1e-14)
-    np.testing.assert_allclose(t["C_norm_null_hi"], np.nanpercentile(want, 97.5, 0), rtol=1e-9, atol=1e-14)
+    np.testing.assert_allclose(
+        t["C_norm_null_lo"], np.nanpercentile(want, 2.5, 0), rtol=1e-9, atol=1e-14
+    )
+    np.testing.assert_allclose(
+        t["C_norm_null_hi"], np.nanpercentile(want, 97.5, 0), rtol=1e-9, atol=1e-14
+    )
     assert (t["C_norm_null_lo"] <= t["C_norm_null_hi"]).all()
 
 
@@ -55,7 +59,19 @@ def test_correlation_null_within_equals_explicit_shuffled_runs():
 def test_correlation_null_zero_keeps_the_old_columns(ds):
     a = cn.force_correlation(ds, 0.6, seed=2)
     b = cn.force_correlation(ds, 0.6, seed=2, null=2)
-    cols = ["r", "l_lo", "l_hi", "l", "C", "C_err", "C_norm", "C_norm_err", "pairs", "n_contacts", "n_clusters"]
+    cols = [
+        "r",
+        "l_lo",
+        "l_hi",
+        "l",
+        "C",
+        "C_err",
+        "C_norm",
+        "C_norm_err",
+        "pairs",
+        "n_contacts",
+        "n_clusters",
+    ]
     assert list(a.to_frame().columns) == cols and a.null_curves.empty and "null" not in a.params
     pd.testing.assert_frame_equal(a.to_frame(), b.to_frame()[cols])
     pd.testing.assert_frame_equal(a.fits, b.fits)

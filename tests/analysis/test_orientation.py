@@ -13,7 +13,9 @@ def _chain(direction, n=8, dim=2, fn=1.0):
     u = np.asarray(direction, dtype=float)
     u /= np.linalg.norm(u)
     x = 20.0 + np.arange(n)[:, None] * u[None, :]
-    parts = pd.DataFrame({"id": np.arange(n), "radius": 0.5, **{a: x[:, q] for q, a in enumerate("xyz"[:dim])}})
+    parts = pd.DataFrame(
+        {"id": np.arange(n), "radius": 0.5, **{a: x[:, q] for q, a in enumerate("xyz"[:dim])}}
+    )
     cons = pd.DataFrame({"i": np.arange(n - 1), "j": np.arange(1, n), "fn": fn})
     return Snapshot.from_pandas(parts, cons, Box(np.zeros(dim), np.full(dim, 40.0), False))
 
@@ -54,7 +56,9 @@ def test_isotropic_rgg_is_flat_within_noise():
     per_config = []
     contacts = []
     for s in range(10):
-        d = cluster_orientation(rgg(15, periodic=True, seed=s), 0.85, bins=6, seed_fraction=0.5, seed=s).to_frame()
+        d = cluster_orientation(
+            rgg(15, periodic=True, seed=s), 0.85, bins=6, seed_fraction=0.5, seed=s
+        ).to_frame()
         per_config.append(d[d.kind == "cluster"]["P"].to_numpy() * np.pi)
         contacts.append(d[d.kind == "contacts"]["P"].to_numpy() * np.pi)
     P = np.array(per_config)
@@ -66,8 +70,9 @@ def test_isotropic_rgg_is_flat_within_noise():
 
 
 def test_isotropic_3d_contact_normals_follow_sin_theta():
-    d = cluster_orientation([rgg(8, periodic=True, dim=3, seed=s) for s in range(2)], 0.95, bins=6,
-                            seed_fraction=0.05).to_frame()
+    d = cluster_orientation(
+        [rgg(8, periodic=True, dim=3, seed=s) for s in range(2)], 0.95, bins=6, seed_fraction=0.05
+    ).to_frame()
     g = d[(d.kind == "contacts")]
     for name in ("theta", "phi"):
         h = g[g.angle == name]
@@ -107,12 +112,17 @@ def _silo(chains, *, side="low", fx=None, height=20, width=12.0):
     if fx is not None:
         # Force on i from j: the normal part -fn n plus a tangential part t (perpendicular).
         P = pd.DataFrame(parts).set_index("id")
-        d = np.stack([P.x[c.j].to_numpy() - P.x[c.i].to_numpy(), P.y[c.j].to_numpy() - P.y[c.i].to_numpy()], 1)
+        d = np.stack(
+            [P.x[c.j].to_numpy() - P.x[c.i].to_numpy(), P.y[c.j].to_numpy() - P.y[c.i].to_numpy()],
+            1,
+        )
         n = d / np.linalg.norm(d, axis=1, keepdims=True)
         t = np.stack([-n[:, 1], n[:, 0]], 1)
         f = -c.fn.to_numpy()[:, None] * n + fx * t
         c["fx"], c["fy"] = f[:, 0], f[:, 1]
-    return Snapshot.from_pandas(pd.DataFrame(parts), c, Box([-1, -1], [width + 1, height + 1], False))
+    return Snapshot.from_pandas(
+        pd.DataFrame(parts), c, Box([-1, -1], [width + 1, height + 1], False)
+    )
 
 
 @pytest.mark.parametrize("side", ["low", "high"])
@@ -124,7 +134,9 @@ def test_wall_profile_angles_and_stress(side):
     np.testing.assert_array_equal(t["n_wall"], [1, 1])
     np.testing.assert_array_equal(t["n_wall_particles"], [10, 11])
     # Force on the wall particle from the first grain: -fn u; its downward part is fn sin(angle).
-    np.testing.assert_allclose(t["sigma"], [2.0 * 0.5 / 10.0, 3.0 * np.sin(np.radians(-45.0)) / 10.0])
+    np.testing.assert_allclose(
+        t["sigma"], [2.0 * 0.5 / 10.0, 3.0 * np.sin(np.radians(-45.0)) / 10.0]
+    )
     # theta > 0 goes with sigma > 0 at either wall.
     assert np.all(np.sign(t["theta"]) == np.sign(t["sigma"]))
     top = snap.particles[~snap.particles.wall].eval("y + radius").max()
@@ -163,11 +175,15 @@ def test_wall_profile_3d_uses_wall_width():
     for y in range(5):
         for z in range(11):
             pid += 1
-            parts.append({"id": pid, "x": 0.0, "y": float(y), "z": float(z), "radius": 0.5, "wall": True})
+            parts.append(
+                {"id": pid, "x": 0.0, "y": float(y), "z": float(z), "radius": 0.5, "wall": True}
+            )
     for y in range(5):
         for z in range(11):
             pid += 1
-            parts.append({"id": pid, "x": 9.0, "y": float(y), "z": float(z), "radius": 0.5, "wall": True})
+            parts.append(
+                {"id": pid, "x": 9.0, "y": float(y), "z": float(z), "radius": 0.5, "wall": True}
+            )
     w0 = 1 * 11 + 4 + 1  # y = 1, z = 4 on the x = 0 wall
     u = np.array([np.cos(np.radians(30)), 0.0, np.sin(np.radians(30))])
     start = np.array([0.0, 1.0, 4.0])
@@ -178,8 +194,11 @@ def test_wall_profile_3d_uses_wall_width():
         parts.append({"id": pid, "x": p[0], "y": p[1], "z": p[2], "radius": 0.5, "wall": False})
         cons.append({"i": prev, "j": pid, "fn": 2.0})
         prev = pid
-    snap = Snapshot.from_pandas(pd.DataFrame(parts), pd.DataFrame(cons),
-                                Box([-1, -0.5, -1], [10, 4.5, 12], [False, True, False]))
+    snap = Snapshot.from_pandas(
+        pd.DataFrame(parts),
+        pd.DataFrame(cons),
+        Box([-1, -0.5, -1], [10, 4.5, 12], [False, True, False]),
+    )
     t = wall_profile(snap, "x-low", r=0.9, dz=5.0).to_frame()
     assert t["theta_deg"].iloc[0] == pytest.approx(30.0)
     # sigma = F_down / (L dz), L = 5 (the periodic y length), dz = 5.

@@ -87,14 +87,18 @@ def _column_lattice(b, h, n=4):
         for q in range(n + 2):  # q = 0 and n+1 are the wall rows
             k += 1
             pid[(m, q)] = k
-            parts.append({"id": k, "x": float(m), "y": float(q), "radius": 0.5, "wall": q in (0, n + 1)})
+            parts.append(
+                {"id": k, "x": float(m), "y": float(q), "radius": 0.5, "wall": q in (0, n + 1)}
+            )
     for m in range(n):
         for q in range(n + 1):
             cons.append({"i": pid[(m, q)], "j": pid[(m, q + 1)], "fn": float(b[m])})
     for m in range(n - 1):
         for q in range(1, n + 1):
             cons.append({"i": pid[(m, q)], "j": pid[(m + 1, q)], "fn": float(h)})
-    return Snapshot.from_pandas(pd.DataFrame(parts), pd.DataFrame(cons), Box([-1, -1], [n, n + 2], False))
+    return Snapshot.from_pandas(
+        pd.DataFrame(parts), pd.DataFrame(cons), Box([-1, -1], [n, n + 2], False)
+    )
 
 
 def test_force_threshold_of_column_pattern():
@@ -151,7 +155,9 @@ def _two_chains(beta_deg=40.0, weak=1.0, strong=10.0):
         parts.append({"id": k + 1, "x": p[0], "y": p[1], "radius": 0.5, "wall": k in (0, 4, 5, 9)})
     cons = [{"i": k, "j": k + 1, "fn": strong if k != 2 else weak} for k in range(1, 5)]
     cons += [{"i": k, "j": k + 1, "fn": strong} for k in range(6, 10)]
-    return Snapshot.from_pandas(pd.DataFrame(parts), pd.DataFrame(cons), Box([-1, -1], [12, ytop + 1], False)), beta
+    return Snapshot.from_pandas(
+        pd.DataFrame(parts), pd.DataFrame(cons), Box([-1, -1], [12, ytop + 1], False)
+    ), beta
 
 
 def test_max_linearity_path_of_two_chains():
@@ -203,8 +209,11 @@ def test_max_linearity_path_matches_brute_force_on_jittered_lattice():
 
 def test_paths_need_walls_and_forces():
     box = Box([0, 0], [4, 4], True)
-    snap = Snapshot.from_pandas(pd.DataFrame({"id": [1, 2], "x": [1.0, 2.0], "y": [1.0, 1.0], "radius": 0.5}),
-                                pd.DataFrame({"i": [1], "j": [2], "fn": [1.0]}), box)
+    snap = Snapshot.from_pandas(
+        pd.DataFrame({"id": [1, 2], "x": [1.0, 2.0], "y": [1.0, 1.0], "radius": 0.5}),
+        pd.DataFrame({"i": [1], "j": [2], "fn": [1.0]}),
+        box,
+    )
     with pytest.raises(ValueError, match="wall particles"):
         force_percolation(snap)
     nof = Snapshot.from_pandas(snap.particles, pd.DataFrame({"i": [1], "j": [2]}), box)
@@ -223,8 +232,11 @@ def test_zero_force_frames_are_skipped_not_divided_by():
     assert force_threshold(zero) == 0.0  # defined in force units
     t = [0.0, 0.5, 1.0]
     for func in (force_percolation, max_linearity_path):
-        with pytest.warns(cn.SkippedFramesWarning, match=r"left 1 of 2 frames .*all fn = 0 .*\(frame 180000\); "
-                                                         r"1 frame remains") as rec:
+        with pytest.warns(
+            cn.SkippedFramesWarning,
+            match=r"left 1 of 2 frames .*all fn = 0 .*\(frame 180000\); "
+            r"1 frame remains",
+        ) as rec:
             res = func([a, zero], t)
         assert len(rec) == 1
         pd.testing.assert_frame_equal(res.to_frame(), func(a, t).to_frame())

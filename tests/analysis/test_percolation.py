@@ -50,11 +50,18 @@ def reference_stats(snap, seed_rows, r, axes):
             sizes.append(cl["size"])
             rgs.append(cl["rg"])
         s = np.array(sizes, dtype=float)
-        out.append({
-            "n_clusters": len(sizes), "n_spanning": n_span, "sum_s": s.sum(), "sum_s2": (s**2).sum(),
-            "sum_rg": float(np.sum(rgs)), "N": len(union_p),
-            "fn_sum": fn[sorted(union_c)].sum() if union_c else 0.0, "fn_count": len(union_c),
-        })
+        out.append(
+            {
+                "n_clusters": len(sizes),
+                "n_spanning": n_span,
+                "sum_s": s.sum(),
+                "sum_s2": (s**2).sum(),
+                "sum_rg": float(np.sum(rgs)),
+                "N": len(union_p),
+                "fn_sum": fn[sorted(union_c)].sum() if union_c else 0.0,
+                "fn_count": len(union_c),
+            }
+        )
     return out
 
 
@@ -72,7 +79,9 @@ def test_P_is_exact_from_thresholds():
     for t in want:
         assert df2.loc[t, "P"] == pytest.approx(np.mean(want >= t))
         assert df2.loc[np.nextafter(t, 2), "P"] == pytest.approx(np.mean(want > t))
-    assert res.threshold_table["r_star_x"].tolist() == [LinearityNetwork(s).threshold("x") for s in snaps]
+    assert res.threshold_table["r_star_x"].tolist() == [
+        LinearityNetwork(s).threshold("x") for s in snaps
+    ]
 
 
 @pytest.mark.parametrize("axis", [None, "y"])
@@ -88,9 +97,19 @@ def test_sampled_statistics_equal_reference(axis):
         got = pc[pc["config"] == k].reset_index(drop=True)
         for i, row in enumerate(ref):
             # the reference's fn_sum / fn_count are over the union of the clusters
-            for key, col in (("n_clusters",) * 2, ("n_spanning",) * 2, ("N",) * 2, ("fn_count", "fn_union_count")):
+            for key, col in (
+                ("n_clusters",) * 2,
+                ("n_spanning",) * 2,
+                ("N",) * 2,
+                ("fn_count", "fn_union_count"),
+            ):
                 assert got[col].iloc[i] == row[key], (k, i, key)
-            for key, col in (("sum_s",) * 2, ("sum_s2",) * 2, ("sum_rg",) * 2, ("fn_sum", "fn_union_sum")):
+            for key, col in (
+                ("sum_s",) * 2,
+                ("sum_s2",) * 2,
+                ("sum_rg",) * 2,
+                ("fn_sum", "fn_union_sum"),
+            ):
                 assert got[col].iloc[i] == pytest.approx(row[key], rel=1e-9, abs=1e-9), (k, i, key)
             if row["sum_s"] > 0:
                 assert got["S"].iloc[i] == pytest.approx(row["sum_s2"] / row["sum_s"])
@@ -121,15 +140,24 @@ def test_strong_seed_forces():
     snaps = configs(2)
     # by default the strong-seed columns are only computed for seeds="strong"
     lazy = percolation(snaps, r=R, seed=1).to_frame()
-    assert lazy["fn_mean_strong_union"].isna().all() and (lazy.filter(like="fn_mean_strong").isna()).all().all()
+    assert (
+        lazy["fn_mean_strong_union"].isna().all()
+        and (lazy.filter(like="fn_mean_strong").isna()).all().all()
+    )
     res = percolation(snaps, r=R, seed=1, strong=True)
-    assert res.params["strong"] and not percolation(snaps, r=R, seed=1, strong=False).params["strong"]
-    pd.testing.assert_frame_equal(res.to_frame().drop(columns=list(lazy.filter(like="fn_mean_strong"))),
-                                  lazy.drop(columns=list(lazy.filter(like="fn_mean_strong"))))
+    assert (
+        res.params["strong"] and not percolation(snaps, r=R, seed=1, strong=False).params["strong"]
+    )
+    pd.testing.assert_frame_equal(
+        res.to_frame().drop(columns=list(lazy.filter(like="fn_mean_strong"))),
+        lazy.drop(columns=list(lazy.filter(like="fn_mean_strong"))),
+    )
     same = percolation(snaps, r=R, seed=1, seeds="strong").to_frame()
     for avg in ("", "_pooled", "_union"):
         np.testing.assert_array_equal(same[f"fn_mean_strong{avg}"], same[f"fn_mean{avg}"])
-        np.testing.assert_array_equal(same[f"fn_mean_strong{avg}"], res.to_frame()[f"fn_mean_strong{avg}"])
+        np.testing.assert_array_equal(
+            same[f"fn_mean_strong{avg}"], res.to_frame()[f"fn_mean_strong{avg}"]
+        )
     fn_sum, fn_cnt = np.zeros(R.size), np.zeros(R.size)
     for snap in snaps:
         net = LinearityNetwork(snap)
@@ -154,7 +182,11 @@ def test_inputs_seeds_and_determinism():
     same = [
         percolation(Dataset(snaps), r=R, seed=3),
         percolation(iter(snaps), r=R, seed=3),
-        percolation([functools.partial(rgg_snapshot, 40, seed=100 + k, frame=k) for k in range(3)], r=R, seed=3),
+        percolation(
+            [functools.partial(rgg_snapshot, 40, seed=100 + k, frame=k) for k in range(3)],
+            r=R,
+            seed=3,
+        ),
         percolation(snaps, r=R[::-1], seed=3),  # r is sorted
     ]
     for other in same:
@@ -174,15 +206,26 @@ def test_empty_network_and_no_walls():
 
     from contactnet.tables import Box, Snapshot
 
-    parts = pd.DataFrame({"id": [1, 2, 3], "x": [0.5, 1.5, 2.5], "y": [0.5, 0.5, 0.5], "radius": 0.5,
-                          "wall": [True, True, False]})
+    parts = pd.DataFrame(
+        {
+            "id": [1, 2, 3],
+            "x": [0.5, 1.5, 2.5],
+            "y": [0.5, 0.5, 0.5],
+            "radius": 0.5,
+            "wall": [True, True, False],
+        }
+    )
     # the only contact is wall-wall: the network is empty (no vertex, no seed)
-    only_ww = Snapshot.from_pandas(parts, pd.DataFrame({"i": [1], "j": [2], "fn": [1.0]}), Box([0, 0], [3, 1]))
+    only_ww = Snapshot.from_pandas(
+        parts, pd.DataFrame({"i": [1], "j": [2], "fn": [1.0]}), Box([0, 0], [3, 1])
+    )
     # nothing to estimate from: the frame is skipped, and no frame is left
     with pytest.raises(DataError, match=r"no frame to use: no grain contacts \(frame 0\)"):
         percolation(only_ww, r=[0.0, 0.5])
     # a straight chain without walls: clusters but no threshold (and a warning saying why)
-    free = Snapshot.from_pandas(parts.assign(wall=False), pd.DataFrame({"i": [1, 2], "j": [2, 3]}), Box([0, 0], [3, 1]))
+    free = Snapshot.from_pandas(
+        parts.assign(wall=False), pd.DataFrame({"i": [1, 2], "j": [2, 3]}), Box([0, 0], [3, 1])
+    )
     with pytest.warns(NoWallsWarning, match="either side of x and either side of y"):
         res = percolation(free, r=[0.5], seed_fraction=1.0)
     assert res.thresholds.tolist() == [-np.inf]
@@ -212,9 +255,13 @@ def test_result_is_a_Result_with_summary_params_and_plot():
     res = percolation(snaps, r=R, seed=3, axis="y")
     assert isinstance(res, Result)
     s = res.summary()
-    assert s["configs"] == 2 and s["r values"] == R.size and s["r min"] == 0.0 and s["r max"] == 1.0
+    assert (
+        s["configs"] == 2 and s["r values"] == R.size and s["r min"] == 0.0 and s["r max"] == 1.0
+    )
     assert s["mean r*"] == pytest.approx(np.mean(res.thresholds[np.isfinite(res.thresholds)]))
-    assert res.params["seeds"] == "random" and res.params["seed"] == 3 and res.params["axis"] == "y"
+    assert (
+        res.params["seeds"] == "random" and res.params["seed"] == 3 and res.params["axis"] == "y"
+    )
     assert np.array_equal(res.params["r"], R)
     assert repr(res).startswith("<PercolationResult configs=2 r_values=21")
     assert "PercolationResult" in res._repr_html_()
@@ -224,7 +271,10 @@ def test_result_is_a_Result_with_summary_params_and_plot():
         res.plot(kind="Q")
     # seeds and everything after r are keyword-only
     params = inspect.signature(percolation).parameters
-    assert all(params[k].kind is inspect.Parameter.KEYWORD_ONLY for k in ("seeds", "seed_fraction", "seed", "axis"))
+    assert all(
+        params[k].kind is inspect.Parameter.KEYWORD_ONLY
+        for k in ("seeds", "seed_fraction", "seed", "axis")
+    )
 
 
 def test_percolation_arguments_through_args():

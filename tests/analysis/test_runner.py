@@ -42,19 +42,27 @@ def _both(func, *args, **kw):
 
 
 def test_force_correlation_serial_equals_n_jobs():
-    a, b = _both(cn.force_correlation, PERIODIC, [0.5, 0.8], bins=[0, 1, 2, 3], seeds="random", seed=3)
+    a, b = _both(
+        cn.force_correlation, PERIODIC, [0.5, 0.8], bins=[0, 1, 2, 3], seeds="random", seed=3
+    )
     _same(a, b)
     pd.testing.assert_frame_equal(a.fits, b.fits)
 
 
 def test_force_distribution_serial_equals_n_jobs():
-    _same(*_both(cn.force_distribution, PERIODIC, [None, 0.7], seeds="random", seed_fraction=0.3, seed=1))
+    _same(
+        *_both(
+            cn.force_distribution, PERIODIC, [None, 0.7], seeds="random", seed_fraction=0.3, seed=1
+        )
+    )
 
 
 def test_force_response_serial_equals_n_jobs():
     before = [_jittered(s) for s in range(2)]
-    after = [Snapshot.from_pandas(s.particles, s.contacts.assign(fn=s.contacts.fn * 1.3 + 0.1), s.box)
-             for s in before]
+    after = [
+        Snapshot.from_pandas(s.particles, s.contacts.assign(fn=s.contacts.fn * 1.3 + 0.1), s.box)
+        for s in before
+    ]
     a, b = _both(cn.force_response, before, after, r=[None, 0.6], seeds="random", seed=2)
     _same(a, b)
     pd.testing.assert_frame_equal(a.membership, b.membership)
@@ -96,10 +104,13 @@ def test_paths_serial_equal_n_jobs():
 
 def test_force_analyses_on_dask_equal_serial():
     pytest.importorskip("dask.distributed")
-    serial = cn.force_distribution(PERIODIC, [None, 0.7], seeds="random", seed_fraction=0.3, seed=1)
+    serial = cn.force_distribution(
+        PERIODIC, [None, 0.7], seeds="random", seed_fraction=0.3, seed=1
+    )
     with dask_client() as client:
-        on_dask = cn.force_distribution(PERIODIC, [None, 0.7], seeds="random", seed_fraction=0.3, seed=1,
-                                        client=client)
+        on_dask = cn.force_distribution(
+            PERIODIC, [None, 0.7], seeds="random", seed_fraction=0.3, seed=1, client=client
+        )
     _same(serial, on_dask)
 
 
@@ -129,13 +140,21 @@ def test_results_share_the_base_and_are_tidy():
 def test_one_argument_vocabulary():
     snap = _jittered(10)
     msg = "The 'r' parameter of {} must be in [0, 1]. Got 1.5 instead."
-    for func, args in ((cn.force_correlation, ()), (cn.force_distribution, ()), (cn.cluster_orientation, ()),
-                       (cn.mean_force, ())):
+    for func, args in (
+        (cn.force_correlation, ()),
+        (cn.force_distribution, ()),
+        (cn.cluster_orientation, ()),
+        (cn.mean_force, ()),
+    ):
         with pytest.raises(cn.ParameterError) as e:
             func(snap, 1.5, *args)
-        assert str(e.value) in (msg.format(func.__name__),
-                                f"The 'r' parameter of {func.__name__} must be finite values in [0, 1]. Got 1.5 instead.")
-    with pytest.raises(cn.ParameterError, match=r"The 'r' parameter of wall_profile must be in \[0, 1\]"):
+        assert str(e.value) in (
+            msg.format(func.__name__),
+            f"The 'r' parameter of {func.__name__} must be finite values in [0, 1]. Got 1.5 instead.",
+        )
+    with pytest.raises(
+        cn.ParameterError, match=r"The 'r' parameter of wall_profile must be in \[0, 1\]"
+    ):
         cn.wall_profile(snap, r=-0.1)
     # r = 0 is a linearity like any other (the subnetwork of r_t >= 0).
     assert cn.force_distribution(snap, 0.0).to_frame()["n"].iloc[0] > 0

@@ -17,8 +17,20 @@ def _density():
     return 6.0 / math.pi  # points per R^2 at <k> = 6
 
 
-def synthetic(rc=RC, nu=NU, phi=PHI, *, sizes=SIZES, n=300, a=0.3, b=0.25, seed=1,
-              r_grid=None, noise=0.3, n_inf=0):
+def synthetic(
+    rc=RC,
+    nu=NU,
+    phi=PHI,
+    *,
+    sizes=SIZES,
+    n=300,
+    a=0.3,
+    b=0.25,
+    seed=1,
+    r_grid=None,
+    noise=0.3,
+    n_inf=0,
+):
     """Per-configuration thresholds and S(r) from a known scaling form.
 
     r* ~ Normal(rc + a L^(-1/nu), b L^(-1/nu)), so P_L(r) = 1 - Phi((r - r_eff) / Delta)
@@ -35,10 +47,19 @@ def synthetic(rc=RC, nu=NU, phi=PHI, *, sizes=SIZES, n=300, a=0.3, b=0.25, seed=
         t[:n_inf] = -np.inf
         x = (r_grid - rc) * N ** (1 / (2 * nu))
         S = N**phi / (1 + x[None, :] ** 2) * np.exp(rng.normal(0, noise, (n, 1)))
-        parts.append(pd.DataFrame({
-            "L": L, "config": np.repeat(np.arange(n), r_grid.size), "r_star": np.repeat(t, r_grid.size),
-            "n_particles": N, "dim": 2, "r": np.tile(r_grid, n), "S": S.ravel(),
-        }))
+        parts.append(
+            pd.DataFrame(
+                {
+                    "L": L,
+                    "config": np.repeat(np.arange(n), r_grid.size),
+                    "r_star": np.repeat(t, r_grid.size),
+                    "n_particles": N,
+                    "dim": 2,
+                    "r": np.tile(r_grid, n),
+                    "S": S.ravel(),
+                }
+            )
+        )
     return pd.concat(parts, ignore_index=True)
 
 
@@ -54,8 +75,13 @@ def test_recovers_rc_and_nu_within_ci(fss):
     # The cross-check estimators: within 3 bootstrap standard errors (seven
     # correlated 95 % intervals would miss one now and then by chance).
     est = fss.estimates.set_index("quantity")
-    for q, true in (("r_c_collapse", RC), ("nu_collapse", NU), ("r_c_fit3", RC),
-                    ("nu_fit3", NU), ("r_c_mean", RC)):
+    for q, true in (
+        ("r_c_collapse", RC),
+        ("nu_collapse", NU),
+        ("r_c_fit3", RC),
+        ("nu_fit3", NU),
+        ("r_c_mean", RC),
+    ):
         assert abs(est.loc[q, "value"] - true) < 3 * est.loc[q, "se"], q
     # The intervals are informative, not vacuous.
     lo, hi = fss.ci("r_c")
@@ -126,8 +152,12 @@ def test_collapse_is_best_near_true_parameters(fss):
     # Sampling noise alone is about sqrt(P (1 - P) / n) <= 0.5 / sqrt(300).
     assert good < 2 * 0.5 / math.sqrt(300)
     # On the collapse axis, P = 1/2 sits at the same x for every size.
-    half = [np.interp(0.5, g.sort_values("x")["P"].to_numpy()[::-1], g.sort_values("x")["x"].to_numpy()[::-1])
-            for _, g in c.groupby("L")]
+    half = [
+        np.interp(
+            0.5, g.sort_values("x")["P"].to_numpy()[::-1], g.sort_values("x")["x"].to_numpy()[::-1]
+        )
+        for _, g in c.groupby("L")
+    ]
     assert np.ptp(half) < 0.1 * np.ptp(c["x"].quantile([0.25, 0.75]))
 
 
@@ -233,8 +263,12 @@ def test_serial_processes_and_dask_identical():
     serial = rgg_ensemble([12], 6, **kw).to_frame()
     procs = rgg_ensemble([12], 6, n_jobs=2, **kw).to_frame()
     pd.testing.assert_frame_equal(serial, procs)
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as cluster, Client(cluster) as client:
+    with (
+        LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
+        Client(cluster) as client,
+    ):
         dask = rgg_ensemble([12], 6, client=client, **kw).to_frame()
     pd.testing.assert_frame_equal(serial, dask)
     assert serial["r_star"].notna().all() and (serial["r"].notna().sum() == 3 * len(R_SMALL))
@@ -270,8 +304,18 @@ def test_an_rgg_ensemble_passed_as_mapping_uses_every_configuration():
 
 
 # ------------------------------------------- fixed nu and the min_L table
-def logistic_thresholds(rc=RC, nu=4 / 3, *, sizes=(10, 20, 40, 80, 160), n=201, a=0.3, b=0.1, c=0.0,
-                        noise=False, seed=0):
+def logistic_thresholds(
+    rc=RC,
+    nu=4 / 3,
+    *,
+    sizes=(10, 20, 40, 80, 160),
+    n=201,
+    a=0.3,
+    b=0.1,
+    c=0.0,
+    noise=False,
+    seed=0,
+):
     """Thresholds whose P_L(r) is logistic((r_eff(L) - r) / (b L^(-1/nu))).
 
     r_eff(L) = rc + a L^(-1/nu) + c L^(-2/nu) (c: a correction to scaling, felt at
@@ -287,8 +331,17 @@ def logistic_thresholds(rc=RC, nu=4 / 3, *, sizes=(10, 20, 40, 80, 160), n=201, 
         loc = rc + a * L ** (-1 / nu) + c * L ** (-2 / nu)
         scale = b * L ** (-1 / nu)
         t = loc + scale * (rng.logistic(size=n) if noise else np.log(u / (1 - u)))
-        parts.append(pd.DataFrame({"L": L, "config": np.arange(n), "r_star": t,
-                                   "n_particles": _density() * L**2, "dim": 2}))
+        parts.append(
+            pd.DataFrame(
+                {
+                    "L": L,
+                    "config": np.arange(n),
+                    "r_star": t,
+                    "n_particles": _density() * L**2,
+                    "dim": 2,
+                }
+            )
+        )
     return pd.concat(parts, ignore_index=True)
 
 
@@ -319,7 +372,10 @@ def test_fixed_nu_with_noise_covers_rc_and_collapses():
     assert lo <= RC <= hi and hi - lo < 0.01
     # The collapse at fixed nu only moves r_c.
     assert res["nu_collapse"] == 4 / 3
-    assert abs(res["r_c_collapse"] - RC) < 3 * res.estimates.set_index("quantity").loc["r_c_collapse", "se"]
+    assert (
+        abs(res["r_c_collapse"] - RC)
+        < 3 * res.estimates.set_index("quantity").loc["r_c_collapse", "se"]
+    )
     # Without nu the default estimator agrees within its interval.
     free = finite_size_scaling(df, n_boot=200, seed=1, collapse=False)
     lo, hi = free.ci("nu")
@@ -340,7 +396,9 @@ def test_min_L_table_drifts_with_corrections_to_scaling():
     # The table's first row is the main estimate; min_L= gives the later rows (up
     # to the fit weights, inverse bootstrap variances that a new run draws anew).
     assert t["r_c"].iloc[0] == pytest.approx(res["r_c"])
-    for L, row, se in zip(t["min_L"].iloc[1:], t["r_c"].iloc[1:], t["r_c_se"].iloc[1:], strict=True):
+    for L, row, se in zip(
+        t["min_L"].iloc[1:], t["r_c"].iloc[1:], t["r_c_se"].iloc[1:], strict=True
+    ):
         sub = finite_size_scaling(df, nu=4 / 3, min_L=L, n_boot=50, collapse=False)
         assert abs(sub["r_c"] - row) < se
         assert sub.sizes["L"].min() == L

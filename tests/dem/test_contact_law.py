@@ -20,7 +20,7 @@ MU = 0.5
 
 def _oscillator(kn, gamma, m_eff):
     """Contact time and restitution of m_eff x'' = -kn x - gamma m_eff x' (eq. S5 along the normal)."""
-    w = math.sqrt(kn / m_eff - gamma ** 2 / 4)
+    w = math.sqrt(kn / m_eff - gamma**2 / 4)
     t_c = math.pi / w
     return t_c, math.exp(-gamma * t_c / 2)
 
@@ -64,8 +64,11 @@ def _head_on(dim, model, wall=False):
         s.add_particles([[0.5005] + [0.0] * (dim - 1)], 0.5, wall=g)
         s.add_particles([[-0.5005] + [0.0] * (dim - 1)], 0.5, v=[[1.0] + [0.0] * (dim - 1)])
     else:
-        s.add_particles([[-0.5005] + [0.0] * (dim - 1), [0.5005] + [0.0] * (dim - 1)], 0.5,
-                        v=[[1.0] + [0.0] * (dim - 1), [-1.0] + [0.0] * (dim - 1)])
+        s.add_particles(
+            [[-0.5005] + [0.0] * (dim - 1), [0.5005] + [0.0] * (dim - 1)],
+            0.5,
+            v=[[1.0] + [0.0] * (dim - 1), [-1.0] + [0.0] * (dim - 1)],
+        )
     del x0
     v_before = s.v[:, 0].copy()
     n_steps = 150
@@ -84,7 +87,7 @@ def test_head_on_collision_time_and_restitution_paper_parameters(dim):
     s, v_before, geo = _head_on(dim, model)
     t_c = _contact_duration(geo, geo, s.dt)
     # eq. S8 with m = m_p: two spheres of diameter d_p (mass 1)
-    t_s8 = math.pi * (2 * KN / 1.0 - GAMMA_N ** 2 / 4) ** -0.5
+    t_s8 = math.pi * (2 * KN / 1.0 - GAMMA_N**2 / 4) ** -0.5
     assert abs(t_c / t_s8 - 1) < 0.01
     assert s.dt == pytest.approx(t_s8 / 50, rel=1e-12)
     e = (s.v[1, 0] - s.v[0, 0]) / (v_before[0] - v_before[1])
@@ -98,6 +101,7 @@ def test_head_on_restitution_0p7():
     # gamma_n for e = 0.7 solved here from the oscillator, independently of the package
     def miss(g):
         return _oscillator(KN, g, 0.5)[1] - 0.7
+
     gamma = brentq(miss, 1.0, 500.0)
     model = ContactModel(gamma_n=gamma)
     s, v_before, geo = _head_on(2, model)
@@ -157,7 +161,9 @@ def test_oblique_collision_obeys_coulomb(vt):
         # spins the rim); with J_t <= mu (1 + e) v_n ~ 0.9 a tangential speed of
         # 6 keeps the contact sliding throughout: the slider is at its limit at every step
         np.testing.assert_allclose(f_t[touching], MU * np.abs(f_n[touching]), rtol=1e-9)
-        assert jt == pytest.approx(MU * jn_abs, rel=1e-4)  # the R = 1e4 plane tilts the normal by ~x/R ~ 1e-5
+        assert jt == pytest.approx(
+            MU * jn_abs, rel=1e-4
+        )  # the R = 1e4 plane tilts the normal by ~x/R ~ 1e-5
         # and the tangential impulse spins the ball: I dw = R J_t
         inertia = 0.4 * s.mass[k] * 0.25
         assert abs(inertia * (s.w[k, 2] - w0)) == pytest.approx(0.5 * jt, rel=1e-4)

@@ -10,8 +10,17 @@ from contactnet.dem import ContactModel, System, isotropic_compression, silo, un
 @pytest.fixture(scope="module")
 def packing():
     """A 2-D isotropic compression at the paper's stress, brought to rest."""
-    ds = isotropic_compression(200, dim=2, seed=3, stress=2.45, ramp_time=10.0, max_time=60.0,
-                               ke_threshold=1e-14, settle_drag=2.0, progress=False)
+    ds = isotropic_compression(
+        200,
+        dim=2,
+        seed=3,
+        stress=2.45,
+        ramp_time=10.0,
+        max_time=60.0,
+        ke_threshold=1e-14,
+        settle_drag=2.0,
+        progress=False,
+    )
     return ds
 
 
@@ -26,7 +35,9 @@ def _gas(seed, gravity, n=40, friction=True):
         pts[:, ax] = c
         pts[:, 1 - ax] = t
         s.add_particles(pts, 0.5, wall=g)
-    grid = np.stack(np.meshgrid(np.arange(1.0, 11.5, 1.6), np.arange(1.0, 11.5, 1.6)), -1).reshape(-1, 2)
+    grid = np.stack(np.meshgrid(np.arange(1.0, 11.5, 1.6), np.arange(1.0, 11.5, 1.6)), -1).reshape(
+        -1, 2
+    )
     x = grid[rng.choice(len(grid), n, replace=False)]
     s.add_particles(x, rng.uniform(0.4, 0.6, n), v=rng.normal(0, 3.0, (n, 2)))
     return s
@@ -58,7 +69,9 @@ def test_frictionless_elastic_limit_conserves_energy():
     # gamma = 0, mu = 0: a conservative system; the energy must stay constant (Verlet, bounded error)
     rng = np.random.default_rng(0)
     s = System(2, [0, 0], [10, 10], periodic=True, model=ContactModel(gamma_n=0.0, mu=0.0))
-    grid = np.stack(np.meshgrid(np.arange(0.5, 10, 1.25), np.arange(0.5, 10, 1.25)), -1).reshape(-1, 2)
+    grid = np.stack(np.meshgrid(np.arange(0.5, 10, 1.25), np.arange(0.5, 10, 1.25)), -1).reshape(
+        -1, 2
+    )
     s.add_particles(grid, 0.5, v=rng.normal(0, 1.0, grid.shape))
     e0 = _energy(s)
     es = []
@@ -101,7 +114,9 @@ def test_static_packing_force_and_torque_balance(packing):
     n = c[["nx", "ny", "nz"]].to_numpy()
     fn = -np.einsum("ij,ij->i", f, n)  # force on i points away from j when compressive
     np.testing.assert_allclose(np.maximum(fn, 0), c["fn"], atol=1e-9 * fmean)
-    np.testing.assert_allclose(np.linalg.norm(f + fn[:, None] * n, axis=1), c["ft"], atol=1e-9 * fmean)
+    np.testing.assert_allclose(
+        np.linalg.norm(f + fn[:, None] * n, axis=1), c["ft"], atol=1e-9 * fmean
+    )
     assert np.all(c["ft"] <= 0.5 * c["fn"] + 1e-9 * fmean)  # Coulomb in the table
 
 
@@ -119,7 +134,9 @@ def _interior_area_fraction(snap, margin):
         lo[a] = x[g, a].min() - r[g].max()
         hi[a] = x[g, a].max() + r[g].max()
     h = 0.02
-    gx, gy = np.meshgrid(np.arange(lo[0] + margin, hi[0] - margin, h), np.arange(lo[1] + margin, hi[1] - margin, h))
+    gx, gy = np.meshgrid(
+        np.arange(lo[0] + margin, hi[0] - margin, h), np.arange(lo[1] + margin, hi[1] - margin, h)
+    )
     pts = np.column_stack([gx.ravel(), gy.ravel()])
     tree = cKDTree(x[g])
     d, k = tree.query(pts, k=4)
@@ -171,7 +188,9 @@ def test_compression_wall_stress_matches_target(packing):
     assert max(spans.values()) / min(spans.values()) < 1.2
 
 
-@pytest.mark.filterwarnings("ignore:uniaxial_compression. not at rest:RuntimeWarning")  # 1.5 time units
+@pytest.mark.filterwarnings(
+    "ignore:uniaxial_compression. not at rest:RuntimeWarning"
+)  # 1.5 time units
 def test_same_seed_same_result():
     kw = dict(n_particles=40, dim=2, ramp_time=1.0, max_time=1.5, progress=False)
     a = uniaxial_compression(seed=5, **kw)
@@ -193,16 +212,25 @@ def test_neighbour_list_finds_every_contact_periodic():
     got = set(zip(c["i"].tolist(), c["j"].tolist(), strict=True))
     want = set()
     for i in range(n):
-        d = x[i] - x[i + 1:]
+        d = x[i] - x[i + 1 :]
         d -= np.array([3.0, 60.0]) * np.round(d / np.array([3.0, 60.0]))
-        hit = np.flatnonzero(np.linalg.norm(d, axis=1) < r[i] + r[i + 1:])
+        hit = np.flatnonzero(np.linalg.norm(d, axis=1) < r[i] + r[i + 1 :])
         want |= {(i, i + 1 + k) for k in hit}
     assert got == want and len(want) > 100
 
 
 # The Janssen test silo: 2W = 6 d_p, 200 grains filled ~ 5.5 widths high (~19 s per seed).
-SILO = dict(dim=2, width=6.0, pour_fraction=0.3, pour_height=8.0, gap=3.0, max_time=30.0,
-            ke_threshold=1e-10, settle_drag=2.0, progress=False)
+SILO = dict(
+    dim=2,
+    width=6.0,
+    pour_fraction=0.3,
+    pour_height=8.0,
+    gap=3.0,
+    max_time=30.0,
+    ke_threshold=1e-10,
+    settle_drag=2.0,
+    progress=False,
+)
 
 
 def _silo_loads(seed, n_cuts=4):
@@ -234,8 +262,13 @@ def _silo_loads(seed, n_cuts=4):
     top = y[grains].max()
     zs = np.linspace(top, 0.0, n_cuts + 1)  # from the surface down
     load = np.array([mass[grains & (y > z)].sum() + fy_side[z_side > z].sum() for z in zs])
-    return dict(static=bool(ds.provenance["static"]), weight=weight, side=-fy_side.sum() / weight,
-                base=-_force_on(snap, base_ids)[1] / weight, profile=load / weight)
+    return dict(
+        static=bool(ds.provenance["static"]),
+        weight=weight,
+        side=-fy_side.sum() / weight,
+        base=-_force_on(snap, base_ids)[1] / weight,
+        profile=load / weight,
+    )
 
 
 def test_silo_walls_and_base_carry_the_weight():
@@ -252,7 +285,9 @@ def test_silo_walls_and_base_carry_the_weight():
     # seeds 0-15: |side + base - 1| <= 1.1e-3 (the residual motion at KE/grain 1e-10)
     assert r["side"] + r["base"] == pytest.approx(1.0, abs=3e-3)
     assert 0.1 < r["base"] < 1.5  # seeds 0-15: 0.28-1.07
-    assert r["profile"][-1] == pytest.approx(r["base"], abs=3e-3)  # the cut below everything is the base
+    assert r["profile"][-1] == pytest.approx(
+        r["base"], abs=3e-3
+    )  # the cut below everything is the base
 
 
 @pytest.mark.slow
@@ -278,7 +313,9 @@ def test_silo_janssen_saturation_ensemble():
 
 
 # seed 0 in the default suite; the other two seeds (~5-8 s each) with the slow tests
-@pytest.mark.parametrize("seed", [0, pytest.param(1, marks=pytest.mark.slow), pytest.param(2, marks=pytest.mark.slow)])
+@pytest.mark.parametrize(
+    "seed", [0, pytest.param(1, marks=pytest.mark.slow), pytest.param(2, marks=pytest.mark.slow)]
+)
 def test_3d_compression_load_is_carried_by_the_bulk_not_a_corner_wedge(seed):
     # A grain pressed into the edge where two rigid bumpy walls meet can lock
     # both (a frictional wedge: the normals to the bumps tilt by up to ~40 deg,
@@ -288,15 +325,26 @@ def test_3d_compression_load_is_carried_by_the_bulk_not_a_corner_wedge(seed):
     # instead come out nearly cubic, each wall leaning on a layer of grains,
     # none of which carries a large share of the wall's force.
     stress = 2.45
-    ds = isotropic_compression(120, dim=3, seed=seed, stress=stress, ramp_time=10.0, max_time=40.0,
-                               ke_threshold=1e-10, settle_drag=2.0, progress=False)
+    ds = isotropic_compression(
+        120,
+        dim=3,
+        seed=seed,
+        stress=stress,
+        ramp_time=10.0,
+        max_time=40.0,
+        ke_threshold=1e-10,
+        settle_drag=2.0,
+        progress=False,
+    )
     assert ds.provenance["static"]
     snap = ds[len(ds) - 1]
     p, c = snap.particles.set_index("id"), snap.contacts
     sides = snap.wall_sides()
     assert set(sides) == {0, 1, 2}
-    spans = {ax: (p.loc[hi, "xyz"[ax]].mean() - 0.5) - (p.loc[lo, "xyz"[ax]].mean() + 0.5)
-             for ax, (lo, hi) in sides.items()}
+    spans = {
+        ax: (p.loc[hi, "xyz"[ax]].mean() - 0.5) - (p.loc[lo, "xyz"[ax]].mean() + 0.5)
+        for ax, (lo, hi) in sides.items()
+    }
     assert max(spans.values()) / min(spans.values()) < 1.2
     walls = p.index[p["wall"]]
     gg = ~c["i"].isin(walls) & ~c["j"].isin(walls)

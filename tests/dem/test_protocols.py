@@ -23,8 +23,9 @@ def _check_tables(snap):
 
 
 def test_plane_shear_2d_moves_walls_apart_along_x():
-    ds = plane_shear(80, dim=2, seed=1, ramp_time=1.0, strain=0.2, wall_velocity=1.0, n_frames=2,
-                     progress=False)
+    ds = plane_shear(
+        80, dim=2, seed=1, ramp_time=1.0, strain=0.2, wall_velocity=1.0, n_frames=2, progress=False
+    )
     assert isinstance(ds, Dataset) and len(ds) == 2
     a, b = ds[0], ds[1]
     assert a.box.periodic.tolist() == [True, False]
@@ -42,8 +43,21 @@ def test_plane_shear_2d_moves_walls_apart_along_x():
 
 
 def test_point_force_returns_both_states_and_loads_the_surface_grain():
-    ds = point_force(80, dim=2, seed=0, width=8.0, force=1.0, pour_fraction=0.3, pour_height=6.0, gap=3.0,
-                     max_time=30.0, load_time=15.0, ke_threshold=1e-11, settle_drag=2.0, progress=False)
+    ds = point_force(
+        80,
+        dim=2,
+        seed=0,
+        width=8.0,
+        force=1.0,
+        pour_fraction=0.3,
+        pour_height=6.0,
+        gap=3.0,
+        max_time=30.0,
+        load_time=15.0,
+        ke_threshold=1e-11,
+        settle_drag=2.0,
+        progress=False,
+    )
     assert len(ds) == 2
     before, after = ds[0], ds[1]
     k = ds.provenance["loaded_id"]
@@ -60,16 +74,20 @@ def test_point_force_returns_both_states_and_loads_the_surface_grain():
     fy = c.loc[on_i, "fy"].sum() - c.loc[on_j, "fy"].sum()
     m = (2 * p.loc[k, "radius"]) ** 3
     assert fy == pytest.approx(m + 1.0, rel=1e-3)
+
     # the extra load shows up as a larger total base force
     def base_load(s):
         pp = s.particles
         base = pp.loc[pp["wall"] & (pp["y"] < 0), "id"].to_numpy()
         cc = s.contacts
         return -(cc.loc[cc["i"].isin(base), "fy"].sum() - cc.loc[cc["j"].isin(base), "fy"].sum())
+
     assert base_load(after) > base_load(before)
 
 
-@pytest.mark.filterwarnings("ignore:isotropic_compression. not at rest:RuntimeWarning")  # 2 time units
+@pytest.mark.filterwarnings(
+    "ignore:isotropic_compression. not at rest:RuntimeWarning"
+)  # 2 time units
 def test_ensemble_collects_final_frames_deterministically():
     kw = dict(n_particles=30, dim=2, ramp_time=1.0, max_time=2.0)
     ds = ensemble(isotropic_compression, [3, 4], **kw)
@@ -77,7 +95,9 @@ def test_ensemble_collects_final_frames_deterministically():
     assert ds.provenance["seeds"] == [3, 4]
     one = isotropic_compression(seed=4, progress=False, **kw)
     last = one[len(one) - 1]
-    np.testing.assert_array_equal(ds[1].particles[["x", "y"]].to_numpy(), last.particles[["x", "y"]].to_numpy())
+    np.testing.assert_array_equal(
+        ds[1].particles[["x", "y"]].to_numpy(), last.particles[["x", "y"]].to_numpy()
+    )
 
 
 def test_bad_parameters_are_rejected():
@@ -91,23 +111,33 @@ def test_bad_parameters_are_rejected():
 
 def test_plane_shear_3d_shears_at_the_target_volume_fraction_with_friction():
     target, mu, vw = 0.595, 0.5, 0.5
-    ds = plane_shear(300, dim=3, seed=1, strain=0.3, wall_velocity=vw, n_frames=2,
-                     target_fraction=target, progress=False)
+    ds = plane_shear(
+        300,
+        dim=3,
+        seed=1,
+        strain=0.3,
+        wall_velocity=vw,
+        n_frames=2,
+        target_fraction=target,
+        progress=False,
+    )
     assert ds.provenance["target_reached"]
     a, b = ds[0], ds[1]
     fractions = []
     for snap in (a, b):
         _check_tables(snap)
         p = snap.particles.set_index("id")
-        (low, high), = snap.wall_sides().values()
+        ((low, high),) = snap.wall_sides().values()
         gap = (p.loc[high, "y"].mean() - 0.5) - (p.loc[low, "y"].mean() + 0.5)
         lx = snap.box.hi[0] - snap.box.lo[0]
         lz = snap.box.hi[2] - snap.box.lo[2]
         r = p.loc[~p["wall"], "radius"].to_numpy()
-        fractions.append(np.sum(4 / 3 * np.pi * r ** 3) / (lx * lz * gap))
+        fractions.append(np.sum(4 / 3 * np.pi * r**3) / (lx * lz * gap))
         # constant volume: walls fixed along y, moving at -+V_w along x
         assert p.loc[low, "vy"].abs().max() == 0 and p.loc[high, "vy"].abs().max() == 0
-        assert p.loc[low, "vx"].mean() == pytest.approx(-vw) and p.loc[high, "vx"].mean() == pytest.approx(vw)
+        assert p.loc[low, "vx"].mean() == pytest.approx(-vw) and p.loc[
+            high, "vx"
+        ].mean() == pytest.approx(vw)
     # the compression stops on reaching the target: the volume is then that of
     # the target fraction up to one step's worth of piston travel
     assert fractions[0] == pytest.approx(fractions[1], rel=1e-12)
@@ -123,8 +153,17 @@ def test_plane_shear_3d_warns_when_the_target_is_out_of_reach():
     # beyond random close packing (0.64) no compression of these spheres gets there
     # (50 grains in a 4 x 4 periodic cross-section jam at 0.625, as 100 in 5 x 5 at 0.633)
     with pytest.warns(RuntimeWarning, match="target_fraction"):
-        ds = plane_shear(50, dim=3, seed=1, strain=0.05, n_frames=1, ramp_time=0.2, length=4.0,
-                         target_fraction=0.75, progress=False)
+        ds = plane_shear(
+            50,
+            dim=3,
+            seed=1,
+            strain=0.05,
+            n_frames=1,
+            ramp_time=0.2,
+            length=4.0,
+            target_fraction=0.75,
+            progress=False,
+        )
     assert ds.provenance["target_reached"] is False
 
 
@@ -161,6 +200,8 @@ def test_default_compression_ends_at_rest(protocol, seed):
 
 
 def test_a_run_that_ends_before_rest_warns():
-    with pytest.warns(RuntimeWarning, match=r"isotropic_compression: not at rest after max_time = 2 "):
+    with pytest.warns(
+        RuntimeWarning, match=r"isotropic_compression: not at rest after max_time = 2 "
+    ):
         ds = isotropic_compression(30, dim=2, seed=1, ramp_time=1.0, max_time=2.0, progress=False)
     assert ds.provenance["static"] is False

@@ -11,11 +11,21 @@ io = pytest.importorskip("contactnet.io")
 
 @pytest.fixture(scope="module")
 def dem_output():
-    return uniaxial_compression(60, dim=2, seed=4, ramp_time=3.0, max_time=20.0, settle_drag=2.0,
-                                frame_interval=10.0, progress=False)
+    return uniaxial_compression(
+        60,
+        dim=2,
+        seed=4,
+        ramp_time=3.0,
+        max_time=20.0,
+        settle_drag=2.0,
+        frame_interval=10.0,
+        progress=False,
+    )
 
 
-@pytest.mark.filterwarnings("ignore:uniaxial_compression. not at rest:RuntimeWarning")  # not needed here
+@pytest.mark.filterwarnings(
+    "ignore:uniaxial_compression. not at rest:RuntimeWarning"
+)  # not needed here
 def test_dem_output_round_trips_through_lammps_dumps(dem_output, tmp_path):
     parts, cons = tmp_path / "dump.particles", tmp_path / "dump.contacts"
     io.write_lammps(dem_output, parts, cons)

@@ -9,8 +9,17 @@ from scipy.spatial import cKDTree
 from contactnet.tables import Box, Snapshot
 
 
-def rgg_snapshot(n: int, *, dim: int = 2, degree: float = 6.0, periodic=False, seed=0,
-                 wall_frac: float = 0.5, forces: bool = True, frame: int = 0) -> Snapshot:
+def rgg_snapshot(
+    n: int,
+    *,
+    dim: int = 2,
+    degree: float = 6.0,
+    periodic=False,
+    seed=0,
+    wall_frac: float = 0.5,
+    forces: bool = True,
+    frame: int = 0,
+) -> Snapshot:
     """Random geometric graph in a unit-density box; points within ``wall_frac * R``
     of a non-periodic face are wall particles. Radius R/2, so every pair within
     R is a contact."""
@@ -45,7 +54,9 @@ def rgg_snapshot(n: int, *, dim: int = 2, degree: float = 6.0, periodic=False, s
     return Snapshot.from_pandas(parts, con, box, frame=frame)
 
 
-def packing_snapshot(nx: int, ny: int, *, seed=0, jitter=0.08, reach=1.12, periodic_x=False) -> Snapshot:
+def packing_snapshot(
+    nx: int, ny: int, *, seed=0, jitter=0.08, reach=1.12, periodic_x=False
+) -> Snapshot:
     """Jittered, slightly polydisperse triangular packing (2-D) with wall rows at the
     bottom and top: near-straight chains, 60-degree turns and near-ties."""
     rng = np.random.default_rng(seed)
@@ -63,9 +74,15 @@ def packing_snapshot(nx: int, ny: int, *, seed=0, jitter=0.08, reach=1.12, perio
         tree = cKDTree(x)
     pairs = tree.query_pairs(reach, output_type="ndarray")
     rows = np.repeat(np.arange(ny), nx)
-    parts = pd.DataFrame({"id": np.arange(len(x)), "x": x[:, 0], "y": x[:, 1],
-                          "radius": rng.uniform(0.45, 0.55, len(x)),
-                          "wall": (rows == 0) | (rows == ny - 1)})
+    parts = pd.DataFrame(
+        {
+            "id": np.arange(len(x)),
+            "x": x[:, 0],
+            "y": x[:, 1],
+            "radius": rng.uniform(0.45, 0.55, len(x)),
+            "wall": (rows == 0) | (rows == ny - 1),
+        }
+    )
     con = pd.DataFrame({"i": pairs[:, 0], "j": pairs[:, 1], "fn": rng.gamma(2.0, 0.5, len(pairs))})
     box = Box([0.0, 0.0], [float(Lx), float(Ly)], [bool(periodic_x), False])
     return Snapshot.from_pandas(parts, con, box)

@@ -8,8 +8,7 @@ from _cn_graph_helpers import rgg_snapshot
 
 import contactnet as cn
 from contactnet.errors import ParameterError
-from contactnet.graph import LinearityNetwork, SweepSums
-from contactnet.graph import _sweep
+from contactnet.graph import LinearityNetwork, SweepSums, _sweep
 
 R = np.linspace(0, 1, 21)
 FIELDS = [f for f in SweepSums.__dataclass_fields__]
@@ -22,12 +21,22 @@ def small_giant(monkeypatch):
 
 
 def samples():
-    out = [(name, cn.datasets.load(name)[k]) for name, k in (
-        ("dem-isotropic-2d", 0), ("dem-uniaxial-2d", 1), ("dem-silo-3d", 0), ("lammps-triclinic-2d", 0),
-        ("yade-settle-3d", 2), ("lattice-2d", 0))]
-    out += [("rgg-2d-periodic-x", rgg_snapshot(400, periodic=[True, False], seed=5)),
-            ("rgg-3d-periodic-xy", rgg_snapshot(500, dim=3, periodic=[True, True, False], seed=6)),
-            ("rgg-2d", rgg_snapshot(400, seed=7))]
+    out = [
+        (name, cn.datasets.load(name)[k])
+        for name, k in (
+            ("dem-isotropic-2d", 0),
+            ("dem-uniaxial-2d", 1),
+            ("dem-silo-3d", 0),
+            ("lammps-triclinic-2d", 0),
+            ("yade-settle-3d", 2),
+            ("lattice-2d", 0),
+        )
+    ]
+    out += [
+        ("rgg-2d-periodic-x", rgg_snapshot(400, periodic=[True, False], seed=5)),
+        ("rgg-3d-periodic-xy", rgg_snapshot(500, dim=3, periodic=[True, True, False], seed=6)),
+        ("rgg-2d", rgg_snapshot(400, seed=7)),
+    ]
     return out
 
 
@@ -38,11 +47,17 @@ def old_reduction(sw, axes):
     size = np.where(ok, sw.size, 0).astype(np.float64)
     with np.errstate(invalid="ignore", divide="ignore"):
         means = np.where(sw.is_cluster, sw.fn_sum / np.maximum(sw.size, 1), 0.0)
-    return {"n_clusters": ok.sum(axis=0), "n_spanning": (sw.is_cluster & span).sum(axis=0),
-            "sum_s": size.sum(axis=0), "sum_s2": (size**2).sum(axis=0),
-            "sum_rg": np.where(ok, sw.rg, 0.0).sum(axis=0), "n_all": sw.is_cluster.sum(axis=0),
-            "fn_cluster_sum": means.sum(axis=0), "fn_pooled_sum": np.where(sw.is_cluster, sw.fn_sum, 0.0).sum(axis=0),
-            "size_pooled": np.where(sw.is_cluster, sw.size, 0).sum(axis=0)}
+    return {
+        "n_clusters": ok.sum(axis=0),
+        "n_spanning": (sw.is_cluster & span).sum(axis=0),
+        "sum_s": size.sum(axis=0),
+        "sum_s2": (size**2).sum(axis=0),
+        "sum_rg": np.where(ok, sw.rg, 0.0).sum(axis=0),
+        "n_all": sw.is_cluster.sum(axis=0),
+        "fn_cluster_sum": means.sum(axis=0),
+        "fn_pooled_sum": np.where(sw.is_cluster, sw.fn_sum, 0.0).sum(axis=0),
+        "size_pooled": np.where(sw.is_cluster, sw.size, 0).sum(axis=0),
+    }
 
 
 def assert_same(a: SweepSums, b: SweepSums):
@@ -68,13 +83,17 @@ def test_accumulate_is_the_reduction_of_the_sweep_exactly(name, snap, small_gian
         shared.append(sw.shared_root >= 0)
         for axes in (None, [snap.dim - 1], []):
             want = sw.sums(axes)
-            for block in ((1, 7, None) if sw.n_seeds < 100 else (7, None)):
+            for block in (1, 7, None) if sw.n_seeds < 100 else (7, None):
                 assert_same(net.accumulate(R, seeds, axes=axes, seed_block=block, **kw), want)
             assert_same(net.sweep(R, seeds, per_seed=False, axes=axes, seed_block=5, **kw), want)
-            for key, value in old_reduction(sw, axes).items():  # the numbers percolation gave before
+            for key, value in old_reduction(
+                sw, axes
+            ).items():  # the numbers percolation gave before
                 np.testing.assert_array_equal(getattr(want, key), value, err_msg=key)
             np.testing.assert_array_equal(want.union_particles, sw.union_particles)
-            assert want.n_seeds == sw.n_seeds and want.axes == tuple(range(snap.dim) if axes is None else axes)
+            assert want.n_seeds == sw.n_seeds and want.axes == tuple(
+                range(snap.dim) if axes is None else axes
+            )
     if name.startswith("rgg"):
         assert any(shared)  # the shortcut's shared totals are folded block by block too
 
@@ -116,6 +135,10 @@ def test_accumulate_arguments():
     with pytest.raises(ParameterError):
         net.accumulate([1.5])
     empty = net.accumulate([0.5], seeds=np.zeros(0, np.int64))
-    assert empty.n_seeds == 0 and empty.n_clusters.tolist() == [0] and empty.union_contacts.tolist() == [0]
+    assert (
+        empty.n_seeds == 0
+        and empty.n_clusters.tolist() == [0]
+        and empty.union_contacts.tolist() == [0]
+    )
     with np.errstate(invalid="ignore"):
         assert np.isnan(empty.union_fn_mean).all()

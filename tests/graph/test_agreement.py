@@ -20,12 +20,21 @@ FAMILIES = {
     "rgg2d_periodic": lambda s: rgg_snapshot(int(16 + s % 12), periodic=True, seed=s),
     "rgg2d_periodic_x": lambda s: rgg_snapshot(int(18 + s % 15), periodic=[True, False], seed=s),
     "rgg3d": lambda s: rgg_snapshot(int(20 + s % 25), dim=3, degree=7.0, seed=s),
-    "rgg3d_periodic": lambda s: rgg_snapshot(int(20 + s % 10), dim=3, degree=6.0, periodic=[False, True, True], seed=s),
+    "rgg3d_periodic": lambda s: rgg_snapshot(
+        int(20 + s % 10), dim=3, degree=6.0, periodic=[False, True, True], seed=s
+    ),
     "packing": lambda s: packing_snapshot(4 + s % 2, 5, seed=s),
     "packing_periodic": lambda s: packing_snapshot(4, 5, seed=s, periodic_x=True),
 }
-N_INSTANCES = {"rgg2d": 40, "rgg2d_periodic": 20, "rgg2d_periodic_x": 20, "rgg3d": 35,
-               "rgg3d_periodic": 15, "packing": 35, "packing_periodic": 15}  # 180 instances
+N_INSTANCES = {
+    "rgg2d": 40,
+    "rgg2d_periodic": 20,
+    "rgg2d_periodic_x": 20,
+    "rgg3d": 35,
+    "rgg3d_periodic": 15,
+    "packing": 35,
+    "packing_periodic": 15,
+}  # 180 instances
 
 
 def r_values(net, rng):
@@ -126,7 +135,9 @@ def test_threshold_equals_brute_force_sweep(family):
                 assert pos[0] in lo and pos[-1] in hi
                 if path.size > 1:
                     src, dst, wt = net.edges
-                    lookup = {(int(a) >> 1, int(b) >> 1): 0.0 for a, b in zip(src, dst, strict=True)}
+                    lookup = {
+                        (int(a) >> 1, int(b) >> 1): 0.0 for a, b in zip(src, dst, strict=True)
+                    }
                     for a, b, x in zip(src, dst, wt, strict=True):
                         key = (int(a) >> 1, int(b) >> 1)
                         lookup[key] = max(lookup[key], x)
@@ -163,8 +174,11 @@ def test_cluster_criterion_threshold_equals_brute_force(family):
             fast = net.threshold(ax, criterion="cluster")
             brute = -np.inf
             for r in w:  # highest r at which any seed's cluster spans
-                if any((cl := reference_cluster(net, int(row), float(r))) is not None and cl["spans"][ax]
-                       for row in net.contact_rows):
+                if any(
+                    (cl := reference_cluster(net, int(row), float(r))) is not None
+                    and cl["spans"][ax]
+                    for row in net.contact_rows
+                ):
                     brute = float(r)
                     break
             assert fast == brute

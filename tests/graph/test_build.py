@@ -18,7 +18,9 @@ def brute_edges(snap, keep_nonpositive=False):
     wall = dict(zip(ids, p["wall"].to_numpy(), strict=True))
     x = dict(zip(ids, snap.positions, strict=True))
     c = snap.contacts
-    pairs = [(int(a), int(b)) for a, b in zip(c["i"], c["j"], strict=True) if not (wall[a] and wall[b])]
+    pairs = [
+        (int(a), int(b)) for a, b in zip(c["i"], c["j"], strict=True) if not (wall[a] and wall[b])
+    ]
     directed = pairs + [(b, a) for a, b in pairs]
 
     def unit(a, b):
@@ -40,7 +42,15 @@ def net_edges(net):
     return {(t[u], h[u], t[v], h[v]): float(x) for u, v, x in zip(src, dst, w, strict=True)}
 
 
-@pytest.mark.parametrize("kw", [dict(dim=2), dict(dim=2, periodic=True), dict(dim=3), dict(dim=3, periodic=[True, False, True])])
+@pytest.mark.parametrize(
+    "kw",
+    [
+        dict(dim=2),
+        dict(dim=2, periodic=True),
+        dict(dim=3),
+        dict(dim=3, periodic=[True, False, True]),
+    ],
+)
 @pytest.mark.parametrize("keep", [False, True])
 def test_edges_match_triple_loop(kw, keep):
     snap = rgg_snapshot(60, seed=11, **kw)
@@ -70,7 +80,9 @@ def test_vertex_map_and_igraph():
     c = snap.contacts
     rows = net.contact_rows
     assert net.n_vertices == 2 * rows.size
-    assert np.array_equal(net.vertex_contact[0::2], rows) and np.array_equal(net.vertex_contact[1::2], rows)
+    assert np.array_equal(net.vertex_contact[0::2], rows) and np.array_equal(
+        net.vertex_contact[1::2], rows
+    )
     assert np.array_equal(net.vertex_tail[0::2], c["i"].to_numpy()[rows])
     assert np.array_equal(net.vertex_head[0::2], c["j"].to_numpy()[rows])
     assert np.array_equal(net.vertex_tail[1::2], net.vertex_head[0::2])
@@ -111,24 +123,45 @@ def test_wall_wall_contacts_excluded_and_contact_selection():
 def test_wall_vertices_follow_wall_sides():
     # 3x3 grid, walls on the bottom and top rows (y), contacts along rows and columns.
     pts = [(x, y) for y in range(3) for x in range(3)]
-    parts = pd.DataFrame({"id": np.arange(9), "x": [p[0] + 0.5 for p in pts], "y": [p[1] + 0.5 for p in pts],
-                          "radius": 0.5, "wall": [p[1] in (0, 2) for p in pts]})
-    con = [(a, b) for a in range(9) for b in range(a + 1, 9)
-           if abs(pts[a][0] - pts[b][0]) + abs(pts[a][1] - pts[b][1]) == 1]
+    parts = pd.DataFrame(
+        {
+            "id": np.arange(9),
+            "x": [p[0] + 0.5 for p in pts],
+            "y": [p[1] + 0.5 for p in pts],
+            "radius": 0.5,
+            "wall": [p[1] in (0, 2) for p in pts],
+        }
+    )
+    con = [
+        (a, b)
+        for a in range(9)
+        for b in range(a + 1, 9)
+        if abs(pts[a][0] - pts[b][0]) + abs(pts[a][1] - pts[b][1]) == 1
+    ]
     snap = Snapshot.from_pandas(parts, pd.DataFrame(con, columns=["i", "j"]), Box([0, 0], [3, 3]))
     net = LinearityNetwork(snap)
     lo, hi = net.wall_vertices("y")
     # non-wall-wall contacts touching y=0 row: the three vertical ones 0-3, 1-4, 2-5
-    assert sorted({tuple(sorted((net.vertex_tail[v], net.vertex_head[v]))) for v in lo}) == [(0, 3), (1, 4), (2, 5)]
-    assert sorted({tuple(sorted((net.vertex_tail[v], net.vertex_head[v]))) for v in hi}) == [(3, 6), (4, 7), (5, 8)]
+    assert sorted({tuple(sorted((net.vertex_tail[v], net.vertex_head[v]))) for v in lo}) == [
+        (0, 3),
+        (1, 4),
+        (2, 5),
+    ]
+    assert sorted({tuple(sorted((net.vertex_tail[v], net.vertex_head[v]))) for v in hi}) == [
+        (3, 6),
+        (4, 7),
+        (5, 8),
+    ]
     assert lo.size == 6 and hi.size == 6
     # explicit sides: the vertices are those of the network contacts touching them
     ex = LinearityNetwork(snap.with_wall_sides({"x": ([0, 3, 6], [2, 5, 8])}))
     lx, hx = ex.wall_vertices("x")
     assert {frozenset((ex.vertex_tail[v], ex.vertex_head[v])) for v in lx} == {
-        frozenset(p) for p in [(0, 3), (3, 6), (3, 4)]}
+        frozenset(p) for p in [(0, 3), (3, 6), (3, 4)]
+    }
     assert {frozenset((ex.vertex_tail[v], ex.vertex_head[v])) for v in hx} == {
-        frozenset(p) for p in [(2, 5), (5, 8), (4, 5)]}
+        frozenset(p) for p in [(2, 5), (5, 8), (4, 5)]
+    }
 
 
 def test_subnetwork_contacts_definition():

@@ -13,8 +13,13 @@ from contactnet.tables import Box, Snapshot
 def make(points, contacts, walls=(), box=None, periodic=False, fn=None):
     pts = np.asarray(points, dtype=float)
     dim = pts.shape[1]
-    parts = pd.DataFrame({"id": np.arange(len(pts)), "radius": 0.5,
-                          "wall": [k in set(walls) for k in range(len(pts))]})
+    parts = pd.DataFrame(
+        {
+            "id": np.arange(len(pts)),
+            "radius": 0.5,
+            "wall": [k in set(walls) for k in range(len(pts))],
+        }
+    )
     for a, k in enumerate("xyz"[:dim]):
         parts[k] = pts[:, a]
     con = pd.DataFrame(contacts, columns=["i", "j"])
@@ -28,7 +33,9 @@ def make(points, contacts, walls=(), box=None, periodic=False, fn=None):
 
 def chain(points, walls_ends=True, **kw):
     n = len(points)
-    return make(points, [(k, k + 1) for k in range(n - 1)], walls=(0, n - 1) if walls_ends else (), **kw)
+    return make(
+        points, [(k, k + 1) for k in range(n - 1)], walls=(0, n - 1) if walls_ends else (), **kw
+    )
 
 
 def test_straight_chain_threshold_is_one():
@@ -78,17 +85,27 @@ def test_square_lattice():
     assert set(np.round(net.edges[2], 12)) == {0.0, 1.0}
     assert net.threshold("y") == 1.0  # straight columns
     # x sides given explicitly as the left and right columns: straight interior rows span
-    cols = snap.with_wall_sides({"x": ([idx[(0, y)] for y in range(n)], [idx[(n - 1, y)] for y in range(n)])})
+    cols = snap.with_wall_sides(
+        {"x": ([idx[(0, y)] for y in range(n)], [idx[(n - 1, y)] for y in range(n)])}
+    )
     assert LinearityNetwork(cols).threshold("x") == 1.0
     # only the corner particles as x sides: their only network contacts are vertical,
     # so any x path turns by a right angle: r* = 0 exactly (r_t = 0 edges are kept)
-    corners = snap.with_wall_sides({"x": ([idx[(0, 0)], idx[(0, n - 1)]], [idx[(n - 1, 0)], idx[(n - 1, n - 1)]])})
+    corners = snap.with_wall_sides(
+        {"x": ([idx[(0, 0)], idx[(0, n - 1)]], [idx[(n - 1, 0)], idx[(n - 1, n - 1)]])}
+    )
     assert LinearityNetwork(corners).threshold("x") == 0.0
-    row_of = {tuple(sorted(p)): k for k, p in enumerate(snap.contacts[["i", "j"]].to_numpy().tolist())}
+    row_of = {
+        tuple(sorted(p)): k for k, p in enumerate(snap.contacts[["i", "j"]].to_numpy().tolist())
+    }
     vertical = row_of[(idx[(2, 1)], idx[(2, 2)])]
     # at r in (0, 1]: the cluster of a vertical contact is its column (4 contacts)
     df = net.clusters(0.5, seeds=[vertical])
-    assert df["size"].tolist() == [n - 1] and bool(df["spans_y"].iloc[0]) and not bool(df["spans_x"].iloc[0])
+    assert (
+        df["size"].tolist() == [n - 1]
+        and bool(df["spans_y"].iloc[0])
+        and not bool(df["spans_x"].iloc[0])
+    )
     # at r = 0 right-angle turns are kept (inclusive) and everything not wall-wall is reached
     df0 = net.clusters(0.0, seeds=[vertical])
     assert df0["size"].tolist() == [net.contact_rows.size]
@@ -106,7 +123,9 @@ def test_triangle():
     # each directed contact continues to the one other contact of its head
     assert full.n_edges == 6
     assert np.allclose(full.edges[2], -0.5)
-    assert full.clusters(-0.5 - 1e-9, seeds=[0])["size"].tolist() == [3]  # r_t = -1/2 up to rounding
+    assert full.clusters(-0.5 - 1e-9, seeds=[0])["size"].tolist() == [
+        3
+    ]  # r_t = -1/2 up to rounding
     assert full.clusters(-0.49, seeds=[0]).empty
     # the two directions form two directed 3-cycles: two strong components
     comps = full.graph.connected_components(mode="strong")
@@ -127,7 +146,9 @@ def test_reachability_weak_and_strong_components_differ():
     #   seed AB: A->B => B->C (1) => C->D, C->E (0.707); B->A has no successor -> {AB, BC, CD, CE}
     #   seed CD: D->C => C->B (0.707) => B->A (1); D->C => C->E is a right angle; C->D ends -> {CD, BC, AB}
     assert net.clusters(r, seeds=[row[(A, B)]])["size"].tolist() == [4]
-    assert sorted(net.cluster_members(row[(C, D)], r).tolist()) == sorted([row[(C, D)], row[(B, C)], row[(A, B)]])
+    assert sorted(net.cluster_members(row[(C, D)], r).tolist()) == sorted(
+        [row[(C, D)], row[(B, C)], row[(A, B)]]
+    )
     assert net.clusters(r, seeds=[row[(C, D)]])["size"].tolist() == [3]
     # igraph's weak and strong components of the kept subgraph give different answers
     g = net.graph
@@ -135,8 +156,12 @@ def test_reachability_weak_and_strong_components_differ():
     v = net.vertex_of(row[(C, D)])
     weak = kept.connected_components(mode="weak").membership
     strong = kept.connected_components(mode="strong").membership
-    weak_contacts = {net.vertex_contact[u] for u in range(g.vcount()) if weak[u] in (weak[v], weak[v ^ 1])}
-    strong_contacts = {net.vertex_contact[u] for u in range(g.vcount()) if strong[u] in (strong[v], strong[v ^ 1])}
+    weak_contacts = {
+        net.vertex_contact[u] for u in range(g.vcount()) if weak[u] in (weak[v], weak[v ^ 1])
+    }
+    strong_contacts = {
+        net.vertex_contact[u] for u in range(g.vcount()) if strong[u] in (strong[v], strong[v ^ 1])
+    }
     assert len(weak_contacts) == 4  # includes CE, which CD cannot reach
     assert len(strong_contacts) == 1  # a tree of directed contacts: singletons
     assert isinstance(kept, ig.Graph)
@@ -183,7 +208,9 @@ def test_periodic_chain_across_boundary():
     unwrapped = np.array(pts)
     box = Box([0, 0], [L, 8.0], [True, False])
     snap = chain(unwrapped % [L, 100.0], box=box)
-    assert (snap.particles["x"].to_numpy() < 2).any() and (snap.particles["x"].to_numpy() > 4).any()
+    assert (snap.particles["x"].to_numpy() < 2).any() and (
+        snap.particles["x"].to_numpy() > 4
+    ).any()
     net = LinearityNetwork(snap)
     assert net.threshold("y") == pytest.approx(np.cos(turn), abs=1e-12)
     assert net.threshold("x") == -np.inf  # periodic: no walls
@@ -212,7 +239,9 @@ def test_seed_kinds():
     assert by_pairs[["seed_i", "seed_j"]].to_numpy().tolist() == [[1, 2], [3, 4]]
     assert net.clusters(0.5, seeds=[2])["fn_mean"].iloc[0] == pytest.approx(np.mean(fn))
     rnd = net.clusters(0.5, seeds="random", seed_fraction=0.4, seed=7)
-    assert len(rnd) == 2 and rnd.equals(net.clusters(0.5, seeds="random", seed_fraction=0.4, seed=7))
+    assert len(rnd) == 2 and rnd.equals(
+        net.clusters(0.5, seeds="random", seed_fraction=0.4, seed=7)
+    )
     with pytest.raises(ValueError, match="seed_fraction"):
         net.clusters(0.5, seeds="random", seed_fraction=0)
     with pytest.raises(ValueError, match="not contacts"):

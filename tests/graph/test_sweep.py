@@ -77,9 +77,14 @@ def test_no_forces_gives_nan_fn_mean():
 
 # ---------------------------------------------------------- argument rules
 def test_r_outside_the_range_is_refused(net):
-    for call in (lambda: net.clusters(1.5), lambda: net.subnetwork_contacts(2.0),
-                 lambda: net.cluster_members(int(net.contact_rows[0]), 1.5),
-                 lambda: net.sweep([0.5, 1.5]), lambda: net.sweep([]), lambda: net.clusters(np.nan)):
+    for call in (
+        lambda: net.clusters(1.5),
+        lambda: net.subnetwork_contacts(2.0),
+        lambda: net.cluster_members(int(net.contact_rows[0]), 1.5),
+        lambda: net.sweep([0.5, 1.5]),
+        lambda: net.sweep([]),
+        lambda: net.clusters(np.nan),
+    ):
         with pytest.raises(ParameterError, match="'r' parameter of LinearityNetwork"):
             call()
     with pytest.raises(ParameterError, match=r"must be in \[0, 1\]\. Got 1\.5"):
@@ -92,7 +97,9 @@ def test_r_outside_the_range_is_refused(net):
     assert full.sweep([-0.5, 0.5]).r.tolist() == [-0.5, 0.5]
     with pytest.raises(ParameterError, match=r"\[-1, 1\]"):
         full.clusters(-1.5)
-    assert net.clusters(np.float64(0.5)).equals(net.clusters(np.array(0.5)))  # 0-d arrays are numbers
+    assert net.clusters(np.float64(0.5)).equals(
+        net.clusters(np.array(0.5))
+    )  # 0-d arrays are numbers
 
 
 def test_bool_mask_seeds_are_a_mask(net):
@@ -128,7 +135,9 @@ def test_explicit_seeds_keep_their_order(net):
     assert net.seed_rows(rows).tolist() == rows.tolist()
     assert net.sweep([0.3], rows).seed_rows.tolist() == rows.tolist()
     c = net.snapshot.contacts
-    pairs = np.column_stack([c["j"].to_numpy()[rows], c["i"].to_numpy()[rows]])  # either order in a pair
+    pairs = np.column_stack(
+        [c["j"].to_numpy()[rows], c["i"].to_numpy()[rows]]
+    )  # either order in a pair
     assert net.seed_rows(pairs).tolist() == rows.tolist()
 
 

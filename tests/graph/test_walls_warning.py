@@ -42,7 +42,9 @@ def test_walled_frames_do_not_warn(walled):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         net = cn.LinearityNetwork(walled[0])
-        assert np.isfinite(net.threshold()) and all(np.isfinite(v) for v in net.thresholds().values())
+        assert np.isfinite(net.threshold()) and all(
+            np.isfinite(v) for v in net.thresholds().values()
+        )
 
 
 def test_floor_only_silo():
@@ -62,7 +64,9 @@ def test_silo_with_side_walls_warns_only_for_the_axis_asked():
     net = cn.LinearityNetwork(snap)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        assert np.isfinite(net.threshold())  # spanning x counts (axis=None): the -inf of y does not matter
+        assert np.isfinite(
+            net.threshold()
+        )  # spanning x counts (axis=None): the -inf of y does not matter
     with pytest.warns(cn.NoWallsWarning, match="the high side of y"):
         assert net.threshold("y") == -np.inf
 

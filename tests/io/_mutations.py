@@ -85,7 +85,9 @@ def truncate(data: bytes, where: float) -> bytes:
 def gzip_edit(data: bytes, op: str, where: float) -> bytes:
     """The file gzip-compressed, then cut or with one byte of the deflate stream flipped."""
     z = gzip.compress(data, mtime=0)
-    k = 10 + int(where * (len(z) - 18))  # inside the deflate stream (10-byte header, 8-byte trailer)
+    k = 10 + int(
+        where * (len(z) - 18)
+    )  # inside the deflate stream (10-byte header, 8-byte trailer)
     if op == "gz-truncate":
         return z[:k]
     z = bytearray(z)
@@ -103,7 +105,9 @@ def check_snapshots(snaps) -> None:
         s.to_arrow()
 
 
-def run(tmp_dir: Path, key: str, mutated: bytes, gz: bool = False, must_fail: bool = False) -> str | None:
+def run(
+    tmp_dir: Path, key: str, mutated: bytes, gz: bool = False, must_fail: bool = False
+) -> str | None:
     """Read ``mutated`` in place of the source ``key`` with its partner file.
 
     Returns None when the reader returned valid snapshots or raised a
@@ -120,7 +124,10 @@ def run(tmp_dir: Path, key: str, mutated: bytes, gz: bool = False, must_fail: bo
     else:
         pdata = mutated
     suffix = ".gz" if gz else ""
-    c, p = tmp_dir / f"c.dat{suffix if which == 'c' else ''}", tmp_dir / f"p.dat{suffix if which == 'p' else ''}"
+    c, p = (
+        tmp_dir / f"c.dat{suffix if which == 'c' else ''}",
+        tmp_dir / f"p.dat{suffix if which == 'p' else ''}",
+    )
     c.write_bytes(cdata)
     p.write_bytes(pdata)
     try:

@@ -26,23 +26,38 @@ STEP = re.compile(rb"ITEM: TIMESTEP\n(\d+)")
 
 ENGINES = {
     # contact file, particle file, options; the file mutated is the first
-    "lammps": (L / "contacts2d.dump", L / "particles2d.dump",
-               {"format": "lammps", "input_script": str(L / "in.compress2d")}),
-    "lammps-particles": (L / "particles2d.dump", L / "contacts2d.dump",
-                         {"format": "lammps", "input_script": str(L / "in.compress2d")}),
-    "liggghts": (G / "contacts2d.dump", G / "particles2d.dump",
-                 {"format": "liggghts", "input_script": str(G / "in.compress2d")}),
-    "liggghts-particles": (G / "particles2d.dump", G / "contacts2d.dump",
-                           {"format": "liggghts", "input_script": str(G / "in.compress2d")}),
+    "lammps": (
+        L / "contacts2d.dump",
+        L / "particles2d.dump",
+        {"format": "lammps", "input_script": str(L / "in.compress2d")},
+    ),
+    "lammps-particles": (
+        L / "particles2d.dump",
+        L / "contacts2d.dump",
+        {"format": "lammps", "input_script": str(L / "in.compress2d")},
+    ),
+    "liggghts": (
+        G / "contacts2d.dump",
+        G / "particles2d.dump",
+        {"format": "liggghts", "input_script": str(G / "in.compress2d")},
+    ),
+    "liggghts-particles": (
+        G / "particles2d.dump",
+        G / "contacts2d.dump",
+        {"format": "liggghts", "input_script": str(G / "in.compress2d")},
+    ),
     "yade": (Y / "yade2d.29710.intrs.csv", Y / "yade2d.29710.spheres.txt", {"format": "yade"}),
-    "yade-particles": (Y / "yade2d.29710.spheres.txt", Y / "yade2d.29710.intrs.csv",
-                       {"format": "yade"}),
+    "yade-particles": (
+        Y / "yade2d.29710.spheres.txt",
+        Y / "yade2d.29710.intrs.csv",
+        {"format": "yade"},
+    ),
 }
 
 
 def refused(tmp_path, engine, mutated: bytes, exc=DumpParseError, suffix="", **extra):
     """Read ``mutated`` in place of the engine's first file; the error, with nothing written."""
-    first, partner, opts = ENGINES[engine]
+    _first, partner, opts = ENGINES[engine]
     bad = tmp_path / f"bad{suffix}"
     good = tmp_path / "partner"
     bad.write_bytes(mutated)
@@ -172,8 +187,9 @@ def test_damaged_gzip_names_the_frame_and_line_reached(tmp_path, damage, at):
     before = sorted(q.name for q in tmp_path.iterdir())
     with pytest.raises(DumpParseError) as e:
         cn.Dataset.from_snapshots(
-            cn.iter_read(c, particles=str(L / "particles3d.*.dump"),
-                         input_script=str(L / "log.settle3d")),
+            cn.iter_read(
+                c, particles=str(L / "particles3d.*.dump"), input_script=str(L / "log.settle3d")
+            ),
             path=tmp_path / "out",
         )
     assert sorted(q.name for q in tmp_path.iterdir()) == before
@@ -284,20 +300,31 @@ def test_yade_sphere_moved_is_refused(tmp_path):
     spheres = ENGINES["yade"][1].read_bytes().split(b"\n")
     csv = ENGINES["yade"][0].read_bytes()
     pid = 150
-    row = next(k for k, ln in enumerate(spheres) if not ln.startswith(b"#") and ln.split()[4] == b"150")
+    row = next(
+        k for k, ln in enumerate(spheres) if not ln.startswith(b"#") and ln.split()[4] == b"150"
+    )
     w = spheres[row].split(b"\t")
     w[0] = repr(float(w[0]) + 0.3).encode()  # within the contacts, so the normals still pass
     spheres[row] = b"\t".join(w)
     lines = csv.split(b"\n")
-    want = next(k + 1 for k, ln in enumerate(lines) if re.match(rb"(%d,|\d+,%d,)" % (pid, pid), ln))
+    want = next(
+        k + 1 for k, ln in enumerate(lines) if re.match(rb"(%d,|\d+,%d,)" % (pid, pid), ln)
+    )
     err = refused(tmp_path, "yade-particles", b"\n".join(spheres))
     assert "penetrationDepth" in str(err) and "(150, " in str(err)
     located(err, want, frame=0, timestep=29710)
 
 
 def test_unmutated_pairs_pass_the_check():
-    for name in ("lammps-compress-2d", "lammps-settle-3d", "lammps-triclinic-2d",
-                 "liggghts-compress-2d", "yade-compress-2d", "yade-compress-2d-vtk", "yade-settle-3d"):
+    for name in (
+        "lammps-compress-2d",
+        "lammps-settle-3d",
+        "lammps-triclinic-2d",
+        "liggghts-compress-2d",
+        "yade-compress-2d",
+        "yade-compress-2d-vtk",
+        "yade-settle-3d",
+    ):
         assert len(cn.datasets.load(name)) >= 1
 
 
@@ -317,7 +344,9 @@ def test_wall_types_without_type_column(tmp_path):
 
 
 def test_yade_wall_types_without_type_column(tmp_path):
-    err = refused(tmp_path, "yade-particles", ENGINES["yade"][1].read_bytes(), walls={"types": [1]})
+    err = refused(
+        tmp_path, "yade-particles", ENGINES["yade"][1].read_bytes(), walls={"types": [1]}
+    )
     assert "'type'" in str(err)
 
 

@@ -45,7 +45,12 @@ def test_byte_mutations(tmp_path, key, edits):
 
 
 @SETTINGS
-@given(key=st.sampled_from(sorted(SOURCES)), op=st.sampled_from(LINE_OPS), where=FRACTION, other=FRACTION)
+@given(
+    key=st.sampled_from(sorted(SOURCES)),
+    op=st.sampled_from(LINE_OPS),
+    where=FRACTION,
+    other=FRACTION,
+)
 def test_line_mutations(tmp_path, key, op, where, other):
     _ok(tmp_path, key, line_edit(SOURCES[key][0], op, where, other))
 

@@ -51,10 +51,14 @@ def test_lammps_dump_2d_equals_the_package_reader(frame):
     assert s.box.lo.tolist() == [0.0, 0.0]  # MDAnalysis moves the box corner to the origin
     assert_same_particles(s, e, e.box.lo)
     np.testing.assert_array_equal(s.particles["wall"], e.particles["wall"])
-    np.testing.assert_allclose(s.particles[["vx", "vy"]], e.particles[["vx", "vy"]], rtol=1e-6, atol=1e-12)
+    np.testing.assert_allclose(
+        s.particles[["vx", "vy"]], e.particles[["vx", "vy"]], rtol=1e-6, atol=1e-12
+    )
     # the overlaps of the float32 positions are the engine's contacts
     assert pairs_of(s) == pairs_of(e)
-    assert cn.LinearityNetwork(s).threshold() == pytest.approx(cn.LinearityNetwork(e).threshold(), abs=1e-5)
+    assert cn.LinearityNetwork(s).threshold() == pytest.approx(
+        cn.LinearityNetwork(e).threshold(), abs=1e-5
+    )
     # with origin= the snapshot is in the engine's coordinates
     o = cn.from_mdanalysis(u, frame, radius="radius", origin=e.box.lo.tolist() + [-0.5])
     assert o.box.lo.tolist() == [-1.0, -1.0]
@@ -76,8 +80,13 @@ def test_lammps_data_file_equals_the_first_dump_frame():
     u = universe(str(LAMMPS / "init3d.data"), atom_style="id type diameter density x y z")
     e = cn.read(LAMMPS / "particles3d.0.dump", contacts="overlap")[0]
     # MDAnalysis does not read the data file's diameter column: give the radii
-    s = cn.from_mdanalysis(u, radius=e.particles["radius"].to_numpy(), periodic=[True, True, False],
-                           origin=[0.0, 0.0, -0.5], contacts="overlap")
+    s = cn.from_mdanalysis(
+        u,
+        radius=e.particles["radius"].to_numpy(),
+        periodic=[True, True, False],
+        origin=[0.0, 0.0, -0.5],
+        contacts="overlap",
+    )
     assert_same_particles(s, e, 0.0, atol=5e-5)  # data file %f, dump xs %g
     assert s.box == e.box
     assert pairs_of(s) == pairs_of(e)
@@ -104,8 +113,15 @@ def test_triclinic_dump_maps_the_angles_to_the_tilt():
 def test_contacts_from_the_dump_local_of_the_same_run():
     u = dump("particles2d.dump")
     e = cn.datasets.load("lammps-compress-2d")[1]
-    s = cn.from_mdanalysis(u, 1, radius="radius", walls={"types": [2]}, contacts=LAMMPS / "contacts2d.dump",
-                           input_script=LAMMPS / "in.compress2d", origin=[-1.0, -1.0, -0.5])
+    s = cn.from_mdanalysis(
+        u,
+        1,
+        radius="radius",
+        walls={"types": [2]},
+        contacts=LAMMPS / "contacts2d.dump",
+        input_script=LAMMPS / "in.compress2d",
+        origin=[-1.0, -1.0, -0.5],
+    )
     assert s.has_forces and pairs_of(s) == pairs_of(e)
     for c in ("fn", "ft", "fx", "fy", "overlap"):
         np.testing.assert_allclose(s.contacts[c], e.contacts[c], rtol=1e-12, err_msg=c)
@@ -129,8 +145,13 @@ def test_to_mdanalysis_round_trip():
     np.testing.assert_allclose(u.atoms.positions[:, :2], e.positions, atol=F32)
     np.testing.assert_allclose(u.dimensions[:2], e.box.lengths, rtol=1e-6)
     assert u.trajectory.ts.data["step"] == e.frame
-    back = cn.from_mdanalysis(u, radius="radii", origin=e.box.lo.tolist() + [0.0], walls={"types": [2]},
-                              contacts="overlap")
+    back = cn.from_mdanalysis(
+        u,
+        radius="radii",
+        origin=e.box.lo.tolist() + [0.0],
+        walls={"types": [2]},
+        contacts="overlap",
+    )
     assert_same_particles(back, e, 0.0)
     assert back.box == e.box and pairs_of(back) == pairs_of(e)
 
@@ -138,8 +159,15 @@ def test_to_mdanalysis_round_trip():
 def test_to_mdanalysis_3d_triclinic_box():
     rng = np.random.default_rng(0)
     box = cn.Box([0, 0, 0], [6, 5, 4], True, tilt=[1.0, -0.5, 0.8])
-    p = pd.DataFrame({"id": np.arange(1, 51), "x": rng.random(50) * 6, "y": rng.random(50) * 5,
-                      "z": rng.random(50) * 4, "radius": 0.3})
+    p = pd.DataFrame(
+        {
+            "id": np.arange(1, 51),
+            "x": rng.random(50) * 6,
+            "y": rng.random(50) * 5,
+            "z": rng.random(50) * 4,
+            "radius": 0.3,
+        }
+    )
     s = cn.Snapshot.from_pandas(p, None, box)
     back = cn.from_mdanalysis(s.to_mdanalysis(), radius="radii", periodic=True)
     np.testing.assert_allclose(back.box.tilt, box.tilt, rtol=1e-6, atol=1e-6)
@@ -153,7 +181,10 @@ def test_bad_arguments():
         cn.from_mdanalysis(u, radius="radii")
     with pytest.raises(ParameterError, match="one value per atom"):
         cn.from_mdanalysis(u, radius=[0.5, 0.5])
-    with pytest.raises(ParameterError, match=r"'frame' parameter of from_mdanalysis must be a frame index in \[0, 1\]"):
+    with pytest.raises(
+        ParameterError,
+        match=r"'frame' parameter of from_mdanalysis must be a frame index in \[0, 1\]",
+    ):
         cn.from_mdanalysis(u, 5, radius=0.5)
     with pytest.raises(TypeError, match="'universe' parameter"):
         cn.from_mdanalysis("particles2d.dump", radius=0.5)

@@ -15,8 +15,12 @@ def _dir(engine):
 
 def test_read_positions_only_matches_find_contacts_on_the_engine_read():
     d = _dir("lammps")
-    ds = cn.read(d / "particles2d.dump", contacts="overlap", input_script=d / "in.compress2d",
-                 walls={"types": [2]})
+    ds = cn.read(
+        d / "particles2d.dump",
+        contacts="overlap",
+        input_script=d / "in.compress2d",
+        walls={"types": [2]},
+    )
     engine = cn.datasets.load("lammps-compress-2d")
     assert len(ds) == len(engine)
     for s, e in zip(ds, engine):
@@ -29,8 +33,14 @@ def test_read_positions_only_matches_find_contacts_on_the_engine_read():
 
 def test_iter_read_series_with_auto_walls_and_frames():
     d = _dir("lammps")
-    snaps = list(cn.iter_read(str(d / "particles3d.*.dump"), contacts="overlap", walls="auto",
-                              frames=[100000, 200000]))
+    snaps = list(
+        cn.iter_read(
+            str(d / "particles3d.*.dump"),
+            contacts="overlap",
+            walls="auto",
+            frames=[100000, 200000],
+        )
+    )
     engine = {s.frame: s for s in cn.datasets.load("lammps-settle-3d")}
     assert [s.frame for s in snaps] == [100000, 200000]
     for s in snaps:
@@ -42,9 +52,16 @@ def test_iter_read_series_with_auto_walls_and_frames():
 
 def test_liggghts_dump_custom_and_tolerance():
     d = _dir("liggghts")
-    a = cn.read(d / "particles2d.dump", format="liggghts", contacts="overlap", walls={"types": [2]})
-    b = cn.read(d / "particles2d.dump", format="liggghts", contacts="overlap", walls={"types": [2]},
-                tolerance=0.05)
+    a = cn.read(
+        d / "particles2d.dump", format="liggghts", contacts="overlap", walls={"types": [2]}
+    )
+    b = cn.read(
+        d / "particles2d.dump",
+        format="liggghts",
+        contacts="overlap",
+        walls={"types": [2]},
+        tolerance=0.05,
+    )
     assert a.provenance["engine"] == "liggghts"
     assert all(y.n_contacts >= x.n_contacts for x, y in zip(a, b))
     assert any(y.n_contacts > x.n_contacts for x, y in zip(a, b))
@@ -60,5 +77,7 @@ def test_position_only_refusals():
         cn.read(_dir("yade") / "yade2d.29710.spheres.txt", format="yade", contacts="overlap")
     with pytest.raises(DumpParseError, match="expected ITEM: ATOMS"):
         cn.read(d / "contacts2d.dump", contacts="overlap")
-    with pytest.raises(ParameterError, match="'tolerance' parameter of find_contacts must be >= 0"):
+    with pytest.raises(
+        ParameterError, match="'tolerance' parameter of find_contacts must be >= 0"
+    ):
         cn.read(d / "particles2d.dump", contacts="overlap", tolerance=-1)

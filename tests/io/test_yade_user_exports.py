@@ -79,8 +79,9 @@ def _pairs(s):
 def ref2():
     c = _snippet_csv(D / f"idless2d.{IT2}.intrs.csv")
     vec = lambda p: np.column_stack([c[p + a] for a in "xyz"])  # noqa: E731
-    return _canonical_by_hand(c["id1"], c["id2"], np.column_stack([c["nx"], c["ny"], c["nz"]]),
-                              vec("fn"), vec("fs"))
+    return _canonical_by_hand(
+        c["id1"], c["id2"], np.column_stack([c["nx"], c["ny"], c["nz"]]), vec("fn"), vec("fs")
+    )
 
 
 @pytest.fixture(scope="module")
@@ -100,7 +101,9 @@ def test_default_vtk_export_has_end_points_only():
     assert "id" not in _vtk(D / f"idless2d-spheres-{IT2:08d}.vtk")["arrays"]
 
 
-@pytest.mark.parametrize("spheres", [f"idless2d-spheres-{IT2:08d}.vtk", f"idless2d.{IT2}.xyzr.txt"])
+@pytest.mark.parametrize(
+    "spheres", [f"idless2d-spheres-{IT2:08d}.vtk", f"idless2d.{IT2}.xyzr.txt"]
+)
 def test_2d_pairs_and_forces_without_ids_equal_the_reference(ref2, spheres):
     i, j, fn, f_i = ref2
     plain = _read(f"idless2d-intrs-{IT2:08d}.vtk", spheres)
@@ -112,7 +115,9 @@ def test_2d_pairs_and_forces_without_ids_equal_the_reference(ref2, spheres):
     # %g: 6 significant digits of every component
     scale = np.abs(f_i).max()
     assert np.allclose(s.contacts["fn"], fn, rtol=1e-5, atol=1e-5 * scale)
-    assert np.allclose(s.contacts[["fx", "fy"]].to_numpy(), f_i[:, :2], rtol=1e-5, atol=1e-5 * scale)
+    assert np.allclose(
+        s.contacts[["fx", "fy"]].to_numpy(), f_i[:, :2], rtol=1e-5, atol=1e-5 * scale
+    )
 
 
 def test_textext_x_y_z_r_is_read_as_written():
@@ -125,7 +130,9 @@ def test_textext_x_y_z_r_is_read_as_written():
     assert np.array_equal(p[["x", "y", "radius"]].to_numpy(), rows[:, [0, 1, 3]])
 
 
-@pytest.mark.parametrize("spheres", [f"idless3dp-spheres-{IT3:08d}.vtk", f"idless3dp.{IT3}.xyzr.txt"])
+@pytest.mark.parametrize(
+    "spheres", [f"idless3dp-spheres-{IT3:08d}.vtk", f"idless3dp.{IT3}.xyzr.txt"]
+)
 def test_3d_periodic_without_ids_equals_the_reference_with_ids(ref3, spheres):
     i, j, fn, f_i = ref3
     s = _read(f"idless3dpforces-intrs-{IT3:08d}.vtk", spheres, cell=CELL)
@@ -138,8 +145,10 @@ def test_3d_periodic_without_ids_equals_the_reference_with_ids(ref3, spheres):
 
 
 def test_3d_periodic_samples_find_their_cell_and_cross_the_boundary(ref3):
-    for s in (cn.datasets.load("yade-vtk-noids-3d-periodic")[0],
-              _read(f"idless3dp-intrs-{IT3:08d}.vtk", f"idless3dp-spheres-{IT3:08d}.vtk")):
+    for s in (
+        cn.datasets.load("yade-vtk-noids-3d-periodic")[0],
+        _read(f"idless3dp-intrs-{IT3:08d}.vtk", f"idless3dp-spheres-{IT3:08d}.vtk"),
+    ):
         assert s.box.periodic.tolist() == [True] * 3
         si, sj = _pairs(s)
         assert (si == ref3[0]).all() and (sj == ref3[1]).all()
@@ -157,7 +166,9 @@ def test_periodic_without_the_cell_is_refused_with_a_hint(tmp_path):
     src = D / f"idless3dpforces-intrs-{IT3:08d}.vtk"
     (tmp_path / src.name).write_bytes(src.read_bytes())
     with pytest.raises(DumpParseError, match="exportPeriodicCell") as e:
-        cn.read(tmp_path / src.name, particles=D / f"idless3dp-spheres-{IT3:08d}.vtk", format="yade")
+        cn.read(
+            tmp_path / src.name, particles=D / f"idless3dp-spheres-{IT3:08d}.vtk", format="yade"
+        )
     assert "idless3dpforces-intrs" in str(e.value) and "iteration 7046" in str(e.value)
 
 
@@ -188,7 +199,9 @@ def test_ambiguous_end_point_is_refused(tmp_path):
     src.append(f"{x + 1e-6:g}\t{y:g}\t{z:g}\t{r:g}")  # a second sphere on the first one
     sph = tmp_path / "s.txt"
     sph.write_text("\n".join(src) + "\n")
-    with pytest.raises(DumpParseError, match=r"within the tolerance .* of two spheres, (0 and 372|372 and 0)"):
+    with pytest.raises(
+        DumpParseError, match=r"within the tolerance .* of two spheres, (0 and 372|372 and 0)"
+    ):
         cn.read(D / f"idless2d-intrs-{IT2:08d}.vtk", particles=sph, format="yade")
 
 
@@ -203,7 +216,9 @@ def test_sheared_cell_and_bad_cell_are_refused(tmp_path):
     for p in pts:  # shear: x += 0.5 z / 34
         p[0] += 0.5 * p[2] / 34
     sheared = tmp_path / "s.vtk"
-    sheared.write_text("\n".join(lines[:6] + [" ".join(f"{v:g}" for v in p) for p in pts] + lines[14:]))
+    sheared.write_text(
+        "\n".join(lines[:6] + [" ".join(f"{v:g}" for v in p) for p in pts] + lines[14:])
+    )
     with pytest.raises(DumpParseError, match="sheared"):
         _read(f"idless3dp-intrs-{IT3:08d}.vtk", f"idless3dp-spheres-{IT3:08d}.vtk", cell=sheared)
 
@@ -212,9 +227,15 @@ def test_sheared_cell_and_bad_cell_are_refused(tmp_path):
 def test_user_csv_reads_as_written(ref2):
     head, rows = _user_csv(D / f"user2d.{IT2}.intrs.csv")
     assert head == ["id1", "id2", "nx", "ny", "nz", "fnx", "fny", "fnz", "fsx", "fsy", "fsz"]
-    i, j, fn, f_i = _canonical_by_hand(rows[:, 0], rows[:, 1], rows[:, 2:5], rows[:, 5:8], rows[:, 8:11])
+    i, j, fn, f_i = _canonical_by_hand(
+        rows[:, 0], rows[:, 1], rows[:, 2:5], rows[:, 5:8], rows[:, 8:11]
+    )
     s = _read(f"user2d.{IT2}.intrs.csv", f"user2d.{IT2}.bodies.csv")
-    assert cn.datasets.load("yade-vtk-noids-2d")[0].contacts[["i", "j"]].equals(s.contacts[["i", "j"]])
+    assert (
+        cn.datasets.load("yade-vtk-noids-2d")[0]
+        .contacts[["i", "j"]]
+        .equals(s.contacts[["i", "j"]])
+    )
     si, sj = _pairs(s)
     assert (si == i).all() and (sj == j).all()
     assert (si == ref2[0]).all() and (sj == ref2[1]).all()  # the snippet's pairs, same run
@@ -231,14 +252,18 @@ def test_user_csv_reads_as_written(ref2):
 def _rewrite(tmp_path, name, head, rows, sep=",", fmt=lambda v: repr(float(v)), hash_header=False):
     p = tmp_path / name
     text = ("# " if hash_header else "") + sep.join(head) + "\n"
-    text += "".join(sep.join(fmt(v) if not isinstance(v, str) else v for v in r) + "\n" for r in rows)
+    text += "".join(
+        sep.join(fmt(v) if not isinstance(v, str) else v for v in r) + "\n" for r in rows
+    )
     p.write_text(text)
     return p
 
 
 @pytest.fixture(scope="module")
 def user_rows():
-    return _user_csv(D / f"user2d.{IT2}.intrs.csv")[1], _user_csv(D / f"user2d.{IT2}.bodies.csv")[1]
+    return _user_csv(D / f"user2d.{IT2}.intrs.csv")[1], _user_csv(D / f"user2d.{IT2}.bodies.csv")[
+        1
+    ]
 
 
 def _same_as_sample(s):
@@ -254,33 +279,72 @@ def test_user_files_other_spellings(tmp_path, user_rows):
     it, bo = user_rows
     vec = lambda r, a: "Vector3({!r},{!r},{!r})".format(*(float(v) for v in r[a : a + 3]))  # noqa: E731
     # tab-separated, numpy.savetxt header, vectors as one cell each
-    i1 = _rewrite(tmp_path, "a.txt", ["id1", "id2", "normal", "normalForce", "shearForce"],
-                  [[repr(int(r[0])), repr(int(r[1])), vec(r, 2), vec(r, 5), vec(r, 8)] for r in it],
-                  sep="\t", hash_header=True)
-    b1 = _rewrite(tmp_path, "b.txt", ["id", "x", "y", "z", "radius", "dynamic"],
-                  [[*r[:5], 1 - r[5]] for r in bo], sep=" ", hash_header=True)
+    i1 = _rewrite(
+        tmp_path,
+        "a.txt",
+        ["id1", "id2", "normal", "normalForce", "shearForce"],
+        [[repr(int(r[0])), repr(int(r[1])), vec(r, 2), vec(r, 5), vec(r, 8)] for r in it],
+        sep="\t",
+        hash_header=True,
+    )
+    b1 = _rewrite(
+        tmp_path,
+        "b.txt",
+        ["id", "x", "y", "z", "radius", "dynamic"],
+        [[*r[:5], 1 - r[5]] for r in bo],
+        sep=" ",
+        hash_header=True,
+    )
     _same_as_sample(cn.read(i1, particles=b1, format="yade")[0])
     # a vector named once, written as three fields; blockedDOFs for the walls
     i2 = _rewrite(tmp_path, "a.csv", ["id1", "id2", "normal", "normalForce", "shearForce"], it)
-    b2 = _rewrite(tmp_path, "b.csv", ["id", "pos", "r", "blockedDOFs"],
-                  [[*r[:5], "xyzXYZ" if r[5] else "zXY"] for r in bo])
+    b2 = _rewrite(
+        tmp_path,
+        "b.csv",
+        ["id", "pos", "r", "blockedDOFs"],
+        [[*r[:5], "xyzXYZ" if r[5] else "zXY"] for r in bo],
+    )
     _same_as_sample(cn.read(i2, particles=b2, format="yade")[0])
     # the user's own names through columns=
-    i3 = _rewrite(tmp_path, "c.csv", ["a", "b", "n1", "n2", "n3", "F1", "F2", "F3", "S1", "S2", "S3"], it)
+    i3 = _rewrite(
+        tmp_path, "c.csv", ["a", "b", "n1", "n2", "n3", "F1", "F2", "F3", "S1", "S2", "S3"], it
+    )
     b3 = _rewrite(tmp_path, "d.csv", ["body", "X", "Y", "Z", "size", "wall"], bo)
-    cols = {"a": "id1", "b": "id2", "n1": "nx", "n2": "ny", "n3": "nz", "F1": "fnx", "F2": "fny",
-            "F3": "fnz", "S1": "fsx", "S2": "fsy", "S3": "fsz", "size": "radius"}
+    cols = {
+        "a": "id1",
+        "b": "id2",
+        "n1": "nx",
+        "n2": "ny",
+        "n3": "nz",
+        "F1": "fnx",
+        "F2": "fny",
+        "F3": "fnz",
+        "S1": "fsx",
+        "S2": "fsy",
+        "S3": "fsz",
+        "size": "radius",
+    }
     _same_as_sample(cn.read(i3, particles=b3, format="yade", columns=cols)[0])
 
 
 def test_user_csv_missing_column_lists_header_and_names(tmp_path, user_rows):
     it, bo = user_rows
-    i1 = _rewrite(tmp_path, "a.csv", ["id1", "other", "nx", "ny", "nz", "fnx", "fny", "fnz", "fsx", "fsy", "fsz"], it)
+    i1 = _rewrite(
+        tmp_path,
+        "a.csv",
+        ["id1", "other", "nx", "ny", "nz", "fnx", "fny", "fnz", "fsx", "fsy", "fsz"],
+        it,
+    )
     b = D / f"user2d.{IT2}.bodies.csv"
     with pytest.raises(DumpParseError, match="has no column for id2") as e:
         cn.read(i1, particles=b, format="yade")
     msg = str(e.value)
-    assert "id1,other,nx" in msg and "penetrationDepth" in msg and "columns=" in msg and e.value.line == 1
+    assert (
+        "id1,other,nx" in msg
+        and "penetrationDepth" in msg
+        and "columns=" in msg
+        and e.value.line == 1
+    )
     b1 = _rewrite(tmp_path, "b.csv", ["id", "x", "y", "z", "size", "fixed"], bo)
     with pytest.raises(DumpParseError, match="bodies file has no column for radius"):
         cn.read(D / f"user2d.{IT2}.intrs.csv", particles=b1, format="yade")
@@ -299,7 +363,9 @@ def test_user_csv_bad_cells_are_located(tmp_path):
     p = tmp_path / "a.csv"
     p.write_text("\n".join(text))
     b = D / f"user2d.{IT2}.bodies.csv"
-    with pytest.raises(DumpParseError, match=re.escape("line 11, column 'fny': expected a number, found 'oops'")):
+    with pytest.raises(
+        DumpParseError, match=re.escape("line 11, column 'fny': expected a number, found 'oops'")
+    ):
         cn.read(p, particles=b, format="yade")
     text[10] = ",".join(w[:-1])
     p.write_text("\n".join(text))

@@ -22,8 +22,16 @@ def _close():
 def perc_table(shift=0.0):
     r = np.linspace(0.01, 1, 12)
     P = 1 / (1 + np.exp((r - 0.6 - shift) / 0.05))
-    return pd.DataFrame({"r": r, "P": P, "P_err": 0.01 + 0 * r, "S": 10 * np.exp(-r), "S_site": 5 * np.exp(-r),
-                         "Rg": 1 + r})
+    return pd.DataFrame(
+        {
+            "r": r,
+            "P": P,
+            "P_err": 0.01 + 0 * r,
+            "S": 10 * np.exp(-r),
+            "S_site": 5 * np.exp(-r),
+            "Rg": 1 + r,
+        }
+    )
 
 
 def test_percolation_probability_lines_carry_P_per_label():
@@ -46,8 +54,15 @@ def test_cluster_size_is_log_and_carries_S():
 
 def test_mean_force_scaled_by_mean_and_marks_rc():
     r = np.linspace(0.02, 0.98, 49)
-    curve = pd.DataFrame({"r": r, "fn_mean": 2 + np.sin(3 * r), "fn_mean_strong": 3 + r,
-                          "fn_smooth": 2 + np.sin(3 * r), "fn_smooth_strong": 3 + r})
+    curve = pd.DataFrame(
+        {
+            "r": r,
+            "fn_mean": 2 + np.sin(3 * r),
+            "fn_mean_strong": 3 + r,
+            "fn_smooth": 2 + np.sin(3 * r),
+            "fn_smooth_strong": 3 + r,
+        }
+    )
     mf = MeanForce(curve, r_c=0.52, r_max_strong=0.98, fn_all=2.0, perc=None)
     ax = plot.mean_force(mf, rg=False)
     np.testing.assert_allclose(ax.get_lines()[0].get_ydata(), curve.fn_mean / 2.0)
@@ -57,9 +72,21 @@ def test_mean_force_scaled_by_mean_and_marks_rc():
 
 def test_force_correlation_loglog_with_power_fit():
     ell = np.geomspace(1, 20, 10)
-    bins = pd.DataFrame({"r": 0.6, "l": ell, "C": 0.11 * ell**-0.65, "l_lo": ell * 0.9, "l_hi": ell * 1.1})
-    fits = pd.DataFrame({"r": [0.6, 0.6], "model": "power", "parameter": ["a", "b"], "value": [0.11, -0.65],
-                         "error": 0.0, "n_points": 10, "rss_log": 0.0, "aic": 0.0})
+    bins = pd.DataFrame(
+        {"r": 0.6, "l": ell, "C": 0.11 * ell**-0.65, "l_lo": ell * 0.9, "l_hi": ell * 1.1}
+    )
+    fits = pd.DataFrame(
+        {
+            "r": [0.6, 0.6],
+            "model": "power",
+            "parameter": ["a", "b"],
+            "value": [0.11, -0.65],
+            "error": 0.0,
+            "n_points": 10,
+            "rss_log": 0.0,
+            "aic": 0.0,
+        }
+    )
     ax = plot.force_correlation(ForceCorrelation(bins, fits))
     assert ax.get_xscale() == "log" and ax.get_yscale() == "log"
     pts, fit = ax.get_lines()[:2]
@@ -69,8 +96,12 @@ def test_force_correlation_loglog_with_power_fit():
 
 def test_force_distribution_one_curve_per_r():
     x = np.linspace(0.05, 5.95, 60)
-    t = pd.concat([pd.DataFrame({"r": np.nan, "x": x, "P": np.exp(-x)}),
-                   pd.DataFrame({"r": 0.6, "x": x, "P": np.exp(-x / 2) / 2})])
+    t = pd.concat(
+        [
+            pd.DataFrame({"r": np.nan, "x": x, "P": np.exp(-x)}),
+            pd.DataFrame({"r": 0.6, "x": x, "P": np.exp(-x / 2) / 2}),
+        ]
+    )
     ax = plot.force_distribution(t)
     labels = [ln.get_label() for ln in ax.get_lines()]
     assert labels == ["all contacts", "$r$ = 0.6"]
@@ -81,8 +112,17 @@ def test_cluster_orientation_polar_mirrors_2d_angles():
     edges = np.linspace(0, np.pi, 7)
     mid = (edges[:-1] + edges[1:]) / 2
     P = np.array([1, 2, 3, 4, 5, 6], float)
-    t = pd.DataFrame({"kind": "cluster", "r": 0.6, "angle": "theta", "lo": edges[:-1], "hi": edges[1:],
-                      "mid": mid, "P": P})
+    t = pd.DataFrame(
+        {
+            "kind": "cluster",
+            "r": 0.6,
+            "angle": "theta",
+            "lo": edges[:-1],
+            "hi": edges[1:],
+            "mid": mid,
+            "P": P,
+        }
+    )
     ax = plot.cluster_orientation(t)
     assert ax.name == "polar"
     line = ax.get_lines()[0]
@@ -91,8 +131,16 @@ def test_cluster_orientation_polar_mirrors_2d_angles():
 
 
 def test_wall_profile_theta_and_sigma_against_depth():
-    t = pd.DataFrame({"z": [5.0, 15.0], "depth": [20.0, 10.0], "theta_deg": [30.0, 20.0], "theta_sem": [0.01, 0.01],
-                      "sigma": [3.0, 2.0], "sigma_sem": [0.1, 0.1]})
+    t = pd.DataFrame(
+        {
+            "z": [5.0, 15.0],
+            "depth": [20.0, 10.0],
+            "theta_deg": [30.0, 20.0],
+            "theta_sem": [0.01, 0.01],
+            "sigma": [3.0, 2.0],
+            "sigma_sem": [0.1, 0.1],
+        }
+    )
     ax = plot.wall_profile(t)
     line = ax.containers[0].lines[0]
     np.testing.assert_allclose(np.asarray(line.get_xdata(), float), t.theta_deg)
@@ -101,7 +149,9 @@ def test_wall_profile_theta_and_sigma_against_depth():
 
 
 def test_max_linearity_with_force_percolation():
-    t = pd.DataFrame({"F_rel": [0.5, 1.0, 1.5], "P_F": [1.0, 1.0, 0.0], "r_m": [0.3, 0.05, np.nan]})
+    t = pd.DataFrame(
+        {"F_rel": [0.5, 1.0, 1.5], "P_F": [1.0, 1.0, 0.0], "r_m": [0.3, 0.05, np.nan]}
+    )
     ax = plot.max_linearity(t)
     np.testing.assert_allclose(ax.get_lines()[0].get_ydata(), t.P_F)
     np.testing.assert_allclose(ax.get_lines()[1].get_ydata(), t.r_m)
@@ -113,7 +163,9 @@ def test_results_plot_delegates_and_has_notebook_repr():
     ds = cn.datasets.load("lattice-2d")
     res = cn.percolation(ds, seed=0)
     ax = res.plot()
-    np.testing.assert_allclose(np.asarray(ax.containers[0].lines[0].get_ydata(), float), res.to_frame().P)
+    np.testing.assert_allclose(
+        np.asarray(ax.containers[0].lines[0].get_ydata(), float), res.to_frame().P
+    )
     html = res._repr_html_()
     assert "PercolationResult" in html and f"{np.mean(res.thresholds):.4g}" in html
     mf = cn.mean_force(ds, seed=0)
@@ -136,7 +188,9 @@ def test_fabric_rose_carries_the_tensor():
     from contactnet import Fabric
 
     t = np.array([[0.7, 0.0], [0.0, 0.3]])
-    ax = plot.fabric(Fabric(t, np.zeros((2,) * 4), "contacts", None, 10), stress=np.diag([2.0, 1.0]))
+    ax = plot.fabric(
+        Fabric(t, np.zeros((2,) * 4), "contacts", None, 10), stress=np.diag([2.0, 1.0])
+    )
     assert ax.name == "polar"
     rose, stress = ax.get_lines()[:2]
     th = np.asarray(rose.get_xdata(), float)
@@ -148,8 +202,13 @@ def test_every_result_plots():
     import contactnet as cn
 
     snap = cn.datasets.load("lattice-2d")[0]
-    for res in (cn.force_distribution(snap, [None, 0.8]), cn.cluster_orientation(snap, 0.8, bins=6),
-                cn.wall_profile(snap, "x-low", r=0.8), cn.fabric_tensor(snap), cn.alignment(snap, 0.8)):
+    for res in (
+        cn.force_distribution(snap, [None, 0.8]),
+        cn.cluster_orientation(snap, 0.8, bins=6),
+        cn.wall_profile(snap, "x-low", r=0.8),
+        cn.fabric_tensor(snap),
+        cn.alignment(snap, 0.8),
+    ):
         ax = res.plot()
         assert ax.figure is not None, type(res).__name__
 
@@ -177,8 +236,17 @@ def test_cluster_size_band_is_the_standard_error():
 
 def test_orientation_3d_names_the_polar_angle_and_hides_radial_labels():
     edges = np.linspace(0, np.pi / 2, 4)
-    t = pd.DataFrame({"kind": "cluster", "r": 0.6, "angle": "theta", "lo": edges[:-1], "hi": edges[1:],
-                      "mid": (edges[:-1] + edges[1:]) / 2, "P": [1.0, 2.0, 3.0]})
+    t = pd.DataFrame(
+        {
+            "kind": "cluster",
+            "r": 0.6,
+            "angle": "theta",
+            "lo": edges[:-1],
+            "hi": edges[1:],
+            "mid": (edges[:-1] + edges[1:]) / 2,
+            "P": [1.0, 2.0, 3.0],
+        }
+    )
     ax = plot.cluster_orientation(t)
     assert "from $z$" in ax.get_xlabel()
     assert all(lab.get_text() == "" for lab in ax.get_yticklabels())

@@ -63,8 +63,15 @@ def test_highlight_splits_background_and_chosen_contacts():
 
 
 def test_3d_slab_projection_keeps_only_the_slab():
-    p = pd.DataFrame({"id": [1, 2, 3], "x": [1.0, 1.9, 1.0], "y": [1.0, 1.0, 1.0], "z": [2.0, 2.0, 3.5],
-                      "radius": 0.5})
+    p = pd.DataFrame(
+        {
+            "id": [1, 2, 3],
+            "x": [1.0, 1.9, 1.0],
+            "y": [1.0, 1.0, 1.0],
+            "z": [2.0, 2.0, 3.5],
+            "radius": 0.5,
+        }
+    )
     c = pd.DataFrame({"i": [1], "j": [2], "fn": [1.0], "ft": [0.0]})
     snap = cn.Snapshot.from_pandas(p, c, cn.Box([0, 0, 0], [4, 4, 4]))
     ax = packing(snap, slab=(1.5, 2.5), normal_axis=2)
@@ -72,14 +79,18 @@ def test_3d_slab_projection_keeps_only_the_slab():
     np.testing.assert_allclose(discs.get_offsets(), [[1.0, 1.0], [1.9, 1.0]])
 
 
-@pytest.mark.parametrize("name", ["lammps-settle-3d", "liggghts-settle-3d", "yade-settle-3d", "dem-silo-3d"])
+@pytest.mark.parametrize(
+    "name", ["lammps-settle-3d", "liggghts-settle-3d", "yade-settle-3d", "dem-silo-3d"]
+)
 def test_3d_default_slab_goes_through_the_grains_and_says_so(name):
     snap = cn.datasets.load(name)[-1]
     ax = packing(snap)
     discs = next(a for a in ax.collections if isinstance(a, EllipseCollection))
     p = snap.particles
     grains = p[~p.wall]
-    n_grains = int(np.isin(np.asarray(discs.get_offsets())[:, 1], grains.z.to_numpy()).sum())  # 2nd column: z
+    n_grains = int(
+        np.isin(np.asarray(discs.get_offsets())[:, 1], grains.z.to_numpy()).sum()
+    )  # 2nd column: z
     assert len(discs.get_offsets()) >= 10 and n_grains > 0
     assert "slab" in ax.get_xlabel()
     # a vertical section: z is on the picture's vertical axis

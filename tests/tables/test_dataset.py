@@ -24,8 +24,14 @@ def random_snapshot(rng, frame, n=None, dim=2, periodic=False, extra=False, empt
     n = int(rng.integers(2, 30)) if n is None else n
     L = 10.0
     x = rng.uniform(0, L, size=(n, dim))
-    p = pd.DataFrame({"id": rng.permutation(np.arange(1, 3 * n + 1))[:n] * 7, "radius": rng.uniform(0.3, 0.7, n),
-                      "type": rng.integers(1, 4, n), "wall": rng.random(n) < 0.2})
+    p = pd.DataFrame(
+        {
+            "id": rng.permutation(np.arange(1, 3 * n + 1))[:n] * 7,
+            "radius": rng.uniform(0.3, 0.7, n),
+            "type": rng.integers(1, 4, n),
+            "wall": rng.random(n) < 0.2,
+        }
+    )
     for k, a in enumerate("xyz"[:dim]):
         p[a] = x[:, k]
     if extra:
@@ -37,22 +43,42 @@ def random_snapshot(rng, frame, n=None, dim=2, periodic=False, extra=False, empt
     else:
         pairs = np.array([(a, b) for a in range(n) for b in range(a + 1, n)])
         take = pairs[rng.random(len(pairs)) < 0.2] if len(pairs) else pairs
-        c = pd.DataFrame({"i": p.id.to_numpy()[take[:, 0]] if len(take) else [],
-                          "j": p.id.to_numpy()[take[:, 1]] if len(take) else [],
-                          "fn": rng.uniform(0, 5, len(take)), "ft": rng.uniform(0, 1, len(take))})
+        c = pd.DataFrame(
+            {
+                "i": p.id.to_numpy()[take[:, 0]] if len(take) else [],
+                "j": p.id.to_numpy()[take[:, 1]] if len(take) else [],
+                "fn": rng.uniform(0, 5, len(take)),
+                "ft": rng.uniform(0, 1, len(take)),
+            }
+        )
         if extra and len(take):
             c["fx"] = rng.normal(size=len(take))
             c["overlap"] = rng.uniform(0, 0.01, len(take))
-    return Snapshot.from_pandas(p, c, box, frame=frame, time=0.5 * frame, source=f"test frame {frame}")
+    return Snapshot.from_pandas(
+        p, c, box, frame=frame, time=0.5 * frame, source=f"test frame {frame}"
+    )
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(seed=st.integers(0, 2**32 - 1), dim=st.sampled_from([2, 3]), periodic=st.booleans(),
-       extra=st.booleans(), empty=st.booleans())
-def test_parquet_round_trip_equal_in_every_column_and_dtype(tmp_path, seed, dim, periodic, extra, empty):
+@settings(
+    max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    dim=st.sampled_from([2, 3]),
+    periodic=st.booleans(),
+    extra=st.booleans(),
+    empty=st.booleans(),
+)
+def test_parquet_round_trip_equal_in_every_column_and_dtype(
+    tmp_path, seed, dim, periodic, extra, empty
+):
     rng = np.random.default_rng(seed)
-    snaps = [random_snapshot(rng, f, dim=dim, periodic=periodic, extra=extra, empty_contacts=empty and f == 1)
-             for f in range(3)]
+    snaps = [
+        random_snapshot(
+            rng, f, dim=dim, periodic=periodic, extra=extra, empty_contacts=empty and f == 1
+        )
+        for f in range(3)
+    ]
     out = tmp_path / f"ds-{seed}-{dim}-{periodic}-{extra}-{empty}"
     back = Dataset(snaps).to_parquet(out)
     assert len(back) == 3
@@ -68,7 +94,9 @@ def test_empty_frames_round_trip(tmp_path):
     p = pd.DataFrame({"id": [], "x": [], "y": [], "radius": []})
     empty = Snapshot.from_pandas(p, None, Box([0, 0], [1, 1]), frame=3)
     rng = np.random.default_rng(0)
-    ds = Dataset([random_snapshot(rng, 1), empty, random_snapshot(rng, 5)]).to_parquet(tmp_path / "d")
+    ds = Dataset([random_snapshot(rng, 1), empty, random_snapshot(rng, 5)]).to_parquet(
+        tmp_path / "d"
+    )
     back = ds.frame(3)
     assert back.n_particles == 0 and back.n_contacts == 0
     assert back.equals(empty)
@@ -86,7 +114,11 @@ def test_access_by_position_id_slice_and_errors(tmp_path):
         ds[3]
     with pytest.raises(cn.ValidationError, match="already has a frame with id 10"):
         ds.append(random_snapshot(rng, 10))
-    assert ds.frames_table()["source"].tolist() == ["test frame 10", "test frame 20", "test frame 30"]
+    assert ds.frames_table()["source"].tolist() == [
+        "test frame 10",
+        "test frame 20",
+        "test frame 30",
+    ]
 
 
 def test_append_to_disk_dataset_and_provenance(tmp_path):
@@ -158,8 +190,10 @@ def test_failed_overwrite_keeps_old_dataset_and_leaves_no_leftovers(tmp_path, mo
         with pytest.raises(RuntimeError, match="injected"):
             Dataset.from_snapshots(_failing(new, 2), path=tmp_path / "d", overwrite=True)
     else:
+
         def broken_replace(src, dst):
             raise OSError("injected failure at commit")
+
         monkeypatch.setattr(_dataset.os, "replace", broken_replace)
         with pytest.raises(OSError, match="injected"):
             Dataset(new).to_parquet(tmp_path / "d", overwrite=True)
@@ -173,7 +207,9 @@ def test_failed_append_keeps_old_dataset(tmp_path, monkeypatch):
     rng = np.random.default_rng(7)
     ds = Dataset([random_snapshot(rng, 0)]).to_parquet(tmp_path / "d")
     before = _listing(tmp_path / "d")
-    monkeypatch.setattr(_dataset.os, "replace", lambda a, b: (_ for _ in ()).throw(OSError("injected")))
+    monkeypatch.setattr(
+        _dataset.os, "replace", lambda a, b: (_ for _ in ()).throw(OSError("injected"))
+    )
     with pytest.raises(OSError):
         ds.append(random_snapshot(rng, 1))
     monkeypatch.undo()
@@ -204,6 +240,7 @@ def test_kill_during_overwrite_leaves_old_dataset(tmp_path):
             if ready.exists() or proc.poll() is not None:
                 break
             import time
+
             time.sleep(0.05)
         assert ready.exists(), "writer did not start"
         os.kill(proc.pid, signal.SIGKILL)

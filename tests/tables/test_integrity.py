@@ -21,10 +21,22 @@ from contactnet.tables import _dataset
 
 def _snap(f, n=40):
     rng = np.random.default_rng(f)
-    p = pd.DataFrame({"id": np.arange(1, n + 1), "x": rng.uniform(0, 10, n), "y": rng.uniform(0, 10, n),
-                      "radius": np.full(n, 0.5)})
-    c = pd.DataFrame({"i": np.arange(1, n), "j": np.arange(2, n + 1), "fn": rng.uniform(0, 1, n - 1),
-                      "ft": rng.uniform(0, 1, n - 1)})
+    p = pd.DataFrame(
+        {
+            "id": np.arange(1, n + 1),
+            "x": rng.uniform(0, 10, n),
+            "y": rng.uniform(0, 10, n),
+            "radius": np.full(n, 0.5),
+        }
+    )
+    c = pd.DataFrame(
+        {
+            "i": np.arange(1, n),
+            "j": np.arange(2, n + 1),
+            "fn": rng.uniform(0, 1, n - 1),
+            "ft": rng.uniform(0, 1, n - 1),
+        }
+    )
     return cn.Snapshot.from_pandas(p, c, cn.Box([0, 0], [10, 10]), frame=10 * f)
 
 
@@ -46,8 +58,10 @@ def _meta(path):
 
 
 def _put_meta(path, table, meta):
-    pq.write_table(table.replace_schema_metadata({b"contactnet": json.dumps(meta).encode()}),
-                   path / "frames.parquet")
+    pq.write_table(
+        table.replace_schema_metadata({b"contactnet": json.dumps(meta).encode()}),
+        path / "frames.parquet",
+    )
 
 
 def _rerecord(path, f):
@@ -61,7 +75,10 @@ def test_clean_dataset_validates_and_reads_back(ds_path):
     ds = cn.open(ds_path).validate()
     assert all(a.equals(b) for a, b in zip([_snap(f) for f in range(3)], ds))
     _, meta = _meta(ds_path)
-    assert set(meta["parts"]) == {_part(ds_path, "particles").name, _part(ds_path, "contacts").name}
+    assert set(meta["parts"]) == {
+        _part(ds_path, "particles").name,
+        _part(ds_path, "contacts").name,
+    }
 
 
 def _flip_in_data(f, rg=1, col=6):
@@ -150,13 +167,17 @@ def test_part_lacking_a_required_column_is_refused(ds_path, drop):
     kind, col = drop
     f = _part(ds_path, kind)
     pf = pq.ParquetFile(f)
-    with pq.ParquetWriter(f.with_suffix(".new"), pf.schema_arrow.remove(pf.schema_arrow.get_field_index(col))) as w:
+    with pq.ParquetWriter(
+        f.with_suffix(".new"), pf.schema_arrow.remove(pf.schema_arrow.get_field_index(col))
+    ) as w:
         for k in range(pf.num_row_groups):
             w.write_table(pf.read_row_group(k).drop([col]))
     f.with_suffix(".new").replace(f)
     _rerecord(ds_path, f)
     ds = cn.open(ds_path)
-    with pytest.raises(DatasetIntegrityError, match=rf"lacks the required {kind} columns \['{col}'\]") as e:
+    with pytest.raises(
+        DatasetIntegrityError, match=rf"lacks the required {kind} columns \['{col}'\]"
+    ) as e:
         ds[0]
     assert e.value.path == str(f)
 
@@ -164,16 +185,22 @@ def test_part_lacking_a_required_column_is_refused(ds_path, drop):
 def test_row_group_pointer_at_another_frame_is_refused(ds_path):
     t, meta = _meta(ds_path)
     rg = t.column("_row_group").to_pylist()
-    t = t.set_column(t.column_names.index("_row_group"), "_row_group",
-                     pa.array([rg[1], rg[0], rg[2]], type=t.schema.field("_row_group").type))
+    t = t.set_column(
+        t.column_names.index("_row_group"),
+        "_row_group",
+        pa.array([rg[1], rg[0], rg[2]], type=t.schema.field("_row_group").type),
+    )
     _put_meta(ds_path, t, meta)
     ds = cn.open(ds_path)
     assert ds[2].equals(_snap(2))
     with pytest.raises(DatasetIntegrityError, match=r"frame 0.*holds frame 10"):
         ds[0]
     # and a pointer past the end
-    t = t.set_column(t.column_names.index("_row_group"), "_row_group",
-                     pa.array([0, 1, 7], type=t.schema.field("_row_group").type))
+    t = t.set_column(
+        t.column_names.index("_row_group"),
+        "_row_group",
+        pa.array([0, 1, 7], type=t.schema.field("_row_group").type),
+    )
     _put_meta(ds_path, t, meta)
     with pytest.raises(DatasetIntegrityError, match="no row group 7"):
         cn.open(ds_path)[2]

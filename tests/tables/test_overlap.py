@@ -22,8 +22,14 @@ def pairs_of(s: Snapshot) -> set:
 def lattice(n, radius, periodic=False):
     """An n x n square lattice of spacing 1, ids row by row from 1."""
     gx, gy = np.meshgrid(np.arange(n), np.arange(n), indexing="xy")
-    p = pd.DataFrame({"id": np.arange(1, n * n + 1), "x": gx.ravel() + 0.5, "y": gy.ravel() + 0.5,
-                      "radius": radius})
+    p = pd.DataFrame(
+        {
+            "id": np.arange(1, n * n + 1),
+            "x": gx.ravel() + 0.5,
+            "y": gy.ravel() + 0.5,
+            "radius": radius,
+        }
+    )
     return Snapshot.from_pandas(p, None, Box([0, 0], [n, n], periodic))
 
 
@@ -95,11 +101,20 @@ def test_periodic_pair_across_the_boundary():
 
 
 def test_walls_and_snapshot_metadata_are_kept_and_old_contacts_replaced():
-    p = pd.DataFrame({"id": [5, 7, 9], "x": [0.5, 1.4, 2.3], "y": [0.5] * 3, "radius": 0.5,
-                      "wall": [True, True, False], "vx": [0.0, 0.0, 1.0]})
+    p = pd.DataFrame(
+        {
+            "id": [5, 7, 9],
+            "x": [0.5, 1.4, 2.3],
+            "y": [0.5] * 3,
+            "radius": 0.5,
+            "wall": [True, True, False],
+            "vx": [0.0, 0.0, 1.0],
+        }
+    )
     c = pd.DataFrame({"i": [5], "j": [9], "fn": [1.0], "ft": [0.0]})
-    s = Snapshot.from_pandas(p, c, Box([0, 0], [3, 1]), frame=12, time=0.5, source="mine",
-                             check_normals=False)
+    s = Snapshot.from_pandas(
+        p, c, Box([0, 0], [3, 1]), frame=12, time=0.5, source="mine", check_normals=False
+    )
     g = cn.find_contacts(s)
     assert pairs_of(g) == {(5, 7), (7, 9)}  # the wall-wall pair is kept, as in engine tables
     assert g.network_mask().tolist() == [False, True]
@@ -119,8 +134,11 @@ def test_force_statistics_refuse_position_only_contacts():
 
 def test_bad_tolerance_and_snapshot():
     s = lattice(2, 0.5)
-    with pytest.raises(ParameterError, match=r"^The 'tolerance' parameter of find_contacts must be >= 0\. "
-                       r"Got -1 instead\.$"):
+    with pytest.raises(
+        ParameterError,
+        match=r"^The 'tolerance' parameter of find_contacts must be >= 0\. "
+        r"Got -1 instead\.$",
+    ):
         cn.find_contacts(s, tolerance=-1)
     with pytest.raises(ParameterError, match="finite"):
         cn.find_contacts(s, tolerance=float("nan"))
@@ -152,8 +170,10 @@ def test_no_pairs_and_a_single_particle():
 def brute_pairs(x, r, box, tol):
     """Every pair with a periodic image closer than r_i + r_j + tol (all 3^p images)."""
     h = box.matrix
-    shifts = [h @ np.array(k) for k in itertools.product(
-        *[(-1, 0, 1) if p else (0,) for p in box.periodic])]
+    shifts = [
+        h @ np.array(k)
+        for k in itertools.product(*[(-1, 0, 1) if p else (0,) for p in box.periodic])
+    ]
     n = len(x)
     a, b = np.triu_indices(n, 1)
     d = np.full(a.size, np.inf)
@@ -180,7 +200,9 @@ BOXES = {
     "2d-triclinic-negative-tilt": Box([0, 0], [8, 7], [True, True], tilt=[-3.0]),
     "3d-periodic-xy": Box([0, 0, 0], [6, 5, 7], [True, True, False]),
     "3d-triclinic": Box([0, 0, 0], [6, 6, 6], True, tilt=[1.5, -1.0, 2.0]),
-    "3d-triclinic-periodic-x": Box([0, 0, 0], [6, 6, 6], [True, False, False], tilt=[1.5, -1.0, 2.0]),
+    "3d-triclinic-periodic-x": Box(
+        [0, 0, 0], [6, 6, 6], [True, False, False], tilt=[1.5, -1.0, 2.0]
+    ),
 }
 
 
@@ -211,8 +233,15 @@ def test_image_search_equals_the_periodic_tree_in_an_orthogonal_box():
 
 
 # ------------------------------------------- the engines' own contact lists
-SAMPLES = ["lammps-compress-2d", "lammps-settle-3d", "liggghts-compress-2d", "yade-compress-2d",
-           "lammps-triclinic-2d", "liggghts-settle-3d", "yade-settle-3d"]
+SAMPLES = [
+    "lammps-compress-2d",
+    "lammps-settle-3d",
+    "liggghts-compress-2d",
+    "yade-compress-2d",
+    "lammps-triclinic-2d",
+    "liggghts-settle-3d",
+    "yade-settle-3d",
+]
 
 
 def engine_overlapping(s: Snapshot) -> np.ndarray:
@@ -232,7 +261,9 @@ def engine_overlapping(s: Snapshot) -> np.ndarray:
 
 
 @pytest.mark.parametrize("name", SAMPLES)
-@pytest.mark.filterwarnings("ignore::contactnet.NoWallsWarning")  # settled beds have no top wall; r* is compared
+@pytest.mark.filterwarnings(
+    "ignore::contactnet.NoWallsWarning"
+)  # settled beds have no top wall; r* is compared
 def test_engine_contacts_that_overlap_are_found_exactly(name):
     ds = cn.datasets.load(name)
     same = 0

@@ -74,21 +74,71 @@ def test_contacts_without_forces_are_nan_and_flagged():
 @pytest.mark.parametrize(
     "mutate, problem, match",
     [
-        (lambda p, c: (pd.concat([p, p.iloc[[1]]]), c), "duplicate_ids", r"duplicate ids: 1 offending row\(s\), first: \[11\]"),
-        (lambda p, c: (p, pd.concat([c, pd.DataFrame({"i": [10], "j": [99], "fn": [1.0], "ft": [0.0]})])),
-         "unknown_particles", r"do not exist.*1 offending row\(s\), first: \[\(10, 99\)\]"),
-        (lambda p, c: (p, pd.concat([c, pd.DataFrame({"i": [11], "j": [11], "fn": [1.0], "ft": [0.0]})])),
-         "self_contacts", r"self-contacts.*\(11, 11\)"),
-        (lambda p, c: (p, pd.concat([c, pd.DataFrame({"i": [11], "j": [10], "fn": [1.0], "ft": [0.0]})])),
-         "duplicate_pairs", r"same pair more than once.*\(10, 11\)"),
-        (lambda p, c: (p.assign(x=p.x.where(p.id != 12, np.nan)), c), "non_finite", r"non-finite values in column 'x'.*\[12\]"),
-        (lambda p, c: (p, c.assign(fn=[1.0, np.inf, 1.0])), "non_finite", r"column 'fn'.*\(11, 12\)"),
+        (
+            lambda p, c: (pd.concat([p, p.iloc[[1]]]), c),
+            "duplicate_ids",
+            r"duplicate ids: 1 offending row\(s\), first: \[11\]",
+        ),
+        (
+            lambda p, c: (
+                p,
+                pd.concat([c, pd.DataFrame({"i": [10], "j": [99], "fn": [1.0], "ft": [0.0]})]),
+            ),
+            "unknown_particles",
+            r"do not exist.*1 offending row\(s\), first: \[\(10, 99\)\]",
+        ),
+        (
+            lambda p, c: (
+                p,
+                pd.concat([c, pd.DataFrame({"i": [11], "j": [11], "fn": [1.0], "ft": [0.0]})]),
+            ),
+            "self_contacts",
+            r"self-contacts.*\(11, 11\)",
+        ),
+        (
+            lambda p, c: (
+                p,
+                pd.concat([c, pd.DataFrame({"i": [11], "j": [10], "fn": [1.0], "ft": [0.0]})]),
+            ),
+            "duplicate_pairs",
+            r"same pair more than once.*\(10, 11\)",
+        ),
+        (
+            lambda p, c: (p.assign(x=p.x.where(p.id != 12, np.nan)), c),
+            "non_finite",
+            r"non-finite values in column 'x'.*\[12\]",
+        ),
+        (
+            lambda p, c: (p, c.assign(fn=[1.0, np.inf, 1.0])),
+            "non_finite",
+            r"column 'fn'.*\(11, 12\)",
+        ),
         (lambda p, c: (p, c.assign(fn=[1.0, np.nan, 1.0])), "non_finite", r"NaN in every row"),
-        (lambda p, c: (p.assign(radius=[0.5, 0.0, -1.0, 0.5]), c), "radius", r"non-positive radii: 2 offending row\(s\), first: \[11, 12\]"),
-        (lambda p, c: (p, c.assign(nx=1.01, ny=0.0)), "normal_length", r"length is not 1 within 1e-6 \(i, j\): 3 offending"),
-        (lambda p, c: (p, c.assign(nx=np.cos(0.01), ny=np.sin(0.01))), "normal_direction", r"disagree with the particle positions.*3 offending"),
-        (lambda p, c: (p, c.assign(fn=[1.0, -0.5, 1.0])), "negative_force", r"negative 'fn'.*\(11, 12\)"),
-        (lambda p, c: (p.drop(columns="radius"), c), "missing_columns", r"missing required column"),
+        (
+            lambda p, c: (p.assign(radius=[0.5, 0.0, -1.0, 0.5]), c),
+            "radius",
+            r"non-positive radii: 2 offending row\(s\), first: \[11, 12\]",
+        ),
+        (
+            lambda p, c: (p, c.assign(nx=1.01, ny=0.0)),
+            "normal_length",
+            r"length is not 1 within 1e-6 \(i, j\): 3 offending",
+        ),
+        (
+            lambda p, c: (p, c.assign(nx=np.cos(0.01), ny=np.sin(0.01))),
+            "normal_direction",
+            r"disagree with the particle positions.*3 offending",
+        ),
+        (
+            lambda p, c: (p, c.assign(fn=[1.0, -0.5, 1.0])),
+            "negative_force",
+            r"negative 'fn'.*\(11, 12\)",
+        ),
+        (
+            lambda p, c: (p.drop(columns="radius"), c),
+            "missing_columns",
+            r"missing required column",
+        ),
     ],
 )
 def test_validation_errors_name_problem_rows_and_count(mutate, problem, match):
@@ -123,7 +173,9 @@ def test_wall_sides_on_lattice_sample_closed_box():
     c = snap.contacts
     wall = p["wall"]
     # independent restatement: wall particles touching a grain, within their radius of the extreme
-    touching = set(c.i[wall[c.i].to_numpy() & ~wall[c.j].to_numpy()]) | set(c.j[wall[c.j].to_numpy() & ~wall[c.i].to_numpy()])
+    touching = set(c.i[wall[c.i].to_numpy() & ~wall[c.j].to_numpy()]) | set(
+        c.j[wall[c.j].to_numpy() & ~wall[c.i].to_numpy()]
+    )
     w = p.loc[sorted(touching)]
     for ax, col in enumerate("xy"):
         lo, hi = sides[ax]
@@ -146,7 +198,12 @@ def column(floor_only):
     if not floor_only:
         rows += [{"id": 20 + k, "x": float(k), "y": 3.8, "wall": True} for k in range(3)]
     p = pd.DataFrame(rows).assign(radius=0.5)
-    c = pd.DataFrame({"i": [2, 10, 11] + ([] if floor_only else [12]), "j": [10, 11, 12] + ([] if floor_only else [21])})
+    c = pd.DataFrame(
+        {
+            "i": [2, 10, 11] + ([] if floor_only else [12]),
+            "j": [10, 11, 12] + ([] if floor_only else [21]),
+        }
+    )
     return Snapshot.from_pandas(p, c.assign(fn=1.0, ft=0.0), Box([-1, -1], [3, 5], [False, False]))
 
 
@@ -176,9 +233,14 @@ def test_rule_sentinel_mixes_particle_floor_and_explicit_lid(tmp_path):
     # the rule's part is what the rule gives for the floor alone
     assert lo.tolist() == column(floor_only=True).wall_sides()[1][0].tolist()
     # explicit bits are taken as they are, even where the rule would say otherwise
-    only_bits = Snapshot(p.assign(wall_side=np.where(p["id"] == 21, 1 << 3, 0).astype(np.int8)),
-                         snap.contacts, snap.box)
-    assert only_bits.wall_sides()[1][0].tolist() == [] and only_bits.wall_sides()[1][1].tolist() == [21]
+    only_bits = Snapshot(
+        p.assign(wall_side=np.where(p["id"] == 21, 1 << 3, 0).astype(np.int8)),
+        snap.contacts,
+        snap.box,
+    )
+    assert only_bits.wall_sides()[1][0].tolist() == [] and only_bits.wall_sides()[1][
+        1
+    ].tolist() == [21]
     # and it round-trips through the store as the value -1
     back = cn.Dataset([mixed]).to_parquet(tmp_path / "ds")[0]
     assert (back.particles["wall_side"] == mixed.particles["wall_side"]).all()

@@ -17,12 +17,25 @@ def _frames(n_frames, n=3000, seed=0):
     rng = np.random.default_rng(seed)
     for f in range(n_frames):
         m = n - 1 - (f % 5)  # contact counts vary, some frames have optional columns
-        p = pd.DataFrame({"id": np.arange(1, n + 1), "x": rng.uniform(0, 100, n), "y": rng.uniform(0, 100, n),
-                          "radius": rng.uniform(0.4, 0.6, n), "type": rng.integers(1, 3, n)})
+        p = pd.DataFrame(
+            {
+                "id": np.arange(1, n + 1),
+                "x": rng.uniform(0, 100, n),
+                "y": rng.uniform(0, 100, n),
+                "radius": rng.uniform(0.4, 0.6, n),
+                "type": rng.integers(1, 3, n),
+            }
+        )
         if f % 7 == 3:
             p["vx"] = rng.normal(size=n)
-        c = pd.DataFrame({"i": np.arange(1, m + 1), "j": np.arange(2, m + 2), "fn": rng.exponential(1.0, m),
-                          "ft": rng.exponential(0.2, m)})
+        c = pd.DataFrame(
+            {
+                "i": np.arange(1, m + 1),
+                "j": np.arange(2, m + 2),
+                "fn": rng.exponential(1.0, m),
+                "ft": rng.exponential(0.2, m),
+            }
+        )
         yield Snapshot.from_pandas(p, c, cn.Box([0, 0], [100, 100]), frame=10 * f)
 
 
@@ -64,7 +77,9 @@ def _peak(path, n_frames):
 
 
 def test_streaming_write_peak_memory_does_not_grow_with_frames(tmp_path):
-    one_frame = sum(s.particles.memory_usage().sum() + s.contacts.memory_usage().sum() for s in _frames(1))
+    one_frame = sum(
+        s.particles.memory_usage().sum() + s.contacts.memory_usage().sum() for s in _frames(1)
+    )
     p50 = _peak(tmp_path / "a", 50)
     p200 = _peak(tmp_path / "b", 200)
     # 150 more frames would add ~150 frames' worth if frames were kept; allow the manifest

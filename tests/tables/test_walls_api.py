@@ -23,7 +23,9 @@ def test_default_walls_are_auto_and_false_means_none():
     path = cn.datasets.path(name)
     default = cn.read(path, **o)
     auto = cn.read(path, walls="auto", **o)
-    assert [int(s.particles.wall.sum()) for s in default] == [int(s.particles.wall.sum()) for s in auto]
+    assert [int(s.particles.wall.sum()) for s in default] == [
+        int(s.particles.wall.sum()) for s in auto
+    ]
     assert int(default[-1].particles.wall.sum()) == 36
     assert not any(s.particles.wall.any() for s in cn.read(path, walls=False, **o))
     assert not any(s.particles.wall.any() for s in cn.read(path, walls=None, **o))
@@ -43,13 +45,28 @@ def test_free_surface_gives_the_thresholds_of_analyze(tmp_path, name):
     out = tmp_path / "rep"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", cn.ContactnetWarning)
-        assert main(["analyze", str(cn.datasets.path(name)), *_cli_opts(name), "-o", str(out),
-                     "--no-progress"]) == 0
+        assert (
+            main(
+                [
+                    "analyze",
+                    str(cn.datasets.path(name)),
+                    *_cli_opts(name),
+                    "-o",
+                    str(out),
+                    "--no-progress",
+                ]
+            )
+            == 0
+        )
     import pandas as pd
 
-    cli = pd.read_parquet(out / "thresholds.parquet").set_index("frame")["r_star"]  # frames with grain contacts
+    cli = pd.read_parquet(out / "thresholds.parquet").set_index("frame")[
+        "r_star"
+    ]  # frames with grain contacts
     assert len(cli) >= 1
-    np.testing.assert_allclose(cli.to_numpy(), pd.Series(api, index=ds.frames).loc[cli.index].to_numpy())
+    np.testing.assert_allclose(
+        cli.to_numpy(), pd.Series(api, index=ds.frames).loc[cli.index].to_numpy()
+    )
     summary = json.loads((out / "summary.json").read_text())
     assert summary["free_surface_axes"] == ["z"] and summary["frames_used"] == ds.frames.tolist()
 
@@ -61,7 +78,10 @@ def _cli_opts(name):
         if o.get(k):
             args += [f"--{k.replace('_', '-')}", str(o[k])]
     if isinstance(o.get("walls"), dict):
-        args += ["--walls", ";".join(f"{k}:{','.join(map(str, v))}" for k, v in o["walls"].items())]
+        args += [
+            "--walls",
+            ";".join(f"{k}:{','.join(map(str, v))}" for k, v in o["walls"].items()),
+        ]
     elif o.get("walls"):
         args += ["--walls", o["walls"]]
     if o.get("wall_contacts"):
@@ -93,7 +113,10 @@ def test_free_side_in_with_wall_sides():
 
 def test_id_ranges():
     assert parse_id_list("3,5-8", "--frames") == [3, 5, 6, 7, 8]
-    assert parse_walls("ids:1000-1003,7;types:2") == {"ids": [1000, 1001, 1002, 1003, 7], "types": [2]}
+    assert parse_walls("ids:1000-1003,7;types:2") == {
+        "ids": [1000, 1001, 1002, 1003, 7],
+        "types": [2],
+    }
     assert parse_walls("none") is False and parse_walls("auto") == "auto"
     for bad in ("8-5", "a-b", ","):
         with pytest.raises(cn.ParameterError):
@@ -127,7 +150,13 @@ def test_static_frames_and_selection():
     sub, rec = select_frames(ds, frames=[30000, 60000, 90000], last=2)
     assert rec["frames_used"] == [60000, 90000]
     st = static_frames(cn.datasets.load("lammps-settle-3d"))
-    assert st["criterion"].iloc[0] == "velocity" and st["static"].tolist() == [False, False, False, True, True]
+    assert st["criterion"].iloc[0] == "velocity" and st["static"].tolist() == [
+        False,
+        False,
+        False,
+        True,
+        True,
+    ]
 
 
 def test_analyze_static_records_the_frames(tmp_path):
@@ -135,8 +164,20 @@ def test_analyze_static_records_the_frames(tmp_path):
     name = "lammps-settle-3d"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", cn.ContactnetWarning)
-        assert main(["analyze", str(cn.datasets.path(name)), *_cli_opts(name), "--static", "-o", str(out),
-                     "--no-progress"]) == 0
+        assert (
+            main(
+                [
+                    "analyze",
+                    str(cn.datasets.path(name)),
+                    *_cli_opts(name),
+                    "--static",
+                    "-o",
+                    str(out),
+                    "--no-progress",
+                ]
+            )
+            == 0
+        )
     s = json.loads((out / "summary.json").read_text())
     assert s["frames_used"] == [150000, 200000] and s["frames"] == 2
     assert [g["frame"] for g in s["frames_left_out"]] == [0, 50000, 100000]

@@ -15,7 +15,7 @@ def require_files(**flags) -> None:
     from ..errors import ParameterError
 
     for dest, value in flags.items():
-        for v in ([] if value is None else [value] if isinstance(value, str) else value):
+        for v in [] if value is None else [value] if isinstance(value, str) else value:
             if os.path.isdir(v):
                 flag = "--" + dest.replace("_", "-")
                 raise ParameterError(f"{flag} must name a file. Got the directory {v!r} instead.")
@@ -64,8 +64,10 @@ def parse_free_surface(text: str | None):
     for part in text.split(","):
         ax, _, side = part.partition(":")
         if ax not in ("x", "y", "z") or side not in ("low", "high"):
-            raise ParameterError(f"--free-surface must be 'auto', 'none', 'top', 'bottom' or axis:side such as "
-                                 f"'z:high'. Got {text!r} instead.")
+            raise ParameterError(
+                f"--free-surface must be 'auto', 'none', 'top', 'bottom' or axis:side such as "
+                f"'z:high'. Got {text!r} instead."
+            )
         out[ax] = side
     return out
 
@@ -73,8 +75,15 @@ def parse_free_surface(text: str | None):
 def reader_options(args) -> dict:
     """The ``cn.read`` options of the shared input flags (--format, --particles, --input-script, --walls)."""
     walls = parse_walls(getattr(args, "walls", None))
-    opts = {k: v for k, v in (("format", args.format), ("particles", args.particles),
-                              ("input_script", args.input_script)) if v}
+    opts = {
+        k: v
+        for k, v in (
+            ("format", args.format),
+            ("particles", args.particles),
+            ("input_script", args.input_script),
+        )
+        if v
+    }
     if walls is not None:
         opts["walls"] = walls
     wc = getattr(args, "wall_contacts", None)

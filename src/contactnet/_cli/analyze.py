@@ -12,41 +12,88 @@ def register(sub) -> None:
         "analyze",
         help="percolation, r_c, force statistics, orientation and paths, written as a report directory",
         description="Compute linearity percolation (exact thresholds, S, N, Rg, mean force), the r_c "
-                    "estimate, the force statistics at r_c, orientation, the maximal-linearity path and "
-                    "force percolation, and write figures, tables and summary.md to a report directory.",
+        "estimate, the force statistics at r_c, orientation, the maximal-linearity path and "
+        "force percolation, and write figures, tables and summary.md to a report directory.",
     )
-    p.add_argument("inputs", nargs="*", metavar="INPUT",
-                   help="contact dump(s), an engine export or a contactnet dataset; default: the bundled "
-                        f"LAMMPS sample '{DEFAULT_SAMPLE}'")
-    p.add_argument("-o", "--output", default="contactnet-report", help="report directory (default: %(default)s)")
-    p.add_argument("--overwrite", action="store_true",
-                   help="replace a previous contactnet report at -o (never a directory contactnet did not write)")
+    p.add_argument(
+        "inputs",
+        nargs="*",
+        metavar="INPUT",
+        help="contact dump(s), an engine export or a contactnet dataset; default: the bundled "
+        f"LAMMPS sample '{DEFAULT_SAMPLE}'",
+    )
+    p.add_argument(
+        "-o",
+        "--output",
+        default="contactnet-report",
+        help="report directory (default: %(default)s)",
+    )
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace a previous contactnet report at -o (never a directory contactnet did not write)",
+    )
     p.add_argument("--format", help="input format (detected when omitted)")
     p.add_argument("--particles", help="per-particle dump matching the contact dump")
-    p.add_argument("--input-script", dest="input_script", help="engine input script or log naming the columns")
-    p.add_argument("--walls", help="wall particles: 'auto' (default: particles that never move), 'none', "
-                                   "'types:2,3' or 'ids:1000-1131,5' (ranges and lists, joined by ';')")
-    p.add_argument("--wall-contacts", dest="wall_contacts", nargs="+",
-                   help="LIGGGHTS compute wall/gran/local dump(s) (mesh and primitive walls)")
-    p.add_argument("--free-surface", dest="free_surface", default="auto",
-                   help="free surfaces: 'auto' (default: a settled bed's open top), 'none', 'top', 'bottom' or "
-                        "'z:high' (docs/definitions.md §5)")
-    p.add_argument("--frames", help="frame ids to analyse: '3,5-8' (ids and inclusive ranges, as `contactnet info`"
-                                    " lists them)")
+    p.add_argument(
+        "--input-script", dest="input_script", help="engine input script or log naming the columns"
+    )
+    p.add_argument(
+        "--walls",
+        help="wall particles: 'auto' (default: particles that never move), 'none', "
+        "'types:2,3' or 'ids:1000-1131,5' (ranges and lists, joined by ';')",
+    )
+    p.add_argument(
+        "--wall-contacts",
+        dest="wall_contacts",
+        nargs="+",
+        help="LIGGGHTS compute wall/gran/local dump(s) (mesh and primitive walls)",
+    )
+    p.add_argument(
+        "--free-surface",
+        dest="free_surface",
+        default="auto",
+        help="free surfaces: 'auto' (default: a settled bed's open top), 'none', 'top', 'bottom' or "
+        "'z:high' (docs/definitions.md §5)",
+    )
+    p.add_argument(
+        "--frames",
+        help="frame ids to analyse: '3,5-8' (ids and inclusive ranges, as `contactnet info`"
+        " lists them)",
+    )
     p.add_argument("--last", type=int, help="only the last N frames (after --frames)")
-    p.add_argument("--static", action="store_true",
-                   help="only static frames: force-balance residual mean|F_i|/<fn> <= threshold (particle "
-                        "forces), else kinetic energy per grain / the run's largest <= threshold (velocities)")
-    p.add_argument("--static-threshold", type=float, dest="static_threshold",
-                   help="threshold of --static (default 1e-2 for forces, 1e-4 for velocities; docs/api.md)")
-    p.add_argument("--axis", help="spanning axis (x, y or z; default: any non-periodic axis with walls)")
+    p.add_argument(
+        "--static",
+        action="store_true",
+        help="only static frames: force-balance residual mean|F_i|/<fn> <= threshold (particle "
+        "forces), else kinetic energy per grain / the run's largest <= threshold (velocities)",
+    )
+    p.add_argument(
+        "--static-threshold",
+        type=float,
+        dest="static_threshold",
+        help="threshold of --static (default 1e-2 for forces, 1e-4 for velocities; docs/api.md)",
+    )
+    p.add_argument(
+        "--axis", help="spanning axis (x, y or z; default: any non-periodic axis with walls)"
+    )
     p.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
-    p.add_argument("--seed-fraction", type=float, default=0.1, dest="seed_fraction",
-                   help="fraction of contacts used as seeds (default: %(default)s)")
-    p.add_argument("--n-jobs", type=int, default=None, dest="n_jobs", help="local worker processes")
-    p.add_argument("--formats", default="png",
-                   help="figure formats, comma-separated, of png, pdf, svg (default: %(default)s; "
-                        "e.g. png,pdf for print)")
+    p.add_argument(
+        "--seed-fraction",
+        type=float,
+        default=0.1,
+        dest="seed_fraction",
+        help="fraction of contacts used as seeds (default: %(default)s)",
+    )
+    p.add_argument(
+        "--n-jobs", type=int, default=None, dest="n_jobs", help="local worker processes"
+    )
+    p.add_argument(
+        "--formats",
+        default="png",
+        help="figure formats, comma-separated, of png, pdf, svg (default: %(default)s; "
+        "e.g. png,pdf for print)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.set_defaults(func=run)
 
@@ -60,9 +107,15 @@ def run(args) -> int:
     from ..tables import Dataset
     from ._common import check_output_first, parse_free_surface, reader_options, require_files
 
-    require_files(particles=args.particles, input_script=args.input_script, wall_contacts=args.wall_contacts)
+    require_files(
+        particles=args.particles, input_script=args.input_script, wall_contacts=args.wall_contacts
+    )
     formats = check_formats(args.formats)
-    inputs = [i for i in (*args.inputs, args.particles, args.input_script, *(args.wall_contacts or [])) if i]
+    inputs = [
+        i
+        for i in (*args.inputs, args.particles, args.input_script, *(args.wall_contacts or []))
+        if i
+    ]
     check_output_first(args, "report", inputs)
     progress = False if args.no_progress else None
     free_surface = parse_free_surface(args.free_surface)
@@ -79,16 +132,50 @@ def run(args) -> int:
             ds = Dataset([s for path in args.inputs for s in iter_read(path, **opts)])
         source = ", ".join(args.inputs)
     with recording_warnings() as caught:  # for report.html; still shown on the terminal
-        report = build_report(ds, seed=args.seed, axis=args.axis, seed_fraction=args.seed_fraction,
-                              n_jobs=args.n_jobs, progress=progress, free_surface=free_surface, frames=frames,
-                              last=args.last, static=args.static, static_threshold=args.static_threshold)
-    options = ("format", "particles", "input_script", "walls", "wall_contacts", "free_surface", "frames", "last",
-               "static", "static_threshold", "axis", "n_jobs", "formats")
-    out = write_report(report, args.output, source=source, overwrite=args.overwrite, inputs=inputs,
-                       formats=formats, progress=progress, warnings=caught,
-                       parameters={k: getattr(args, k) for k in options})
+        report = build_report(
+            ds,
+            seed=args.seed,
+            axis=args.axis,
+            seed_fraction=args.seed_fraction,
+            n_jobs=args.n_jobs,
+            progress=progress,
+            free_surface=free_surface,
+            frames=frames,
+            last=args.last,
+            static=args.static,
+            static_threshold=args.static_threshold,
+        )
+    options = (
+        "format",
+        "particles",
+        "input_script",
+        "walls",
+        "wall_contacts",
+        "free_surface",
+        "frames",
+        "last",
+        "static",
+        "static_threshold",
+        "axis",
+        "n_jobs",
+        "formats",
+    )
+    out = write_report(
+        report,
+        args.output,
+        source=source,
+        overwrite=args.overwrite,
+        inputs=inputs,
+        formats=formats,
+        progress=progress,
+        warnings=caught,
+        parameters={k: getattr(args, k) for k in options},
+    )
     s = report.summary
     print(f"report: {out}/summary.md, {out}/report.html")
-    line = {k: s[k] for k in ("frames", "frames_used", "r_star_mean", "r_c", "r_c_bootstrap_std", "r_analysis")}
+    line = {
+        k: s[k]
+        for k in ("frames", "frames_used", "r_star_mean", "r_c", "r_c_bootstrap_std", "r_analysis")
+    }
     print(json.dumps(json_safe(line), allow_nan=False))
     return 0

@@ -6,16 +6,36 @@ _AXES = "xyz"
 
 
 def register(sub) -> None:
-    p = sub.add_parser("info", help="print frames, particles, contacts, box and provenance of a file or dataset")
-    p.add_argument("path", nargs="?", help="dump file, export or dataset directory (default: a bundled sample)")
+    p = sub.add_parser(
+        "info", help="print frames, particles, contacts, box and provenance of a file or dataset"
+    )
+    p.add_argument(
+        "path",
+        nargs="?",
+        help="dump file, export or dataset directory (default: a bundled sample)",
+    )
     p.add_argument("--format", help="input format (detected when omitted)")
     p.add_argument("--particles", help="per-particle dump matching a contact dump")
-    p.add_argument("--input-script", dest="input_script", help="engine input script or log naming the dump columns")
-    p.add_argument("--walls", nargs="?", const="", default=None, metavar="SPEC",
-                   help="print the wall sides per axis and frame (counts, coordinate ranges, free surfaces); "
-                        "SPEC ('auto', 'none', 'types:2', 'ids:1000-1131') marks the walls when reading")
-    p.add_argument("--free-surface", dest="free_surface", default="auto",
-                   help="free surfaces shown with --walls: 'auto' (default, as analyze), 'none', 'top', 'z:high'")
+    p.add_argument(
+        "--input-script",
+        dest="input_script",
+        help="engine input script or log naming the dump columns",
+    )
+    p.add_argument(
+        "--walls",
+        nargs="?",
+        const="",
+        default=None,
+        metavar="SPEC",
+        help="print the wall sides per axis and frame (counts, coordinate ranges, free surfaces); "
+        "SPEC ('auto', 'none', 'types:2', 'ids:1000-1131') marks the walls when reading",
+    )
+    p.add_argument(
+        "--free-surface",
+        dest="free_surface",
+        default="auto",
+        help="free surfaces shown with --walls: 'auto' (default, as analyze), 'none', 'top', 'z:high'",
+    )
     p.set_defaults(func=run)
 
 
@@ -54,7 +74,9 @@ def wall_side_lines(snap, free_surface="auto") -> list[str]:
         parts = []
         for name, ids in (("low", lo), ("high", hi)):
             what = "free surface" if free.get(a) == name else "wall"
-            parts.append(f"{name}: {len(ids)} {what} particles, {a} {_span(c.loc[ids].to_numpy())}")
+            parts.append(
+                f"{name}: {len(ids)} {what} particles, {a} {_span(c.loc[ids].to_numpy())}"
+            )
         lines.append(f"  {a}: " + "; ".join(parts))
     return lines
 
@@ -89,7 +111,10 @@ def run(args) -> int:
         first = ds[0]
         box = first.box
         print(f"dimension: {first.dim}")
-        print("box: " + "  ".join(f"{a}: [{lo:g}, {hi:g}]" for a, lo, hi in zip(_AXES, box.lo, box.hi)))
+        print(
+            "box: "
+            + "  ".join(f"{a}: [{lo:g}, {hi:g}]" for a, lo, hi in zip(_AXES, box.lo, box.hi))
+        )
         per = [a for a, p in zip(_AXES, box.periodic) if p]
         print(f"periodic: {', '.join(per) if per else 'none'}")
         if box.triclinic:

@@ -68,8 +68,19 @@ def run(args) -> int:
     from ..tables import Dataset
     from ._common import check_output_first, require_files
 
-    require_files(particles=args.particles, input_script=args.input_script, wall_contacts=args.wall_contacts)
-    inputs = [i for i in (*args.dump, *(args.particles or []), args.input_script, *(args.wall_contacts or [])) if i]
+    require_files(
+        particles=args.particles, input_script=args.input_script, wall_contacts=args.wall_contacts
+    )
+    inputs = [
+        i
+        for i in (
+            *args.dump,
+            *(args.particles or []),
+            args.input_script,
+            *(args.wall_contacts or []),
+        )
+        if i
+    ]
     check_output_first(args, "dataset", inputs)
     dumps = args.dump if len(args.dump) > 1 else args.dump[0]
     opts = {}
@@ -97,7 +108,9 @@ def run(args) -> int:
             raise ContactnetError(
                 f"--frames must be comma-separated integers. Got {args.frames!r}."
             ) from None
-    fmt = get_reader(args.format) if args.format else resolve_format(dumps, None, args.input_script)
+    fmt = (
+        get_reader(args.format) if args.format else resolve_format(dumps, None, args.input_script)
+    )
     total = _total_bytes(dumps)
     bar = progress_bar(
         total=total, progress=args.progress, desc="ingest", unit="B", unit_scale=True

@@ -18,36 +18,107 @@ def register(sub) -> None:
         "rgg-scaling",
         help="critical linearity r_c and exponents nu, phi of random geometric graphs (paper Fig. S4)",
         description="Generate random geometric graphs (density 0.6363, mean degree 6) at several "
-                    "sizes, compute exact percolation thresholds and sampled cluster sizes, and "
-                    "estimate r_c, nu and phi by finite-size scaling with bootstrap confidence "
-                    "intervals, printed beside the paper's values.",
+        "sizes, compute exact percolation thresholds and sampled cluster sizes, and "
+        "estimate r_c, nu and phi by finite-size scaling with bootstrap confidence "
+        "intervals, printed beside the paper's values.",
     )
-    p.add_argument("--sizes", type=float, nargs="+", default=list(DEFAULT_SIZES),
-                   help="box sides L in units of the connection distance (default: 10 20 40 80)")
-    p.add_argument("--configs", type=int, nargs="+", default=list(DEFAULT_CONFIGS),
-                   help="configurations per size, one number or one per size (default: 10000 6000 3000 1200)")
-    p.add_argument("--stats", type=int, nargs="+", default=list(DEFAULT_STATS),
-                   help="how many of them get the sampled cluster statistics (for phi), one number or one "
-                        "per size (default: 1500 800 400 150)")
+    p.add_argument(
+        "--sizes",
+        type=float,
+        nargs="+",
+        default=list(DEFAULT_SIZES),
+        help="box sides L in units of the connection distance (default: 10 20 40 80)",
+    )
+    p.add_argument(
+        "--configs",
+        type=int,
+        nargs="+",
+        default=list(DEFAULT_CONFIGS),
+        help="configurations per size, one number or one per size (default: 10000 6000 3000 1200)",
+    )
+    p.add_argument(
+        "--stats",
+        type=int,
+        nargs="+",
+        default=list(DEFAULT_STATS),
+        help="how many of them get the sampled cluster statistics (for phi), one number or one "
+        "per size (default: 1500 800 400 150)",
+    )
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--n-jobs", dest="n_jobs", type=int, default=None, help="local worker processes (-1: all CPUs)")
-    p.add_argument("--dask", type=int, default=None, metavar="N",
-                   help="run on a local Dask cluster of N single-threaded workers instead")
-    p.add_argument("--n-boot", dest="n_boot", type=int, default=1000, help="bootstrap replicates (default 1000)")
-    p.add_argument("--r-min", dest="r_min", type=float, default=0.60, help="lowest r of the sampled statistics")
-    p.add_argument("--r-max", dest="r_max", type=float, default=0.70, help="highest r of the sampled statistics")
-    p.add_argument("--r-step", dest="r_step", type=float, default=0.0025, help="r step of the sampled statistics")
-    p.add_argument("--boundary", type=float, default=1.0,
-                   help="thickness of the boundary layers in units of R (default 1)")
+    p.add_argument(
+        "--n-jobs",
+        dest="n_jobs",
+        type=int,
+        default=None,
+        help="local worker processes (-1: all CPUs)",
+    )
+    p.add_argument(
+        "--dask",
+        type=int,
+        default=None,
+        metavar="N",
+        help="run on a local Dask cluster of N single-threaded workers instead",
+    )
+    p.add_argument(
+        "--n-boot",
+        dest="n_boot",
+        type=int,
+        default=1000,
+        help="bootstrap replicates (default 1000)",
+    )
+    p.add_argument(
+        "--r-min",
+        dest="r_min",
+        type=float,
+        default=0.60,
+        help="lowest r of the sampled statistics",
+    )
+    p.add_argument(
+        "--r-max",
+        dest="r_max",
+        type=float,
+        default=0.70,
+        help="highest r of the sampled statistics",
+    )
+    p.add_argument(
+        "--r-step",
+        dest="r_step",
+        type=float,
+        default=0.0025,
+        help="r step of the sampled statistics",
+    )
+    p.add_argument(
+        "--boundary",
+        type=float,
+        default=1.0,
+        help="thickness of the boundary layers in units of R (default 1)",
+    )
     p.add_argument("--axis", default=None, help="spanning axis (x or y; default: either)")
-    p.add_argument("--out", default=None, help="directory for the tables (estimates, sizes, collapse, per-config); "
-                                               "never a folder contactnet did not write")
-    p.add_argument("--overwrite", action="store_true", help="replace a previous rgg-scaling output at --out")
-    p.add_argument("--compare-backends", dest="compare", type=int, default=0, metavar="N",
-                   help="first time N configurations serially, with 2 processes and on a 2-worker Dask "
-                        "cluster, and check the results are identical")
-    p.add_argument("--compare-size", dest="compare_size", type=float, default=40.0,
-                   help="size L of the backend comparison (default 40)")
+    p.add_argument(
+        "--out",
+        default=None,
+        help="directory for the tables (estimates, sizes, collapse, per-config); "
+        "never a folder contactnet did not write",
+    )
+    p.add_argument(
+        "--overwrite", action="store_true", help="replace a previous rgg-scaling output at --out"
+    )
+    p.add_argument(
+        "--compare-backends",
+        dest="compare",
+        type=int,
+        default=0,
+        metavar="N",
+        help="first time N configurations serially, with 2 processes and on a 2-worker Dask "
+        "cluster, and check the results are identical",
+    )
+    p.add_argument(
+        "--compare-size",
+        dest="compare_size",
+        type=float,
+        default=40.0,
+        help="size L of the backend comparison (default 40)",
+    )
     p.add_argument("--progress", action="store_true", help="show progress bars")
     p.set_defaults(func=run)
 
@@ -55,7 +126,9 @@ def register(sub) -> None:
 def _dask_client(n):
     from dask.distributed import Client, LocalCluster
 
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+    cluster = LocalCluster(
+        n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None
+    )
     return Client(cluster), cluster
 
 
@@ -95,8 +168,18 @@ def paper_table(res):
     import pandas as pd
 
     rows = []
-    for q in ("r_c", "nu", "phi", "phi_site", "r_c_mean", "r_c_fit3", "nu_fit3", "r_c_collapse",
-              "nu_collapse", "collapse_quality"):
+    for q in (
+        "r_c",
+        "nu",
+        "phi",
+        "phi_site",
+        "r_c_mean",
+        "r_c_fit3",
+        "nu_fit3",
+        "r_c_collapse",
+        "nu_collapse",
+        "collapse_quality",
+    ):
         e = res.estimates.loc[res.estimates["quantity"] == q]
         if e.empty:
             continue
@@ -104,9 +187,17 @@ def paper_table(res):
         pv, pe = PAPER.get(q, (float("nan"), float("nan")))
         # Consistent when the two intervals overlap.
         overlap = (e["ci_low"] <= pv + pe) and (pv - pe <= e["ci_high"]) if q in PAPER else None
-        rows.append({"quantity": q, "value": e["value"], "ci_low": e["ci_low"], "ci_high": e["ci_high"],
-                     "paper": pv, "paper_err": pe,
-                     "consistent": "" if overlap is None else ("yes" if overlap else "NO")})
+        rows.append(
+            {
+                "quantity": q,
+                "value": e["value"],
+                "ci_low": e["ci_low"],
+                "ci_high": e["ci_high"],
+                "paper": pv,
+                "paper_err": pe,
+                "consistent": "" if overlap is None else ("yes" if overlap else "NO"),
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -147,9 +238,18 @@ def run(args) -> int:
         client, cluster = _dask_client(args.dask)
     t0 = time.perf_counter()
     try:
-        ens = rgg_ensemble(sizes, counts, n_stats=n_stats, r=r, seed=args.seed,
-                           boundary=args.boundary, axis=args.axis, n_jobs=args.n_jobs,
-                           client=client, progress=progress)
+        ens = rgg_ensemble(
+            sizes,
+            counts,
+            n_stats=n_stats,
+            r=r,
+            seed=args.seed,
+            boundary=args.boundary,
+            axis=args.axis,
+            n_jobs=args.n_jobs,
+            client=client,
+            progress=progress,
+        )
     finally:
         if client is not None:
             assert cluster is not None  # _dask_client makes both
@@ -163,21 +263,35 @@ def run(args) -> int:
     # Corrections to scaling: the same analysis without the smallest size.
     res_big = None
     if len(sizes) > 3:
-        res_big = finite_size_scaling(frame[frame["L"] > min(sizes)], n_boot=args.n_boot,
-                                      seed=args.seed, progress=progress)
+        res_big = finite_size_scaling(
+            frame[frame["L"] > min(sizes)], n_boot=args.n_boot, seed=args.seed, progress=progress
+        )
 
-    backend = (f"dask ({args.dask} workers)" if args.dask else
-               f"{args.n_jobs} processes" if args.n_jobs and args.n_jobs != 1 else "serial")
-    print("random geometric graphs: density 0.6363, mean degree 6, boundary layers "
-          f"{args.boundary:g} R, spanning {'any axis' if args.axis is None else 'along ' + args.axis}")
+    backend = (
+        f"dask ({args.dask} workers)"
+        if args.dask
+        else f"{args.n_jobs} processes"
+        if args.n_jobs and args.n_jobs != 1
+        else "serial"
+    )
+    print(
+        "random geometric graphs: density 0.6363, mean degree 6, boundary layers "
+        f"{args.boundary:g} R, spanning {'any axis' if args.axis is None else 'along ' + args.axis}"
+    )
     print(f"sizes and configurations ({backend}):")
     for L in sizes:
         ts, tt = ens.timings[L]
-        print(f"  L = {L:5g}  N = {ens.n_particles[L]:7.0f}  configs = {counts[L]:6d} "
-              f"(statistics {n_stats[L]:5d}: {ts:7.1f} s, thresholds only: {tt:7.1f} s)")
-    print(f"ensembles {t_ens:.1f} s, finite-size scaling ({args.n_boot} bootstrap replicates) {t_fss:.1f} s")
+        print(
+            f"  L = {L:5g}  N = {ens.n_particles[L]:7.0f}  configs = {counts[L]:6d} "
+            f"(statistics {n_stats[L]:5d}: {ts:7.1f} s, thresholds only: {tt:7.1f} s)"
+        )
+    print(
+        f"ensembles {t_ens:.1f} s, finite-size scaling ({args.n_boot} bootstrap replicates) {t_fss:.1f} s"
+    )
     print()
-    with pd.option_context("display.width", 200, "display.max_columns", 20, "display.precision", 4):
+    with pd.option_context(
+        "display.width", 200, "display.max_columns", 20, "display.precision", 4
+    ):
         print("per size:")
         print(res.sizes.to_string(index=False))
         print()

@@ -89,9 +89,18 @@ def _check_stress(stress, who: str):
         if stress != "mean":
             raise bad("stress", who, "'mean' or a finite number (stress units)", stress)
         return stress
-    if isinstance(stress, bool) or not isinstance(stress, numbers.Real) or not np.isfinite(float(stress)):
-        raise bad("stress", who, "'mean' or a finite number (stress units)", stress,
-                  cls=ParameterError if isinstance(stress, numbers.Real) else TypeError)
+    if (
+        isinstance(stress, bool)
+        or not isinstance(stress, numbers.Real)
+        or not np.isfinite(float(stress))
+    ):
+        raise bad(
+            "stress",
+            who,
+            "'mean' or a finite number (stress units)",
+            stress,
+            cls=ParameterError if isinstance(stress, numbers.Real) else TypeError,
+        )
     return float(stress)
 
 
@@ -184,7 +193,9 @@ class ForceChains(Result):
 
     title = "Force chains (Peters et al. 2005)"
 
-    def __init__(self, snapshot, chains, members, stress, contact_rows, contact_chain, threshold, params):
+    def __init__(
+        self, snapshot, chains, members, stress, contact_rows, contact_chain, threshold, params
+    ):
         super().__init__(params)
         self._snapshot = snapshot
         self._chains = chains
@@ -241,7 +252,9 @@ class ForceChains(Result):
         return packing(self._snapshot, ax=ax, highlight=self.contact_rows, **kwargs)
 
 
-def force_chains(snap: Snapshot, *, angle: float = 45.0, stress="mean", min_length: int = 3) -> ForceChains:
+def force_chains(
+    snap: Snapshot, *, angle: float = 45.0, stress="mean", min_length: int = 3
+) -> ForceChains:
     r"""Force chains after Peters et al. (2005): aligned paths of highly stressed grains.
 
     1. **Particle stress** (Love-Weber): ``σ^p = -(1/V_p) Σ_c f^p ⊗ (x_c - x_p)``
@@ -315,7 +328,9 @@ def force_chains(snap: Snapshot, *, angle: float = 45.0, stress="mean", min_leng
     """
     who = "force_chains"
     if not isinstance(snap, Snapshot):
-        raise TypeError(f"The 'snap' parameter of {who} must be a Snapshot. Got {type(snap).__name__} instead.")
+        raise TypeError(
+            f"The 'snap' parameter of {who} must be a Snapshot. Got {type(snap).__name__} instead."
+        )
     angle = _check_angle(angle, who)
     stress = _check_stress(stress, who)
     min_length = _check_min_length(min_length, who)
@@ -365,23 +380,42 @@ def force_chains(snap: Snapshot, *, angle: float = 45.0, stress="mean", min_leng
         ext = np.linalg.norm(e, axis=1)
         orient = np.degrees(np.arccos(np.clip(e[:, 2] / np.where(ext > 0, ext, 1), -1, 1)))
     part_ids = ids[order]
-    chains = pd.DataFrame({
-        "chain": np.arange(labels.size, dtype=np.int64),
-        "particles": [tuple(int(v) for v in part_ids[s:s + k]) for s, k in zip(start, length, strict=True)],
-        "length": length.astype(np.int64),
-        "mean_stress": np.add.reduceat(s1[order], start) / length if labels.size else np.zeros(0),
-        "orientation": orient,
-        "extent": np.linalg.norm(e, axis=1),
-    })
-    members = pd.DataFrame({"chain": cid, "id": part_ids.astype(np.int64), "position": pos.astype(np.int64)})
-    stress_tab = pd.DataFrame({"id": ids, "wall": wall, "sigma1": s1, "sigma_min": smin,
-                               **{f"d_{_AXES[k]}": d[:, k] for k in range(dim)},
-                               "stressed": stressed, "chain": chain_of_row})
+    chains = pd.DataFrame(
+        {
+            "chain": np.arange(labels.size, dtype=np.int64),
+            "particles": [
+                tuple(int(v) for v in part_ids[s : s + k])
+                for s, k in zip(start, length, strict=True)
+            ],
+            "length": length.astype(np.int64),
+            "mean_stress": np.add.reduceat(s1[order], start) / length
+            if labels.size
+            else np.zeros(0),
+            "orientation": orient,
+            "extent": np.linalg.norm(e, axis=1),
+        }
+    )
+    members = pd.DataFrame(
+        {"chain": cid, "id": part_ids.astype(np.int64), "position": pos.astype(np.int64)}
+    )
+    stress_tab = pd.DataFrame(
+        {
+            "id": ids,
+            "wall": wall,
+            "sigma1": s1,
+            "sigma_min": smin,
+            **{f"d_{_AXES[k]}": d[:, k] for k in range(dim)},
+            "stressed": stressed,
+            "chain": chain_of_row,
+        }
+    )
     crow = rows_kept[link_ok]
     corder = np.argsort(crow)
     crow = crow[corder]
     params = {"angle": angle, "stress": stress, "min_length": min_length}
-    return ForceChains(snap, chains, members, stress_tab, crow, chain_of_row[ci[crow]], thr, params)
+    return ForceChains(
+        snap, chains, members, stress_tab, crow, chain_of_row[ci[crow]], thr, params
+    )
 
 
 # -------------------------------------------------------------- overlap
@@ -434,7 +468,9 @@ class ChainOverlap(Result):
             _, ax = plt.subplots(layout="constrained")
         null = self.null[np.isfinite(self.null)]
         if null.size:
-            ax.hist(null, bins=kwargs.pop("bins", 10), color="0.7", label="shuffled forces", **kwargs)
+            ax.hist(
+                null, bins=kwargs.pop("bins", 10), color="0.7", label="shuffled forces", **kwargs
+            )
         ax.axvline(self.fraction, color="C3", label="real forces")
         ax.axvline(self.baseline, color="k", ls="--", label="all network contacts")
         ax.set_xlabel(f"fraction of chain contacts in the subnetwork at r = {self.r:g}")
@@ -443,8 +479,16 @@ class ChainOverlap(Result):
         return ax
 
 
-def chain_overlap(snap: Snapshot, r: float, *, seed=0, n_null: int = 20, angle: float = 45.0, stress="mean",
-                  min_length: int = 3) -> ChainOverlap:
+def chain_overlap(
+    snap: Snapshot,
+    r: float,
+    *,
+    seed=0,
+    n_null: int = 20,
+    angle: float = 45.0,
+    stress="mean",
+    min_length: int = 3,
+) -> ChainOverlap:
     """How much of the Peters force chains lies inside the linearity subnetwork at ``r``.
 
     The chain contacts are the contacts joining consecutive particles of a
@@ -490,7 +534,9 @@ def chain_overlap(snap: Snapshot, r: float, *, seed=0, n_null: int = 20, angle: 
 
     who = "chain_overlap"
     if not isinstance(snap, Snapshot):
-        raise TypeError(f"The 'snap' parameter of {who} must be a Snapshot. Got {type(snap).__name__} instead.")
+        raise TypeError(
+            f"The 'snap' parameter of {who} must be a Snapshot. Got {type(snap).__name__} instead."
+        )
     r = check_r(r, who)
     seed = check_seed(seed, who)
     if isinstance(n_null, bool) or not isinstance(n_null, numbers.Integral):
@@ -506,8 +552,14 @@ def chain_overlap(snap: Snapshot, r: float, *, seed=0, n_null: int = 20, angle: 
     def row(forces, copy, fc):
         k = int(fc.contact_rows.size)
         hit = int(inside[fc.contact_rows].sum())
-        return {"forces": forces, "copy": copy, "chains": fc.n_chains, "chain_contacts": k, "inside": hit,
-                "fraction": hit / k if k else float("nan")}
+        return {
+            "forces": forces,
+            "copy": copy,
+            "chains": fc.n_chains,
+            "chain_contacts": k,
+            "inside": hit,
+            "fraction": hit / k if k else float("nan"),
+        }
 
     rows = [row("real", 0, force_chains(snap, **opts))]
     for m in range(int(n_null)):

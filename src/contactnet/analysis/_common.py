@@ -45,7 +45,9 @@ def frame_rng(seed, k: int) -> np.random.Generator:
     if isinstance(seed, np.random.Generator):
         return seed
     if isinstance(seed, np.random.SeedSequence):
-        return np.random.default_rng(np.random.SeedSequence(seed.entropy, spawn_key=(*seed.spawn_key, int(k))))
+        return np.random.default_rng(
+            np.random.SeedSequence(seed.entropy, spawn_key=(*seed.spawn_key, int(k)))
+        )
     return np.random.default_rng(np.random.SeedSequence([int(seed), int(k)]))
 
 
@@ -119,7 +121,9 @@ def network(snap: Snapshot, **kwargs):
     return LinearityNetwork(snap, **kwargs)
 
 
-def sampled_clusters(net, r, *, seeds="random", seed_fraction=0.1, seed=0) -> tuple[list, np.ndarray]:
+def sampled_clusters(
+    net, r, *, seeds="random", seed_fraction=0.1, seed=0
+) -> tuple[list, np.ndarray]:
     """The distinct sampled clusters at ``r`` and how many seeds grew each.
 
     Every seed option of ``LinearityNetwork.clusters``; seeds that are no
@@ -168,8 +172,16 @@ def histogram_rows(count: np.ndarray, edges: np.ndarray, total: int, **labels) -
     width = np.diff(edges)
     with np.errstate(invalid="ignore", divide="ignore"):
         P = count / (total * width) if total else np.full(count.size, np.nan)
-    df = pd.DataFrame({"x_lo": edges[:-1], "x_hi": edges[1:], "x": 0.5 * (edges[:-1] + edges[1:]),
-                       "P": P, "count": count.astype(np.int64), "n": int(total)})
+    df = pd.DataFrame(
+        {
+            "x_lo": edges[:-1],
+            "x_hi": edges[1:],
+            "x": 0.5 * (edges[:-1] + edges[1:]),
+            "P": P,
+            "count": count.astype(np.int64),
+            "n": int(total),
+        }
+    )
     for k, v in reversed(labels.items()):
         df.insert(0, k, v)
     return df

@@ -28,7 +28,15 @@ from .._messages import frame_list, no_walls_message
 from .._progress import progress_bar
 from ..errors import ContactnetWarning, DataError, NoWallsWarning, SkippedFramesWarning
 
-__all__ = ["Skip", "frame_list", "iter_configs", "map_configs", "resolve_config", "run_ensemble", "skip"]
+__all__ = [
+    "Skip",
+    "frame_list",
+    "iter_configs",
+    "map_configs",
+    "resolve_config",
+    "run_ensemble",
+    "skip",
+]
 
 
 class Skip:
@@ -76,7 +84,9 @@ def resolve_config(item):
 
     snap = item() if callable(item) and not isinstance(item, Snapshot) else item
     if not isinstance(snap, Snapshot):
-        raise TypeError(f"An ensemble item must be a Snapshot or a callable returning one. Got {type(snap).__name__} instead.")
+        raise TypeError(
+            f"An ensemble item must be a Snapshot or a callable returning one. Got {type(snap).__name__} instead."
+        )
     return snap
 
 
@@ -87,8 +97,11 @@ def _bar(iterable, progress, **kw):
 
     from .._progress import _in_notebook
 
-    show = progress if progress is not None else (
-        _in_notebook() or (hasattr(sys.stderr, "isatty") and sys.stderr.isatty()))
+    show = (
+        progress
+        if progress is not None
+        else (_in_notebook() or (hasattr(sys.stderr, "isatty") and sys.stderr.isatty()))
+    )
     return progress_bar(iterable, progress=True, **kw) if show else iterable
 
 
@@ -110,8 +123,15 @@ def _call(func, index, item, resolve=resolve_config):
     notes = []
     for w in caught:
         frame = getattr(w.message, "frame", None)
-        notes.append((w.category, str(w.message), _frame_of(config, index) if frame is None else frame,
-                      getattr(w.message, "missing", None), (w.filename, w.lineno)))
+        notes.append(
+            (
+                w.category,
+                str(w.message),
+                _frame_of(config, index) if frame is None else frame,
+                getattr(w.message, "missing", None),
+                (w.filename, w.lineno),
+            )
+        )
     return out, notes
 
 
@@ -137,15 +157,28 @@ def _reissue(notes: list, who: str | None, n_frames: int) -> None:
                 for ax, side in (m or {}).items():
                     sides.setdefault((ax, side), []).append(f)
             groups = {k: list(dict.fromkeys(v)) for k, v in sides.items()}
-            warnings.warn(NoWallsWarning(no_walls_message(who or "the ensemble", groups, frames, n_frames),
-                                         missing={ax: side for ax, side in groups}), stacklevel=4)
+            warnings.warn(
+                NoWallsWarning(
+                    no_walls_message(who or "the ensemble", groups, frames, n_frames),
+                    missing={ax: side for ax, side in groups},
+                ),
+                stacklevel=4,
+            )
             continue
         for msg in dict.fromkeys(m for m, _, _ in recs):
             warnings.warn(cat(msg), stacklevel=4)
 
 
-def map_configs(func: Callable[[int, Any], Any], items, *, n_jobs: int | None = None, client=None,
-                progress=None, desc: str | None = None, resolve: Callable = resolve_config) -> list:
+def map_configs(
+    func: Callable[[int, Any], Any],
+    items,
+    *,
+    n_jobs: int | None = None,
+    client=None,
+    progress=None,
+    desc: str | None = None,
+    resolve: Callable = resolve_config,
+) -> list:
     """``[func(k, snapshot_k) for k, item in enumerate(items)]`` on the chosen backend.
 
     Parameters
@@ -175,8 +208,9 @@ def map_configs(func: Callable[[int, Any], Any], items, *, n_jobs: int | None = 
     list
         The results in configuration order, identical for every backend.
     """
-    outcomes = _map_outcomes(func, items, n_jobs=n_jobs, client=client, progress=progress, desc=desc,
-                             resolve=resolve)
+    outcomes = _map_outcomes(
+        func, items, n_jobs=n_jobs, client=client, progress=progress, desc=desc, resolve=resolve
+    )
     _reissue([n for _, notes in outcomes for n in notes], desc, len(outcomes))
     return [out for out, _ in outcomes]
 
@@ -187,11 +221,15 @@ def _map_outcomes(func, items, *, n_jobs, client, progress, desc, resolve) -> li
     total = len(items) if hasattr(items, "__len__") else None
     if client is not None:
         seq = list(items)
-        futures = client.map(_call, [func] * len(seq), list(range(len(seq))), seq, resolve=resolve, pure=False)
+        futures = client.map(
+            _call, [func] * len(seq), list(range(len(seq))), seq, resolve=resolve, pure=False
+        )
         try:
             from dask.distributed import as_completed
 
-            for _ in _bar(as_completed(futures), progress, total=len(seq), desc=desc, unit="config"):
+            for _ in _bar(
+                as_completed(futures), progress, total=len(seq), desc=desc, unit="config"
+            ):
                 pass
         except ImportError:  # pragma: no cover - dask is installed with distributed
             pass
@@ -208,7 +246,11 @@ def _map_outcomes(func, items, *, n_jobs, client, progress, desc, resolve) -> li
     from concurrent.futures import ProcessPoolExecutor
 
     seq = list(items)
-    method = "fork" if ("fork" in mp.get_all_start_methods() and threading.active_count() == 1) else "spawn"
+    method = (
+        "fork"
+        if ("fork" in mp.get_all_start_methods() and threading.active_count() == 1)
+        else "spawn"
+    )
     with ProcessPoolExecutor(max_workers=int(n_jobs), mp_context=mp.get_context(method)) as ex:
         futs = [ex.submit(_call, func, k, item, resolve) for k, item in enumerate(seq)]
         for _ in _bar(_as_done(futs), progress, total=len(futs), desc=desc, unit="config"):
@@ -222,9 +264,18 @@ def _as_done(futs):
     return as_completed(futs)
 
 
-def run_ensemble(func: Callable[[int, Any], Any], data, reduce: Callable[[list], Any], *, who: str,
-                 n_jobs=None, client=None, progress=None, resolve: Callable = resolve_config,
-                 on_empty: Callable[[list], Any] | None = None):
+def run_ensemble(
+    func: Callable[[int, Any], Any],
+    data,
+    reduce: Callable[[list], Any],
+    *,
+    who: str,
+    n_jobs=None,
+    client=None,
+    progress=None,
+    resolve: Callable = resolve_config,
+    on_empty: Callable[[list], Any] | None = None,
+):
     """The one ensemble runner: ``reduce([func(k, config_k) ...])``, map on the chosen backend.
 
     Every ensemble analysis is written as a per-frame function ``func(index,
@@ -255,7 +306,9 @@ def run_ensemble(func: Callable[[int, Any], Any], data, reduce: Callable[[list],
     n_jobs = check_n_jobs(n_jobs, who)
     client = check_client(client, who)
     progress = check_progress(progress, who)
-    results = map_configs(func, data, n_jobs=n_jobs, client=client, progress=progress, desc=who, resolve=resolve)
+    results = map_configs(
+        func, data, n_jobs=n_jobs, client=client, progress=progress, desc=who, resolve=resolve
+    )
     if not results:
         raise bad("data", who, "one configuration or more", [])
     skips = [res for res in results if isinstance(res, Skip)]
@@ -268,9 +321,13 @@ def run_ensemble(func: Callable[[int, Any], Any], data, reduce: Callable[[list],
         out = on_empty(skips)
     else:
         out = reduce(kept)
-    warnings.warn(SkippedFramesWarning(
-        f"{who} left {len(skips)} of {len(results)} frames out of its estimates: {_skip_text(skips)}; "
-        f"{len(kept)} frame{'' if len(kept) == 1 else 's'} remain{'s' if len(kept) == 1 else ''}."), stacklevel=3)
+    warnings.warn(
+        SkippedFramesWarning(
+            f"{who} left {len(skips)} of {len(results)} frames out of its estimates: {_skip_text(skips)}; "
+            f"{len(kept)} frame{'' if len(kept) == 1 else 's'} remain{'s' if len(kept) == 1 else ''}."
+        ),
+        stacklevel=3,
+    )
     return out
 
 
@@ -279,4 +336,7 @@ def _skip_text(skips: list) -> str:
     by: dict = {}
     for s in skips:
         by.setdefault(s.reason, []).append(s.frame)
-    return ", ".join(f"{reason} (frame{'s' if len(fr) > 1 else ''} {frame_list(fr)})" for reason, fr in by.items())
+    return ", ".join(
+        f"{reason} (frame{'s' if len(fr) > 1 else ''} {frame_list(fr)})"
+        for reason, fr in by.items()
+    )

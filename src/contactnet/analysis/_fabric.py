@@ -53,7 +53,9 @@ def _wall_extent(snap) -> np.ndarray:
     return L
 
 
-def stress_tensor(snapshot, region=None, *, volume=None, include_wall_wall: bool = False) -> pd.DataFrame:
+def stress_tensor(
+    snapshot, region=None, *, volume=None, include_wall_wall: bool = False
+) -> pd.DataFrame:
     r"""Average stress tensor from the contact forces (Love-Weber formula).
 
     ``σ_ab = -(1/V) Σ_c f_a l_b`` with ``f`` the force on particle i from j
@@ -118,16 +120,29 @@ def stress_tensor(snapshot, region=None, *, volume=None, include_wall_wall: bool
             lo = np.asarray(region[0], dtype=np.float64)
             hi = np.asarray(region[1], dtype=np.float64)
             if lo.size != dim or hi.size != dim or np.any(hi <= lo):
-                raise bad("region", "stress_tensor", f"(lo, hi) with {dim} entries each and hi > lo", region)
+                raise bad(
+                    "region",
+                    "stress_tensor",
+                    f"(lo, hi) with {dim} entries each and hi > lo",
+                    region,
+                )
             inreg = np.all((x >= lo) & (x < hi), axis=1)
             V = float(np.prod(hi - lo)) if volume is None else float(volume)
         else:
             inreg = np.asarray(region)
             if inreg.dtype != bool or inreg.shape != (snap.n_particles,):
-                raise bad("region", "stress_tensor",
-                          f"None, (lo, hi) or a boolean mask over the {snap.n_particles} particles", region)
+                raise bad(
+                    "region",
+                    "stress_tensor",
+                    f"None, (lo, hi) or a boolean mask over the {snap.n_particles} particles",
+                    region,
+                )
             rad = snap.particles["radius"].to_numpy()[inreg]
-            solid = float(np.sum(np.pi * rad**2)) if dim == 2 else float(np.sum(4 / 3 * np.pi * rad**3))
+            solid = (
+                float(np.sum(np.pi * rad**2))
+                if dim == 2
+                else float(np.sum(4 / 3 * np.pi * rad**3))
+            )
             V = solid if volume is None else float(volume)
         xc = snap.contact_points()
         s = np.zeros((dim, dim))
@@ -198,9 +213,16 @@ class Fabric(Result):
         (axis names), ``value`` (``<u_a u_b>``), ``n`` (vectors averaged)."""
         names = list(AXES[: self.tensor.shape[0]])
         a, b = np.meshgrid(names, names, indexing="ij")
-        return pd.DataFrame({"kind": self.kind, "r": np.nan if self.r is None else float(self.r),
-                             "a": a.ravel(), "b": b.ravel(), "value": np.asarray(self.tensor).ravel(),
-                             "n": self.n})
+        return pd.DataFrame(
+            {
+                "kind": self.kind,
+                "r": np.nan if self.r is None else float(self.r),
+                "a": a.ravel(),
+                "b": b.ravel(),
+                "value": np.asarray(self.tensor).ravel(),
+                "n": self.n,
+            }
+        )
 
     def summary(self) -> dict:
         out: dict[str, str | float | int] = {"kind": self.kind}
@@ -211,7 +233,9 @@ class Fabric(Result):
             d = self.principal_direction
             out["eigenvalues"] = ", ".join(f"{v:.4g}" for v in self.eigenvalues)
             out["anisotropy"] = self.anisotropy
-            out["major direction (deg from x, x-y plane)"] = float(np.degrees(np.arctan2(d[1], d[0])) % 180)
+            out["major direction (deg from x, x-y plane)"] = float(
+                np.degrees(np.arctan2(d[1], d[0])) % 180
+            )
         return out
 
     def plot(self, ax=None):
@@ -238,8 +262,15 @@ def _frame_moments(index, snap, kind, r, seeds, seed_fraction, seed):
     if kind == "contacts":
         return _moments([snap.normals[snap.network_mask()]], snap.dim)
     net = network(snap)
-    return _moments((v for _, v in cluster_vectors(snap, net, r, seeds=seeds, seed_fraction=seed_fraction,
-                                                   seed=frame_rng(seed, index))), snap.dim)
+    return _moments(
+        (
+            v
+            for _, v in cluster_vectors(
+                snap, net, r, seeds=seeds, seed_fraction=seed_fraction, seed=frame_rng(seed, index)
+            )
+        ),
+        snap.dim,
+    )
 
 
 def _fabric_frame(index, snap, *, kind, r, seeds, seed_fraction, seed):
@@ -258,11 +289,25 @@ def _fabric_reduce(results, kind, r, params) -> Fabric:
 
 
 def _seed_params(seeds, seed_fraction, seed) -> dict:
-    return {"seeds": seeds if isinstance(seeds, str) else "explicit", "seed_fraction": seed_fraction, "seed": seed}
+    return {
+        "seeds": seeds if isinstance(seeds, str) else "explicit",
+        "seed_fraction": seed_fraction,
+        "seed": seed,
+    }
 
 
-def fabric_tensor(data, kind: str = "contacts", r=None, *, seeds="random", seed_fraction=0.1, seed=0,
-                  progress=None, n_jobs=None, client=None) -> Fabric:
+def fabric_tensor(
+    data,
+    kind: str = "contacts",
+    r=None,
+    *,
+    seeds="random",
+    seed_fraction=0.1,
+    seed=0,
+    progress=None,
+    n_jobs=None,
+    client=None,
+) -> Fabric:
     r"""Fabric tensor of the contact normals or of the linearity clusters.
 
     ``kind="contacts"``: ``F = <n ⊗ n>`` over the network contacts (wall-wall
@@ -305,13 +350,27 @@ def fabric_tensor(data, kind: str = "contacts", r=None, *, seeds="random", seed_
         raise bad("kind", who, "'contacts' or 'clusters'", kind)
     if kind == "clusters":
         if r is None:
-            raise bad("r", who, "a number in [0, 1] (fabric_tensor(kind='clusters') needs the linearity r)", r)
+            raise bad(
+                "r",
+                who,
+                "a number in [0, 1] (fabric_tensor(kind='clusters') needs the linearity r)",
+                r,
+            )
         r = check_r(r, who)
     seeds, seed_fraction, seed = check_seed_args(who, seeds, seed_fraction, seed)
     params = {"kind": kind, "r": r, **_seed_params(seeds, seed_fraction, seed)}
-    func = functools.partial(_fabric_frame, kind=kind, r=r, seeds=seeds, seed_fraction=seed_fraction, seed=seed)
-    return run_ensemble(func, data, functools.partial(_fabric_reduce, kind=kind, r=r, params=params), who=who,
-                        n_jobs=n_jobs, client=client, progress=progress)
+    func = functools.partial(
+        _fabric_frame, kind=kind, r=r, seeds=seeds, seed_fraction=seed_fraction, seed=seed
+    )
+    return run_ensemble(
+        func,
+        data,
+        functools.partial(_fabric_reduce, kind=kind, r=r, params=params),
+        who=who,
+        n_jobs=n_jobs,
+        client=client,
+        progress=progress,
+    )
 
 
 def _direction_angle_deg(u: np.ndarray) -> float:
@@ -336,14 +395,18 @@ class Alignment(TableResult):
 
     title = "Fabric-stress alignment"
 
-    def __init__(self, table: pd.DataFrame, stress: np.ndarray, fabrics: dict, params: dict | None = None):
+    def __init__(
+        self, table: pd.DataFrame, stress: np.ndarray, fabrics: dict, params: dict | None = None
+    ):
         super().__init__(table, params)
         self.stress = stress
         self.fabrics = fabrics
 
     def summary(self) -> dict:
-        return {f"angle {f} (deg)": float(a) for f, a in zip(self.table["fabric"], self.table["angle_deg"],
-                                                               strict=True)}
+        return {
+            f"angle {f} (deg)": float(a)
+            for f, a in zip(self.table["fabric"], self.table["angle_deg"], strict=True)
+        }
 
     def plot(self, ax=None):
         """Both fabrics' roses with the major stress direction (:func:`contactnet.plot.fabric`)."""
@@ -354,9 +417,11 @@ class Alignment(TableResult):
 
 def _alignment_frame(index, snap, *, r, seeds, seed_fraction, seed, stress_region):
     """One frame's stress tensor and the moment sums of both fabrics."""
-    return (stress_tensor(snap, stress_region).to_numpy(),
-            _frame_moments(index, snap, "contacts", None, seeds, seed_fraction, seed),
-            _frame_moments(index, snap, "clusters", r, seeds, seed_fraction, seed))
+    return (
+        stress_tensor(snap, stress_region).to_numpy(),
+        _frame_moments(index, snap, "contacts", None, seeds, seed_fraction, seed),
+        _frame_moments(index, snap, "clusters", r, seeds, seed_fraction, seed),
+    )
 
 
 def _alignment_reduce(results, r, params) -> Alignment:
@@ -367,13 +432,22 @@ def _alignment_reduce(results, r, params) -> Alignment:
         fabrics[key] = _fabric_of(m2, m4, n, key, r if key == "clusters" else None)
     w, v = _principal(sig)
     s_dir = v[:, 0]
-    s_aniso = float((w[0] - w[-1]) / abs(np.trace(sig) / sig.shape[0])) if np.trace(sig) != 0 else np.nan
+    s_aniso = (
+        float((w[0] - w[-1]) / abs(np.trace(sig) / sig.shape[0])) if np.trace(sig) != 0 else np.nan
+    )
     rows = []
     for fab in fabrics.values():
         d = fab.principal_direction if fab.n else np.full(sig.shape[0], np.nan)
-        ang = float(np.degrees(np.arccos(np.clip(abs(float(d @ s_dir)), 0, 1)))) if fab.n else np.nan
-        row = {"fabric": fab.kind, "r": np.nan if fab.r is None else fab.r, "angle_deg": ang,
-               "anisotropy": fab.anisotropy if fab.n else np.nan, "stress_anisotropy": s_aniso}
+        ang = (
+            float(np.degrees(np.arccos(np.clip(abs(float(d @ s_dir)), 0, 1)))) if fab.n else np.nan
+        )
+        row = {
+            "fabric": fab.kind,
+            "r": np.nan if fab.r is None else fab.r,
+            "angle_deg": ang,
+            "anisotropy": fab.anisotropy if fab.n else np.nan,
+            "stress_anisotropy": s_aniso,
+        }
         if sig.shape[0] == 2:
             row["fabric_dir_deg"] = _direction_angle_deg(d) if fab.n else np.nan
             row["stress_dir_deg"] = _direction_angle_deg(s_dir)
@@ -381,8 +455,18 @@ def _alignment_reduce(results, r, params) -> Alignment:
     return Alignment(pd.DataFrame(rows), sig, fabrics, params)
 
 
-def alignment(data, r, *, seeds="random", seed_fraction=0.1, seed=0, stress_region=None, progress=None,
-              n_jobs=None, client=None) -> Alignment:
+def alignment(
+    data,
+    r,
+    *,
+    seeds="random",
+    seed_fraction=0.1,
+    seed=0,
+    stress_region=None,
+    progress=None,
+    n_jobs=None,
+    client=None,
+) -> Alignment:
     """Angle between each fabric's principal direction and the stress's.
 
     The major principal direction of the stress is the eigenvector of the
@@ -428,7 +512,20 @@ def alignment(data, r, *, seeds="random", seed_fraction=0.1, seed=0, stress_regi
     r = check_r(r, who)
     seeds, seed_fraction, seed = check_seed_args(who, seeds, seed_fraction, seed)
     params = {"r": r, **_seed_params(seeds, seed_fraction, seed)}
-    func = functools.partial(_alignment_frame, r=r, seeds=seeds, seed_fraction=seed_fraction, seed=seed,
-                             stress_region=stress_region)
-    return run_ensemble(func, data, functools.partial(_alignment_reduce, r=r, params=params), who=who,
-                        n_jobs=n_jobs, client=client, progress=progress)
+    func = functools.partial(
+        _alignment_frame,
+        r=r,
+        seeds=seeds,
+        seed_fraction=seed_fraction,
+        seed=seed,
+        stress_region=stress_region,
+    )
+    return run_ensemble(
+        func,
+        data,
+        functools.partial(_alignment_reduce, r=r, params=params),
+        who=who,
+        n_jobs=n_jobs,
+        client=client,
+        progress=progress,
+    )

@@ -41,7 +41,7 @@ from ._common import (
     sampled_clusters,
     selected_rows,
 )
-from ._ensemble import iter_configs, resolve_config, run_ensemble, skip
+from ._ensemble import Skip, iter_configs, resolve_config, run_ensemble, skip
 from ._result import Result
 
 __all__ = [
@@ -85,7 +85,9 @@ def _tree_points(points: np.ndarray, box) -> tuple[np.ndarray, np.ndarray | None
     return x, np.where(per, L, 0.0)
 
 
-def weighted_pair_sums(points, weights, edges, box, *, errors: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def weighted_pair_sums(
+    points, weights, edges, box, *, errors: bool = True
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Pair counts and sums of ``w_i w_j`` and ``(w_i w_j)^2`` per distance bin.
 
     Parameters
@@ -130,7 +132,9 @@ def _check_edges(edges) -> np.ndarray:
     return edges
 
 
-def _pair_sums(points, W, edges, box, *, errors: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _pair_sums(
+    points, W, edges, box, *, errors: bool
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`weighted_pair_sums` for several weight sets on the same points and one tree.
 
     ``W`` (J, m): returns ``pairs`` (n_bins,), ``s1`` (J, n_bins) and ``s2``
@@ -159,9 +163,16 @@ def _pair_sums(points, W, edges, box, *, errors: bool) -> tuple[np.ndarray, np.n
     tree = cKDTree(x, boxsize=boxsize)
     # Non-cumulative counts: entry 0 is d <= edges[0], entry k is edges[k-1] < d <= edges[k].
     n = tree.count_neighbors(tree, edges, cumulative=False)[1:].astype(np.float64)
-    s1 = np.stack([np.asarray(tree.count_neighbors(tree, edges, weights=w, cumulative=False)[1:]) for w in W])
+    s1 = np.stack(
+        [np.asarray(tree.count_neighbors(tree, edges, weights=w, cumulative=False)[1:]) for w in W]
+    )
     if errors:
-        s2 = np.asarray(tree.count_neighbors(tree, edges, weights=W[0] * W[0], cumulative=False)[1:]) / 2.0
+        s2 = (
+            np.asarray(
+                tree.count_neighbors(tree, edges, weights=W[0] * W[0], cumulative=False)[1:]
+            )
+            / 2.0
+        )
     else:
         s2 = np.full(nb, np.nan)
     return n / 2.0, s1 / 2.0, s2
@@ -180,8 +191,9 @@ def _bin_of(dist: np.ndarray, edges: np.ndarray) -> np.ndarray:
     return np.where((k >= 0) & (k < edges.size - 1), k, -1)
 
 
-def within_cluster_pair_sums(points, weights, clusters, multiplicity, edges, box, *,
-                             errors: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def within_cluster_pair_sums(
+    points, weights, clusters, multiplicity, edges, box, *, errors: bool = True
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Pair counts and sums of ``w_i w_j`` over pairs of contacts in the same cluster.
 
     Each cluster contributes all unordered pairs of its distinct contacts,
@@ -246,7 +258,7 @@ def _within_sums(points, W, clusters, multiplicity, edges, box, *, errors: bool)
         iu, ju = np.triu_indices(int(size), 1)
         per_chunk = max(1, _PAIR_CHUNK // (iu.size * J))
         for lo in range(0, ks.size, per_chunk):
-            kk = ks[lo: lo + per_chunk]
+            kk = ks[lo : lo + per_chunk]
             rows = np.stack([np.asarray(clusters[k], dtype=np.int64) for k in kk])  # (nk, size)
             A, B = rows[:, iu].ravel(), rows[:, ju].ravel()
             d = box.minimum_image(pts[B] - pts[A])
@@ -263,7 +275,6 @@ def _within_sums(points, W, clusters, multiplicity, edges, box, *, errors: bool)
     if not errors:
         s2 = np.full(nb, np.nan)
     return n, s1, s2
-
 
 
 def _powerlaw(ell, a, b):
@@ -351,13 +362,26 @@ def fit_correlation(ell, C, C_err=None, *, contiguous: bool = False) -> pd.DataF
                     vals, errs = list(popt), list(perr)
                     with np.errstate(invalid="ignore", divide="ignore"):
                         model = f(lx, *popt)
-                        rss = float(np.sum((np.log(cy) - np.log(model)) ** 2)) if np.all(model > 0) else np.nan
+                        rss = (
+                            float(np.sum((np.log(cy) - np.log(model)) ** 2))
+                            if np.all(model > 0)
+                            else np.nan
+                        )
                         aic = lx.size * np.log(rss / lx.size) + 4.0 if rss > 0 else np.nan
             except (RuntimeError, ValueError):
                 pass
         for pn, v, e in zip(pnames, vals, errs, strict=True):
-            rows.append({"model": name, "parameter": pn, "value": float(v), "error": float(e),
-                         "n_points": int(lx.size), "rss_log": float(rss), "aic": float(aic)})
+            rows.append(
+                {
+                    "model": name,
+                    "parameter": pn,
+                    "value": float(v),
+                    "error": float(e),
+                    "n_points": int(lx.size),
+                    "rss_log": float(rss),
+                    "aic": float(aic),
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -372,21 +396,47 @@ def compare_fits(fits: pd.DataFrame) -> pd.DataFrame:
     """
     rows = []
     for r, g in fits.groupby("r", sort=False, dropna=False):
-        got = {(m, p): (val, err) for m, p, val, err in g[["model", "parameter", "value", "error"]].itertuples(index=False)}
-        v = {key: got.get(key, (np.nan, np.nan)) for key in
-             (("power", "a"), ("power", "b"), ("exponential", "a"), ("exponential", "xi"))}
+        got = {
+            (m, p): (val, err)
+            for m, p, val, err in g[["model", "parameter", "value", "error"]].itertuples(
+                index=False
+            )
+        }
+        v = {
+            key: got.get(key, (np.nan, np.nan))
+            for key in (
+                ("power", "a"),
+                ("power", "b"),
+                ("exponential", "a"),
+                ("exponential", "xi"),
+            )
+        }
         rss = g.groupby("model")["rss_log"].first()
         aic = g.groupby("model")["aic"].first()
         rp, re = float(rss.get("power", np.nan)), float(rss.get("exponential", np.nan))
-        best = "" if not (np.isfinite(rp) and np.isfinite(re)) else ("power" if rp <= re else "exponential")
-        rows.append({"r": r, "n_points": int(g["n_points"].iloc[0]),
-                     "a_power": v[("power", "a")][0], "b": v[("power", "b")][0], "b_err": v[("power", "b")][1],
-                     "a_exp": v[("exponential", "a")][0], "xi": v[("exponential", "xi")][0],
-                     "xi_err": v[("exponential", "xi")][1], "rss_power": rp, "rss_exponential": re,
-                     "aic_power": float(aic.get("power", np.nan)), "aic_exponential": float(aic.get("exponential", np.nan)),
-                     "best": best})
+        best = (
+            ""
+            if not (np.isfinite(rp) and np.isfinite(re))
+            else ("power" if rp <= re else "exponential")
+        )
+        rows.append(
+            {
+                "r": r,
+                "n_points": int(g["n_points"].iloc[0]),
+                "a_power": v[("power", "a")][0],
+                "b": v[("power", "b")][0],
+                "b_err": v[("power", "b")][1],
+                "a_exp": v[("exponential", "a")][0],
+                "xi": v[("exponential", "xi")][0],
+                "xi_err": v[("exponential", "xi")][1],
+                "rss_power": rp,
+                "rss_exponential": re,
+                "aic_power": float(aic.get("power", np.nan)),
+                "aic_exponential": float(aic.get("exponential", np.nan)),
+                "best": best,
+            }
+        )
     return pd.DataFrame(rows)
-
 
 
 class ForceCorrelation(Result):
@@ -428,7 +478,14 @@ class ForceCorrelation(Result):
 
     title = "Force correlation C_F(l)"
 
-    def __init__(self, bins: pd.DataFrame, fits: pd.DataFrame, params: dict | None = None, *, null_curves=None):
+    def __init__(
+        self,
+        bins: pd.DataFrame,
+        fits: pd.DataFrame,
+        params: dict | None = None,
+        *,
+        null_curves=None,
+    ):
         super().__init__(params)
         self.bins = bins
         self.fits = fits
@@ -450,10 +507,15 @@ class ForceCorrelation(Result):
 
     def summary(self) -> dict:
         rs = sorted(self.bins["r"].unique().tolist())
-        out = {"r": _r_text(rs), "subnetwork": self.params.get("subnetwork", ""),
-               "bins": int(self.bins.groupby("r").size().iloc[0]) if len(self.bins) else 0}
+        out = {
+            "r": _r_text(rs),
+            "subnetwork": self.params.get("subnetwork", ""),
+            "bins": int(self.bins.groupby("r").size().iloc[0]) if len(self.bins) else 0,
+        }
         for row in self.comparison.itertuples(index=False):
-            out[f"r={row.r:g}: b / xi / best"] = f"{row.b:.3g} / {row.xi:.3g} / {row.best or 'n/a'}"
+            out[f"r={row.r:g}: b / xi / best"] = (
+                f"{row.b:.3g} / {row.xi:.3g} / {row.best or 'n/a'}"
+            )
         return out
 
     def plot(self, ax=None, *, fit: str | None = "power"):
@@ -480,10 +542,10 @@ def _default_edges(snap: Snapshot, bins) -> np.ndarray:
         return np.r_[0.0, np.geomspace(lmin, lmax, nb)]
     e = np.asarray(bins, dtype=np.float64)
     if e.ndim != 1 or e.size < 2:
-        raise bad("bins", "force_correlation", "a positive count or an array of at least 2 edges", bins)
+        raise bad(
+            "bins", "force_correlation", "a positive count or an array of at least 2 edges", bins
+        )
     return e
-
-
 
 
 def _plan_edges(configs, bins) -> tuple[np.ndarray, float]:
@@ -493,7 +555,9 @@ def _plan_edges(configs, bins) -> tuple[np.ndarray, float]:
         snap = resolve_config(item)
         if np.isfinite(mean_fn(snap, "force_correlation")[1]):
             return _default_edges(snap, bins), 2.0 * float(snap.particles["radius"].mean())
-    raise DataError("force_correlation needs a frame with network contacts (non wall-wall); none has any.")
+    raise DataError(
+        "force_correlation needs a frame with network contacts (non wall-wall); none has any."
+    )
 
 
 #: The subnetwork options of :func:`force_correlation` (docs/definitions.md §8).
@@ -501,7 +565,9 @@ SUBNETWORKS = ("triplets", "clusters", "within")
 DEFAULT_SUBNETWORK = "clusters"
 
 
-def _null_forces(snap: Snapshot, fn: np.ndarray, null: int, null_seed: int, index: int) -> np.ndarray:
+def _null_forces(
+    snap: Snapshot, fn: np.ndarray, null: int, null_seed: int, index: int
+) -> np.ndarray:
     """``fn`` of every contact in each of ``null`` force-shuffled copies, shape (null, n_contacts).
 
     Copy ``j`` is frame ``index`` of ``shuffle_forces(data, seed=null_seed + j)``:
@@ -516,8 +582,9 @@ def _null_forces(snap: Snapshot, fn: np.ndarray, null: int, null_seed: int, inde
     return out
 
 
-def _correlation_frame(index, snap, *, rs, edges, subnetwork, seeds, seed_fraction, seed, errors, null=0,
-                       null_seed=0):
+def _correlation_frame(
+    index, snap, *, rs, edges, subnetwork, seeds, seed_fraction, seed, errors, null=0, null_seed=0
+):
     """Pair counts and sums per r of one frame.
 
     Returns ``(n_contacts, n_clusters (n_r,), pairs, s1, s2, s1_norm, s2_norm
@@ -526,17 +593,25 @@ def _correlation_frame(index, snap, *, rs, edges, subnetwork, seeds, seed_fracti
     on the same contacts and pairs (a permutation keeps ``<fn>``).
     """
     nr, nb = len(rs), edges.size - 1
-    out = (np.zeros(nr), np.zeros(nr), *(np.zeros((nr, nb)) for _ in range(5)), np.zeros((nr, int(null), nb)))
+    out = (
+        np.zeros(nr),
+        np.zeros(nr),
+        *(np.zeros((nr, nb)) for _ in range(5)),
+        np.zeros((nr, int(null), nb)),
+    )
     fn, mean = mean_fn(snap, "force_correlation")
     if not np.isfinite(mean):
         return out  # no network contacts: no pairs
     net = network(snap)
     pts = snap.contact_points()
-    W = np.vstack([fn, _null_forces(snap, fn, null, null_seed, index)]) - mean  # row 0: the real F'
+    W = (
+        np.vstack([fn, _null_forces(snap, fn, null, null_seed, index)]) - mean
+    )  # row 0: the real F'
     for q, v in enumerate(rs):
         if subnetwork == "within":
-            members, mult = sampled_clusters(net, v, seeds=seeds, seed_fraction=seed_fraction,
-                                             seed=frame_rng(seed, index))
+            members, mult = sampled_clusters(
+                net, v, seeds=seeds, seed_fraction=seed_fraction, seed=frame_rng(seed, index)
+            )
             out[0][q] = np.unique(np.concatenate(members)).size if members else 0
             out[1][q] = mult.sum()
             n, s1, s2 = _within_sums(pts, W, members, mult, edges, snap.box, errors=errors)
@@ -544,8 +619,9 @@ def _correlation_frame(index, snap, *, rs, edges, subnetwork, seeds, seed_fracti
             if subnetwork == "triplets":
                 rows = selected_rows(net, v)
             else:
-                members, mult = sampled_clusters(net, v, seeds=seeds, seed_fraction=seed_fraction,
-                                                 seed=frame_rng(seed, index))
+                members, mult = sampled_clusters(
+                    net, v, seeds=seeds, seed_fraction=seed_fraction, seed=frame_rng(seed, index)
+                )
                 rows = np.unique(np.concatenate(members)) if members else np.zeros(0, np.int64)
                 out[1][q] = mult.sum()
             out[0][q] = rows.size
@@ -572,8 +648,11 @@ def _band(curves: np.ndarray, axis: int = 0) -> tuple[np.ndarray, np.ndarray, np
     """Mean, 2.5 % and 97.5 % quantiles of null curves along ``axis`` (NaN-aware)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        return (np.nanmean(curves, axis), np.nanpercentile(curves, 2.5, axis),
-                np.nanpercentile(curves, 97.5, axis))
+        return (
+            np.nanmean(curves, axis),
+            np.nanpercentile(curves, 2.5, axis),
+            np.nanpercentile(curves, 97.5, axis),
+        )
 
 
 def _correlation_tables(sums, rs, edges, fit_range, errors, fit_from, null_seed=0):
@@ -584,31 +663,73 @@ def _correlation_tables(sums, rs, edges, fit_range, errors, fit_from, null_seed=
     mid = 0.5 * (lo + hi)
     # Default: from one mean diameter on (below it C_F is the oscillating
     # structure of contacts on the same and neighbouring particles).
-    sel = lo >= fit_from * (1 - 1e-9) if fit_range is None else (mid >= fit_range[0]) & (mid <= fit_range[1])
+    sel = (
+        lo >= fit_from * (1 - 1e-9)
+        if fit_range is None
+        else (mid >= fit_range[0]) & (mid <= fit_range[1])
+    )
     frames, fits, nulls = [], [], []
     for q, v in enumerate(rs):
         C, err = _ratio_and_error(s1[q], s2[q], n[q])
         Cn, errn = _ratio_and_error(s1n[q], s2n[q], n[q])
-        t = pd.DataFrame({"r": v, "l_lo": lo, "l_hi": hi, "l": mid, "C": C, "C_err": err,
-                          "C_norm": Cn, "C_norm_err": errn, "pairs": n[q].astype(np.int64),
-                          "n_contacts": int(m[q]), "n_clusters": int(ncl[q])})
+        t = pd.DataFrame(
+            {
+                "r": v,
+                "l_lo": lo,
+                "l_hi": hi,
+                "l": mid,
+                "C": C,
+                "C_err": err,
+                "C_norm": Cn,
+                "C_norm_err": errn,
+                "pairs": n[q].astype(np.int64),
+                "n_contacts": int(m[q]),
+                "n_clusters": int(ncl[q]),
+            }
+        )
         if J:
             with np.errstate(invalid="ignore", divide="ignore"):
-                curves = np.where(n[q] > 0, s1null[q] / np.where(n[q] > 0, n[q], 1), np.nan)  # (J, n_bins)
+                curves = np.where(
+                    n[q] > 0, s1null[q] / np.where(n[q] > 0, n[q], 1), np.nan
+                )  # (J, n_bins)
             t["C_norm_null_mean"], t["C_norm_null_lo"], t["C_norm_null_hi"] = _band(curves)
-            nulls.append(pd.DataFrame({"shuffle": np.repeat(null_seed + np.arange(J), mid.size), "r": v,
-                                       "l": np.tile(mid, J), "C_norm": curves.ravel()}))
+            nulls.append(
+                pd.DataFrame(
+                    {
+                        "shuffle": np.repeat(null_seed + np.arange(J), mid.size),
+                        "r": v,
+                        "l": np.tile(mid, J),
+                        "C_norm": curves.ravel(),
+                    }
+                )
+            )
         frames.append(t)
-        f = fit_correlation(mid[sel], Cn[sel], errn[sel] if errors else None, contiguous=fit_range is None)
+        f = fit_correlation(
+            mid[sel], Cn[sel], errn[sel] if errors else None, contiguous=fit_range is None
+        )
         f.insert(0, "r", v)
         fits.append(f)
     null_curves = pd.concat(nulls, ignore_index=True) if nulls else None
     return pd.concat(frames, ignore_index=True), pd.concat(fits, ignore_index=True), null_curves
 
 
-def force_correlation(data, r, bins=None, *, subnetwork: str | None = None, seeds="random", seed_fraction=0.1,
-                      seed=0, fit_range=None, errors: bool = True, null: int = 0, null_seed: int = 0,
-                      progress=None, n_jobs=None, client=None) -> ForceCorrelation:
+def force_correlation(
+    data,
+    r,
+    bins=None,
+    *,
+    subnetwork: str | None = None,
+    seeds="random",
+    seed_fraction=0.1,
+    seed=0,
+    fit_range=None,
+    errors: bool = True,
+    null: int = 0,
+    null_seed: int = 0,
+    progress=None,
+    n_jobs=None,
+    client=None,
+) -> ForceCorrelation:
     """Spatial correlation of the normal force in the subnetwork of linearity r.
 
     ``C_F(l) = <F'_i F'_j>`` over pairs of distinct contacts of the
@@ -710,13 +831,33 @@ def force_correlation(data, r, bins=None, *, subnetwork: str | None = None, seed
     null, null_seed = _check_null(who, null, null_seed)
     configs = _indexable(iter_configs(data))
     edges, diameter = _plan_edges(configs, bins)
-    func = functools.partial(_correlation_frame, rs=rs, edges=edges, subnetwork=subnetwork, seeds=seeds,
-                             seed_fraction=seed_fraction, seed=seed, errors=errors, null=null, null_seed=null_seed)
-    sums = run_ensemble(func, configs, _sum_frames, who=who, n_jobs=n_jobs, client=client, progress=progress)
-    bins_t, fits, null_curves = _correlation_tables(sums, rs, edges, fit_range, errors, diameter, null_seed)
-    params = {"r": rs, "subnetwork": subnetwork,
-              "seeds": None if subnetwork == "triplets" else _seeds_param(seeds),
-              "seed_fraction": seed_fraction, "seed": seed, "fit_range": fit_range, "errors": errors}
+    func = functools.partial(
+        _correlation_frame,
+        rs=rs,
+        edges=edges,
+        subnetwork=subnetwork,
+        seeds=seeds,
+        seed_fraction=seed_fraction,
+        seed=seed,
+        errors=errors,
+        null=null,
+        null_seed=null_seed,
+    )
+    sums = run_ensemble(
+        func, configs, _sum_frames, who=who, n_jobs=n_jobs, client=client, progress=progress
+    )
+    bins_t, fits, null_curves = _correlation_tables(
+        sums, rs, edges, fit_range, errors, diameter, null_seed
+    )
+    params = {
+        "r": rs,
+        "subnetwork": subnetwork,
+        "seeds": None if subnetwork == "triplets" else _seeds_param(seeds),
+        "seed_fraction": seed_fraction,
+        "seed": seed,
+        "fit_range": fit_range,
+        "errors": errors,
+    }
     if null:
         params.update(null=null, null_seed=null_seed)
     return ForceCorrelation(bins_t, fits, params, null_curves=null_curves)
@@ -729,7 +870,11 @@ def _check_null(who: str, null, null_seed) -> tuple[int, int]:
 
 def _indexable(configs):
     """Configurations that can be iterated twice (a list unless they already can)."""
-    return configs if hasattr(configs, "__len__") and hasattr(configs, "__getitem__") else list(configs)
+    return (
+        configs
+        if hasattr(configs, "__len__") and hasattr(configs, "__getitem__")
+        else list(configs)
+    )
 
 
 def _seeds_param(seeds):
@@ -766,8 +911,14 @@ class ForceDistribution(TableResult):
 
     def summary(self) -> dict:
         g = self.table.groupby("r", dropna=False, sort=False)["n"].first()
-        return {"r": _r_text(g.index), "bins": int(g.size and len(self.table) // g.size),
-                **{f"contacts (r={'all' if not np.isfinite(k) else f'{k:g}'})": int(v) for k, v in g.items()}}
+        return {
+            "r": _r_text(g.index),
+            "bins": int(g.size and len(self.table) // g.size),
+            **{
+                f"contacts (r={'all' if not np.isfinite(k) else f'{k:g}'})": int(v)
+                for k, v in g.items()
+            },
+        }
 
     def plot(self, ax=None):
         """Semi-log P(fn / <fn>, r) per r (:func:`contactnet.plot.force_distribution`)."""
@@ -776,7 +927,9 @@ class ForceDistribution(TableResult):
         return force_distribution(self, ax=ax)
 
 
-def _distribution_frame(index, snap, *, rs, edges, seeds, seed_fraction, seed, null=0, null_seed=0):
+def _distribution_frame(
+    index, snap, *, rs, edges, seeds, seed_fraction, seed, null=0, null_seed=0
+):
     """Histogram counts (n_r, n_bins) of ``fn / <fn>``, contacts counted (n_r,) and the counts
     of ``null`` force-shuffled copies on the same contacts (n_r, null, n_bins) in one frame."""
     counts = np.zeros((len(rs), edges.size - 1), np.int64)
@@ -785,11 +938,18 @@ def _distribution_frame(index, snap, *, rs, edges, seeds, seed_fraction, seed, n
     fn, mean = mean_fn(snap, "force_distribution")
     if not np.isfinite(mean):
         return counts, n, cnull  # no network contacts
-    X = np.vstack([fn, _null_forces(snap, fn, null, null_seed, index)]) / mean  # row 0: the real forces
+    X = (
+        np.vstack([fn, _null_forces(snap, fn, null, null_seed, index)]) / mean
+    )  # row 0: the real forces
     net = network(snap) if any(v is not None for v in rs) else None
     for q, v in enumerate(rs):
-        rows = np.flatnonzero(snap.network_mask()) if v is None else selected_rows(
-            net, v, seeds=seeds, seed_fraction=seed_fraction, seed=frame_rng(seed, index))
+        rows = (
+            np.flatnonzero(snap.network_mask())
+            if v is None
+            else selected_rows(
+                net, v, seeds=seeds, seed_fraction=seed_fraction, seed=frame_rng(seed, index)
+            )
+        )
         counts[q] = np.histogram(X[0, rows], bins=edges)[0]
         n[q] = rows.size
         for j in range(int(null)):
@@ -809,8 +969,20 @@ def _edges(bins, default_top: float, default_n: int, who: str) -> np.ndarray:
     return e
 
 
-def force_distribution(data, r=None, bins=None, *, seeds=None, seed_fraction=0.1, seed=0, null: int = 0,
-                       null_seed: int = 0, progress=None, n_jobs=None, client=None) -> ForceDistribution:
+def force_distribution(
+    data,
+    r=None,
+    bins=None,
+    *,
+    seeds=None,
+    seed_fraction=0.1,
+    seed=0,
+    null: int = 0,
+    null_seed: int = 0,
+    progress=None,
+    n_jobs=None,
+    client=None,
+) -> ForceDistribution:
     """Distribution of the scaled normal force ``fn / <fn>`` in subnetworks of linearity r.
 
     See docs/forces.md "Force distributions" and docs/definitions.md §8.
@@ -862,25 +1034,41 @@ def force_distribution(data, r=None, bins=None, *, seeds=None, seed_fraction=0.1
     seeds, seed_fraction, seed = check_seed_args(who, seeds, seed_fraction, seed, allow_none=True)
     null, null_seed = _check_null(who, null, null_seed)
     edges = _edges(bins, 6.0, 60, who)
-    func = functools.partial(_distribution_frame, rs=rs, edges=edges, seeds=seeds, seed_fraction=seed_fraction,
-                             seed=seed, null=null, null_seed=null_seed)
-    counts, n, cnull = run_ensemble(func, data, _sum_frames, who=who, n_jobs=n_jobs, client=client,
-                                    progress=progress)
+    func = functools.partial(
+        _distribution_frame,
+        rs=rs,
+        edges=edges,
+        seeds=seeds,
+        seed_fraction=seed_fraction,
+        seed=seed,
+        null=null,
+        null_seed=null_seed,
+    )
+    counts, n, cnull = run_ensemble(
+        func, data, _sum_frames, who=who, n_jobs=n_jobs, client=client, progress=progress
+    )
     tables, nulls = [], []
     for q, v in enumerate(rs):
         label = np.nan if v is None else v
         t = histogram_rows(counts[q], edges, int(n[q]), r=label)
         if null:
-            curves = [histogram_rows(cnull[q, j], edges, int(n[q]), shuffle=null_seed + j, r=label)
-                      for j in range(null)]
-            t["P_null_mean"], t["P_null_lo"], t["P_null_hi"] = _band(np.stack([c["P"].to_numpy() for c in curves]))
+            curves = [
+                histogram_rows(cnull[q, j], edges, int(n[q]), shuffle=null_seed + j, r=label)
+                for j in range(null)
+            ]
+            t["P_null_mean"], t["P_null_lo"], t["P_null_hi"] = _band(
+                np.stack([c["P"].to_numpy() for c in curves])
+            )
             nulls += [c[["shuffle", "r", "x", "P", "count"]] for c in curves]
         tables.append(t)
     params = {"r": rs, "seeds": _seeds_param(seeds), "seed_fraction": seed_fraction, "seed": seed}
     if null:
         params.update(null=null, null_seed=null_seed)
-    return ForceDistribution(pd.concat(tables, ignore_index=True), params,
-                             null_curves=pd.concat(nulls, ignore_index=True) if nulls else None)
+    return ForceDistribution(
+        pd.concat(tables, ignore_index=True),
+        params,
+        null_curves=pd.concat(nulls, ignore_index=True) if nulls else None,
+    )
 
 
 # ============================================================ force response
@@ -906,14 +1094,23 @@ class ForceResponse(Result):
 
     title = "Force response ΔF_n"
 
-    def __init__(self, contacts: pd.DataFrame, distribution: pd.DataFrame, scale: float,
-                 membership: pd.DataFrame | None = None, params: dict | None = None):
+    def __init__(
+        self,
+        contacts: pd.DataFrame,
+        distribution: pd.DataFrame,
+        scale: float,
+        membership: pd.DataFrame | None = None,
+        params: dict | None = None,
+    ):
         super().__init__(params)
         self.contacts = contacts
         self.distribution = distribution
         self.scale = scale
-        self.membership = membership if membership is not None else pd.DataFrame(
-            {"pair": [], "i": [], "j": [], "r": [], "in_subnetwork": []})
+        self.membership = (
+            membership
+            if membership is not None
+            else pd.DataFrame({"pair": [], "i": [], "j": [], "r": [], "in_subnetwork": []})
+        )
 
     def to_frame(self) -> pd.DataFrame:
         """``r, x_lo, x_hi, x, P, count, n``: density of ``dfn / scale`` per r and bin
@@ -922,9 +1119,12 @@ class ForceResponse(Result):
 
     def summary(self) -> dict:
         d = self.contacts["dfn"]
-        return {"contacts with ΔF_n > 0": len(d), "scale": float(self.scale),
-                "mean ΔF_n": float(d.mean()) if len(d) else float("nan"),
-                "max ΔF_n": float(d.max()) if len(d) else float("nan")}
+        return {
+            "contacts with ΔF_n > 0": len(d),
+            "scale": float(self.scale),
+            "mean ΔF_n": float(d.mean()) if len(d) else float("nan"),
+            "max ΔF_n": float(d.max()) if len(d) else float("nan"),
+        }
 
     def plot(self, ax=None):
         """Semi-log P(ΔF_n / scale, r) (:func:`contactnet.plot.force_distribution`)."""
@@ -939,7 +1139,9 @@ def _pair_frames(before, after):
     if isinstance(before, Snapshot) or isinstance(after, Snapshot):
         raise TypeError("force_response needs two Snapshots or two Datasets of equal length.")
     if hasattr(before, "__len__") and hasattr(after, "__len__") and len(before) != len(after):
-        raise ValueError(f"force_response pairs frames by position: got {len(before)} 'before' and {len(after)} 'after' frames.")
+        raise ValueError(
+            f"force_response pairs frames by position: got {len(before)} 'before' and {len(after)} 'after' frames."
+        )
     return list(zip(before, after, strict=True))
 
 
@@ -947,7 +1149,9 @@ def _resolve_pair(item):
     return resolve_config(item[0]), resolve_config(item[1])
 
 
-def match_contacts(before: Snapshot, after: Snapshot, *, include_new: bool = False) -> pd.DataFrame:
+def match_contacts(
+    before: Snapshot, after: Snapshot, *, include_new: bool = False
+) -> pd.DataFrame:
     """Contacts of two snapshots matched by particle pair ``(i, j)``.
 
     Returns ``i, j, fn_before, fn_after, dfn, row_before, row_after`` (rows in
@@ -958,10 +1162,22 @@ def match_contacts(before: Snapshot, after: Snapshot, *, include_new: bool = Fal
     """
     fb = require_forces(before, "force_response")
     fa = require_forces(after, "force_response")
-    b = pd.DataFrame({"i": before.contacts["i"].to_numpy(), "j": before.contacts["j"].to_numpy(),
-                      "fn_before": fb, "row_before": np.arange(fb.size)})
-    a = pd.DataFrame({"i": after.contacts["i"].to_numpy(), "j": after.contacts["j"].to_numpy(),
-                      "fn_after": fa, "row_after": np.arange(fa.size)})
+    b = pd.DataFrame(
+        {
+            "i": before.contacts["i"].to_numpy(),
+            "j": before.contacts["j"].to_numpy(),
+            "fn_before": fb,
+            "row_before": np.arange(fb.size),
+        }
+    )
+    a = pd.DataFrame(
+        {
+            "i": after.contacts["i"].to_numpy(),
+            "j": after.contacts["j"].to_numpy(),
+            "fn_after": fa,
+            "row_after": np.arange(fa.size),
+        }
+    )
     m = a.merge(b, on=["i", "j"], how="left" if include_new else "inner", sort=True)
     missing = m["row_before"].isna().to_numpy()
     m["fn_before"] = m["fn_before"].fillna(0.0).astype(np.float64)
@@ -970,7 +1186,6 @@ def match_contacts(before: Snapshot, after: Snapshot, *, include_new: bool = Fal
     m["dfn"] = m["fn_after"] - m["fn_before"]
     m["new"] = missing
     return m[["i", "j", "fn_before", "fn_after", "dfn", "row_before", "row_after", "new"]]
-
 
 
 def _response_pair(index, pair, *, rs, network_side, include_new, seeds, seed_fraction, seed):
@@ -985,31 +1200,64 @@ def _response_pair(index, pair, *, rs, network_side, include_new, seeds, seed_fr
     inside = np.zeros((len(rs), len(m)), bool)
     for q, v in enumerate(rs):
         sub = np.zeros(ref.n_contacts, bool)
-        sub[selected_rows(net, v, seeds=seeds, seed_fraction=seed_fraction, seed=frame_rng(seed, index))] = True
+        sub[
+            selected_rows(
+                net, v, seeds=seeds, seed_fraction=seed_fraction, seed=frame_rng(seed, index)
+            )
+        ] = True
         inside[q] = (ref_rows >= 0) & sub[np.clip(ref_rows, 0, None)]
     return m, inside
 
 
 def _response_result(results, rs, bins, scale, params) -> ForceResponse:
     allc = pd.concat([m for m, _ in results], ignore_index=True)
-    inside = np.concatenate([f for _, f in results], axis=1) if rs else np.zeros((0, len(allc)), bool)
+    inside = (
+        np.concatenate([f for _, f in results], axis=1) if rs else np.zeros((0, len(allc)), bool)
+    )
     x_all = allc["dfn"].to_numpy() / scale
-    edges = _edges(bins, (float(x_all.max()) if x_all.size else 1.0) * (1 + 1e-9), 50, "force_response")
-    dist = [histogram_rows(np.histogram(x_all, bins=edges)[0], edges, x_all.size, r=np.nan)] if None in params["r"] \
+    edges = _edges(
+        bins, (float(x_all.max()) if x_all.size else 1.0) * (1 + 1e-9), 50, "force_response"
+    )
+    dist = (
+        [histogram_rows(np.histogram(x_all, bins=edges)[0], edges, x_all.size, r=np.nan)]
+        if None in params["r"]
         else []
+    )
     member = []
     for q, v in enumerate(rs):
         x = x_all[inside[q]]
         dist.append(histogram_rows(np.histogram(x, bins=edges)[0], edges, x.size, r=v))
-        member.append(pd.DataFrame({"pair": allc["pair"], "i": allc["i"], "j": allc["j"], "r": v,
-                                    "in_subnetwork": inside[q]}))
+        member.append(
+            pd.DataFrame(
+                {
+                    "pair": allc["pair"],
+                    "i": allc["i"],
+                    "j": allc["j"],
+                    "r": v,
+                    "in_subnetwork": inside[q],
+                }
+            )
+        )
     membership = pd.concat(member, ignore_index=True) if member else None
     return ForceResponse(allc, pd.concat(dist, ignore_index=True), scale, membership, params)
 
 
-def force_response(before, after, r=None, bins=None, *, network: str = "after", include_new: bool = False,
-                   scale: float | None = None, seeds=None, seed_fraction=0.1, seed=0,
-                   progress=None, n_jobs=None, client=None) -> ForceResponse:
+def force_response(
+    before,
+    after,
+    r=None,
+    bins=None,
+    *,
+    network: str = "after",
+    include_new: bool = False,
+    scale: float | None = None,
+    seeds=None,
+    seed_fraction=0.1,
+    seed=0,
+    progress=None,
+    n_jobs=None,
+    client=None,
+) -> ForceResponse:
     """Incremental normal force ΔF_n between two states of the same particles.
 
     For a point force ``F_L`` applied on a free surface (Supplement 3.4,
@@ -1062,13 +1310,34 @@ def force_response(before, after, r=None, bins=None, *, network: str = "after", 
     scale = 1.0 if scale is None else float(scale)
     if not scale > 0:
         raise bad("scale", who, "> 0", scale)
-    func = functools.partial(_response_pair, rs=rs, network_side=network, include_new=include_new, seeds=seeds,
-                             seed_fraction=seed_fraction, seed=seed)
-    params = {"r": rs_all, "network": network, "include_new": include_new, "scale": scale,
-              "seeds": _seeds_param(seeds), "seed_fraction": seed_fraction, "seed": seed}
-    return run_ensemble(func, _pair_frames(before, after),
-                        functools.partial(_response_result, rs=rs, bins=bins, scale=scale, params=params),
-                        who=who, n_jobs=n_jobs, client=client, progress=progress, resolve=_resolve_pair)
+    func = functools.partial(
+        _response_pair,
+        rs=rs,
+        network_side=network,
+        include_new=include_new,
+        seeds=seeds,
+        seed_fraction=seed_fraction,
+        seed=seed,
+    )
+    params = {
+        "r": rs_all,
+        "network": network,
+        "include_new": include_new,
+        "scale": scale,
+        "seeds": _seeds_param(seeds),
+        "seed_fraction": seed_fraction,
+        "seed": seed,
+    }
+    return run_ensemble(
+        func,
+        _pair_frames(before, after),
+        functools.partial(_response_result, rs=rs, bins=bins, scale=scale, params=params),
+        who=who,
+        n_jobs=n_jobs,
+        client=client,
+        progress=progress,
+        resolve=_resolve_pair,
+    )
 
 
 # ============================================================ mean force
@@ -1117,9 +1386,22 @@ class MeanForce(Result):
 
     title = "Mean cluster force F̄n(r)"
 
-    def __init__(self, curve: pd.DataFrame, r_c: float, r_max_strong: float, fn_all: float, perc,
-                 params: dict | None = None, *, average: str = "cluster", r_c_reason: str = "",
-                 r_c_interval=(float("nan"), float("nan")), r_c_boot=None, peak=None, null_curves=None):
+    def __init__(
+        self,
+        curve: pd.DataFrame,
+        r_c: float,
+        r_max_strong: float,
+        fn_all: float,
+        perc,
+        params: dict | None = None,
+        *,
+        average: str = "cluster",
+        r_c_reason: str = "",
+        r_c_interval=(float("nan"), float("nan")),
+        r_c_boot=None,
+        peak=None,
+        null_curves=None,
+    ):
         super().__init__(params)
         self.curve = curve
         self.r_c = r_c
@@ -1149,10 +1431,18 @@ class MeanForce(Result):
 
     def summary(self) -> dict:
         lo, hi = self.r_c_interval
-        return {"average": self.average, "r_c": float(self.r_c), "r_c lo": lo, "r_c hi": hi,
-                "r_c reason": self.r_c_reason, "peak": float(self.peak.get("height", float("nan"))),
-                "r_max_strong": float(self.r_max_strong), "fn_all": float(self.fn_all),
-                "shuffles": int(self.params.get("null", 0)), "r values": len(self.curve)}
+        return {
+            "average": self.average,
+            "r_c": float(self.r_c),
+            "r_c lo": lo,
+            "r_c hi": hi,
+            "r_c reason": self.r_c_reason,
+            "peak": float(self.peak.get("height", float("nan"))),
+            "r_max_strong": float(self.r_max_strong),
+            "fn_all": float(self.fn_all),
+            "shuffles": int(self.params.get("null", 0)),
+            "r values": len(self.curve),
+        }
 
     def plot(self, ax=None, *, rg: bool = True):
         """F̄n(r)/<fn> for both seed choices with r_c (:func:`contactnet.plot.mean_force`)."""
@@ -1189,8 +1479,8 @@ def smoothed_maximum(r, y, *, window: int = 5) -> tuple[float, np.ndarray]:
     smooth[ok] = back
     k = int(np.argmax(ys))
     if 0 < k < rr.size - 1:
-        x0, x1, x2 = rr[k - 1: k + 2]
-        y0, y1, y2 = ys[k - 1: k + 2]
+        x0, x1, x2 = rr[k - 1 : k + 2]
+        y0, y1, y2 = ys[k - 1 : k + 2]
         den = (x0 - x1) * (x0 - x2) * (x1 - x2)
         A = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / den
         B = (x2**2 * (y0 - y1) + x1**2 * (y2 - y0) + x0**2 * (y1 - y2)) / den
@@ -1199,7 +1489,9 @@ def smoothed_maximum(r, y, *, window: int = 5) -> tuple[float, np.ndarray]:
     return float(rr[k]), smooth
 
 
-def _mean_force_frame(index, snap, *, r, seeds, seed_fraction, seed, axis, average, null, null_seed) -> dict:
+def _mean_force_frame(
+    index, snap, *, r, seeds, seed_fraction, seed, axis, average, null, null_seed
+) -> dict | Skip:
     """One frame: the percolation sums of both sweeps, ``<fn>`` sums, and the null sums of ``null`` shuffles."""
     from ._null import network_permutation
     from ._percolation import config_stats, config_sweeps
@@ -1208,8 +1500,17 @@ def _mean_force_frame(index, snap, *, r, seeds, seed_fraction, seed, axis, avera
         return skip(snap, "no grain contacts")
     fn = require_forces(snap, "mean_force")
     net = network(snap)
-    sw, strong = config_sweeps(index, snap, net, r=r, seeds=seeds, seed_fraction=seed_fraction, seed=seed,
-                               axis=axis, strong=True)  # accumulated sums; the strong curve is always drawn
+    sw, strong = config_sweeps(
+        index,
+        snap,
+        net,
+        r=r,
+        seeds=seeds,
+        seed_fraction=seed_fraction,
+        seed=seed,
+        axis=axis,
+        strong=True,
+    )  # accumulated sums; the strong curve is always drawn
     out = config_stats(snap, net, sw, strong, r=r, axis=axis)
     fn_net = fn[net.contact_rows]
     out["fn_total"], out["fn_n"] = float(fn_net.sum()), int(fn_net.size)
@@ -1220,7 +1521,9 @@ def _mean_force_frame(index, snap, *, r, seeds, seed_fraction, seed, axis, avera
     fnp = np.empty((J, m))
     for j in range(J):
         _rows, perm = network_permutation(snap, frame_rng(null_seed + j, index))
-        fnp[j] = fn_net[perm]  # rows == net.contact_rows: the forces shuffle_forces(seed=null_seed + j) gives
+        fnp[j] = fn_net[
+            perm
+        ]  # rows == net.contact_rows: the forces shuffle_forces(seed=null_seed + j) gives
     # strong seeds of each shuffled frame, chosen as LinearityNetwork.seed_rows("strong") would
     strong_mask = np.stack([fnp[j] >= np.nanmean(fnp[j]) for j in range(J)])  # (J, m)
     pos = np.searchsorted(net.contact_rows, sw.seed_rows)
@@ -1229,7 +1532,9 @@ def _mean_force_frame(index, snap, *, r, seeds, seed_fraction, seed, axis, avera
     else:
         main_pos, main_use = pos, np.ones((pos.size, J), bool)
     spos = np.flatnonzero(strong_mask.any(axis=0))
-    sums_strong = net.force_sums(r, net.contact_rows[spos], fnp, use=strong_mask[:, spos].T)[average]
+    sums_strong = net.force_sums(r, net.contact_rows[spos], fnp, use=strong_mask[:, spos].T)[
+        average
+    ]
     if main_use is None:
         out["null"] = out["null_strong"] = sums_strong
     else:
@@ -1243,8 +1548,9 @@ RC_EXTENT = 0.5  # clusters are "large" where R_g >= RC_EXTENT * max R_g
 RC_Z = 2.0  # a peak stands out of the noise when its prominence is >= RC_Z standard errors
 
 
-def peak_estimate(r, y, y_err, rg, *, window: int = 5, extent: float = RC_EXTENT, z: float = RC_Z,
-                  null_hi=None) -> tuple[float, str, dict]:
+def peak_estimate(
+    r, y, y_err, rg, *, window: int = 5, extent: float = RC_EXTENT, z: float = RC_Z, null_hi=None
+) -> tuple[float, str, dict]:
     """The r_c estimate from a random-seed F̄n(r)/<fn> curve (docs/definitions.md §11).
 
     1. Smooth ``y`` (Savitzky-Golay, quadratic, ``window`` points).
@@ -1268,8 +1574,13 @@ def peak_estimate(r, y, y_err, rg, *, window: int = 5, extent: float = RC_EXTENT
     y = np.asarray(y, dtype=np.float64)
     err = np.asarray(y_err, dtype=np.float64)
     rg = np.asarray(rg, dtype=np.float64)
-    info = {"height": float("nan"), "prominence": float("nan"), "noise": float("nan"),
-            "null_hi": float("nan"), "window": (float("nan"), float("nan"))}
+    info = {
+        "height": float("nan"),
+        "prominence": float("nan"),
+        "noise": float("nan"),
+        "null_hi": float("nan"),
+        "window": (float("nan"), float("nan")),
+    }
     _, ys = smoothed_maximum(r, y, window=window)
     good = np.isfinite(rg) & (rg > 0)
     if not good.any() or not np.isfinite(ys).any():
@@ -1288,11 +1599,15 @@ def peak_estimate(r, y, y_err, rg, *, window: int = 5, extent: float = RC_EXTENT
         if not (np.isfinite(ys[k - 1]) and np.isfinite(ys[k]) and np.isfinite(ys[k + 1])):
             continue
         if ys[k] >= ys[k - 1] and ys[k] > ys[k + 1]:
-            base = max(np.nanmin(ys[a:k + 1]), np.nanmin(ys[k:b + 1]))
+            base = max(np.nanmin(ys[a : k + 1]), np.nanmin(ys[k : b + 1]))
             cands.append((k, float(ys[k] - base)))
     if not cands:
-        return (float("nan"), f"no local maximum of the smoothed F̄n(r) where clusters are large "
-                f"(R_g >= {extent:g} max R_g, r in [{r[lo]:.3g}, {r[hi]:.3g}])", info)
+        return (
+            float("nan"),
+            f"no local maximum of the smoothed F̄n(r) where clusters are large "
+            f"(R_g >= {extent:g} max R_g, r in [{r[lo]:.3g}, {r[hi]:.3g}])",
+            info,
+        )
     chosen = None
     for k, prom in cands:
         noise = float(err[k]) if np.isfinite(err[k]) else 0.0
@@ -1302,12 +1617,16 @@ def peak_estimate(r, y, y_err, rg, *, window: int = 5, extent: float = RC_EXTENT
     if chosen is None:
         k, prom = max(cands, key=lambda c: c[1])
         info.update(height=float(ys[k]), prominence=prom, noise=float(err[k]))
-        return (float("nan"), f"no local maximum stands out of the noise (largest prominence {prom:.3g} "
-                f"< {z:g} standard errors, {z * err[k]:.3g})", info)
+        return (
+            float("nan"),
+            f"no local maximum stands out of the noise (largest prominence {prom:.3g} "
+            f"< {z:g} standard errors, {z * err[k]:.3g})",
+            info,
+        )
     k, prom, noise = chosen
     info.update(height=float(ys[k]), prominence=prom, noise=noise)
-    x0, x1, x2 = r[k - 1: k + 2]
-    y0, y1, y2 = ys[k - 1: k + 2]
+    x0, x1, x2 = r[k - 1 : k + 2]
+    y0, y1, y2 = ys[k - 1 : k + 2]
     den = (x0 - x1) * (x0 - x2) * (x1 - x2)
     A = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / den
     B = (x2**2 * (y0 - y1) + x1**2 * (y2 - y0) + x0**2 * (y1 - y2)) / den
@@ -1317,8 +1636,12 @@ def peak_estimate(r, y, y_err, rg, *, window: int = 5, extent: float = RC_EXTENT
     nh = float(np.asarray(null_hi, dtype=np.float64)[k])
     info["null_hi"] = nh
     if not ys[k] > nh:
-        return (float("nan"), f"the peak (F̄n/<fn> = {ys[k]:.4g} at r = {r[k]:.3g}) does not stand above the "
-                f"force-shuffled null (97.5 % quantile {nh:.4g})", info)
+        return (
+            float("nan"),
+            f"the peak (F̄n/<fn> = {ys[k]:.4g} at r = {r[k]:.3g}) does not stand above the "
+            f"force-shuffled null (97.5 % quantile {nh:.4g})",
+            info,
+        )
     return rc, "peak above the force-shuffled null", info
 
 
@@ -1330,8 +1653,21 @@ def _pooled_curve(num, den, fn_tot, fn_n):
     return y / fa, e / fa
 
 
-def bootstrap_peak(num, den, fn_tot, fn_n, rg_sum, rg_n, r, *, n_boot: int, seed, window: int = 5,
-                   extent: float = RC_EXTENT, z: float = RC_Z) -> np.ndarray:
+def bootstrap_peak(
+    num,
+    den,
+    fn_tot,
+    fn_n,
+    rg_sum,
+    rg_n,
+    r,
+    *,
+    n_boot: int,
+    seed,
+    window: int = 5,
+    extent: float = RC_EXTENT,
+    z: float = RC_Z,
+) -> np.ndarray:
     """:func:`peak_estimate` (without the null test) on ``n_boot`` resamples of the configurations.
 
     ``num``, ``den`` (n_configs, K): the per-configuration sums of the
@@ -1357,12 +1693,27 @@ def _null_band(num, den, fn_all):
     """Per shuffle j the pooled null curve over fn_all, and its mean, 2.5 % and 97.5 % quantiles per r."""
     with np.errstate(invalid="ignore", divide="ignore"):
         sd = den.sum(axis=0)
-        curves = np.where(sd > 0, num.sum(axis=0) / np.where(sd > 0, sd, 1), np.nan) / fn_all  # (J, K)
+        curves = (
+            np.where(sd > 0, num.sum(axis=0) / np.where(sd > 0, sd, 1), np.nan) / fn_all
+        )  # (J, K)
     return (curves, *_band(curves, 0))
 
 
-def _mean_force_result(results, *, rs, seeds, seed_fraction, seed, axis, window, average, null, null_seed,
-                       n_boot, extent) -> MeanForce:
+def _mean_force_result(
+    results,
+    *,
+    rs,
+    seeds,
+    seed_fraction,
+    seed,
+    axis,
+    window,
+    average,
+    null,
+    null_seed,
+    n_boot,
+    extent,
+) -> MeanForce:
     from ._percolation import mean_column, percolation_result
 
     fn_tot = np.array([res["fn_total"] for res in results])
@@ -1370,8 +1721,14 @@ def _mean_force_result(results, *, rs, seeds, seed_fraction, seed, axis, window,
     if fn_n.sum() == 0:
         raise DataError("mean_force got no configurations with network contacts.")
     fn_all = float(fn_tot.sum() / fn_n.sum())
-    pparams = {"r": rs, "seeds": _seeds_param(seeds), "seed_fraction": seed_fraction, "seed": seed, "axis": axis,
-               "strong": True}
+    pparams = {
+        "r": rs,
+        "seeds": _seeds_param(seeds),
+        "seed_fraction": seed_fraction,
+        "seed": seed,
+        "axis": axis,
+        "strong": True,
+    }
     perc = percolation_result(results, rs, pparams)
     t = perc.to_frame()
     out = pd.DataFrame({"r": t["r"].to_numpy()})
@@ -1398,10 +1755,23 @@ def _mean_force_result(results, *, rs, seeds, seed_fraction, seed, axis, window,
             if tag == "":
                 null_hi = hi
         J = rows[0].shape[0]
-        nulls = pd.DataFrame({"shuffle": np.repeat(null_seed + np.arange(J), rs.size), "r": np.tile(rs, J),
-                              "fn_mean_scaled": rows[0].ravel(), "fn_mean_strong_scaled": rows[1].ravel()})
-    rc, reason, peak = peak_estimate(out["r"], out["fn_mean_scaled"], out["fn_mean_err"] / fn_all, out["Rg"],
-                                     window=window, extent=extent, null_hi=null_hi)
+        nulls = pd.DataFrame(
+            {
+                "shuffle": np.repeat(null_seed + np.arange(J), rs.size),
+                "r": np.tile(rs, J),
+                "fn_mean_scaled": rows[0].ravel(),
+                "fn_mean_strong_scaled": rows[1].ravel(),
+            }
+        )
+    rc, reason, peak = peak_estimate(
+        out["r"],
+        out["fn_mean_scaled"],
+        out["fn_mean_err"] / fn_all,
+        out["Rg"],
+        window=window,
+        extent=extent,
+        null_hi=null_hi,
+    )
     w0, w1 = peak["window"]
     out["in_window"] = (out["r"] >= w0) & (out["r"] <= w1)
     pc = perc.per_config
@@ -1413,21 +1783,69 @@ def _mean_force_result(results, *, rs, seeds, seed_fraction, seed, axis, window,
     boot = np.zeros(0)
     interval = (float("nan"), float("nan"))
     if n_boot and n >= 2 and np.isfinite(rc):
-        boot = bootstrap_peak(mat(f"fn_{average}_sum"), mat(f"fn_{average}_count"), fn_tot, fn_n, mat("sum_rg"),
-                              mat("n_clusters"), rs, n_boot=n_boot, seed=seed, window=window, extent=extent)
+        boot = bootstrap_peak(
+            mat(f"fn_{average}_sum"),
+            mat(f"fn_{average}_count"),
+            fn_tot,
+            fn_n,
+            mat("sum_rg"),
+            mat("n_clusters"),
+            rs,
+            n_boot=n_boot,
+            seed=seed,
+            window=window,
+            extent=extent,
+        )
         ok = boot[np.isfinite(boot)]
         if ok.size >= 2:
             interval = (float(np.percentile(ok, 2.5)), float(np.percentile(ok, 97.5)))
-    params = {"r": f"{rs.size} in [{rs.min():g}, {rs.max():g}]", "seeds": _seeds_param(seeds),
-              "seed_fraction": seed_fraction, "seed": seed, "axis": axis, "window": window, "average": average,
-              "null": int(null), "null_seed": null_seed, "n_boot": int(n_boot), "extent": extent}
-    return MeanForce(out, rc, rs_, fn_all, perc, params, average=average, r_c_reason=reason,
-                     r_c_interval=interval, r_c_boot=boot, peak=peak, null_curves=nulls)
+    params = {
+        "r": f"{rs.size} in [{rs.min():g}, {rs.max():g}]",
+        "seeds": _seeds_param(seeds),
+        "seed_fraction": seed_fraction,
+        "seed": seed,
+        "axis": axis,
+        "window": window,
+        "average": average,
+        "null": int(null),
+        "null_seed": null_seed,
+        "n_boot": int(n_boot),
+        "extent": extent,
+    }
+    return MeanForce(
+        out,
+        rc,
+        rs_,
+        fn_all,
+        perc,
+        params,
+        average=average,
+        r_c_reason=reason,
+        r_c_interval=interval,
+        r_c_boot=boot,
+        peak=peak,
+        null_curves=nulls,
+    )
 
 
-def mean_force(data, r=None, *, seeds="random", seed_fraction=0.1, seed=0, axis=None, average: str = "cluster",
-               null: int = 20, null_seed: int = 0, n_boot: int = 200, extent: float = RC_EXTENT,
-               window: int = 5, progress=None, n_jobs=None, client=None) -> MeanForce:
+def mean_force(
+    data,
+    r=None,
+    *,
+    seeds="random",
+    seed_fraction=0.1,
+    seed=0,
+    axis=None,
+    average: str = "cluster",
+    null: int = 20,
+    null_seed: int = 0,
+    n_boot: int = 200,
+    extent: float = RC_EXTENT,
+    window: int = 5,
+    progress=None,
+    n_jobs=None,
+    client=None,
+) -> MeanForce:
     """Mean cluster force F̄n(r), its force-shuffled null band, and r_c from its peak.
 
     ``F̄n(r)`` (docs/definitions.md §8, docs/forces.md "Mean force and
@@ -1510,9 +1928,31 @@ def mean_force(data, r=None, *, seeds="random", seed_fraction=0.1, seed=0, axis=
     n_boot = check_count(n_boot, who, "n_boot")
     if not (isinstance(extent, int | float) and 0 < extent < 1):
         raise bad("extent", who, "a number in (0, 1)", extent)
-    func = functools.partial(_mean_force_frame, r=rs, seeds=seeds, seed_fraction=seed_fraction, seed=seed, axis=axis,
-                             average=average, null=int(null), null_seed=int(null_seed))
-    reduce = functools.partial(_mean_force_result, rs=rs, seeds=seeds, seed_fraction=seed_fraction, seed=seed,
-                               axis=axis, window=window, average=average, null=int(null), null_seed=int(null_seed),
-                               n_boot=int(n_boot), extent=float(extent))
-    return run_ensemble(func, data, reduce, who=who, n_jobs=n_jobs, client=client, progress=progress)
+    func = functools.partial(
+        _mean_force_frame,
+        r=rs,
+        seeds=seeds,
+        seed_fraction=seed_fraction,
+        seed=seed,
+        axis=axis,
+        average=average,
+        null=int(null),
+        null_seed=int(null_seed),
+    )
+    reduce = functools.partial(
+        _mean_force_result,
+        rs=rs,
+        seeds=seeds,
+        seed_fraction=seed_fraction,
+        seed=seed,
+        axis=axis,
+        window=window,
+        average=average,
+        null=int(null),
+        null_seed=int(null_seed),
+        n_boot=int(n_boot),
+        extent=float(extent),
+    )
+    return run_ensemble(
+        func, data, reduce, who=who, n_jobs=n_jobs, client=client, progress=progress
+    )

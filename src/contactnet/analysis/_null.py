@@ -35,7 +35,9 @@ def network_permutation(snap: Snapshot, rng: np.random.Generator) -> tuple[np.nd
     return rows, rng.permutation(rows.size)
 
 
-def shuffle_snapshot(snap: Snapshot, rng: np.random.Generator, who: str = "shuffle_forces") -> Snapshot:
+def shuffle_snapshot(
+    snap: Snapshot, rng: np.random.Generator, who: str = "shuffle_forces"
+) -> Snapshot:
     """One frame with its ``(fn, ft)`` pairs permuted among the network contacts by ``rng``."""
     c = snap.contacts
     require_forces(snap, who)
@@ -48,7 +50,9 @@ def shuffle_snapshot(snap: Snapshot, rng: np.random.Generator, who: str = "shuff
     out = c.drop(columns=[k for k in FORCE_VECTOR_COLUMNS if k in c.columns])
     out["fn"] = fn
     out["ft"] = ft
-    return Snapshot(snap.particles.copy(), out, snap.box, snap.frame, time=snap.time, source=snap.source)
+    return Snapshot(
+        snap.particles.copy(), out, snap.box, snap.frame, time=snap.time, source=snap.source
+    )
 
 
 def shuffle_forces(data, seed=0):
@@ -114,15 +118,21 @@ def shuffle_forces(data, seed=0):
     if isinstance(data, Snapshot):
         return shuffle_snapshot(data, frame_rng(seed, 0))
     if isinstance(data, Dataset):
-        return Dataset((shuffle_snapshot(s, frame_rng(seed, k)) for k, s in enumerate(data)),
-                       provenance=dict(data.provenance))
+        return Dataset(
+            (shuffle_snapshot(s, frame_rng(seed, k)) for k, s in enumerate(data)),
+            provenance=dict(data.provenance),
+        )
     if not hasattr(data, "__iter__") or isinstance(data, str | bytes):
-        raise TypeError("The 'data' parameter of shuffle_forces must be a Snapshot, a Dataset or an iterable of "
-                        f"Snapshots. Got {type(data).__name__} instead.")
+        raise TypeError(
+            "The 'data' parameter of shuffle_forces must be a Snapshot, a Dataset or an iterable of "
+            f"Snapshots. Got {type(data).__name__} instead."
+        )
     out = []
     for k, s in enumerate(data):
         if not isinstance(s, Snapshot):
-            raise TypeError("The 'data' parameter of shuffle_forces must be a Snapshot, a Dataset or an iterable "
-                            f"of Snapshots. Got an item of type {type(s).__name__} instead.")
+            raise TypeError(
+                "The 'data' parameter of shuffle_forces must be a Snapshot, a Dataset or an iterable "
+                f"of Snapshots. Got an item of type {type(s).__name__} instead."
+            )
         out.append(shuffle_snapshot(s, frame_rng(seed, k)))
     return out

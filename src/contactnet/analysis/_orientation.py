@@ -31,8 +31,14 @@ from ._common import (
 )
 from ._ensemble import iter_configs, resolve_config, run_ensemble
 
-__all__ = ["ClusterOrientation", "WallProfile", "cluster_orientation", "cluster_vectors", "direction_angles",
-           "wall_profile"]
+__all__ = [
+    "ClusterOrientation",
+    "WallProfile",
+    "cluster_orientation",
+    "cluster_vectors",
+    "direction_angles",
+    "wall_profile",
+]
 
 
 # ================================================================= angles
@@ -73,10 +79,18 @@ def _angle_edges(dim: int, bins) -> dict[str, np.ndarray]:
     if np.ndim(nb) == 0:
         nb = int(nb)
         if nb < 1:
-            raise bad("bins", "cluster_orientation", "a positive number of bins or an array of edges", bins)
+            raise bad(
+                "bins",
+                "cluster_orientation",
+                "a positive number of bins or an array of edges",
+                bins,
+            )
         if dim == 2:
             return {"theta": np.linspace(0, np.pi, nb + 1)}
-        return {"theta": np.linspace(0, np.pi / 2, nb + 1), "phi": np.linspace(0, 2 * np.pi, 2 * nb + 1)}
+        return {
+            "theta": np.linspace(0, np.pi / 2, nb + 1),
+            "phi": np.linspace(0, 2 * np.pi, 2 * nb + 1),
+        }
     e = np.asarray(nb, dtype=np.float64)
     if dim == 2:
         return {"theta": e}
@@ -92,7 +106,9 @@ def _iso_density(name: str, dim: int, lo: np.ndarray, hi: np.ndarray) -> np.ndar
     return np.full(lo.size, 1 / (2 * np.pi))
 
 
-def _unwrapped_contact_points(snap, rows: np.ndarray, root: int, pts: np.ndarray, ci, cj) -> np.ndarray:
+def _unwrapped_contact_points(
+    snap, rows: np.ndarray, root: int, pts: np.ndarray, ci, cj
+) -> np.ndarray:
     """Contact points of ``rows`` unwrapped along the cluster's particle tree from contact ``root``.
 
     The particles of the contacts ``rows`` are joined by those contacts; a
@@ -108,7 +124,7 @@ def _unwrapped_contact_points(snap, rows: np.ndarray, root: int, pts: np.ndarray
 
     a, b = ci[rows], cj[rows]
     parts, inv = np.unique(np.concatenate([a, b]), return_inverse=True)
-    la, lb = inv[: rows.size], inv[rows.size:]
+    la, lb = inv[: rows.size], inv[rows.size :]
     k = parts.size
     g = coo_matrix((np.ones(rows.size), (la, lb)), shape=(k, k)).tocsr()
     start = int(la[np.searchsorted(rows, root)]) if np.any(rows == root) else 0
@@ -182,8 +198,10 @@ class ClusterOrientation(TableResult):
 
     def summary(self) -> dict:
         g = self.table.groupby(["kind", "r"], dropna=False, sort=False)["n"].first()
-        return {("contact normals" if k == "contacts" else f"cluster vectors (r={r:g})"): int(v)
-                for (k, r), v in g.items()}
+        return {
+            ("contact normals" if k == "contacts" else f"cluster vectors (r={r:g})"): int(v)
+            for (k, r), v in g.items()
+        }
 
     def plot(self, ax=None, *, angle: str = "theta"):
         """Polar plot of P_cl(θ, r) per r beside the normals (:func:`contactnet.plot.cluster_orientation`)."""
@@ -203,8 +221,9 @@ def _orientation_frame(index, snap, *, rs, bins, seeds, seed_fraction, seed, pax
     _add_angles(hist, total, 0, edges, snap.normals[snap.network_mask()], pax)
     net = network(snap)
     for q, v in enumerate(rs):
-        for _, vec in cluster_vectors(snap, net, v, seeds=seeds, seed_fraction=seed_fraction,
-                                      seed=frame_rng(seed, index)):
+        for _, vec in cluster_vectors(
+            snap, net, v, seeds=seeds, seed_fraction=seed_fraction, seed=frame_rng(seed, index)
+        ):
             _add_angles(hist, total, 1 + q, edges, vec, pax)
     return snap.dim, hist, total
 
@@ -223,16 +242,38 @@ def _orientation_table(results, rs, bins) -> pd.DataFrame:
             lo, hi = e[:-1], e[1:]
             with np.errstate(invalid="ignore", divide="ignore"):
                 P = c / (total[q] * (hi - lo)) if total[q] else np.full(c.size, np.nan)
-            out.append(pd.DataFrame({"kind": "contacts" if v is None else "cluster",
-                                     "r": np.nan if v is None else v, "angle": name,
-                                     "lo": lo, "hi": hi, "mid": 0.5 * (lo + hi), "P": P,
-                                     "P_iso": _iso_density(name, dim, lo, hi),
-                                     "count": c.astype(np.int64), "n": int(total[q])}))
+            out.append(
+                pd.DataFrame(
+                    {
+                        "kind": "contacts" if v is None else "cluster",
+                        "r": np.nan if v is None else v,
+                        "angle": name,
+                        "lo": lo,
+                        "hi": hi,
+                        "mid": 0.5 * (lo + hi),
+                        "P": P,
+                        "P_iso": _iso_density(name, dim, lo, hi),
+                        "count": c.astype(np.int64),
+                        "n": int(total[q]),
+                    }
+                )
+            )
     return pd.concat(out, ignore_index=True)
 
 
-def cluster_orientation(data, r, bins=None, *, seeds="random", seed_fraction=0.1, seed=0,
-                        polar_axis="z", progress=None, n_jobs=None, client=None) -> ClusterOrientation:
+def cluster_orientation(
+    data,
+    r,
+    bins=None,
+    *,
+    seeds="random",
+    seed_fraction=0.1,
+    seed=0,
+    polar_axis="z",
+    progress=None,
+    n_jobs=None,
+    client=None,
+) -> ClusterOrientation:
     r"""Orientation distribution of linearity clusters, P_cl(θ, r), and of the contact normals.
 
     For each sampled seed contact, the cluster at linearity r is grown
@@ -283,12 +324,34 @@ def cluster_orientation(data, r, bins=None, *, seeds="random", seed_fraction=0.1
     rs = r_list(r, who)
     seeds, seed_fraction, seed = check_seed_args(who, seeds, seed_fraction, seed)
     pax = axis_index(polar_axis, 3, who)
-    func = functools.partial(_orientation_frame, rs=rs, bins=bins, seeds=seeds, seed_fraction=seed_fraction,
-                             seed=seed, pax=pax)
-    table = run_ensemble(func, data, functools.partial(_orientation_table, rs=rs, bins=bins), who=who,
-                         n_jobs=n_jobs, client=client, progress=progress)
-    return ClusterOrientation(table, {"r": rs, "seeds": seeds if isinstance(seeds, str) else "explicit",
-                                      "seed_fraction": seed_fraction, "seed": seed, "polar_axis": AXES[pax]})
+    func = functools.partial(
+        _orientation_frame,
+        rs=rs,
+        bins=bins,
+        seeds=seeds,
+        seed_fraction=seed_fraction,
+        seed=seed,
+        pax=pax,
+    )
+    table = run_ensemble(
+        func,
+        data,
+        functools.partial(_orientation_table, rs=rs, bins=bins),
+        who=who,
+        n_jobs=n_jobs,
+        client=client,
+        progress=progress,
+    )
+    return ClusterOrientation(
+        table,
+        {
+            "r": rs,
+            "seeds": seeds if isinstance(seeds, str) else "explicit",
+            "seed_fraction": seed_fraction,
+            "seed": seed,
+            "polar_axis": AXES[pax],
+        },
+    )
 
 
 # ============================================================= wall profile
@@ -313,9 +376,12 @@ class WallProfile(TableResult):
         w = t["n_wall"].to_numpy()
         th = t["theta_deg"].to_numpy()
         ok = np.isfinite(th) & (w > 0)
-        return {"bins": len(t), "frames": int(t["n_frames"].iloc[0]) if len(t) else 0,
-                "mean θ (deg)": float(np.average(th[ok], weights=w[ok])) if ok.any() else float("nan"),
-                "mean σ_yz": float(t["sigma"].mean()) if len(t) else float("nan")}
+        return {
+            "bins": len(t),
+            "frames": int(t["n_frames"].iloc[0]) if len(t) else 0,
+            "mean θ (deg)": float(np.average(th[ok], weights=w[ok])) if ok.any() else float("nan"),
+            "mean σ_yz": float(t["sigma"].mean()) if len(t) else float("nan"),
+        }
 
     def plot(self, ax=None):
         """θ and σ_yz against depth (:func:`contactnet.plot.wall_profile`)."""
@@ -330,9 +396,15 @@ def _parse_wall(wall, dim: int) -> tuple[int, int]:
         parts = w.split("-")
         if len(parts) == 2 and parts[0] in AXES[:dim] and parts[1] in ("low", "high", "lo", "hi"):
             return AXES.index(parts[0]), 0 if parts[1] in ("low", "lo") else 1
-    elif isinstance(wall, tuple | list) and len(wall) == 2 and wall[1] in ("low", "high", "lo", "hi", 0, 1):
+    elif (
+        isinstance(wall, tuple | list)
+        and len(wall) == 2
+        and wall[1] in ("low", "high", "lo", "hi", 0, 1)
+    ):
         return axis_index(wall[0], dim, "wall_profile"), 0 if wall[1] in ("low", "lo", 0) else 1
-    raise bad("wall", "wall_profile", "a wall as 'x-low', 'x-high', ... or (axis, 'low'|'high')", wall)
+    raise bad(
+        "wall", "wall_profile", "a wall as 'x-low', 'x-high', ... or (axis, 'low'|'high')", wall
+    )
 
 
 def _face_rows(snap, ax: int, side: int) -> np.ndarray:
@@ -361,13 +433,21 @@ def _wall_setup(snap, wall, vertical) -> tuple[int, int, int, np.ndarray]:
     ax, side = _parse_wall(wall, snap.dim)
     up_ax = snap.dim - 1 if vertical is None else axis_index(vertical, snap.dim, "wall_profile")
     if up_ax == ax:
-        raise bad("vertical", "wall_profile", "an axis other than the wall's (the wall's axis and the vertical "
-                  "axis must differ)", vertical)
+        raise bad(
+            "vertical",
+            "wall_profile",
+            "an axis other than the wall's (the wall's axis and the vertical axis must differ)",
+            vertical,
+        )
     if snap.box.periodic[ax]:
-        raise DataError(f"wall_profile: axis {AXES[ax]!r} of frame {snap.frame} is periodic; it has no walls.")
+        raise DataError(
+            f"wall_profile: axis {AXES[ax]!r} of frame {snap.frame} is periodic; it has no walls."
+        )
     w_rows = _face_rows(snap, ax, side)
     if w_rows.size == 0:
-        raise DataError(f"wall_profile: frame {snap.frame} has no wall particles on side {wall!r}.")
+        raise DataError(
+            f"wall_profile: frame {snap.frame} has no wall particles on side {wall!r}."
+        )
     return ax, side, up_ax, w_rows
 
 
@@ -411,7 +491,9 @@ def _wall_forces(snap, onwall, grain) -> np.ndarray:
     return F
 
 
-def _cluster_angles(snap, rows, owner, bin_of_row, grain, up, inward, r) -> list[tuple[int, float]]:
+def _cluster_angles(
+    snap, rows, owner, bin_of_row, grain, up, inward, r
+) -> list[tuple[int, float]]:
     """``(height bin, mean θ_i)`` per wall particle with clusters seeded at its contacts ``rows`` (eq. S12)."""
     if rows.size == 0:
         return []
@@ -425,7 +507,9 @@ def _cluster_angles(snap, rows, owner, bin_of_row, grain, up, inward, r) -> list
         b = bin_of_row[wrow]
         if b < 0:
             continue
-        mem = np.unique(np.concatenate([net.cluster_members(int(s), r) for s in rows[owner == wrow]]))
+        mem = np.unique(
+            np.concatenate([net.cluster_members(int(s), r) for s in rows[owner == wrow]])
+        )
         parts = np.unique(np.concatenate([ci[mem], cj[mem]]))
         parts = parts[grain[parts]]
         if parts.size:
@@ -461,7 +545,8 @@ def _wall_frame(index, snap, *, wall, vertical, edges, L, r, seed_fraction, seed
     return {
         "top": float((x[grain, up_ax] + rad[grain]).max()) if grain.any() else np.nan,
         "n_wall_particles": np.bincount(zbin[inside], minlength=nb),
-        "sigma": np.bincount(zbin[inside], weights=fdown[inside], minlength=nb) / (L * np.diff(edges)),
+        "sigma": np.bincount(zbin[inside], weights=fdown[inside], minlength=nb)
+        / (L * np.diff(edges)),
         "theta": _cluster_angles(snap, rows, owner, bin_of_row, grain, up, inward, r),
     }
 
@@ -480,18 +565,41 @@ def _wall_table(results, edges) -> pd.DataFrame:
     nf = sig.shape[0]
     ssem = sig.std(axis=0, ddof=1) / np.sqrt(nf) if nf > 1 else np.full(nb, np.nan)
     zmid = 0.5 * (edges[:-1] + edges[1:])
-    return pd.DataFrame({
-        "z_lo": edges[:-1], "z_hi": edges[1:], "z": zmid,
-        "depth": float(np.nanmean([res["top"] for res in results])) - zmid,
-        "theta": tmean, "theta_deg": np.degrees(tmean), "theta_sem": np.where(nw > 1, tsem, np.nan),
-        "n_wall": nw.astype(np.int64),
-        "n_wall_particles": np.sum([res["n_wall_particles"] for res in results], axis=0).astype(np.int64),
-        "sigma": sig.mean(axis=0), "sigma_sem": ssem, "n_frames": nf,
-    })
+    return pd.DataFrame(
+        {
+            "z_lo": edges[:-1],
+            "z_hi": edges[1:],
+            "z": zmid,
+            "depth": float(np.nanmean([res["top"] for res in results])) - zmid,
+            "theta": tmean,
+            "theta_deg": np.degrees(tmean),
+            "theta_sem": np.where(nw > 1, tsem, np.nan),
+            "n_wall": nw.astype(np.int64),
+            "n_wall_particles": np.sum(
+                [res["n_wall_particles"] for res in results], axis=0
+            ).astype(np.int64),
+            "sigma": sig.mean(axis=0),
+            "sigma_sem": ssem,
+            "n_frames": nf,
+        }
+    )
 
 
-def wall_profile(data, wall="x-low", r=0.6, dz=None, *, vertical=None, bins=None, width=None,
-                 seed_fraction=1.0, seed=0, progress=None, n_jobs=None, client=None) -> WallProfile:
+def wall_profile(
+    data,
+    wall="x-low",
+    r=0.6,
+    dz=None,
+    *,
+    vertical=None,
+    bins=None,
+    width=None,
+    seed_fraction=1.0,
+    seed=0,
+    progress=None,
+    n_jobs=None,
+    client=None,
+) -> WallProfile:
     r"""Mean cluster angle θ(z) at a silo wall beside the wall shear stress σ_yz(z).
 
     Definitions and sign conventions: docs/forces.md "Wall profile".
@@ -580,11 +688,32 @@ def wall_profile(data, wall="x-low", r=0.6, dz=None, *, vertical=None, bins=None
     seed_fraction = check_fraction(seed_fraction, who)
     seed = check_seed(seed, who)
     configs = iter_configs(data)
-    configs = configs if hasattr(configs, "__getitem__") and hasattr(configs, "__len__") else list(configs)
+    configs = (
+        configs
+        if hasattr(configs, "__getitem__") and hasattr(configs, "__len__")
+        else list(configs)
+    )
     edges, L = _plan_wall(configs, wall, vertical, bins, dz, width)
-    func = functools.partial(_wall_frame, wall=wall, vertical=vertical, edges=edges, L=L, r=r,
-                             seed_fraction=seed_fraction, seed=seed)
-    table = run_ensemble(func, configs, functools.partial(_wall_table, edges=edges), who=who, n_jobs=n_jobs,
-                         client=client, progress=progress)
-    return WallProfile(table, {"wall": wall, "r": r, "vertical": vertical, "seed_fraction": seed_fraction,
-                               "seed": seed})
+    func = functools.partial(
+        _wall_frame,
+        wall=wall,
+        vertical=vertical,
+        edges=edges,
+        L=L,
+        r=r,
+        seed_fraction=seed_fraction,
+        seed=seed,
+    )
+    table = run_ensemble(
+        func,
+        configs,
+        functools.partial(_wall_table, edges=edges),
+        who=who,
+        n_jobs=n_jobs,
+        client=client,
+        progress=progress,
+    )
+    return WallProfile(
+        table,
+        {"wall": wall, "r": r, "vertical": vertical, "seed_fraction": seed_fraction, "seed": seed},
+    )

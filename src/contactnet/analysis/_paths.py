@@ -116,9 +116,18 @@ def force_threshold(snapshot, axis=None) -> float:
 
 
 def _thresholds(fn_thresholds) -> np.ndarray:
-    t = np.linspace(0.0, 2.5, 51) if fn_thresholds is None else np.atleast_1d(np.asarray(fn_thresholds, dtype=np.float64))
+    t = (
+        np.linspace(0.0, 2.5, 51)
+        if fn_thresholds is None
+        else np.atleast_1d(np.asarray(fn_thresholds, dtype=np.float64))
+    )
     if t.ndim != 1 or t.size == 0 or not np.all(np.isfinite(t)):
-        raise bad("fn_thresholds", "force_percolation", "a 1-D array of finite F / <fn> values", fn_thresholds)
+        raise bad(
+            "fn_thresholds",
+            "force_percolation",
+            "a 1-D array of finite F / <fn> values",
+            fn_thresholds,
+        )
     return t
 
 
@@ -138,7 +147,9 @@ class ForcePaths(Result):
 
     title = "Force percolation P_F(F) and r_m(F)"
 
-    def __init__(self, per_frame: pd.DataFrame, frame_thresholds: pd.DataFrame, params: dict | None = None):
+    def __init__(
+        self, per_frame: pd.DataFrame, frame_thresholds: pd.DataFrame, params: dict | None = None
+    ):
         super().__init__(params)
         self.per_frame = per_frame
         self.frame_thresholds = frame_thresholds
@@ -149,8 +160,14 @@ class ForcePaths(Result):
         ``r_m``: ``r_m`` (mean over the frames with a spanning path),
         ``r_m_std``, ``n_paths``."""
         g = self.per_frame.groupby("F_rel", sort=True)
-        out = pd.DataFrame({"F_rel": g["F_rel"].first(), "F": g["F"].mean(),
-                            "P_F": g["spans"].mean(), "n_frames": g.size()})
+        out = pd.DataFrame(
+            {
+                "F_rel": g["F_rel"].first(),
+                "F": g["F"].mean(),
+                "P_F": g["spans"].mean(),
+                "n_frames": g.size(),
+            }
+        )
         if "r_m" in self.per_frame.columns:
             out["r_m"] = g["r_m"].mean()
             out["r_m_std"] = g["r_m"].std(ddof=1)
@@ -159,8 +176,11 @@ class ForcePaths(Result):
 
     def summary(self) -> dict:
         ft = self.frame_thresholds
-        return {"frames": len(ft), "F*/<fn> mean": float(ft["F_star_rel"].mean()),
-                "thresholds": int(self.per_frame["F_rel"].nunique())}
+        return {
+            "frames": len(ft),
+            "F*/<fn> mean": float(ft["F_star_rel"].mean()),
+            "thresholds": int(self.per_frame["F_rel"].nunique()),
+        }
 
     def plot(self, ax=None):
         """r_m and P_F against F / <fn> (Fig. S2.2; :func:`contactnet.plot.max_linearity`)."""
@@ -172,7 +192,11 @@ class ForcePaths(Result):
 def _walled_axes(snap, axis, who: str) -> list[int]:
     """The axes of ``axis`` (``None``: every non-periodic one) with wall particles on both sides."""
     sides = snap.wall_sides()
-    return [ax for ax in _axis_list(snap, axis, who) if ax in sides and len(sides[ax][0]) and len(sides[ax][1])]
+    return [
+        ax
+        for ax in _axis_list(snap, axis, who)
+        if ax in sides and len(sides[ax][0]) and len(sides[ax][1])
+    ]
 
 
 _NO_WALLS = "no wall particles touching grains on both sides"
@@ -191,7 +215,12 @@ def _paths_frame(index, snap, *, t, axis, with_rm: bool, who: str):
     if not mean > 0:
         return skip(snap, _ZERO_FORCES)
     F = t * mean
-    rec = {"frame": np.full(t.size, snap.frame), "F_rel": t, "F": F, "spans": np.zeros(t.size, bool)}
+    rec = {
+        "frame": np.full(t.size, snap.frame),
+        "F_rel": t,
+        "F": F,
+        "spans": np.zeros(t.size, bool),
+    }
     if with_rm:
         rec["r_m"] = np.full(t.size, np.nan)
     fstar = force_threshold(snap, axis)
@@ -201,13 +230,18 @@ def _paths_frame(index, snap, *, t, axis, with_rm: bool, who: str):
         for q in np.flatnonzero(rec["spans"]):
             v = network(snap, contacts=fn >= F[q], keep_nonpositive=True).threshold(axis)
             rec["r_m"][q] = v if np.isfinite(v) else np.nan
-    return ({"frame": snap.frame, "fn_mean": mean, "F_star": fstar, "F_star_rel": fstar / mean},
-            pd.DataFrame(rec))
+    return (
+        {"frame": snap.frame, "fn_mean": mean, "F_star": fstar, "F_star_rel": fstar / mean},
+        pd.DataFrame(rec),
+    )
 
 
 def _paths_reduce(results, params: dict) -> ForcePaths:
-    return ForcePaths(pd.concat([rows for _, rows in results], ignore_index=True),
-                      pd.DataFrame([f for f, _ in results]), params)
+    return ForcePaths(
+        pd.concat([rows for _, rows in results], ignore_index=True),
+        pd.DataFrame([f for f, _ in results]),
+        params,
+    )
 
 
 def _paths_empty(skips, axis, with_rm: bool, who: str, params: dict) -> ForcePaths:
@@ -216,12 +250,17 @@ def _paths_empty(skips, axis, with_rm: bool, who: str, params: dict) -> ForcePat
     if not any(s.reason == _ZERO_FORCES for s in skips):
         raise DataError(
             f"{who} needs wall particles touching grains on both sides of a non-periodic axis"
-            + ("" if axis is None else f" ({axis!r})") + "; no frame has them."
+            + ("" if axis is None else f" ({axis!r})")
+            + "; no frame has them."
         )
     cols = ["frame", "F_rel", "F", "spans"] + (["r_m"] if with_rm else [])
-    return ForcePaths(pd.DataFrame({c: pd.Series(dtype=bool if c == "spans" else np.float64) for c in cols}),
-                      pd.DataFrame({c: pd.Series(dtype=np.float64) for c in ("frame", "fn_mean", "F_star",
-                                                                             "F_star_rel")}), params)
+    return ForcePaths(
+        pd.DataFrame({c: pd.Series(dtype=bool if c == "spans" else np.float64) for c in cols}),
+        pd.DataFrame(
+            {c: pd.Series(dtype=np.float64) for c in ("frame", "fn_mean", "F_star", "F_star_rel")}
+        ),
+        params,
+    )
 
 
 def _run(data, fn_thresholds, axis, with_rm: bool, progress, n_jobs, client) -> ForcePaths:
@@ -229,13 +268,23 @@ def _run(data, fn_thresholds, axis, with_rm: bool, progress, n_jobs, client) -> 
     t = _thresholds(fn_thresholds)
     params = {"fn_thresholds": f"{t.size} in [{t.min():g}, {t.max():g}]", "axis": axis}
     func = functools.partial(_paths_frame, t=t, axis=axis, with_rm=with_rm, who=who)
-    return run_ensemble(func, data, functools.partial(_paths_reduce, params=params), who=who, n_jobs=n_jobs,
-                        client=client, progress=progress,
-                        on_empty=functools.partial(_paths_empty, axis=axis, with_rm=with_rm, who=who, params=params))
+    return run_ensemble(
+        func,
+        data,
+        functools.partial(_paths_reduce, params=params),
+        who=who,
+        n_jobs=n_jobs,
+        client=client,
+        progress=progress,
+        on_empty=functools.partial(
+            _paths_empty, axis=axis, with_rm=with_rm, who=who, params=params
+        ),
+    )
 
 
-def force_percolation(data, fn_thresholds=None, *, axis=None, progress=None, n_jobs=None,
-                      client=None) -> ForcePaths:
+def force_percolation(
+    data, fn_thresholds=None, *, axis=None, progress=None, n_jobs=None, client=None
+) -> ForcePaths:
     """Plain force-percolation probability P_F(F) (Supplement 2.3, Fig. S2.2).
 
     A frame percolates at ``F`` when the particles linked by contacts with
@@ -280,8 +329,9 @@ def force_percolation(data, fn_thresholds=None, *, axis=None, progress=None, n_j
     return _run(data, fn_thresholds, axis, False, progress, n_jobs, client)
 
 
-def max_linearity_path(data, fn_thresholds=None, *, axis=None, progress=None, n_jobs=None,
-                       client=None) -> ForcePaths:
+def max_linearity_path(
+    data, fn_thresholds=None, *, axis=None, progress=None, n_jobs=None, client=None
+) -> ForcePaths:
     """Maximal linearity r_m(F) of the force-percolated subnetworks (Supplement 2.3).
 
     ``r_m(F)`` is the widest-path value between the low-wall and the

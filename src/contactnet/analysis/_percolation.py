@@ -11,7 +11,7 @@ import pandas as pd
 from .._args import AXES, axis_index, bad, check_fraction, check_r_grid, check_seed, check_seeds
 from ..errors import NoWallsWarning
 from ..graph import LinearityNetwork
-from ._ensemble import run_ensemble, skip
+from ._ensemble import Skip, run_ensemble, skip
 from ._result import Result
 
 __all__ = ["PercolationResult", "percolation"]
@@ -51,7 +51,9 @@ def _force_columns(out: dict, sums: dict, tag: str) -> None:
 def _span_axes(snap, net, axis) -> tuple[dict, list]:
     """r* per non-periodic axis (path criterion) and the axes whose spanning counts."""
     ax = None if axis is None else axis_index(axis, snap.dim, "percolation")
-    with warnings.catch_warnings():  # the table's -inf per axis; r_star in config_stats warns when it is -inf
+    with (
+        warnings.catch_warnings()
+    ):  # the table's -inf per axis; r_star in config_stats warns when it is -inf
         warnings.simplefilter("ignore", NoWallsWarning)
         per_axis = net.thresholds("path")
     return per_axis, (sorted(per_axis) if ax is None else [ax])
@@ -86,7 +88,9 @@ def config_stats(snap, net, sums, strong, *, r, axis) -> dict:
         "frame": snap.frame,
         "dim": snap.dim,
         "n_particles": int(np.count_nonzero(~snap.particles["wall"].to_numpy())),
-        "r_star": net.threshold(ax),  # the best of per_axis over the requested axes (searched once)
+        "r_star": net.threshold(
+            ax
+        ),  # the best of per_axis over the requested axes (searched once)
         "r_star_axes": {AXES[a]: float(v) for a, v in per_axis.items()},
         "n_seeds": sums.n_seeds,
         "n_clusters": sums.n_clusters,
@@ -103,13 +107,22 @@ def config_stats(snap, net, sums, strong, *, r, axis) -> dict:
     return out
 
 
-def _one_config(index: int, snap, *, r, seeds, seed_fraction, seed, axis, strong) -> dict:
+def _one_config(index: int, snap, *, r, seeds, seed_fraction, seed, axis, strong) -> dict | Skip:
     """Everything percolation needs from one configuration (small arrays only); an empty frame is skipped."""
     if not snap.network_mask().any():
         return skip(snap, "no grain contacts")
     net = LinearityNetwork(snap)
-    sums, strong_sums = config_sweeps(index, snap, net, r=r, seeds=seeds, seed_fraction=seed_fraction,
-                                      seed=seed, axis=axis, strong=strong)
+    sums, strong_sums = config_sweeps(
+        index,
+        snap,
+        net,
+        r=r,
+        seeds=seeds,
+        seed_fraction=seed_fraction,
+        seed=seed,
+        axis=axis,
+        strong=strong,
+    )
     return config_stats(snap, net, sums, strong_sums, r=r, axis=axis)
 
 
@@ -218,7 +231,9 @@ class PercolationResult(Result):
 
         def mean_err(col):
             m = mat(col)
-            return m.mean(axis=0), (m.std(axis=0, ddof=1) / np.sqrt(n) if n > 1 else np.full(K, np.nan))
+            return m.mean(axis=0), (
+                m.std(axis=0, ddof=1) / np.sqrt(n) if n > 1 else np.full(K, np.nan)
+            )
 
         out = {"r": self.r}
         P = mat("P").mean(axis=0)
@@ -230,7 +245,9 @@ class PercolationResult(Result):
         for tag in ("", "_strong"):
             for avg in AVERAGES:
                 name = mean_column(tag, avg)
-                out[name], out[f"{name}_err"] = _ratio(mat(f"fn{tag}_{avg}_sum"), mat(f"fn{tag}_{avg}_count"))
+                out[name], out[f"{name}_err"] = _ratio(
+                    mat(f"fn{tag}_{avg}_sum"), mat(f"fn{tag}_{avg}_count")
+                )
         out["n_clusters"], out["n_clusters_err"] = mean_err("n_clusters")
         out["n_configs"] = np.full(K, n, np.int64)
         return pd.DataFrame(out)
@@ -266,34 +283,55 @@ def _config_rows(k: int, res: dict, r: np.ndarray) -> pd.DataFrame:
     def ratio(num, den):
         return np.where(den > 0, num / np.where(den > 0, den, 1), np.nan)
 
-    return pd.DataFrame({
-        "config": np.full(K, k, np.int64),
-        "frame": np.full(K, res["frame"], np.int64),
-        "dim": np.full(K, res["dim"], np.int64),
-        "n_particles": np.full(K, res["n_particles"], np.int64),
-        "r": r,
-        "r_star": np.full(K, res["r_star"]),
-        "P": (res["r_star"] >= r).astype(np.float64),
-        "n_seeds": np.full(K, res["n_seeds"], np.int64),
-        "n_clusters": res["n_clusters"].astype(np.int64),
-        "n_spanning": res["n_spanning"].astype(np.int64),
-        "sum_s": res["sum_s"],
-        "sum_s2": res["sum_s2"],
-        "S": ratio(res["sum_s2"], res["sum_s"]),
-        "S_site": ratio(res["sum_s"], res["n_clusters"]),
-        "N": res["N"].astype(np.int64),
-        "sum_rg": res["sum_rg"],
-        "Rg": ratio(res["sum_rg"], res["n_clusters"]),
-        **{k: v for tag in ("", "_strong") for avg in AVERAGES for k, v in (
-            (f"fn{tag}_{avg}_sum", res[f"fn{tag}_{avg}_sum"]),
-            (f"fn{tag}_{avg}_count", res[f"fn{tag}_{avg}_count"].astype(np.int64)),
-            (mean_column(tag, avg), ratio(res[f"fn{tag}_{avg}_sum"], res[f"fn{tag}_{avg}_count"])))},
-    })
+    return pd.DataFrame(
+        {
+            "config": np.full(K, k, np.int64),
+            "frame": np.full(K, res["frame"], np.int64),
+            "dim": np.full(K, res["dim"], np.int64),
+            "n_particles": np.full(K, res["n_particles"], np.int64),
+            "r": r,
+            "r_star": np.full(K, res["r_star"]),
+            "P": (res["r_star"] >= r).astype(np.float64),
+            "n_seeds": np.full(K, res["n_seeds"], np.int64),
+            "n_clusters": res["n_clusters"].astype(np.int64),
+            "n_spanning": res["n_spanning"].astype(np.int64),
+            "sum_s": res["sum_s"],
+            "sum_s2": res["sum_s2"],
+            "S": ratio(res["sum_s2"], res["sum_s"]),
+            "S_site": ratio(res["sum_s"], res["n_clusters"]),
+            "N": res["N"].astype(np.int64),
+            "sum_rg": res["sum_rg"],
+            "Rg": ratio(res["sum_rg"], res["n_clusters"]),
+            **{
+                k: v
+                for tag in ("", "_strong")
+                for avg in AVERAGES
+                for k, v in (
+                    (f"fn{tag}_{avg}_sum", res[f"fn{tag}_{avg}_sum"]),
+                    (f"fn{tag}_{avg}_count", res[f"fn{tag}_{avg}_count"].astype(np.int64)),
+                    (
+                        mean_column(tag, avg),
+                        ratio(res[f"fn{tag}_{avg}_sum"], res[f"fn{tag}_{avg}_count"]),
+                    ),
+                )
+            },
+        }
+    )
 
 
-def percolation(data, r=None, *, seeds="random", seed_fraction: float = 0.1, seed: int = 0,
-                axis=None, strong: bool | None = None, progress=None, n_jobs: int | None = None,
-                client=None) -> PercolationResult:
+def percolation(
+    data,
+    r=None,
+    *,
+    seeds="random",
+    seed_fraction: float = 0.1,
+    seed: int = 0,
+    axis=None,
+    strong: bool | None = None,
+    progress=None,
+    n_jobs: int | None = None,
+    client=None,
+) -> PercolationResult:
     """Linearity percolation probability and cluster statistics (docs/definitions.md §6, §7).
 
     Parameters
@@ -366,21 +404,41 @@ def percolation(data, r=None, *, seeds="random", seed_fraction: float = 0.1, see
     seeds = check_seeds(seeds, who)
     seed_fraction = check_fraction(seed_fraction, who)
     if not isinstance(check_seed(seed, who), int):
-        raise bad("seed", who, "an int >= 0 (configuration k draws from SeedSequence([seed, k]))", seed,
-                  cls=TypeError)
+        raise bad(
+            "seed",
+            who,
+            "an int >= 0 (configuration k draws from SeedSequence([seed, k]))",
+            seed,
+            cls=TypeError,
+        )
     if axis is not None:
         axis_index(axis, 3, who)  # early; each configuration checks it against its own dimension
     if strong is not None and not isinstance(strong, bool | np.bool_):
         raise bad("strong", who, "True, False or None", strong, cls=TypeError)
-    func = functools.partial(_one_config, r=r, seeds=seeds, seed_fraction=seed_fraction, seed=seed, axis=axis,
-                             strong=strong)
+    func = functools.partial(
+        _one_config,
+        r=r,
+        seeds=seeds,
+        seed_fraction=seed_fraction,
+        seed=seed,
+        axis=axis,
+        strong=strong,
+    )
     # frames without network contacts are left out (one SkippedFramesWarning); frames without walls
     # stay in (r* = -inf there, one NoWallsWarning)
-    results = run_ensemble(func, data, list, who=who, n_jobs=n_jobs, client=client, progress=progress)
+    results = run_ensemble(
+        func, data, list, who=who, n_jobs=n_jobs, client=client, progress=progress
+    )
     if not results:
         raise bad("data", who, "one or more configurations", data)
-    params = {"r": r, "seeds": seeds if isinstance(seeds, str) else "explicit", "seed_fraction": seed_fraction,
-              "seed": seed, "axis": axis, "strong": wants_strong(seeds, strong)}
+    params = {
+        "r": r,
+        "seeds": seeds if isinstance(seeds, str) else "explicit",
+        "seed_fraction": seed_fraction,
+        "seed": seed,
+        "axis": axis,
+        "strong": wants_strong(seeds, strong),
+    }
     return percolation_result(results, r, params)
 
 
@@ -388,7 +446,15 @@ def percolation_result(results: list, r: np.ndarray, params: dict) -> Percolatio
     """The :class:`PercolationResult` of the per-configuration :func:`config_stats` dicts."""
     with np.errstate(invalid="ignore", divide="ignore"):
         blocks = [_config_rows(k, res, r) for k, res in enumerate(results)]
-    trows = [{"config": k, "frame": res["frame"], "dim": res["dim"], "n_particles": res["n_particles"],
-              "r_star": res["r_star"], **{f"r_star_{a}": v for a, v in res["r_star_axes"].items()}}
-             for k, res in enumerate(results)]
+    trows = [
+        {
+            "config": k,
+            "frame": res["frame"],
+            "dim": res["dim"],
+            "n_particles": res["n_particles"],
+            "r_star": res["r_star"],
+            **{f"r_star_{a}": v for a, v in res["r_star_axes"].items()},
+        }
+        for k, res in enumerate(results)
+    ]
     return PercolationResult(r, pd.concat(blocks, ignore_index=True), pd.DataFrame(trows), params)

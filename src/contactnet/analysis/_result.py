@@ -68,22 +68,34 @@ class Result:
 
     def _repr_html_(self) -> str:
         def table(rows: dict) -> str:
-            return "<table>" + "".join(
-                f"<tr><th style='text-align:left'>{html.escape(str(k))}</th>"
-                f"<td>{html.escape(_fmt(v))}</td></tr>" for k, v in rows.items()) + "</table>"
+            return (
+                "<table>"
+                + "".join(
+                    f"<tr><th style='text-align:left'>{html.escape(str(k))}</th>"
+                    f"<td>{html.escape(_fmt(v))}</td></tr>"
+                    for k, v in rows.items()
+                )
+                + "</table>"
+            )
 
         title = html.escape(self.title or type(self).__name__)
         parts = [f"<div><b>{title}</b>", table(self.summary())]
         if self.params:
-            shown = {k: (v if isinstance(v, str | int | float | bool | type(None)) else type(v).__name__)
-                     for k, v in self.params.items()}
+            shown = {
+                k: (
+                    v if isinstance(v, str | int | float | bool | type(None)) else type(v).__name__
+                )
+                for k, v in self.params.items()
+            }
             parts.append(f"<details><summary>parameters</summary>{table(shown)}</details>")
         try:
             frame = self.to_frame()
         except NotImplementedError:
             frame = None
         if frame is not None:
-            parts.append(f"<details><summary>to_frame(): {len(frame)} rows</summary>"
-                         f"{frame.to_html(max_rows=10, max_cols=12)}</details>")
+            parts.append(
+                f"<details><summary>to_frame(): {len(frame)} rows</summary>"
+                f"{frame.to_html(max_rows=10, max_cols=12)}</details>"
+            )
         parts.append("</div>")
         return "".join(parts)

@@ -67,13 +67,17 @@ def _size_from_frame(L, df: pd.DataFrame, dim, N) -> _Size:
     need = {"config", "r_star"}
     missing = need - set(df.columns)
     if missing:
-        raise ValueError(f"The tidy frame given to finite_size_scaling is missing column(s) {sorted(missing)}.")
+        raise ValueError(
+            f"The tidy frame given to finite_size_scaling is missing column(s) {sorted(missing)}."
+        )
     first = df.drop_duplicates("config").sort_values("config")
     t = first["r_star"].to_numpy(dtype=np.float64)
     if N is None:
         if "n_particles" not in df.columns:
-            raise ValueError("finite_size_scaling needs the number of particles per configuration: "
-                             "an 'n_particles' column or the 'n_particles' parameter.")
+            raise ValueError(
+                "finite_size_scaling needs the number of particles per configuration: "
+                "an 'n_particles' column or the 'n_particles' parameter."
+            )
         N = float(first["n_particles"].mean())
     r = S = None
     specs = _moment_specs(df)
@@ -134,8 +138,10 @@ def _moment_specs(df) -> dict:
 def _size_from_result(L, res, dim, N) -> _Size:
     pc = getattr(res, "per_config", None)
     if not isinstance(pc, pd.DataFrame):
-        raise TypeError(f"finite_size_scaling got a {type(res).__name__} for L={L}; expected a "
-                        "PercolationResult (with .per_config) or a tidy DataFrame.")
+        raise TypeError(
+            f"finite_size_scaling got a {type(res).__name__} for L={L}; expected a "
+            "PercolationResult (with .per_config) or a tidy DataFrame."
+        )
     if "r_star" not in pc.columns:
         th = np.asarray(res.thresholds, dtype=np.float64)
         pc = pc.assign(r_star=th[pc["config"].to_numpy()])
@@ -145,8 +151,10 @@ def _size_from_result(L, res, dim, N) -> _Size:
             raise ValueError(f"The configurations of L={L} mix dimensions {dims.tolist()}.")
         dim = int(dims[0])
     if dim is None:
-        raise ValueError("finite_size_scaling needs the dimension of PercolationResult inputs: "
-                         "pass 'dim' (rgg_ensemble results carry it).")
+        raise ValueError(
+            "finite_size_scaling needs the dimension of PercolationResult inputs: "
+            "pass 'dim' (rgg_ensemble results carry it)."
+        )
     return _size_from_frame(L, pc, dim, N)
 
 
@@ -172,17 +180,31 @@ def _collect(results_by_size, dim, n_particles) -> list[_Size]:
     elif isinstance(results_by_size, Mapping):
         groups = sorted(results_by_size.items(), key=lambda kv: float(kv[0]))
     else:
-        raise TypeError("finite_size_scaling takes a mapping L -> PercolationResult or a tidy "
-                        f"DataFrame with an 'L' column. Got {type(results_by_size).__name__} instead.")
+        raise TypeError(
+            "finite_size_scaling takes a mapping L -> PercolationResult or a tidy "
+            f"DataFrame with an 'L' column. Got {type(results_by_size).__name__} instead."
+        )
     if len(groups) < 3:
-        raise ValueError(f"finite_size_scaling needs at least 3 system sizes. Got {len(groups)} instead.")
+        raise ValueError(
+            f"finite_size_scaling needs at least 3 system sizes. Got {len(groups)} instead."
+        )
     sizes = []
     for L, item in groups:
-        N = None if n_particles is None else (n_particles[L] if isinstance(n_particles, Mapping) else None)
+        N = (
+            None
+            if n_particles is None
+            else (n_particles[L] if isinstance(n_particles, Mapping) else None)
+        )
         if isinstance(item, pd.DataFrame):
-            d = dim if dim is not None else (int(item["dim"].iloc[0]) if "dim" in item.columns else None)
+            d = (
+                dim
+                if dim is not None
+                else (int(item["dim"].iloc[0]) if "dim" in item.columns else None)
+            )
             if d is None:
-                raise ValueError("finite_size_scaling needs the dimension: a 'dim' column or the 'dim' parameter.")
+                raise ValueError(
+                    "finite_size_scaling needs the dimension: a 'dim' column or the 'dim' parameter."
+                )
             sizes.append(_size_from_frame(L, item, d, N))
         else:
             sizes.append(_size_from_result(L, item, dim, N))
@@ -190,7 +212,9 @@ def _collect(results_by_size, dim, n_particles) -> list[_Size]:
         if s.dim not in (2, 3):
             raise ValueError(f"finite_size_scaling needs dim 2 or 3. Got {s.dim!r} for L={s.L:g}.")
         if np.isfinite(s.thresholds).sum() < 2:
-            raise ValueError(f"Size L={s.L:g} has fewer than 2 configurations with a spanning path.")
+            raise ValueError(
+                f"Size L={s.L:g} has fewer than 2 configurations with a spanning path."
+            )
     return sizes
 
 
@@ -226,7 +250,9 @@ def _wls_line(x, y, w):
     sw = w.sum(-1)
     mx = (w * x).sum(-1) / sw
     my = (w * y).sum(-1) / sw
-    b = (w * (x - mx[..., None]) * (y - my[..., None])).sum(-1) / (w * (x - mx[..., None]) ** 2).sum(-1)
+    b = (w * (x - mx[..., None]) * (y - my[..., None])).sum(-1) / (
+        w * (x - mx[..., None]) ** 2
+    ).sum(-1)
     return my - b * mx, b
 
 
@@ -259,10 +285,16 @@ def _three_param(L, reff, sig):
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            p, _ = optimize.curve_fit(f, L, reff, p0=(reff[-1], (reff[0] - reff[-1]) * L[0], 1.0),
-                                      sigma=sig, absolute_sigma=False,
-                                      bounds=([-np.inf, -np.inf, 0.05], [np.inf, np.inf, 20.0]),
-                                      maxfev=2000)
+            p, _ = optimize.curve_fit(
+                f,
+                L,
+                reff,
+                p0=(reff[-1], (reff[0] - reff[-1]) * L[0], 1.0),
+                sigma=sig,
+                absolute_sigma=False,
+                bounds=([-np.inf, -np.inf, 0.05], [np.inf, np.inf, 20.0]),
+                maxfev=2000,
+            )
         return p[0], p[2]
     except (RuntimeError, ValueError, np.linalg.LinAlgError):
         return np.nan, np.nan
@@ -318,8 +350,12 @@ def _collapse_quality(sorted_t, steps, ranges, Ns, dim, rc, nu, n_grid=41):
     if not hi > lo:
         return _COLLAPSE_PENALTY
     grid = np.linspace(lo, hi, n_grid)
-    P = np.array([np.interp(grid, (t - rc) * c, h, left=left, right=0.0)
-                  for t, (h, left), c in zip(sorted_t, steps, scale, strict=True)])
+    P = np.array(
+        [
+            np.interp(grid, (t - rc) * c, h, left=left, right=0.0)
+            for t, (h, left), c in zip(sorted_t, steps, scale, strict=True)
+        ]
+    )
     return float(np.sqrt(np.mean(P.var(axis=0, ddof=1))))
 
 
@@ -328,6 +364,7 @@ def _best_collapse(sorted_t, steps, ranges, Ns, dim, rc0, nu0, nu_fixed=None):
         # nu given: only r_c moves (a bounded 1-D search around the start).
         if not np.isfinite(rc0):
             return np.nan, np.nan, np.nan
+
         def q1(x):
             return _collapse_quality(sorted_t, steps, ranges, Ns, dim, x, nu_fixed)
 
@@ -339,8 +376,14 @@ def _best_collapse(sorted_t, steps, ranges, Ns, dim, rc0, nu0, nu_fixed=None):
         if not vals[k] < _COLLAPSE_PENALTY:
             return np.nan, np.nan, np.nan
         lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
-        res = optimize.minimize_scalar(q1, bounds=(lo, hi), method="bounded", options={"xatol": 1e-6})
-        x, f = (float(res.x), float(res.fun)) if res.fun <= vals[k] else (float(grid[k]), float(vals[k]))
+        res = optimize.minimize_scalar(
+            q1, bounds=(lo, hi), method="bounded", options={"xatol": 1e-6}
+        )
+        x, f = (
+            (float(res.x), float(res.fun))
+            if res.fun <= vals[k]
+            else (float(grid[k]), float(vals[k]))
+        )
         return x, float(nu_fixed), f
 
     def q(p):
@@ -348,9 +391,16 @@ def _best_collapse(sorted_t, steps, ranges, Ns, dim, rc0, nu0, nu_fixed=None):
 
     if not (np.isfinite(rc0) and np.isfinite(nu0) and nu0 > 0):
         return np.nan, np.nan, np.nan
-    res = optimize.minimize(q, x0=(rc0, nu0), method="Nelder-Mead",
-                            options={"xatol": 1e-5, "fatol": 1e-7, "initial_simplex":
-                                     [(rc0, nu0), (rc0 + 0.01, nu0), (rc0, nu0 * 1.2)]})
+    res = optimize.minimize(
+        q,
+        x0=(rc0, nu0),
+        method="Nelder-Mead",
+        options={
+            "xatol": 1e-5,
+            "fatol": 1e-7,
+            "initial_simplex": [(rc0, nu0), (rc0 + 0.01, nu0), (rc0, nu0 * 1.2)],
+        },
+    )
     if not res.fun < _COLLAPSE_PENALTY:
         return np.nan, np.nan, np.nan
     return float(res.x[0]), float(res.x[1]), float(res.fun)
@@ -397,8 +447,18 @@ class ScalingResult(Result):
 
     title = "Finite-size scaling"
 
-    def __init__(self, estimates, sizes, collapse, replicates, level, dim, params: dict | None = None, *,
-                 min_L_table: pd.DataFrame | None = None):
+    def __init__(
+        self,
+        estimates,
+        sizes,
+        collapse,
+        replicates,
+        level,
+        dim,
+        params: dict | None = None,
+        *,
+        min_L_table: pd.DataFrame | None = None,
+    ):
         super().__init__(params)
         self.min_L_table = min_L_table if min_L_table is not None else pd.DataFrame()
         self.estimates = estimates
@@ -444,7 +504,9 @@ class ScalingResult(Result):
 
     def summary(self) -> dict:
         out: dict[str, str | float] = {"sizes": ", ".join(f"{L:g}" for L in self.sizes["L"])}
-        for q, v, lo, hi in self.estimates[["quantity", "value", "ci_low", "ci_high"]].itertuples(index=False):
+        for q, v, lo, hi in self.estimates[["quantity", "value", "ci_low", "ci_high"]].itertuples(
+            index=False
+        ):
             if q in ("r_c", "nu", "phi"):
                 out[q] = float(v)
                 out[f"{q} {self.level:.0%} CI"] = f"[{lo:.4g}, {hi:.4g}]"
@@ -452,7 +514,9 @@ class ScalingResult(Result):
 
 
 # --------------------------------------------------------------- the chain
-def _estimate(sizes: list[_Size], t_by_size, S_by_size, dim, w_reff, w_width, collapse, nu_fixed=None):
+def _estimate(
+    sizes: list[_Size], t_by_size, S_by_size, dim, w_reff, w_width, collapse, nu_fixed=None
+):
     """Every estimate from one (original or resampled) set of configurations.
 
     ``t_by_size``: list of threshold arrays; ``S_by_size``: list of dicts
@@ -503,8 +567,9 @@ def _estimate(sizes: list[_Size], t_by_size, S_by_size, dim, w_reff, w_width, co
     else:
         out["collapse_quality"] = np.nan
     if collapse:
-        out["r_c_collapse"], out["nu_collapse"], _ = _best_collapse(sorted_t, steps, ranges, N, dim, rc, nu,
-                                                                    nu_fixed)
+        out["r_c_collapse"], out["nu_collapse"], _ = _best_collapse(
+            sorted_t, steps, ranges, N, dim, rc, nu, nu_fixed
+        )
     return out, dict(reff=reff, rmean=rmean, width=width, S_rc=S_rc)
 
 
@@ -523,10 +588,19 @@ _METHOD = {
 }
 
 
-def finite_size_scaling(results_by_size, *, dim: int | None = None, n_particles: Mapping | None = None,
-                        nu: float | None = None, min_L: float | None = None,
-                        n_boot: int = 1000, level: float = 0.95, seed=0, collapse: bool = True,
-                        progress=None) -> ScalingResult:
+def finite_size_scaling(
+    results_by_size,
+    *,
+    dim: int | None = None,
+    n_particles: Mapping | None = None,
+    nu: float | None = None,
+    min_L: float | None = None,
+    n_boot: int = 1000,
+    level: float = 0.95,
+    seed=0,
+    collapse: bool = True,
+    progress=None,
+) -> ScalingResult:
     """Critical linearity and exponents from percolation at several sizes.
 
     Parameters
@@ -593,26 +667,37 @@ def finite_size_scaling(results_by_size, *, dim: int | None = None, n_particles:
     particles.
     """
     if not (0 < level < 1):
-        raise ValueError(f"The 'level' parameter of finite_size_scaling must be in (0, 1). Got {level!r} instead.")
+        raise ValueError(
+            f"The 'level' parameter of finite_size_scaling must be in (0, 1). Got {level!r} instead."
+        )
     if int(n_boot) < 10:
-        raise ValueError(f"The 'n_boot' parameter of finite_size_scaling must be >= 10. Got {n_boot!r} instead.")
+        raise ValueError(
+            f"The 'n_boot' parameter of finite_size_scaling must be >= 10. Got {n_boot!r} instead."
+        )
     from .._args import check_progress, check_seed
     from .._progress import progress_bar
 
     seed = check_seed(seed, "finite_size_scaling")
     progress = check_progress(progress, "finite_size_scaling")
     if nu is not None:
-        if isinstance(nu, bool) or not isinstance(nu, (int, float, np.integer, np.floating)) or not (
-                math.isfinite(float(nu)) and float(nu) > 0):
-            raise ValueError(f"The 'nu' parameter of finite_size_scaling must be None or a number > 0. "
-                             f"Got {nu!r} instead.")
+        if (
+            isinstance(nu, bool)
+            or not isinstance(nu, (int, float, np.integer, np.floating))
+            or not (math.isfinite(float(nu)) and float(nu) > 0)
+        ):
+            raise ValueError(
+                f"The 'nu' parameter of finite_size_scaling must be None or a number > 0. "
+                f"Got {nu!r} instead."
+            )
         nu = float(nu)
     sizes = _collect(results_by_size, dim, n_particles)
     if min_L is not None:
         kept = [s for s in sizes if s.L >= float(min_L)]
         if len(kept) < 3:
-            raise ValueError(f"The 'min_L' parameter of finite_size_scaling must keep at least 3 system sizes. "
-                             f"Got {min_L!r} instead (sizes {[s.L for s in sizes]}).")
+            raise ValueError(
+                f"The 'min_L' parameter of finite_size_scaling must keep at least 3 system sizes. "
+                f"Got {min_L!r} instead (sizes {[s.L for s in sizes]})."
+            )
         sizes = kept
     dim = sizes[0].dim
     rng = np.random.default_rng(seed)
@@ -654,10 +739,14 @@ def finite_size_scaling(results_by_size, *, dim: int | None = None, n_particles:
     w_reff = inv_var(reff_b)
     w_width = inv_var(np.log(width_b))
     S0 = [pooled(s) for s in sizes]
-    est, per = _estimate(sizes, [s.thresholds for s in sizes], S0, dim, w_reff, w_width, collapse, nu)
+    est, per = _estimate(
+        sizes, [s.thresholds for s in sizes], S0, dim, w_reff, w_width, collapse, nu
+    )
 
     reps = []
-    for b in progress_bar(range(n_boot), progress=progress, total=n_boot, desc="bootstrap", unit="rep"):
+    for b in progress_bar(
+        range(n_boot), progress=progress, total=n_boot, desc="bootstrap", unit="rep"
+    ):
         Sb = [None if d is None else {k: v[b] for k, v in d.items()} for d in boot_S]
         e, p = _estimate(sizes, [t[b] for t in boot_t], Sb, dim, w_reff, w_width, collapse, nu)
         e["_S_rc"] = p["S_rc"]
@@ -693,8 +782,9 @@ def finite_size_scaling(results_by_size, *, dim: int | None = None, n_particles:
     reg = {}
     width = per["width"]
     _, (sl_lo, sl_hi) = _wls_ci(np.log(L), np.log(width), w_width, level)
-    reg["nu_width" if nu is not None else "nu"] = (tuple(sorted((-1 / sl_lo, -1 / sl_hi))) if sl_hi < 0
-                                                   else (np.nan, np.nan))
+    reg["nu_width" if nu is not None else "nu"] = (
+        tuple(sorted((-1 / sl_lo, -1 / sl_hi))) if sl_hi < 0 else (np.nan, np.nan)
+    )
     if np.isfinite(est["nu"]):
         reg["r_c"] = _wls_ci(L ** (-1 / est["nu"]), per["reff"], w_reff, level)[0]
     if np.isfinite(per["S_rc"]["S"]).sum() >= 3:
@@ -709,36 +799,75 @@ def finite_size_scaling(results_by_size, *, dim: int | None = None, n_particles:
         methods["r_c"] = "intercept of r_eff(L) (P = 1/2) against L^(-1/nu), nu fixed"
         methods["r_c_collapse"] = "r_c minimising the collapse spread, nu fixed"
         methods["nu_collapse"] = "fixed by the caller"
-    for q in ("r_c", "nu", "nu_width", "phi", "phi_site", "r_c_mean", "r_c_fit3", "nu_fit3",
-              "r_c_collapse", "nu_collapse", "collapse_quality"):
+    for q in (
+        "r_c",
+        "nu",
+        "nu_width",
+        "phi",
+        "phi_site",
+        "r_c_mean",
+        "r_c_fit3",
+        "nu_fit3",
+        "r_c_collapse",
+        "nu_collapse",
+        "collapse_quality",
+    ):
         if q not in est:
             continue
         # Undefined estimates (e.g. phi when r_c falls outside the r grid of
         # the sampled statistics) keep their row, as NaN.
         v = rep[q].to_numpy(dtype=np.float64)
         ok = np.isfinite(v)
-        lo, hi = (np.quantile(v[ok], [a, 1 - a]) if ok.sum() >= 2 else (np.nan, np.nan))
+        lo, hi = np.quantile(v[ok], [a, 1 - a]) if ok.sum() >= 2 else (np.nan, np.nan)
         rl, rh = reg.get(q, (np.nan, np.nan))
-        rows.append({"quantity": q, "value": float(est[q]), "se": float(np.std(v[ok], ddof=1)) if ok.sum() > 1 else np.nan,
-                     "ci_low": float(lo), "ci_high": float(hi), "reg_low": float(rl), "reg_high": float(rh),
-                     "n_boot_ok": int(ok.sum()), "method": methods[q]})
+        rows.append(
+            {
+                "quantity": q,
+                "value": float(est[q]),
+                "se": float(np.std(v[ok], ddof=1)) if ok.sum() > 1 else np.nan,
+                "ci_low": float(lo),
+                "ci_high": float(hi),
+                "reg_low": float(rl),
+                "reg_high": float(rh),
+                "n_boot_ok": int(ok.sum()),
+                "method": methods[q],
+            }
+        )
     estimates = pd.DataFrame(rows)
 
     size_rows = []
     for k, s in enumerate(sizes):
-        size_rows.append({
-            "L": s.L, "N": s.N, "n_configs": s.n, "n_no_span": int((~np.isfinite(s.thresholds)).sum()),
-            "r_eff": per["reff"][k], "r_eff_se": float(np.nanstd(reff_b[k], ddof=1)),
-            "r_mean": per["rmean"][k], "r_mean_se": float(np.nanstd(rmean_b[k], ddof=1)),
-            "width": per["width"][k], "width_se": float(np.nanstd(width_b[k], ddof=1)),
-            "S_rc": per["S_rc"]["S"][k], "S_site_rc": per["S_rc"]["S_site"][k],
-        })
+        size_rows.append(
+            {
+                "L": s.L,
+                "N": s.N,
+                "n_configs": s.n,
+                "n_no_span": int((~np.isfinite(s.thresholds)).sum()),
+                "r_eff": per["reff"][k],
+                "r_eff_se": float(np.nanstd(reff_b[k], ddof=1)),
+                "r_mean": per["rmean"][k],
+                "r_mean_se": float(np.nanstd(rmean_b[k], ddof=1)),
+                "width": per["width"][k],
+                "width_se": float(np.nanstd(width_b[k], ddof=1)),
+                "S_rc": per["S_rc"]["S"][k],
+                "S_site_rc": per["S_rc"]["S_site"][k],
+            }
+        )
     sizes_df = pd.DataFrame(size_rows)
     collapse_df = _collapse_frame(sizes, S0, est, dim)
     min_L_table = _min_L_table(sizes, per, reff_b, width_b, w_reff, w_width, nu, level)
-    params = {"dim": dim, "n_boot": n_boot, "level": level, "seed": seed, "collapse": collapse, "nu": nu,
-              "min_L": min_L}
-    return ScalingResult(estimates, sizes_df, collapse_df, rep, level, dim, params, min_L_table=min_L_table)
+    params = {
+        "dim": dim,
+        "n_boot": n_boot,
+        "level": level,
+        "seed": seed,
+        "collapse": collapse,
+        "nu": nu,
+        "min_L": min_L,
+    }
+    return ScalingResult(
+        estimates, sizes_df, collapse_df, rep, level, dim, params, min_L_table=min_L_table
+    )
 
 
 def _min_L_table(sizes, per, reff_b, width_b, w_reff, w_width, nu_fixed, level) -> pd.DataFrame:
@@ -777,10 +906,21 @@ def _min_L_table(sizes, per, reff_b, width_b, w_reff, w_width, nu_fixed, level) 
         nu_wb, rc_b = fit(reff_b[sl].T, width_b[sl].T)
         se, lo, hi = interval(rc_b)
         _, nlo, nhi = interval(nu_wb)
-        rows.append({"min_L": float(Lk[0]), "n_sizes": int(Lk.size),
-                     "nu": float(nu_fixed if nu_fixed is not None else nu_w[0]), "nu_fixed": nu_fixed is not None,
-                     "nu_width": float(nu_w[0]), "nu_width_low": nlo, "nu_width_high": nhi,
-                     "r_c": float(rc[0]), "r_c_se": se, "r_c_low": lo, "r_c_high": hi})
+        rows.append(
+            {
+                "min_L": float(Lk[0]),
+                "n_sizes": int(Lk.size),
+                "nu": float(nu_fixed if nu_fixed is not None else nu_w[0]),
+                "nu_fixed": nu_fixed is not None,
+                "nu_width": float(nu_w[0]),
+                "nu_width_low": nlo,
+                "nu_width_high": nhi,
+                "r_c": float(rc[0]),
+                "r_c_se": se,
+                "r_c_low": lo,
+                "r_c_high": hi,
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -796,6 +936,17 @@ def _collapse_frame(sizes, S0, est, dim) -> pd.DataFrame:
             at = np.searchsorted(r, s.r)
             S[at] = Sd["S"]
         scale = s.N ** (1.0 / (dim * nu)) if np.isfinite(nu) and nu > 0 else np.nan
-        parts.append(pd.DataFrame({"L": s.L, "N": s.N, "r": r, "P": P, "x": (r - rc) * scale,
-                                   "S": S, "y": S * s.N ** (-phi) if np.isfinite(phi) else np.nan}))
+        parts.append(
+            pd.DataFrame(
+                {
+                    "L": s.L,
+                    "N": s.N,
+                    "r": r,
+                    "P": P,
+                    "x": (r - rc) * scale,
+                    "S": S,
+                    "y": S * s.N ** (-phi) if np.isfinite(phi) else np.nan,
+                }
+            )
+        )
     return pd.concat(parts, ignore_index=True)

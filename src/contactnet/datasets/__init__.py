@@ -77,6 +77,14 @@ def load(name: str):
 def describe() -> pd.DataFrame:
     """One row per bundled sample: name, engine, format, path, description."""
     return pd.DataFrame(
-        [{"name": n, "engine": s.get("engine", ""), "format": s.get("format", ""), "path": str(path(n)),
-          "description": s["description"]} for n, s in _registry().items()]
+        [
+            {
+                "name": n,
+                "engine": s.get("engine", ""),
+                "format": s.get("format", ""),
+                "path": str(path(n)),
+                "description": s["description"],
+            }
+            for n, s in _registry().items()
+        ]
     )

@@ -8,7 +8,14 @@ import numpy as np
 
 from ..errors import ValidationError
 
-__all__ = ["lattice_capacity", "loose_packing", "mean_grain_volume", "polydisperse_radii", "wall_line", "wall_plane"]
+__all__ = [
+    "lattice_capacity",
+    "loose_packing",
+    "mean_grain_volume",
+    "polydisperse_radii",
+    "wall_line",
+    "wall_plane",
+]
 
 #: Diameter range of the grains, as a fraction of d_p (Supplement sec. 1).
 DIAMETER_RANGE = (0.8, 1.2)
@@ -26,9 +33,9 @@ def mean_grain_volume(dim: int, diameters=DIAMETER_RANGE) -> float:
     """Mean area (2-D: pi d^2/4) or volume (3-D: pi d^3/6) of a grain, d uniform in ``diameters``."""
     lo, hi = diameters
     if dim == 2:
-        d2 = (hi ** 3 - lo ** 3) / (3 * (hi - lo))
+        d2 = (hi**3 - lo**3) / (3 * (hi - lo))
         return math.pi / 4 * d2
-    d3 = (hi ** 4 - lo ** 4) / (4 * (hi - lo))
+    d3 = (hi**4 - lo**4) / (4 * (hi - lo))
     return math.pi / 6 * d3
 
 
@@ -38,8 +45,15 @@ def lattice_capacity(lo, hi, spacing: float = MIN_DISTANCE) -> int:
     return int(np.prod(np.floor(span / spacing)))
 
 
-def loose_packing(rng: np.random.Generator, n: int, lo, hi, *, min_distance: float = MIN_DISTANCE,
-                  max_diameter: float = DIAMETER_RANGE[1]) -> np.ndarray:
+def loose_packing(
+    rng: np.random.Generator,
+    n: int,
+    lo,
+    hi,
+    *,
+    min_distance: float = MIN_DISTANCE,
+    max_diameter: float = DIAMETER_RANGE[1],
+) -> np.ndarray:
     """``n`` centres in the box ``[lo, hi]`` no two closer than ``min_distance`` and no overlap.
 
     A jittered simple-cubic lattice: as many sites as fit with spacing
@@ -64,8 +78,12 @@ def loose_packing(rng: np.random.Generator, n: int, lo, hi, *, min_distance: flo
     if np.prod(counts) < n:
         raise ValidationError(
             f"Cannot place {n} grains {min_distance} d_p apart in a box of size {span.tolist()}; "
-            "make the box larger or the number of grains smaller.", problem="loose_packing")
-    sites = np.stack(np.meshgrid(*[np.arange(c) for c in counts], indexing="ij"), axis=-1).reshape(-1, dim)
+            "make the box larger or the number of grains smaller.",
+            problem="loose_packing",
+        )
+    sites = np.stack(np.meshgrid(*[np.arange(c) for c in counts], indexing="ij"), axis=-1).reshape(
+        -1, dim
+    )
     pick = rng.choice(len(sites), size=n, replace=False)
     pick.sort()
     jitter = 0.5 * (a - need)
@@ -74,8 +92,16 @@ def loose_packing(rng: np.random.Generator, n: int, lo, hi, *, min_distance: flo
     return x
 
 
-def wall_line(axis: int, coord: float, along: int, start: float, stop: float, *, periodic: bool = False,
-              dim: int = 2) -> np.ndarray:
+def wall_line(
+    axis: int,
+    coord: float,
+    along: int,
+    start: float,
+    stop: float,
+    *,
+    periodic: bool = False,
+    dim: int = 2,
+) -> np.ndarray:
     """Centres of a close-packed line of unit-diameter wall particles.
 
     The line lies at ``x[axis] = coord`` and runs along axis ``along`` from
@@ -96,8 +122,17 @@ def wall_line(axis: int, coord: float, along: int, start: float, stop: float, *,
     return x
 
 
-def wall_plane(axis: int, coord: float, p_axis: int, p_range, q_axis: int, q_range, *,
-               p_periodic: bool = False, q_periodic: bool = False) -> np.ndarray:
+def wall_plane(
+    axis: int,
+    coord: float,
+    p_axis: int,
+    p_range,
+    q_axis: int,
+    q_range,
+    *,
+    p_periodic: bool = False,
+    q_periodic: bool = False,
+) -> np.ndarray:
     """Centres of a triangular lattice of unit-diameter wall particles in a plane (3-D).
 
     Rows run along ``p_axis`` (spacing 1), stacked along ``q_axis`` every

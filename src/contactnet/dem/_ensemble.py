@@ -10,8 +10,9 @@ from ..tables import Dataset, Snapshot
 __all__ = ["ensemble"]
 
 
-def ensemble(protocol: Callable[..., Dataset], seeds: Iterable[int], *, path=None, progress=None,
-             **kwargs) -> Dataset:
+def ensemble(
+    protocol: Callable[..., Dataset], seeds: Iterable[int], *, path=None, progress=None, **kwargs
+) -> Dataset:
     """Run ``protocol(seed=s, **kwargs)`` for every seed; keep each run's last frame.
 
     Frame ``k`` of the result is the final state of the k-th seed (frame ids
@@ -36,13 +37,24 @@ def ensemble(protocol: Callable[..., Dataset], seeds: Iterable[int], *, path=Non
             ds = protocol(seed=s, progress=False, **kwargs)
             runs.append(ds.provenance)
             last = ds[len(ds) - 1]
-            yield Snapshot(last.particles.assign(frame=k), last.contacts.assign(frame=k), last.box, k,
-                           time=last.time, source=f"{last.source} seed={s}")
+            yield Snapshot(
+                last.particles.assign(frame=k),
+                last.contacts.assign(frame=k),
+                last.box,
+                k,
+                time=last.time,
+                source=f"{last.source} seed={s}",
+            )
 
     snaps = list(frames()) if path is None else None
     # `runs` fills while the frames are produced, before a streamed dataset writes its manifest
-    prov = {"engine": "contactnet.dem", "units": "d_p = m_p = g = 1",
-            "protocol": getattr(protocol, "__name__", str(protocol)), "seeds": seeds, "runs": runs}
+    prov = {
+        "engine": "contactnet.dem",
+        "units": "d_p = m_p = g = 1",
+        "protocol": getattr(protocol, "__name__", str(protocol)),
+        "seeds": seeds,
+        "runs": runs,
+    }
     if path is None:
         return Dataset(snaps, provenance=prov)
     out = Dataset.from_snapshots(frames(), path, provenance=prov)

@@ -36,8 +36,23 @@ def _skip_offset(o, nc, per):
 
 
 @njit(cache=True)
-def _pair_pass(fill, x, rad, group, length, periodic, skin, big, cell_of, ncell,
-               counts, order, start, nbr, pos):
+def _pair_pass(
+    fill,
+    x,
+    rad,
+    group,
+    length,
+    periodic,
+    skin,
+    big,
+    cell_of,
+    ncell,
+    counts,
+    order,
+    start,
+    nbr,
+    pos,
+):
     # fill=False: count the partners of each row into start[i+1]; fill=True: write them
     n = x.shape[0]
     d = np.empty(3)
@@ -108,8 +123,7 @@ def _pair_pass(fill, x, rad, group, length, periodic, skin, big, cell_of, ncell,
 
 
 @njit(cache=True)
-def build_neighbors(x, rad, group, lo, length, periodic, skin,
-                    old_start, old_list, old_shear):
+def build_neighbors(x, rad, group, lo, length, periodic, skin, old_start, old_list, old_shear):
     """Half Verlet list from a cell list, carrying the tangential history over.
 
     A pair (i, j), i < j, enters the list when ``|x_i - x_j| < R_i + R_j + skin``
@@ -201,14 +215,44 @@ def build_neighbors(x, rad, group, lo, length, periodic, skin,
             fillpos[cell_of[i]] += 1
     start = np.zeros(n + 1, dtype=np.int64)
     dummy = np.empty(0, dtype=np.int64)
-    _pair_pass(False, x, rad, group, length, periodic, skin, big, cell_of, ncell,
-               counts, order, start, dummy, dummy)
+    _pair_pass(
+        False,
+        x,
+        rad,
+        group,
+        length,
+        periodic,
+        skin,
+        big,
+        cell_of,
+        ncell,
+        counts,
+        order,
+        start,
+        dummy,
+        dummy,
+    )
     for i in range(n):
         start[i + 1] += start[i]
     nbr = np.empty(start[n], dtype=np.int64)
     pos = start[:-1].copy()
-    _pair_pass(True, x, rad, group, length, periodic, skin, big, cell_of, ncell,
-               counts, order, start, nbr, pos)
+    _pair_pass(
+        True,
+        x,
+        rad,
+        group,
+        length,
+        periodic,
+        skin,
+        big,
+        cell_of,
+        ncell,
+        counts,
+        order,
+        start,
+        nbr,
+        pos,
+    )
     shear = np.zeros((nbr.shape[0], 3))
     n_old = old_start.shape[0] - 1
     for i in range(min(n, n_old)):
@@ -224,9 +268,36 @@ def build_neighbors(x, rad, group, lo, length, periodic, skin,
 
 
 @njit(cache=True)
-def compute_forces(x, v, w, rad, mass, group, ext, start, nbr, shear, f, tq,
-                   kn, kt, gamman, gammat, mu, mu_wall, dt, length, periodic, two_d, drag,
-                   store, pforce, pnormal, povl, ptouch):
+def compute_forces(
+    x,
+    v,
+    w,
+    rad,
+    mass,
+    group,
+    ext,
+    start,
+    nbr,
+    shear,
+    f,
+    tq,
+    kn,
+    kt,
+    gamman,
+    gammat,
+    mu,
+    mu_wall,
+    dt,
+    length,
+    periodic,
+    two_d,
+    drag,
+    store,
+    pforce,
+    pnormal,
+    povl,
+    ptouch,
+):
     """Contact forces and torques of the linear spring-dashpot-slider model.
 
     Implements eqs. S1-S7 as LAMMPS ``gran/hooke/history`` does:
@@ -387,11 +458,46 @@ def _group_sums(f, group, ngroups, gsum):
 
 
 @njit(cache=True)
-def run_steps(nsteps, x, v, w, rad, mass, inv_mass, inv_inertia, group, ext,
-              gvel, gctrl, gforce, gmass, gsum,
-              start, nbr, shear, x_build,
-              f, tq, kn, kt, gamman, gammat, mu, mu_wall, dt, lo, length, periodic, two_d, skin, drag,
-              pforce, pnormal, povl, ptouch):
+def run_steps(
+    nsteps,
+    x,
+    v,
+    w,
+    rad,
+    mass,
+    inv_mass,
+    inv_inertia,
+    group,
+    ext,
+    gvel,
+    gctrl,
+    gforce,
+    gmass,
+    gsum,
+    start,
+    nbr,
+    shear,
+    x_build,
+    f,
+    tq,
+    kn,
+    kt,
+    gamman,
+    gammat,
+    mu,
+    mu_wall,
+    dt,
+    lo,
+    length,
+    periodic,
+    two_d,
+    skin,
+    drag,
+    pforce,
+    pnormal,
+    povl,
+    ptouch,
+):
     """Advance ``nsteps`` velocity-Verlet steps (LAMMPS ``fix nve/sphere``).
 
     Grains: ``v += dt/2 f/m; x += dt v; w += dt/2 t/I``; forces; the second
@@ -444,8 +550,9 @@ def run_steps(nsteps, x, v, w, rad, mass, inv_mass, inv_inertia, group, ext,
                 for a in range(3):
                     if periodic[a]:
                         x[i, a] = lo[a] + (x[i, a] - lo[a]) % length[a]
-            start, nbr, shear = build_neighbors(x, rad, group, lo, length, periodic, skin,
-                                                start, nbr, shear)
+            start, nbr, shear = build_neighbors(
+                x, rad, group, lo, length, periodic, skin, start, nbr, shear
+            )
             x_build[:, :] = x
             pforce = np.zeros((nbr.shape[0], 3))
             pnormal = np.zeros(nbr.shape[0])
@@ -453,9 +560,36 @@ def run_steps(nsteps, x, v, w, rad, mass, inv_mass, inv_inertia, group, ext,
             ptouch = np.zeros(nbr.shape[0], dtype=np.bool_)
             rebuilds += 1
         last = step == nsteps - 1
-        compute_forces(x, v, w, rad, mass, group, ext, start, nbr, shear, f, tq,
-                       kn, kt, gamman, gammat, mu, mu_wall, dt, length, periodic, two_d, drag,
-                       last, pforce, pnormal, povl, ptouch)
+        compute_forces(
+            x,
+            v,
+            w,
+            rad,
+            mass,
+            group,
+            ext,
+            start,
+            nbr,
+            shear,
+            f,
+            tq,
+            kn,
+            kt,
+            gamman,
+            gammat,
+            mu,
+            mu_wall,
+            dt,
+            length,
+            periodic,
+            two_d,
+            drag,
+            last,
+            pforce,
+            pnormal,
+            povl,
+            ptouch,
+        )
         _group_sums(f, group, ngroups, gsum)
         for i in range(n):
             if group[i] < 0:

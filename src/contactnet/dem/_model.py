@@ -59,11 +59,17 @@ class ContactModel:
             if not (math.isfinite(val) and val >= 0) or (name == "kn" and val == 0):
                 raise ValidationError(
                     f"The '{name}' parameter of ContactModel must be a finite number >= 0 (> 0 for kn). Got {val!r} instead.",
-                    problem=name)
+                    problem=name,
+                )
         object.__setattr__(self, "_kt", 2.0 / 7.0 * self.kn if self.kt is None else float(self.kt))
-        object.__setattr__(self, "_gt", 0.5 * self.gamma_n if self.gamma_t is None else float(self.gamma_t))
+        object.__setattr__(
+            self, "_gt", 0.5 * self.gamma_n if self.gamma_t is None else float(self.gamma_t)
+        )
         if self._kt <= 0:
-            raise ValidationError(f"The 'kt' parameter of ContactModel must be > 0. Got {self.kt!r} instead.", problem="kt")
+            raise ValidationError(
+                f"The 'kt' parameter of ContactModel must be > 0. Got {self.kt!r} instead.",
+                problem="kt",
+            )
 
     @property
     def k_t(self) -> float:
@@ -81,10 +87,12 @@ class ContactModel:
         ``t_coll = pi (2 k_n/m - gamma_n^2/4)^(-1/2)``; for a grain against a
         wall particle (infinite mass) pass ``m = 2 m_grain``.
         """
-        w2 = 2.0 * self.kn / m - 0.25 * self.gamma_n ** 2
+        w2 = 2.0 * self.kn / m - 0.25 * self.gamma_n**2
         if w2 <= 0:
-            raise ValidationError(f"The normal dashpot is over-damped for m = {m}: no bounce, no collision time.",
-                                  problem="gamma_n")
+            raise ValidationError(
+                f"The normal dashpot is over-damped for m = {m}: no bounce, no collision time.",
+                problem="gamma_n",
+            )
         return math.pi / math.sqrt(w2)
 
     def restitution(self, m: float = 1.0) -> float:
@@ -103,7 +111,9 @@ def damping_for_restitution(e: float, kn: float = 1.336e5, m: float = 1.0) -> fl
     ``gamma_n = 2 a sqrt(2 k_n/m) / sqrt(1 + a^2)`` with ``a = -ln(e)/pi``.
     """
     if not 0 < e <= 1:
-        raise ValidationError(f"The 'e' parameter of damping_for_restitution must be in (0, 1]. Got {e!r} instead.",
-                              problem="e")
+        raise ValidationError(
+            f"The 'e' parameter of damping_for_restitution must be in (0, 1]. Got {e!r} instead.",
+            problem="e",
+        )
     a = -math.log(e) / math.pi
     return 2.0 * a * math.sqrt(2.0 * kn / m) / math.sqrt(1.0 + a * a)

@@ -61,12 +61,18 @@ _MARGIN = 2.0
 
 def _check(name: str, value, ok: bool, want: str):
     if not ok:
-        raise ValidationError(f"The '{name}' parameter must be {want}. Got {value!r} instead.", problem=name)
+        raise ValidationError(
+            f"The '{name}' parameter must be {want}. Got {value!r} instead.", problem=name
+        )
 
 
 def _check_common(n_particles, dim):
-    _check("n_particles", n_particles, isinstance(n_particles, int | np.integer) and n_particles >= 2,
-           "an integer >= 2")
+    _check(
+        "n_particles",
+        n_particles,
+        isinstance(n_particles, int | np.integer) and n_particles >= 2,
+        "an integer >= 2",
+    )
     _check("dim", dim, dim in (2, 3), "2 or 3")
 
 
@@ -102,8 +108,16 @@ class _Box:
             r = self._range(o)
             return wall_line(ax, coord, o, r[0], r[1], periodic=bool(self.periodic[o]))
         p, q = others
-        return wall_plane(ax, coord, p, self._range(p), q, self._range(q),
-                          p_periodic=bool(self.periodic[p]), q_periodic=bool(self.periodic[q]))
+        return wall_plane(
+            ax,
+            coord,
+            p,
+            self._range(p),
+            q,
+            self._range(q),
+            p_periodic=bool(self.periodic[p]),
+            q_periodic=bool(self.periodic[q]),
+        )
 
     def span(self, ax) -> float:
         """Distance between the wall surfaces (or the period) along ``ax``."""
@@ -161,12 +175,14 @@ def packing_fraction(system: System, box: _Box) -> float:
     """Grain area (2-D, pi R^2) or volume (3-D) over the space between the wall surfaces."""
     g = system.grains
     r = system.radius[g]
-    vol = np.sum(math.pi * r ** 2) if system.dim == 2 else np.sum(4.0 / 3.0 * math.pi * r ** 3)
+    vol = np.sum(math.pi * r**2) if system.dim == 2 else np.sum(4.0 / 3.0 * math.pi * r**3)
     return float(vol / box.inner_volume())
 
 
 def _new_system(dim, size, periodic, model, gravity=None, dt=None):
-    s = System(dim, np.zeros(dim), np.asarray(size, float), periodic, model=model, gravity=gravity, dt=dt)
+    s = System(
+        dim, np.zeros(dim), np.asarray(size, float), periodic, model=model, gravity=gravity, dt=dt
+    )
     return s
 
 
@@ -176,8 +192,20 @@ def _add_grains(system, rng, n, lo, hi):
     return system.add_particles(x, r)
 
 
-def _run_until(system, t_end, *, chunk, ke_threshold=None, t_min=0.0, on_chunk=None, frames=None,
-               frame_times=(), progress=None, desc="dem", can_stop=None):
+def _run_until(
+    system,
+    t_end,
+    *,
+    chunk,
+    ke_threshold=None,
+    t_min=0.0,
+    on_chunk=None,
+    frames=None,
+    frame_times=(),
+    progress=None,
+    desc="dem",
+    can_stop=None,
+):
     """Step in chunks until time ``t_end`` or, after ``t_min``, until KE per grain < ``ke_threshold``.
 
     The kinetic energy counts the grains and the force-controlled wall pistons;
@@ -200,9 +228,12 @@ def _run_until(system, t_end, *, chunk, ke_threshold=None, t_min=0.0, on_chunk=N
             if pending and system.time >= pending[0] - 0.5 * system.dt and frames is not None:
                 frames.append(system.snapshot())
                 pending.pop(0)
-            if (ke_threshold is not None and system.time >= t_min
-                    and (can_stop is None or can_stop())
-                    and system.kinetic_energy(walls=True) < ke_threshold):
+            if (
+                ke_threshold is not None
+                and system.time >= t_min
+                and (can_stop is None or can_stop())
+                and system.kinetic_energy(walls=True) < ke_threshold
+            ):
                 stopped = True
                 break
     finally:
@@ -216,24 +247,51 @@ def _warn_not_static(protocol, system, ke_threshold, max_time, hint, stacklevel)
     warnings.warn(
         f"{protocol}: not at rest after max_time = {max_time:g} (time {system.time:.4g}): kinetic energy "
         f"per grain {ke:.2e} >= ke_threshold = {ke_threshold:g}; provenance['static'] is False. {hint}",
-        RuntimeWarning, stacklevel=stacklevel)
+        RuntimeWarning,
+        stacklevel=stacklevel,
+    )
 
 
 def _dataset(snaps, protocol, params, extra=None):
-    prov = {"engine": "contactnet.dem", "protocol": protocol, "units": "d_p = m_p = g = 1",
-            "parameters": {k: (v if isinstance(v, int | float | str | bool | type(None) | list) else repr(v))
-                           for k, v in params.items()}}
+    prov = {
+        "engine": "contactnet.dem",
+        "protocol": protocol,
+        "units": "d_p = m_p = g = 1",
+        "parameters": {
+            k: (v if isinstance(v, int | float | str | bool | type(None) | list) else repr(v))
+            for k, v in params.items()
+        },
+    }
     if extra:
         prov.update(extra)
     return Dataset(snaps, provenance=prov)
 
 
 def _model_params(model: ContactModel) -> dict:
-    return {"kn": model.kn, "kt": model.k_t, "gamma_n": model.gamma_n, "gamma_t": model.g_t, "mu": model.mu}
+    return {
+        "kn": model.kn,
+        "kt": model.k_t,
+        "gamma_n": model.gamma_n,
+        "gamma_t": model.g_t,
+        "mu": model.mu,
+    }
 
 
-def _compress(system, box, stress, ramp_time, max_time, ke_threshold, chunk, progress, axes=None,
-              stop_fraction=None, frames=None, frame_interval=None, drag=0.0):
+def _compress(
+    system,
+    box,
+    stress,
+    ramp_time,
+    max_time,
+    ke_threshold,
+    chunk,
+    progress,
+    axes=None,
+    stop_fraction=None,
+    frames=None,
+    frame_interval=None,
+    drag=0.0,
+):
     """Ramp the wall pressure linearly to ``stress`` over ``ramp_time``, then hold until static."""
     state = {"reached": False}
 
@@ -243,7 +301,11 @@ def _compress(system, box, stress, ramp_time, max_time, ke_threshold, chunk, pro
         frac = frac if stop_fraction is not None else min(frac, 1.0)
         # equal wall forces while loose; each wall's own stress once jammed (after the ramp,
         # little kinetic energy left), so that the final stress is the same on every wall
-        if "jammed" not in state and s.time >= ramp_time and s.kinetic_energy(walls=True) < JAMMED_KE:
+        if (
+            "jammed" not in state
+            and s.time >= ramp_time
+            and s.kinetic_energy(walls=True) < JAMMED_KE
+        ):
             state["jammed"] = s.time
         box.set_pressure(stress * frac, axes, per_face="jammed" in state)
         # frictionless grain-wall contacts until jammed where walls meet at corners:
@@ -269,39 +331,96 @@ def _compress(system, box, stress, ramp_time, max_time, ke_threshold, chunk, pro
             _run_until(system, t, chunk=chunk, on_chunk=on_chunk, progress=False)
         return state["reached"]
     # at rest only after the walls have worked under their final (per-face) forces for a while
-    return _run_until(system, max_time, chunk=chunk, ke_threshold=ke_threshold, t_min=ramp_time,
-                      on_chunk=on_chunk, frames=frames, frame_times=times, progress=progress,
-                      desc="compression",
-                      can_stop=lambda: "jammed" in state and system.time > state["jammed"] + 1.0)
+    return _run_until(
+        system,
+        max_time,
+        chunk=chunk,
+        ke_threshold=ke_threshold,
+        t_min=ramp_time,
+        on_chunk=on_chunk,
+        frames=frames,
+        frame_times=times,
+        progress=progress,
+        desc="compression",
+        can_stop=lambda: "jammed" in state and system.time > state["jammed"] + 1.0,
+    )
 
 
-def _compression_dataset(system, box, name, params, *, stress, ramp_time, max_time, ke_threshold,
-                         chunk, progress, frame_interval, drag):
+def _compression_dataset(
+    system,
+    box,
+    name,
+    params,
+    *,
+    stress,
+    ramp_time,
+    max_time,
+    ke_threshold,
+    chunk,
+    progress,
+    frame_interval,
+    drag,
+):
     """Compress to rest, keep the final frame, and wrap the frames with the run's summary."""
     frames = []
-    static = _compress(system, box, stress, ramp_time, max_time, ke_threshold, chunk, progress,
-                       frames=frames, frame_interval=frame_interval, drag=drag)
+    static = _compress(
+        system,
+        box,
+        stress,
+        ramp_time,
+        max_time,
+        ke_threshold,
+        chunk,
+        progress,
+        frames=frames,
+        frame_interval=frame_interval,
+        drag=drag,
+    )
     if not static:
-        _warn_not_static(name, system, ke_threshold, max_time,
-                         "Raise max_time or settle_drag (rattlers lose energy by collisions alone when it is 0).",
-                         stacklevel=4)
+        _warn_not_static(
+            name,
+            system,
+            ke_threshold,
+            max_time,
+            "Raise max_time or settle_drag (rattlers lose energy by collisions alone when it is 0).",
+            stacklevel=4,
+        )
     if not frames or frames[-1].frame != system.step:
         frames.append(system.snapshot())
     params = {**params, "dt": system.dt}
-    return _dataset(frames, name, params,
-                    {"packing_fraction": packing_fraction(system, box), "static": bool(static),
-                     "kinetic_energy": system.kinetic_energy(walls=True), "time": system.time,
-                     "spans": [box.span(a) for a in range(system.dim)],
-                     "grain_coordination": grain_coordination(system)})
+    return _dataset(
+        frames,
+        name,
+        params,
+        {
+            "packing_fraction": packing_fraction(system, box),
+            "static": bool(static),
+            "kinetic_energy": system.kinetic_energy(walls=True),
+            "time": system.time,
+            "spans": [box.span(a) for a in range(system.dim)],
+            "grain_coordination": grain_coordination(system),
+        },
+    )
 
 
-def isotropic_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *,
-                          settle_drag: float = DEFAULT_SETTLE_DRAG,
-                          wall_mass: float | None = None, stress: float = 2.45,
-                          ramp_time: float = 10.0, max_time: float = 40.0, ke_threshold: float = 1e-9,
-                          initial_fraction: float = 0.1, model: ContactModel | None = None,
-                          dt: float | None = None, frame_interval: float | None = None,
-                          chunk: int = 500, progress=None) -> Dataset:
+def isotropic_compression(
+    n_particles: int = 200,
+    dim: int = 2,
+    seed: int = 0,
+    *,
+    settle_drag: float = DEFAULT_SETTLE_DRAG,
+    wall_mass: float | None = None,
+    stress: float = 2.45,
+    ramp_time: float = 10.0,
+    max_time: float = 40.0,
+    ke_threshold: float = 1e-9,
+    initial_fraction: float = 0.1,
+    model: ContactModel | None = None,
+    dt: float | None = None,
+    frame_interval: float | None = None,
+    chunk: int = 500,
+    progress=None,
+) -> Dataset:
     """Isotropic compression of a loose polydisperse packing by walls of particles (Supplement 3.1).
 
     ``n_particles`` grains (diameters uniform in [0.8, 1.2] d_p) start in a
@@ -382,13 +501,33 @@ def isotropic_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *
     system = _new_system(dim, size, False, model, dt=dt)
     box = _Box(system, size, np.zeros(dim, bool), wall_mass)
     _add_grains(system, rng, n_particles, np.zeros(dim), size)
-    params = dict(n_particles=n_particles, dim=dim, seed=seed, stress=stress, ramp_time=ramp_time,
-                  max_time=max_time, ke_threshold=ke_threshold, initial_fraction=initial_fraction,
-                  settle_drag=settle_drag, wall_mass=wall_mass, **_model_params(model))
-    return _compression_dataset(system, box, "isotropic_compression", params, stress=stress,
-                                ramp_time=ramp_time, max_time=max_time, ke_threshold=ke_threshold,
-                                chunk=chunk, progress=progress, frame_interval=frame_interval,
-                                drag=settle_drag)
+    params = dict(
+        n_particles=n_particles,
+        dim=dim,
+        seed=seed,
+        stress=stress,
+        ramp_time=ramp_time,
+        max_time=max_time,
+        ke_threshold=ke_threshold,
+        initial_fraction=initial_fraction,
+        settle_drag=settle_drag,
+        wall_mass=wall_mass,
+        **_model_params(model),
+    )
+    return _compression_dataset(
+        system,
+        box,
+        "isotropic_compression",
+        params,
+        stress=stress,
+        ramp_time=ramp_time,
+        max_time=max_time,
+        ke_threshold=ke_threshold,
+        chunk=chunk,
+        progress=progress,
+        frame_interval=frame_interval,
+        drag=settle_drag,
+    )
 
 
 def _periodic_box_size(n_particles, dim, final_fraction, initial_fraction, length=None):
@@ -410,12 +549,24 @@ def _periodic_box_size(n_particles, dim, final_fraction, initial_fraction, lengt
     return size
 
 
-def uniaxial_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *,
-                         settle_drag: float = DEFAULT_SETTLE_DRAG, stress: float = 0.75,
-                         ramp_time: float = 10.0, max_time: float = 60.0, ke_threshold: float = 1e-9,
-                         initial_fraction: float = 0.1, length: float | None = None,
-                         model: ContactModel | None = None, dt: float | None = None,
-                         frame_interval: float | None = None, chunk: int = 500, progress=None) -> Dataset:
+def uniaxial_compression(
+    n_particles: int = 200,
+    dim: int = 2,
+    seed: int = 0,
+    *,
+    settle_drag: float = DEFAULT_SETTLE_DRAG,
+    stress: float = 0.75,
+    ramp_time: float = 10.0,
+    max_time: float = 60.0,
+    ke_threshold: float = 1e-9,
+    initial_fraction: float = 0.1,
+    length: float | None = None,
+    model: ContactModel | None = None,
+    dt: float | None = None,
+    frame_interval: float | None = None,
+    chunk: int = 500,
+    progress=None,
+) -> Dataset:
     """Uniaxial compression between two particle walls, periodic across (Supplement 3.2).
 
     Periodic in x (and z in 3-D) with period ``length`` (default: the side of a
@@ -435,20 +586,53 @@ def uniaxial_compression(n_particles: int = 200, dim: int = 2, seed: int = 0, *,
     system = _new_system(dim, size, periodic, model, dt=dt)
     box = _Box(system, size, periodic)
     _add_grains(system, rng, n_particles, np.zeros(dim), size)
-    params = dict(n_particles=n_particles, dim=dim, seed=seed, stress=stress, ramp_time=ramp_time,
-                  max_time=max_time, ke_threshold=ke_threshold, initial_fraction=initial_fraction,
-                  length=float(size[0]), settle_drag=settle_drag, **_model_params(model))
-    return _compression_dataset(system, box, "uniaxial_compression", params, stress=stress,
-                                ramp_time=ramp_time, max_time=max_time, ke_threshold=ke_threshold,
-                                chunk=chunk, progress=progress, frame_interval=frame_interval,
-                                drag=settle_drag)
+    params = dict(
+        n_particles=n_particles,
+        dim=dim,
+        seed=seed,
+        stress=stress,
+        ramp_time=ramp_time,
+        max_time=max_time,
+        ke_threshold=ke_threshold,
+        initial_fraction=initial_fraction,
+        length=float(size[0]),
+        settle_drag=settle_drag,
+        **_model_params(model),
+    )
+    return _compression_dataset(
+        system,
+        box,
+        "uniaxial_compression",
+        params,
+        stress=stress,
+        ramp_time=ramp_time,
+        max_time=max_time,
+        ke_threshold=ke_threshold,
+        chunk=chunk,
+        progress=progress,
+        frame_interval=frame_interval,
+        drag=settle_drag,
+    )
 
 
-def plane_shear(n_particles: int = 200, dim: int = 2, seed: int = 0, *, stress: float = 0.75,
-                wall_velocity: float = 0.5, ramp_time: float = 10.0, strain: float = 2.0,
-                n_frames: int = 4, target_fraction: float = 0.595, initial_fraction: float = 0.1,
-                length: float | None = None, model: ContactModel | None = None, dt: float | None = None,
-                chunk: int = 500, progress=None) -> Dataset:
+def plane_shear(
+    n_particles: int = 200,
+    dim: int = 2,
+    seed: int = 0,
+    *,
+    stress: float = 0.75,
+    wall_velocity: float = 0.5,
+    ramp_time: float = 10.0,
+    strain: float = 2.0,
+    n_frames: int = 4,
+    target_fraction: float = 0.595,
+    initial_fraction: float = 0.1,
+    length: float | None = None,
+    model: ContactModel | None = None,
+    dt: float | None = None,
+    chunk: int = 500,
+    progress=None,
+) -> Dataset:
     """Plane shear between two particle walls moving at +-V_w along x (Supplement 3.3).
 
     2-D: periodic in x; the walls (normal to y) are pushed together with a
@@ -474,7 +658,9 @@ def plane_shear(n_particles: int = 200, dim: int = 2, seed: int = 0, *, stress: 
     _check("n_frames", n_frames, isinstance(n_frames, int) and n_frames >= 1, "an integer >= 1")
     model = model or ContactModel()
     rng = np.random.default_rng(seed)
-    size = _periodic_box_size(n_particles, dim, 0.81 if dim == 2 else target_fraction, initial_fraction, length)
+    size = _periodic_box_size(
+        n_particles, dim, 0.81 if dim == 2 else target_fraction, initial_fraction, length
+    )
     periodic = np.ones(dim, bool)
     periodic[1] = False
     system = _new_system(dim, size, periodic, model, dt=dt)
@@ -490,22 +676,35 @@ def plane_shear(n_particles: int = 200, dim: int = 2, seed: int = 0, *, stress: 
             frac = min(s.time / ramp_time, 1.0) if ramp_time > 0 else 1.0
             box.set_pressure(stress * frac)
 
-        _run_until(system, ramp_time, chunk=chunk, on_chunk=on_chunk, progress=progress, desc="shear ramp")
+        _run_until(
+            system, ramp_time, chunk=chunk, on_chunk=on_chunk, progress=progress, desc="shear ramp"
+        )
     else:
         max_compress = 50.0 * max(ramp_time, 1.0)
         # frictionless while compressing: frictional spheres jam near 0.55-0.58
         # in boxes this small and then barely compress, frictionless ones only
         # near 0.64; the shear at fixed volume then erases the preparation
         system.model = dataclasses.replace(model, mu=0.0)
-        reached = _compress(system, box, stress, ramp_time, system.time + max_compress, None, chunk, False,
-                            stop_fraction=target_fraction)
+        reached = _compress(
+            system,
+            box,
+            stress,
+            ramp_time,
+            system.time + max_compress,
+            None,
+            chunk,
+            False,
+            stop_fraction=target_fraction,
+        )
         system.model = model
         if not reached:
             warnings.warn(
                 f"plane_shear: the volume fraction reached only {packing_fraction(system, box):.3f} < "
                 f"target_fraction = {target_fraction} after {max_compress:g} time units of compression "
                 "(frictionless spheres jam near 0.64, less in small boxes); shearing at this volume.",
-                RuntimeWarning, stacklevel=2)
+                RuntimeWarning,
+                stacklevel=2,
+            )
         for wg in (bottom, top):
             wg.control[:] = False
             wg.velocity[:] = 0.0
@@ -514,23 +713,50 @@ def plane_shear(n_particles: int = 200, dim: int = 2, seed: int = 0, *, stress: 
 
         def on_chunk(s):
             pass
+
     gap = box.span(1)
     t0 = system.time
     t_end = t0 + strain * gap / (2.0 * wall_velocity)
     times = list(t0 + (t_end - t0) * (0.5 + 0.5 * np.arange(1, n_frames + 1) / n_frames))
     frames: list = []
-    _run_until(system, t_end, chunk=chunk, on_chunk=on_chunk, frames=frames, frame_times=times,
-               progress=progress, desc="shear")
+    _run_until(
+        system,
+        t_end,
+        chunk=chunk,
+        on_chunk=on_chunk,
+        frames=frames,
+        frame_times=times,
+        progress=progress,
+        desc="shear",
+    )
     if not frames or frames[-1].frame != system.step:
         frames.append(system.snapshot())
-    params = dict(n_particles=n_particles, dim=dim, seed=seed, stress=stress, wall_velocity=wall_velocity,
-                  ramp_time=ramp_time, strain=strain, n_frames=n_frames, target_fraction=target_fraction,
-                  initial_fraction=initial_fraction, length=float(size[0]), dt=system.dt,
-                  **_model_params(model))
-    return _dataset(frames, "plane_shear", params,
-                    {"packing_fraction": packing_fraction(system, box), "gap": box.span(1),
-                     "target_reached": reached,
-                     "savage_number": (2 * wall_velocity / box.span(1)) ** 2 * (6 / math.pi) / stress})
+    params = dict(
+        n_particles=n_particles,
+        dim=dim,
+        seed=seed,
+        stress=stress,
+        wall_velocity=wall_velocity,
+        ramp_time=ramp_time,
+        strain=strain,
+        n_frames=n_frames,
+        target_fraction=target_fraction,
+        initial_fraction=initial_fraction,
+        length=float(size[0]),
+        dt=system.dt,
+        **_model_params(model),
+    )
+    return _dataset(
+        frames,
+        "plane_shear",
+        params,
+        {
+            "packing_fraction": packing_fraction(system, box),
+            "gap": box.span(1),
+            "target_reached": reached,
+            "savage_number": (2 * wall_velocity / box.span(1)) ** 2 * (6 / math.pi) / stress,
+        },
+    )
 
 
 def _silo_system(n_particles, dim, width, depth, model, dt, pour_top, fill_fraction=0.75):
@@ -542,7 +768,11 @@ def _silo_system(n_particles, dim, width, depth, model, dt, pour_top, fill_fract
     grav = np.zeros(dim)
     up = dim - 1
     grav[up] = -1.0
-    fill_h = n_particles * mean_grain_volume(dim) / (fill_fraction * width * (depth if dim == 3 else 1.0))
+    fill_h = (
+        n_particles
+        * mean_grain_volume(dim)
+        / (fill_fraction * width * (depth if dim == 3 else 1.0))
+    )
     height = fill_h + pour_top
     if dim == 2:
         size = np.array([width, height])
@@ -560,7 +790,9 @@ def _silo_system(n_particles, dim, width, depth, model, dt, pour_top, fill_fract
         if dim == 2:
             pts = wall_line(wall_ax, coord, up, -0.5, height)
         else:
-            pts = wall_plane(wall_ax, coord, 0, (0.0, size[0]), up, (-0.5, height), p_periodic=True)
+            pts = wall_plane(
+                wall_ax, coord, 0, (0.0, size[0]), up, (-0.5, height), p_periodic=True
+            )
         system.add_particles(pts, 0.5, wall=wg)
         walls[(wall_ax, side)] = wg
     wg = system.add_wall_group(side=(up, 0))
@@ -573,8 +805,9 @@ def _silo_system(n_particles, dim, width, depth, model, dt, pour_top, fill_fract
     return system, walls, size, height
 
 
-def _rain(system, rng, n_particles, size, *, pour_fraction, pour_height, gap, chunk, max_time,
-          progress):
+def _rain(
+    system, rng, n_particles, size, *, pour_fraction, pour_height, gap, chunk, max_time, progress
+):
     """Create grains batch by batch in a pouring region above the free surface; let them fall."""
     dim = system.dim
     up = dim - 1
@@ -613,18 +846,33 @@ def _rain(system, rng, n_particles, size, *, pour_fraction, pour_height, gap, ch
                 if float(np.max(system.x[new, up])) < base - 1.0:
                     break
                 # a batch that landed on a pile reaching into the pouring region
-                if (system.time - t_in > t_fall
-                        and float(np.max(np.linalg.norm(system.v[new], axis=1))) < 0.5):
+                if (
+                    system.time - t_in > t_fall
+                    and float(np.max(np.linalg.norm(system.v[new], axis=1))) < 0.5
+                ):
                     break
     finally:
         bar.close()
 
 
-def silo(n_particles: int = 300, dim: int = 2, seed: int = 0, *, width: float = 10.0, depth: float = 6.0,
-         pour_fraction: float = 0.05, pour_height: float = 20.0, gap: float = 5.0,
-         max_time: float = 200.0, ke_threshold: float = 1e-7, settle_drag: float = 0.0,
-         model: ContactModel | None = None, dt: float | None = None, chunk: int = 500,
-         progress=None) -> Dataset:
+def silo(
+    n_particles: int = 300,
+    dim: int = 2,
+    seed: int = 0,
+    *,
+    width: float = 10.0,
+    depth: float = 6.0,
+    pour_fraction: float = 0.05,
+    pour_height: float = 20.0,
+    gap: float = 5.0,
+    max_time: float = 200.0,
+    ke_threshold: float = 1e-7,
+    settle_drag: float = 0.0,
+    model: ContactModel | None = None,
+    dt: float | None = None,
+    chunk: int = 500,
+    progress=None,
+) -> Dataset:
     """Fill a container by raining grains under gravity, then let it come to rest (Supplement 3.4).
 
     2-D: side walls (vertical lines of unit spheres) ``width`` (2W) apart and a
@@ -643,31 +891,95 @@ def silo(n_particles: int = 300, dim: int = 2, seed: int = 0, *, width: float = 
     ``settle_drag`` (default 0, the paper's model) adds a viscous drag on the
     grains once all have been poured, to reach rest sooner.
     """
-    return _make_silo(n_particles, dim, seed, width=width, depth=depth, pour_fraction=pour_fraction,
-                      pour_height=pour_height, gap=gap, max_time=max_time, ke_threshold=ke_threshold,
-                      settle_drag=settle_drag, model=model, dt=dt, chunk=chunk, progress=progress)[0]
+    return _make_silo(
+        n_particles,
+        dim,
+        seed,
+        width=width,
+        depth=depth,
+        pour_fraction=pour_fraction,
+        pour_height=pour_height,
+        gap=gap,
+        max_time=max_time,
+        ke_threshold=ke_threshold,
+        settle_drag=settle_drag,
+        model=model,
+        dt=dt,
+        chunk=chunk,
+        progress=progress,
+    )[0]
 
 
-def _make_silo(n_particles, dim, seed, *, width, depth, pour_fraction=0.05, pour_height=20.0, gap=5.0,
-               max_time, ke_threshold, settle_drag=0.0, model, dt, chunk, progress):
+def _make_silo(
+    n_particles,
+    dim,
+    seed,
+    *,
+    width,
+    depth,
+    pour_fraction=0.05,
+    pour_height=20.0,
+    gap=5.0,
+    max_time,
+    ke_threshold,
+    settle_drag=0.0,
+    model,
+    dt,
+    chunk,
+    progress,
+):
     _check_common(n_particles, dim)
     model = model or ContactModel()
     rng = np.random.default_rng(seed)
-    system, _walls, size, _height = _silo_system(n_particles, dim, width, depth, model, dt,
-                                                pour_top=gap + pour_height + 5.0)
-    _rain(system, rng, n_particles, size, pour_fraction=pour_fraction, pour_height=pour_height,
-          gap=gap, chunk=chunk, max_time=max_time, progress=progress)
+    system, _walls, size, _height = _silo_system(
+        n_particles, dim, width, depth, model, dt, pour_top=gap + pour_height + 5.0
+    )
+    _rain(
+        system,
+        rng,
+        n_particles,
+        size,
+        pour_fraction=pour_fraction,
+        pour_height=pour_height,
+        gap=gap,
+        chunk=chunk,
+        max_time=max_time,
+        progress=progress,
+    )
     system.drag = settle_drag
-    static = _run_until(system, system.time + max_time, chunk=chunk, ke_threshold=ke_threshold, progress=progress,
-                        desc="settling")
+    static = _run_until(
+        system,
+        system.time + max_time,
+        chunk=chunk,
+        ke_threshold=ke_threshold,
+        progress=progress,
+        desc="settling",
+    )
     if not static:
-        _warn_not_static("silo", system, ke_threshold, max_time,
-                         "Raise max_time or settle_drag.", stacklevel=4)
-    params = dict(n_particles=n_particles, dim=dim, seed=seed, width=width, depth=float(size[0]) if dim == 3 else None,
-                  pour_fraction=pour_fraction, pour_height=pour_height, gap=gap, max_time=max_time,
-                  ke_threshold=ke_threshold, settle_drag=settle_drag, dt=system.dt, **_model_params(model))
-    return _dataset([system.snapshot()], "silo", params,
-                    {"static": bool(static), "kinetic_energy": system.kinetic_energy(), "time": system.time}), system
+        _warn_not_static(
+            "silo", system, ke_threshold, max_time, "Raise max_time or settle_drag.", stacklevel=4
+        )
+    params = dict(
+        n_particles=n_particles,
+        dim=dim,
+        seed=seed,
+        width=width,
+        depth=float(size[0]) if dim == 3 else None,
+        pour_fraction=pour_fraction,
+        pour_height=pour_height,
+        gap=gap,
+        max_time=max_time,
+        ke_threshold=ke_threshold,
+        settle_drag=settle_drag,
+        dt=system.dt,
+        **_model_params(model),
+    )
+    return _dataset(
+        [system.snapshot()],
+        "silo",
+        params,
+        {"static": bool(static), "kinetic_energy": system.kinetic_energy(), "time": system.time},
+    ), system
 
 
 def surface_particle_nearest_axis(system: System) -> int:
@@ -681,7 +993,9 @@ def surface_particle_nearest_axis(system: System) -> int:
     x = system.x[g]
     r = system.radius[g]
     lat = x[:, :up]
-    mid = np.array([0.5 * (float(np.min(lat[:, a])) + float(np.max(lat[:, a]))) for a in range(up)])
+    mid = np.array(
+        [0.5 * (float(np.min(lat[:, a])) + float(np.max(lat[:, a]))) for a in range(up)]
+    )
     order = np.argsort(np.linalg.norm(lat - mid, axis=1), kind="stable")
     for k in order:
         dl = np.linalg.norm(lat - lat[k], axis=1)
@@ -691,10 +1005,23 @@ def surface_particle_nearest_axis(system: System) -> int:
     return int(g[order[0]])
 
 
-def point_force(n_particles: int = 300, dim: int = 2, seed: int = 0, *, width: float = 20.0,
-                force: float = 1.0, depth: float = 6.0, max_time: float = 200.0, load_time: float = 50.0,
-                ke_threshold: float = 1e-7, model: ContactModel | None = None, dt: float | None = None,
-                chunk: int = 500, progress=None, **silo_kw) -> Dataset:
+def point_force(
+    n_particles: int = 300,
+    dim: int = 2,
+    seed: int = 0,
+    *,
+    width: float = 20.0,
+    force: float = 1.0,
+    depth: float = 6.0,
+    max_time: float = 200.0,
+    load_time: float = 50.0,
+    ke_threshold: float = 1e-7,
+    model: ContactModel | None = None,
+    dt: float | None = None,
+    chunk: int = 500,
+    progress=None,
+    **silo_kw,
+) -> Dataset:
     """A static bed under gravity, then a point force on the surface grain nearest the axis (Supplement 3.4).
 
     The bed is made by :func:`silo` (``width`` = 2W; the paper's 2-D bed is
@@ -710,22 +1037,52 @@ def point_force(n_particles: int = 300, dim: int = 2, seed: int = 0, *, width: f
         ``loaded_id`` (particle id with the force) and the force vector. The
         response analysis takes Delta F_n = fn(frame 1) - fn(frame 0) per contact.
     """
-    ds, system = _make_silo(n_particles, dim, seed, width=width, depth=depth, max_time=max_time,
-                      ke_threshold=ke_threshold, model=model, dt=dt, chunk=chunk, progress=progress, **silo_kw)
+    ds, system = _make_silo(
+        n_particles,
+        dim,
+        seed,
+        width=width,
+        depth=depth,
+        max_time=max_time,
+        ke_threshold=ke_threshold,
+        model=model,
+        dt=dt,
+        chunk=chunk,
+        progress=progress,
+        **silo_kw,
+    )
     before = system.snapshot(frame=0)
     k = surface_particle_nearest_axis(system)
     fvec = np.zeros(dim)
     fvec[dim - 1] = -float(force)
     system.set_extra_force(k, fvec)
-    static = _run_until(system, system.time + load_time, chunk=chunk, ke_threshold=ke_threshold,
-                        progress=progress, desc="point force")
+    static = _run_until(
+        system,
+        system.time + load_time,
+        chunk=chunk,
+        ke_threshold=ke_threshold,
+        progress=progress,
+        desc="point force",
+    )
     if not static:
-        _warn_not_static("point_force (after loading)", system, ke_threshold, load_time,
-                         "Raise load_time.", stacklevel=3)
+        _warn_not_static(
+            "point_force (after loading)",
+            system,
+            ke_threshold,
+            load_time,
+            "Raise load_time.",
+            stacklevel=3,
+        )
     after = system.snapshot(frame=1)
     prov = dict(ds.provenance)
     prov["protocol"] = "point_force"
     prov["parameters"] = dict(prov.get("parameters", {}), force=force, load_time=load_time)
-    prov.update({"loaded_id": int(k + 1), "point_force": fvec.tolist(), "static_after": bool(static),
-                 "kinetic_energy_after": system.kinetic_energy()})
+    prov.update(
+        {
+            "loaded_id": int(k + 1),
+            "point_force": fvec.tolist(),
+            "static_after": bool(static),
+            "kinetic_energy_after": system.kinetic_energy(),
+        }
+    )
     return Dataset([before, after], provenance=prov)

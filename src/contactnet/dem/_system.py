@@ -108,10 +108,22 @@ class System:
 
     _start: np.ndarray  # CSR neighbour-list offsets, built on first use (_prime)
 
-    def __init__(self, dim: int, lo, hi, periodic=False, *, model: ContactModel | None = None,
-                 gravity=None, dt: float | None = None, skin: float = 0.2):
+    def __init__(
+        self,
+        dim: int,
+        lo,
+        hi,
+        periodic=False,
+        *,
+        model: ContactModel | None = None,
+        gravity=None,
+        dt: float | None = None,
+        skin: float = 0.2,
+    ):
         if dim not in (2, 3):
-            raise ValidationError(f"The 'dim' parameter must be 2 or 3. Got {dim!r} instead.", problem="dim")
+            raise ValidationError(
+                f"The 'dim' parameter must be 2 or 3. Got {dim!r} instead.", problem="dim"
+            )
         self.dim = int(dim)
         self.model = model or ContactModel()
         self.dt = float(dt) if dt is not None else self.model.time_step()
@@ -167,8 +179,16 @@ class System:
         """Boolean mask of the non-wall particles."""
         return self.group < 0
 
-    def add_particles(self, x, radius, *, v=None, wall: WallGroup | None = None, type: int | None = None,
-                      rotate: bool = True) -> np.ndarray:
+    def add_particles(
+        self,
+        x,
+        radius,
+        *,
+        v=None,
+        wall: WallGroup | None = None,
+        type: int | None = None,
+        rotate: bool = True,
+    ) -> np.ndarray:
         """Add spheres; return their indices (ids are index + 1).
 
         Parameters
@@ -197,7 +217,7 @@ class System:
         v3 = np.zeros((k, 3))
         if v is not None:
             v3[:, : self.dim] = np.atleast_2d(np.asarray(v, float))[:, : self.dim]
-        m = DENSITY * (4.0 / 3.0) * math.pi * r ** 3
+        m = DENSITY * (4.0 / 3.0) * math.pi * r**3
         inv_i = 1.0 / (0.4 * m * r * r) if rotate else np.zeros(k)
         g = -1 if wall is None else wall.index
         if wall is not None:
@@ -213,8 +233,9 @@ class System:
         self.mass = np.concatenate([self.mass, m])
         self.inv_inertia = np.concatenate([self.inv_inertia, inv_i])
         self.group = np.concatenate([self.group, np.full(k, g, np.int64)])
-        self.type = np.concatenate([self.type, np.full(k, (1 if wall is None else 2) if type is None else type,
-                                                     np.int32)])
+        self.type = np.concatenate(
+            [self.type, np.full(k, (1 if wall is None else 2) if type is None else type, np.int32)]
+        )
         self.extra_force = np.vstack([self.extra_force, np.zeros((k, 3))])
         self._dirty = True
         return idx
@@ -251,8 +272,17 @@ class System:
             old_s = getattr(self, "_shear", np.zeros((0, 3)))
             self._wrap()
             self._start, self._nbr, self._shear = K.build_neighbors(
-                self.x, self.radius, self.group, self.lo, self.length, self.periodic, self.skin,
-                old, old_n, old_s)
+                self.x,
+                self.radius,
+                self.group,
+                self.lo,
+                self.length,
+                self.periodic,
+                self.skin,
+                old,
+                old_n,
+                old_s,
+            )
             self._xb = self.x.copy()
             self.rebuilds += 1
         m = self._nbr.shape[0]
@@ -262,11 +292,36 @@ class System:
         self._ptouch = np.zeros(m, bool)
         # Forces for the first half-kick; on a scratch copy of the history so
         # that it is not advanced twice for this step.
-        K.compute_forces(self.x, self.v, self.w, self.radius, self.mass, self.group, self._ext(),
-                         self._start, self._nbr, self._shear.copy(), self.f, self.tq,
-                         self.model.kn, self.model.k_t, self.model.gamma_n, self.model.g_t, self.model.mu,
-                         self._wall_mu(), self.dt, self.length, self.periodic, self.dim == 2, self.drag,
-                         True, self._pforce, self._pnormal, self._povl, self._ptouch)
+        K.compute_forces(
+            self.x,
+            self.v,
+            self.w,
+            self.radius,
+            self.mass,
+            self.group,
+            self._ext(),
+            self._start,
+            self._nbr,
+            self._shear.copy(),
+            self.f,
+            self.tq,
+            self.model.kn,
+            self.model.k_t,
+            self.model.gamma_n,
+            self.model.g_t,
+            self.model.mu,
+            self._wall_mu(),
+            self.dt,
+            self.length,
+            self.periodic,
+            self.dim == 2,
+            self.drag,
+            True,
+            self._pforce,
+            self._pnormal,
+            self._povl,
+            self._ptouch,
+        )
         K._group_sums(self.f, self.group, len(self.walls), self._gsum)
         self._dirty = False
 
@@ -287,14 +342,56 @@ class System:
             self._prime()
         inv_m = np.where(self.grains, 1.0 / self.mass, 0.0)
         gvel = self._gvel
-        out = K.run_steps(nsteps, self.x, self.v, self.w, self.radius, self.mass, inv_m, self.inv_inertia,
-                          self.group, self._ext(), gvel, self._gctrl, self._gforce, self._gmass, self._gsum,
-                          self._start, self._nbr, self._shear, self._xb, self.f, self.tq,
-                          self.model.kn, self.model.k_t, self.model.gamma_n, self.model.g_t, self.model.mu,
-                          self._wall_mu(), self.dt, self.lo, self.length, self.periodic, self.dim == 2, self.skin, self.drag,
-                          self._pforce, self._pnormal, self._povl, self._ptouch)
-        (self._start, self._nbr, self._shear, nreb, self._pforce, self._pnormal, self._povl,
-         self._ptouch) = out
+        out = K.run_steps(
+            nsteps,
+            self.x,
+            self.v,
+            self.w,
+            self.radius,
+            self.mass,
+            inv_m,
+            self.inv_inertia,
+            self.group,
+            self._ext(),
+            gvel,
+            self._gctrl,
+            self._gforce,
+            self._gmass,
+            self._gsum,
+            self._start,
+            self._nbr,
+            self._shear,
+            self._xb,
+            self.f,
+            self.tq,
+            self.model.kn,
+            self.model.k_t,
+            self.model.gamma_n,
+            self.model.g_t,
+            self.model.mu,
+            self._wall_mu(),
+            self.dt,
+            self.lo,
+            self.length,
+            self.periodic,
+            self.dim == 2,
+            self.skin,
+            self.drag,
+            self._pforce,
+            self._pnormal,
+            self._povl,
+            self._ptouch,
+        )
+        (
+            self._start,
+            self._nbr,
+            self._shear,
+            nreb,
+            self._pforce,
+            self._pnormal,
+            self._povl,
+            self._ptouch,
+        ) = out
         self.rebuilds += int(nreb)
         self.step += nsteps
         self.time += nsteps * self.dt
@@ -307,7 +404,9 @@ class System:
         self._dirty = True
 
     # ------------------------------------------------------------ observing
-    def kinetic_energy(self, per_particle: bool = True, rotational: bool = False, walls: bool = False) -> float:
+    def kinetic_energy(
+        self, per_particle: bool = True, rotational: bool = False, walls: bool = False
+    ) -> float:
         """Translational kinetic energy of the grains (m_p g d_p), per grain by default.
 
         The paper's stopping criterion ("kinetic energy per particle") uses
@@ -348,8 +447,15 @@ class System:
         for a in range(3):
             if self.periodic[a]:
                 d[:, a] -= self.length[a] * np.floor(d[:, a] / self.length[a] + 0.5)
-        return {"i": i, "j": j, "d": d, "force": self._pforce[t].copy(), "normal": self._pnormal[t].copy(),
-                "overlap": self._povl[t].copy(), "shear": self._shear[t].copy()}
+        return {
+            "i": i,
+            "j": j,
+            "d": d,
+            "force": self._pforce[t].copy(),
+            "normal": self._pnormal[t].copy(),
+            "overlap": self._povl[t].copy(),
+            "shear": self._shear[t].copy(),
+        }
 
     def potential_energy(self) -> float:
         """Elastic energy of the springs plus the gravitational energy (m_p g d_p).
@@ -358,7 +464,9 @@ class System:
         ``-sum m g.x`` over grains.
         """
         c = self.contact_arrays()
-        el = 0.5 * self.model.kn * np.sum(c["overlap"] ** 2) + 0.5 * self.model.k_t * np.sum(c["shear"] ** 2)
+        el = 0.5 * self.model.kn * np.sum(c["overlap"] ** 2) + 0.5 * self.model.k_t * np.sum(
+            c["shear"] ** 2
+        )
         g = self.grains
         return float(el - np.sum(self.mass[g] * (self.x[g] @ self.gravity)))
 
@@ -415,5 +523,11 @@ class System:
             con["f" + _AXES[a]] = c["force"][:, a]
         con["overlap"] = c["overlap"]
         cons = pd.DataFrame(con)
-        return Snapshot.from_pandas(parts, cons, self.output_box(), frame=self.step if frame is None else frame,
-                                    time=self.time, source=source)
+        return Snapshot.from_pandas(
+            parts,
+            cons,
+            self.output_box(),
+            frame=self.step if frame is None else frame,
+            time=self.time,
+            source=source,
+        )

@@ -90,7 +90,9 @@ def build_arrays(snapshot, rows: np.ndarray, *, keep_nonpositive: bool = False) 
     out_ptr = np.zeros(n_part + 1, np.int64)
     np.cumsum(np.bincount(tail, minlength=n_part), out=out_ptr[1:])
 
-    cnt = out_ptr[head + 1] - out_ptr[head]  # candidates of each vertex: all out-contacts of its head
+    cnt = (
+        out_ptr[head + 1] - out_ptr[head]
+    )  # candidates of each vertex: all out-contacts of its head
     total = int(cnt.sum())
     src = np.repeat(np.arange(nv, dtype=np.int64), cnt)
     start = np.repeat(out_ptr[head] - (np.cumsum(cnt) - cnt), cnt)

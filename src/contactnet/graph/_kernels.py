@@ -206,10 +206,37 @@ def reach(indptr, dst, weight, sources, r):
 
 
 @nb.njit(cache=True)
-def cluster_levels(indptr, dst, level, n_levels, seeds, head, disp, pos, unwrap,
-                   fn, wallbits, n_axes, fz, glevel, rc, pr, use_giant,
-                   out_size, out_np, out_fn, out_sx, out_sxx, out_span, out_seedlev,
-                   out_hit, out_hitv, out_hitpos, cmax, pmax):
+def cluster_levels(
+    indptr,
+    dst,
+    level,
+    n_levels,
+    seeds,
+    head,
+    disp,
+    pos,
+    unwrap,
+    fn,
+    wallbits,
+    n_axes,
+    fz,
+    glevel,
+    rc,
+    pr,
+    use_giant,
+    out_size,
+    out_np,
+    out_fn,
+    out_sx,
+    out_sxx,
+    out_span,
+    out_seedlev,
+    out_hit,
+    out_hitv,
+    out_hitpos,
+    cmax,
+    pmax,
+):
     """Cluster statistics of every seed at every level, one bottleneck search each.
 
     For seed contact ``q`` (vertices ``2q``, ``2q+1`` as sources) the search
@@ -429,7 +456,9 @@ def cluster_levels(indptr, dst, level, n_levels, seeds, head, disp, pos, unwrap,
 
 
 @nb.njit(cache=True, nogil=True)
-def permuted_sums(indptr, dst, lev, K, seeds, use, fnp, mean_sum, n_cl, pooled_fn, pooled_size, union_level):
+def permuted_sums(
+    indptr, dst, lev, K, seeds, use, fnp, mean_sum, n_cl, pooled_fn, pooled_size, union_level
+):
     """Per-seed cluster levels by a bucket maximin search (reset per seed, O(edges reached)),
     and the per-cluster, pooled and union force sums of J force assignments on them
     (:meth:`LinearityNetwork.force_sums`)."""

@@ -28,7 +28,9 @@ from ._sweep import level_graph, suffix
 __all__ = ["force_sums"]
 
 
-def force_sums(built, r_grid: np.ndarray, seed_pos: np.ndarray, use: np.ndarray, fnp: np.ndarray) -> dict:
+def force_sums(
+    built, r_grid: np.ndarray, seed_pos: np.ndarray, use: np.ndarray, fnp: np.ndarray
+) -> dict:
     """See :meth:`LinearityNetwork.force_sums` (seeds as positions in ``contact_rows``)."""
     K = r_grid.size
     J, m = fnp.shape
@@ -37,8 +39,20 @@ def force_sums(built, r_grid: np.ndarray, seed_pos: np.ndarray, use: np.ndarray,
     n_cl, pooled_size = np.zeros((J, K), np.int64), np.zeros((J, K), np.int64)
     union_level = np.zeros((J, m), np.int32)
     if seed_pos.size and m:
-        permuted_sums(lg.indptr, np.ascontiguousarray(lg.dst, dtype=np.int64), np.ascontiguousarray(lg.level),
-                      int(K), seed_pos, use, fnp, mean_sum, n_cl, pooled_fn, pooled_size, union_level)
+        permuted_sums(
+            lg.indptr,
+            np.ascontiguousarray(lg.dst, dtype=np.int64),
+            np.ascontiguousarray(lg.level),
+            int(K),
+            seed_pos,
+            use,
+            fnp,
+            mean_sum,
+            n_cl,
+            pooled_fn,
+            pooled_size,
+            union_level,
+        )
     u_fn, u_n = np.zeros((J, K)), np.zeros((J, K), np.int64)
     for j in range(J):
         u_fn[j] = suffix(union_level[j], K, fnp[j])[1:]

@@ -24,6 +24,7 @@ from ._sweep import ClusterSweep, SweepSums, run_accumulate, run_sweep, span_axe
 
 __all__ = ["LinearityNetwork"]
 
+
 class LinearityNetwork:
     """Directed contacts as vertices, triplets as weighted edges (docs/definitions.md §1-6).
 
@@ -92,7 +93,7 @@ class LinearityNetwork:
         self.vertex_tail = ids[self._built.tail]
         self.vertex_head = ids[self._built.head]
         self._graph = None
-        self._paths = {}  # axis -> widest wall-to-wall path search (see _path_search)
+        self._paths: dict = {}  # axis -> widest wall-to-wall path search (see _path_search)
         self._row_pos = np.full(m, -1, np.int64)
         self._row_pos[rows] = np.arange(rows.size)
         self._init_walls()
@@ -110,11 +111,21 @@ class LinearityNetwork:
         who = "LinearityNetwork"
         sel = np.asarray(contacts)
         if sel.dtype != bool and sel.size and not np.issubdtype(sel.dtype, np.integer):
-            raise bad("contacts", who, "a boolean mask over the contacts or integer contact rows", contacts,
-                      cls=TypeError)
+            raise bad(
+                "contacts",
+                who,
+                "a boolean mask over the contacts or integer contact rows",
+                contacts,
+                cls=TypeError,
+            )
         if sel.dtype == bool:
             if sel.shape != (m,):
-                raise bad("contacts", who, f"a boolean mask with one entry per contact ({m})", f"shape {sel.shape}")
+                raise bad(
+                    "contacts",
+                    who,
+                    f"a boolean mask with one entry per contact ({m})",
+                    f"shape {sel.shape}",
+                )
             return sel.copy()
         sel = sel.astype(np.int64).ravel()
         if sel.size and (sel.min() < 0 or sel.max() >= m):
@@ -172,8 +183,11 @@ class LinearityNetwork:
         bits = np.zeros(bg.rows.size, np.int64)
         sides = snap.wall_sides()
         #: non-periodic axes whose low / high / both sides have no wall particles
-        self._missing_walls = {ax: ("both" if not (len(lo) or len(hi)) else "low" if not len(lo) else "high")
-                               for ax, (lo, hi) in sides.items() if not (len(lo) and len(hi))}
+        self._missing_walls = {
+            ax: ("both" if not (len(lo) or len(hi)) else "low" if not len(lo) else "high")
+            for ax, (lo, hi) in sides.items()
+            if not (len(lo) and len(hi))
+        }
         for ax, (lo_ids, hi_ids) in sides.items():
             masks = []
             for side, sel in enumerate((lo_ids, hi_ids)):
@@ -226,8 +240,13 @@ class LinearityNetwork:
             check(r, who, negative=True)
         except ParameterError:
             raise outside from None  # outside [-1, 1] as well: the plain [0, 1] message
-        raise bad("r", who, "in [0, 1] (r < 0 needs LinearityNetwork(..., keep_nonpositive=True): "
-                  "triplets with r_t < 0 are dropped otherwise)", r)
+        raise bad(
+            "r",
+            who,
+            "in [0, 1] (r < 0 needs LinearityNetwork(..., keep_nonpositive=True): "
+            "triplets with r_t < 0 are dropped otherwise)",
+            r,
+        )
 
     # ------------------------------------------------------------- subnetwork
     def subnetwork_contacts(self, r: float) -> np.ndarray:
@@ -329,7 +348,11 @@ class LinearityNetwork:
         return {ax: float(self._axis_threshold(ax, criterion)) for ax in axes}
 
     def _axis_threshold(self, ax: int, criterion: str, seed_q=None) -> float:
-        return self._path_search(ax)[0] if criterion == "path" else self._cluster_threshold(ax, seed_q)
+        return (
+            self._path_search(ax)[0]
+            if criterion == "path"
+            else self._cluster_threshold(ax, seed_q)
+        )
 
     def _warn_no_walls(self, axes, who: str) -> None:
         """One :class:`NoWallsWarning` naming the sides of ``axes`` without wall particles, if any."""
@@ -338,8 +361,12 @@ class LinearityNetwork:
         missing = {AXES[ax]: self._missing_walls[ax] for ax in axes if ax in self._missing_walls}
         if missing:
             frame = self.snapshot.frame
-            warnings.warn(NoWallsWarning(no_walls_message(who, missing, frame), frame=frame, missing=missing),
-                          stacklevel=3)
+            warnings.warn(
+                NoWallsWarning(
+                    no_walls_message(who, missing, frame), frame=frame, missing=missing
+                ),
+                stacklevel=3,
+            )
 
     def _cluster_threshold(self, ax: int, seed_q=None) -> float:
         lo, hi = self.wall_vertices(ax)
@@ -409,7 +436,9 @@ class LinearityNetwork:
         TypeError
             On float seeds.
         """
-        return self.contact_rows[self._seed_positions(seeds, seed_fraction, seed, "LinearityNetwork.seed_rows")]
+        return self.contact_rows[
+            self._seed_positions(seeds, seed_fraction, seed, "LinearityNetwork.seed_rows")
+        ]
 
     def _seed_positions(self, seeds, seed_fraction, seed, who: str) -> np.ndarray:
         """Positions (in ``contact_rows``) of the seed contacts; see :meth:`seed_rows`."""
@@ -419,7 +448,12 @@ class LinearityNetwork:
         if seeds.dtype == bool:
             m = self.snapshot.n_contacts
             if seeds.shape != (m,):
-                raise bad("seeds", who, f"a boolean mask with one entry per contact ({m})", f"shape {seeds.shape}")
+                raise bad(
+                    "seeds",
+                    who,
+                    f"a boolean mask with one entry per contact ({m})",
+                    f"shape {seeds.shape}",
+                )
             rows = np.flatnonzero(seeds)
         elif seeds.ndim == 2:
             rows = self._pair_rows(seeds)
@@ -442,7 +476,9 @@ class LinearityNetwork:
         if name == "strong":
             fn = self.snapshot.contacts["fn"].to_numpy()[self.contact_rows]
             if fn.size and np.isnan(fn).all():
-                raise ValueError("The 'strong' seeds need normal forces, but this snapshot's contacts have none (fn is NaN).")
+                raise ValueError(
+                    "The 'strong' seeds need normal forces, but this snapshot's contacts have none (fn is NaN)."
+                )
             if fn.size == 0:
                 return np.zeros(0, np.int64)
             return np.flatnonzero(fn >= np.nanmean(fn)).astype(np.int64)
@@ -456,14 +492,19 @@ class LinearityNetwork:
         b = np.maximum(pairs[:, 0], pairs[:, 1])
         c = self.snapshot.contacts
         idx = pd.MultiIndex.from_arrays([c["i"].to_numpy(), c["j"].to_numpy()]).get_indexer(
-            pd.MultiIndex.from_arrays([a, b]))
+            pd.MultiIndex.from_arrays([a, b])
+        )
         if (idx < 0).any():
-            missing = [(int(x), int(y)) for x, y in zip(a[idx < 0][:5], b[idx < 0][:5], strict=True)]
+            missing = [
+                (int(x), int(y)) for x, y in zip(a[idx < 0][:5], b[idx < 0][:5], strict=True)
+            ]
             raise ValueError(f"Seed pairs {missing} are not contacts of this snapshot.")
         return idx.astype(np.int64)
 
     # ------------------------------------------------------ cluster statistics
-    def force_sums(self, r, seeds, forces, *, use=None) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    def force_sums(
+        self, r, seeds, forces, *, use=None
+    ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """Cluster force sums of J force assignments on the same clusters (docs/definitions.md §8, §12).
 
         Clusters depend on the geometry alone, so the force-shuffled null of
@@ -503,15 +544,31 @@ class LinearityNetwork:
         if fnp.shape[1] != self.contact_rows.size:
             raise ParameterError(
                 f"The 'forces' parameter of LinearityNetwork.force_sums must have one column per network "
-                f"contact ({self.contact_rows.size}). Got shape {fnp.shape} instead.")
-        pos = np.array([self._position_of_row(q) for q in np.asarray(seeds, dtype=np.int64).ravel()], np.int64)
+                f"contact ({self.contact_rows.size}). Got shape {fnp.shape} instead."
+            )
+        pos = np.array(
+            [self._position_of_row(q) for q in np.asarray(seeds, dtype=np.int64).ravel()], np.int64
+        )
         J = fnp.shape[0]
-        use = np.ones((pos.size, J), bool) if use is None else np.asarray(use, dtype=bool).reshape(pos.size, J)
+        use = (
+            np.ones((pos.size, J), bool)
+            if use is None
+            else np.asarray(use, dtype=bool).reshape(pos.size, J)
+        )
         return force_sums(self._built, r_grid, pos, np.ascontiguousarray(use), fnp)
 
-    def sweep(self, r, seeds="random", *, seed_fraction: float = 0.1, seed=0,
-              share_giant: bool = True, per_seed: bool = True, axes=None,
-              seed_block: int | None = None) -> ClusterSweep | SweepSums:
+    def sweep(
+        self,
+        r,
+        seeds="random",
+        *,
+        seed_fraction: float = 0.1,
+        seed=0,
+        share_giant: bool = True,
+        per_seed: bool = True,
+        axes=None,
+        seed_block: int | None = None,
+    ) -> ClusterSweep | SweepSums:
         """The cluster of every seed at every linearity of ``r``, in one pass.
 
         The cluster of a seed contact at r is the union of the directed
@@ -557,16 +614,35 @@ class LinearityNetwork:
         """
         who = "LinearityNetwork.sweep"
         if not per_seed:
-            return self._accumulate(r, seeds, seed_fraction, seed, share_giant, axes, seed_block, who)
+            return self._accumulate(
+                r, seeds, seed_fraction, seed, share_giant, axes, seed_block, who
+            )
         if axes is not None or seed_block is not None:
-            raise ParameterError(f"The 'axes' and 'seed_block' parameters of {who} apply only with "
-                                 "per_seed=False (use LinearityNetwork.accumulate).")
+            raise ParameterError(
+                f"The 'axes' and 'seed_block' parameters of {who} apply only with "
+                "per_seed=False (use LinearityNetwork.accumulate)."
+            )
         r_grid = self._check_r(r, who, grid=True)
-        return run_sweep(self.snapshot, self._built, self._wallbits, r_grid,
-                         self._seed_positions(seeds, seed_fraction, seed, who), share_giant=bool(share_giant))
+        return run_sweep(
+            self.snapshot,
+            self._built,
+            self._wallbits,
+            r_grid,
+            self._seed_positions(seeds, seed_fraction, seed, who),
+            share_giant=bool(share_giant),
+        )
 
-    def accumulate(self, r, seeds="random", *, seed_fraction: float = 0.1, seed=0, axes=None,
-                   share_giant: bool = True, seed_block: int | None = None) -> SweepSums:
+    def accumulate(
+        self,
+        r,
+        seeds="random",
+        *,
+        seed_fraction: float = 0.1,
+        seed=0,
+        axes=None,
+        share_giant: bool = True,
+        seed_block: int | None = None,
+    ) -> SweepSums:
         """The per-r sums of :meth:`sweep` over the seeds' clusters, without per-seed arrays.
 
         The seeds run in blocks of ``seed_block`` and each block is folded
@@ -600,21 +676,45 @@ class LinearityNetwork:
         >>> bool((acc.sum_s == sw.sums().sum_s).all())
         True
         """
-        return self._accumulate(r, seeds, seed_fraction, seed, share_giant, axes, seed_block,
-                                "LinearityNetwork.accumulate")
+        return self._accumulate(
+            r,
+            seeds,
+            seed_fraction,
+            seed,
+            share_giant,
+            axes,
+            seed_block,
+            "LinearityNetwork.accumulate",
+        )
 
-    def _accumulate(self, r, seeds, seed_fraction, seed, share_giant, axes, seed_block, who) -> SweepSums:
+    def _accumulate(
+        self, r, seeds, seed_fraction, seed, share_giant, axes, seed_block, who
+    ) -> SweepSums:
         r_grid = self._check_r(r, who, grid=True)
-        if seed_block is not None and (isinstance(seed_block, bool) or not isinstance(seed_block, int | np.integer)
-                                       or seed_block < 1):
-            raise ParameterError(f"The 'seed_block' parameter of {who} must be an int >= 1 or None. "
-                                 f"Got {seed_block!r} instead.")
+        if seed_block is not None and (
+            isinstance(seed_block, bool)
+            or not isinstance(seed_block, int | np.integer)
+            or seed_block < 1
+        ):
+            raise ParameterError(
+                f"The 'seed_block' parameter of {who} must be an int >= 1 or None. "
+                f"Got {seed_block!r} instead."
+            )
         sel = span_axes(axes, self.snapshot.dim, who)
-        return run_accumulate(self.snapshot, self._built, self._wallbits, r_grid,
-                              self._seed_positions(seeds, seed_fraction, seed, who), sel,
-                              share_giant=bool(share_giant), block=seed_block)
+        return run_accumulate(
+            self.snapshot,
+            self._built,
+            self._wallbits,
+            r_grid,
+            self._seed_positions(seeds, seed_fraction, seed, who),
+            sel,
+            share_giant=bool(share_giant),
+            block=None if seed_block is None else int(seed_block),
+        )
 
-    def clusters(self, r: float, seeds="random", *, seed_fraction: float = 0.1, seed=0) -> pd.DataFrame:
+    def clusters(
+        self, r: float, seeds="random", *, seed_fraction: float = 0.1, seed=0
+    ) -> pd.DataFrame:
         """The clusters of the chosen seeds at linearity ``r`` (docs/definitions.md §4, §5, §7).
 
         Parameters
@@ -645,8 +745,13 @@ class LinearityNetwork:
         """
         who = "LinearityNetwork.clusters"
         r = self._check_r(r, who)
-        sw = run_sweep(self.snapshot, self._built, self._wallbits, np.array([r]),
-                       self._seed_positions(seeds, seed_fraction, seed, who))
+        sw = run_sweep(
+            self.snapshot,
+            self._built,
+            self._wallbits,
+            np.array([r]),
+            self._seed_positions(seeds, seed_fraction, seed, who),
+        )
         ok = sw.is_cluster[:, 0]
         rows = sw.seed_rows[ok]
         c = self.snapshot.contacts
@@ -658,7 +763,9 @@ class LinearityNetwork:
             "n_particles": sw.n_particles[ok, 0],
         }
         for a in range(3):
-            out[f"spans_{AXES[a]}"] = sw.span[ok, 0, a] if a < sw.dim else np.zeros(rows.size, bool)
+            out[f"spans_{AXES[a]}"] = (
+                sw.span[ok, 0, a] if a < sw.dim else np.zeros(rows.size, bool)
+            )
         out["rg"] = sw.rg[ok, 0]
         out["fn_mean"] = sw.fn_mean[ok, 0]
         return pd.DataFrame(out)

@@ -28,7 +28,7 @@ sums equal those of :meth:`ClusterSweep.sums` on the whole sweep, bit for bit.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -76,7 +76,9 @@ class _SweepResult:
     def union_fn_mean(self) -> np.ndarray:
         """Mean ``fn`` over the distinct contacts of the union, shape (K,); NaN where it is empty."""
         with np.errstate(invalid="ignore", divide="ignore"):
-            return np.where(self.union_contacts > 0, self.union_fn / np.maximum(self.union_contacts, 1), np.nan)
+            return np.where(
+                self.union_contacts > 0, self.union_fn / np.maximum(self.union_contacts, 1), np.nan
+            )
 
 
 #: The fields of :class:`_SweepResult` after ``r`` and ``seed_rows``.
@@ -176,7 +178,9 @@ class ClusterSweep(_SweepResult):
             ``"x"``, ``"y"``, ``"z"`` or ``0 .. dim - 1``; ``None``: any axis
             (periodic axes never span); an empty sequence gives all false.
         """
-        return self.span[:, :, list(span_axes(axes, self.dim, "ClusterSweep.spans"))].any(axis=2)
+        return np.asarray(
+            self.span[:, :, list(span_axes(axes, self.dim, "ClusterSweep.spans"))].any(axis=2)
+        )
 
     def sums(self, axes=None) -> SweepSums:
         """The per-r sums of this sweep (what :meth:`LinearityNetwork.accumulate` gives without
@@ -270,14 +274,16 @@ class SumsAccumulator:
 
     def __init__(self, n_levels: int, axes: tuple):
         self.axes = tuple(axes)
-        self.sums = {k: np.zeros(n_levels, np.int64) for k in self.INT}
+        self.sums: dict[str, np.ndarray] = {k: np.zeros(n_levels, np.int64) for k in self.INT}
         self.sums.update({k: np.zeros(n_levels) for k in self.FLOAT})
 
     def _fold(self, name: str, block: np.ndarray) -> None:
         if name in self.INT:
             self.sums[name] += block.sum(axis=0, dtype=np.int64)
         elif block.shape[0]:
-            self.sums[name] = np.cumsum(np.concatenate([self.sums[name][None, :], block]), axis=0)[-1]
+            self.sums[name] = np.cumsum(np.concatenate([self.sums[name][None, :], block]), axis=0)[
+                -1
+            ]
 
     def add(self, arrays: dict) -> None:
         ic = arrays["is_cluster"]
@@ -296,10 +302,20 @@ class SumsAccumulator:
         self._fold("fn_pooled_sum", np.where(ic, arrays["fn_sum"], 0.0))
         self._fold("size_pooled", np.where(ic, arrays["size"], 0))
 
-    def result(self, r, seed_rows, union_contacts, union_fn, union_particles, forces, shared_root) -> SweepSums:
-        return SweepSums(r=r, seed_rows=seed_rows, axes=self.axes, **self.sums, union_contacts=union_contacts,
-                         union_fn=union_fn, union_particles=union_particles, forces=bool(forces),
-                         shared_root=int(shared_root))
+    def result(
+        self, r, seed_rows, union_contacts, union_fn, union_particles, forces, shared_root
+    ) -> SweepSums:
+        return SweepSums(
+            r=r,
+            seed_rows=seed_rows,
+            axes=self.axes,
+            **self.sums,
+            union_contacts=union_contacts,
+            union_fn=union_fn,
+            union_particles=union_particles,
+            forces=bool(forces),
+            shared_root=int(shared_root),
+        )
 
 
 # ------------------------------------------------------ step 1: level graph
@@ -426,7 +442,9 @@ def no_shared_reach(nv: int, m: int, n_part: int, pos: np.ndarray) -> SharedReac
     return SharedReach(-1, fz, fz, np.zeros(m, np.int32), np.zeros(n_part, np.int32), None, pos)
 
 
-def shared_reach(built, lg: LevelGraph, z: int, pos: np.ndarray, unwrap: bool, n_part: int) -> SharedReach:
+def shared_reach(
+    built, lg: LevelGraph, z: int, pos: np.ndarray, unwrap: bool, n_part: int
+) -> SharedReach:
     """The searches from ``z`` and ``rev(z)`` that every seed entering z's component shares."""
     indptr, dst, lev, K = lg
     nv = lg.n_vertices
@@ -468,15 +486,18 @@ class UnionLevels:
 
     def totals(self, fn: np.ndarray, n_levels: int):
         """``(union_contacts, union_fn, union_particles)`` per level 1 .. n_levels."""
-        return (suffix(self.contact, n_levels)[1:], suffix(self.contact, n_levels, fn)[1:],
-                suffix(self.particle, n_levels)[1:])
+        return (
+            suffix(self.contact, n_levels)[1:],
+            suffix(self.contact, n_levels, fn)[1:],
+            suffix(self.particle, n_levels)[1:],
+        )
 
 
 @dataclass
 class Sweep:
     """Everything a block of seeds needs: the level graph, positions, forces, walls, the shared reach."""
 
-    built: object
+    built: Any  # graph._build.BuiltGraph: the network's arrays
     lg: LevelGraph
     pos: np.ndarray  #: particle positions relative to the box centre
     unwrap: bool
@@ -501,7 +522,9 @@ def prepare(snapshot, built, wallbits, r_grid, *, share_giant: bool, any_seeds: 
         shared = shared_reach(built, lg, z, pos, unwrap, n_part)
     else:
         shared = no_shared_reach(lg.n_vertices, built.rows.size, n_part, pos)
-    return Sweep(built, lg, pos, unwrap, fn, np.where(np.isnan(fn), 0.0, fn), wallbits, snapshot.dim, shared)
+    return Sweep(
+        built, lg, pos, unwrap, fn, np.where(np.isnan(fn), 0.0, fn), wallbits, snapshot.dim, shared
+    )
 
 
 class SeedSums(NamedTuple):
@@ -522,15 +545,48 @@ class SeedSums(NamedTuple):
 def run_kernel(sw: Sweep, seed_q: np.ndarray, union: UnionLevels) -> SeedSums:
     """One bottleneck search per seed (:func:`~contactnet.graph._kernels.cluster_levels`)."""
     S, K, dim = seed_q.size, sw.lg.n_levels, sw.dim
-    out = SeedSums(np.zeros((S, K + 1), np.int64), np.zeros((S, K + 1), np.int64), np.zeros((S, K + 1)),
-                   np.zeros((S, K + 1, dim)), np.zeros((S, K + 1)), np.zeros((S, 2 * dim), np.int32),
-                   np.zeros(S, np.int32), np.zeros(S, np.int32), np.zeros(S, np.int64), np.zeros((S, dim)))
+    out = SeedSums(
+        np.zeros((S, K + 1), np.int64),
+        np.zeros((S, K + 1), np.int64),
+        np.zeros((S, K + 1)),
+        np.zeros((S, K + 1, dim)),
+        np.zeros((S, K + 1)),
+        np.zeros((S, 2 * dim), np.int32),
+        np.zeros(S, np.int32),
+        np.zeros(S, np.int32),
+        np.zeros(S, np.int64),
+        np.zeros((S, dim)),
+    )
     if S:
         sh, bg = sw.shared, sw.built
-        cluster_levels(*sw.lg, seed_q, bg.head, bg.disp, sw.pos, sw.unwrap,
-                       sw.fn_k, sw.wallbits, dim, sh.fz, sh.glevel, sh.rc, sh.pr, sh.used,
-                       out.size, out.n_particles, out.fn, out.sx, out.sxx, out.wall_levels, out.seed_level,
-                       out.hit, out.hit_vertex, out.hit_pos, union.contact, union.particle)
+        cluster_levels(
+            *sw.lg,
+            seed_q,
+            bg.head,
+            bg.disp,
+            sw.pos,
+            sw.unwrap,
+            sw.fn_k,
+            sw.wallbits,
+            dim,
+            sh.fz,
+            sh.glevel,
+            sh.rc,
+            sh.pr,
+            sh.used,
+            out.size,
+            out.n_particles,
+            out.fn,
+            out.sx,
+            out.sxx,
+            out.wall_levels,
+            out.seed_level,
+            out.hit,
+            out.hit_vertex,
+            out.hit_pos,
+            union.contact,
+            union.particle,
+        )
     return out
 
 
@@ -555,8 +611,11 @@ def add_shared(sw: Sweep, sums: SeedSums, union: UnionLevels) -> None:
         # (exact whenever the cluster does not wrap around the box).
         shift = np.where(hit[:, None] > 0, sums.hit_pos - sh.upz[sums.hit_vertex], 0.0)  # (S, dim)
         sx = R_sx[None, :, :] + R_np[None, :, None] * shift[:, None, :]
-        sxx = (R_sxx[None, :] + 2 * np.einsum("kd,sd->sk", R_sx, shift)
-               + R_np[None, :] * (shift**2).sum(axis=1)[:, None])
+        sxx = (
+            R_sxx[None, :]
+            + 2 * np.einsum("kd,sd->sk", R_sx, shift)
+            + R_np[None, :] * (shift**2).sum(axis=1)[:, None]
+        )
         sums.sx[...] += inR[:, :, None] * sx
         sums.sxx[...] += inR * sxx
     H = int(hit.max()) if hit.size else 0
@@ -600,28 +659,49 @@ def seed_block(sw: Sweep, seed_q: np.ndarray, union: UnionLevels) -> dict:
 def _union_result(sw: Sweep, union: UnionLevels) -> dict:
     u_contacts, u_fn, u_particles = union.totals(sw.fn, sw.lg.n_levels)
     forces = not (sw.fn.size and np.isnan(sw.fn).all())
-    return {"union_contacts": u_contacts, "union_fn": u_fn, "union_particles": u_particles,
-            "forces": bool(forces), "shared_root": sw.shared.root}
+    return {
+        "union_contacts": u_contacts,
+        "union_fn": u_fn,
+        "union_particles": u_particles,
+        "forces": bool(forces),
+        "shared_root": sw.shared.root,
+    }
 
 
-def run_sweep(snapshot, built, wallbits, r_grid: np.ndarray, seed_q: np.ndarray, *,
-              share_giant: bool = True) -> ClusterSweep:
+def run_sweep(
+    snapshot, built, wallbits, r_grid: np.ndarray, seed_q: np.ndarray, *, share_giant: bool = True
+) -> ClusterSweep:
     """All three steps for the seeds at positions ``seed_q`` and the ascending, unique ``r_grid``."""
     seed_q = np.asarray(seed_q, dtype=np.int64)
-    sw = prepare(snapshot, built, wallbits, r_grid, share_giant=share_giant, any_seeds=seed_q.size > 0)
+    sw = prepare(
+        snapshot, built, wallbits, r_grid, share_giant=share_giant, any_seeds=seed_q.size > 0
+    )
     union = UnionLevels(built.rows.size, snapshot.n_particles)
     arrays = seed_block(sw, seed_q, union)
-    return ClusterSweep(r=r_grid, seed_rows=built.rows[seed_q], **arrays, **_union_result(sw, union))
+    return ClusterSweep(
+        r=r_grid, seed_rows=built.rows[seed_q], **arrays, **_union_result(sw, union)
+    )
 
 
-def run_accumulate(snapshot, built, wallbits, r_grid: np.ndarray, seed_q: np.ndarray, axes: tuple, *,
-                   share_giant: bool = True, block: int | None = None) -> SweepSums:
+def run_accumulate(
+    snapshot,
+    built,
+    wallbits,
+    r_grid: np.ndarray,
+    seed_q: np.ndarray,
+    axes: tuple,
+    *,
+    share_giant: bool = True,
+    block: int | None = None,
+) -> SweepSums:
     """:func:`run_sweep` folded into per-r sums block by block (``block`` seeds, default ``SEED_BLOCK``)."""
     seed_q = np.asarray(seed_q, dtype=np.int64)
     block = SEED_BLOCK if block is None else max(1, int(block))
-    sw = prepare(snapshot, built, wallbits, r_grid, share_giant=share_giant, any_seeds=seed_q.size > 0)
+    sw = prepare(
+        snapshot, built, wallbits, r_grid, share_giant=share_giant, any_seeds=seed_q.size > 0
+    )
     union = UnionLevels(built.rows.size, snapshot.n_particles)
     acc = SumsAccumulator(r_grid.size, axes)
     for start in range(0, seed_q.size, block):
-        acc.add(seed_block(sw, seed_q[start:start + block], union))
+        acc.add(seed_block(sw, seed_q[start : start + block], union))
     return acc.result(r_grid, built.rows[seed_q], **_union_result(sw, union))

@@ -324,7 +324,11 @@ def read(
     if fmt.name == "parquet" and not opts and free_surface in (None, False):
         return open_dataset(path)
     first = _first_path(path)
-    prov: dict[str, Any] = {"engine": fmt.engine or fmt.name, "format": fmt.name, "source_files": [str(first)]}
+    prov: dict[str, Any] = {
+        "engine": fmt.engine or fmt.name,
+        "format": fmt.name,
+        "source_files": [str(first)],
+    }
     for key in ("particles", "input_script", "wall_contacts"):
         if opts.get(key):
             prov["source_files"].append(str(opts[key]))

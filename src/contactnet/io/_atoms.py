@@ -240,7 +240,9 @@ def particle_matcher(
     )
 
 
-def static_from_blocks(paths: list[str], dim_hint, allow_truncated: bool = False) -> np.ndarray | None:
+def static_from_blocks(
+    paths: list[str], dim_hint, allow_truncated: bool = False
+) -> np.ndarray | None:
     """Ids that keep their position in every particle frame (``walls="auto"``)."""
 
     def frames():

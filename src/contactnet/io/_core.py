@@ -493,7 +493,11 @@ def check_against_particles(
         return
     k = np.flatnonzero(bad)
     tol = np.broadcast_to(tol, bad.shape)
-    line = (lambda r: first_line + int(rows[r])) if rows is not None else (lambda r: first_line + int(r))
+    line = (
+        (lambda r: first_line + int(rows[r]))
+        if rows is not None
+        else (lambda r: first_line + int(r))
+    )
     shown = "; ".join(
         f"({i[r]}, {j[r]}) at line {line(r)}: {found[r]:.9g} here, {expected[r]:.9g} from the "
         f"particles (tolerance {tol[r]:.2g})"

@@ -26,9 +26,20 @@ __all__ = ["from_mdanalysis"]
 _WHO = "from_mdanalysis"
 
 
-def from_mdanalysis(universe, frame: int = 0, *, radius, contacts=None, walls=None, periodic=False,
-                    origin=None, dim: int | None = None, tolerance: float = 0.0, columns=None,
-                    input_script=None) -> Snapshot:
+def from_mdanalysis(
+    universe,
+    frame: int = 0,
+    *,
+    radius,
+    contacts=None,
+    walls=None,
+    periodic=False,
+    origin=None,
+    dim: int | None = None,
+    tolerance: float = 0.0,
+    columns=None,
+    input_script=None,
+) -> Snapshot:
     """One frame of an MDAnalysis universe as a Snapshot.
 
     Parameters
@@ -97,10 +108,19 @@ def from_mdanalysis(universe, frame: int = 0, *, radius, contacts=None, walls=No
     mda = require_mdanalysis(_WHO)
     atoms = universe.atoms if isinstance(universe, mda.Universe) else universe
     if not isinstance(atoms, mda.AtomGroup):
-        raise bad("universe", _WHO, "an MDAnalysis Universe or AtomGroup", type(universe).__name__,
-                  cls=TypeError)
+        raise bad(
+            "universe",
+            _WHO,
+            "an MDAnalysis Universe or AtomGroup",
+            type(universe).__name__,
+            cls=TypeError,
+        )
     traj = atoms.universe.trajectory
-    if isinstance(frame, bool) or not isinstance(frame, numbers.Integral) or not 0 <= frame < len(traj):
+    if (
+        isinstance(frame, bool)
+        or not isinstance(frame, numbers.Integral)
+        or not 0 <= frame < len(traj)
+    ):
         raise bad("frame", _WHO, f"a frame index in [0, {len(traj) - 1}]", frame)
     ts = traj[int(frame)]
     if str(getattr(traj, "lammps_coordinate_convention", "")).startswith("scaled"):
@@ -123,19 +143,28 @@ def from_mdanalysis(universe, frame: int = 0, *, radius, contacts=None, walls=No
     dims = ts.dimensions
     if dims is None or np.any(np.asarray(dims[:3]) <= 0):
         if per.any():
-            raise DataError(f"{_WHO}: the universe has no box, so no axis can be periodic. Got periodic={periodic!r}.")
+            raise DataError(
+                f"{_WHO}: the universe has no box, so no axis can be periodic. Got periodic={periodic!r}."
+            )
         lo = (x - r[:, None]).min(axis=0) if n else np.zeros(3)
         hi = (x + r[:, None]).max(axis=0) if n else np.ones(3)
         box = Box(lo[:dim], hi[:dim])
     else:
         box = box_from_dimensions(dims, np.zeros(3) if origin is None else origin, per, dim)
 
-    parts = {"id": np.asarray(atoms.ids, dtype=np.int64) if hasattr(atoms, "ids") else atoms.indices + 1,
-             "type": _numeric_types(atoms, n), "radius": r}
+    parts = {
+        "id": np.asarray(atoms.ids, dtype=np.int64)
+        if hasattr(atoms, "ids")
+        else atoms.indices + 1,
+        "type": _numeric_types(atoms, n),
+        "radius": r,
+    }
     for k, a in enumerate("xyz"[:dim]):
         parts[a] = x[:, k]
-    for has, name, cols in ((ts.has_velocities, "velocities", ("vx", "vy", "vz")),
-                            (ts.has_forces, "forces", ("fx", "fy", "fz"))):
+    for has, name, cols in (
+        (ts.has_velocities, "velocities", ("vx", "vy", "vz")),
+        (ts.has_forces, "forces", ("fx", "fy", "fz")),
+    ):
         if has:
             v = np.asarray(getattr(atoms, name), dtype=np.float64)
             for k, c in enumerate(cols[:dim]):
@@ -149,10 +178,17 @@ def from_mdanalysis(universe, frame: int = 0, *, radius, contacts=None, walls=No
         table = contacts
     elif contacts is not None and not (isinstance(contacts, str) and contacts == "overlap"):
         if not isinstance(contacts, str | os.PathLike):
-            raise bad("contacts", _WHO, 'None, "overlap", a path to a LAMMPS dump local or a DataFrame',
-                      type(contacts).__name__, cls=TypeError)
+            raise bad(
+                "contacts",
+                _WHO,
+                'None, "overlap", a path to a LAMMPS dump local or a DataFrame',
+                type(contacts).__name__,
+                cls=TypeError,
+            )
         table = _dump_local_contacts(contacts, step, parts, box, columns, input_script)
-    snap = Snapshot.from_pandas(parts, table, box, frame=step, time=ts.data.get("time"), source=source)
+    snap = Snapshot.from_pandas(
+        parts, table, box, frame=step, time=ts.data.get("time"), source=source
+    )
     if isinstance(contacts, str) and contacts == "overlap":
         snap = find_contacts(snap, tolerance)
     return snap
@@ -179,8 +215,9 @@ def _radii(atoms, ts, radius, n: int) -> np.ndarray:
         try:
             r = np.asarray(radius, dtype=np.float64).ravel()
         except (TypeError, ValueError):
-            raise bad("radius", _WHO, "a number, an array or an attribute name", radius,
-                      cls=TypeError) from None
+            raise bad(
+                "radius", _WHO, "a number, an array or an attribute name", radius, cls=TypeError
+            ) from None
     if r.shape != (n,):
         raise bad("radius", _WHO, f"one value per atom ({n})", f"{r.size} values")
     return r
@@ -222,5 +259,7 @@ def _dump_local_contacts(path, step: int, parts: dict, box, columns, input_scrip
         _ensure_required(block, kw, _HINT)
         return _local_frame(block, kw, parts, box, granular)
     shown = ", ".join(map(str, seen[:6])) + (", ..." if len(seen) > 6 else "")
-    raise DataError(f"{_WHO}: the dump local {str(path)!r} has no frame of timestep {step} "
-                    f"(it has {shown or 'none'}).")
+    raise DataError(
+        f"{_WHO}: the dump local {str(path)!r} has no frame of timestep {step} "
+        f"(it has {shown or 'none'})."
+    )

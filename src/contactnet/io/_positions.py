@@ -42,12 +42,22 @@ def positions_format(fmt: ReaderFormat, contacts, opts: dict) -> ReaderFormat:
     if contacts != "overlap":
         raise bad("contacts", "read", 'None (path is a contact file) or "overlap"', contacts)
     if fmt.name not in _POSITION_FORMATS:
-        raise bad("contacts", "read", f'None for format {fmt.name!r} ("overlap" reads the dump custom '
-                  "of LAMMPS or LIGGGHTS)", contacts)
+        raise bad(
+            "contacts",
+            "read",
+            f'None for format {fmt.name!r} ("overlap" reads the dump custom '
+            "of LAMMPS or LIGGGHTS)",
+            contacts,
+        )
     for key in ("particles", "columns", "wall_contacts"):
         if opts.get(key) is not None:
-            raise bad(key, "read", 'None with contacts="overlap" (path is then the particles file and '
-                      "the contacts come from the overlaps)", opts[key])
+            raise bad(
+                key,
+                "read",
+                'None with contacts="overlap" (path is then the particles file and '
+                "the contacts come from the overlaps)",
+                opts[key],
+            )
     return ReaderFormat(
         name=fmt.name,
         description=f"{fmt.name} dump custom, contacts from the particle overlaps",
@@ -106,8 +116,9 @@ def iter_read_positions(
                 continue
             parts, box, _ = read_particle_block(b, dim)
             src = f"lammps {os.path.basename(b.path)} (contacts from overlaps)"
-            snap = build_snapshot(parts, None, box, b.where, time=b.time, walls=walls, static=static,
-                                  source=src)
+            snap = build_snapshot(
+                parts, None, box, b.where, time=b.time, walls=walls, static=static, source=src
+            )
             yield find_contacts(snap, tolerance)
     finally:
         blocks.close()

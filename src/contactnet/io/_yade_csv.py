@@ -30,8 +30,15 @@ __all__ = ["BODY_NAMES", "INTERACTION_NAMES", "body_columns", "interaction_colum
 INTERACTION_NAMES = {
     "id1": ("id1", "i", "body1", "b1", "id_1", "i.id1"),
     "id2": ("id2", "j", "body2", "b2", "id_2", "i.id2"),
-    "penetrationDepth": ("penetrationdepth", "pen", "overlap", "un", "delta", "depth",
-                         "i.geom.penetrationdepth"),
+    "penetrationDepth": (
+        "penetrationdepth",
+        "pen",
+        "overlap",
+        "un",
+        "delta",
+        "depth",
+        "i.geom.penetrationdepth",
+    ),
     "normal": ("normal", "n", "i.geom.normal"),
     "contactPoint": ("contactpoint", "cp", "c", "contact_point", "i.geom.contactpoint"),
     "normalForce": ("normalforce", "fn", "normal_force", "forcen", "i.phys.normalforce"),
@@ -92,7 +99,9 @@ def read_table(where: Where, raw: bytes, what: str) -> Table:
             comment = (k, lines[k].lstrip()[1:])
         k += 1
     if k == len(lines):
-        raise where.error(f"expected a {what} with a header line naming its columns; found no rows", 1)
+        raise where.error(
+            f"expected a {what} with a header line naming its columns; found no rows", 1
+        )
     first = lines[k].rstrip("\r")
     lead = re.split(r"[,\t; ]", first.strip(), maxsplit=1)[0].strip('"')
     if _is_number(lead):  # rows start with an id, a header with a name
@@ -112,14 +121,21 @@ def read_table(where: Where, raw: bytes, what: str) -> Table:
     header = [h.strip().strip('"').strip() for h in _split(head, sep)]
     body = [(q, ln.rstrip("\r")) for q, ln in enumerate(lines[start:], start + 1)]
     body = [(q, ln) for q, ln in body if ln.strip() and not ln.lstrip().startswith("#")]
-    split = (lambda ls: list(csv.reader(ls, delimiter=sep))) if sep else (lambda ls: [s.split() for s in ls])
+    split = (
+        (lambda ls: list(csv.reader(ls, delimiter=sep)))
+        if sep
+        else (lambda ls: [s.split() for s in ls])
+    )
     try:
         rows = split([ln for _, ln in body])
     except csv.Error as e:
         raise where.error(f"cannot split the rows of the {what}: {e}", header_line + 1) from None
     at = np.array([q for q, _ in body], dtype=np.int64)
     if len(rows) != len(at):  # a quoted cell spanning lines
-        raise where.error(f"expected one row per line in the {what} (a quoted cell spans lines?)", header_line + 1)
+        raise where.error(
+            f"expected one row per line in the {what} (a quoted cell spans lines?)",
+            header_line + 1,
+        )
     return Table(header, rows, at, header_line, sep)
 
 
@@ -185,7 +201,11 @@ def _map_header(where: Where, t: Table, columns, names: dict, vectors: dict, wha
     if ncols == len(header) + 2 * len(whole) and whole:
         wide: list[tuple[str, int | None] | None] = []
         for g in got:
-            wide.extend([(g[0], q) for q in range(3)] if g is not None and g[1] is None and g[0] in vectors else [g])
+            wide.extend(
+                [(g[0], q) for q in range(3)]
+                if g is not None and g[1] is None and g[0] in vectors
+                else [g]
+            )
         got = wide
         header = [h for k, h in enumerate(t.header) for _ in range(3 if k in whole else 1)]
     for r, q in zip(t.rows, t.lines, strict=True):
@@ -220,7 +240,12 @@ def _numbers(where: Where, t: Table, k: int, name: str) -> np.ndarray:
         for c, q in zip(cells, t.lines, strict=True):
             if not _is_number(c) and c.lower() not in ("true", "false"):
                 raise where.error(f"expected a number, found {c[:40]!r}", int(q), name) from None
-        v = np.array([1.0 if c.lower() == "true" else 0.0 if c.lower() == "false" else float(c) for c in cells])
+        v = np.array(
+            [
+                1.0 if c.lower() == "true" else 0.0 if c.lower() == "false" else float(c)
+                for c in cells
+            ]
+        )
     if len(v):
         check_finite(v[:, None], where, int(t.lines[0]), [name])
     return v
@@ -316,8 +341,11 @@ def body_columns(where: Where, raw: bytes, columns=None) -> tuple[dict, int, flo
         raise _missing(where, t, what, need, BODY_NAMES, BODY_VECTORS, t.header_line)
     _z_and_complete(where, t, cols, BODY_VECTORS, BODY_VECTORS, what)
     fixed = None
-    for q, is_fixed in (("dynamic", lambda v: v == 0), ("fixed", lambda v: v != 0),
-                        ("blockedDOFs", lambda v: v.astype(bool))):
+    for q, is_fixed in (
+        ("dynamic", lambda v: v == 0),
+        ("fixed", lambda v: v != 0),
+        ("blockedDOFs", lambda v: v.astype(bool)),
+    ):
         if q in cols:
             f = is_fixed(cols.pop(q))
             fixed = f if fixed is None else fixed | f

@@ -23,15 +23,21 @@ def peri_cell(where: Where, points: np.ndarray, line: int) -> np.ndarray:
     """``hSize`` (3 x 3, columns the cell vectors) from the 8 vertices ``exportPeriodicCell`` writes."""
     if points.shape != (8, 3):
         raise where.error(
-            f"expected the 8 vertices of VTKExporter.exportPeriodicCell, found {len(points)} points", line
+            f"expected the 8 vertices of VTKExporter.exportPeriodicCell, found {len(points)} points",
+            line,
         )
     # vertices hSize * (0,0,1), (0,1,1), (1,1,1), (1,0,1), (0,0,0), (0,1,0), (1,1,0), (1,0,0)
     h = np.column_stack([points[7], points[5], points[0]])
-    corner = np.array([[0, 0, 1], [0, 1, 1], [1, 1, 1], [1, 0, 1], [0, 0, 0], [0, 1, 0], [1, 1, 0], [1, 0, 0]])
+    corner = np.array(
+        [[0, 0, 1], [0, 1, 1], [1, 1, 1], [1, 0, 1], [0, 0, 0], [0, 1, 0], [1, 1, 0], [1, 0, 0]]
+    )
     expect = corner @ h.T
     scale = max(float(np.abs(h).max()), 1e-300)
     if np.abs(expect - points).max() > 1e-5 * scale or np.any(np.diag(h) <= 0):
-        raise where.error("the 8 points are not the vertices of a periodic cell as exportPeriodicCell writes them", line)
+        raise where.error(
+            "the 8 points are not the vertices of a periodic cell as exportPeriodicCell writes them",
+            line,
+        )
     return h
 
 
@@ -68,7 +74,9 @@ def match_end_points(
 
     n = len(p1)
     if not len(x):
-        raise where.error("the interactions have end points but the spheres export has no spheres", first_line)
+        raise where.error(
+            "the interactions have end points but the spheres export has no spheres", first_line
+        )
     pts = np.concatenate([p1, p2]) if n else np.empty((0, 3))
     # each coordinate printed with %g is within eps |value| of the double: an end point and
     # its sphere (the same double, or it shifted by a whole cell vector) differ by at most

@@ -343,7 +343,9 @@ def read_interactions(path: str, columns=None) -> tuple[dict, dict]:
     return _read_interactions(_where(path), columns=columns)
 
 
-def _read_interactions(where: Where, allow_truncated: bool = False, columns=None) -> tuple[dict, dict]:
+def _read_interactions(
+    where: Where, allow_truncated: bool = False, columns=None
+) -> tuple[dict, dict]:
     raw = _read_text(where, allow_truncated)
     if raw.lstrip().startswith(b"# vtk DataFile"):
         return _vtk_interactions(where, raw)
@@ -549,7 +551,9 @@ def iter_read_yade(
 
         def pos():
             for k, p in enumerate(ppaths):
-                s = _read_spheres(dataclasses.replace(_where(p), frame=k), allow_truncated, columns)
+                s = _read_spheres(
+                    dataclasses.replace(_where(p), frame=k), allow_truncated, columns
+                )
                 yield s["id"], np.column_stack([s["x"], s["y"], s["z"]])
 
         static = static_ids(pos())
@@ -567,8 +571,9 @@ def iter_read_yade(
             continue
         parts = _read_spheres(Where(pp, FMT, k, frame, step="iteration"), allow_truncated, columns)
         if cpaths[k] is not None and "hSize" not in meta:
-            meta["periodic"], meta["hSize"] = [1.0], list(
-                _read_cell(Where(cpaths[k], FMT, k, frame, step="iteration")).ravel()
+            meta["periodic"], meta["hSize"] = (
+                [1.0],
+                list(_read_cell(Where(cpaths[k], FMT, k, frame, step="iteration")).ravel()),
             )
         if cons_raw.get("_noids"):
             _ids_from_end_points(where, cons_raw, parts, meta, box)
@@ -636,10 +641,14 @@ def _read_cell(where: Where) -> np.ndarray:
     """``hSize`` of a ``VTKExporter.exportPeriodicCell`` file."""
     raw = _read_text(where)
     if not raw.lstrip().startswith(b"# vtk DataFile"):
-        raise where.error("expected a VTKExporter.exportPeriodicCell file ('# vtk DataFile' first line)", 1)
+        raise where.error(
+            "expected a VTKExporter.exportPeriodicCell file ('# vtk DataFile' first line)", 1
+        )
     sec = _vtk_sections(where, raw)
     if "points" not in sec:
-        raise where.error("expected the POINTS of the cell's 8 vertices (VTKExporter.exportPeriodicCell)")
+        raise where.error(
+            "expected the POINTS of the cell's 8 vertices (VTKExporter.exportPeriodicCell)"
+        )
     h = peri_cell(where, sec["points"], sec["points_line"])
     if np.any(h - np.diag(np.diag(h)) != 0):
         raise where.error(
@@ -669,16 +678,25 @@ def _ids_from_end_points(where, c, parts, meta, box_opt) -> None:
         cell = (np.zeros(3), np.diag(h).copy())
     x = np.column_stack([parts[a] for a in "xyz"])
     hint = (
-        "" if cell is not None else
-        "; in a periodic run give the cell: the VTKExporter.exportPeriodicCell file of the same "
+        ""
+        if cell is not None
+        else "; in a periodic run give the cell: the VTKExporter.exportPeriodicCell file of the same "
         "iteration beside the interactions file (the name with '-periCell-' for '-intrs-') or as "
         "cell=, or box="
     )
     c["id1"], c["id2"] = (
         v.astype(np.float64)
         for v in match_end_points(
-            where, c["_p1"], c["_p2"], c["_line"], c["_points_line"], x, parts["id"],
-            max(parts[POS_EPS], 0.5e-5), cell, hint,  # the end points: %g
+            where,
+            c["_p1"],
+            c["_p2"],
+            c["_line"],
+            c["_points_line"],
+            x,
+            parts["id"],
+            max(parts[POS_EPS], 0.5e-5),
+            cell,
+            hint,  # the end points: %g
         )
     )
 
@@ -907,8 +925,15 @@ def _check_penetration(where, first_line, cons, parts, box, dim, rows, dt) -> No
     else:
         tol = tol + NORMAL_LAG_TOL * rsum
     check_against_particles(
-        where, first_line, cons["i"], cons["j"], pen, expected, tol * (1 + 1e-9),
-        "penetrationDepth", rows=rows,
+        where,
+        first_line,
+        cons["i"],
+        cons["j"],
+        pen,
+        expected,
+        tol * (1 + 1e-9),
+        "penetrationDepth",
+        rows=rows,
     )
 
 

@@ -95,7 +95,15 @@ def percolation_probability(results, ax=None, *, labels=None, r_c=None, collapse
     ax = _axes(ax)
     for lab, res in _labelled(results, labels):
         t = _table(res)
-        ax.errorbar(t["r"], t["P"], yerr=t.get("P_err"), fmt="o-", ms=2.5, elinewidth=0.6, label=lab or None)
+        ax.errorbar(
+            t["r"],
+            t["P"],
+            yerr=t.get("P_err"),
+            fmt="o-",
+            ms=2.5,
+            elinewidth=0.6,
+            label=lab or None,
+        )
     if r_c is not None and np.isfinite(r_c):
         ax.axvline(r_c, ls="--", c="k", lw=0.8, label=f"$r_c$ = {r_c:.3f}")
     if collapse is not None:
@@ -124,7 +132,7 @@ def cluster_size(results, ax=None, *, labels=None, column: str = "S"):
     for lab, res in _labelled(results, labels):
         t = _table(res)
         ok = (t[column] > 0).to_numpy()
-        line, = ax.plot(t["r"][ok], t[column][ok], "o-", ms=2.5, label=lab or None)
+        (line,) = ax.plot(t["r"][ok], t[column][ok], "o-", ms=2.5, label=lab or None)
         err = t[f"{column}_err"][ok] if f"{column}_err" in t else None
         _band(ax, t["r"][ok], t[column][ok], err, line.get_color())
     ax.set_xlabel(R_LABEL)
@@ -151,9 +159,11 @@ def mean_force(result, ax=None, *, rg: bool = True):
     """
     ax = _axes(ax)
     c = result.curve
-    for col, smooth, lab, mk in (("fn_mean", "fn_smooth", "random seeds", "s"),
-                                 ("fn_mean_strong", "fn_smooth_strong", r"seeds with $F_n \geq \langle F_n\rangle$", "o")):
-        line, = ax.plot(c["r"], c[col] / result.fn_all, mk, ms=2.5, label=lab, zorder=3)
+    for col, smooth, lab, mk in (
+        ("fn_mean", "fn_smooth", "random seeds", "s"),
+        ("fn_mean_strong", "fn_smooth_strong", r"seeds with $F_n \geq \langle F_n\rangle$", "o"),
+    ):
+        (line,) = ax.plot(c["r"], c[col] / result.fn_all, mk, ms=2.5, label=lab, zorder=3)
         ax.plot(c["r"], c[smooth] / result.fn_all, "-", color=line.get_color(), lw=0.9, zorder=3)
         err = c[f"{col}_err"] / result.fn_all if f"{col}_err" in c else None
         _band(ax, c["r"], c[col] / result.fn_all, err, line.get_color())
@@ -203,8 +213,15 @@ def force_correlation(result, ax=None, *, fit: str | None = "power", d: float | 
     for r, g in result.bins.groupby("r", dropna=False, sort=True):
         pos = (g["C"] > 0).to_numpy()
         err = g["C_err"].to_numpy(dtype=float)[pos] if "C_err" in g else None
-        cont = ax.errorbar(g["l"].to_numpy(dtype=float)[pos] / scale, g["C"].to_numpy(dtype=float)[pos], yerr=err, fmt="o", ms=2.5, elinewidth=0.6,
-                           label=f"$r$ = {r:.3g}")
+        cont = ax.errorbar(
+            g["l"].to_numpy(dtype=float)[pos] / scale,
+            g["C"].to_numpy(dtype=float)[pos],
+            yerr=err,
+            fmt="o",
+            ms=2.5,
+            elinewidth=0.6,
+            label=f"$r$ = {r:.3g}",
+        )
         pts = cont.lines[0]
         ax.set_xscale("log")
         ax.set_yscale("log")
@@ -215,9 +232,14 @@ def force_correlation(result, ax=None, *, fit: str | None = "power", d: float | 
             if p and pos.any() and np.all(np.isfinite(list(p.values()))):
                 lf = np.geomspace(g["l"][pos].min(), g["l"][pos].max(), 50)
                 fun = _powerlaw if fit == "power" else _exponential
-                lab = f"$a l^b$, $b$ = {p.get('b', np.nan):.3g}" if fit == "power" else \
-                    f"$a e^{{-l/\\xi}}$, $\\xi$ = {p.get('xi', np.nan) / scale:.3g}"
-                ax.plot(lf / scale, fun(lf, *p.values()), "-", lw=0.9, color=pts.get_color(), label=lab)
+                lab = (
+                    f"$a l^b$, $b$ = {p.get('b', np.nan):.3g}"
+                    if fit == "power"
+                    else f"$a e^{{-l/\\xi}}$, $\\xi$ = {p.get('xi', np.nan) / scale:.3g}"
+                )
+                ax.plot(
+                    lf / scale, fun(lf, *p.values()), "-", lw=0.9, color=pts.get_color(), label=lab
+                )
     _plain_log_ticks(ax.xaxis)
     ax.set_xlabel("$l/d$" if d else "$l$")
     ax.set_ylabel(r"$C_F(l)$")
@@ -226,7 +248,9 @@ def force_correlation(result, ax=None, *, fit: str | None = "power", d: float | 
 
 
 @styled
-def force_distribution(table, ax=None, *, column: str = "P", xlabel: str = r"$F_n / \langle F_n \rangle$"):
+def force_distribution(
+    table, ax=None, *, column: str = "P", xlabel: str = r"$F_n / \langle F_n \rangle$"
+):
     """P(F_n/<F_n>, r) on a log axis, one curve per r (Fig. 3c).
 
     ``table`` is the frame of :func:`contactnet.force_distribution` (or the
@@ -240,7 +264,9 @@ def force_distribution(table, ax=None, *, column: str = "P", xlabel: str = r"$F_
     for r, g in t.groupby("r", dropna=False, sort=False):
         lab = "all contacts" if not np.isfinite(r) else f"$r$ = {r:.3g}"
         pos = (g[column] > 0).to_numpy()
-        line, = ax.plot(g["x"][pos], g[column][pos], next(styles), ms=2.5, mfc="none", mew=0.7, label=lab)
+        (line,) = ax.plot(
+            g["x"][pos], g[column][pos], next(styles), ms=2.5, mfc="none", mew=0.7, label=lab
+        )
         err = g[f"{column}_err"][pos] if f"{column}_err" in g else None
         _band(ax, g["x"][pos], g[column][pos], err, line.get_color())
     ax.set_xlabel(xlabel)
@@ -272,15 +298,26 @@ def cluster_orientation(table, ax=None, *, angle: str = "theta"):
     styles = iter(["-", "-.", ":", "-"] * 10)
     for (kind, r), g in t.groupby(["kind", "r"], dropna=False, sort=False):
         th, P = g["mid"].to_numpy(), g["P"].to_numpy()
-        if polar_3d:  # θ from z on both sides of the vertical, and the lower half for a closed rose
-            th, P = np.r_[th, np.pi - th[::-1], np.pi + th, 2 * np.pi - th[::-1]], np.r_[P, P[::-1], P, P[::-1]]
+        if (
+            polar_3d
+        ):  # θ from z on both sides of the vertical, and the lower half for a closed rose
+            th, P = (
+                np.r_[th, np.pi - th[::-1], np.pi + th, 2 * np.pi - th[::-1]],
+                np.r_[P, P[::-1], P, P[::-1]],
+            )
         elif full:
             th, P = np.r_[th, th + np.pi], np.r_[P, P]
         th, P = np.r_[th, th[:1]], np.r_[P, P[:1]]
         contacts = kind == "contacts"
         lab = "contact normals" if contacts else f"clusters, $r$ = {r:.3g}"
-        ax.plot(th, P, lw=0.8 if contacts else 1.1, ls="--" if contacts else next(styles),
-                color="0.35" if contacts else None, label=lab)
+        ax.plot(
+            th,
+            P,
+            lw=0.8 if contacts else 1.1,
+            ls="--" if contacts else next(styles),
+            color="0.35" if contacts else None,
+            label=lab,
+        )
     if polar_3d:
         ax.set_theta_zero_location("N")
         ax.set_theta_direction(-1)
@@ -309,14 +346,24 @@ def wall_profile(table, ax=None):
     t = _table(table)
     y = t["depth"] if "depth" in t else t["z"]
     c1, c2 = OKABE_ITO[2], OKABE_ITO[0]
-    ax.errorbar(t["theta_deg"], y, xerr=np.degrees(t["theta_sem"]) if "theta_sem" in t else None,
-                fmt="o-", ms=2.5, elinewidth=0.6, color=c1, label=r"$\theta$")
+    ax.errorbar(
+        t["theta_deg"],
+        y,
+        xerr=np.degrees(t["theta_sem"]) if "theta_sem" in t else None,
+        fmt="o-",
+        ms=2.5,
+        elinewidth=0.6,
+        color=c1,
+        label=r"$\theta$",
+    )
     ax.set_xlabel(r"$\theta$ (degrees)", color=c1)
     ax.set_ylabel("depth $h$" if "depth" in t else "$z$")
     if "depth" in t:
         ax.invert_yaxis()
     ax2 = ax.twiny()
-    ax2.errorbar(t["sigma"], y, xerr=t.get("sigma_sem"), fmt="s-", ms=2.5, elinewidth=0.6, color=c2)
+    ax2.errorbar(
+        t["sigma"], y, xerr=t.get("sigma_sem"), fmt="s-", ms=2.5, elinewidth=0.6, color=c2
+    )
     ax2.set_xlabel(r"$\sigma_{yz}$", color=c2)
     return ax
 
@@ -331,7 +378,7 @@ def max_linearity(result, ax=None):
     t = _table(result)
     ax.plot(t["F_rel"], t["P_F"], "s-", ms=2.5, label=r"$P_F$")
     if "r_m" in t:
-        line, = ax.plot(t["F_rel"], t["r_m"], "o-", ms=2.5, label=r"$r_m$")
+        (line,) = ax.plot(t["F_rel"], t["r_m"], "o-", ms=2.5, label=r"$r_m$")
         _band(ax, t["F_rel"], t["r_m"], t.get("r_m_std"), line.get_color())
     ax.axhline(0.0, c="0.7", lw=0.5)
     ax.set_xlabel(r"$F / \langle F_n \rangle$")
@@ -374,7 +421,9 @@ def scaling(result, kind: str = "collapse", ax=None, *, legend: bool = True):
         ax.set_xlabel(r"$L^{-1/\nu}$")
         ax.set_ylabel(r"$r_c^{\mathrm{eff}}(L)$")
     else:
-        raise ValueError(f"The 'kind' parameter of scaling must be 'P', 'collapse', 'S' or 'r_eff'. Got {kind!r} instead.")
+        raise ValueError(
+            f"The 'kind' parameter of scaling must be 'P', 'collapse', 'S' or 'r_eff'. Got {kind!r} instead."
+        )
     if legend:
         ax.legend()
     return ax

@@ -32,9 +32,20 @@ def _default_slab(coord, rad, grains):
 
 
 @styled
-def packing(snapshot, ax=None, *, r: float | None = None, highlight=None, slab=None, normal_axis: int | None = None,
-            cmap: str = "viridis", max_width: float = 2.5, colorbar: bool = True, show_walls: bool = True,
-            note: bool = True):
+def packing(
+    snapshot,
+    ax=None,
+    *,
+    r: float | None = None,
+    highlight=None,
+    slab=None,
+    normal_axis: int | None = None,
+    cmap: str = "viridis",
+    max_width: float = 2.5,
+    colorbar: bool = True,
+    show_walls: bool = True,
+    note: bool = True,
+):
     """Draw the packing to scale with contacts as lines whose width and colour follow fn.
 
     Parameters
@@ -117,9 +128,18 @@ def packing(snapshot, ax=None, *, r: float | None = None, highlight=None, slab=N
         width = min(ONE_COLUMN, _MAX_HEIGHT / aspect)  # one column wide, at most _MAX_HEIGHT tall
         ax = new_axes(None, width=width, aspect=aspect)
     face = np.where(wall[keep, None], [[0.35, 0.35, 0.35, 1.0]], [[0.85, 0.85, 0.88, 1.0]])
-    discs = EllipseCollection(2 * rad[keep], 2 * rad[keep], np.zeros(keep.sum()), units="xy",
-                              offsets=xy[keep], offset_transform=ax.transData, facecolors=face,
-                              edgecolors="0.55", linewidths=0.3, zorder=1)
+    discs = EllipseCollection(
+        2 * rad[keep],
+        2 * rad[keep],
+        np.zeros(keep.sum()),
+        units="xy",
+        offsets=xy[keep],
+        offset_transform=ax.transData,
+        facecolors=face,
+        edgecolors="0.55",
+        linewidths=0.3,
+        zorder=1,
+    )
     ax.add_collection(discs)
 
     ci, cj = snapshot.contact_index()
@@ -148,7 +168,9 @@ def packing(snapshot, ax=None, *, r: float | None = None, highlight=None, slab=N
         fn = c["fn"].to_numpy()[seg_rows]
         has_f = snapshot.has_forces
         if has_f:
-            fmax = np.nanmax(fn) or 1.0  # of the contacts shown (a 3-D slab holds a part of the range)
+            fmax = (
+                np.nanmax(fn) or 1.0
+            )  # of the contacts shown (a 3-D slab holds a part of the range)
             widths = 0.2 + (max_width - 0.2) * fn / fmax
             norm = mcolors.Normalize(vmin=0.0, vmax=fmax)
         else:
@@ -158,14 +180,25 @@ def packing(snapshot, ax=None, *, r: float | None = None, highlight=None, slab=N
             h = hl[seg_rows]
             bg = LineCollection(segs[~h], colors="0.6", linewidths=0.4 if has_f else 0.6, zorder=2)
             ax.add_collection(bg)
-            lines = LineCollection(segs[h], linewidths=widths[h], zorder=3,
-                                   cmap=cmap if has_f else None, norm=norm,
-                                   colors=None if has_f else OKABE_ITO[1])
+            lines = LineCollection(
+                segs[h],
+                linewidths=widths[h],
+                zorder=3,
+                cmap=cmap if has_f else None,
+                norm=norm,
+                colors=None if has_f else OKABE_ITO[1],
+            )
             if has_f:
                 lines.set_array(fn[h])
         else:
-            lines = LineCollection(list(segs), linewidths=widths, zorder=3, cmap=cmap if has_f else None,
-                                   norm=norm, colors=None if has_f else "k")
+            lines = LineCollection(
+                list(segs),
+                linewidths=widths,
+                zorder=3,
+                cmap=cmap if has_f else None,
+                norm=norm,
+                colors=None if has_f else "k",
+            )
             if has_f:
                 lines.set_array(fn)
         lines.set_label("contacts")
@@ -182,7 +215,11 @@ def packing(snapshot, ax=None, *, r: float | None = None, highlight=None, slab=N
     if note:
         lines_ = [where] if where else []
         if hl is not None:
-            what = f"the subnetwork of linearity $r$ = {r:.3g}" if highlight is None else "the highlighted contacts"
+            what = (
+                f"the subnetwork of linearity $r$ = {r:.3g}"
+                if highlight is None
+                else "the highlighted contacts"
+            )
             lines_.append(f"colour: {what}; grey: the other contacts")
         xlabel = "\n".join([xlabel, *lines_])
     ax.set_xlabel(xlabel)

@@ -13,7 +13,16 @@ ONE_COLUMN = 3.4
 TWO_COLUMN = 7.0
 
 #: The Okabe–Ito colours (distinguishable with every common colour-vision deficiency), in cycle order.
-OKABE_ITO = ("#0072B2", "#D55E00", "#009E73", "#E69F00", "#56B4E9", "#CC79A7", "#F0E442", "#000000")
+OKABE_ITO = (
+    "#0072B2",
+    "#D55E00",
+    "#009E73",
+    "#E69F00",
+    "#56B4E9",
+    "#CC79A7",
+    "#F0E442",
+    "#000000",
+)
 
 _RC = {
     "figure.figsize": (ONE_COLUMN, 0.75 * ONE_COLUMN),

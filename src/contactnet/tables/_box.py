@@ -45,9 +45,15 @@ class Box:
                 problem="dim",
             )
         if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
-            raise ValidationError(f"The box bounds must be finite. Got lo={lo.tolist()}, hi={hi.tolist()} instead.", problem="non_finite")
+            raise ValidationError(
+                f"The box bounds must be finite. Got lo={lo.tolist()}, hi={hi.tolist()} instead.",
+                problem="non_finite",
+            )
         if np.any(hi <= lo):
-            raise ValidationError(f"The box must have hi > lo on every axis. Got lo={lo.tolist()}, hi={hi.tolist()} instead.", problem="box")
+            raise ValidationError(
+                f"The box must have hi > lo on every axis. Got lo={lo.tolist()}, hi={hi.tolist()} instead.",
+                problem="box",
+            )
         per = np.broadcast_to(np.asarray(periodic, dtype=bool), lo.shape).copy()
         dim = lo.size
         ntilt = 1 if dim == 2 else 3
@@ -56,7 +62,10 @@ class Box:
         else:
             t = np.asarray(tilt, dtype=np.float64).ravel()
             if t.size != ntilt:
-                raise ValidationError(f"A {dim}-D box takes {ntilt} tilt factor(s). Got {t.size} instead.", problem="box")
+                raise ValidationError(
+                    f"A {dim}-D box takes {ntilt} tilt factor(s). Got {t.size} instead.",
+                    problem="box",
+                )
         self.lo, self.hi, self.periodic = lo, hi, per
         self.tilt = t if np.any(t != 0) else None
         lengths = hi - lo
@@ -215,8 +224,14 @@ class Box:
             and np.array_equal(self.lo, other.lo)
             and np.array_equal(self.hi, other.hi)
             and np.array_equal(self.periodic, other.periodic)
-            and ((self.tilt is None and other.tilt is None)
-                 or (self.tilt is not None and other.tilt is not None and np.array_equal(self.tilt, other.tilt)))
+            and (
+                (self.tilt is None and other.tilt is None)
+                or (
+                    self.tilt is not None
+                    and other.tilt is not None
+                    and np.array_equal(self.tilt, other.tilt)
+                )
+            )
         )
 
     def __hash__(self):

@@ -60,14 +60,19 @@ MANIFEST = "frames.parquet"
 _META_KEY = b"contactnet"
 _PART_COL, _RG_COL = "_part", "_row_group"
 _KINDS = (("particles", PARTICLES), ("contacts", CONTACTS))
-_REINGEST = ("Re-create it from the engine's dumps: `contactnet ingest DUMP... -o DIR --overwrite` "
-             "(or Dataset.to_parquet(..., overwrite=True)).")
+_REINGEST = (
+    "Re-create it from the engine's dumps: `contactnet ingest DUMP... -o DIR --overwrite` "
+    "(or Dataset.to_parquet(..., overwrite=True))."
+)
 
 
 def _manifest_schema() -> pa.Schema:
     fields = [pa.field(n, t, nullable=False) for n, t in FRAMES.required.items()]
     fields += [pa.field(n, t) for n, t in FRAMES.optional.items()]
-    fields += [pa.field(_PART_COL, pa.string(), nullable=False), pa.field(_RG_COL, pa.int32(), nullable=False)]
+    fields += [
+        pa.field(_PART_COL, pa.string(), nullable=False),
+        pa.field(_RG_COL, pa.int32(), nullable=False),
+    ]
     return pa.schema(fields)
 
 
@@ -100,6 +105,7 @@ def _writer_options(schema: pa.Schema) -> dict:
     ``frame``: nothing reads the others, and they are ~1 kB of footer per
     frame and file (hashed on every open).
     """
+
     def encoding(f: pa.Field) -> str:
         if pa.types.is_floating(f.type):
             return "BYTE_STREAM_SPLIT"
@@ -109,9 +115,14 @@ def _writer_options(schema: pa.Schema) -> dict:
             return "DELTA_BINARY_PACKED"
         return "PLAIN"
 
-    return {"compression": "zstd", "compression_level": 3, "use_dictionary": False,
-            "column_encoding": {f.name: encoding(f) for f in schema}, "write_statistics": ["frame"],
-            "write_page_checksum": True}
+    return {
+        "compression": "zstd",
+        "compression_level": 3,
+        "use_dictionary": False,
+        "column_encoding": {f.name: encoding(f) for f in schema},
+        "write_statistics": ["frame"],
+        "write_page_checksum": True,
+    }
 
 
 def _footer_sha256(path: Path) -> str:
@@ -138,7 +149,11 @@ def _file_record(path: Path) -> dict:
     with open(path, "rb") as f:
         while chunk := f.read(1 << 20):
             h.update(chunk)
-    return {"size": os.path.getsize(path), "sha256": h.hexdigest(), "footer_sha256": _footer_sha256(path)}
+    return {
+        "size": os.path.getsize(path),
+        "sha256": h.hexdigest(),
+        "footer_sha256": _footer_sha256(path),
+    }
 
 
 class _PartWriter:
@@ -150,17 +165,21 @@ class _PartWriter:
         meta = {_META_KEY: json.dumps({"schema_version": SCHEMA_VERSION}).encode()}
         self.p_schema = p_schema.with_metadata(meta)
         self.c_schema = c_schema.with_metadata(meta)
-        self._w = [pq.ParquetWriter(self.paths[0], self.p_schema, **_writer_options(self.p_schema)),
-                   pq.ParquetWriter(self.paths[1], self.c_schema, **_writer_options(self.c_schema))]
+        self._w = [
+            pq.ParquetWriter(self.paths[0], self.p_schema, **_writer_options(self.p_schema)),
+            pq.ParquetWriter(self.paths[1], self.c_schema, **_writer_options(self.c_schema)),
+        ]
         self.n = 0
 
     def write(self, pt: pa.Table, ct: pa.Table) -> int:
         # One write_table call per frame gives one row group per frame (an empty
         # frame gives an empty row group), which is what frame pruning relies on.
-        self._w[0].write_table(pt.replace_schema_metadata(self.p_schema.metadata),
-                               row_group_size=max(pt.num_rows, 1))
-        self._w[1].write_table(ct.replace_schema_metadata(self.c_schema.metadata),
-                               row_group_size=max(ct.num_rows, 1))
+        self._w[0].write_table(
+            pt.replace_schema_metadata(self.p_schema.metadata), row_group_size=max(pt.num_rows, 1)
+        )
+        self._w[1].write_table(
+            ct.replace_schema_metadata(self.c_schema.metadata), row_group_size=max(ct.num_rows, 1)
+        )
         self.n += 1
         return self.n - 1
 
@@ -178,10 +197,19 @@ def _open_parquet(path) -> pq.ParquetFile:
     return pq.ParquetFile(path, page_checksum_verification=True)
 
 
-def _write_manifest(directory: Path, records: list[dict], provenance: dict, parts: dict | None) -> None:
-    table = pa.Table.from_pylist(records, schema=_manifest_schema()) if records else _manifest_schema().empty_table()
-    meta = {_META_KEY: json.dumps({"schema_version": SCHEMA_VERSION, "provenance": provenance,
-                                   "parts": parts}).encode()}
+def _write_manifest(
+    directory: Path, records: list[dict], provenance: dict, parts: dict | None
+) -> None:
+    table = (
+        pa.Table.from_pylist(records, schema=_manifest_schema())
+        if records
+        else _manifest_schema().empty_table()
+    )
+    meta = {
+        _META_KEY: json.dumps(
+            {"schema_version": SCHEMA_VERSION, "provenance": provenance, "parts": parts}
+        ).encode()
+    }
     table = table.replace_schema_metadata(meta)
     tmp = directory / f".{MANIFEST}.tmp-{uuid.uuid4().hex}"
     try:
@@ -237,26 +265,34 @@ def _read_manifest(path: Path) -> tuple[pd.DataFrame, dict, dict | None]:
     try:
         table = pq.read_table(mpath, page_checksum_verification=True)
     except (OSError, pa.ArrowException) as e:
-        raise DatasetIntegrityError(f"The manifest '{mpath}' is damaged and cannot be read ({e}). {_REINGEST}",
-                                    path=mpath) from None
+        raise DatasetIntegrityError(
+            f"The manifest '{mpath}' is damaged and cannot be read ({e}). {_REINGEST}", path=mpath
+        ) from None
     raw = (table.schema.metadata or {}).get(_META_KEY)
     if raw is None:
-        raise ContactnetError(f"'{mpath}' has no contactnet metadata; it was not written by contactnet.")
+        raise ContactnetError(
+            f"'{mpath}' has no contactnet metadata; it was not written by contactnet."
+        )
     try:
         meta = json.loads(raw)
     except ValueError:
         meta = None
     if not isinstance(meta, dict):
-        raise DatasetIntegrityError(f"The contactnet metadata of '{mpath}' is damaged. {_REINGEST}", path=mpath)
+        raise DatasetIntegrityError(
+            f"The contactnet metadata of '{mpath}' is damaged. {_REINGEST}", path=mpath
+        )
     _schema_version(meta, mpath)
     missing = [c for c in [*FRAMES.required, _PART_COL, _RG_COL] if c not in table.column_names]
     if missing:
-        raise DatasetIntegrityError(f"The manifest '{mpath}' lacks the columns {missing}. {_REINGEST}", path=mpath)
+        raise DatasetIntegrityError(
+            f"The manifest '{mpath}' lacks the columns {missing}. {_REINGEST}", path=mpath
+        )
     manifest = table.to_pandas()
     parts = meta.get("parts")
     if parts is not None and not isinstance(parts, dict):
-        raise DatasetIntegrityError(f"The part list in the metadata of '{mpath}' is damaged. {_REINGEST}",
-                                    path=mpath)
+        raise DatasetIntegrityError(
+            f"The part list in the metadata of '{mpath}' is damaged. {_REINGEST}", path=mpath
+        )
     _check_part_files(path, manifest, parts)
     return manifest, meta.get("provenance", {}), parts
 
@@ -273,18 +309,29 @@ def _check_part_files(path: Path, manifest: pd.DataFrame, parts: dict | None) ->
             try:
                 size = f.stat().st_size
             except FileNotFoundError:
-                raise MissingPartError(f"The part file '{f}' of the dataset '{path}' (frame {frame} and "
-                                       f"others) is missing. {_REINGEST}", path=f, frame=int(frame)) from None
+                raise MissingPartError(
+                    f"The part file '{f}' of the dataset '{path}' (frame {frame} and "
+                    f"others) is missing. {_REINGEST}",
+                    path=f,
+                    frame=int(frame),
+                ) from None
             if parts is None:
                 continue
             rec = parts.get(name)
             if not isinstance(rec, dict):
-                raise DatasetIntegrityError(f"The part file '{f}' is not recorded in the manifest of '{path}'. "
-                                            f"{_REINGEST}", path=f, frame=int(frame))
+                raise DatasetIntegrityError(
+                    f"The part file '{f}' is not recorded in the manifest of '{path}'. "
+                    f"{_REINGEST}",
+                    path=f,
+                    frame=int(frame),
+                )
             if size != rec.get("size"):
                 raise DatasetIntegrityError(
                     f"The part file '{f}' has {size} bytes, not the {rec.get('size')} written (truncated or "
-                    f"altered; frame {frame} and others). {_REINGEST}", path=f, frame=int(frame))
+                    f"altered; frame {frame} and others). {_REINGEST}",
+                    path=f,
+                    frame=int(frame),
+                )
 
 
 class _MemoryStore:
@@ -313,8 +360,14 @@ class _MemoryStore:
 
 
 class _ParquetStore:
-    def __init__(self, path: Path, manifest: pd.DataFrame, files: dict | None = None, view=False,
-                 parts: dict | None = None):
+    def __init__(
+        self,
+        path: Path,
+        manifest: pd.DataFrame,
+        files: dict | None = None,
+        view=False,
+        parts: dict | None = None,
+    ):
         self.path = path
         self.manifest = manifest.reset_index(drop=True)
         self._files = {} if files is None else files
@@ -336,8 +389,12 @@ class _ParquetStore:
                 name = _part_file(part, kind)
                 try:
                     rec = (self.parts or {}).get(name)
-                    if rec is not None and rec.get("footer_sha256") != _footer_sha256(self.path / name):
-                        raise self._damaged(name, frame, "its metadata (footer) differs from what was written")
+                    if rec is not None and rec.get("footer_sha256") != _footer_sha256(
+                        self.path / name
+                    ):
+                        raise self._damaged(
+                            name, frame, "its metadata (footer) differs from what was written"
+                        )
                     pf = _open_parquet(self.path / name)
                 except FileNotFoundError:
                     raise self._damaged(name, frame, "missing", MissingPartError) from None
@@ -348,7 +405,9 @@ class _ParquetStore:
                     raise self._damaged(name, frame, f"cannot be read ({e})") from None
                 lacking = [c for c in spec.required if c not in pf.schema_arrow.names]
                 if lacking:
-                    raise self._damaged(name, frame, f"lacks the required {kind} columns {lacking}")
+                    raise self._damaged(
+                        name, frame, f"lacks the required {kind} columns {lacking}"
+                    )
                 pair.append(pf)
             self._files[part] = tuple(pair)
         return self._files[part]
@@ -362,7 +421,9 @@ class _ParquetStore:
         for (kind, _), pf in zip(_KINDS, self._pair(part, frame)):
             name = _part_file(part, kind)
             if not 0 <= rg < pf.num_row_groups:
-                raise self._damaged(name, frame, f"has no row group {rg} (it has {pf.num_row_groups})")
+                raise self._damaged(
+                    name, frame, f"has no row group {rg} (it has {pf.num_row_groups})"
+                )
             try:
                 # one frame's row group is small: a thread per column costs more than it saves
                 t = pf.read_row_group(rg, use_threads=False)
@@ -370,16 +431,23 @@ class _ParquetStore:
                 raise self._damaged(name, frame, f"row group {rg} is damaged ({e})") from None
             ids = t.column("frame")
             if len(ids) and not (pc.min(ids).as_py() == frame == pc.max(ids).as_py()):
-                raise self._damaged(name, frame, f"row group {rg} holds frame {pc.min(ids).as_py()}, "
-                                                 "not the frame the manifest points at")
+                raise self._damaged(
+                    name,
+                    frame,
+                    f"row group {rg} holds frame {pc.min(ids).as_py()}, "
+                    "not the frame the manifest points at",
+                )
             tables.append(t)
         return Snapshot.from_arrow(row, *tables)
 
     def verify_files(self) -> int:
         """Check the SHA-256 of every part file against the manifest; return the bytes read."""
         if self.parts is None:
-            log.warning("The dataset '%s' records no part hashes (written by an older contactnet): only its "
-                        "page checksums can be checked. Re-write it to record them.", self.path)
+            log.warning(
+                "The dataset '%s' records no part hashes (written by an older contactnet): only its "
+                "page checksums can be checked. Re-write it to record them.",
+                self.path,
+            )
             return 0
         nbytes = 0
         first = self.manifest.groupby(_PART_COL, sort=False)["frame"].first()
@@ -392,8 +460,11 @@ class _ParquetStore:
                     raise self._damaged(name, int(frame), "missing", MissingPartError) from None
                 want = self.parts.get(name) or {}
                 if got != {k: want.get(k) for k in got}:
-                    raise self._damaged(name, int(frame), "its content differs from what was written "
-                                                          "(SHA-256 mismatch)")
+                    raise self._damaged(
+                        name,
+                        int(frame),
+                        "its content differs from what was written (SHA-256 mismatch)",
+                    )
                 nbytes += got["size"]
         return nbytes
 
@@ -404,7 +475,9 @@ class _ParquetStore:
         return self.manifest[FRAMES.columns].copy()
 
     def subset(self, idx) -> _ParquetStore:
-        return _ParquetStore(self.path, self.manifest.iloc[list(idx)], self._files, view=True, parts=self.parts)
+        return _ParquetStore(
+            self.path, self.manifest.iloc[list(idx)], self._files, view=True, parts=self.parts
+        )
 
 
 class Dataset:
@@ -431,7 +504,9 @@ class Dataset:
     (3, [0, 1])
     """
 
-    def __init__(self, snapshots: Iterable[Snapshot] | None = None, *, provenance: dict | None = None):
+    def __init__(
+        self, snapshots: Iterable[Snapshot] | None = None, *, provenance: dict | None = None
+    ):
         self._store = _MemoryStore([])
         self.provenance = _default_provenance(provenance)
         for s in snapshots or ():
@@ -439,8 +514,15 @@ class Dataset:
 
     # ----------------------------------------------------------- creation
     @classmethod
-    def from_snapshots(cls, snapshots: Iterable[Snapshot], path=None, *, provenance: dict | None = None,
-                       overwrite: bool = False, progress=None) -> Dataset:
+    def from_snapshots(
+        cls,
+        snapshots: Iterable[Snapshot],
+        path=None,
+        *,
+        provenance: dict | None = None,
+        overwrite: bool = False,
+        progress=None,
+    ) -> Dataset:
         """Collect snapshots into a dataset, streaming them to disk when ``path`` is given.
 
         Parameters
@@ -455,7 +537,13 @@ class Dataset:
         """
         if path is None:
             return cls(snapshots, provenance=provenance)
-        _write(Path(path), snapshots, _default_provenance(provenance), overwrite=overwrite, progress=progress)
+        _write(
+            Path(path),
+            snapshots,
+            _default_provenance(provenance),
+            overwrite=overwrite,
+            progress=progress,
+        )
         return open_dataset(path)
 
     @classmethod
@@ -483,19 +571,25 @@ class Dataset:
         n = len(self)
         bad = [k for k in idx if not 0 <= k < n]
         if bad:
-            raise IndexError(f"Dataset positions {bad[:5]} are out of range for a dataset of {n} frames.")
+            raise IndexError(
+                f"Dataset positions {bad[:5]} are out of range for a dataset of {n} frames."
+            )
         return Dataset._from_store(self._store.subset(idx), self.provenance)
 
     def __getitem__(self, k):
         if isinstance(k, slice):
-            return Dataset._from_store(self._store.subset(range(*k.indices(len(self)))), self.provenance)
+            return Dataset._from_store(
+                self._store.subset(range(*k.indices(len(self)))), self.provenance
+            )
         if isinstance(k, int | np.integer):
             n = len(self)
             kk = int(k) + n if k < 0 else int(k)
             if not 0 <= kk < n:
                 raise IndexError(f"Dataset index {k} is out of range for a dataset of {n} frames.")
             return self._store.get(kk)
-        raise TypeError(f"Dataset indices must be integers or slices (use ds.frame(id) for frame ids). Got {type(k).__name__} instead.")
+        raise TypeError(
+            f"Dataset indices must be integers or slices (use ds.frame(id) for frame ids). Got {type(k).__name__} instead."
+        )
 
     @property
     def frames(self) -> np.ndarray:
@@ -508,7 +602,9 @@ class Dataset:
         hit = np.flatnonzero(ids == int(frame_id))
         if hit.size == 0:
             shown = ids[:5].tolist()
-            raise KeyError(f"No frame with id {frame_id} in this dataset of {len(ids)} frames (first ids: {shown}).")
+            raise KeyError(
+                f"No frame with id {frame_id} in this dataset of {len(ids)} frames (first ids: {shown})."
+            )
         return self._store.get(int(hit[0]))
 
     def frames_table(self) -> pd.DataFrame:
@@ -524,19 +620,28 @@ class Dataset:
     def append(self, snapshot: Snapshot) -> None:
         """Add a frame at the end. On a disk-backed dataset it is written (atomically) at once."""
         if not isinstance(snapshot, Snapshot):
-            raise TypeError(f"Dataset.append takes a Snapshot. Got {type(snapshot).__name__} instead.")
-        known = (snapshot.frame in self._store.ids) if isinstance(self._store, _MemoryStore) \
+            raise TypeError(
+                f"Dataset.append takes a Snapshot. Got {type(snapshot).__name__} instead."
+            )
+        known = (
+            (snapshot.frame in self._store.ids)
+            if isinstance(self._store, _MemoryStore)
             else bool(np.any(self.frames == snapshot.frame))
+        )
         if known:
             raise ValidationError(
                 f"The dataset already has a frame with id {snapshot.frame}. Frame ids must be unique.",
-                problem="duplicate_frames", rows=[snapshot.frame], count=1,
+                problem="duplicate_frames",
+                rows=[snapshot.frame],
+                count=1,
             )
         if isinstance(self._store, _MemoryStore):
             self._store.add(snapshot)
             return
         if self._store.view:
-            raise ContactnetError("Cannot append to a slice of a disk-backed dataset; append to the dataset itself.")
+            raise ContactnetError(
+                "Cannot append to a slice of a disk-backed dataset; append to the dataset itself."
+            )
         _append(self._store.path, snapshot, self.provenance)
         manifest, prov, parts = _read_manifest(self._store.path)
         self._store = _ParquetStore(self._store.path, manifest, self._store._files, parts=parts)
@@ -570,7 +675,14 @@ class Dataset:
         dataset at ``path`` (or nothing, when there was none).
         """
         path = Path(path)
-        _write(path, iter(self), self.provenance, overwrite=overwrite, progress=progress, total=len(self))
+        _write(
+            path,
+            iter(self),
+            self.provenance,
+            overwrite=overwrite,
+            progress=progress,
+            total=len(self),
+        )
         return open_dataset(path)
 
     def __repr__(self) -> str:
@@ -618,7 +730,9 @@ class _BackgroundWriter:
         self.directory, self.records, self.written = directory, records, written
         self._q: queue.Queue = queue.Queue(maxsize=depth)
         self._error: BaseException | None = None
-        self._thread = threading.Thread(target=self._run, name="contactnet-parquet-writer", daemon=True)
+        self._thread = threading.Thread(
+            target=self._run, name="contactnet-parquet-writer", daemon=True
+        )
         self._thread.start()
 
     def _run(self) -> None:
@@ -629,8 +743,10 @@ class _BackgroundWriter:
                     continue  # drain: the caller stops at its next put
                 snap, rec = item
                 pt, ct = snap.to_arrow()
-                if writer is not None and (pt.schema.names != writer.p_schema.names
-                                           or ct.schema.names != writer.c_schema.names):
+                if writer is not None and (
+                    pt.schema.names != writer.p_schema.names
+                    or ct.schema.names != writer.c_schema.names
+                ):
                     writer.close()
                     writer = None
                 if writer is None:
@@ -638,7 +754,7 @@ class _BackgroundWriter:
                     self.written.extend(writer.paths)
                 rec[_PART_COL], rec[_RG_COL] = writer.name, writer.write(pt, ct)
                 self.records.append(rec)
-        except BaseException as e:  # noqa: BLE001 - handed to the caller
+        except BaseException as e:
             self._error = e
             while self._q.get() is not self._STOP:
                 pass
@@ -646,7 +762,7 @@ class _BackgroundWriter:
             if writer is not None:
                 try:
                     writer.close()
-                except BaseException as e:  # noqa: BLE001
+                except BaseException as e:
                     self._error = self._error or e
 
     def _raise(self) -> None:
@@ -664,32 +780,40 @@ class _BackgroundWriter:
         self._raise()
 
 
-def _stream_parts(directory: Path, snapshots, records: list, written: list, progress=None, total=None):
+def _stream_parts(
+    directory: Path, snapshots, records: list, written: list, progress=None, total=None
+):
     from .._progress import progress_bar
 
     seen = {r["frame"] for r in records}
     writer = _BackgroundWriter(directory, records, written)
     try:
-        for snap in progress_bar(snapshots, progress=progress, total=total, desc="writing frames", unit="frame"):
+        for snap in progress_bar(
+            snapshots, progress=progress, total=total, desc="writing frames", unit="frame"
+        ):
             if not isinstance(snap, Snapshot):
                 raise TypeError(f"Datasets hold Snapshots. Got {type(snap).__name__} instead.")
             if snap.frame in seen:
                 raise ValidationError(
                     f"Frame id {snap.frame} appears twice. Frame ids must be unique within a dataset.",
-                    problem="duplicate_frames", rows=[snap.frame], count=1,
+                    problem="duplicate_frames",
+                    rows=[snap.frame],
+                    count=1,
                 )
             seen.add(snap.frame)
             writer.put(snap, _frame_record(snap))
     except BaseException:
         try:
             writer.close()  # the files must be closed before the caller removes them
-        except BaseException:  # noqa: BLE001, S110 - the first error is the one to report
+        except BaseException:
             pass
         raise
     writer.close()
 
 
-def _write(path: Path, snapshots, provenance: dict, *, overwrite: bool, progress=None, total=None) -> None:
+def _write(
+    path: Path, snapshots, provenance: dict, *, overwrite: bool, progress=None, total=None
+) -> None:
     with atomic_directory(path, kind="dataset", overwrite=overwrite) as tmp:
         records: list = []
         written: list = []
@@ -701,13 +825,17 @@ def _append(path: Path, snap: Snapshot, provenance: dict) -> None:
     with output_lock(path):
         check_output(path, kind="dataset", overwrite=True)
         manifest, _, parts = _read_manifest(path)
-        records = [{k: (None if (isinstance(v, float) and np.isnan(v)) else v) for k, v in r.items()}
-                   for r in manifest.to_dict("records")]
+        records = [
+            {k: (None if (isinstance(v, float) and np.isnan(v)) else v) for k, v in r.items()}
+            for r in manifest.to_dict("records")
+        ]
         written: list = []
         try:
             _stream_parts(path, [snap], records, written)
             provenance = dict(provenance)
-            provenance["modified"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+            provenance["modified"] = _dt.datetime.now(_dt.timezone.utc).isoformat(
+                timespec="seconds"
+            )
             if parts is not None:
                 parts = {**parts, **{Path(f).name: _file_record(f) for f in written}}
             _write_manifest(path, records, provenance, parts)

@@ -76,7 +76,10 @@ def to_mdanalysis(snapshot):
     u.add_TopologyAttr("radii", p["radius"].to_numpy(dtype=np.float64))
     if n:
         u.atoms.positions = p[["x", "y", "z"]].to_numpy(dtype=np.float64)
-        for ok, name, cols in ((vel, "velocities", ("vx", "vy", "vz")), (frc, "forces", ("fx", "fy", "fz"))):
+        for ok, name, cols in (
+            (vel, "velocities", ("vx", "vy", "vz")),
+            (frc, "forces", ("fx", "fy", "fz")),
+        ):
             if ok:
                 v = np.zeros((n, 3))
                 for k, c in enumerate(cols[: snapshot.dim]):

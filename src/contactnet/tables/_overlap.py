@@ -78,8 +78,13 @@ def find_contacts(snapshot: Snapshot, tolerance: float = 0.0) -> Snapshot:
     (False, True)
     """
     if not isinstance(snapshot, Snapshot):
-        raise bad("snapshot", "find_contacts", "a contactnet.Snapshot", type(snapshot).__name__,
-                  cls=TypeError)
+        raise bad(
+            "snapshot",
+            "find_contacts",
+            "a contactnet.Snapshot",
+            type(snapshot).__name__,
+            cls=TypeError,
+        )
     tol = _check_tolerance(tolerance, "find_contacts")
     box = snapshot.box
     x = snapshot.positions
@@ -92,11 +97,17 @@ def find_contacts(snapshot: Snapshot, tolerance: float = 0.0) -> Snapshot:
     dist = np.sqrt(np.einsum("ij,ij->i", d, d))
     touch = dist < r[a] + r[b] + tol
     a, b, dist = a[touch], b[touch], dist[touch]
-    cons = {"i": ids[a], "j": ids[b], "overlap": r[a] + r[b] - dist,
-            "fn": np.full(a.size, np.nan), "ft": np.full(a.size, np.nan)}
+    cons = {
+        "i": ids[a],
+        "j": ids[b],
+        "overlap": r[a] + r[b] - dist,
+        "fn": np.full(a.size, np.nan),
+        "ft": np.full(a.size, np.nan),
+    }
     table = _canonical_contacts(cons, snapshot.particles, box, snapshot.frame, check_normals=False)
-    out = Snapshot(snapshot.particles, table, box, snapshot.frame, time=snapshot.time,
-                   source=snapshot.source)
+    out = Snapshot(
+        snapshot.particles, table, box, snapshot.frame, time=snapshot.time, source=snapshot.source
+    )
     c = out.contact_points()
     for k, name in enumerate(("cx", "cy", "cz")):
         table[name] = c[:, k] if k < out.dim else np.zeros(len(table))
@@ -108,7 +119,9 @@ def _check_tolerance(tolerance, who: str) -> float:
         raise bad("tolerance", who, "a number >= 0", tolerance, cls=TypeError)
     tol = float(tolerance)
     if not (np.isfinite(tol) and tol >= 0):
-        raise bad("tolerance", who, ">= 0" if np.isfinite(tol) else "a finite number >= 0", tolerance)
+        raise bad(
+            "tolerance", who, ">= 0" if np.isfinite(tol) else "a finite number >= 0", tolerance
+        )
     return tol
 
 
@@ -181,7 +194,9 @@ def _image_pairs(x: np.ndarray, box: Box, cutoff: float, width: np.ndarray) -> n
     pairs = [tree.query_pairs(cutoff, output_type="ndarray").astype(np.int64)]
     src = np.concatenate(source)
     if src.size:
-        near = tree.sparse_distance_matrix(cKDTree(np.concatenate(images)), cutoff, output_type="ndarray")
+        near = tree.sparse_distance_matrix(
+            cKDTree(np.concatenate(images)), cutoff, output_type="ndarray"
+        )
         a, b = near["i"].astype(np.int64), src[near["j"]]
         keep = a != b
         pairs.append(np.column_stack([np.minimum(a, b), np.maximum(a, b)])[keep])

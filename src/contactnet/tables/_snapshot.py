@@ -53,7 +53,9 @@ def free_surface_spec(free_surface, dim: int):
     elif isinstance(free_surface, Mapping) and free_surface:
         out = {}
         for k, v in free_surface.items():
-            ok = (k in _AXES[:dim] or (isinstance(k, int | np.integer) and 0 <= k < dim)) and v in ("low", "high")
+            ok = (
+                k in _AXES[:dim] or (isinstance(k, int | np.integer) and 0 <= k < dim)
+            ) and v in ("low", "high")
             if not ok:
                 break
             out[_AXES[_axis_index(k)]] = v
@@ -61,7 +63,8 @@ def free_surface_spec(free_surface, dim: int):
             return out
     raise ValueError(
         "The 'free_surface' parameter must be None, False, 'auto', 'top', 'bottom' or a mapping of axes "
-        f"to 'low'/'high' such as {{'{_AXES[dim - 1]}': 'high'}}. Got {free_surface!r} instead.")
+        f"to 'low'/'high' such as {{'{_AXES[dim - 1]}': 'high'}}. Got {free_surface!r} instead."
+    )
 
 
 def _pairs(i, j, mask) -> list:
@@ -123,21 +126,40 @@ class Snapshot:
         Where the frame came from (engine and file).
     """
 
-    def __init__(self, particles: pd.DataFrame, contacts: pd.DataFrame, box: Box, frame: int = 0,
-                 *, time: float | None = None, source: str = ""):
+    def __init__(
+        self,
+        particles: pd.DataFrame,
+        contacts: pd.DataFrame,
+        box: Box,
+        frame: int = 0,
+        *,
+        time: float | None = None,
+        source: str = "",
+    ):
         # Trusted constructor: tables must already be canonical. Use from_pandas otherwise.
         self.particles = particles
         self.contacts = contacts
         self.box = box
         self.frame = int(frame)
-        self.time = None if time is None or (isinstance(time, float) and np.isnan(time)) else float(time)
+        self.time = (
+            None if time is None or (isinstance(time, float) and np.isnan(time)) else float(time)
+        )
         self.source = source
         self._index_cache: tuple[np.ndarray, np.ndarray] | None = None
 
     # ------------------------------------------------------------------ build
     @classmethod
-    def from_pandas(cls, particles: pd.DataFrame, contacts: pd.DataFrame | None, box, frame: int = 0,
-                    *, time: float | None = None, source: str = "user", check_normals: bool = True) -> Snapshot:
+    def from_pandas(
+        cls,
+        particles: pd.DataFrame,
+        contacts: pd.DataFrame | None,
+        box,
+        frame: int = 0,
+        *,
+        time: float | None = None,
+        source: str = "user",
+        check_normals: bool = True,
+    ) -> Snapshot:
         """Build a validated snapshot from user tables.
 
         Parameters
@@ -217,7 +239,9 @@ class Snapshot:
         """
         if self._index_cache is None:
             ids = self.particles["id"].to_numpy()
-            ri, rj = IdLookup(ids, ids_sorted=True)(self.contacts["i"].to_numpy(), self.contacts["j"].to_numpy())
+            ri, rj = IdLookup(ids, ids_sorted=True)(
+                self.contacts["i"].to_numpy(), self.contacts["j"].to_numpy()
+            )
             self._index_cache = (ri, rj)
         return self._index_cache
 
@@ -335,15 +359,19 @@ class Snapshot:
                 continue
             c = x[touching, ax]
             faces = []
-            for cand, sign in ((touching[c <= c.min() + r[touching]], 1.0),
-                               (touching[c >= c.max() - r[touching]], -1.0)):
+            for cand, sign in (
+                (touching[c <= c.min() + r[touching]], 1.0),
+                (touching[c >= c.max() - r[touching]], -1.0),
+            ):
                 on = np.isin(wrow, cand)
                 inward = sign * n[on, ax].mean() if on.any() else 0.0
                 faces.append(ids[cand] if inward >= 0.5 else empty)
             out[ax] = (faces[0], faces[1])
         return out
 
-    def with_wall_sides(self, sides: Mapping[int | str, tuple], *, depth: float | None = None) -> Snapshot:
+    def with_wall_sides(
+        self, sides: Mapping[int | str, tuple], *, depth: float | None = None
+    ) -> Snapshot:
         """Return a copy with the wall sides given explicitly.
 
         Parameters
@@ -363,8 +391,15 @@ class Snapshot:
         ids = p["id"].to_numpy()
         bits = np.zeros(len(p), dtype=np.int8)
         named = {_axis_index(k): v for k, v in sides.items()}
-        named = {ax: tuple(self._free_slab(ax, side, depth) if isinstance(spec, str) and spec == "free" else spec
-                           for side, spec in enumerate(v)) for ax, v in named.items()}
+        named = {
+            ax: tuple(
+                self._free_slab(ax, side, depth)
+                if isinstance(spec, str) and spec == "free"
+                else spec
+                for side, spec in enumerate(v)
+            )
+            for ax, v in named.items()
+        }
         for ax, (lo_ids, hi_ids) in cur.items():
             if ax not in named:
                 bits |= (np.isin(ids, lo_ids) << (2 * ax)).astype(np.int8)
@@ -416,8 +451,10 @@ class Snapshot:
             return {}
         for a in spec:
             if self.box.periodic[_AXES.index(a)]:
-                raise ValueError(f"The 'free_surface' parameter names axis {a!r}, which is periodic "
-                                 "(a periodic axis has no sides).")
+                raise ValueError(
+                    f"The 'free_surface' parameter names axis {a!r}, which is periodic "
+                    "(a periodic axis has no sides)."
+                )
         return spec
 
     def with_free_surface(self, free_surface="auto", *, depth: float | None = None) -> Snapshot:
@@ -522,8 +559,11 @@ def _from_arrow(table: pa.Table, spec) -> pd.DataFrame:
     df = table.to_pandas()
     # Arrow nulls in an all-null float column, or an empty table, can come back with
     # other dtypes; cast only the columns that differ (checking dtypes in one pass).
-    wrong = {c: spec.types[c].to_pandas_dtype() for c, d in df.dtypes.items()
-             if d != spec.types[c].to_pandas_dtype()}
+    wrong = {
+        c: spec.types[c].to_pandas_dtype()
+        for c, d in df.dtypes.items()
+        if d != spec.types[c].to_pandas_dtype()
+    }
     return df.astype(wrong) if wrong else df
 
 
@@ -552,7 +592,9 @@ def _owned(out: dict) -> pd.DataFrame:
     A column that is still a view of the caller's memory is copied, so later
     edits of the caller's tables never reach the snapshot.
     """
-    return pd.DataFrame({k: v if v.flags.owndata else v.copy() for k, v in out.items()}, copy=False)
+    return pd.DataFrame(
+        {k: v if v.flags.owndata else v.copy() for k, v in out.items()}, copy=False
+    )
 
 
 def _check_finite(cols: dict, names, keys, what: str) -> None:
@@ -562,11 +604,19 @@ def _check_finite(cols: dict, names, keys, what: str) -> None:
             continue  # the common case in one pass; an overflowing sum falls through
         bad = ~np.isfinite(v)
         if bad.any():
-            rows = (list(zip(*(keys[k][bad][:_MAX_SHOWN].tolist() for k in keys), strict=True))
-                    if len(keys) > 1 else next(iter(keys.values()))[bad][:_MAX_SHOWN].tolist())
+            rows = (
+                list(zip(*(keys[k][bad][:_MAX_SHOWN].tolist() for k in keys), strict=True))
+                if len(keys) > 1
+                else next(iter(keys.values()))[bad][:_MAX_SHOWN].tolist()
+            )
             rows = [tuple(int(x) for x in r) if isinstance(r, tuple) else int(r) for r in rows]
-            _fail("non_finite", f"{what} has non-finite values in column '{c}'", rows, int(bad.sum()),
-                  "Every number must be finite.")
+            _fail(
+                "non_finite",
+                f"{what} has non-finite values in column '{c}'",
+                rows,
+                int(bad.sum()),
+                "Every number must be finite.",
+            )
 
 
 def _canonical_particles(particles, box: Box, frame: int) -> pd.DataFrame:
@@ -579,7 +629,9 @@ def _canonical_particles(particles, box: Box, frame: int) -> pd.DataFrame:
     if missing:
         raise ValidationError(
             f"The particles table is missing required column(s) {missing}. It has {list(p)}.",
-            problem="missing_columns", rows=missing, count=len(missing),
+            problem="missing_columns",
+            rows=missing,
+            count=len(missing),
         )
     n = len(p["id"])
     ids = p["id"]
@@ -587,8 +639,12 @@ def _canonical_particles(particles, box: Box, frame: int) -> pd.DataFrame:
         idf = ids.astype(np.float64)
         if not (np.all(np.isfinite(idf)) and np.all(idf == np.round(idf))):
             bad = ~(np.isfinite(idf) & (idf == np.round(idf)))
-            _fail("non_integer_ids", "The particles table has ids that are not whole numbers",
-                  ids[bad][:_MAX_SHOWN], int(bad.sum()))
+            _fail(
+                "non_integer_ids",
+                "The particles table has ids that are not whole numbers",
+                ids[bad][:_MAX_SHOWN],
+                int(bad.sum()),
+            )
     ids = ids.astype(np.int64, copy=False)
     out = {"frame": np.full(n, frame, dtype=np.int64), "id": ids}
     out["type"] = (p["type"] if "type" in p else np.ones(n)).astype(np.int32, copy=False)
@@ -596,8 +652,11 @@ def _canonical_particles(particles, box: Box, frame: int) -> pd.DataFrame:
         out[a] = p[a].astype(np.float64, copy=False)
     if dim == 2:
         out["z"] = p["z"].astype(np.float64, copy=False) if "z" in p else np.zeros(n)
-    out["radius"] = (p["radius"].astype(np.float64, copy=False) if "radius" in p
-                     else p["diameter"].astype(np.float64) / 2)
+    out["radius"] = (
+        p["radius"].astype(np.float64, copy=False)
+        if "radius" in p
+        else p["diameter"].astype(np.float64) / 2
+    )
     out["wall"] = p["wall"].astype(bool, copy=False) if "wall" in p else np.zeros(n, bool)
     for c in ("vx", "vy", "vz", "fx", "fy", "fz"):
         if c in p:
@@ -616,13 +675,23 @@ def _canonical_particles(particles, box: Box, frame: int) -> pd.DataFrame:
     if len(sid) > 1:
         dup[1:] = sid[1:] == sid[:-1]
     if dup.any():
-        _fail("duplicate_ids", "The particles table has duplicate ids", np.unique(sid[dup]),
-              len(np.unique(sid[dup])), "Each id must appear once per frame.")
+        _fail(
+            "duplicate_ids",
+            "The particles table has duplicate ids",
+            np.unique(sid[dup]),
+            len(np.unique(sid[dup])),
+            "Each id must appear once per frame.",
+        )
     rad = out["radius"]
     bad = rad <= 0
     if bad.any():
-        _fail("radius", "The particles table has non-positive radii", sid[bad], int(bad.sum()),
-              "Every radius must be > 0.")
+        _fail(
+            "radius",
+            "The particles table has non-positive radii",
+            sid[bad],
+            int(bad.sum()),
+            "Every radius must be > 0.",
+        )
     if box.periodic.any() or box.triclinic:
         wrapped = box.wrap(np.column_stack([out[a] for a in _AXES[:dim]]))
         for k, a in enumerate(_AXES[:dim]):
@@ -631,7 +700,9 @@ def _canonical_particles(particles, box: Box, frame: int) -> pd.DataFrame:
     return _owned(out)
 
 
-def _canonical_contacts(contacts, parts: pd.DataFrame, box: Box, frame: int, check_normals: bool) -> pd.DataFrame:
+def _canonical_contacts(
+    contacts, parts: pd.DataFrame, box: Box, frame: int, check_normals: bool
+) -> pd.DataFrame:
     dim = box.dim
     if contacts is None:
         return _empty_frame(CONTACTS)
@@ -640,7 +711,9 @@ def _canonical_contacts(contacts, parts: pd.DataFrame, box: Box, frame: int, che
     if missing:
         raise ValidationError(
             f"The contacts table is missing required column(s) {missing}. It has {list(c)}.",
-            problem="missing_columns", rows=missing, count=len(missing),
+            problem="missing_columns",
+            rows=missing,
+            count=len(missing),
         )
     m = len(c["i"])
     present_opt = [k for k in CONTACTS.optional if k in c]
@@ -653,21 +726,34 @@ def _canonical_contacts(contacts, parts: pd.DataFrame, box: Box, frame: int, che
             f = arr.astype(np.float64)
             bad = ~(np.isfinite(f) & (f == np.round(f)))
             if bad.any():
-                _fail("non_integer_ids", f"The contacts table has '{name}' values that are not whole numbers",
-                      arr[bad][:_MAX_SHOWN], int(bad.sum()))
+                _fail(
+                    "non_integer_ids",
+                    f"The contacts table has '{name}' values that are not whole numbers",
+                    arr[bad][:_MAX_SHOWN],
+                    int(bad.sum()),
+                )
     i = i.astype(np.int64, copy=False)
     j = j.astype(np.int64, copy=False)
     ids = parts["id"].to_numpy()
     pos_i, pos_j = IdLookup(ids, ids_sorted=True)(i, j)
     unknown = (pos_i < 0) | (pos_j < 0)
     if unknown.any():
-        _fail("unknown_particles", "The contacts table names particles that do not exist (i, j)",
-              _pairs(i, j, unknown), int(unknown.sum()),
-              "Every i and j must be an id in the particles table of the same frame.")
+        _fail(
+            "unknown_particles",
+            "The contacts table names particles that do not exist (i, j)",
+            _pairs(i, j, unknown),
+            int(unknown.sum()),
+            "Every i and j must be an id in the particles table of the same frame.",
+        )
     self_c = i == j
     if self_c.any():
-        _fail("self_contacts", "The contacts table has self-contacts (i == j)", _pairs(i, j, self_c),
-              int(self_c.sum()), "A particle cannot touch itself.")
+        _fail(
+            "self_contacts",
+            "The contacts table has self-contacts (i == j)",
+            _pairs(i, j, self_c),
+            int(self_c.sum()),
+            "A particle cannot touch itself.",
+        )
 
     out: dict[str, np.ndarray] = {"frame": np.full(m, frame, dtype=np.int64)}
     flip = i > j
@@ -680,11 +766,14 @@ def _canonical_contacts(contacts, parts: pd.DataFrame, box: Box, frame: int, che
     # columns instead copied each of them once more).
     order = _pair_order(si, sj)
     if order is None:
+
         def take(v):
             return v
     else:
+
         def take(v):
             return v[order]
+
         si, sj, pi, pj, sign = (v[order] for v in (si, sj, pi, pj, sign))
     out["i"], out["j"] = si, sj
     keys = {"i": si, "j": sj}
@@ -703,23 +792,35 @@ def _canonical_contacts(contacts, parts: pd.DataFrame, box: Box, frame: int, che
         length = np.sqrt(sum(v * v for v in n))
         bad = np.abs(length - 1.0) > NORMAL_LENGTH_TOL
         if bad.any():
-            _fail("normal_length", "The contacts table has normals whose length is not 1 within 1e-6 (i, j)",
-                  _pairs(out["i"], out["j"], bad), int(bad.sum()), "Normals must be unit vectors from i to j.")
+            _fail(
+                "normal_length",
+                "The contacts table has normals whose length is not 1 within 1e-6 (i, j)",
+                _pairs(out["i"], out["j"], bad),
+                int(bad.sum()),
+                "Normals must be unit vectors from i to j.",
+            )
         if check_normals:
             with np.errstate(invalid="ignore", divide="ignore"):
                 cosang = sum(a * b for a, b in zip(n, d, strict=True)) / (dist * length)
             ang = np.arccos(np.clip(cosang, -1.0, 1.0))
             bad = ~(ang <= NORMAL_ANGLE_TOL)
             if bad.any():
-                _fail("normal_direction",
-                      "The contacts table has normals that disagree with the particle positions by more than 1e-3 rad after minimum image (i, j)",
-                      _pairs(out["i"], out["j"], bad), int(bad.sum()),
-                      "The normal must point from i to j; pass check_normals=False for virtual wall particles.")
+                _fail(
+                    "normal_direction",
+                    "The contacts table has normals that disagree with the particle positions by more than 1e-3 rad after minimum image (i, j)",
+                    _pairs(out["i"], out["j"], bad),
+                    int(bad.sum()),
+                    "The normal must point from i to j; pass check_normals=False for virtual wall particles.",
+                )
     else:
         bad = dist == 0
         if bad.any():
-            _fail("coincident", "The contacts table has pairs at zero distance, whose normal is undefined (i, j)",
-                  _pairs(out["i"], out["j"], bad), int(bad.sum()))
+            _fail(
+                "coincident",
+                "The contacts table has pairs at zero distance, whose normal is undefined (i, j)",
+                _pairs(out["i"], out["j"], bad),
+                int(bad.sum()),
+            )
         n = [np.asarray(v / dist, dtype=np.float64) for v in d]
     for q, k in enumerate(["nx", "ny", "nz"]):
         out[k] = n[q] if q < dim else np.zeros(m)
@@ -735,8 +836,12 @@ def _canonical_contacts(contacts, parts: pd.DataFrame, box: Box, frame: int, che
     if "wall_side" in c:
         out["wall_side"] = take(c["wall_side"].astype(np.int8, copy=False))
     # Checks on the plain arrays; the DataFrame is built once, at the end.
-    _check_finite(out, [k for k, v in out.items() if v.dtype == np.float64 and k not in ("fn", "ft")],
-                  keys, "The contacts table")
+    _check_finite(
+        out,
+        [k for k, v in out.items() if v.dtype == np.float64 and k not in ("fn", "ft")],
+        keys,
+        "The contacts table",
+    )
     for k in ("fn", "ft"):
         v = out[k]
         if np.isfinite(v.sum()):
@@ -746,19 +851,31 @@ def _canonical_contacts(contacts, parts: pd.DataFrame, box: Box, frame: int, che
         else:
             bad = ~np.isfinite(v)
         if bad is not None and bad.any():
-            _fail("non_finite", f"The contacts table has non-finite values in column '{k}' (i, j)",
-                  _pairs(si, sj, bad), int(bad.sum()),
-                  "Forces must be finite in every row, or NaN in every row when unknown.")
+            _fail(
+                "non_finite",
+                f"The contacts table has non-finite values in column '{k}' (i, j)",
+                _pairs(si, sj, bad),
+                int(bad.sum()),
+                "Forces must be finite in every row, or NaN in every row when unknown.",
+            )
         neg = v < 0
         if neg.any():
-            _fail("negative_force", f"The contacts table has negative '{k}' (i, j)",
-                  _pairs(si, sj, neg), int(neg.sum()),
-                  f"'{k}' is a magnitude: compressive normal forces are >= 0.")
+            _fail(
+                "negative_force",
+                f"The contacts table has negative '{k}' (i, j)",
+                _pairs(si, sj, neg),
+                int(neg.sum()),
+                f"'{k}' is a magnitude: compressive normal forces are >= 0.",
+            )
 
     dup = np.zeros(m, bool)
     dup[1:] = (si[1:] == si[:-1]) & (sj[1:] == sj[:-1])
     if dup.any():
-        _fail("duplicate_pairs", "The contacts table lists the same pair more than once (i, j)",
-              _pairs(si, sj, dup), int(dup.sum()), "Each contact must appear once, in either order.")
+        _fail(
+            "duplicate_pairs",
+            "The contacts table lists the same pair more than once (i, j)",
+            _pairs(si, sj, dup),
+            int(dup.sum()),
+            "Each contact must appear once, in either order.",
+        )
     return _owned(out)
-

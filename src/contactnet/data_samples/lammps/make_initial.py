@@ -35,7 +35,9 @@ def rsa(rng, n, lo, hi, rmin, rmax, placed, dim, periodic=None, tries=200000):
 
 def write(path, dim, box, atoms):
     with open(path, "w") as f:
-        f.write(f"contactnet LAMMPS sample initial configuration ({dim}-D)\n\n{len(atoms)} atoms\n2 atom types\n\n")
+        f.write(
+            f"contactnet LAMMPS sample initial configuration ({dim}-D)\n\n{len(atoms)} atoms\n2 atom types\n\n"
+        )
         for a, (lo, hi) in zip("xyz", box):
             f.write(f"{lo:.6f} {hi:.6f} {a}lo {a}hi\n")
         f.write("\nAtoms # sphere\n\n")
@@ -70,8 +72,17 @@ def main():
     L = 6.0
     floor = [(2, (x + 0.5, y + 0.5, 0.52), 0.52) for x in range(6) for y in range(6)]
     placed = [(np.asarray(p), r) for _, p, r in floor]
-    pos, rad = rsa(rng, 300, (0.0, 0.0, 1.2), (L, L, 30.0), 0.4, 0.6, placed, 3,
-                   periodic=np.array([True, True, False]))
+    pos, rad = rsa(
+        rng,
+        300,
+        (0.0, 0.0, 1.2),
+        (L, L, 30.0),
+        0.4,
+        0.6,
+        placed,
+        3,
+        periodic=np.array([True, True, False]),
+    )
     atoms = [(t, np.asarray(p), r) for t, p, r in floor] + [(1, p, r) for p, r in zip(pos, rad)]
     write("init3d.data", 3, [(0.0, L), (0.0, L), (-0.5, 32.0)], atoms)
 

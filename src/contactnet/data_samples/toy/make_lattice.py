@@ -26,20 +26,24 @@ def lattice_frame(frame: int, spacing: float) -> cn.Snapshot:
             x = spacing * (col + 0.5 * (row % 2))
             y = spacing * row * np.sqrt(3) / 2
             wall = row in (0, NY - 1) or col == 0 or col == NX - 1
-            rows.append({"id": pid, "type": 2 if wall else 1, "x": x, "y": y, "radius": 0.5, "wall": wall})
+            rows.append(
+                {"id": pid, "type": 2 if wall else 1, "x": x, "y": y, "radius": 0.5, "wall": wall}
+            )
             pid += 1
     p = pd.DataFrame(rows)
     xy = p[["x", "y"]].to_numpy()
     pairs = cKDTree(xy).query_pairs(r=1.0, output_type="ndarray")
     d = np.linalg.norm(xy[pairs[:, 1]] - xy[pairs[:, 0]], axis=1)
     overlap = 1.0 - d
-    c = pd.DataFrame({
-        "i": p["id"].to_numpy()[pairs[:, 0]],
-        "j": p["id"].to_numpy()[pairs[:, 1]],
-        "fn": KN * overlap,
-        "ft": np.zeros(len(pairs)),
-        "overlap": overlap,
-    })
+    c = pd.DataFrame(
+        {
+            "i": p["id"].to_numpy()[pairs[:, 0]],
+            "j": p["id"].to_numpy()[pairs[:, 1]],
+            "fn": KN * overlap,
+            "ft": np.zeros(len(pairs)),
+            "overlap": overlap,
+        }
+    )
     box = cn.Box([-1.0, -1.0], [NX * spacing + 1.0, NY * spacing + 1.0], periodic=False)
     return cn.Snapshot.from_pandas(p, c, box, frame=frame, source="contactnet make_lattice.py")
 
@@ -47,6 +51,12 @@ def lattice_frame(frame: int, spacing: float) -> cn.Snapshot:
 if __name__ == "__main__":
     out = Path(__file__).resolve().parent / "lattice-2d"
     snaps = [lattice_frame(k, 0.995 - 0.002 * k) for k in range(3)]
-    cn.Dataset(snaps, provenance={"engine": "contactnet (hand-built)", "units": "d_p = m_p = g = 1",
-                                  "source_files": ["make_lattice.py"]}).to_parquet(out, overwrite=True)
+    cn.Dataset(
+        snaps,
+        provenance={
+            "engine": "contactnet (hand-built)",
+            "units": "d_p = m_p = g = 1",
+            "source_files": ["make_lattice.py"],
+        },
+    ).to_parquet(out, overwrite=True)
     print(f"wrote {out}")

@@ -13,10 +13,19 @@ vtk = export.VTKExporter("yade2d")
 for k in range(2):
     O.run(500, True)
     export_contactnet("yade2d.%d" % O.iter)
-    vtk.exportSpheres(what=dict(id="b.id", dynamic="b.dynamic", vel="b.state.vel"), numLabel=O.iter)
-    vtk.exportInteractions(what=dict(id1="i.id1", id2="i.id2", normal="i.geom.normal",
-                                     penetrationDepth="i.geom.penetrationDepth",
-                                     contactPoint="i.geom.contactPoint",
-                                     normalForce="i.phys.normalForce", shearForce="i.phys.shearForce"),
-                           numLabel=O.iter)
+    vtk.exportSpheres(
+        what=dict(id="b.id", dynamic="b.dynamic", vel="b.state.vel"), numLabel=O.iter
+    )
+    vtk.exportInteractions(
+        what=dict(
+            id1="i.id1",
+            id2="i.id2",
+            normal="i.geom.normal",
+            penetrationDepth="i.geom.penetrationDepth",
+            contactPoint="i.geom.contactPoint",
+            normalForce="i.phys.normalForce",
+            shearForce="i.phys.shearForce",
+        ),
+        numLabel=O.iter,
+    )
 print("unbalanced force", unbalancedForce())

@@ -15,8 +15,12 @@ def export_contactnet(prefix):
     (so a file cut at a row boundary is detected), the cell and the ids of
     the bodies that are not spheres (facets, boxes, walls).
     """
-    export.textExt(prefix + ".spheres.txt", format="x_y_z_r_attrs",
-                   attrs=["b.id", "b.dynamic", "b.state.vel"], comment="id dynamic vx vy vz")
+    export.textExt(
+        prefix + ".spheres.txt",
+        format="x_y_z_r_attrs",
+        attrs=["b.id", "b.dynamic", "b.state.vel"],
+        comment="id dynamic vx vy vz",
+    )
     real = [i for i in O.interactions if i.isReal]
     with open(prefix + ".intrs.csv", "w") as f:
         f.write("# contactnet-yade-interactions 1\n")
@@ -27,11 +31,20 @@ def export_contactnet(prefix):
             f.write("# nonspheres=" + " ".join("%d" % k for k in others) + "\n")
         if O.periodic:
             h = O.cell.hSize
-            f.write("# hSize=" + " ".join("%.17g" % h[r, c] for r in range(3) for c in range(3)) + "\n")
+            f.write(
+                "# hSize=" + " ".join("%.17g" % h[r, c] for r in range(3) for c in range(3)) + "\n"
+            )
         f.write("id1,id2,nx,ny,nz,cx,cy,cz,penetrationDepth,fnx,fny,fnz,fsx,fsy,fsz,cdx,cdy,cdz\n")
         for i in real:
             g, p = i.geom, i.phys
             vals = [g.normal[k] for k in range(3)] + [g.contactPoint[k] for k in range(3)]
-            vals += [g.penetrationDepth] + [p.normalForce[k] for k in range(3)] + [p.shearForce[k] for k in range(3)]
-            f.write("%d,%d," % (i.id1, i.id2) + ",".join("%.17g" % v for v in vals)
-                    + ",%d,%d,%d\n" % tuple(i.cellDist))
+            vals += (
+                [g.penetrationDepth]
+                + [p.normalForce[k] for k in range(3)]
+                + [p.shearForce[k] for k in range(3)]
+            )
+            f.write(
+                "%d,%d," % (i.id1, i.id2)
+                + ",".join("%.17g" % v for v in vals)
+                + ",%d,%d,%d\n" % tuple(i.cellDist)
+            )

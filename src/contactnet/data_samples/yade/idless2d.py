@@ -19,10 +19,17 @@ vtk.exportSpheres(numLabel=O.iter)
 vtk.exportInteractions(numLabel=O.iter)
 # ... or with forces but still without ids
 export.VTKExporter("idless2dforces").exportInteractions(
-    what=dict(normal="i.geom.normal", normalForce="i.phys.normalForce",
-              shearForce="i.phys.shearForce", penetrationDepth="i.geom.penetrationDepth"),
-    numLabel=O.iter)
-export.textExt("idless2d.%d.xyzr.txt" % O.iter, format="x_y_z_r", comment="idless2d.py, iteration %d" % O.iter)
+    what=dict(
+        normal="i.geom.normal",
+        normalForce="i.phys.normalForce",
+        shearForce="i.phys.shearForce",
+        penetrationDepth="i.geom.penetrationDepth",
+    ),
+    numLabel=O.iter,
+)
+export.textExt(
+    "idless2d.%d.xyzr.txt" % O.iter, format="x_y_z_r", comment="idless2d.py, iteration %d" % O.iter
+)
 
 # a user's own CSV export, as one would write it
 with open("user2d.%d.intrs.csv" % O.iter, "w", newline="") as f:

@@ -26,8 +26,12 @@ for a in lammps_atoms("init3d.data"):
 frict_engines(gravity=(0, 0, -9.81))
 O.run(int(10.0 / O.dt), True)
 
-forces = dict(normal="i.geom.normal", normalForce="i.phys.normalForce",
-              shearForce="i.phys.shearForce", penetrationDepth="i.geom.penetrationDepth")
+forces = dict(
+    normal="i.geom.normal",
+    normalForce="i.phys.normalForce",
+    shearForce="i.phys.shearForce",
+    penetrationDepth="i.geom.penetrationDepth",
+)
 vtk = export.VTKExporter("idless3dp")
 vtk.exportSpheres(numLabel=O.iter)
 vtk.exportInteractions(numLabel=O.iter)
@@ -39,5 +43,9 @@ withforces.exportPeriodicCell(numLabel=O.iter)
 ref = export.VTKExporter("idless3dpref")
 ref.exportSpheres(what=dict(id="b.id", dynamic="b.dynamic"), numLabel=O.iter)
 ref.exportInteractions(what=dict(id1="i.id1", id2="i.id2", **forces), numLabel=O.iter)
-export.textExt("idless3dp.%d.xyzr.txt" % O.iter, format="x_y_z_r", comment="idless3dp.py, iteration %d" % O.iter)
+export.textExt(
+    "idless3dp.%d.xyzr.txt" % O.iter,
+    format="x_y_z_r",
+    comment="idless3dp.py, iteration %d" % O.iter,
+)
 print("iteration", O.iter, "unbalanced force", unbalancedForce(), "bodies", len(O.bodies))

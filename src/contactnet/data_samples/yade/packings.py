@@ -6,13 +6,15 @@ import math
 
 
 def frict_material():
-    O.materials.append(FrictMat(young=5e7, poisson=0.3, frictionAngle=math.atan(0.5), density=2500))
+    O.materials.append(
+        FrictMat(young=5e7, poisson=0.3, frictionAngle=math.atan(0.5), density=2500)
+    )
 
 
 def lammps_atoms(path):
     """Rows 'id type diameter density x y z' of a LAMMPS data file's 'Atoms # sphere' section."""
     lines = open(path).read().splitlines()
-    return [l.split() for l in lines[lines.index("Atoms # sphere") + 2:] if l.strip()]
+    return [l.split() for l in lines[lines.index("Atoms # sphere") + 2 :] if l.strip()]
 
 
 def frict_engines(gravity=(0, 0, 0)):
@@ -20,8 +22,11 @@ def frict_engines(gravity=(0, 0, 0)):
     O.engines = [
         ForceResetter(),
         InsertionSortCollider([Bo1_Sphere_Aabb()]),
-        InteractionLoop([Ig2_Sphere_Sphere_ScGeom()], [Ip2_FrictMat_FrictMat_FrictPhys()],
-                        [Law2_ScGeom_FrictPhys_CundallStrack()]),
+        InteractionLoop(
+            [Ig2_Sphere_Sphere_ScGeom()],
+            [Ip2_FrictMat_FrictMat_FrictPhys()],
+            [Law2_ScGeom_FrictPhys_CundallStrack()],
+        ),
         NewtonIntegrator(damping=0.4, gravity=gravity),
     ]
     O.dt = 0.5 * PWaveTimeStep()
