@@ -100,7 +100,7 @@ def test_runner_with_every_frame_skipped(frames):
         assert run_ensemble(func, frames, list, who="test", progress=False, on_empty=len) == 2
 
 
-# force_distribution (analysis/_forces.py, not this item) still divides fn by <fn> = 0 with NumPy
+# force_distribution (analysis/_distributions.py, not this item) still divides fn by <fn> = 0 with NumPy
 @pytest.mark.filterwarnings("ignore:invalid value encountered in divide:RuntimeWarning")
 def test_all_zero_forces_report_runs_the_geometric_statistics(frames):
     # item 13: was a ZeroDivisionError in the force paths

@@ -8,13 +8,9 @@ import pandas as pd
 import pytest
 
 from contactnet import Box, Snapshot
-from contactnet.analysis._forces import (
-    fit_correlation,
-    force_response,
-    match_contacts,
-    smoothed_maximum,
-    weighted_pair_sums,
-)
+from contactnet.analysis._distributions import force_response, match_contacts
+from contactnet.analysis._forces import fit_correlation, weighted_pair_sums
+from contactnet.analysis._mean_force import smoothed_maximum
 
 
 def _brute_pairs(x, w, edges, box):
@@ -166,7 +162,9 @@ def test_force_response_new_contacts():
 # ------------------------------------------------- with the linearity network
 
 from contactnet._rgg import rgg  # noqa: E402
-from contactnet.analysis._forces import force_correlation, force_distribution, mean_force  # noqa: E402
+from contactnet.analysis._distributions import force_distribution  # noqa: E402
+from contactnet.analysis._forces import force_correlation  # noqa: E402
+from contactnet.analysis._mean_force import mean_force  # noqa: E402
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
 from _analysis_helpers import jittered_lattice  # noqa: E402

@@ -10,7 +10,8 @@ import pandas as pd
 import pytest
 
 from contactnet import plot
-from contactnet.analysis._forces import ForceCorrelation, MeanForce
+from contactnet.analysis._forces import ForceCorrelation
+from contactnet.analysis._mean_force import MeanForce
 
 
 @pytest.fixture(autouse=True)

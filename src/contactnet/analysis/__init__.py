@@ -10,17 +10,10 @@ plain per-frame function (one frame's matrix).
 """
 
 from ._chains import ChainOverlap, ForceChains, chain_overlap, force_chains
+from ._distributions import ForceDistribution, ForceResponse, force_distribution, force_response
 from ._fabric import Alignment, Fabric, alignment, fabric_tensor, stress_tensor
-from ._forces import (
-    ForceCorrelation,
-    ForceDistribution,
-    ForceResponse,
-    MeanForce,
-    force_correlation,
-    force_distribution,
-    force_response,
-    mean_force,
-)
+from ._forces import ForceCorrelation, force_correlation
+from ._mean_force import MeanForce, mean_force
 from ._null import shuffle_forces
 from ._orientation import ClusterOrientation, WallProfile, cluster_orientation, wall_profile
 from ._paths import ForcePaths, force_percolation, max_linearity_path
