@@ -43,6 +43,7 @@ TOP = {
     "cluster_orientation",
     "wall_profile",
     "max_linearity_path",
+    "map_configs",
     "force_percolation",
     "stress_tensor",
     "fabric_tensor",

@@ -153,12 +153,7 @@ LIBRARY_NAMES = {
 # Known violations in modules this change does not own, for the integrator to
 # fix after merging (each: "<module> uses <name>"). Entries that no longer
 # occur fail the test too, so the list only shrinks.
-ALLOWED_VIOLATIONS = {
-    # the RGG ensemble runs its thresholds-only configurations on the same
-    # executor as percolation; map_configs (analysis/_ensemble.py) has no
-    # public name yet
-    "contactnet._rgg uses contactnet.analysis._ensemble.map_configs",
-}
+ALLOWED_VIOLATIONS: set[str] = set()
 
 
 def _private(name: str) -> bool:

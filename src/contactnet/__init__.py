@@ -111,6 +111,7 @@ __all__ = [
     "force_response",
     "from_mdanalysis",
     "iter_read",
+    "map_configs",
     "max_linearity_path",
     "mean_force",
     "open",

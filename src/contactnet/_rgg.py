@@ -409,7 +409,7 @@ def rgg_ensemble(
     seeds, seed_fraction, axis
         Passed to :func:`contactnet.analysis.percolation`.
     n_jobs, client, progress
-        Backend (see :func:`contactnet.analysis._ensemble.map_configs`).
+        Backend (see :func:`contactnet.map_configs`).
 
     Returns
     -------
@@ -421,8 +421,7 @@ def rgg_ensemble(
     import functools
     import time
 
-    from .analysis import percolation
-    from .analysis._ensemble import map_configs  # no public home yet (see tests/test_layers.py)
+    from .analysis import map_configs, percolation
 
     if r is None:
         r = np.round(np.arange(0.55, 0.75 + 1e-9, 0.005), 6)

@@ -11,6 +11,7 @@ plain per-frame function (one frame's matrix).
 
 from ._chains import ChainOverlap, ForceChains, chain_overlap, force_chains
 from ._distributions import ForceDistribution, ForceResponse, force_distribution, force_response
+from ._ensemble import map_configs
 from ._fabric import Alignment, Fabric, alignment, fabric_tensor, stress_tensor
 from ._forces import ForceCorrelation, force_correlation
 from ._mean_force import MeanForce, mean_force
@@ -46,6 +47,7 @@ __all__ = [
     "force_distribution",
     "force_percolation",
     "force_response",
+    "map_configs",
     "max_linearity_path",
     "mean_force",
     "percolation",

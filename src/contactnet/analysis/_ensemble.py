@@ -207,6 +207,21 @@ def map_configs(
     -------
     list
         The results in configuration order, identical for every backend.
+
+    Notes
+    -----
+    The runner of every ensemble analysis of the package, public for users'
+    own per-frame statistics (docs/dask.md). Warnings raised inside the
+    workers are collected and issued once here.
+
+    Examples
+    --------
+    >>> import contactnet as cn
+    >>> def grain_contacts(index, snap):
+    ...     return int(snap.network_mask().sum())
+    >>> counts = cn.map_configs(grain_contacts, cn.datasets.load("lattice-2d"))
+    >>> len(counts), all(c > 0 for c in counts)
+    (3, True)
     """
     outcomes = _map_outcomes(
         func, items, n_jobs=n_jobs, client=client, progress=progress, desc=desc, resolve=resolve
