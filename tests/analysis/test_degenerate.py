@@ -170,3 +170,23 @@ def test_report_prints_no_interval_beside_n_a():
     assert "| r_c 95 % bootstrap interval | n/a |" in na
     assert "| r_c bootstrap standard error (over frames) | n/a |" in na
     assert "0.93" not in na
+
+
+def test_mean_force_says_why_with_all_forces_zero():
+    # every fn = 0: F̄n/<Fn> is 0/0 at every r, so r_c is undefined, and the reason says so
+    # (it used to name R_g, which does not depend on the forces)
+    snaps = []
+    for s in cn.datasets.load("lammps-compress-2d"):
+        c = s.contacts.copy()
+        c[["fn", "ft"]] = 0.0
+        snaps.append(
+            cn.Snapshot(
+                s.particles,
+                c.drop(columns=["fx", "fy", "fz"], errors="ignore"),
+                s.box,
+                frame=s.frame,
+            )
+        )
+    mf = cn.mean_force(snaps, null=2, n_boot=5)
+    assert np.isnan(mf.r_c)
+    assert "every normal force is zero" in mf.r_c_reason

@@ -281,7 +281,13 @@ def peak_estimate(
     }
     _, ys = smoothed_maximum(r, y, window=window)
     good = np.isfinite(rg) & (rg > 0)
-    if not good.any() or not np.isfinite(ys).any():
+    if not np.isfinite(ys).any():
+        return (
+            float("nan"),
+            "F̄n/<Fn> is undefined at every r (no sampled cluster, or every normal force is zero)",
+            info,
+        )
+    if not good.any():
         return float("nan"), "no non-spanning clusters (R_g undefined at every r)", info
     top = int(np.nanargmax(np.where(good, rg, -np.inf)))
     big = good & (rg >= extent * rg[top])
