@@ -5,6 +5,7 @@ import math
 import warnings
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import contactnet as cn
@@ -190,3 +191,17 @@ def test_3d_report_figures_have_data_or_a_reason(tmp_path, name):
         data = [np.asarray(ln.get_ydata(), float) for a in ax.figure.axes for ln in a.lines]
         assert any(np.isfinite(y).sum() >= 2 for y in data) or fname == "force_chains", fname
         matplotlib.pyplot.close(ax.figure)
+
+
+def test_formats_none_writes_tables_now_and_figures_later(tmp_path):
+    # lazily: no figure is drawn now; each figure can be drawn later from its table
+    out = tmp_path / "rep"
+    assert main(["analyze", "-o", str(out), "--no-progress", "--formats", "none"]) == 0
+    assert not [p for p in out.iterdir() if p.suffix in (".png", ".pdf", ".svg")]
+    md = (out / "summary.md").read_text()
+    assert "No percolation_probability figure: not drawn (--formats none)" in md
+    assert "<img" not in (out / "report.html").read_text()
+    perc = pd.read_parquet(out / "percolation.parquet")
+    ax = cn.plot.percolation_probability(perc)
+    drawn = [np.asarray(line.get_ydata(), dtype=float) for line in ax.lines]
+    assert any(y.shape == perc["P"].shape and np.allclose(y, perc["P"]) for y in drawn)

@@ -591,7 +591,9 @@ def write_report(
     """Write figures, tables (Parquet, CSV), summary.md, summary.json and report.html atomically.
 
     ``formats``: the figure formats, any of ``"png"``, ``"pdf"``, ``"svg"``
-    (default PNG only; every extra format costs about as much again). A
+    (default PNG only; every extra format costs about as much again), or
+    ``"none"``: no figure now (the slowest stage), to be drawn later from
+    the tables with :mod:`contactnet.plot`. A
     figure without data is not written: summary.md gives the reason instead.
     ``progress``: a bar for the figure stage (``None``: on a terminal).
 
@@ -618,9 +620,12 @@ def write_report(
             t = table.reset_index(drop=True)
             t.to_parquet(tmp / f"{name}.parquet", index=False)
             t.to_csv(tmp / f"{name}.csv", index=False)
-        figs, omitted = _figures(
-            report, tmp, formats if embed else (*formats, "png"), progress=progress
-        )
+        if formats:
+            figs, omitted = _figures(
+                report, tmp, formats if embed else (*formats, "png"), progress=progress
+            )
+        else:  # lazily: the tables are written, the figures are left to the user
+            figs, omitted = [], {name: LAZY_FIGURES for name, _, _ in _figure_specs(report)}
         (tmp / "summary.json").write_text(
             json.dumps(json_safe(report.summary), indent=2, allow_nan=False)
         )
@@ -643,16 +648,28 @@ def write_report(
     return out
 
 
+#: Why no figure is written with ``formats="none"`` (figures drawn later, from the tables).
+LAZY_FIGURES = (
+    "not drawn (--formats none): draw it later from the tables with contactnet.plot, "
+    "or run again with --formats png"
+)
+
+
 def check_formats(formats) -> tuple[str, ...]:
+    """``"png,pdf"``, a list of formats, or ``"none"`` / an empty list (no figures: ``()``)."""
     if isinstance(formats, str):
+        if formats.strip().lower() == "none":
+            return ()
         formats = formats.split(",")
+    elif not len(formats):
+        return ()
     out = tuple(dict.fromkeys(f.strip().lower().lstrip(".") for f in formats if f.strip()))
     bad = [f for f in out if f not in FIGURE_FORMATS]
     if bad or not out:
         from .errors import ParameterError
 
         raise ParameterError(
-            f"The 'formats' parameter of write_report must be a non-empty list of "
+            f"The 'formats' parameter of write_report must be 'none' or a non-empty list of "
             f"{', '.join(map(repr, FIGURE_FORMATS))}. Got {formats!r} instead."
         )
     return out

@@ -92,7 +92,8 @@ def register(sub) -> None:
         "--formats",
         default="png",
         help="figure formats, comma-separated, of png, pdf, svg (default: %(default)s; "
-        "e.g. png,pdf for print)",
+        "e.g. png,pdf for print), or 'none': tables and summaries only, figures drawn later "
+        "from the tables with contactnet.plot",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.set_defaults(func=run)
