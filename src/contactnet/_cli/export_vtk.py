@@ -42,23 +42,12 @@ def run(args) -> int:
     from .._export import to_vtk
     from .._progress import progress_bar
     from ..io import iter_read
-    from ._common import check_output_first, require_files
-    from .ingest import parse_walls
+    from ._common import check_output_first, reader_options, require_files
 
     require_files(particles=args.particles, input_script=args.input_script)
     inputs = [i for i in (args.input, args.particles, args.input_script) if i]
     check_output_first(args, "vtk", inputs)
-    opts = {
-        k: v
-        for k, v in (
-            ("format", args.format),
-            ("particles", args.particles),
-            ("input_script", args.input_script),
-        )
-        if v
-    }
-    if args.walls:
-        opts["walls"] = parse_walls(args.walls)
+    opts = reader_options(args)
     if args.frames:
         opts["frames"] = args.frames
     out = Path(args.output)

@@ -19,10 +19,9 @@ from ..errors import DataError
 from ._common import (
     check_seed_args,
     frame_rng,
-    network,
     require_forces,
 )
-from ._ensemble import Skip, run_ensemble, skip
+from ._ensemble import Skip, run_ensemble
 from ._forces import (
     _band,
     _check_null,
@@ -192,16 +191,11 @@ def _mean_force_frame(
 ) -> dict | Skip:
     """One frame: the percolation sums of both sweeps, ``<fn>`` sums, and the null sums of ``null`` shuffles."""
     from ._null import network_permutation
-    from ._percolation import config_stats, config_sweeps
+    from ._percolation import config_frame
 
-    if not snap.network_mask().any():
-        return skip(snap, "no grain contacts")
-    fn = require_forces(snap, "mean_force")
-    net = network(snap)
-    sw, strong = config_sweeps(
+    got = config_frame(
         index,
         snap,
-        net,
         r=r,
         seeds=seeds,
         seed_fraction=seed_fraction,
@@ -209,7 +203,10 @@ def _mean_force_frame(
         axis=axis,
         strong=True,
     )  # accumulated sums; the strong curve is always drawn
-    out = config_stats(snap, net, sw, strong, r=r, axis=axis)
+    if isinstance(got, Skip):
+        return got
+    fn = require_forces(snap, "mean_force")
+    net, sw, out = got
     fn_net = fn[net.contact_rows]
     out["fn_total"], out["fn_n"] = float(fn_net.sum()), int(fn_net.size)
     J, K, m = int(null), r.size, fn_net.size

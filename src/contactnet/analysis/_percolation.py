@@ -107,8 +107,13 @@ def config_stats(snap, net, sums, strong, *, r, axis) -> dict:
     return out
 
 
-def _one_config(index: int, snap, *, r, seeds, seed_fraction, seed, axis, strong) -> dict | Skip:
-    """Everything percolation needs from one configuration (small arrays only); an empty frame is skipped."""
+def config_frame(index: int, snap, *, r, seeds, seed_fraction, seed, axis, strong):
+    """``(network, sums of the seeds asked for, percolation's stats)`` of one configuration.
+
+    An empty frame (no network contacts) is skipped: a :class:`Skip` instead.
+    Shared by :func:`percolation` and :func:`contactnet.mean_force`, whose
+    null model needs the network and the seeds as well.
+    """
     if not snap.network_mask().any():
         return skip(snap, "no grain contacts")
     net = LinearityNetwork(snap)
@@ -123,7 +128,13 @@ def _one_config(index: int, snap, *, r, seeds, seed_fraction, seed, axis, strong
         axis=axis,
         strong=strong,
     )
-    return config_stats(snap, net, sums, strong_sums, r=r, axis=axis)
+    return net, sums, config_stats(snap, net, sums, strong_sums, r=r, axis=axis)
+
+
+def _one_config(index: int, snap, **kw) -> dict | Skip:
+    """Everything percolation needs from one configuration (small arrays only); an empty frame is skipped."""
+    got = config_frame(index, snap, **kw)
+    return got if isinstance(got, Skip) else got[2]
 
 
 def mean_column(tag: str, average: str) -> str:
