@@ -168,22 +168,8 @@ def paper_table(res):
     import pandas as pd
 
     rows = []
-    for q in (
-        "r_c",
-        "nu",
-        "phi",
-        "phi_site",
-        "r_c_mean",
-        "r_c_fit3",
-        "nu_fit3",
-        "r_c_collapse",
-        "nu_collapse",
-        "collapse_quality",
-    ):
-        e = res.estimates.loc[res.estimates["quantity"] == q]
-        if e.empty:
-            continue
-        e = e.iloc[0]
+    for _, e in res.estimates.iterrows():  # one row per estimate, in finite_size_scaling's order
+        q = e["quantity"]
         pv, pe = PAPER.get(q, (float("nan"), float("nan")))
         # Consistent when the two intervals overlap.
         overlap = (e["ci_low"] <= pv + pe) and (pv - pe <= e["ci_high"]) if q in PAPER else None
