@@ -58,7 +58,14 @@ def test_default_run_on_bundled_sample_matches_api(tmp_path, capsys):
     # the force statistics are computed where the frames percolate, and the report says where
     assert summary["P_at_r_analysis"] > 0
     assert f"r = {summary['r_analysis']:.4g}" in summary["r_c_method"] and "where P =" in md
-    assert f"| exact percolation threshold r*, mean over frames | {np.mean(direct):.4g} |" in md
+    assert (
+        f"| exact percolation threshold r*, mean over the frames that span | {np.mean(direct):.4g} |"
+        in md
+    )
+    assert (
+        f"| frames that span at some r (the others never do: r* = -inf, P = 0) | {len(direct)} |"
+        in md
+    )
     fc = cn.force_correlation(ds, summary["r_analysis"], seed=0)
     b = fc.fits[(fc.fits.model == "power") & (fc.fits.parameter == "b")].value.iloc[0]
     # summary.json writes null for an undefined fit (too few positive bins on this small sample)

@@ -517,9 +517,10 @@ def _id_ranges(ids) -> str:
 
 #: The headline numbers of the report, in order, with their labels (summary.md, report.html).
 SUMMARY_LABELS = {
-    "r_star_mean": "exact percolation threshold r*, mean over frames",
-    "r_star_median": "r*, median (P(r) = 1/2)",
-    "r_star_std": "r*, standard deviation over frames",
+    "r_star_mean": "exact percolation threshold r*, mean over the frames that span",
+    "r_star_median": "r*, median over the frames that span",
+    "r_star_std": "r*, standard deviation over the frames that span",
+    "frames_spanning_at_r0": "frames that span at some r (the others never do: r* = -inf, P = 0)",
     "r_c": "critical linearity r_c",
     "r_c_bootstrap_std": "r_c bootstrap standard error (over frames)",
     "r_c_ci95": "r_c 95 % bootstrap interval",

@@ -151,6 +151,7 @@ def _summary(**kw):
         "F_star_rel_mean": 1.0,
         "r_m_at_F_star": 0.1,
         "frames_used": list(range(9)),
+        "frames_spanning_at_r0": 9,
         "frames_in_input": 9,
         "frame_selection": "all frames",
         "frames_left_out": [],
