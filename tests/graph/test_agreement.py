@@ -35,6 +35,8 @@ N_INSTANCES = {
     "packing": 35,
     "packing_periodic": 15,
 }  # 180 instances
+#: Families whose small instances have components beside the giant above its level.
+HUB_FAMILIES = set(FAMILIES) - {"rgg3d"}
 
 
 def r_values(net, rng):
@@ -80,33 +82,79 @@ def check_instance(snap, rng, share_giant):
         assert st.union_contacts[k] == len(union_c)
         assert st.union_particles[k] == len(union_p)
         assert st.union_fn[k] == pytest.approx(union_fn, rel=1e-9, abs=1e-12)
-    return n_compared, st.shared_root
+    return n_compared, st.shared_root, st.n_hubs
+
+
+def low_hub_bars(monkeypatch):
+    """Low size bars for the shared giant and the other hubs, so that they run on small graphs."""
+    monkeypatch.setattr(sweep_mod, "GIANT_MIN_VERTICES", 8)
+    monkeypatch.setattr(sweep_mod, "HUB_MIN_VERTICES", 3)
 
 
 @pytest.mark.parametrize("family", sorted(FAMILIES))
 def test_fast_clusters_equal_reference_bfs(family, monkeypatch):
-    # A low bar for the shared giant reach, so that the shortcut runs on these small graphs.
-    monkeypatch.setattr(sweep_mod, "GIANT_MIN_VERTICES", 8)
+    low_hub_bars(monkeypatch)
     rng = np.random.default_rng(1234)
-    total, with_giant = 0, 0
+    total, with_giant, with_hubs = 0, 0, 0
     for s in range(N_INSTANCES[family]):
         snap = FAMILIES[family](1000 + s)
-        n, z = check_instance(snap, rng, share_giant=True)
+        n, z, hubs = check_instance(snap, rng, share_giant=True)
         total += n
         with_giant += z >= 0
+        with_hubs += hubs > 1
     assert total > 200 * N_INSTANCES[family] // 10
     assert with_giant > 0  # the shared-giant shortcut was exercised
+    if family in HUB_FAMILIES:
+        assert with_hubs > 0  # and so were hubs beside the giant
+
+
+@pytest.mark.parametrize("family", ["rgg2d", "rgg2d_periodic_x", "rgg3d_periodic"])
+def test_hubs_give_the_reference_clusters_on_larger_graphs(family, monkeypatch):
+    # Graphs of a few hundred contacts, large enough for several components
+    # above the giant's level; every seed at every r against the plain BFS.
+    low_hub_bars(monkeypatch)
+    # A giant of a fifth of the graph: its level is lower, and above it
+    # there are other components of a few vertices to share.
+    monkeypatch.setattr(sweep_mod, "GIANT_MIN_FRACTION", 0.2)
+    make = {
+        "rgg2d": lambda s: rgg_snapshot(160, seed=s),
+        "rgg2d_periodic_x": lambda s: rgg_snapshot(150, periodic=[True, False], seed=s),
+        "rgg3d_periodic": lambda s: rgg_snapshot(
+            120, dim=3, degree=6.0, periodic=[False, True, True], seed=s
+        ),
+    }[family]
+    rng = np.random.default_rng(99)
+    hubs, seeds_on_other_hubs = [], 0
+    for s in range(3):
+        snap = make(500 + s)
+        _, _, h = check_instance(snap, rng, share_giant=True)
+        hubs.append(h)
+        net = LinearityNetwork(snap)
+        sw = sweep_mod.prepare(
+            snap,
+            net._built,
+            net._wallbits,
+            np.linspace(0, 1, 11),
+            share_giant=True,
+            any_seeds=True,
+        )
+        union = sweep_mod.UnionLevels(net.contact_rows.size, snap.n_particles)
+        sums = sweep_mod.run_kernel(sw, np.arange(net.contact_rows.size), union)
+        seeds_on_other_hubs += int(((sums.hub > 0) & (sums.hit > 0)).sum())
+    assert max(hubs) >= 2, hubs
+    assert seeds_on_other_hubs > 0  # some seeds shared a hub other than the giant
 
 
 @pytest.mark.parametrize("periodic", [False, [True, False]])
 def test_giant_shortcut_off_gives_same_numbers(monkeypatch, periodic):
-    monkeypatch.setattr(sweep_mod, "GIANT_MIN_VERTICES", 8)
+    low_hub_bars(monkeypatch)
     snap = rgg_snapshot(400, seed=77, periodic=periodic)
     net = LinearityNetwork(snap)
     r = np.linspace(0, 1, 41)
     a = net.sweep(r, net.contact_rows, share_giant=True)
     b = net.sweep(r, net.contact_rows, share_giant=False)
     assert a.shared_root >= 0 and b.shared_root == -1
+    assert a.n_hubs > 1 and b.n_hubs == 0
     for key in ("size", "n_particles", "span", "is_cluster", "union_contacts", "union_particles"):
         assert np.array_equal(getattr(a, key), getattr(b, key)), key
     keys = ("rg", "fn_mean", "union_fn") if not periodic else ("fn_mean", "union_fn")

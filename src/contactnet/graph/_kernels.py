@@ -220,7 +220,8 @@ def cluster_levels(
     wallbits,
     n_axes,
     fz,
-    glevel,
+    hubg,
+    hubid,
     rc,
     pr,
     use_giant,
@@ -234,6 +235,7 @@ def cluster_levels(
     out_hit,
     out_hitv,
     out_hitpos,
+    out_hub,
     cmax,
     pmax,
 ):
@@ -245,25 +247,29 @@ def cluster_levels(
     (the best level of an out-edge of either direction: below it the seed has
     no kept triplet and is no cluster).
 
-    Giant shortcut (``use_giant``): ``fz`` are the levels from one root ``z``,
-    ``glevel[v] = min(fz[v], fz_rev[v^1])`` the level up to which ``v`` is in
-    the strongly connected component of ``z`` (nested in the level). When the
-    search pops a vertex of that component at level ``h``, the seed reaches
-    ``z``, hence everything ``z`` reaches, at every level ``<= h``; vertices
-    popped afterwards at a level ``l <= h`` with ``fz >= l`` are in that shared
-    part and are not expanded. The shared part's totals are added by the
-    caller; here every found contact / particle is counted only on the levels
-    where it is not already in the shared part (``rc`` / ``pr``: the levels of
-    contacts / particles from ``z``).
+    Shared hubs (``use_giant``): hub ``m`` is a root vertex ``z_m``;
+    ``fz[m, v]`` is the level at which ``z_m`` reaches ``v``, and
+    ``hubg[v]`` the highest level up to which ``v`` is in the strongly
+    connected component of some hub, ``hubid[v]`` (one such hub). When the
+    search pops a vertex ``v`` with ``hubg[v] >= lev`` (the first such pop is
+    at the highest level ``h`` of any hub's component, since levels are popped
+    in decreasing order), the seed reaches ``z = z_hubid[v]``, hence everything
+    ``z`` reaches, at every level ``<= h``; it keeps that one hub. Vertices
+    popped afterwards at a level ``l <= h`` with ``fz[hub, v] >= l`` are in
+    that shared part, and so is all they reach at levels ``<= l``: they are
+    not expanded. The shared part's totals are added by the caller; here
+    every found contact / particle is counted only on the levels where it is
+    not already in the shared part (``rc`` / ``pr``, rows per hub: the levels
+    of contacts / particles from ``z_m``).
 
     Outputs per seed and level ``k`` (column ``k``, 1..K): found-part size,
     particles, sum of fn, sums of (unwrapped) positions and squared positions;
     per seed: the best level of a found contact touching the low (column
     ``2a``) and the high (``2a+1``) wall of each axis,
-    its seed level and hit level ``h`` (0 when it never reaches ``z``), the
-    vertex where it entered ``z``'s component and that vertex's unwrapped
+    its seed level, hit level ``h`` (0 when it never reaches a hub) and hub,
+    the vertex where it entered the hub's component and that vertex's unwrapped
     head position in the seed's frame (to align the shared part, whose
-    positions are unwrapped along ``z``'s tree, with periodic boundaries).
+    positions are unwrapped along the hub's tree, with periodic boundaries).
     ``cmax`` / ``pmax`` accumulate over seeds the best level at which each
     contact / particle belongs to some seed's found part.
     """
@@ -312,6 +318,7 @@ def cluster_levels(
         ntouch = 0
         npop = 0
         h = 0
+        hub = 0
         for s in (s1, s2):
             b[s] = K
             parent[s] = -1
@@ -341,13 +348,14 @@ def cluster_levels(
                     for a in range(dim):
                         upos[v, a] = upos[pv, a] + disp[v, a]
                 if use_giant:
-                    if h == 0 and glevel[v] >= lev:
+                    if h == 0 and hubg[v] >= lev:
                         h = lev
+                        hub = hubid[v]
                         out_hitv[si] = v
                         for a in range(dim):
                             out_hitpos[si, a] = upos[v, a]
-                    if h > 0 and lev <= h and fz[v] >= lev:
-                        continue  # in the shared reach of z: counted by the caller
+                    if h > 0 and lev <= h and fz[hub, v] >= lev:
+                        continue  # in the shared reach of the hub: counted by the caller
                 for e in range(indptr[v], indptr[v + 1]):
                     u = dst[e]
                     nl = min(lev, level[e])
@@ -361,7 +369,8 @@ def cluster_levels(
                         nxt[npool] = bucket[nl]
                         bucket[nl] = npool
                         npool += 1
-        out_hit[si] = min(h, seedlev)  # a seed that is in the giant itself: h = K
+        out_hit[si] = min(h, seedlev)  # a seed that is in a hub's component itself: h = K
+        out_hub[si] = hub
         # ---- per-contact and per-particle levels in the found part
         nc = 0
         npt = 0
@@ -386,7 +395,7 @@ def cluster_levels(
         for k in range(nc):
             c = clist[k]
             hi = min(cval[c], seedlev)
-            lo = min(h, rc[c]) if use_giant else 0
+            lo = min(h, rc[hub, c]) if use_giant else 0
             if hi > cmax[c]:
                 cmax[c] = hi
             wb = wallbits[c]
@@ -404,7 +413,7 @@ def cluster_levels(
         for k in range(npt):
             p = plist[k]
             hi = min(pval[p], seedlev)
-            lo = min(h, pr[p]) if use_giant else 0
+            lo = min(h, pr[hub, p]) if use_giant else 0
             if hi > pmax[p]:
                 pmax[p] = hi
             if hi > lo:

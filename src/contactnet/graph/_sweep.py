@@ -6,10 +6,12 @@ steps, each a function here:
 
 1. :func:`level_graph`: edge weights become levels on the r grid (an edge is
    kept at the ``k``-th r, 1-based, exactly when its level is ``>= k``).
-2. The giant-component shortcut: :func:`giant_root` picks a root ``z`` in the
-   largest strongly connected component and :func:`shared_reach` searches
-   from it once; every seed whose search enters ``z``'s component shares
-   ``z``'s reach instead of exploring it again.
+2. Shared hubs: :func:`giant_root` picks a root ``z`` in the largest
+   strongly connected component, :func:`hub_roots` adds one root in each of
+   the other large components at the levels just above the giant's, and
+   :func:`shared_reach` searches from each root once; every seed whose
+   search enters a hub's component shares that hub's reach instead of
+   exploring it again (docs/performance.md, "Work shared between seeds").
 3. :func:`seed_block`: the compiled kernel over a block of seeds, the shared
    totals added, and the per-seed arrays assembled. The union statistics come
    from a :class:`UnionLevels` (one level per contact and per particle) that
@@ -43,6 +45,15 @@ __all__ = ["ClusterSweep", "SweepSums"]
 GIANT_MIN_VERTICES = 64
 GIANT_MIN_FRACTION = 0.01
 GIANT_CLIMB = True
+#: Further hubs (see :func:`hub_roots`): strongly connected components of at
+#: least ``max(HUB_MIN_VERTICES, HUB_MIN_FRACTION * n_vertices)`` vertices at
+#: the levels ``L + d`` above the giant's level ``L``, ``d`` in HUB_STEPS;
+#: at most MAX_HUBS hubs and HUB_MEMORY bytes of per-hub arrays.
+HUB_MIN_VERTICES = 64
+HUB_MIN_FRACTION = 0.001
+HUB_STEPS = (1, 2, 3, 4, 6, 8, 11, 16, 23, 32)
+MAX_HUBS = 64
+HUB_MEMORY = 512 * 2**20
 #: Seeds per call of the kernel when accumulating (``LinearityNetwork.accumulate``):
 #: the per-block arrays are about SEED_BLOCK x 12.5 KB at K = 101.
 SEED_BLOCK = 2048
@@ -60,6 +71,7 @@ class _SweepResult:
     union_particles: np.ndarray
     forces: bool = True
     shared_root: int = field(default=-1)
+    n_hubs: int = field(default=0)
 
     def __post_init__(self):
         for f in fields(self):
@@ -82,7 +94,14 @@ class _SweepResult:
 
 
 #: The fields of :class:`_SweepResult` after ``r`` and ``seed_rows``.
-UNION_FIELDS = ("union_contacts", "union_fn", "union_particles", "forces", "shared_root")
+UNION_FIELDS = (
+    "union_contacts",
+    "union_fn",
+    "union_particles",
+    "forces",
+    "shared_root",
+    "n_hubs",
+)
 
 
 @dataclass(frozen=True, eq=False, repr=False, kw_only=True)
@@ -132,6 +151,10 @@ class ClusterSweep(_SweepResult):
         The vertex whose reach the seeds shared (the giant-component
         shortcut), -1 when none was used. A diagnostic: the numbers do not
         depend on it.
+    n_hubs : int
+        Number of shared hubs (the giant's root and the roots of other large
+        components whose reach seeds shared; docs/performance.md), 0 when
+        none. A diagnostic too.
 
     Examples
     --------
@@ -214,7 +237,7 @@ class SweepSums(_SweepResult):
 
     Attributes
     ----------
-    r, seed_rows, union_contacts, union_fn, union_particles, forces, shared_root
+    r, seed_rows, union_contacts, union_fn, union_particles, forces, shared_root, n_hubs
         As in :class:`ClusterSweep`.
     axes : tuple of int
         The axes whose spanning counts (periodic axes never span).
@@ -303,7 +326,7 @@ class SumsAccumulator:
         self._fold("size_pooled", np.where(ic, arrays["size"], 0))
 
     def result(
-        self, r, seed_rows, union_contacts, union_fn, union_particles, forces, shared_root
+        self, r, seed_rows, union_contacts, union_fn, union_particles, forces, shared_root, n_hubs
     ) -> SweepSums:
         return SweepSums(
             r=r,
@@ -315,6 +338,7 @@ class SumsAccumulator:
             union_particles=union_particles,
             forces=bool(forces),
             shared_root=int(shared_root),
+            n_hubs=int(n_hubs),
         )
 
 
@@ -349,6 +373,58 @@ def suffix(levels: np.ndarray, n_levels: int, weights=None) -> np.ndarray:
 
 
 # ------------------------------------------- step 2: the shared giant reach
+def _scc_labels(lg: LevelGraph, src: np.ndarray, k: int) -> np.ndarray:
+    """Strongly connected component labels of the graph of the edges kept at level ``k``."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    nv = lg.n_vertices
+    # edges are sorted by source, so the kept ones form a CSR matrix directly
+    keep = lg.level >= k
+    ptr = np.zeros(nv + 1, np.int64)
+    np.cumsum(np.bincount(src[keep], minlength=nv), out=ptr[1:])
+    mat = csr_matrix((np.ones(int(keep.sum()), np.int8), lg.dst[keep], ptr), shape=(nv, nv))
+    return connected_components(mat, directed=True, connection="strong")[1]
+
+
+def _giant(lg: LevelGraph, src: np.ndarray) -> tuple[int, int]:
+    """``(z, L)``: the giant's root and its level (see :func:`giant_root`); ``(-1, 0)`` if none."""
+    K = lg.n_levels
+    nv = lg.n_vertices
+    need = max(GIANT_MIN_VERTICES, int(GIANT_MIN_FRACTION * nv))
+    if nv < need:
+        return -1, 0
+
+    def largest(k):
+        lab = _scc_labels(lg, src, k)
+        cnt = np.bincount(lab)
+        big = int(np.argmax(cnt))
+        return int(cnt[big]), lab == big
+
+    size, members = largest(1)
+    if size < need:
+        return -1, 0
+    lo_k, hi_k = 1, K  # invariant: level lo_k has a giant
+    while lo_k < hi_k:
+        mid = (lo_k + hi_k + 1) // 2
+        s, mm = largest(mid)
+        if s >= need:
+            lo_k, members = mid, mm
+        else:
+            hi_k = mid - 1
+    climb = max(2, GIANT_MIN_VERTICES // 4)
+    for k in range(lo_k + 1, (K + 1) if GIANT_CLIMB else 0):
+        lab = _scc_labels(lg, src, k)[members]
+        cnt = np.bincount(lab)
+        best = int(np.argmax(cnt))
+        if cnt[best] < climb:
+            break
+        idx = np.flatnonzero(members)
+        members = np.zeros(nv, bool)
+        members[idx[lab == best]] = True
+    return int(np.flatnonzero(members)[0]), lo_k
+
+
 def giant_root(lg: LevelGraph) -> int:
     """Root vertex z of the shared giant reach, or -1.
 
@@ -363,113 +439,143 @@ def giant_root(lg: LevelGraph) -> int:
     below ``L`` is unchanged while seeds also share the work at the
     higher levels.
     """
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import connected_components
+    return _giant(lg, np.repeat(np.arange(lg.n_vertices), np.diff(lg.indptr)))[0]
 
-    indptr, dst, lev, K = lg
-    nv = lg.n_vertices
-    need = max(GIANT_MIN_VERTICES, int(GIANT_MIN_FRACTION * nv))
-    if nv < need:
-        return -1
-    src = np.repeat(np.arange(nv), np.diff(indptr))
 
-    def labels(k):
-        # edges are sorted by source, so the kept ones form a CSR matrix directly
-        keep = lev >= k
-        ptr = np.zeros(nv + 1, np.int64)
-        np.cumsum(np.bincount(src[keep], minlength=nv), out=ptr[1:])
-        mat = csr_matrix((np.ones(int(keep.sum()), np.int8), dst[keep], ptr), shape=(nv, nv))
-        return connected_components(mat, directed=True, connection="strong")[1]
+def hub_dtype(n_levels: int):
+    """The integer type of the per-hub level arrays: the smallest that holds ``n_levels``."""
+    return np.int16 if n_levels < np.iinfo(np.int16).max else np.int32
 
-    def largest(k):
-        lab = labels(k)
+
+def hub_roots(lg: LevelGraph, *, bytes_per_hub: int) -> np.ndarray:
+    """Roots of the shared hubs: the giant's root first, then one per other large component.
+
+    Just above the giant's level ``L`` the largest component is small, yet
+    near the percolation threshold many seeds reach thousands of vertices
+    there, through other large components that merge into the giant only
+    below ``L``. So at the levels ``L + d`` (``d`` in ``HUB_STEPS``) every
+    strongly connected component of at least
+    ``max(HUB_MIN_VERTICES, HUB_MIN_FRACTION * n_vertices)`` vertices that
+    holds no such component at the next of those levels (a leaf of the
+    nesting of large components) and not the giant's root gets a root, its
+    lowest vertex. The largest come first, up to ``MAX_HUBS`` hubs and
+    ``HUB_MEMORY`` bytes. Any set of roots gives the same clusters: a hub is
+    used by a seed only from the level at which the seed enters its
+    component, where the seed reaches all the hub reaches.
+    """
+    src = np.repeat(np.arange(lg.n_vertices), np.diff(lg.indptr))
+    z, L = _giant(lg, src)
+    if z < 0:
+        return np.zeros(0, np.int64)
+    K = lg.n_levels
+    cap = min(MAX_HUBS, max(1, HUB_MEMORY // max(1, bytes_per_hub)))
+    m = max(HUB_MIN_VERTICES, int(HUB_MIN_FRACTION * lg.n_vertices))
+    ks = sorted({L + d for d in HUB_STEPS if L + d <= K})
+    labels = [_scc_labels(lg, src, k) for k in ks]
+    found: list[tuple[int, int]] = []  # (size, root)
+    for i, lab in enumerate(labels):
         cnt = np.bincount(lab)
-        big = int(np.argmax(cnt))
-        return int(cnt[big]), lab == big
-
-    size, members = largest(1)
-    if size < need:
-        return -1
-    lo_k, hi_k = 1, K  # invariant: level lo_k has a giant
-    while lo_k < hi_k:
-        mid = (lo_k + hi_k + 1) // 2
-        s, mm = largest(mid)
-        if s >= need:
-            lo_k, members = mid, mm
-        else:
-            hi_k = mid - 1
-    climb = max(2, GIANT_MIN_VERTICES // 4)
-    for k in range(lo_k + 1, (K + 1) if GIANT_CLIMB else 0):
-        lab = labels(k)[members]
-        cnt = np.bincount(lab)
-        best = int(np.argmax(cnt))
-        if cnt[best] < climb:
-            break
-        idx = np.flatnonzero(members)
-        members = np.zeros(nv, bool)
-        members[idx[lab == best]] = True
-    return int(np.flatnonzero(members)[0])
+        for c in np.flatnonzero(cnt >= m):
+            if lab[z] == c:
+                continue
+            members = lab == c
+            if i + 1 < len(labels) and np.bincount(labels[i + 1][members]).max() >= m:
+                continue  # not a leaf: its large part at the next level gets the root
+            found.append((int(cnt[c]), int(np.flatnonzero(members)[0])))
+    found.sort(key=lambda t: (-t[0], t[1]))
+    return np.array([z] + [r for _, r in found[: cap - 1]], np.int64)
 
 
 @dataclass
 class SharedReach:
-    """What the root ``z`` reaches, at every level, and its totals over those levels.
+    """What each hub root reaches, at every level.
 
-    ``root`` is -1 when there is no shortcut (then every level is 0 and
-    nothing is shared). ``fz`` (per vertex): the level at which z reaches it;
-    ``glevel``: the level up to which it is in z's strongly connected
-    component; ``rc`` / ``pr``: the level at which z reaches each contact /
-    particle; ``upz``: unwrapped head positions along z's tree (periodic
-    boxes only, else None); ``ppos``: particle positions, those of z's reach
-    unwrapped along z's tree.
+    ``roots`` (M,) are the hub roots, the giant's first; empty when there is
+    no shortcut (then the per-hub arrays hold one row of zeros and nothing is
+    shared). Per hub ``m``: ``fz[m]`` (per vertex) the level at which its
+    root reaches it; ``rc[m]`` / ``pr[m]`` the level at which it reaches each
+    contact / particle; ``upz[m]`` unwrapped head positions along its tree
+    (periodic boxes only, else None); ``ppos[m]`` particle positions, those of
+    its reach unwrapped along its tree (None when there is nothing to unwrap:
+    then the positions are the network's). ``hubg`` (per vertex): the highest
+    level up to which the vertex is in some hub's strongly connected
+    component, ``hubid`` that hub (the earliest on ties).
     """
 
-    root: int
+    roots: np.ndarray
     fz: np.ndarray
-    glevel: np.ndarray
+    hubg: np.ndarray
+    hubid: np.ndarray
     rc: np.ndarray
     pr: np.ndarray
     upz: np.ndarray | None
-    ppos: np.ndarray
+    ppos: np.ndarray | None
 
     @property
     def used(self) -> bool:
-        return self.root >= 0
+        return self.roots.size > 0
+
+    @property
+    def root(self) -> int:
+        """The giant's root, or -1."""
+        return int(self.roots[0]) if self.used else -1
 
 
-def no_shared_reach(nv: int, m: int, n_part: int, pos: np.ndarray) -> SharedReach:
-    fz = np.zeros(nv, np.int32)
-    return SharedReach(-1, fz, fz, np.zeros(m, np.int32), np.zeros(n_part, np.int32), None, pos)
+def no_shared_reach(nv: int, m: int, n_part: int, n_levels: int) -> SharedReach:
+    dt = hub_dtype(n_levels)
+    return SharedReach(
+        np.zeros(0, np.int64),
+        np.zeros((1, nv), dt),
+        np.zeros(nv, dt),
+        np.zeros(nv, np.int64),
+        np.zeros((1, m), dt),
+        np.zeros((1, n_part), dt),
+        None,
+        None,
+    )
 
 
 def shared_reach(
-    built, lg: LevelGraph, z: int, pos: np.ndarray, unwrap: bool, n_part: int
+    built, lg: LevelGraph, roots: np.ndarray, pos: np.ndarray, unwrap: bool, n_part: int
 ) -> SharedReach:
-    """The searches from ``z`` and ``rev(z)`` that every seed entering z's component shares."""
+    """The searches from each hub root ``z`` and ``rev(z)`` that the seeds entering its component share."""
     indptr, dst, lev, K = lg
     nv = lg.n_vertices
-    upz, ppos = None, pos
-    if unwrap:
-        fz, upz = bucket_maximin_unwrap(indptr, dst, lev, K, z, built.head, built.disp, pos)
-        # Each particle of z's reach placed from its best vertex (head or
-        # tail), i.e. along z's tree inside the reach at that level.
-        vz = np.flatnonzero(fz > 0)
-        cp = np.concatenate([built.head[vz], built.tail[vz]])
-        cl = np.concatenate([fz[vz], fz[vz]])
-        cx = np.concatenate([upz[vz], upz[vz] - built.disp[vz]])
-        order = np.lexsort((-cl, cp))
-        first = order[np.r_[True, cp[order][1:] != cp[order][:-1]]] if order.size else order
-        ppos = pos.copy()
-        ppos[cp[first]] = cx[first]
-    else:
-        fz = bucket_maximin(indptr, dst, lev, K, np.array([z], np.int64))
-    fzr = bucket_maximin(indptr, dst, lev, K, np.array([z ^ 1], np.int64))
-    glevel = np.minimum(fz, fzr[np.arange(nv) ^ 1]).astype(np.int32)
-    rc = np.maximum(fz[0::2], fz[1::2]).astype(np.int32)
-    pr = np.zeros(n_part, np.int32)
-    np.maximum.at(pr, built.tail[0::2], rc)
-    np.maximum.at(pr, built.head[0::2], rc)
-    return SharedReach(int(z), fz, glevel, rc, pr, upz, ppos)
+    M = roots.size
+    dt = hub_dtype(K)
+    fz = np.zeros((M, nv), dt)
+    rc = np.zeros((M, built.rows.size), dt)
+    pr = np.zeros((M, n_part), dt)
+    hubg = np.zeros(nv, dt)
+    hubid = np.zeros(nv, np.int64)
+    upz = np.zeros((M, nv, pos.shape[1])) if unwrap else None
+    ppos = np.repeat(pos[None], M, axis=0) if unwrap else None
+    rev = np.arange(nv) ^ 1
+    for m, z in enumerate(roots):
+        if unwrap:
+            f, up = bucket_maximin_unwrap(indptr, dst, lev, K, int(z), built.head, built.disp, pos)
+            upz[m] = up  # type: ignore[index]
+            # Each particle of the reach placed from its best vertex (head or
+            # tail), i.e. along the root's tree inside the reach at that level.
+            vz = np.flatnonzero(f > 0)
+            cp = np.concatenate([built.head[vz], built.tail[vz]])
+            cl = np.concatenate([f[vz], f[vz]])
+            cx = np.concatenate([up[vz], up[vz] - built.disp[vz]])
+            order = np.lexsort((-cl, cp))
+            first = order[np.r_[True, cp[order][1:] != cp[order][:-1]]] if order.size else order
+            ppos[m, cp[first]] = cx[first]  # type: ignore[index]
+        else:
+            f = bucket_maximin(indptr, dst, lev, K, np.array([z], np.int64))
+        fr = bucket_maximin(indptr, dst, lev, K, np.array([z ^ 1], np.int64))
+        fz[m] = f
+        g = np.minimum(f, fr[rev])
+        better = g > hubg  # strictly: on ties the earlier hub (the giant first) stays
+        hubg[better] = g[better]
+        hubid[better] = m
+        rc[m] = np.maximum(f[0::2], f[1::2])
+        np.maximum.at(pr[m], built.tail[0::2], rc[m])
+        np.maximum.at(pr[m], built.head[0::2], rc[m])
+    return SharedReach(roots.astype(np.int64), fz, hubg, hubid, rc, pr, upz, ppos)
 
 
 # ------------------------------------------------- step 3: seeds and union
@@ -506,25 +612,93 @@ class Sweep:
     wallbits: np.ndarray
     dim: int
     shared: SharedReach
+    #: position of each of the network's contacts in the sweep's own (spatial) order
+    seed_map: np.ndarray
+
+
+def morton_order(x: np.ndarray) -> np.ndarray:
+    """The order of the points ``x`` (n, dim) along a Z-order (Morton) curve of their bounding box."""
+    n, dim = x.shape
+    if n == 0:
+        return np.zeros(0, np.int64)
+    bits = 64 // dim
+    lo, span = x.min(axis=0), np.ptp(x, axis=0)
+    cell = ((x - lo) / np.where(span > 0, span, 1.0) * (2**bits - 1)).astype(np.uint64)
+    key = np.zeros(n, np.uint64)
+    for b in range(bits):
+        for a in range(dim):
+            bit = (cell[:, a] >> np.uint64(b)) & np.uint64(1)
+            key |= bit << np.uint64(b * dim + a)
+    return np.argsort(key, kind="stable").astype(np.int64)
+
+
+def localize(built, pos: np.ndarray):
+    """The network's arrays with particles and contacts renumbered along a Z-order curve.
+
+    A seed's search touches vertices that are neighbours in space; numbered
+    in the order of the input (engines' ids, often random in space) they are
+    scattered over arrays of millions of entries, and the kernel waits on
+    memory. Renumbered in space, they share cache lines (about 2x faster at
+    50,000 points; docs/performance.md). Every count is the same; only the
+    order of float additions inside one cluster changes.
+
+    Returns ``(built, pos, corder, cinv)``: the renumbered arrays (contact
+    ``q`` of the input is contact ``cinv[q]`` here, and ``corder = argsort(cinv)``),
+    and the particle positions in the new particle order.
+    """
+    porder = morton_order(pos)
+    pinv = np.empty_like(porder)
+    pinv[porder] = np.arange(porder.size)
+    m = built.rows.size
+    corder = morton_order(pos[built.tail[0::2]] + built.disp[0::2] / 2) if m else porder[:0]
+    cinv = np.empty_like(corder)
+    cinv[corder] = np.arange(m)
+    vorder = np.empty(2 * m, np.int64)  # new vertex -> old vertex
+    vorder[0::2], vorder[1::2] = 2 * corder, 2 * corder + 1
+    vinv = np.empty_like(vorder)
+    vinv[vorder] = np.arange(vorder.size)
+    cnt = np.diff(built.indptr)[vorder]
+    indptr = np.zeros(vorder.size + 1, np.int64)
+    np.cumsum(cnt, out=indptr[1:])
+    # old edge index of every new edge: each new vertex's old range, in order
+    start = np.repeat(built.indptr[vorder] - indptr[:-1], cnt)
+    old_e = np.arange(int(indptr[-1]), dtype=np.int64) + start
+    new = type(built)(
+        rows=built.rows[corder],
+        tail=pinv[built.tail[vorder]],
+        head=pinv[built.head[vorder]],
+        direction=built.direction[vorder],
+        disp=built.disp[vorder],
+        indptr=indptr,
+        dst=vinv[built.dst[old_e]],
+        weight=built.weight[old_e],
+    )
+    return new, pos[porder], corder, cinv
 
 
 def prepare(snapshot, built, wallbits, r_grid, *, share_giant: bool, any_seeds: bool) -> Sweep:
-    """Steps 1 and 2: the level graph and, when worth it, the shared reach of the giant component."""
-    lg = level_graph(built, r_grid)
+    """Steps 1 and 2: the level graph and, when worth it, the shared reach of the hubs."""
     centre = snapshot.box.lo + snapshot.box.lengths / 2
-    pos = snapshot.positions - centre
+    built, pos, corder, cinv = localize(built, snapshot.positions - centre)
+    wallbits = wallbits[corder]
+    lg = level_graph(built, r_grid)
     # With periodic axes positions are unwrapped along the search trees.
     unwrap = bool(snapshot.box.periodic.any())
     fn = snapshot.contacts["fn"].to_numpy(dtype=np.float64)[built.rows]
     n_part = snapshot.n_particles
-    z = giant_root(lg) if (share_giant and any_seeds) else -1
-    if z >= 0:
-        shared = shared_reach(built, lg, z, pos, unwrap, n_part)
+    roots = np.zeros(0, np.int64)
+    if share_giant and any_seeds:
+        item = np.dtype(hub_dtype(lg.n_levels)).itemsize
+        per_hub = item * (lg.n_vertices + built.rows.size + n_part)
+        if unwrap:
+            per_hub += 8 * snapshot.dim * (lg.n_vertices + n_part)
+        roots = hub_roots(lg, bytes_per_hub=per_hub)
+    if roots.size:
+        shared = shared_reach(built, lg, roots, pos, unwrap, n_part)
     else:
-        shared = no_shared_reach(lg.n_vertices, built.rows.size, n_part, pos)
-    return Sweep(
-        built, lg, pos, unwrap, fn, np.where(np.isnan(fn), 0.0, fn), wallbits, snapshot.dim, shared
-    )
+        shared = no_shared_reach(lg.n_vertices, built.rows.size, n_part, lg.n_levels)
+    fn_k = np.where(np.isnan(fn), 0.0, fn)
+    return Sweep(built, lg, pos, unwrap, fn, fn_k, wallbits, snapshot.dim, shared, cinv)
 
 
 class SeedSums(NamedTuple):
@@ -537,9 +711,10 @@ class SeedSums(NamedTuple):
     sxx: np.ndarray  #: (S, K+1) sum of squared positions
     wall_levels: np.ndarray  #: (S, 2 dim) best level touching the low (2a) / high (2a+1) wall
     seed_level: np.ndarray  #: (S,) up to which level the seed is a cluster
-    hit: np.ndarray  #: (S,) level at which the seed entered z's component (0: never)
+    hit: np.ndarray  #: (S,) level at which the seed entered a hub's component (0: never)
     hit_vertex: np.ndarray  #: (S,)
     hit_pos: np.ndarray  #: (S, dim) that vertex's unwrapped head position, seed's frame
+    hub: np.ndarray  #: (S,) that hub (0 when it never entered one)
 
 
 def run_kernel(sw: Sweep, seed_q: np.ndarray, union: UnionLevels) -> SeedSums:
@@ -556,6 +731,7 @@ def run_kernel(sw: Sweep, seed_q: np.ndarray, union: UnionLevels) -> SeedSums:
         np.zeros(S, np.int32),
         np.zeros(S, np.int64),
         np.zeros((S, dim)),
+        np.zeros(S, np.int64),
     )
     if S:
         sh, bg = sw.shared, sw.built
@@ -570,7 +746,8 @@ def run_kernel(sw: Sweep, seed_q: np.ndarray, union: UnionLevels) -> SeedSums:
             sw.wallbits,
             dim,
             sh.fz,
-            sh.glevel,
+            sh.hubg,
+            sh.hubid,
             sh.rc,
             sh.pr,
             sh.used,
@@ -584,6 +761,7 @@ def run_kernel(sw: Sweep, seed_q: np.ndarray, union: UnionLevels) -> SeedSums:
             out.hit,
             out.hit_vertex,
             out.hit_pos,
+            out.hub,
             union.contact,
             union.particle,
         )
@@ -591,42 +769,57 @@ def run_kernel(sw: Sweep, seed_q: np.ndarray, union: UnionLevels) -> SeedSums:
 
 
 def add_shared(sw: Sweep, sums: SeedSums, union: UnionLevels) -> None:
-    """Add z's reach to every seed that entered z's component, at the levels up to its hit level."""
+    """Add its hub's reach to every seed that entered a hub's component, at the levels up to its hit level."""
     sh, K, dim = sw.shared, sw.lg.n_levels, sw.dim
-    R_size = suffix(sh.rc, K)
-    R_fn = suffix(sh.rc, K, sw.fn_k)
-    R_np = suffix(sh.pr, K)
-    R_sx = np.stack([suffix(sh.pr, K, sh.ppos[:, a]) for a in range(dim)], axis=1)
-    R_sxx = suffix(sh.pr, K, (sh.ppos**2).sum(axis=1))
-    hit = sums.hit
-    inR = np.arange(K + 1)[None, :] <= hit[:, None]  # (S, K+1): the seed holds z's reach
-    sums.size[...] += inR * R_size[None, :].astype(np.int64)
-    sums.n_particles[...] += inR * R_np[None, :].astype(np.int64)
-    sums.fn[...] += inR * R_fn[None, :]
+    hub, hit = sums.hub, sums.hit
+    M = sh.roots.size
+    used = np.unique(hub[hit > 0])
+    # Per-hub totals over the levels 0 .. K, for the hubs this block uses.
+    R_size = np.zeros((M, K + 1), np.int64)
+    R_np = np.zeros((M, K + 1), np.int64)
+    R_fn = np.zeros((M, K + 1))
+    R_sx = np.zeros((M, K + 1, dim))
+    R_sxx = np.zeros((M, K + 1))
+    for m in used:
+        rc, pr = sh.rc[m].astype(np.intp), sh.pr[m].astype(np.intp)
+        ppos = sw.pos if sh.ppos is None else sh.ppos[m]
+        R_size[m] = suffix(rc, K)
+        R_fn[m] = suffix(rc, K, sw.fn_k)
+        R_np[m] = suffix(pr, K)
+        R_sx[m] = np.stack([suffix(pr, K, ppos[:, a]) for a in range(dim)], axis=1)
+        R_sxx[m] = suffix(pr, K, (ppos**2).sum(axis=1))
+    inR = np.arange(K + 1)[None, :] <= hit[:, None]  # (S, K+1): the seed holds its hub's reach
+    sums.size[...] += inR * R_size[hub]
+    sums.n_particles[...] += inR * R_np[hub]
+    sums.fn[...] += inR * R_fn[hub]
     if sh.upz is None:
-        sums.sx[...] += inR[:, :, None] * R_sx[None, :, :]
-        sums.sxx[...] += inR * R_sxx[None, :]
+        sums.sx[...] += inR[:, :, None] * R_sx[hub]
+        sums.sxx[...] += inR * R_sxx[hub]
     else:
-        # Shift z's frame onto the seed's at the vertex where they met
+        # Shift the hub's frame onto the seed's at the vertex where they met
         # (exact whenever the cluster does not wrap around the box).
-        shift = np.where(hit[:, None] > 0, sums.hit_pos - sh.upz[sums.hit_vertex], 0.0)  # (S, dim)
-        sx = R_sx[None, :, :] + R_np[None, :, None] * shift[:, None, :]
+        shift = np.where(
+            hit[:, None] > 0, sums.hit_pos - sh.upz[hub, sums.hit_vertex], 0.0
+        )  # (S, dim)
+        Rx, Rn = R_sx[hub], R_np[hub]  # (S, K+1, dim), (S, K+1)
+        sx = Rx + Rn[:, :, None] * shift[:, None, :]
         sxx = (
-            R_sxx[None, :]
-            + 2 * np.einsum("kd,sd->sk", R_sx, shift)
-            + R_np[None, :] * (shift**2).sum(axis=1)[:, None]
+            R_sxx[hub]
+            + 2 * np.einsum("skd,sd->sk", Rx, shift)
+            + Rn * (shift**2).sum(axis=1)[:, None]
         )
         sums.sx[...] += inR[:, :, None] * sx
         sums.sxx[...] += inR * sxx
-    H = int(hit.max()) if hit.size else 0
-    np.maximum(union.contact, np.minimum(H, sh.rc), out=union.contact)
-    np.maximum(union.particle, np.minimum(H, sh.pr), out=union.particle)
-    for a in range(dim):
-        for side in (0, 1):
-            mk = (sw.wallbits >> (2 * a + side)) & 1 == 1
-            rl = int(sh.rc[mk].max()) if mk.any() else 0
-            col = sums.wall_levels[:, 2 * a + side]
-            np.maximum(col, np.minimum(hit, rl), out=col)
+    for m in used:
+        H = int(hit[hub == m].max())
+        np.maximum(union.contact, np.minimum(H, sh.rc[m]), out=union.contact)
+        np.maximum(union.particle, np.minimum(H, sh.pr[m]), out=union.particle)
+        for a in range(dim):
+            for side in (0, 1):
+                mk = (sw.wallbits >> (2 * a + side)) & 1 == 1
+                rl = int(sh.rc[m][mk].max()) if mk.any() else 0
+                col = sums.wall_levels[:, 2 * a + side]
+                np.maximum(col, np.where(hub == m, np.minimum(hit, rl), 0), out=col)
 
 
 def per_seed_arrays(sums: SeedSums) -> dict:
@@ -650,7 +843,7 @@ def per_seed_arrays(sums: SeedSums) -> dict:
 
 def seed_block(sw: Sweep, seed_q: np.ndarray, union: UnionLevels) -> dict:
     """Step 3 for one block of seeds (positions in ``contact_rows``): kernel, shared totals, arrays."""
-    sums = run_kernel(sw, np.asarray(seed_q, dtype=np.int64), union)
+    sums = run_kernel(sw, sw.seed_map[np.asarray(seed_q, dtype=np.int64)], union)
     if sw.shared.used:
         add_shared(sw, sums, union)
     return per_seed_arrays(sums)
@@ -665,6 +858,7 @@ def _union_result(sw: Sweep, union: UnionLevels) -> dict:
         "union_particles": u_particles,
         "forces": bool(forces),
         "shared_root": sw.shared.root,
+        "n_hubs": int(sw.shared.roots.size),
     }
 
 
