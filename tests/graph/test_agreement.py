@@ -244,3 +244,36 @@ def test_cluster_members_equal_reference():
                 got = net.cluster_members(int(row), r)
                 want = np.zeros(0, np.int64) if ref is None else ref["contacts"]
                 assert np.array_equal(got, want)
+
+
+@pytest.mark.parametrize("periodic", [False, [True, False]])
+def test_hub_searches_above_the_giant_equal_full_searches(monkeypatch, periodic):
+    # A hub inside the giant's component up to level g is searched only above
+    # g and takes the giant's levels below; that must equal its full search.
+    low_hub_bars(monkeypatch)
+    monkeypatch.setattr(sweep_mod, "GIANT_MIN_FRACTION", 0.2)
+    from contactnet.graph._kernels import bucket_maximin
+
+    n_truncated = 0
+    for s in range(500, 506):
+        snap = rgg_snapshot(160, periodic=periodic, seed=s)
+        net = LinearityNetwork(snap)
+        sw = sweep_mod.prepare(
+            snap,
+            net._built,
+            net._wallbits,
+            np.linspace(0, 1, 11),
+            share_giant=True,
+            any_seeds=True,
+        )
+        sh, lg = sw.shared, sw.lg
+        nv = lg.n_vertices
+        full = [bucket_maximin(*lg, np.array([z], np.int64), 0) for z in sh.roots]
+        back = [bucket_maximin(*lg, np.array([z ^ 1], np.int64), 0) for z in sh.roots]
+        comp = [np.minimum(f, b[np.arange(nv) ^ 1]) for f, b in zip(full, back, strict=True)]
+        for m in range(sh.roots.size):
+            assert np.array_equal(sh.fz[m], full[m])
+            assert np.array_equal(sh.rc[m], np.maximum(full[m][0::2], full[m][1::2]))
+        assert np.array_equal(sh.hubg, np.max(comp, axis=0))
+        n_truncated += sum(comp[0][z] > 0 for z in sh.roots[1:])
+    assert n_truncated > 0

@@ -93,10 +93,12 @@ def widest(indptr, dst, weight, sources):
 
 
 @nb.njit(cache=True)
-def bucket_maximin(indptr, dst, level, n_levels, sources):
+def bucket_maximin(indptr, dst, level, n_levels, sources, floor):
     """Integer bottleneck levels from ``sources`` with a bucket queue (O(E + K)).
 
-    Returns int32 ``b``: ``n_levels`` at sources, 0 where unreached.
+    Returns int32 ``b``: ``n_levels`` at sources, 0 where unreached. Only
+    the levels above ``floor`` are searched (0: all): ``b`` is exact where it
+    is ``> floor`` and 0 elsewhere, at the cost of the reach above ``floor``.
     """
     nv = indptr.size - 1
     K = n_levels
@@ -112,7 +114,7 @@ def bucket_maximin(indptr, dst, level, n_levels, sources):
         bucket[K] = npool
         npool += 1
     done = np.zeros(nv, np.bool_)
-    for lev in range(K, 0, -1):
+    for lev in range(K, floor, -1):
         while bucket[lev] >= 0:
             slot = bucket[lev]
             bucket[lev] = nxt[slot]
@@ -129,14 +131,18 @@ def bucket_maximin(indptr, dst, level, n_levels, sources):
                     nxt[npool] = bucket[nl]
                     bucket[nl] = npool
                     npool += 1
+    if floor > 0:
+        for v in range(nv):
+            if b[v] <= floor:
+                b[v] = 0
     return b
 
 
 @nb.njit(cache=True)
-def bucket_maximin_unwrap(indptr, dst, level, n_levels, source, head, disp, pos):
-    """:func:`bucket_maximin` from one ``source``, plus the head position of each
-    reached vertex unwrapped along the widest-path tree (``pos`` of the
-    source's tail, then ``+ disp`` per step). Returns ``(b, upos)``."""
+def bucket_maximin_unwrap(indptr, dst, level, n_levels, source, head, disp, pos, floor):
+    """:func:`bucket_maximin` from one ``source`` (above ``floor``), plus the head
+    position of each reached vertex unwrapped along the widest-path tree
+    (``pos`` of the source's tail, then ``+ disp`` per step). Returns ``(b, upos)``."""
     nv = indptr.size - 1
     K = n_levels
     dim = pos.shape[1]
@@ -155,7 +161,7 @@ def bucket_maximin_unwrap(indptr, dst, level, n_levels, source, head, disp, pos)
     for a in range(dim):
         upos[source, a] = pos[tail, a] + disp[source, a]
     done = np.zeros(nv, np.bool_)
-    for lev in range(K, 0, -1):
+    for lev in range(K, floor, -1):
         while bucket[lev] >= 0:
             slot = bucket[lev]
             bucket[lev] = nxt[slot]
@@ -177,6 +183,10 @@ def bucket_maximin_unwrap(indptr, dst, level, n_levels, source, head, disp, pos)
                     nxt[npool] = bucket[nl]
                     bucket[nl] = npool
                     npool += 1
+    if floor > 0:
+        for v in range(nv):
+            if b[v] <= floor:
+                b[v] = 0
     return b, upos
 
 

@@ -585,10 +585,11 @@ class LinearityNetwork:
         seeds, seed_fraction, seed
             The seed contacts, as for :meth:`seed_rows`.
         share_giant : bool
-            Search once from the largest strongly connected component and
-            share its reach among the seeds that enter it (exact, and much
-            faster on large graphs); ``False`` runs every seed's search in
-            full, for checks and benchmarks.
+            Search once from the largest strongly connected component, and
+            from each other large component just above its level, and share
+            each one's reach among the seeds that enter it (exact, and much
+            faster on large graphs; docs/percolation.md); ``False`` runs
+            every seed's search in full, for checks and benchmarks.
         per_seed : bool
             ``True`` (default): keep every seed's cluster, a :class:`ClusterSweep`
             (memory O(seeds x len(r))); ``False``: only the per-r sums, as

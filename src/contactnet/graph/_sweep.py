@@ -50,7 +50,7 @@ GIANT_CLIMB = True
 #: the levels ``L + d`` above the giant's level ``L``, ``d`` in HUB_STEPS;
 #: at most MAX_HUBS hubs and HUB_MEMORY bytes of per-hub arrays.
 HUB_MIN_VERTICES = 64
-HUB_MIN_FRACTION = 0.001
+HUB_MIN_FRACTION = 0.0003
 HUB_STEPS = (1, 2, 3, 4, 6, 8, 11, 16, 23, 32)
 MAX_HUBS = 64
 HUB_MEMORY = 512 * 2**20
@@ -387,7 +387,20 @@ def _scc_labels(lg: LevelGraph, src: np.ndarray, k: int) -> np.ndarray:
     return connected_components(mat, directed=True, connection="strong")[1]
 
 
-def _giant(lg: LevelGraph, src: np.ndarray) -> tuple[int, int]:
+class _Labels(dict):
+    """Strongly connected component labels per level, each computed once."""
+
+    def __init__(self, lg: LevelGraph):
+        super().__init__()
+        self.lg = lg
+        self.src = np.repeat(np.arange(lg.n_vertices), np.diff(lg.indptr))
+
+    def __missing__(self, k: int) -> np.ndarray:
+        self[k] = lab = _scc_labels(self.lg, self.src, k)
+        return lab
+
+
+def _giant(lg: LevelGraph, labels: _Labels) -> tuple[int, int]:
     """``(z, L)``: the giant's root and its level (see :func:`giant_root`); ``(-1, 0)`` if none."""
     K = lg.n_levels
     nv = lg.n_vertices
@@ -396,7 +409,7 @@ def _giant(lg: LevelGraph, src: np.ndarray) -> tuple[int, int]:
         return -1, 0
 
     def largest(k):
-        lab = _scc_labels(lg, src, k)
+        lab = labels[k]
         cnt = np.bincount(lab)
         big = int(np.argmax(cnt))
         return int(cnt[big]), lab == big
@@ -414,7 +427,7 @@ def _giant(lg: LevelGraph, src: np.ndarray) -> tuple[int, int]:
             hi_k = mid - 1
     climb = max(2, GIANT_MIN_VERTICES // 4)
     for k in range(lo_k + 1, (K + 1) if GIANT_CLIMB else 0):
-        lab = _scc_labels(lg, src, k)[members]
+        lab = labels[k][members]
         cnt = np.bincount(lab)
         best = int(np.argmax(cnt))
         if cnt[best] < climb:
@@ -439,7 +452,7 @@ def giant_root(lg: LevelGraph) -> int:
     below ``L`` is unchanged while seeds also share the work at the
     higher levels.
     """
-    return _giant(lg, np.repeat(np.arange(lg.n_vertices), np.diff(lg.indptr)))[0]
+    return _giant(lg, _Labels(lg))[0]
 
 
 def hub_dtype(n_levels: int):
@@ -463,15 +476,15 @@ def hub_roots(lg: LevelGraph, *, bytes_per_hub: int) -> np.ndarray:
     used by a seed only from the level at which the seed enters its
     component, where the seed reaches all the hub reaches.
     """
-    src = np.repeat(np.arange(lg.n_vertices), np.diff(lg.indptr))
-    z, L = _giant(lg, src)
+    cache = _Labels(lg)
+    z, L = _giant(lg, cache)
     if z < 0:
         return np.zeros(0, np.int64)
     K = lg.n_levels
     cap = min(MAX_HUBS, max(1, HUB_MEMORY // max(1, bytes_per_hub)))
     m = max(HUB_MIN_VERTICES, int(HUB_MIN_FRACTION * lg.n_vertices))
     ks = sorted({L + d for d in HUB_STEPS if L + d <= K})
-    labels = [_scc_labels(lg, src, k) for k in ks]
+    labels = [cache[k] for k in ks]
     found: list[tuple[int, int]] = []  # (size, root)
     for i, lab in enumerate(labels):
         cnt = np.bincount(lab)
@@ -510,6 +523,10 @@ class SharedReach:
     pr: np.ndarray
     upz: np.ndarray | None
     ppos: np.ndarray | None
+    #: per hub, over the levels 0 .. K (:func:`hub_totals`): contacts, particles, sum of fn,
+    #: sums of positions and squared positions; and the best level of a low (2a) / high (2a+1)
+    #: wall contact of each axis in the reach
+    totals: dict = field(default_factory=dict)
 
     @property
     def used(self) -> bool:
@@ -538,7 +555,14 @@ def no_shared_reach(nv: int, m: int, n_part: int, n_levels: int) -> SharedReach:
 def shared_reach(
     built, lg: LevelGraph, roots: np.ndarray, pos: np.ndarray, unwrap: bool, n_part: int
 ) -> SharedReach:
-    """The searches from each hub root ``z`` and ``rev(z)`` that the seeds entering its component share."""
+    """The searches from each hub root ``z`` and ``rev(z)`` that the seeds entering its component share.
+
+    The giant's root (first) is searched at every level. Another hub's root
+    ``a`` is in the giant's component up to a level ``g`` (0 if never);
+    there the two components are one and reach the same vertices, so ``a``
+    is searched only above ``g`` (a few thousand vertices instead of most of
+    the graph) and takes the giant's levels, capped at ``g``, below.
+    """
     indptr, dst, lev, K = lg
     nv = lg.n_vertices
     M = roots.size
@@ -551,10 +575,34 @@ def shared_reach(
     upz = np.zeros((M, nv, pos.shape[1])) if unwrap else None
     ppos = np.repeat(pos[None], M, axis=0) if unwrap else None
     rev = np.arange(nv) ^ 1
+    giant_comp = hubg  # replaced by the giant's component levels after the first root
     for m, z in enumerate(roots):
+        g = int(giant_comp[z]) if m else 0
         if unwrap:
-            f, up = bucket_maximin_unwrap(indptr, dst, lev, K, int(z), built.head, built.disp, pos)
+            f, up = bucket_maximin_unwrap(
+                indptr, dst, lev, K, int(z), built.head, built.disp, pos, g
+            )
+            if g:
+                # Below g the reach is the giant's, in the giant's frame shifted onto z's.
+                shift = up[z] - upz[0, z]  # type: ignore[index]
+                up = np.where((f > 0)[:, None], up, upz[0] + shift)  # type: ignore[index]
             upz[m] = up  # type: ignore[index]
+        else:
+            f = bucket_maximin(indptr, dst, lev, K, np.array([z], np.int64), g)
+        fr = bucket_maximin(indptr, dst, lev, K, np.array([z ^ 1], np.int64), g)
+        in_comp = np.minimum(f, fr[rev])  # > g, or 0
+        if g:
+            f = np.maximum(f, np.minimum(fz[0], g))
+        fz[m] = f
+        if m == 0:
+            giant_comp = in_comp
+        better = in_comp > hubg  # strictly: on ties the earlier hub (the giant first) stays
+        hubg[better] = in_comp[better]
+        hubid[better] = m
+        rc[m] = np.maximum(f[0::2], f[1::2])
+        np.maximum.at(pr[m], built.tail[0::2], rc[m])
+        np.maximum.at(pr[m], built.head[0::2], rc[m])
+        if unwrap:
             # Each particle of the reach placed from its best vertex (head or
             # tail), i.e. along the root's tree inside the reach at that level.
             vz = np.flatnonzero(f > 0)
@@ -564,18 +612,32 @@ def shared_reach(
             order = np.lexsort((-cl, cp))
             first = order[np.r_[True, cp[order][1:] != cp[order][:-1]]] if order.size else order
             ppos[m, cp[first]] = cx[first]  # type: ignore[index]
-        else:
-            f = bucket_maximin(indptr, dst, lev, K, np.array([z], np.int64))
-        fr = bucket_maximin(indptr, dst, lev, K, np.array([z ^ 1], np.int64))
-        fz[m] = f
-        g = np.minimum(f, fr[rev])
-        better = g > hubg  # strictly: on ties the earlier hub (the giant first) stays
-        hubg[better] = g[better]
-        hubid[better] = m
-        rc[m] = np.maximum(f[0::2], f[1::2])
-        np.maximum.at(pr[m], built.tail[0::2], rc[m])
-        np.maximum.at(pr[m], built.head[0::2], rc[m])
     return SharedReach(roots.astype(np.int64), fz, hubg, hubid, rc, pr, upz, ppos)
+
+
+def hub_totals(sh: SharedReach, fn_k: np.ndarray, pos: np.ndarray, wallbits, K: int, dim: int):
+    """Fill ``sh.totals``: what each hub's reach adds to a seed at each level, computed once."""
+    M = sh.roots.size
+    t = {
+        "size": np.zeros((M, K + 1), np.int64),
+        "n_particles": np.zeros((M, K + 1), np.int64),
+        "fn": np.zeros((M, K + 1)),
+        "sx": np.zeros((M, K + 1, dim)),
+        "sxx": np.zeros((M, K + 1)),
+        "wall": np.zeros((M, 2 * dim), np.int64),
+    }
+    walls = [(wallbits >> j) & 1 == 1 for j in range(2 * dim)]
+    for m in range(M):
+        rc, pr = sh.rc[m].astype(np.intp), sh.pr[m].astype(np.intp)
+        ppos = pos if sh.ppos is None else sh.ppos[m]
+        t["size"][m] = suffix(rc, K)
+        t["fn"][m] = suffix(rc, K, fn_k)
+        t["n_particles"][m] = suffix(pr, K)
+        t["sx"][m] = np.stack([suffix(pr, K, ppos[:, a]) for a in range(dim)], axis=1)
+        t["sxx"][m] = suffix(pr, K, (ppos**2).sum(axis=1))
+        for j, mk in enumerate(walls):
+            t["wall"][m, j] = int(rc[mk].max()) if mk.any() else 0
+    sh.totals = t
 
 
 # ------------------------------------------------- step 3: seeds and union
@@ -589,6 +651,8 @@ class UnionLevels:
     def __init__(self, n_contacts: int, n_particles: int):
         self.contact = np.zeros(n_contacts, np.int32)
         self.particle = np.zeros(n_particles, np.int32)
+        #: hub -> the level up to which its reach is already in ``contact`` / ``particle``
+        self.hub_hit: dict[int, int] = {}
 
     def totals(self, fn: np.ndarray, n_levels: int):
         """``(union_contacts, union_fn, union_particles)`` per level 1 .. n_levels."""
@@ -684,7 +748,6 @@ def prepare(snapshot, built, wallbits, r_grid, *, share_giant: bool, any_seeds: 
     lg = level_graph(built, r_grid)
     # With periodic axes positions are unwrapped along the search trees.
     unwrap = bool(snapshot.box.periodic.any())
-    fn = snapshot.contacts["fn"].to_numpy(dtype=np.float64)[built.rows]
     n_part = snapshot.n_particles
     roots = np.zeros(0, np.int64)
     if share_giant and any_seeds:
@@ -693,11 +756,13 @@ def prepare(snapshot, built, wallbits, r_grid, *, share_giant: bool, any_seeds: 
         if unwrap:
             per_hub += 8 * snapshot.dim * (lg.n_vertices + n_part)
         roots = hub_roots(lg, bytes_per_hub=per_hub)
+    fn = snapshot.contacts["fn"].to_numpy(dtype=np.float64)[built.rows]
+    fn_k = np.where(np.isnan(fn), 0.0, fn)
     if roots.size:
         shared = shared_reach(built, lg, roots, pos, unwrap, n_part)
+        hub_totals(shared, fn_k, pos, wallbits, lg.n_levels, snapshot.dim)
     else:
         shared = no_shared_reach(lg.n_vertices, built.rows.size, n_part, lg.n_levels)
-    fn_k = np.where(np.isnan(fn), 0.0, fn)
     return Sweep(built, lg, pos, unwrap, fn, fn_k, wallbits, snapshot.dim, shared, cinv)
 
 
@@ -770,56 +835,39 @@ def run_kernel(sw: Sweep, seed_q: np.ndarray, union: UnionLevels) -> SeedSums:
 
 def add_shared(sw: Sweep, sums: SeedSums, union: UnionLevels) -> None:
     """Add its hub's reach to every seed that entered a hub's component, at the levels up to its hit level."""
-    sh, K, dim = sw.shared, sw.lg.n_levels, sw.dim
+    sh, K = sw.shared, sw.lg.n_levels
+    t = sh.totals
     hub, hit = sums.hub, sums.hit
-    M = sh.roots.size
-    used = np.unique(hub[hit > 0])
-    # Per-hub totals over the levels 0 .. K, for the hubs this block uses.
-    R_size = np.zeros((M, K + 1), np.int64)
-    R_np = np.zeros((M, K + 1), np.int64)
-    R_fn = np.zeros((M, K + 1))
-    R_sx = np.zeros((M, K + 1, dim))
-    R_sxx = np.zeros((M, K + 1))
-    for m in used:
-        rc, pr = sh.rc[m].astype(np.intp), sh.pr[m].astype(np.intp)
-        ppos = sw.pos if sh.ppos is None else sh.ppos[m]
-        R_size[m] = suffix(rc, K)
-        R_fn[m] = suffix(rc, K, sw.fn_k)
-        R_np[m] = suffix(pr, K)
-        R_sx[m] = np.stack([suffix(pr, K, ppos[:, a]) for a in range(dim)], axis=1)
-        R_sxx[m] = suffix(pr, K, (ppos**2).sum(axis=1))
     inR = np.arange(K + 1)[None, :] <= hit[:, None]  # (S, K+1): the seed holds its hub's reach
-    sums.size[...] += inR * R_size[hub]
-    sums.n_particles[...] += inR * R_np[hub]
-    sums.fn[...] += inR * R_fn[hub]
+    sums.size[...] += inR * t["size"][hub]
+    sums.n_particles[...] += inR * t["n_particles"][hub]
+    sums.fn[...] += inR * t["fn"][hub]
+    Rx = t["sx"][hub]  # (S, K+1, dim)
     if sh.upz is None:
-        sums.sx[...] += inR[:, :, None] * R_sx[hub]
-        sums.sxx[...] += inR * R_sxx[hub]
+        sums.sx[...] += inR[:, :, None] * Rx
+        sums.sxx[...] += inR * t["sxx"][hub]
     else:
         # Shift the hub's frame onto the seed's at the vertex where they met
         # (exact whenever the cluster does not wrap around the box).
-        shift = np.where(
-            hit[:, None] > 0, sums.hit_pos - sh.upz[hub, sums.hit_vertex], 0.0
-        )  # (S, dim)
-        Rx, Rn = R_sx[hub], R_np[hub]  # (S, K+1, dim), (S, K+1)
+        shift = np.where(hit[:, None] > 0, sums.hit_pos - sh.upz[hub, sums.hit_vertex], 0.0)
+        Rn = t["n_particles"][hub]
         sx = Rx + Rn[:, :, None] * shift[:, None, :]
         sxx = (
-            R_sxx[hub]
+            t["sxx"][hub]
             + 2 * np.einsum("skd,sd->sk", Rx, shift)
             + Rn * (shift**2).sum(axis=1)[:, None]
         )
         sums.sx[...] += inR[:, :, None] * sx
         sums.sxx[...] += inR * sxx
-    for m in used:
+    np.maximum(sums.wall_levels, np.minimum(hit[:, None], t["wall"][hub]), out=sums.wall_levels)
+    # The union takes each hub's reach up to the best hit level on it; updated
+    # only when that level rises (seeds of later blocks seldom raise it).
+    for m in np.unique(hub[hit > 0]):
         H = int(hit[hub == m].max())
-        np.maximum(union.contact, np.minimum(H, sh.rc[m]), out=union.contact)
-        np.maximum(union.particle, np.minimum(H, sh.pr[m]), out=union.particle)
-        for a in range(dim):
-            for side in (0, 1):
-                mk = (sw.wallbits >> (2 * a + side)) & 1 == 1
-                rl = int(sh.rc[m][mk].max()) if mk.any() else 0
-                col = sums.wall_levels[:, 2 * a + side]
-                np.maximum(col, np.where(hub == m, np.minimum(hit, rl), 0), out=col)
+        if H > union.hub_hit.get(int(m), 0):
+            union.hub_hit[int(m)] = H
+            np.maximum(union.contact, np.minimum(H, sh.rc[m]), out=union.contact)
+            np.maximum(union.particle, np.minimum(H, sh.pr[m]), out=union.particle)
 
 
 def per_seed_arrays(sums: SeedSums) -> dict:
