@@ -301,7 +301,7 @@ def _row_group_spans(md):
     return spans
 
 
-def test_reading_one_frame_of_1000_touches_only_that_frame(tmp_path, monkeypatch):
+def test_reading_one_frame_of_1000_touches_only_its_row_group(tmp_path, monkeypatch):
     rng = np.random.default_rng(9)
     base = random_snapshot(rng, 0, n=40)
 
@@ -311,6 +311,11 @@ def test_reading_one_frame_of_1000_touches_only_that_frame(tmp_path, monkeypatch
             yield Snapshot(p.assign(frame=f), base.contacts.assign(frame=f), base.box, frame=f)
 
     Dataset.from_snapshots(frames(), path=tmp_path / "big")
+    manifest = pq.read_table(tmp_path / "big" / "frames.parquet").to_pandas()
+    rg_of = dict(zip(manifest["frame"], manifest["_row_group"]))
+    # row groups of several frames: frame 500 shares its row group, and there are many
+    assert manifest["_row_group"].nunique() >= 10
+    assert (manifest["_row_group"] == rg_of[500]).sum() > 1
     logs = {}
 
     def counting_open(path):
@@ -323,6 +328,9 @@ def test_reading_one_frame_of_1000_touches_only_that_frame(tmp_path, monkeypatch
     snap = ds.frame(500)
     assert snap.frame == 500
     np.testing.assert_allclose(snap.particles.x, base.particles.x + 0.5)
+    pd.testing.assert_frame_equal(
+        snap.contacts.drop(columns="frame"), base.contacts.drop(columns="frame")
+    )
     assert len(logs) == 2
     for name, log in logs.items():
         path = tmp_path / "big" / name
@@ -340,7 +348,16 @@ def test_reading_one_frame_of_1000_touches_only_that_frame(tmp_path, monkeypatch
             if end == size:
                 continue
             touched |= {k for k, (a, b) in enumerate(spans) if off < b and end > a}
-        assert touched == {500}, (name, sorted(touched)[:10])
+        assert touched == {rg_of[500]}, (name, sorted(touched)[:10])
         data_bytes = sum(n for off, n in log if off + n != size and off < footer_start)
-        a, b = spans[500]
+        a, b = spans[rg_of[500]]
         assert data_bytes <= (b - a), (name, data_bytes, b - a)
+        # the next frame of the same row group is served without reading the file again
+        before = len(log)
+        nxt = int(
+            manifest["frame"][
+                (manifest["_row_group"] == rg_of[500]) & (manifest["frame"] > 500)
+            ].min()
+        )
+        assert ds.frame(nxt).frame == nxt
+        assert len(log) == before

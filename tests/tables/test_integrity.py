@@ -90,16 +90,32 @@ def _flip_in_data(f, rg=1, col=6):
     f.write_bytes(bytes(b))
 
 
-def test_flipped_byte_in_a_page_is_an_error_on_read_and_in_validate(ds_path):
-    f = _part(ds_path, "contacts")
-    _flip_in_data(f)
-    ds = cn.open(ds_path)  # same size: opening succeeds
-    assert ds.frame(0).equals(_snap(0))  # other frames still read
-    with pytest.raises(DatasetIntegrityError, match="frame 10") as e:
-        ds.frame(10)
-    assert e.value.path == str(f) and e.value.frame == 10
+@pytest.fixture
+def ds_path_2rg(tmp_path, monkeypatch):
+    """Frames 0, 10 in row group 0 and 20, 30 in row group 1 (at most two frames a row group)."""
+    monkeypatch.setattr(_dataset, "_RG_FRAMES", 2)
+    path = tmp_path / "d2"
+    cn.Dataset([_snap(f) for f in range(4)]).to_parquet(path)
+    rgs = pq.read_table(path / "frames.parquet").column("_row_group").to_pylist()
+    assert rgs == [0, 0, 1, 1]
+    return path
+
+
+@pytest.mark.parametrize("rg", [0, 1])
+def test_flipped_byte_in_a_page_is_an_error_on_read_and_in_validate(ds_path_2rg, rg):
+    f = _part(ds_path_2rg, "contacts")
+    _flip_in_data(f, rg=rg)
+    ds = cn.open(ds_path_2rg)  # same size: opening succeeds
+    damaged = [2 * rg, 2 * rg + 1]
+    for k in range(4):
+        if k in damaged:
+            with pytest.raises(DatasetIntegrityError, match=f"frame {10 * k}") as e:
+                ds[k]
+            assert e.value.path == str(f) and e.value.frame == 10 * k
+        else:
+            assert ds[k].equals(_snap(k))  # frames of the other row group still read
     with pytest.raises(DatasetIntegrityError, match="SHA-256") as e:
-        cn.open(ds_path).validate()
+        cn.open(ds_path_2rg).validate()
     assert e.value.path == str(f)
 
 
@@ -155,10 +171,11 @@ def test_empty_or_garbage_manifest_is_refused(ds_path):
         cn.open(ds_path)
 
 
-def test_manifest_lacking_columns_is_refused(ds_path):
+@pytest.mark.parametrize("col", ["_row_group", "_contacts_offset", "_particles_rows"])
+def test_manifest_lacking_columns_is_refused(ds_path, col):
     t, meta = _meta(ds_path)
-    _put_meta(ds_path, t.drop(["_row_group"]), meta)
-    with pytest.raises(DatasetIntegrityError, match="_row_group"):
+    _put_meta(ds_path, t.drop([col]), meta)
+    with pytest.raises(DatasetIntegrityError, match=col):
         cn.open(ds_path)
 
 
@@ -182,28 +199,48 @@ def test_part_lacking_a_required_column_is_refused(ds_path, drop):
     assert e.value.path == str(f)
 
 
-def test_row_group_pointer_at_another_frame_is_refused(ds_path):
-    t, meta = _meta(ds_path)
-    rg = t.column("_row_group").to_pylist()
-    t = t.set_column(
-        t.column_names.index("_row_group"),
-        "_row_group",
-        pa.array([rg[1], rg[0], rg[2]], type=t.schema.field("_row_group").type),
-    )
-    _put_meta(ds_path, t, meta)
-    ds = cn.open(ds_path)
+def _set_columns(path, **cols):
+    t, meta = _meta(path)
+    for name, values in cols.items():
+        i = t.column_names.index(name)
+        t = t.set_column(i, name, pa.array(values, type=t.schema.field(name).type))
+    _put_meta(path, t, meta)
+
+
+def test_row_group_pointer_at_another_frame_is_refused(ds_path_2rg):
+    # frame 0 pointed at the row group (and so the rows) of frame 20
+    _set_columns(ds_path_2rg, _row_group=[1, 0, 1, 1])
+    ds = cn.open(ds_path_2rg)
     assert ds[2].equals(_snap(2))
-    with pytest.raises(DatasetIntegrityError, match=r"frame 0.*holds frame 10"):
+    with pytest.raises(DatasetIntegrityError, match=r"frame 0.*hold frame 20"):
         ds[0]
-    # and a pointer past the end
-    t = t.set_column(
-        t.column_names.index("_row_group"),
-        "_row_group",
-        pa.array([0, 1, 7], type=t.schema.field("_row_group").type),
-    )
-    _put_meta(ds_path, t, meta)
+    # a pointer past the end
+    _set_columns(ds_path_2rg, _row_group=[0, 0, 1, 7])
     with pytest.raises(DatasetIntegrityError, match="no row group 7"):
-        cn.open(ds_path)[2]
+        cn.open(ds_path_2rg)[3]
+
+
+@pytest.mark.parametrize(
+    "rows, match",
+    [
+        ({"_contacts_offset": [39, 0, 0, 39]}, r"frame 0.*hold frame 10"),  # swapped ranges
+        ({"_contacts_rows": [38, 39, 39, 39]}, "outside the rows 0 to 38"),  # cut short
+        ({"_contacts_rows": [40, 39, 39, 39]}, "hold frame"),  # into the next frame
+        ({"_particles_offset": [0, 41, 0, 40]}, "has 80 rows, not the rows 41 to 81"),
+        ({"_contacts_rows": [-1, 39, 39, 39], "_contacts_offset": [0, 39, 0, 39]}, "hold frame 0"),
+    ],
+)
+def test_row_range_pointing_at_other_rows_is_refused(ds_path_2rg, rows, match):
+    # each frame has 40 particles and 39 contacts; frames 0 and 10 share row group 0
+    t, _ = _meta(ds_path_2rg)
+    assert t.column("_contacts_offset").to_pylist() == [0, 39, 0, 39]
+    assert t.column("_particles_rows").to_pylist() == [40] * 4
+    _set_columns(ds_path_2rg, **rows)
+    ds = cn.open(ds_path_2rg)
+    with pytest.raises(DatasetIntegrityError, match=match) as e:
+        [ds[k] for k in range(4)]
+    assert e.value.frame in (0, 10)
+    assert ds[2].equals(_snap(2)) and ds[3].equals(_snap(3))
 
 
 @pytest.mark.parametrize("version", [0, -7, None, "1", "abc", 1.5, True])

@@ -8,12 +8,17 @@ On-disk layout (one directory)::
                                       # metadata holds the schema version,
                                       # provenance, and the size and SHA-256 of
                                       # every part file. Replacing it commits a write.
-      part-<uuid>.particles.parquet   # one row group per frame, page checksums
-      part-<uuid>.contacts.parquet    # one row group per frame, page checksums
+      part-<uuid>.particles.parquet   # row groups of several frames, page checksums
+      part-<uuid>.contacts.parquet    # the same frames in the same row groups
       .contactnet-output              # marker: this directory is contactnet's
 
-Reading a frame opens the manifest and reads exactly one row group of each
-part file. A new dataset, or one replacing an old one, is written complete in
+Row group ``k`` of both part files holds the same consecutive frames; the
+manifest records, per frame, its row group and, per kind, the offset of its
+first row in that row group and its number of rows (schema version 2; a
+version-1 dataset has one row group per frame and no offsets, and is read as
+such). Reading a frame reads the one row group of each part file that holds
+it and slices its rows out; the last row group read is kept, so iterating
+decodes each row group once. A new dataset, or one replacing an old one, is written complete in
 a hidden sibling directory and renamed into place (:mod:`contactnet._atomic`,
 which also holds the rule of what may be replaced and the writer lock).
 :meth:`Dataset.append` never modifies a part file: it writes new parts beside
@@ -59,6 +64,21 @@ log = logging.getLogger(__name__)
 MANIFEST = "frames.parquet"
 _META_KEY = b"contactnet"
 _PART_COL, _RG_COL = "_part", "_row_group"
+# Schema version 2: where a frame's rows are in its row group, per kind. A row count of -1
+# means the whole row group: a frame of a version-1 part (kept when appending to one).
+_LOCATION = {
+    "particles": ("_particles_offset", "_particles_rows"),
+    "contacts": ("_contacts_offset", "_contacts_rows"),
+}
+_LOC_COLS = [c for pair in _LOCATION.values() for c in pair]
+# A row group is closed once either kind holds this many rows, or it holds this many frames
+# (docs/performance.md, "Ingest and store": store size, read and ingest speed against the
+# row group's size). The writer buffers at most one row group: memory is bounded by these.
+_RG_ROWS = 1 << 17
+_RG_FRAMES = 64
+# Row groups with more rows than this are decoded with Arrow's threads (fewer: one thread,
+# which is faster for small ones).
+_THREADED_ROWS = 1 << 16
 _KINDS = (("particles", PARTICLES), ("contacts", CONTACTS))
 _REINGEST = (
     "Re-create it from the engine's dumps: `contactnet ingest DUMP... -o DIR --overwrite` "
@@ -73,6 +93,7 @@ def _manifest_schema() -> pa.Schema:
         pa.field(_PART_COL, pa.string(), nullable=False),
         pa.field(_RG_COL, pa.int32(), nullable=False),
     ]
+    fields += [pa.field(c, pa.int64(), nullable=False) for c in _LOC_COLS]
     return pa.schema(fields)
 
 
@@ -91,19 +112,18 @@ def _default_provenance(provenance) -> dict:
     return prov
 
 
-def _writer_options(schema: pa.Schema) -> dict:
+def _writer_options(schema: pa.Schema, dictionary=()) -> dict:
     """Parquet writer settings of part files (docs/performance.md, "Ingest and store").
 
-    Row groups are single frames, so a dictionary rarely pays: float columns
-    have nearly all values distinct within a frame, and the small integer
-    columns (frame, type, wall_side) are as small delta-encoded. So no
-    dictionaries; floats byte-stream-split (zstd then sees the exponent bytes
-    together: ~5 % smaller than plain), integers delta-binary-packed (sorted
-    ids and a constant frame column shrink to a few bits a row), booleans
-    run-length encoded; zstd level 3 (1 % smaller than level 1 at the same
-    speed; higher levels cost 2-5x the time for < 1 %). Statistics only for
-    ``frame``: nothing reads the others, and they are ~1 kB of footer per
-    frame and file (hashed on every open).
+    Row groups hold several frames, so columns that repeat from frame to
+    frame (radii, and in some data normals or a constant ``z``) have few
+    distinct values within a row group: those in ``dictionary`` (chosen by
+    :func:`_dictionary_columns`) are dictionary-encoded. Other floats are
+    byte-stream-split (zstd then sees the exponent bytes together), integers
+    delta-binary-packed (sorted ids and the ``frame`` column shrink to a few
+    bits a row), booleans run-length encoded; zstd level 3. Statistics only
+    for ``frame`` (min and max per row group, so other Parquet readers can
+    skip row groups by frame).
     """
 
     def encoding(f: pa.Field) -> str:
@@ -115,14 +135,34 @@ def _writer_options(schema: pa.Schema) -> dict:
             return "DELTA_BINARY_PACKED"
         return "PLAIN"
 
+    dictionary = sorted(dictionary)
     return {
         "compression": "zstd",
         "compression_level": 3,
-        "use_dictionary": False,
-        "column_encoding": {f.name: encoding(f) for f in schema},
+        "use_dictionary": dictionary or False,
+        "column_encoding": {f.name: encoding(f) for f in schema if f.name not in dictionary},
         "write_statistics": ["frame"],
         "write_page_checksum": True,
     }
+
+
+def _dictionary_columns(table: pa.Table) -> list[str]:
+    """Float columns of the first row group with at most a quarter of their values distinct.
+
+    A dictionary of 8-byte floats plus an index of a few bits a row is then
+    smaller than the byte-stream-split values (for a column repeated verbatim
+    over 32 frames, half the size). The choice, made once per part file on
+    its first row group, holds for the file; a later row group with many more
+    distinct values falls back to plain encoding (Parquet's rule when the
+    dictionary page outgrows its limit), larger but still exact.
+    """
+    out = []
+    for f in table.schema:
+        if pa.types.is_floating(f.type) and table.num_rows:
+            distinct = pc.count_distinct(table.column(f.name), mode="all").as_py()
+            if 4 * distinct <= table.num_rows:
+                out.append(f.name)
+    return out
 
 
 def _footer_sha256(path: Path) -> str:
@@ -157,35 +197,78 @@ def _file_record(path: Path) -> dict:
 
 
 class _PartWriter:
-    """Streams frames into one pair of part files, one row group per frame."""
+    """Streams frames into one pair of part files, several consecutive frames per row group.
 
-    def __init__(self, directory: Path, p_schema: pa.Schema, c_schema: pa.Schema):
+    Frames are buffered (as Arrow tables) until either kind holds
+    ``max_rows`` rows or the buffer ``max_frames`` frames, then both kinds are
+    written as row group ``k`` of their file; a frame is never split between
+    row groups, so a frame larger than ``max_rows`` is a row group of its own.
+    The Parquet writers are opened at the first row group, whose contents
+    choose the dictionary-encoded columns.
+    """
+
+    def __init__(
+        self,
+        directory: Path,
+        p_schema: pa.Schema,
+        c_schema: pa.Schema,
+        max_rows: int | None = None,
+        max_frames: int | None = None,
+    ):
         self.name = f"part-{uuid.uuid4().hex}"
         self.paths = [directory / _part_file(self.name, kind) for kind, _ in _KINDS]
         meta = {_META_KEY: json.dumps({"schema_version": SCHEMA_VERSION}).encode()}
         self.p_schema = p_schema.with_metadata(meta)
         self.c_schema = c_schema.with_metadata(meta)
-        self._w = [
-            pq.ParquetWriter(self.paths[0], self.p_schema, **_writer_options(self.p_schema)),
-            pq.ParquetWriter(self.paths[1], self.c_schema, **_writer_options(self.c_schema)),
+        self.max_rows = _RG_ROWS if max_rows is None else max_rows
+        self.max_frames = _RG_FRAMES if max_frames is None else max_frames
+        self._w: list[pq.ParquetWriter] = []
+        self._buf: tuple[list, list] = ([], [])
+        self._rows = [0, 0]
+        self.row_groups = 0
+
+    def write(self, pt: pa.Table, ct: pa.Table) -> dict:
+        """Add one frame; return where its rows are: row group, and offset and rows per kind."""
+        loc: dict = {_RG_COL: self.row_groups}
+        for k, ((kind, _), t) in enumerate(zip(_KINDS, (pt, ct))):
+            off_col, n_col = _LOCATION[kind]
+            loc[off_col], loc[n_col] = self._rows[k], t.num_rows
+            self._buf[k].append(t)
+            self._rows[k] += t.num_rows
+        if max(self._rows) >= self.max_rows or len(self._buf[0]) >= self.max_frames:
+            self.flush()
+        return loc
+
+    def flush(self) -> None:
+        """Write the buffered frames as one row group of each file."""
+        if not self._buf[0]:
+            return
+        schemas = (self.p_schema, self.c_schema)
+        tables = [
+            pa.concat_tables(b).replace_schema_metadata(sc.metadata)
+            for b, sc in zip(self._buf, schemas)
         ]
-        self.n = 0
+        if not self._w:
+            self._w = [
+                pq.ParquetWriter(path, sc, **_writer_options(sc, _dictionary_columns(t)))
+                for path, sc, t in zip(self.paths, schemas, tables)
+            ]
+        for w, t in zip(self._w, tables):
+            # a row-group size of at least the rows makes one write_table call one row group
+            # (an empty table gives an empty row group, so both files stay aligned)
+            w.write_table(t, row_group_size=max(t.num_rows, 1))
+        self._buf = ([], [])
+        self._rows = [0, 0]
+        self.row_groups += 1
 
-    def write(self, pt: pa.Table, ct: pa.Table) -> int:
-        # One write_table call per frame gives one row group per frame (an empty
-        # frame gives an empty row group), which is what frame pruning relies on.
-        self._w[0].write_table(
-            pt.replace_schema_metadata(self.p_schema.metadata), row_group_size=max(pt.num_rows, 1)
-        )
-        self._w[1].write_table(
-            ct.replace_schema_metadata(self.c_schema.metadata), row_group_size=max(ct.num_rows, 1)
-        )
-        self.n += 1
-        return self.n - 1
-
-    def close(self) -> None:
-        for w in self._w:
-            w.close()
+    def close(self, flush: bool = True) -> None:
+        """Write what is buffered (unless ``flush`` is false: the files are to be removed) and close."""
+        try:
+            if flush:
+                self.flush()
+        finally:
+            for w in self._w:
+                w.close()
 
 
 def _part_file(part: str, kind: str) -> str:
@@ -281,13 +364,19 @@ def _read_manifest(path: Path) -> tuple[pd.DataFrame, dict, dict | None]:
         raise DatasetIntegrityError(
             f"The contactnet metadata of '{mpath}' is damaged. {_REINGEST}", path=mpath
         )
-    _schema_version(meta, mpath)
-    missing = [c for c in [*FRAMES.required, _PART_COL, _RG_COL] if c not in table.column_names]
+    version = _schema_version(meta, mpath)
+    want = [*FRAMES.required, _PART_COL, _RG_COL, *(_LOC_COLS if version >= 2 else [])]
+    missing = [c for c in want if c not in table.column_names]
     if missing:
         raise DatasetIntegrityError(
             f"The manifest '{mpath}' lacks the columns {missing}. {_REINGEST}", path=mpath
         )
     manifest = table.to_pandas()
+    if version < 2:
+        # one row group per frame: each frame is all the rows of its row group
+        for off_col, n_col in _LOCATION.values():
+            manifest[off_col] = np.zeros(len(manifest), dtype=np.int64)
+            manifest[n_col] = np.full(len(manifest), -1, dtype=np.int64)
     parts = meta.get("parts")
     if parts is not None and not isinstance(parts, dict):
         raise DatasetIntegrityError(
@@ -373,6 +462,10 @@ class _ParquetStore:
         self._files = {} if files is None else files
         self.view = view
         self.parts = parts
+        self._records: list[dict] | None = None
+        # (part, row group, (particles, contacts)): the row group read last, so that
+        # consecutive frames of one row group decode it once
+        self._last: tuple | None = None
 
     def __len__(self):
         return len(self.manifest)
@@ -412,11 +505,10 @@ class _ParquetStore:
             self._files[part] = tuple(pair)
         return self._files[part]
 
-    def get(self, k: int) -> Snapshot:
-        row = self.manifest.iloc[k].to_dict()
-        frame = int(row["frame"])
-        part = row[_PART_COL]
-        rg = int(row[_RG_COL])
+    def _row_group(self, part: str, rg: int, frame: int) -> tuple[pa.Table, pa.Table]:
+        last = self._last
+        if last is not None and last[0] == part and last[1] == rg:
+            return last[2]
         tables = []
         for (kind, _), pf in zip(_KINDS, self._pair(part, frame)):
             name = _part_file(part, kind)
@@ -424,18 +516,56 @@ class _ParquetStore:
                 raise self._damaged(
                     name, frame, f"has no row group {rg} (it has {pf.num_row_groups})"
                 )
+            threads = pf.metadata.row_group(rg).num_rows > _THREADED_ROWS
             try:
-                # one frame's row group is small: a thread per column costs more than it saves
-                t = pf.read_row_group(rg, use_threads=False)
+                tables.append(pf.read_row_group(rg, use_threads=threads))
             except (OSError, ValueError, pa.ArrowException) as e:
                 raise self._damaged(name, frame, f"row group {rg} is damaged ({e})") from None
-            ids = t.column("frame")
-            if len(ids) and not (pc.min(ids).as_py() == frame == pc.max(ids).as_py()):
+        pair = (tables[0], tables[1])
+        self._last = (part, rg, pair)
+        return pair
+
+    def get(self, k: int) -> Snapshot:
+        if self._records is None:
+            self._records = self.manifest.to_dict("records")
+        row = self._records[k]
+        frame = int(row["frame"])
+        part = row[_PART_COL]
+        rg = int(row[_RG_COL])
+        tables = []
+        for (kind, _), t in zip(_KINDS, self._row_group(part, rg, frame)):
+            off_col, n_col = _LOCATION[kind]
+            off, n = int(row[off_col]), int(row[n_col])
+            if n == -1 and off == 0:
+                n = t.num_rows  # a version-1 frame: the whole row group
+            if off < 0 or n < 0 or off + n > t.num_rows:
                 raise self._damaged(
-                    name,
+                    _part_file(part, kind),
                     frame,
-                    f"row group {rg} holds frame {pc.min(ids).as_py()}, "
+                    f"row group {rg} has {t.num_rows} rows, not the rows {off} to {off + n} "
+                    "the manifest points at",
+                )
+            whole = t
+            t = t.slice(off, n)
+            ids = t.column("frame")
+            if n and not (pc.min(ids).as_py() == frame == pc.max(ids).as_py()):
+                raise self._damaged(
+                    _part_file(part, kind),
+                    frame,
+                    f"rows {off} to {off + n} of row group {rg} hold frame {pc.min(ids).as_py()}, "
                     "not the frame the manifest points at",
+                )
+            # a frame's rows are consecutive: the rows just outside the range are other frames',
+            # so a range cut short (or too long, above) is refused rather than read
+            fr = whole.column("frame")
+            if (off > 0 and fr[off - 1].as_py() == frame) or (
+                off + n < len(fr) and fr[off + n].as_py() == frame
+            ):
+                raise self._damaged(
+                    _part_file(part, kind),
+                    frame,
+                    f"row group {rg} holds rows of this frame outside the rows {off} to {off + n} "
+                    "the manifest points at",
                 )
             tables.append(t)
         return Snapshot.from_arrow(row, *tables)
@@ -652,8 +782,8 @@ class Dataset:
 
         For a disk-backed dataset every part file's size and SHA-256 are
         compared with those recorded when it was written, and every frame is
-        read with its page checksums verified and its row group checked to
-        hold that frame. Reads the whole dataset once (docs/safety.md).
+        read with its page checksums verified and its rows checked to be
+        that frame's. Reads the whole dataset once (docs/safety.md).
 
         Raises
         ------
@@ -747,12 +877,14 @@ class _BackgroundWriter:
                     pt.schema.names != writer.p_schema.names
                     or ct.schema.names != writer.c_schema.names
                 ):
+                    # other optional columns: a new pair of part files
                     writer.close()
                     writer = None
                 if writer is None:
                     writer = _PartWriter(self.directory, pt.schema, ct.schema)
                     self.written.extend(writer.paths)
-                rec[_PART_COL], rec[_RG_COL] = writer.name, writer.write(pt, ct)
+                rec[_PART_COL] = writer.name
+                rec.update(writer.write(pt, ct))
                 self.records.append(rec)
         except BaseException as e:
             self._error = e
@@ -761,7 +893,7 @@ class _BackgroundWriter:
         finally:
             if writer is not None:
                 try:
-                    writer.close()
+                    writer.close(flush=self._error is None)
                 except BaseException as e:
                     self._error = self._error or e
 

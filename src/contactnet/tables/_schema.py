@@ -18,8 +18,10 @@ __all__ = [
 ]
 
 #: Version of the stored layout and schemas. Bump when a stored dataset would
-#: be read wrongly by older code.
-SCHEMA_VERSION = 1
+#: be read wrongly by older code. 1: one row group per frame; 2: row groups of
+#: several frames, each frame's row range in the manifest (docs/performance.md).
+#: This contactnet reads every version up to this one.
+SCHEMA_VERSION = 2
 
 
 class TableSpec:

@@ -547,8 +547,14 @@ class Snapshot:
 
 # ---------------------------------------------------------------- helpers
 def _to_arrow(df: pd.DataFrame, spec) -> pa.Table:
+    # Column by column rather than pa.Table.from_pandas: for a frame of a few thousand rows,
+    # from_pandas spends most of its time starting a thread pool (8x slower in
+    # benchmarks/bench_readers.py's ingest). NaN becomes null, as from_pandas does.
     schema = spec.schema([c for c in df.columns if c in spec.optional])
-    return pa.Table.from_pandas(df[schema.names], schema=schema, preserve_index=False)
+    return pa.Table.from_arrays(
+        [pa.array(df[f.name].to_numpy(), type=f.type, from_pandas=True) for f in schema],
+        schema=schema,
+    )
 
 
 def _from_arrow(table: pa.Table, spec) -> pd.DataFrame:
