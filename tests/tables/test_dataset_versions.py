@@ -89,7 +89,7 @@ def test_version_1_dataset_reads_every_frame_and_validates(v1_path):
 
 
 def test_version_1_row_group_pointer_at_another_frame_is_refused(v1_path):
-    t, meta = _manifest(v1_path)
+    t, _ = _manifest(v1_path)
     rg = t.column("_row_group").to_pylist()
     assert rg[:2] == [0, 1]  # frames 0 and 100 are row groups 0 and 1 of one part
     t = t.set_column(
