@@ -74,11 +74,11 @@ _LOC_COLS = [c for pair in _LOCATION.values() for c in pair]
 # A row group is closed once either kind holds this many rows, or it holds this many frames
 # (docs/performance.md, "Ingest and store": store size, read and ingest speed against the
 # row group's size). The writer buffers at most one row group: memory is bounded by these.
-_RG_ROWS = 1 << 17
+_RG_ROWS = 1 << 16
 _RG_FRAMES = 64
 # Row groups with more rows than this are decoded with Arrow's threads (fewer: one thread,
 # which is faster for small ones).
-_THREADED_ROWS = 1 << 16
+_THREADED_ROWS = 1 << 15
 _KINDS = (("particles", PARTICLES), ("contacts", CONTACTS))
 _REINGEST = (
     "Re-create it from the engine's dumps: `contactnet ingest DUMP... -o DIR --overwrite` "
@@ -505,11 +505,12 @@ class _ParquetStore:
             self._files[part] = tuple(pair)
         return self._files[part]
 
-    def _row_group(self, part: str, rg: int, frame: int) -> tuple[pa.Table, pa.Table]:
+    def _row_group(self, part: str, rg: int, frame: int) -> tuple:
+        """Both kinds' tables of row group ``rg`` of ``part``, and their ``frame`` columns (NumPy)."""
         last = self._last
         if last is not None and last[0] == part and last[1] == rg:
             return last[2]
-        tables = []
+        out = []
         for (kind, _), pf in zip(_KINDS, self._pair(part, frame)):
             name = _part_file(part, kind)
             if not 0 <= rg < pf.num_row_groups:
@@ -518,10 +519,11 @@ class _ParquetStore:
                 )
             threads = pf.metadata.row_group(rg).num_rows > _THREADED_ROWS
             try:
-                tables.append(pf.read_row_group(rg, use_threads=threads))
+                t = pf.read_row_group(rg, use_threads=threads)
             except (OSError, ValueError, pa.ArrowException) as e:
                 raise self._damaged(name, frame, f"row group {rg} is damaged ({e})") from None
-        pair = (tables[0], tables[1])
+            out.append((t, t.column("frame").to_numpy()))
+        pair = tuple(out)
         self._last = (part, rg, pair)
         return pair
 
@@ -533,41 +535,38 @@ class _ParquetStore:
         part = row[_PART_COL]
         rg = int(row[_RG_COL])
         tables = []
-        for (kind, _), t in zip(_KINDS, self._row_group(part, rg, frame)):
+        for (kind, _), (t, ids) in zip(_KINDS, self._row_group(part, rg, frame)):
+            name = _part_file(part, kind)
             off_col, n_col = _LOCATION[kind]
             off, n = int(row[off_col]), int(row[n_col])
             if n == -1 and off == 0:
                 n = t.num_rows  # a version-1 frame: the whole row group
-            if off < 0 or n < 0 or off + n > t.num_rows:
+            end = off + n
+            if off < 0 or n < 0 or end > t.num_rows:
                 raise self._damaged(
-                    _part_file(part, kind),
+                    name,
                     frame,
-                    f"row group {rg} has {t.num_rows} rows, not the rows {off} to {off + n} "
+                    f"row group {rg} has {t.num_rows} rows, not the rows {off} to {end} "
                     "the manifest points at",
                 )
-            whole = t
-            t = t.slice(off, n)
-            ids = t.column("frame")
-            if n and not (pc.min(ids).as_py() == frame == pc.max(ids).as_py()):
+            mine = ids[off:end]
+            if n and not (mine.min() == frame == mine.max()):
                 raise self._damaged(
-                    _part_file(part, kind),
+                    name,
                     frame,
-                    f"rows {off} to {off + n} of row group {rg} hold frame {pc.min(ids).as_py()}, "
+                    f"rows {off} to {end} of row group {rg} hold frame {mine.min()}, "
                     "not the frame the manifest points at",
                 )
             # a frame's rows are consecutive: the rows just outside the range are other frames',
-            # so a range cut short (or too long, above) is refused rather than read
-            fr = whole.column("frame")
-            if (off > 0 and fr[off - 1].as_py() == frame) or (
-                off + n < len(fr) and fr[off + n].as_py() == frame
-            ):
+            # so a range cut short is refused rather than read
+            if (off > 0 and ids[off - 1] == frame) or (end < len(ids) and ids[end] == frame):
                 raise self._damaged(
-                    _part_file(part, kind),
+                    name,
                     frame,
-                    f"row group {rg} holds rows of this frame outside the rows {off} to {off + n} "
+                    f"row group {rg} holds rows of this frame outside the rows {off} to {end} "
                     "the manifest points at",
                 )
-            tables.append(t)
+            tables.append(t.slice(off, n))
         return Snapshot.from_arrow(row, *tables)
 
     def verify_files(self) -> int:
@@ -844,35 +843,50 @@ class _BackgroundWriter:
     """Converts and writes frames in one background thread while the caller parses the next.
 
     Arrow conversion and Parquet encoding release the GIL for most of their
-    time, so on two cores parsing and writing overlap. The queue holds at
-    most ``depth`` frames: the memory in flight is bounded by a few frames
-    whatever the number of frames. The first error in the thread is raised in
-    the caller at its next :meth:`put` or at :meth:`close`. Frames are written
-    in the order given, so row groups and manifest records keep that order.
+    time, so on two cores parsing and writing overlap. The frames handed over
+    and not yet converted hold at most ``max_rows`` rows (particles plus
+    contacts; always at least one frame, however large): enough for the
+    caller to keep parsing while a row group is encoded, and a bound on the
+    memory in flight whatever the number of frames. The first error in the
+    thread is raised in the caller at its next :meth:`put` or at
+    :meth:`close`. Frames are written in the order given, so row groups and
+    manifest records keep that order.
     """
 
     _STOP = object()
 
-    def __init__(self, directory: Path, records: list, written: list, depth: int = 2):
+    def __init__(self, directory: Path, records: list, written: list, max_rows: int | None = None):
         import queue
         import threading
 
         self.directory, self.records, self.written = directory, records, written
-        self._q: queue.Queue = queue.Queue(maxsize=depth)
+        self._budget = 2 * _RG_ROWS if max_rows is None else max_rows
+        self._q: queue.SimpleQueue = queue.SimpleQueue()
+        self._cv = threading.Condition()
+        self._rows = 0  # rows handed over and not yet converted
+        self._frames = 0  # frames ditto
         self._error: BaseException | None = None
         self._thread = threading.Thread(
             target=self._run, name="contactnet-parquet-writer", daemon=True
         )
         self._thread.start()
 
+    def _taken(self, rows: int) -> None:
+        with self._cv:
+            self._rows -= rows
+            self._frames -= 1
+            self._cv.notify_all()
+
     def _run(self) -> None:
         writer = None
         try:
             while (item := self._q.get()) is not self._STOP:
-                if self._error is not None:
-                    continue  # drain: the caller stops at its next put
-                snap, rec = item
-                pt, ct = snap.to_arrow()
+                snap, rec, rows = item
+                try:
+                    pt, ct = snap.to_arrow()
+                finally:
+                    self._taken(rows)
+                del item, snap
                 if writer is not None and (
                     pt.schema.names != writer.p_schema.names
                     or ct.schema.names != writer.c_schema.names
@@ -888,8 +902,10 @@ class _BackgroundWriter:
                 self.records.append(rec)
         except BaseException as e:
             self._error = e
-            while self._q.get() is not self._STOP:
-                pass
+            with self._cv:
+                self._cv.notify_all()
+            while (item := self._q.get()) is not self._STOP:
+                self._taken(item[2])  # drain: the caller stops at its next put
         finally:
             if writer is not None:
                 try:
@@ -902,8 +918,14 @@ class _BackgroundWriter:
             raise self._error
 
     def put(self, snap: Snapshot, rec: dict) -> None:
+        rows = snap.n_particles + snap.n_contacts
+        with self._cv:
+            while self._frames and self._rows + rows > self._budget and self._error is None:
+                self._cv.wait()
+            self._rows += rows
+            self._frames += 1
         self._raise()
-        self._q.put((snap, rec))
+        self._q.put((snap, rec, rows))
 
     def close(self) -> None:
         """Wait for every frame to be written and the files closed; raise the thread's error."""

@@ -549,12 +549,16 @@ class Snapshot:
 def _to_arrow(df: pd.DataFrame, spec) -> pa.Table:
     # Column by column rather than pa.Table.from_pandas: for a frame of a few thousand rows,
     # from_pandas spends most of its time starting a thread pool (8x slower in
-    # benchmarks/bench_readers.py's ingest). NaN becomes null, as from_pandas does.
+    # benchmarks/bench_readers.py's ingest). NaN becomes null, as from_pandas does; a float
+    # column without NaN (nearly all) is wrapped without a copy or a null scan.
     schema = spec.schema([c for c in df.columns if c in spec.optional])
-    return pa.Table.from_arrays(
-        [pa.array(df[f.name].to_numpy(), type=f.type, from_pandas=True) for f in schema],
-        schema=schema,
-    )
+    columns = dict(df.items())  # one pass: pandas' per-name column lookup costs more
+    arrays = []
+    for f in schema:
+        a = columns[f.name].to_numpy()
+        nan = a.dtype.kind == "f" and bool(np.isnan(a).any())
+        arrays.append(pa.array(a, type=f.type, mask=np.isnan(a) if nan else None))
+    return pa.Table.from_arrays(arrays, schema=schema)
 
 
 def _from_arrow(table: pa.Table, spec) -> pd.DataFrame:
@@ -562,7 +566,10 @@ def _from_arrow(table: pa.Table, spec) -> pd.DataFrame:
     cols = [c for c in spec.columns if c in names]
     if cols != names:
         table = table.select(cols)
-    df = table.to_pandas()
+    # One thread and one block per column (as from_pandas builds them): for a frame of a few
+    # thousand rows, Arrow's threads and pandas' block consolidation cost more than the copy
+    # (1.9x faster; benchmarks/bench_store.py, read all frames).
+    df = table.to_pandas(use_threads=False, split_blocks=True)
     # Arrow nulls in an all-null float column, or an empty table, can come back with
     # other dtypes; cast only the columns that differ (checking dtypes in one pass).
     wrong = {
