@@ -11,7 +11,10 @@ nothing kept), ingest (``iter_read`` streamed into a Parquet dataset, what
 ``contactnet ingest`` does; its ratio to ``iter_read`` is printed), ``pyarrow.csv.read_csv`` of exactly the same numeric rows
 (headers stripped; the practical limit for text parsing), and a plain Python
 line parser (timed on the first 20 MB of each file), plus the peak RSS of a
-streaming pass in a fresh process.
+streaming pass in a fresh process, and of an ingest in a fresh process over the
+first quarter of the frames and over all of them (bounded memory: the two
+peaks should be the same), and the size of the ingested store beside the same
+frames written by plain ``pyarrow.parquet.write_table`` (one table per kind).
 
 A reader must parse both files, the contacts and the particles (radii and
 positions decide which neighbour rows touch), so the ratios compare like with
@@ -137,6 +140,34 @@ for s in cn.iter_read(sys.argv[1], particles=sys.argv[2], input_script=sys.argv[
 print(n, hwm(), base, first)
 """
 
+INGEST = """
+import itertools, sys, time, contactnet as cn
+def hwm():
+    for line in open("/proc/self/status"):
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) / 1024
+base = hwm()
+snaps = cn.iter_read(sys.argv[1], particles=sys.argv[2], input_script=sys.argv[3], walls={'types': [2]})
+t = time.perf_counter()
+ds = cn.Dataset.from_snapshots(itertools.islice(snaps, int(sys.argv[5])), path=sys.argv[4], overwrite=True)
+print(len(ds), hwm(), base, time.perf_counter() - t)
+"""
+
+
+def _plain_size(snaps, tmp: Path) -> int:
+    """Bytes of the same frames written by plain pyarrow: one zstd table per kind."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    ps, cs = [], []
+    for s in snaps:
+        pt, ct = s.to_arrow()
+        ps.append(pt)
+        cs.append(ct)
+    pq.write_table(pa.concat_tables(ps), tmp / "plain_p.parquet", compression="zstd")
+    pq.write_table(pa.concat_tables(cs), tmp / "plain_c.parquet", compression="zstd")
+    return sum((tmp / f).stat().st_size for f in ("plain_p.parquet", "plain_c.parquet"))
+
 
 def _best(f, repeat: int) -> tuple[float, float]:
     """Best wall and CPU (all threads) time of ``repeat`` runs: the machine may be shared."""
@@ -220,6 +251,26 @@ def main(argv=None) -> int:
             check=True,
         ).stdout.split()
         peak, base, first = float(out[1]), float(out[2]), float(out[3])
+        ingest_rss = {}
+        for n in (max(frames // 4, 1), frames):
+            out = subprocess.run(
+                [
+                    sys.executable,
+                    "-c",
+                    INGEST,
+                    str(cpath),
+                    str(ppath),
+                    str(script),
+                    str(tmp / "store_rss"),
+                    str(n),
+                ],
+                capture_output=True,
+                text=True,
+                check=True,
+            ).stdout.split()
+            ingest_rss[n] = float(out[1])
+        store = sum(f.stat().st_size for f in (tmp / "store").rglob("*") if f.is_file())
+        plain = _plain_size(cn.iter_read(cpath, **kw), tmp)
 
     total, rows = cmb + pmb, rmb + qmb
     print(
@@ -272,6 +323,15 @@ def main(argv=None) -> int:
         f"after the first frame (reader modules loaded), so {peak - first:.0f} MB more over the other "
         f"{frames - 1} frames (one contact frame is {cmb / frames:.1f} MB of text, its particles frame "
         f"{pmb / frames:.1f} MB)"
+    )
+    (n1, r1), (n2, r2) = ingest_rss.items()
+    print(
+        f"ingest peak RSS (fresh process): {r1:.0f} MB over the first {n1} frames, {r2:.0f} MB over "
+        f"all {n2} ({r2 / r1:.2f}x for {n2 / n1:.1f}x the input)"
+    )
+    print(
+        f"store size: {store / 1e6:.1f} MB; plain pyarrow (zstd, one table per kind) "
+        f"{plain / 1e6:.1f} MB; plain / store = {plain / store:.2f}"
     )
     print("note: contactnet times include validating every frame and building its DataFrames")
     return 0

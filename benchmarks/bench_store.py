@@ -7,8 +7,12 @@ Baseline, measured in the same run: the same rows written by
 and one frame read back with a ``frame == f`` filter — what a user would
 script with pyarrow alone.
 
-Run: ``python benchmarks/bench_store.py [--frames 1000]``. Timings on a
-shared machine are noisy; take the best of ``--repeat`` runs.
+Also printed: the store's row groups (frames per row group) and, with
+``--columns``, each column's compressed bytes in both stores, which is where
+the sizes differ.
+
+Run: ``python benchmarks/bench_store.py [--frames 1000] [--columns]``. Timings
+on a shared machine are noisy; take the best of ``--repeat`` runs.
 """
 
 from __future__ import annotations
@@ -79,6 +83,21 @@ def dir_size(path: Path) -> int:
     return sum(f.stat().st_size for f in path.rglob("*") if f.is_file())
 
 
+def column_bytes(files) -> dict:
+    """Compressed bytes per column, summed over the row groups of these Parquet files."""
+    out: dict = {}
+    for f in files:
+        md = pq.ParquetFile(f).metadata
+        kind = "contacts" if "contacts" in f.name else "particles"
+        for r in range(md.num_row_groups):
+            rg = md.row_group(r)
+            for c in range(rg.num_columns):
+                col = rg.column(c)
+                key = f"{kind}.{col.path_in_schema}"
+                out[key] = out.get(key, 0) + col.total_compressed_size
+    return out
+
+
 def best(fn, repeat):
     times = []
     out = None
@@ -93,6 +112,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=1000)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--columns", action="store_true", help="print per-column sizes")
     args = ap.parse_args()
     base = base_snapshot()
     nf = args.frames
@@ -102,6 +122,9 @@ def main() -> None:
             lambda: cn.Dataset.from_snapshots(frames(base, nf), path=tmp / "ds", overwrite=True), 1
         )
         size = dir_size(tmp / "ds")
+        parts = sorted((tmp / "ds").glob("part-*.parquet"))
+        n_rg = pq.ParquetFile(parts[0]).num_row_groups
+        cols = column_bytes(parts)
         ds = cn.open(tmp / "ds")
         target = nf // 2
         t_one, snap = best(lambda: cn.open(tmp / "ds").frame(target), args.repeat)
@@ -127,6 +150,9 @@ def main() -> None:
         size_plain = (tmp / "plain_particles.parquet").stat().st_size + (
             tmp / "plain_contacts.parquet"
         ).stat().st_size
+        cols_plain = column_bytes(
+            [tmp / "plain_particles.parquet", tmp / "plain_contacts.parquet"]
+        )
 
         def read_plain_one():
             a = pq.read_table(tmp / "plain_particles.parquet", filters=[("frame", "=", target)])
@@ -162,6 +188,12 @@ def main() -> None:
         "ratio = baseline / contactnet (> 1: contactnet faster or smaller). The baseline reads all frames"
     )
     print("into memory at once; contactnet streams Snapshots one frame at a time.")
+    print(f"store: {n_rg} row groups per part file, {nf / n_rg:.1f} frames per row group")
+    if args.columns:
+        print(f"\n{'column (kB)':28} {'contactnet':>12} {'pyarrow plain':>14} {'ratio':>8}")
+        for k in sorted(cols, key=lambda k: -cols_plain.get(k, 0)):
+            a, b = cols[k] / 1e3, cols_plain.get(k, float("nan")) / 1e3
+            print(f"{k:28} {a:12.0f} {b:14.0f} {b / a if a else float('nan'):8.2f}")
     print(
         f"read all: {nf / t_all:.0f} frames/s, {(base.n_particles + base.n_contacts) * nf / t_all / 1e6:.2f} M rows/s"
     )

@@ -230,3 +230,38 @@ def test_part_files_align_row_groups_of_both_kinds(tmp_path, monkeypatch):
         got = manifest.groupby("_row_group")[f"_{k}_rows"].sum().tolist()
         assert got == sizes
     assert len(ds) == 30
+
+
+def test_editing_a_frame_read_from_disk_changes_no_other_frame(tmp_path):
+    snaps = _varied(12)
+    ds = cn.Dataset.from_snapshots(iter(snaps), path=tmp_path / "ds")
+    manifest = pq.read_table(tmp_path / "ds" / "frames.parquet").to_pandas()
+    assert manifest["_row_group"].tolist()[:2] == [0, 0]  # frames 0 and 1 share a row group
+    a = ds[1]
+    a.particles.loc[0, "x"] = 999.0
+    a.particles["y"] *= 2
+    a.contacts.loc[:, "fn"] = -1.0
+    for k in (0, 1, 2):  # the row group read last is kept: re-reads must not see the edits
+        assert ds[k].equals(snaps[k])
+    assert a.particles.loc[0, "x"] == 999.0
+
+
+def test_to_arrow_stores_nan_forces_as_nulls_and_reads_them_back_as_nan():
+    snaps = _varied(5)
+    no_forces = snaps[4]  # f % 4 == 0: fn and ft NaN in every row
+    assert no_forces.contacts["fn"].isna().all() and len(no_forces.contacts)
+    pt, ct = no_forces.to_arrow()
+    assert ct.column("fn").null_count == ct.num_rows == len(no_forces.contacts)
+    assert pt.column("x").null_count == 0
+    assert ct.schema.equals(
+        cn.tables.CONTACTS.schema(
+            [c for c in no_forces.contacts if c in cn.tables.CONTACTS.optional]
+        )
+    )
+    back = cn.Snapshot.from_arrow(no_forces.frame_row(), pt, ct)
+    assert back.equals(no_forces)
+    # the same as pyarrow's own conversion, column by column
+    ref = pa.Table.from_pandas(
+        no_forces.contacts[ct.schema.names], schema=ct.schema, preserve_index=False
+    )
+    assert ct.equals(ref)

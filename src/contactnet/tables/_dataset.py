@@ -55,7 +55,7 @@ from ..errors import (
     ValidationError,
 )
 from ._schema import CONTACTS, FRAMES, PARTICLES, SCHEMA_VERSION
-from ._snapshot import Snapshot
+from ._snapshot import Snapshot, _from_arrow
 
 __all__ = ["Dataset", "open_dataset"]
 
@@ -506,12 +506,18 @@ class _ParquetStore:
         return self._files[part]
 
     def _row_group(self, part: str, rg: int, frame: int) -> tuple:
-        """Both kinds' tables of row group ``rg`` of ``part``, and their ``frame`` columns (NumPy)."""
+        """Row group ``rg`` of ``part``, both kinds: (canonical DataFrame, its frame ids) each.
+
+        Converted to pandas once per row group, so that each frame is a slice
+        of it. A frame's tables are views of the row group's arrays: holding a
+        frame keeps its row group (at most ``_RG_ROWS`` rows of each kind, or
+        the frame itself when larger) in memory.
+        """
         last = self._last
         if last is not None and last[0] == part and last[1] == rg:
             return last[2]
         out = []
-        for (kind, _), pf in zip(_KINDS, self._pair(part, frame)):
+        for (kind, spec), pf in zip(_KINDS, self._pair(part, frame)):
             name = _part_file(part, kind)
             if not 0 <= rg < pf.num_row_groups:
                 raise self._damaged(
@@ -522,7 +528,8 @@ class _ParquetStore:
                 t = pf.read_row_group(rg, use_threads=threads)
             except (OSError, ValueError, pa.ArrowException) as e:
                 raise self._damaged(name, frame, f"row group {rg} is damaged ({e})") from None
-            out.append((t, t.column("frame").to_numpy()))
+            df = _from_arrow(t, spec)
+            out.append((df, df["frame"].to_numpy()))
         pair = tuple(out)
         self._last = (part, rg, pair)
         return pair
@@ -535,18 +542,18 @@ class _ParquetStore:
         part = row[_PART_COL]
         rg = int(row[_RG_COL])
         tables = []
-        for (kind, _), (t, ids) in zip(_KINDS, self._row_group(part, rg, frame)):
+        for (kind, _), (df, ids) in zip(_KINDS, self._row_group(part, rg, frame)):
             name = _part_file(part, kind)
             off_col, n_col = _LOCATION[kind]
             off, n = int(row[off_col]), int(row[n_col])
             if n == -1 and off == 0:
-                n = t.num_rows  # a version-1 frame: the whole row group
+                n = len(df)  # a version-1 frame: the whole row group
             end = off + n
-            if off < 0 or n < 0 or end > t.num_rows:
+            if off < 0 or n < 0 or end > len(df):
                 raise self._damaged(
                     name,
                     frame,
-                    f"row group {rg} has {t.num_rows} rows, not the rows {off} to {end} "
+                    f"row group {rg} has {len(df)} rows, not the rows {off} to {end} "
                     "the manifest points at",
                 )
             mine = ids[off:end]
@@ -566,8 +573,12 @@ class _ParquetStore:
                     f"row group {rg} holds rows of this frame outside the rows {off} to {end} "
                     "the manifest points at",
                 )
-            tables.append(t.slice(off, n))
-        return Snapshot.from_arrow(row, *tables)
+            # a view of the row group's columns (pandas copies on write, so editing a frame
+            # never reaches another): a tenth of the cost of a copy or a conversion per frame
+            tables.append(
+                df if off == 0 and n == len(df) else df.iloc[off:end].reset_index(drop=True)
+            )
+        return Snapshot._from_row(row, *tables)
 
     def verify_files(self) -> int:
         """Check the SHA-256 of every part file against the manifest; return the bytes read."""

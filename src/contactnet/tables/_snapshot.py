@@ -490,15 +490,22 @@ class Snapshot:
     @classmethod
     def from_arrow(cls, frame_row: Mapping, particles: pa.Table, contacts: pa.Table) -> Snapshot:
         """Rebuild a snapshot from a frames-table row and canonical Arrow tables (no validation)."""
+        return cls._from_row(
+            frame_row, _from_arrow(particles, PARTICLES), _from_arrow(contacts, CONTACTS)
+        )
+
+    @classmethod
+    def _from_row(
+        cls, frame_row: Mapping, particles: pd.DataFrame, contacts: pd.DataFrame
+    ) -> Snapshot:
+        """A snapshot of canonical tables and a frames-table row (box, frame, time, source)."""
         dim = int(frame_row["dim"])
-        box = Box.from_dict(frame_row, dim)
-        time = frame_row.get("time")
         return cls(
-            _from_arrow(particles, PARTICLES),
-            _from_arrow(contacts, CONTACTS),
-            box,
+            particles,
+            contacts,
+            Box.from_dict(frame_row, dim),
             int(frame_row["frame"]),
-            time=time,
+            time=frame_row.get("time"),
             source=frame_row.get("source") or "",
         )
 
