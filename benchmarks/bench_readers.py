@@ -12,7 +12,7 @@ nothing kept), ingest (``iter_read`` streamed into a Parquet dataset, what
 (headers stripped; the practical limit for text parsing), and a plain Python
 line parser (timed on the first 20 MB of each file), plus the peak RSS of a
 streaming pass in a fresh process, and of an ingest in a fresh process over the
-first quarter of the frames and over all of them (bounded memory: the two
+first quarter, the first half and all of the frames (bounded memory: the
 peaks should be the same), and the size of the ingested store beside the same
 frames written by plain ``pyarrow.parquet.write_table`` (one table per kind).
 
@@ -252,7 +252,7 @@ def main(argv=None) -> int:
         ).stdout.split()
         peak, base, first = float(out[1]), float(out[2]), float(out[3])
         ingest_rss = {}
-        for n in (max(frames // 4, 1), frames):
+        for n in sorted({max(frames // 4, 1), max(frames // 2, 1), frames}):
             out = subprocess.run(
                 [
                     sys.executable,
@@ -324,10 +324,10 @@ def main(argv=None) -> int:
         f"{frames - 1} frames (one contact frame is {cmb / frames:.1f} MB of text, its particles frame "
         f"{pmb / frames:.1f} MB)"
     )
-    (n1, r1), (n2, r2) = ingest_rss.items()
+    (n1, r1), (n2, r2) = min(ingest_rss.items()), max(ingest_rss.items())
+    shown = ", ".join(f"{r:.0f} MB over {n} frames" for n, r in ingest_rss.items())
     print(
-        f"ingest peak RSS (fresh process): {r1:.0f} MB over the first {n1} frames, {r2:.0f} MB over "
-        f"all {n2} ({r2 / r1:.2f}x for {n2 / n1:.1f}x the input)"
+        f"ingest peak RSS (fresh process each): {shown} ({r2 / r1:.2f}x for {n2 / n1:.1f}x the input)"
     )
     print(
         f"store size: {store / 1e6:.1f} MB; plain pyarrow (zstd, one table per kind) "

@@ -11,7 +11,12 @@ Also printed: the store's row groups (frames per row group) and, with
 ``--columns``, each column's compressed bytes in both stores, which is where
 the sizes differ.
 
-Run: ``python benchmarks/bench_store.py [--frames 1000] [--columns]``. Timings
+``--sweep`` instead writes the store with several row-group sizes (the
+writer's cap on rows per row group; 1 is one row group per frame, the layout
+of schema version 1) and prints size, write, read-one and read-all times for
+each, beside plain pyarrow: the measurement behind the default cap.
+
+Run: ``python benchmarks/bench_store.py [--frames 1000] [--columns] [--sweep]``. Timings
 on a shared machine are noisy; take the best of ``--repeat`` runs.
 """
 
@@ -108,12 +113,54 @@ def best(fn, repeat):
     return min(times), out
 
 
+def sweep(args) -> None:
+    from contactnet.tables import _dataset
+
+    base = base_snapshot()
+    nf = args.frames
+    tmp = Path(tempfile.mkdtemp(prefix="cn-bench-store-"))
+    default = _dataset._RG_ROWS
+    rows = []
+    try:
+        for cap in (1, 1 << 14, 1 << 15, 1 << 16, 1 << 17, 1 << 18):
+            _dataset._RG_ROWS = cap
+            t_write, _ = best(
+                lambda: cn.Dataset.from_snapshots(
+                    frames(base, nf), path=tmp / "ds", overwrite=True
+                ),
+                1,
+            )
+            parts = sorted((tmp / "ds").glob("part-*.parquet"))
+            n_rg = pq.ParquetFile(parts[0]).num_row_groups
+            t_one, _ = best(lambda: cn.open(tmp / "ds").frame(nf // 2), args.repeat)
+            ds = cn.open(tmp / "ds")
+            t_all, _ = best(lambda ds=ds: sum(1 for _ in ds), args.repeat)
+            rows.append((cap, nf / n_rg, dir_size(tmp / "ds") / 1e6, t_write, t_one, t_all))
+    finally:
+        _dataset._RG_ROWS = default
+        shutil.rmtree(tmp, ignore_errors=True)
+    print(
+        f"row-group size sweep: {nf} frames x {base.n_particles} particles, {base.n_contacts} "
+        f"contacts; best of {args.repeat} for reads; the default cap is {default} rows"
+    )
+    print("| rows cap | frames / row group | size MB | write s | read one ms | read all s |")
+    print("|---:|---:|---:|---:|---:|---:|")
+    for cap, fpr, size, tw, t1, ta in rows:
+        print(f"| {cap} | {fpr:.1f} | {size:.2f} | {tw:.2f} | {1e3 * t1:.1f} | {ta:.3f} |")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=1000)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--columns", action="store_true", help="print per-column sizes")
+    ap.add_argument(
+        "--sweep", action="store_true", help="compare row-group sizes instead (see above)"
+    )
     args = ap.parse_args()
+    if args.sweep:
+        sweep(args)
+        return
     base = base_snapshot()
     nf = args.frames
     tmp = Path(tempfile.mkdtemp(prefix="cn-bench-store-"))

@@ -74,7 +74,7 @@ _LOC_COLS = [c for pair in _LOCATION.values() for c in pair]
 # A row group is closed once either kind holds this many rows, or it holds this many frames
 # (docs/performance.md, "Ingest and store": store size, read and ingest speed against the
 # row group's size). The writer buffers at most one row group: memory is bounded by these.
-_RG_ROWS = 1 << 16
+_RG_ROWS = 1 << 17
 _RG_FRAMES = 64
 # Row groups with more rows than this are decoded with Arrow's threads (fewer: one thread,
 # which is faster for small ones).
@@ -871,7 +871,7 @@ class _BackgroundWriter:
         import threading
 
         self.directory, self.records, self.written = directory, records, written
-        self._budget = 2 * _RG_ROWS if max_rows is None else max_rows
+        self._budget = _RG_ROWS if max_rows is None else max_rows
         self._q: queue.SimpleQueue = queue.SimpleQueue()
         self._cv = threading.Condition()
         self._rows = 0  # rows handed over and not yet converted
