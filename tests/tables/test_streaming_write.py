@@ -76,7 +76,12 @@ def _peak(path, n_frames):
         tracemalloc.stop()
 
 
-def test_streaming_write_peak_memory_does_not_grow_with_frames(tmp_path):
+def test_streaming_write_peak_memory_does_not_grow_with_frames(tmp_path, monkeypatch):
+    # Row groups of about 3 frames, so that both runs are well past the first row groups,
+    # where the memory in flight (one row group buffered, one being encoded, the frames
+    # handed over meanwhile) reaches its bound; with the default cap of 2^17 rows that
+    # takes ~90 of these frames (benchmarks/bench_readers.py measures the default).
+    monkeypatch.setattr(_dataset, "_RG_ROWS", 9000)
     one_frame = sum(
         s.particles.memory_usage().sum() + s.contacts.memory_usage().sum() for s in _frames(1)
     )
