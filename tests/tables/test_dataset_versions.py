@@ -161,7 +161,7 @@ def test_ingest_cli_writes_several_frames_per_row_group_read_back_equal(tmp_path
 
 
 def _varied(n_frames, seed=3):
-    """Frames of varying sizes, some without contacts or forces, radii repeated in the first half."""
+    """Frames of varying sizes and boxes, some without contacts or forces, radii repeated in the first half."""
     rng = np.random.default_rng(seed)
     radius = rng.uniform(0.4, 0.6, 60)
     out = []
@@ -184,7 +184,9 @@ def _varied(n_frames, seed=3):
                 "ft": rng.exponential(0.2, m) if f % 4 else np.full(m, np.nan),
             }
         )
-        out.append(cn.Snapshot.from_pandas(p, c, cn.Box([0, 0], [20, 20]), frame=f * 5))
+        # the box changes every third frame (and its periodicity every fifth)
+        box = cn.Box([0, 0], [20 + 0.5 * (f // 3), 20], [f % 5 == 0, False])
+        out.append(cn.Snapshot.from_pandas(p, c, box, frame=f * 5))
     return out
 
 

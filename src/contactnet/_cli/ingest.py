@@ -1,6 +1,8 @@
 """``contactnet ingest DUMP... -o DATASET``: engine output -> Parquet dataset, streamed.
 
-Frames are read one at a time and written as they come; the dataset is built
+Frames are read one at a time and handed to a writer thread, which gathers
+consecutive frames into row groups (docs/performance.md, "Ingest and store"),
+so memory stays bounded whatever the length of the run; the dataset is built
 in a hidden sibling directory and renamed into place at the end, so an error
 (or Ctrl-C) leaves no output behind. The progress bar counts input bytes.
 """

@@ -71,6 +71,8 @@ _LOCATION = {
     "contacts": ("_contacts_offset", "_contacts_rows"),
 }
 _LOC_COLS = [c for pair in _LOCATION.values() for c in pair]
+_BOX_COLS = ["dim", "xlo", "xhi", "ylo", "yhi", "zlo", "zhi"]
+_BOX_COLS += ["periodic_x", "periodic_y", "periodic_z", "xy", "xz", "yz"]
 # A row group is closed once either kind holds this many rows, or it holds this many frames
 # (docs/performance.md, "Ingest and store": store size, read and ingest speed against the
 # row group's size). The writer buffers at most one row group: memory is bounded by these.
@@ -466,6 +468,7 @@ class _ParquetStore:
         # (part, row group, (particles, contacts)): the row group read last, so that
         # consecutive frames of one row group decode it once
         self._last: tuple | None = None
+        self._box: tuple | None = None  # (the box columns of the frame read last, its Box)
 
     def __len__(self):
         return len(self.manifest)
@@ -516,6 +519,11 @@ class _ParquetStore:
         last = self._last
         if last is not None and last[0] == part and last[1] == rg:
             return last[2]
+        pair = self._decode(part, rg, frame)
+        self._last = (part, rg, pair)
+        return pair
+
+    def _decode(self, part: str, rg: int, frame: int) -> tuple:
         out = []
         for (kind, spec), pf in zip(_KINDS, self._pair(part, frame)):
             name = _part_file(part, kind)
@@ -530,9 +538,41 @@ class _ParquetStore:
                 raise self._damaged(name, frame, f"row group {rg} is damaged ({e})") from None
             df = _from_arrow(t, spec)
             out.append((df, df["frame"].to_numpy()))
-        pair = tuple(out)
-        self._last = (part, rg, pair)
-        return pair
+        return tuple(out)
+
+    def iterate(self) -> Iterator[Snapshot]:
+        """Every frame in order, the next row group decoded in a thread meanwhile.
+
+        Decoding row group ``g + 1`` (Parquet and Arrow, mostly outside the
+        GIL) overlaps the slicing of row group ``g`` into frames and whatever
+        the caller does with them; two row groups are held at a time. An error
+        in a row group is raised at its first frame, as by :meth:`get`.
+        """
+        from concurrent.futures import ThreadPoolExecutor
+
+        if self._records is None:
+            self._records = self.manifest.to_dict("records")
+        groups: list[tuple[str, int, list[int]]] = []
+        for k, r in enumerate(self._records):
+            key = (r[_PART_COL], int(r[_RG_COL]))
+            if groups and groups[-1][:2] == key:
+                groups[-1][2].append(k)
+            else:
+                groups.append((*key, [k]))
+        with ThreadPoolExecutor(1, thread_name_prefix="contactnet-read-ahead") as pool:
+            ahead = None
+            for g, (part, rg, ks) in enumerate(groups):
+                frame = int(self._records[ks[0]]["frame"])
+                # the row group's error, if any, is raised here: at its first frame
+                pair = ahead.result() if ahead is not None else self._row_group(part, rg, frame)
+                self._last = (part, rg, pair)
+                ahead = None
+                if g + 1 < len(groups):
+                    p2, rg2, ks2 = groups[g + 1]
+                    f2 = int(self._records[ks2[0]]["frame"])
+                    ahead = pool.submit(self._decode, p2, rg2, f2)
+                for k in ks:
+                    yield self.get(k)
 
     def get(self, k: int) -> Snapshot:
         if self._records is None:
@@ -578,7 +618,13 @@ class _ParquetStore:
             tables.append(
                 df if off == 0 and n == len(df) else df.iloc[off:end].reset_index(drop=True)
             )
-        return Snapshot._from_row(row, *tables)
+        # consecutive frames often have the same box (fixed walls): build it once
+        key = tuple(None if v != v else v for v in (row.get(c) for c in _BOX_COLS))
+        last_box = self._box
+        box = last_box[1] if last_box is not None and last_box[0] == key else None
+        snap = Snapshot._from_row(row, *tables, box=box)
+        self._box = (key, snap.box)
+        return snap
 
     def verify_files(self) -> int:
         """Check the SHA-256 of every part file against the manifest; return the bytes read."""
@@ -624,9 +670,10 @@ class Dataset:
     """An ordered collection of frames (snapshots), in memory or on disk.
 
     A dataset read from disk (:func:`contactnet.open`, :func:`contactnet.read`)
-    keeps only its manifest in memory; iterating yields one
-    :class:`Snapshot` at a time and ``ds[k]`` or ``ds.frame(f)`` reads one
-    frame's row groups and nothing else.
+    keeps only its manifest and the row groups being read in memory;
+    iterating yields one :class:`Snapshot` at a time, and ``ds[k]`` or
+    ``ds.frame(f)`` reads the row group holding that frame (at most 64
+    frames) and nothing else.
 
     Parameters
     ----------
@@ -671,7 +718,8 @@ class Dataset:
             Consumed once, one at a time.
         path : str or path-like, optional
             Directory of a Parquet dataset to write; the result is then backed
-            by it and at most one frame is held in memory while writing.
+            by it, and the memory held while writing is bounded by the size
+            of a row group (docs/performance.md), not by the number of frames.
         overwrite : bool
             Replace an existing dataset at ``path`` (atomically).
         """
@@ -698,6 +746,9 @@ class Dataset:
         return len(self._store)
 
     def __iter__(self) -> Iterator[Snapshot]:
+        if isinstance(self._store, _ParquetStore):
+            yield from self._store.iterate()
+            return
         for k in range(len(self._store)):
             yield self._store.get(k)
 

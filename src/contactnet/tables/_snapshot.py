@@ -496,14 +496,22 @@ class Snapshot:
 
     @classmethod
     def _from_row(
-        cls, frame_row: Mapping, particles: pd.DataFrame, contacts: pd.DataFrame
+        cls,
+        frame_row: Mapping,
+        particles: pd.DataFrame,
+        contacts: pd.DataFrame,
+        box: Box | None = None,
     ) -> Snapshot:
-        """A snapshot of canonical tables and a frames-table row (box, frame, time, source)."""
+        """A snapshot of canonical tables and a frames-table row (box, frame, time, source).
+
+        ``box``, when given, is the row's box already built (Boxes are never
+        modified, so frames with equal boxes may share one).
+        """
         dim = int(frame_row["dim"])
         return cls(
             particles,
             contacts,
-            Box.from_dict(frame_row, dim),
+            Box.from_dict(frame_row, dim) if box is None else box,
             int(frame_row["frame"]),
             time=frame_row.get("time"),
             source=frame_row.get("source") or "",
