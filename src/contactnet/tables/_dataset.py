@@ -622,7 +622,7 @@ class _ParquetStore:
         key = tuple(None if v != v else v for v in (row.get(c) for c in _BOX_COLS))
         last_box = self._box
         box = last_box[1] if last_box is not None and last_box[0] == key else None
-        snap = Snapshot._from_row(row, *tables, box=box)
+        snap = Snapshot._from_row(row, tables[0], tables[1], box=box)
         self._box = (key, snap.box)
         return snap
 
