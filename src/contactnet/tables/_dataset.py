@@ -18,8 +18,8 @@ first row in that row group and its number of rows (schema version 2; a
 version-1 dataset has one row group per frame and no offsets, and is read as
 such). Reading a frame reads the one row group of each part file that holds
 it and slices its rows out; the last row group read is kept, so iterating
-decodes each row group once. A new dataset, or one replacing an old one, is written complete in
-a hidden sibling directory and renamed into place (:mod:`contactnet._atomic`,
+decodes each row group once. A new dataset, or one replacing an old one, is
+written complete in a hidden sibling directory and renamed into place (:mod:`contactnet._atomic`,
 which also holds the rule of what may be replaced and the writer lock).
 :meth:`Dataset.append` never modifies a part file: it writes new parts beside
 the old ones, then replaces the manifest atomically (``os.replace``). An
