@@ -267,3 +267,16 @@ def test_to_arrow_stores_nan_forces_as_nulls_and_reads_them_back_as_nan():
         no_forces.contacts[ct.schema.names], schema=ct.schema, preserve_index=False
     )
     assert ct.equals(ref)
+
+
+def test_a_dataset_pickled_after_reading_carries_no_row_groups_and_reads_the_same(tmp_path):
+    import pickle
+
+    snaps = _varied(30)
+    ds = cn.Dataset.from_snapshots(iter(snaps), path=tmp_path / "ds")
+    assert ds[3].equals(snaps[3])  # a row group decoded and files opened
+    blob = pickle.dumps(ds)
+    # the manifest only, as a dataset just opened (the row group read is 30 frames' rows)
+    assert len(blob) == len(pickle.dumps(cn.open(tmp_path / "ds")))
+    assert len(blob) < sum(s.particles.memory_usage().sum() for s in snaps)
+    _assert_same_frames(pickle.loads(blob), snaps)

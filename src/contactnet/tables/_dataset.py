@@ -473,6 +473,13 @@ class _ParquetStore:
     def __len__(self):
         return len(self.manifest)
 
+    def __getstate__(self) -> dict:
+        # open files and decoded row groups stay behind (they are not picklable, or large):
+        # a copy sent to another process reopens what it reads
+        state = self.__dict__.copy()
+        state.update(_files={}, _last=None, _records=None, _box=None)
+        return state
+
     def _damaged(self, name: str, frame, what: str, exc=DatasetIntegrityError):
         f = self.path / name
         at = f", frame {frame}" if frame is not None else ""
