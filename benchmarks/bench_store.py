@@ -176,8 +176,7 @@ def main() -> None:
         target = nf // 2
         t_one, snap = best(lambda: cn.open(tmp / "ds").frame(target), args.repeat)
         assert snap.frame == target
-        t_all, n_read = best(lambda: sum(1 for _ in ds), args.repeat)
-        assert n_read == nf
+        assert sum(1 for _ in ds) == nf
 
         # baseline: plain pyarrow, all frames in one table per kind
         def write_plain():
@@ -213,7 +212,15 @@ def main() -> None:
             b = pq.read_table(tmp / "plain_contacts.parquet").to_pandas()
             return len(a) + len(b)
 
-        t_all_plain, _ = best(read_plain_all, args.repeat)
+        # read-all timed alternately, contactnet then plain, so that a change of the machine's
+        # load falls on both (best and median of --repeat pairs)
+        alls: list[float] = []
+        alls_plain: list[float] = []
+        for _ in range(args.repeat):
+            alls.append(best(lambda: sum(1 for _ in ds), 1)[0])
+            alls_plain.append(best(read_plain_all, 1)[0])
+        t_all, t_all_plain = min(alls), min(alls_plain)
+        med, med_plain = float(np.median(alls)), float(np.median(alls_plain))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
@@ -226,6 +233,7 @@ def main() -> None:
         ("write all frames (s)", t_write, t_write_plain),
         ("read one frame by id (ms)", 1e3 * t_one, 1e3 * t_one_plain),
         ("read all frames (s)", t_all, t_all_plain),
+        ("read all, median (s)", med, med_plain),
     ]
     print(f"{'':28} {'contactnet':>12} {'pyarrow plain':>14} {'ratio':>8}")
     for name, a, b in rows:
