@@ -3,7 +3,7 @@
 The fixture was written once by the contactnet of ``main`` at 89272a9 (the last
 one to write version 1), with ``PYTHONPATH`` pointing at that checkout::
 
-    git archive 89272a9 src | tar -x -C /tmp/v1 && \
+    mkdir -p /tmp/v1 && git archive 89272a9 src | tar -x -C /tmp/v1 && \
         PYTHONPATH=/tmp/v1/src python tests/data/make_dataset_v1.py
 
 and is kept as written, so that tests/tables/test_dataset_versions.py checks that
