@@ -7,8 +7,17 @@ Baseline, measured in the same run: the same rows written by
 and one frame read back with a ``frame == f`` filter — what a user would
 script with pyarrow alone.
 
-Run: ``python benchmarks/bench_store.py [--frames 1000]``. Timings on a
-shared machine are noisy; take the best of ``--repeat`` runs.
+Also printed: the store's row groups (frames per row group) and, with
+``--columns``, each column's compressed bytes in both stores, which is where
+the sizes differ.
+
+``--sweep`` instead writes the store with several row-group sizes (the
+writer's cap on rows per row group; 1 is one row group per frame, the layout
+of schema version 1) and prints size, write, read-one and read-all times for
+each, beside plain pyarrow: the measurement behind the default cap.
+
+Run: ``python benchmarks/bench_store.py [--frames 1000] [--columns] [--sweep]``. Timings
+on a shared machine are noisy; take the best of ``--repeat`` runs.
 """
 
 from __future__ import annotations
@@ -79,6 +88,21 @@ def dir_size(path: Path) -> int:
     return sum(f.stat().st_size for f in path.rglob("*") if f.is_file())
 
 
+def column_bytes(files) -> dict:
+    """Compressed bytes per column, summed over the row groups of these Parquet files."""
+    out: dict = {}
+    for f in files:
+        md = pq.ParquetFile(f).metadata
+        kind = "contacts" if "contacts" in f.name else "particles"
+        for r in range(md.num_row_groups):
+            rg = md.row_group(r)
+            for c in range(rg.num_columns):
+                col = rg.column(c)
+                key = f"{kind}.{col.path_in_schema}"
+                out[key] = out.get(key, 0) + col.total_compressed_size
+    return out
+
+
 def best(fn, repeat):
     times = []
     out = None
@@ -89,11 +113,54 @@ def best(fn, repeat):
     return min(times), out
 
 
+def sweep(args) -> None:
+    from contactnet.tables import _dataset
+
+    base = base_snapshot()
+    nf = args.frames
+    tmp = Path(tempfile.mkdtemp(prefix="cn-bench-store-"))
+    default = _dataset._RG_ROWS
+    rows = []
+    try:
+        for cap in (1, 1 << 14, 1 << 15, 1 << 16, 1 << 17, 1 << 18):
+            _dataset._RG_ROWS = cap
+            t_write, _ = best(
+                lambda: cn.Dataset.from_snapshots(
+                    frames(base, nf), path=tmp / "ds", overwrite=True
+                ),
+                1,
+            )
+            parts = sorted((tmp / "ds").glob("part-*.parquet"))
+            n_rg = pq.ParquetFile(parts[0]).num_row_groups
+            t_one, _ = best(lambda: cn.open(tmp / "ds").frame(nf // 2), args.repeat)
+            ds = cn.open(tmp / "ds")
+            t_all, _ = best(lambda ds=ds: sum(1 for _ in ds), args.repeat)
+            rows.append((cap, nf / n_rg, dir_size(tmp / "ds") / 1e6, t_write, t_one, t_all))
+    finally:
+        _dataset._RG_ROWS = default
+        shutil.rmtree(tmp, ignore_errors=True)
+    print(
+        f"row-group size sweep: {nf} frames x {base.n_particles} particles, {base.n_contacts} "
+        f"contacts; best of {args.repeat} for reads; the default cap is {default} rows"
+    )
+    print("| rows cap | frames / row group | size MB | write s | read one ms | read all s |")
+    print("|---:|---:|---:|---:|---:|---:|")
+    for cap, fpr, size, tw, t1, ta in rows:
+        print(f"| {cap} | {fpr:.1f} | {size:.2f} | {tw:.2f} | {1e3 * t1:.1f} | {ta:.3f} |")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=1000)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--columns", action="store_true", help="print per-column sizes")
+    ap.add_argument(
+        "--sweep", action="store_true", help="compare row-group sizes instead (see above)"
+    )
     args = ap.parse_args()
+    if args.sweep:
+        sweep(args)
+        return
     base = base_snapshot()
     nf = args.frames
     tmp = Path(tempfile.mkdtemp(prefix="cn-bench-store-"))
@@ -102,12 +169,14 @@ def main() -> None:
             lambda: cn.Dataset.from_snapshots(frames(base, nf), path=tmp / "ds", overwrite=True), 1
         )
         size = dir_size(tmp / "ds")
+        parts = sorted((tmp / "ds").glob("part-*.parquet"))
+        n_rg = pq.ParquetFile(parts[0]).num_row_groups
+        cols = column_bytes(parts)
         ds = cn.open(tmp / "ds")
         target = nf // 2
         t_one, snap = best(lambda: cn.open(tmp / "ds").frame(target), args.repeat)
         assert snap.frame == target
-        t_all, n_read = best(lambda: sum(1 for _ in ds), args.repeat)
-        assert n_read == nf
+        assert sum(1 for _ in ds) == nf
 
         # baseline: plain pyarrow, all frames in one table per kind
         def write_plain():
@@ -127,6 +196,9 @@ def main() -> None:
         size_plain = (tmp / "plain_particles.parquet").stat().st_size + (
             tmp / "plain_contacts.parquet"
         ).stat().st_size
+        cols_plain = column_bytes(
+            [tmp / "plain_particles.parquet", tmp / "plain_contacts.parquet"]
+        )
 
         def read_plain_one():
             a = pq.read_table(tmp / "plain_particles.parquet", filters=[("frame", "=", target)])
@@ -140,7 +212,15 @@ def main() -> None:
             b = pq.read_table(tmp / "plain_contacts.parquet").to_pandas()
             return len(a) + len(b)
 
-        t_all_plain, _ = best(read_plain_all, args.repeat)
+        # read-all timed alternately, contactnet then plain, so that a change of the machine's
+        # load falls on both (best and median of --repeat pairs)
+        alls: list[float] = []
+        alls_plain: list[float] = []
+        for _ in range(args.repeat):
+            alls.append(best(lambda: sum(1 for _ in ds), 1)[0])
+            alls_plain.append(best(read_plain_all, 1)[0])
+        t_all, t_all_plain = min(alls), min(alls_plain)
+        med, med_plain = float(np.median(alls)), float(np.median(alls_plain))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
@@ -153,6 +233,7 @@ def main() -> None:
         ("write all frames (s)", t_write, t_write_plain),
         ("read one frame by id (ms)", 1e3 * t_one, 1e3 * t_one_plain),
         ("read all frames (s)", t_all, t_all_plain),
+        ("read all, median (s)", med, med_plain),
     ]
     print(f"{'':28} {'contactnet':>12} {'pyarrow plain':>14} {'ratio':>8}")
     for name, a, b in rows:
@@ -162,6 +243,12 @@ def main() -> None:
         "ratio = baseline / contactnet (> 1: contactnet faster or smaller). The baseline reads all frames"
     )
     print("into memory at once; contactnet streams Snapshots one frame at a time.")
+    print(f"store: {n_rg} row groups per part file, {nf / n_rg:.1f} frames per row group")
+    if args.columns:
+        print(f"\n{'column (kB)':28} {'contactnet':>12} {'pyarrow plain':>14} {'ratio':>8}")
+        for k in sorted(cols, key=lambda k: -cols_plain.get(k, 0)):
+            a, b = cols[k] / 1e3, cols_plain.get(k, float("nan")) / 1e3
+            print(f"{k:28} {a:12.0f} {b:14.0f} {b / a if a else float('nan'):8.2f}")
     print(
         f"read all: {nf / t_all:.0f} frames/s, {(base.n_particles + base.n_contacts) * nf / t_all / 1e6:.2f} M rows/s"
     )

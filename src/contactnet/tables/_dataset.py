@@ -8,13 +8,18 @@ On-disk layout (one directory)::
                                       # metadata holds the schema version,
                                       # provenance, and the size and SHA-256 of
                                       # every part file. Replacing it commits a write.
-      part-<uuid>.particles.parquet   # one row group per frame, page checksums
-      part-<uuid>.contacts.parquet    # one row group per frame, page checksums
+      part-<uuid>.particles.parquet   # row groups of several frames, page checksums
+      part-<uuid>.contacts.parquet    # the same frames in the same row groups
       .contactnet-output              # marker: this directory is contactnet's
 
-Reading a frame opens the manifest and reads exactly one row group of each
-part file. A new dataset, or one replacing an old one, is written complete in
-a hidden sibling directory and renamed into place (:mod:`contactnet._atomic`,
+Row group ``k`` of both part files holds the same consecutive frames; the
+manifest records, per frame, its row group and, per kind, the offset of its
+first row in that row group and its number of rows (schema version 2; a
+version-1 dataset has one row group per frame and no offsets, and is read as
+such). Reading a frame reads the one row group of each part file that holds
+it and slices its rows out; the last row group read is kept, so iterating
+decodes each row group once. A new dataset, or one replacing an old one, is
+written complete in a hidden sibling directory and renamed into place (:mod:`contactnet._atomic`,
 which also holds the rule of what may be replaced and the writer lock).
 :meth:`Dataset.append` never modifies a part file: it writes new parts beside
 the old ones, then replaces the manifest atomically (``os.replace``). An
@@ -50,7 +55,7 @@ from ..errors import (
     ValidationError,
 )
 from ._schema import CONTACTS, FRAMES, PARTICLES, SCHEMA_VERSION
-from ._snapshot import Snapshot
+from ._snapshot import Snapshot, _from_arrow
 
 __all__ = ["Dataset", "open_dataset"]
 
@@ -59,6 +64,23 @@ log = logging.getLogger(__name__)
 MANIFEST = "frames.parquet"
 _META_KEY = b"contactnet"
 _PART_COL, _RG_COL = "_part", "_row_group"
+# Schema version 2: where a frame's rows are in its row group, per kind. A row count of -1
+# means the whole row group: a frame of a version-1 part (kept when appending to one).
+_LOCATION = {
+    "particles": ("_particles_offset", "_particles_rows"),
+    "contacts": ("_contacts_offset", "_contacts_rows"),
+}
+_LOC_COLS = [c for pair in _LOCATION.values() for c in pair]
+_BOX_COLS = ["dim", "xlo", "xhi", "ylo", "yhi", "zlo", "zhi"]
+_BOX_COLS += ["periodic_x", "periodic_y", "periodic_z", "xy", "xz", "yz"]
+# A row group is closed once either kind holds this many rows, or it holds this many frames
+# (docs/performance.md, "Ingest and store": store size, read and ingest speed against the
+# row group's size). The writer buffers at most one row group: memory is bounded by these.
+_RG_ROWS = 1 << 17
+_RG_FRAMES = 64
+# Row groups with more rows than this are decoded with Arrow's threads (fewer: one thread,
+# which is faster for small ones).
+_THREADED_ROWS = 1 << 15
 _KINDS = (("particles", PARTICLES), ("contacts", CONTACTS))
 _REINGEST = (
     "Re-create it from the engine's dumps: `contactnet ingest DUMP... -o DIR --overwrite` "
@@ -73,6 +95,7 @@ def _manifest_schema() -> pa.Schema:
         pa.field(_PART_COL, pa.string(), nullable=False),
         pa.field(_RG_COL, pa.int32(), nullable=False),
     ]
+    fields += [pa.field(c, pa.int64(), nullable=False) for c in _LOC_COLS]
     return pa.schema(fields)
 
 
@@ -91,19 +114,18 @@ def _default_provenance(provenance) -> dict:
     return prov
 
 
-def _writer_options(schema: pa.Schema) -> dict:
+def _writer_options(schema: pa.Schema, dictionary=()) -> dict:
     """Parquet writer settings of part files (docs/performance.md, "Ingest and store").
 
-    Row groups are single frames, so a dictionary rarely pays: float columns
-    have nearly all values distinct within a frame, and the small integer
-    columns (frame, type, wall_side) are as small delta-encoded. So no
-    dictionaries; floats byte-stream-split (zstd then sees the exponent bytes
-    together: ~5 % smaller than plain), integers delta-binary-packed (sorted
-    ids and a constant frame column shrink to a few bits a row), booleans
-    run-length encoded; zstd level 3 (1 % smaller than level 1 at the same
-    speed; higher levels cost 2-5x the time for < 1 %). Statistics only for
-    ``frame``: nothing reads the others, and they are ~1 kB of footer per
-    frame and file (hashed on every open).
+    Row groups hold several frames, so columns that repeat from frame to
+    frame (radii, and in some data normals or a constant ``z``) have few
+    distinct values within a row group: those in ``dictionary`` (chosen by
+    :func:`_dictionary_columns`) are dictionary-encoded. Other floats are
+    byte-stream-split (zstd then sees the exponent bytes together), integers
+    delta-binary-packed (sorted ids and the ``frame`` column shrink to a few
+    bits a row), booleans run-length encoded; zstd level 3. Statistics only
+    for ``frame`` (min and max per row group, so other Parquet readers can
+    skip row groups by frame).
     """
 
     def encoding(f: pa.Field) -> str:
@@ -115,14 +137,34 @@ def _writer_options(schema: pa.Schema) -> dict:
             return "DELTA_BINARY_PACKED"
         return "PLAIN"
 
+    dictionary = sorted(dictionary)
     return {
         "compression": "zstd",
         "compression_level": 3,
-        "use_dictionary": False,
-        "column_encoding": {f.name: encoding(f) for f in schema},
+        "use_dictionary": dictionary or False,
+        "column_encoding": {f.name: encoding(f) for f in schema if f.name not in dictionary},
         "write_statistics": ["frame"],
         "write_page_checksum": True,
     }
+
+
+def _dictionary_columns(table: pa.Table) -> list[str]:
+    """Float columns of the first row group with at most a quarter of their values distinct.
+
+    A dictionary of 8-byte floats plus an index of a few bits a row is then
+    smaller than the byte-stream-split values (for a column repeated verbatim
+    over 32 frames, half the size). The choice, made once per part file on
+    its first row group, holds for the file; a later row group with many more
+    distinct values falls back to plain encoding (Parquet's rule when the
+    dictionary page outgrows its limit), larger but still exact.
+    """
+    out = []
+    for f in table.schema:
+        if pa.types.is_floating(f.type) and table.num_rows:
+            distinct = pc.count_distinct(table.column(f.name), mode="all").as_py()
+            if 4 * distinct <= table.num_rows:
+                out.append(f.name)
+    return out
 
 
 def _footer_sha256(path: Path) -> str:
@@ -157,35 +199,78 @@ def _file_record(path: Path) -> dict:
 
 
 class _PartWriter:
-    """Streams frames into one pair of part files, one row group per frame."""
+    """Streams frames into one pair of part files, several consecutive frames per row group.
 
-    def __init__(self, directory: Path, p_schema: pa.Schema, c_schema: pa.Schema):
+    Frames are buffered (as Arrow tables) until either kind holds
+    ``max_rows`` rows or the buffer ``max_frames`` frames, then both kinds are
+    written as row group ``k`` of their file; a frame is never split between
+    row groups, so a frame larger than ``max_rows`` is a row group of its own.
+    The Parquet writers are opened at the first row group, whose contents
+    choose the dictionary-encoded columns.
+    """
+
+    def __init__(
+        self,
+        directory: Path,
+        p_schema: pa.Schema,
+        c_schema: pa.Schema,
+        max_rows: int | None = None,
+        max_frames: int | None = None,
+    ):
         self.name = f"part-{uuid.uuid4().hex}"
         self.paths = [directory / _part_file(self.name, kind) for kind, _ in _KINDS]
         meta = {_META_KEY: json.dumps({"schema_version": SCHEMA_VERSION}).encode()}
         self.p_schema = p_schema.with_metadata(meta)
         self.c_schema = c_schema.with_metadata(meta)
-        self._w = [
-            pq.ParquetWriter(self.paths[0], self.p_schema, **_writer_options(self.p_schema)),
-            pq.ParquetWriter(self.paths[1], self.c_schema, **_writer_options(self.c_schema)),
+        self.max_rows = _RG_ROWS if max_rows is None else max_rows
+        self.max_frames = _RG_FRAMES if max_frames is None else max_frames
+        self._w: list[pq.ParquetWriter] = []
+        self._buf: tuple[list, list] = ([], [])
+        self._rows = [0, 0]
+        self.row_groups = 0
+
+    def write(self, pt: pa.Table, ct: pa.Table) -> dict:
+        """Add one frame; return where its rows are: row group, and offset and rows per kind."""
+        loc: dict = {_RG_COL: self.row_groups}
+        for k, ((kind, _), t) in enumerate(zip(_KINDS, (pt, ct))):
+            off_col, n_col = _LOCATION[kind]
+            loc[off_col], loc[n_col] = self._rows[k], t.num_rows
+            self._buf[k].append(t)
+            self._rows[k] += t.num_rows
+        if max(self._rows) >= self.max_rows or len(self._buf[0]) >= self.max_frames:
+            self.flush()
+        return loc
+
+    def flush(self) -> None:
+        """Write the buffered frames as one row group of each file."""
+        if not self._buf[0]:
+            return
+        schemas = (self.p_schema, self.c_schema)
+        tables = [
+            pa.concat_tables(b).replace_schema_metadata(sc.metadata)
+            for b, sc in zip(self._buf, schemas)
         ]
-        self.n = 0
+        if not self._w:
+            self._w = [
+                pq.ParquetWriter(path, sc, **_writer_options(sc, _dictionary_columns(t)))
+                for path, sc, t in zip(self.paths, schemas, tables)
+            ]
+        for w, t in zip(self._w, tables):
+            # a row-group size of at least the rows makes one write_table call one row group
+            # (an empty table gives an empty row group, so both files stay aligned)
+            w.write_table(t, row_group_size=max(t.num_rows, 1))
+        self._buf = ([], [])
+        self._rows = [0, 0]
+        self.row_groups += 1
 
-    def write(self, pt: pa.Table, ct: pa.Table) -> int:
-        # One write_table call per frame gives one row group per frame (an empty
-        # frame gives an empty row group), which is what frame pruning relies on.
-        self._w[0].write_table(
-            pt.replace_schema_metadata(self.p_schema.metadata), row_group_size=max(pt.num_rows, 1)
-        )
-        self._w[1].write_table(
-            ct.replace_schema_metadata(self.c_schema.metadata), row_group_size=max(ct.num_rows, 1)
-        )
-        self.n += 1
-        return self.n - 1
-
-    def close(self) -> None:
-        for w in self._w:
-            w.close()
+    def close(self, flush: bool = True) -> None:
+        """Write what is buffered (unless ``flush`` is false: the files are to be removed) and close."""
+        try:
+            if flush:
+                self.flush()
+        finally:
+            for w in self._w:
+                w.close()
 
 
 def _part_file(part: str, kind: str) -> str:
@@ -281,13 +366,19 @@ def _read_manifest(path: Path) -> tuple[pd.DataFrame, dict, dict | None]:
         raise DatasetIntegrityError(
             f"The contactnet metadata of '{mpath}' is damaged. {_REINGEST}", path=mpath
         )
-    _schema_version(meta, mpath)
-    missing = [c for c in [*FRAMES.required, _PART_COL, _RG_COL] if c not in table.column_names]
+    version = _schema_version(meta, mpath)
+    want = [*FRAMES.required, _PART_COL, _RG_COL, *(_LOC_COLS if version >= 2 else [])]
+    missing = [c for c in want if c not in table.column_names]
     if missing:
         raise DatasetIntegrityError(
             f"The manifest '{mpath}' lacks the columns {missing}. {_REINGEST}", path=mpath
         )
     manifest = table.to_pandas()
+    if version < 2:
+        # one row group per frame: each frame is all the rows of its row group
+        for off_col, n_col in _LOCATION.values():
+            manifest[off_col] = np.zeros(len(manifest), dtype=np.int64)
+            manifest[n_col] = np.full(len(manifest), -1, dtype=np.int64)
     parts = meta.get("parts")
     if parts is not None and not isinstance(parts, dict):
         raise DatasetIntegrityError(
@@ -373,9 +464,21 @@ class _ParquetStore:
         self._files = {} if files is None else files
         self.view = view
         self.parts = parts
+        self._records: list[dict] | None = None
+        # (part, row group, (particles, contacts)): the row group read last, so that
+        # consecutive frames of one row group decode it once
+        self._last: tuple | None = None
+        self._box: tuple | None = None  # (the box columns of the frame read last, its Box)
 
     def __len__(self):
         return len(self.manifest)
+
+    def __getstate__(self) -> dict:
+        # open files and decoded row groups stay behind (they are not picklable, or large):
+        # a copy sent to another process reopens what it reads
+        state = self.__dict__.copy()
+        state.update(_files={}, _last=None, _records=None, _box=None)
+        return state
 
     def _damaged(self, name: str, frame, what: str, exc=DatasetIntegrityError):
         f = self.path / name
@@ -412,33 +515,123 @@ class _ParquetStore:
             self._files[part] = tuple(pair)
         return self._files[part]
 
-    def get(self, k: int) -> Snapshot:
-        row = self.manifest.iloc[k].to_dict()
-        frame = int(row["frame"])
-        part = row[_PART_COL]
-        rg = int(row[_RG_COL])
-        tables = []
-        for (kind, _), pf in zip(_KINDS, self._pair(part, frame)):
+    def _row_group(self, part: str, rg: int, frame: int) -> tuple:
+        """Row group ``rg`` of ``part``, both kinds: (canonical DataFrame, its frame ids) each.
+
+        Converted to pandas once per row group, so that each frame is a slice
+        of it. A frame's tables are views of the row group's arrays: holding a
+        frame keeps its row group (at most ``_RG_ROWS`` rows of each kind, or
+        the frame itself when larger) in memory.
+        """
+        last = self._last
+        if last is not None and last[0] == part and last[1] == rg:
+            return last[2]
+        pair = self._decode(part, rg, frame)
+        self._last = (part, rg, pair)
+        return pair
+
+    def _decode(self, part: str, rg: int, frame: int) -> tuple:
+        out = []
+        for (kind, spec), pf in zip(_KINDS, self._pair(part, frame)):
             name = _part_file(part, kind)
             if not 0 <= rg < pf.num_row_groups:
                 raise self._damaged(
                     name, frame, f"has no row group {rg} (it has {pf.num_row_groups})"
                 )
+            threads = pf.metadata.row_group(rg).num_rows > _THREADED_ROWS
             try:
-                # one frame's row group is small: a thread per column costs more than it saves
-                t = pf.read_row_group(rg, use_threads=False)
+                t = pf.read_row_group(rg, use_threads=threads)
             except (OSError, ValueError, pa.ArrowException) as e:
                 raise self._damaged(name, frame, f"row group {rg} is damaged ({e})") from None
-            ids = t.column("frame")
-            if len(ids) and not (pc.min(ids).as_py() == frame == pc.max(ids).as_py()):
+            df = _from_arrow(t, spec)
+            out.append((df, df["frame"].to_numpy()))
+        return tuple(out)
+
+    def iterate(self) -> Iterator[Snapshot]:
+        """Every frame in order, the next row group decoded in a thread meanwhile.
+
+        Decoding row group ``g + 1`` (Parquet and Arrow, mostly outside the
+        GIL) overlaps the slicing of row group ``g`` into frames and whatever
+        the caller does with them; two row groups are held at a time. An error
+        in a row group is raised at its first frame, as by :meth:`get`.
+        """
+        from concurrent.futures import ThreadPoolExecutor
+
+        if self._records is None:
+            self._records = self.manifest.to_dict("records")
+        groups: list[tuple[str, int, list[int]]] = []
+        for k, r in enumerate(self._records):
+            key = (r[_PART_COL], int(r[_RG_COL]))
+            if groups and groups[-1][:2] == key:
+                groups[-1][2].append(k)
+            else:
+                groups.append((*key, [k]))
+        with ThreadPoolExecutor(1, thread_name_prefix="contactnet-read-ahead") as pool:
+            ahead = None
+            for g, (part, rg, ks) in enumerate(groups):
+                frame = int(self._records[ks[0]]["frame"])
+                # the row group's error, if any, is raised here: at its first frame
+                pair = ahead.result() if ahead is not None else self._row_group(part, rg, frame)
+                self._last = (part, rg, pair)
+                ahead = None
+                if g + 1 < len(groups):
+                    p2, rg2, ks2 = groups[g + 1]
+                    f2 = int(self._records[ks2[0]]["frame"])
+                    ahead = pool.submit(self._decode, p2, rg2, f2)
+                for k in ks:
+                    yield self.get(k)
+
+    def get(self, k: int) -> Snapshot:
+        if self._records is None:
+            self._records = self.manifest.to_dict("records")
+        row = self._records[k]
+        frame = int(row["frame"])
+        part = row[_PART_COL]
+        rg = int(row[_RG_COL])
+        tables = []
+        for (kind, _), (df, ids) in zip(_KINDS, self._row_group(part, rg, frame)):
+            name = _part_file(part, kind)
+            off_col, n_col = _LOCATION[kind]
+            off, n = int(row[off_col]), int(row[n_col])
+            if n == -1 and off == 0:
+                n = len(df)  # a version-1 frame: the whole row group
+            end = off + n
+            if off < 0 or n < 0 or end > len(df):
                 raise self._damaged(
                     name,
                     frame,
-                    f"row group {rg} holds frame {pc.min(ids).as_py()}, "
+                    f"row group {rg} has {len(df)} rows, not the rows {off} to {end} "
+                    "the manifest points at",
+                )
+            mine = ids[off:end]
+            if n and not (mine.min() == frame == mine.max()):
+                raise self._damaged(
+                    name,
+                    frame,
+                    f"rows {off} to {end} of row group {rg} hold frame {mine.min()}, "
                     "not the frame the manifest points at",
                 )
-            tables.append(t)
-        return Snapshot.from_arrow(row, *tables)
+            # a frame's rows are consecutive: the rows just outside the range are other frames',
+            # so a range cut short is refused rather than read
+            if (off > 0 and ids[off - 1] == frame) or (end < len(ids) and ids[end] == frame):
+                raise self._damaged(
+                    name,
+                    frame,
+                    f"row group {rg} holds rows of this frame outside the rows {off} to {end} "
+                    "the manifest points at",
+                )
+            # a view of the row group's columns (pandas copies on write, so editing a frame
+            # never reaches another): a tenth of the cost of a copy or a conversion per frame
+            tables.append(
+                df if off == 0 and n == len(df) else df.iloc[off:end].reset_index(drop=True)
+            )
+        # consecutive frames often have the same box (fixed walls): build it once
+        key = tuple(None if v != v else v for v in (row.get(c) for c in _BOX_COLS))
+        last_box = self._box
+        box = last_box[1] if last_box is not None and last_box[0] == key else None
+        snap = Snapshot._from_row(row, tables[0], tables[1], box=box)
+        self._box = (key, snap.box)
+        return snap
 
     def verify_files(self) -> int:
         """Check the SHA-256 of every part file against the manifest; return the bytes read."""
@@ -484,9 +677,10 @@ class Dataset:
     """An ordered collection of frames (snapshots), in memory or on disk.
 
     A dataset read from disk (:func:`contactnet.open`, :func:`contactnet.read`)
-    keeps only its manifest in memory; iterating yields one
-    :class:`Snapshot` at a time and ``ds[k]`` or ``ds.frame(f)`` reads one
-    frame's row groups and nothing else.
+    keeps only its manifest and the row groups being read in memory;
+    iterating yields one :class:`Snapshot` at a time, and ``ds[k]`` or
+    ``ds.frame(f)`` reads the row group holding that frame (at most 64
+    frames) and nothing else.
 
     Parameters
     ----------
@@ -531,7 +725,8 @@ class Dataset:
             Consumed once, one at a time.
         path : str or path-like, optional
             Directory of a Parquet dataset to write; the result is then backed
-            by it and at most one frame is held in memory while writing.
+            by it, and the memory held while writing is bounded by the size
+            of a row group (docs/performance.md), not by the number of frames.
         overwrite : bool
             Replace an existing dataset at ``path`` (atomically).
         """
@@ -558,6 +753,9 @@ class Dataset:
         return len(self._store)
 
     def __iter__(self) -> Iterator[Snapshot]:
+        if isinstance(self._store, _ParquetStore):
+            yield from self._store.iterate()
+            return
         for k in range(len(self._store)):
             yield self._store.get(k)
 
@@ -652,8 +850,8 @@ class Dataset:
 
         For a disk-backed dataset every part file's size and SHA-256 are
         compared with those recorded when it was written, and every frame is
-        read with its page checksums verified and its row group checked to
-        hold that frame. Reads the whole dataset once (docs/safety.md).
+        read with its page checksums verified and its rows checked to be
+        that frame's. Reads the whole dataset once (docs/safety.md).
 
         Raises
         ------
@@ -714,54 +912,73 @@ class _BackgroundWriter:
     """Converts and writes frames in one background thread while the caller parses the next.
 
     Arrow conversion and Parquet encoding release the GIL for most of their
-    time, so on two cores parsing and writing overlap. The queue holds at
-    most ``depth`` frames: the memory in flight is bounded by a few frames
-    whatever the number of frames. The first error in the thread is raised in
-    the caller at its next :meth:`put` or at :meth:`close`. Frames are written
-    in the order given, so row groups and manifest records keep that order.
+    time, so on two cores parsing and writing overlap. The frames handed over
+    and not yet converted hold at most ``max_rows`` rows (particles plus
+    contacts; always at least one frame, however large): enough for the
+    caller to keep parsing while a row group is encoded, and a bound on the
+    memory in flight whatever the number of frames. The first error in the
+    thread is raised in the caller at its next :meth:`put` or at
+    :meth:`close`. Frames are written in the order given, so row groups and
+    manifest records keep that order.
     """
 
     _STOP = object()
 
-    def __init__(self, directory: Path, records: list, written: list, depth: int = 2):
+    def __init__(self, directory: Path, records: list, written: list, max_rows: int | None = None):
         import queue
         import threading
 
         self.directory, self.records, self.written = directory, records, written
-        self._q: queue.Queue = queue.Queue(maxsize=depth)
+        self._budget = _RG_ROWS if max_rows is None else max_rows
+        self._q: queue.SimpleQueue = queue.SimpleQueue()
+        self._cv = threading.Condition()
+        self._rows = 0  # rows handed over and not yet converted
+        self._frames = 0  # frames ditto
         self._error: BaseException | None = None
         self._thread = threading.Thread(
             target=self._run, name="contactnet-parquet-writer", daemon=True
         )
         self._thread.start()
 
+    def _taken(self, rows: int) -> None:
+        with self._cv:
+            self._rows -= rows
+            self._frames -= 1
+            self._cv.notify_all()
+
     def _run(self) -> None:
         writer = None
         try:
             while (item := self._q.get()) is not self._STOP:
-                if self._error is not None:
-                    continue  # drain: the caller stops at its next put
-                snap, rec = item
-                pt, ct = snap.to_arrow()
+                snap, rec, rows = item
+                try:
+                    pt, ct = snap.to_arrow()
+                finally:
+                    self._taken(rows)
+                del item, snap
                 if writer is not None and (
                     pt.schema.names != writer.p_schema.names
                     or ct.schema.names != writer.c_schema.names
                 ):
+                    # other optional columns: a new pair of part files
                     writer.close()
                     writer = None
                 if writer is None:
                     writer = _PartWriter(self.directory, pt.schema, ct.schema)
                     self.written.extend(writer.paths)
-                rec[_PART_COL], rec[_RG_COL] = writer.name, writer.write(pt, ct)
+                rec[_PART_COL] = writer.name
+                rec.update(writer.write(pt, ct))
                 self.records.append(rec)
         except BaseException as e:
             self._error = e
-            while self._q.get() is not self._STOP:
-                pass
+            with self._cv:
+                self._cv.notify_all()
+            while (item := self._q.get()) is not self._STOP:
+                self._taken(item[2])  # drain: the caller stops at its next put
         finally:
             if writer is not None:
                 try:
-                    writer.close()
+                    writer.close(flush=self._error is None)
                 except BaseException as e:
                     self._error = self._error or e
 
@@ -770,8 +987,14 @@ class _BackgroundWriter:
             raise self._error
 
     def put(self, snap: Snapshot, rec: dict) -> None:
+        rows = snap.n_particles + snap.n_contacts
+        with self._cv:
+            while self._frames and self._rows + rows > self._budget and self._error is None:
+                self._cv.wait()
+            self._rows += rows
+            self._frames += 1
         self._raise()
-        self._q.put((snap, rec))
+        self._q.put((snap, rec, rows))
 
     def close(self) -> None:
         """Wait for every frame to be written and the files closed; raise the thread's error."""
