@@ -1,8 +1,8 @@
 """How percolation scales with the number of points (the "Scale" issue).
 
-For 2-D random geometric graphs with normal forces (exponential) of 12,500 / 50,000 / 200,000 points (density
-0.6363, mean degree 6, as ``bench_percolation.py``; ``--million`` adds
-1,000,000), one thread, 101 r, 10 % random seeds, each size in its own
+For 2-D (``--dim 3``: 3-D) random geometric graphs with normal forces
+(exponential) of 12,500 / 50,000 / 200,000 points (density 0.6363, mean
+degree 6, as ``bench_percolation.py``; ``--million`` adds 1,000,000), one thread, 101 r, 10 % random seeds, each size in its own
 process so that its peak RSS is its own:
 
 * stage wall / CPU times: generating the points, building the network, the
@@ -16,7 +16,9 @@ process so that its peak RSS is its own:
   same seeds;
 * sizes above ``--full-max`` (default 50,000) only time build, r* and
   ``percolation()`` and trace ``accumulate`` (the per-seed sweep and the
-  strong-seed run would take too long on a shared machine);
+  strong-seed run would take too long on a shared machine), and run
+  ``percolation()`` first, so that the peak RSS after it is its own (on the
+  generated points) rather than that of two networks;
 * the fitted exponents ``t ~ n^a`` and ``peak RSS ~ n^b`` (least squares in
   log-log over the sizes run);
 * a plain baseline measured in the same run, at the smallest size only: a
@@ -27,7 +29,7 @@ process so that its peak RSS is its own:
 The machine is shared (2 cores, other sessions running): compare within one
 run. Usage::
 
-    python benchmarks/bench_scale.py [--sizes 12500 50000 200000] [--million] [--json out.json]
+    python benchmarks/bench_scale.py [--sizes 12500 50000 200000] [--million] [--dim 3] [--json out.json]
 """
 
 from __future__ import annotations
@@ -109,7 +111,7 @@ def igraph_baseline(net, seed_rows, n_sub: int = 200, r_sub=(0.3, 0.6, 0.9)) -> 
     return {"wall": wall * scale, "cpu": cpu * scale, "from": f"{sub.size} seeds x {len(r_sub)} r"}
 
 
-def one_size(n: int, baseline: bool, lean: bool = False) -> dict:
+def one_size(n: int, baseline: bool, lean: bool = False, dim: int = 2) -> dict:
     import contactnet
     from contactnet import LinearityNetwork, percolation
 
@@ -119,11 +121,17 @@ def one_size(n: int, baseline: bool, lean: bool = False) -> dict:
         "contactnet": os.path.dirname(contactnet.__file__),
         "rss_start_mib": rss_mib(),
     }
-    snap = stage(out, "generate", lambda: rgg(n, 2, 0.6363, 6.0, seed=1))
+    out["dim"] = dim
+    snap = stage(out, "generate", lambda: rgg(n, dim, 0.6363, 6.0, seed=1))
+    if lean:
+        # First, so that the peak RSS after it is what a user's percolation() call
+        # needs (the high-water mark would otherwise hold the network built below too).
+        stage(out, "percolation", lambda: percolation(snap, r=R, seed=0, progress=False))
     net = stage(out, "build", lambda: LinearityNetwork(snap))
     stage(out, "thresholds", lambda: net.thresholds())
     out["contacts"], out["edges"] = int(net.contact_rows.size), int(net.n_edges)
-    stage(out, "percolation", lambda: percolation(snap, r=R, seed=0, progress=False))
+    if not lean:
+        stage(out, "percolation", lambda: percolation(snap, r=R, seed=0, progress=False))
     has_strong = "strong" in inspect.signature(percolation).parameters
     if has_strong and not lean:
         stage(
@@ -157,7 +165,7 @@ def slope(ns, ys) -> float:
 def report(rows: list[dict]) -> None:
     print(f"contactnet scale benchmark: {rows[0]['contactnet']}")
     print(
-        "2-D RGG, density 0.6363, mean degree 6, 101 r, 10 % random seeds, one thread; "
+        f"{rows[0].get('dim', 2)}-D RGG, density 0.6363, mean degree 6, 101 r, 10 % random seeds, one thread; "
         f"{os.cpu_count()} CPUs shared with other sessions, load {os.getloadavg()[0]:.1f}"
     )
     stages = [
@@ -228,6 +236,7 @@ def main() -> None:
     ap.add_argument("--one", type=int, help=argparse.SUPPRESS)
     ap.add_argument("--baseline", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--json", help="also write the measurements here")
+    ap.add_argument("--dim", type=int, default=2, choices=(2, 3), help="RGGs in 2-D or 3-D")
     ap.add_argument(
         "--full-max",
         type=int,
@@ -237,14 +246,14 @@ def main() -> None:
     )
     args = ap.parse_args()
     if args.one:
-        print(json.dumps(one_size(args.one, args.baseline, lean=args.one > args.full_max)))
+        lean = args.one > args.full_max
+        print(json.dumps(one_size(args.one, args.baseline, lean=lean, dim=args.dim)))
         return
     sizes = sorted(set(args.sizes + ([1_000_000] if args.million else [])))
     rows = []
     for k, n in enumerate(sizes):
-        cmd = [sys.executable, __file__, "--one", str(n), "--full-max", str(args.full_max)] + (
-            ["--baseline"] if k == 0 and n <= args.full_max else []
-        )
+        cmd = [sys.executable, __file__, "--one", str(n), "--full-max", str(args.full_max)]
+        cmd += ["--dim", str(args.dim)] + (["--baseline"] if k == 0 and n <= args.full_max else [])
         res = subprocess.run(cmd, capture_output=True, text=True, check=True)
         rows.append(json.loads(res.stdout.strip().splitlines()[-1]))
         print(f"  done {n} points", file=sys.stderr, flush=True)

@@ -62,6 +62,20 @@ def test_edges_match_triple_loop(kw, keep):
         assert min(want.values()) < 0  # the option matters on this instance
 
 
+@pytest.mark.parametrize("chunk", [1, 7, 64])
+def test_edges_built_in_chunks_match_triple_loop(chunk, monkeypatch):
+    # Million-contact frames build in chunks of candidates; tiny chunks here,
+    # down to one vertex's candidates at a time, against the plain loop.
+    from contactnet.graph import _build
+
+    monkeypatch.setattr(_build, "BUILD_CHUNK", chunk)
+    snap = rgg_snapshot(60, seed=12, dim=3, periodic=[True, False, True])
+    net = LinearityNetwork(snap)
+    got, want = net_edges(net), brute_edges(snap)
+    assert got.keys() == want.keys()
+    assert np.allclose([got[k] for k in want], list(want.values()), atol=1e-12)
+
+
 @pytest.mark.parametrize("seed", range(5))
 def test_skew_symmetric(seed):
     snap = rgg_snapshot(200, dim=2 + seed % 2, periodic=bool(seed % 3 == 0), seed=seed)

@@ -14,6 +14,9 @@ import numpy as np
 
 __all__ = ["BuiltGraph", "build_arrays"]
 
+#: Candidate triplets per chunk of :func:`build_arrays`.
+BUILD_CHUNK = 1 << 22
+
 
 @dataclass
 class BuiltGraph:
@@ -90,19 +93,32 @@ def build_arrays(snapshot, rows: np.ndarray, *, keep_nonpositive: bool = False) 
     out_ptr = np.zeros(n_part + 1, np.int64)
     np.cumsum(np.bincount(tail, minlength=n_part), out=out_ptr[1:])
 
-    cnt = (
-        out_ptr[head + 1] - out_ptr[head]
-    )  # candidates of each vertex: all out-contacts of its head
-    total = int(cnt.sum())
-    src = np.repeat(np.arange(nv, dtype=np.int64), cnt)
-    start = np.repeat(out_ptr[head] - (np.cumsum(cnt) - cnt), cnt)
-    dst = out_sorted[np.arange(total, dtype=np.int64) + start]
-    keep = dst != (src ^ 1)  # c != a: not straight back along the same contact
-    src, dst = src[keep], dst[keep]
-    w = np.einsum("ij,ij->i", direction[src], direction[dst])
-    if not keep_nonpositive:
-        pos = w >= 0
-        src, dst, w = src[pos], dst[pos], w[pos]
+    cnt = out_ptr[head + 1] - out_ptr[head]  # candidates of each vertex: all out-contacts of its head
+    # In chunks of about BUILD_CHUNK candidates, so that the temporaries (a few
+    # int64 and (candidates, dim) float arrays) stay bounded on million-contact
+    # frames; each chunk's edges are those of the whole, in the same order.
+    ends = np.cumsum(cnt)
+    cuts = np.searchsorted(ends, np.arange(BUILD_CHUNK, int(ends[-1]) if nv else 0, BUILD_CHUNK))
+    bounds = np.unique(np.concatenate([[0], cuts + 1, [nv]])) if nv else np.array([0])
+    parts = []
+    for v0, v1 in zip(bounds[:-1], bounds[1:], strict=True):
+        c = cnt[v0:v1]
+        total = int(c.sum())
+        src = np.repeat(np.arange(v0, v1, dtype=np.int64), c)
+        start = np.repeat(out_ptr[head[v0:v1]] - (np.cumsum(c) - c), c)
+        dst = out_sorted[np.arange(total, dtype=np.int64) + start]
+        keep = dst != (src ^ 1)  # c != a: not straight back along the same contact
+        src, dst = src[keep], dst[keep]
+        w = np.einsum("ij,ij->i", direction[src], direction[dst])
+        if not keep_nonpositive:
+            pos = w >= 0
+            src, dst, w = src[pos], dst[pos], w[pos]
+        parts.append((src, dst, w))
+    if parts:
+        src, dst, w = (np.concatenate(a) for a in zip(*parts, strict=True))
+    else:
+        src, dst, w = np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
+    del parts
     indptr = np.zeros(nv + 1, np.int64)
     np.cumsum(np.bincount(src, minlength=nv), out=indptr[1:])
     return BuiltGraph(rows, tail, head, direction, disp, indptr, dst, w)

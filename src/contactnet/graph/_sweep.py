@@ -425,9 +425,14 @@ def _giant(lg: LevelGraph, labels: _Labels) -> tuple[int, int]:
             lo_k, members = mid, mm
         else:
             hi_k = mid - 1
+    # Keep (O(vertices) each) only the labels of levels the hubs may ask for.
+    for k in [k for k in labels if k - lo_k not in HUB_STEPS]:
+        del labels[k]
     climb = max(2, GIANT_MIN_VERTICES // 4)
     for k in range(lo_k + 1, (K + 1) if GIANT_CLIMB else 0):
         lab = labels[k][members]
+        if k - lo_k not in HUB_STEPS:
+            del labels[k]
         cnt = np.bincount(lab)
         best = int(np.argmax(cnt))
         if cnt[best] < climb:
@@ -484,17 +489,18 @@ def hub_roots(lg: LevelGraph, *, bytes_per_hub: int) -> np.ndarray:
     cap = min(MAX_HUBS, max(1, HUB_MEMORY // max(1, bytes_per_hub)))
     m = max(HUB_MIN_VERTICES, int(HUB_MIN_FRACTION * lg.n_vertices))
     ks = sorted({L + d for d in HUB_STEPS if L + d <= K})
-    labels = [cache[k] for k in ks]
     found: list[tuple[int, int]] = []  # (size, root)
-    for i, lab in enumerate(labels):
+    for i, k in enumerate(ks):
+        lab = cache.pop(k)
+        nxt = cache[ks[i + 1]] if i + 1 < len(ks) else None
         cnt = np.bincount(lab)
         for c in np.flatnonzero(cnt >= m):
             if lab[z] == c:
                 continue
-            members = lab == c
-            if i + 1 < len(labels) and np.bincount(labels[i + 1][members]).max() >= m:
+            members = np.flatnonzero(lab == c)
+            if nxt is not None and np.bincount(nxt[members]).max() >= m:
                 continue  # not a leaf: its large part at the next level gets the root
-            found.append((int(cnt[c]), int(np.flatnonzero(members)[0])))
+            found.append((int(cnt[c]), int(members[0])))
     found.sort(key=lambda t: (-t[0], t[1]))
     return np.array([z] + [r for _, r in found[: cap - 1]], np.int64)
 
@@ -731,7 +737,7 @@ def localize(built, pos: np.ndarray):
         rows=built.rows[corder],
         tail=pinv[built.tail[vorder]],
         head=pinv[built.head[vorder]],
-        direction=built.direction[vorder],
+        direction=built.direction[:0],  # the sweep does not use it
         disp=built.disp[vorder],
         indptr=indptr,
         dst=vinv[built.dst[old_e]],
