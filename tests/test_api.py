@@ -8,6 +8,7 @@ TOP = {
     # data and I/O
     "Box",
     "Dataset",
+    "DumpFiles",
     "Snapshot",
     "datasets",
     "iter_read",

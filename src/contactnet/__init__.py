@@ -75,6 +75,7 @@ __all__ = [
     "ContactnetWarning",
     "DataError",
     "Dataset",
+    "DumpFiles",
     "DumpParseError",
     "Fabric",
     "ForceChains",

@@ -7,6 +7,7 @@ place), so a failure never leaves a half-written report.
 
 from __future__ import annotations
 
+import functools
 import html
 import json
 import logging
@@ -151,6 +152,15 @@ class _FreeSurfaceView:
     def __getitem__(self, k):
         return complete_free_surface(self._ds[k], free_surface=self._free)[0]
 
+    def __contactnet_source__(self):
+        """``(frames, transform)``: the ensemble runner reads frames on disk in its
+        workers and applies the transform there (docs/dask.md)."""
+        return self._ds, functools.partial(_with_free_surface, free_surface=self._free)
+
+
+def _with_free_surface(snap, free_surface):
+    return complete_free_surface(snap, free_surface=free_surface)[0]
+
 
 def build_report(
     ds,
@@ -159,6 +169,7 @@ def build_report(
     axis=None,
     seed_fraction: float = 0.1,
     n_jobs=None,
+    client=None,
     progress=None,
     n_boot: int = 200,
     free_surface="auto",
@@ -181,6 +192,8 @@ def build_report(
         Fraction of contacts used as random seeds (paper: 0.1).
     n_jobs : int, optional
         Local worker processes for the ensemble steps.
+    client : dask.distributed.Client, optional
+        Run the ensemble steps on this Dask cluster instead (docs/dask.md).
     n_boot : int
         Bootstrap resamples for the r_c uncertainty.
     free_surface : None, "auto", "top" or mapping
@@ -234,6 +247,7 @@ def build_report(
         n_boot=n_boot,
         progress=progress,
         n_jobs=n_jobs,
+        client=client,
     )
     perc = mf.percolation
     ptab = perc.to_frame()
@@ -244,11 +258,12 @@ def build_report(
     boot = mf.r_c_boot[np.isfinite(mf.r_c_boot)]
     rc_std = float(boot.std(ddof=1)) if boot.size > 1 else float("nan")
 
-    fc = force_correlation(ds, r_use, seed=seed, progress=progress)
-    fd = force_distribution(ds, r=[None, r_use], seed=seed, progress=progress).to_frame()
+    par = {"n_jobs": n_jobs, "client": client, "progress": progress}
+    fc = force_correlation(ds, r_use, seed=seed, **par)
+    fd = force_distribution(ds, r=[None, r_use], seed=seed, **par).to_frame()
     r_below = float(np.clip(np.round(r_use - 0.1, 4), 0.01, 1.0))
     orient = cluster_orientation(
-        ds, [r_below, r_use], seed=seed, seed_fraction=seed_fraction, progress=progress
+        ds, [r_below, r_use], seed=seed, seed_fraction=seed_fraction, **par
     ).to_frame()
     spanning_axes = sorted(
         {
@@ -259,7 +274,7 @@ def build_report(
         }
     )
     if spanning_axes:
-        paths = max_linearity_path(ds, axis=axis, progress=progress)
+        paths = max_linearity_path(ds, axis=axis, **par)
         ptable = paths.to_frame()
     else:
         # Nothing can span (e.g. a fully periodic cell): no path statistics.

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 
 
@@ -90,3 +91,62 @@ def reader_options(args) -> dict:
     if wc:
         opts["wall_contacts"] = wc if len(wc) > 1 else wc[0]
     return opts
+
+
+def parse_scheduler(scheduler: str | None, n_jobs: int | None = None):
+    """``--scheduler`` checked before any work: ``None``, ``("local", N)`` or ``("address", ADDRESS)``."""
+    from ..errors import ParameterError
+
+    if scheduler is None:
+        return None
+    if n_jobs is not None:
+        raise ParameterError(
+            "--scheduler and --n-jobs exclude each other: give the workers to the Dask cluster "
+            "(e.g. --scheduler local:4) or use local processes (--n-jobs 4)."
+        )
+    if scheduler.startswith("local:"):
+        n = scheduler.partition(":")[2]
+        if not n.isdigit() or int(n) < 1:
+            raise ParameterError(
+                f"--scheduler local:N needs a number of workers N >= 1. Got {scheduler!r} instead."
+            )
+        return ("local", int(n))
+    return ("address", scheduler)
+
+
+@contextlib.contextmanager
+def dask_client(spec):
+    """A ``dask.distributed.Client`` for :func:`parse_scheduler`'s ``spec`` (``None``: none).
+
+    ``("address", A)`` connects to the running scheduler at ``A``
+    (``tcp://host:8786``), which is left running; ``("local", N)`` starts a
+    local cluster of N single-threaded worker processes for the run and
+    stops it afterwards. The client is closed on exit.
+    """
+    from ..errors import ContactnetError
+
+    if spec is None:
+        yield None
+        return
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError:
+        raise ContactnetError(
+            "--scheduler needs Dask's distributed scheduler: pip install 'contactnet[dask]'."
+        ) from None
+    kind, value = spec
+    with contextlib.ExitStack() as stack:
+        if kind == "local":
+            cluster = stack.enter_context(
+                LocalCluster(n_workers=value, threads_per_worker=1, dashboard_address=None)
+            )
+            address = cluster.scheduler_address
+        else:
+            address = value
+        try:
+            client = stack.enter_context(Client(address, timeout="20s"))
+        except OSError as exc:  # refused, unreachable or timed out
+            raise ContactnetError(
+                f"--scheduler: no Dask scheduler answers at {value!r} ({exc})."
+            ) from None
+        yield client

@@ -89,6 +89,13 @@ def register(sub) -> None:
         "--n-jobs", type=int, default=None, dest="n_jobs", help="local worker processes"
     )
     p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run the ensemble steps on Dask: a scheduler's address (tcp://host:8786), or "
+        "'local:N' for a local cluster of N single-threaded worker processes; a dataset INPUT "
+        "is read by the workers themselves (docs/dask.md)",
+    )
+    p.add_argument(
         "--formats",
         default="png",
         help="figure formats, comma-separated, of png, pdf, svg (default: %(default)s; "
@@ -106,12 +113,20 @@ def run(args) -> int:
     from .._report import build_report, check_formats, json_safe, write_report
     from ..io import iter_read, read
     from ..tables import Dataset
-    from ._common import check_output_first, parse_free_surface, reader_options, require_files
+    from ._common import (
+        check_output_first,
+        dask_client,
+        parse_free_surface,
+        parse_scheduler,
+        reader_options,
+        require_files,
+    )
 
     require_files(
         particles=args.particles, input_script=args.input_script, wall_contacts=args.wall_contacts
     )
     formats = check_formats(args.formats)
+    scheduler = parse_scheduler(args.scheduler, args.n_jobs)
     inputs = [
         i
         for i in (*args.inputs, args.particles, args.input_script, *(args.wall_contacts or []))
@@ -132,13 +147,17 @@ def run(args) -> int:
         else:
             ds = Dataset([s for path in args.inputs for s in iter_read(path, **opts)])
         source = ", ".join(args.inputs)
-    with recording_warnings() as caught:  # for report.html; still shown on the terminal
+    with (
+        dask_client(scheduler) as client,
+        recording_warnings() as caught,  # for report.html; still shown on the terminal
+    ):
         report = build_report(
             ds,
             seed=args.seed,
             axis=args.axis,
             seed_fraction=args.seed_fraction,
             n_jobs=args.n_jobs,
+            client=client,
             progress=progress,
             free_surface=free_surface,
             frames=frames,
@@ -159,6 +178,7 @@ def run(args) -> int:
         "static_threshold",
         "axis",
         "n_jobs",
+        "scheduler",
         "formats",
     )
     out = write_report(

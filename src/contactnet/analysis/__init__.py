@@ -11,7 +11,7 @@ plain per-frame function (one frame's matrix).
 
 from ._chains import ChainOverlap, ForceChains, chain_overlap, force_chains
 from ._distributions import ForceDistribution, ForceResponse, force_distribution, force_response
-from ._ensemble import map_configs
+from ._ensemble import DumpFiles, map_configs
 from ._fabric import Alignment, Fabric, alignment, fabric_tensor, stress_tensor
 from ._forces import ForceCorrelation, force_correlation
 from ._mean_force import MeanForce, mean_force
@@ -26,6 +26,7 @@ __all__ = [
     "Alignment",
     "ChainOverlap",
     "ClusterOrientation",
+    "DumpFiles",
     "Fabric",
     "ForceChains",
     "ForceCorrelation",

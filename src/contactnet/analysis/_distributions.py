@@ -10,12 +10,13 @@
 from __future__ import annotations
 
 import functools
+import uuid
 
 import numpy as np
 import pandas as pd
 
 from .._args import bad
-from ..tables import Snapshot
+from ..tables import Dataset, Snapshot
 from ._common import (
     TableResult,
     check_seed_args,
@@ -27,7 +28,7 @@ from ._common import (
     require_forces,
     selected_rows,
 )
-from ._ensemble import resolve_config, run_ensemble
+from ._ensemble import lazy_configs, resolve_config, run_ensemble
 from ._forces import (
     _band,
     _check_null,
@@ -307,6 +308,11 @@ def _pair_frames(before, after):
         raise ValueError(
             f"force_response pairs frames by position: got {len(before)} 'before' and {len(after)} 'after' frames."
         )
+    if isinstance(before, Dataset) and isinstance(after, Dataset):
+        # frames on disk are paired as descriptors, read where the pair is analysed
+        token = uuid.uuid4().hex
+        before = lazy_configs(before, token) or before
+        after = lazy_configs(after, token) or after
     return list(zip(before, after, strict=True))
 
 
