@@ -212,3 +212,62 @@ def test_formats_none_writes_tables_now_and_figures_later(tmp_path):
     ax = cn.plot.percolation_probability(perc)
     drawn = [np.asarray(line.get_ydata(), dtype=float) for line in ax.lines]
     assert any(y.shape == perc["P"].shape and np.allclose(y, perc["P"]) for y in drawn)
+
+
+def _tables(out):
+    return {f.name: pd.read_parquet(f) for f in sorted(out.glob("*.parquet"))}
+
+
+def test_scheduler_and_n_jobs_give_the_serial_report(tmp_path, monkeypatch):
+    """``--n-jobs 2`` and ``--scheduler ADDRESS`` (a cluster started here) write the serial
+    run's numbers, and the Dask workers read the dataset's frames themselves: no Snapshot is
+    pickled in this process (client, scheduler and workers all live here)."""
+    distributed = pytest.importorskip("dask.distributed")
+    data = cn.datasets.load("lammps-settle-3d").to_parquet(tmp_path / "settle.cn", progress=False)
+    base = [str(data.path), "--formats", "none", "--no-progress"]
+
+    def run(name, *extra):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", cn.SkippedFramesWarning)  # frame 0: no contacts
+            assert main(["analyze", *base, "-o", str(tmp_path / name), *extra]) == 0
+        return json.loads((tmp_path / name / "summary.json").read_text()), _tables(tmp_path / name)
+
+    serial, serial_tables = run("serial")
+    assert serial["frames"] == 5 and serial["free_surface_axes"]  # the free-surface view
+
+    def refuse(self, protocol):
+        raise AssertionError("a Snapshot was pickled")
+
+    monkeypatch.setattr(cn.Snapshot, "__reduce_ex__", refuse, raising=False)
+    runs = {"n_jobs": run("n_jobs", "--n-jobs", "2")}
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", category=UserWarning, module="distributed")
+        warnings.filterwarnings("ignore", category=ResourceWarning)
+        warnings.filterwarnings("ignore", category=DeprecationWarning)
+        with distributed.LocalCluster(
+            n_workers=2,
+            threads_per_worker=1,
+            processes=False,
+            protocol="tcp",
+            dashboard_address=None,
+        ) as cluster:
+            runs["dask"] = run("dask", "--scheduler", cluster.scheduler_address)
+    for name, (summary, tables) in runs.items():
+        assert summary == serial, name
+        assert tables.keys() == serial_tables.keys()
+        for t, table in tables.items():
+            pd.testing.assert_frame_equal(table, serial_tables[t], obj=f"{name}: {t}")
+
+
+@pytest.mark.parametrize(
+    "flags, message",
+    [
+        (["--scheduler", "local:0"], "local:N needs a number of workers"),
+        (["--scheduler", "local:2", "--n-jobs", "2"], "exclude each other"),
+    ],
+)
+def test_bad_scheduler_is_refused_before_any_work(tmp_path, capsys, flags, message):
+    out = tmp_path / "report"
+    assert main(["analyze", "-o", str(out), "--no-progress", *flags]) == 1
+    assert message in capsys.readouterr().err
+    assert not out.exists()

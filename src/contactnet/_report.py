@@ -191,9 +191,9 @@ def build_report(
     seed_fraction : float
         Fraction of contacts used as random seeds (paper: 0.1).
     n_jobs : int, optional
-        Local worker processes for the ensemble steps.
+        Local worker processes for the mean-force step (the expensive one).
     client : dask.distributed.Client, optional
-        Run the ensemble steps on this Dask cluster instead (docs/dask.md).
+        Run every ensemble step on this Dask cluster instead (docs/dask.md).
     n_boot : int
         Bootstrap resamples for the r_c uncertainty.
     free_surface : None, "auto", "top" or mapping
@@ -258,7 +258,9 @@ def build_report(
     boot = mf.r_c_boot[np.isfinite(mf.r_c_boot)]
     rc_std = float(boot.std(ddof=1)) if boot.size > 1 else float("nan")
 
-    par = {"n_jobs": n_jobs, "client": client, "progress": progress}
+    # n_jobs for the expensive step only: a process pool per cheap step costs more than
+    # it saves; a Dask cluster is already running, so every step goes there
+    par = {"client": client, "progress": progress}
     fc = force_correlation(ds, r_use, seed=seed, **par)
     fd = force_distribution(ds, r=[None, r_use], seed=seed, **par).to_frame()
     r_below = float(np.clip(np.round(r_use - 0.1, 4), 0.01, 1.0))
