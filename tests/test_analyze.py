@@ -271,3 +271,26 @@ def test_bad_scheduler_is_refused_before_any_work(tmp_path, capsys, flags, messa
     assert main(["analyze", "-o", str(out), "--no-progress", *flags]) == 1
     assert message in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_scheduler_local_n_starts_and_stops_a_cluster_of_n_workers():
+    pytest.importorskip("dask.distributed")
+    from contactnet._cli._common import dask_client, parse_scheduler
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", category=UserWarning, module="distributed")
+        warnings.filterwarnings("ignore", category=ResourceWarning)
+        warnings.filterwarnings("ignore", category=DeprecationWarning)
+        with dask_client(parse_scheduler("local:2")) as client:
+            workers = client.scheduler_info()["workers"]
+            assert len(workers) == 2
+            assert all(w["nthreads"] == 1 for w in workers.values())
+            # the workers run the analyses: the counts are those of the frames
+            ds = cn.datasets.load("lattice-2d")
+            got = cn.map_configs(_contacts, ds, client=client)
+        assert client.status == "closed"
+    assert got == [s.n_contacts for s in ds]
+
+
+def _contacts(index, snap):
+    return snap.n_contacts

@@ -138,7 +138,7 @@ class DumpFiles:
     >>> import contactnet as cn
     >>> files = cn.DumpFiles(cn.datasets.path("lammps-compress-2d"), **cn.datasets.options("lammps-compress-2d"))
     >>> [snap.frame for snap in files]
-    [10000, 20000]
+    [176000, 180000]
     """
 
     def __init__(self, paths, **options) -> None:
@@ -472,9 +472,12 @@ def map_configs(
     func : callable
         ``func(index, snapshot) -> result``; must be picklable (a module-level
         function or a ``functools.partial`` of one) for ``n_jobs`` or ``client``.
-    items : Snapshot, Dataset or iterable
-        Snapshots, or zero-argument picklable callables returning one (called
-        in the worker).
+    items : Snapshot, Dataset, DumpFiles, path or iterable
+        Snapshots, zero-argument picklable callables returning one (called
+        in the worker), a dataset or dump files on disk (see
+        :func:`iter_configs`). For ``n_jobs`` or ``client``, frames on disk
+        travel as descriptors read by the worker (:func:`lazy_configs`), and
+        in-memory snapshots are scattered to Dask once, outside the graph.
     n_jobs : int or None
         ``None`` or 1: in this process. ``k > 1``: ``k`` local processes;
         ``-1``: one per CPU. The processes are forked when this process runs

@@ -1,0 +1,241 @@
+"""Ensembles on Dask from disk (issue 16, part 4): serial vs n_jobs vs a LocalCluster.
+
+Sixteen 2-D random geometric graphs (``cn.rgg(L, seed=k)``, L = 62 R: about
+7,300 points and 21,800 contacts each, ~0.5 s of ``cn.percolation`` apiece
+on one core) are written to a Parquet dataset on disk first. Then
+``cn.percolation`` runs on that dataset's path:
+
+  serial        in this process (the baseline of every ratio);
+  n_jobs=2      two local processes, sent (path, frame id) descriptors;
+  dask 1/2/4    a LocalCluster of 1, 2, 4 single-threaded worker processes,
+                each worker reading its own frames;
+
+and, for comparison on 2 workers, the same 16 snapshots held in memory: once
+scattered (``client.scatter``, what in-memory data does now) and once inside
+the task graph (what every ensemble did before). Every run's result is
+checked equal to the serial one.
+
+Bytes are counted on the wire: every TCP write of this process (the client,
+and the scheduler, which a LocalCluster runs here) is summed by route:
+client -> scheduler (the task graph, and scattered data), scheduler ->
+workers (tasks and scattered data forwarded), scheduler -> client (the
+gathered results). Cluster start-up and the
+workers' first import / kernel load are outside the timed region (a warm-up
+run), and so is writing the dataset.
+
+The machine is shared: timings are noisy, compare ratios within one run.
+Usage: python benchmarks/bench_dask.py [--quick] [--repeat N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import os
+import pickle
+import tempfile
+import time
+import warnings
+
+import numpy as np
+
+import contactnet as cn
+
+
+def _same(snap):
+    """A configuration that is a callable holding its snapshot: the previous behaviour,
+    where the snapshot travels inside the task graph."""
+    return snap
+
+
+class WireBytes:
+    """Sums the bytes of every TCP write of this process (client and scheduler) by route."""
+
+    def __init__(self):
+        from distributed.comm.tcp import TCP
+
+        self.TCP, self.orig, self.counts = TCP, TCP.write, {}
+        self.scheduler, self.workers = None, set()
+        meter = self
+
+        async def write(comm, msg, serializers=None, on_error="message"):
+            n = await meter.orig(comm, msg, serializers, on_error)
+            meter.add(comm, n)
+            return n
+
+        TCP.write = write
+
+    def add(self, comm, n):
+        if self.scheduler is None:
+            return
+        if comm.peer_address == self.scheduler:  # the client's connections
+            kind = "client->scheduler"
+        elif comm.peer_address in self.workers or comm.name == "Scheduler connection to worker":
+            kind = "scheduler->workers"
+        else:  # the scheduler's answers to the client (gathered results)
+            kind = "scheduler->client"
+        self.counts[kind] = self.counts.get(kind, 0) + n
+
+    def reset(self, cluster):
+        self.scheduler, self.workers = cluster.scheduler_address, set(cluster.scheduler.workers)
+        self.counts = {}
+
+    def close(self):
+        self.TCP.write = self.orig
+
+
+def quiet_threads(timeout: float = 10.0) -> None:
+    """Wait for a closed cluster's threads to end."""
+    import threading
+
+    t0 = time.perf_counter()
+    while threading.active_count() > 1 and time.perf_counter() - t0 < timeout:
+        time.sleep(0.1)
+
+
+def timed(f, repeat):
+    best, out = np.inf, None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = f()
+        best = min(best, time.perf_counter() - t)
+    return best, out
+
+
+def mib(n) -> str:
+    return f"{n / 2**20:.3f}" if n else "0"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true", help="small graphs (a smoke run)")
+    ap.add_argument("--repeat", type=int, default=3, help="rounds (best of N per row)")
+    ap.add_argument("--configs", type=int, default=16)
+    args = ap.parse_args()
+    import tqdm
+    from dask.distributed import Client, LocalCluster
+
+    # Writing the dataset shows a (disabled) progress bar, whose monitor thread would
+    # make the n_jobs pool spawn rather than fork; a user's analysis session does not
+    # write a dataset first.
+    tqdm.tqdm.monitor_interval = 0
+
+    L = 20 if args.quick else 62
+    n = args.configs
+    tmp = tempfile.mkdtemp(prefix="bench-dask-")
+    path = os.path.join(tmp, "rgg.cn")
+    t0 = time.perf_counter()
+    ds = cn.Dataset.from_snapshots(
+        (cn.rgg(L, seed=k, frame=k) for k in range(n)), path, progress=False
+    )
+    t_write = time.perf_counter() - t0
+    first = ds[0]
+    size = sum(os.path.getsize(os.path.join(path, f)) for f in os.listdir(path))
+    print(
+        f"{n} configurations: 2-D RGG L={L} R ({first.n_particles} points, ~{first.n_contacts} "
+        f"contacts each), dataset {size / 2**20:.1f} MiB on disk, written in {t_write:.1f} s"
+    )
+    cn.percolation(cn.rgg(10, seed=0), progress=False)  # compiled kernels loaded here
+
+    def run(**kw):
+        return cn.percolation(path, seed=0, progress=False, **kw)
+
+    snaps = list(ds)
+    in_memory = {
+        "in memory, scattered": snaps,
+        "in memory, inside the graph (before)": [functools.partial(_same, s) for s in snaps],
+    }
+    # Rows are measured in rounds, each row once per round, and each row keeps its best
+    # round: the machine is shared, and a load that comes and goes then hits every row.
+    best: dict = {}
+    ref = None
+
+    def record(key, t, res, nbytes=None, note=""):
+        nonlocal ref
+        if ref is None:
+            ref = res
+        assert res.per_config.equals(ref.per_config), key  # the same numbers everywhere
+        if key not in best or t < best[key][0]:
+            best[key] = (t, nbytes, note)
+
+    meter = WireBytes()
+    try:
+        for _ in range(args.repeat):
+            t, res = timed(run, 1)
+            record(("serial", ""), t, res)
+            quiet_threads()  # a process pool forks only from a single-threaded process
+            t, res = timed(lambda: run(n_jobs=2), 1)
+            record(("n_jobs=2", ""), t, res, note="(path, frame id) descriptors")
+            for workers in (1, 2, 4):
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    t0 = time.perf_counter()
+                    cluster = LocalCluster(
+                        n_workers=workers,
+                        threads_per_worker=1,
+                        processes=True,
+                        dashboard_address=None,
+                    )
+                    client = Client(cluster)
+                    start = time.perf_counter() - t0
+                    # warm-up: import contactnet and load the kernels in every worker
+                    cn.percolation(
+                        [functools.partial(cn.rgg, 10, seed=k) for k in range(2 * workers)],
+                        progress=False,
+                        client=client,
+                    )
+                    name = f"dask, {workers} worker{'s' * (workers > 1)}"
+                    meter.reset(cluster)
+                    t, res = timed(lambda c=client: run(client=c), 1)
+                    record(
+                        (name, "dataset path"),
+                        t,
+                        res,
+                        dict(meter.counts),
+                        f"dataset path (cluster start {start:.1f} s)",
+                    )
+                    if workers == 2:
+                        for label, data in in_memory.items():
+                            meter.reset(cluster)
+                            t, res = timed(
+                                lambda c=client, d=data: cn.percolation(
+                                    d, seed=0, progress=False, client=c
+                                ),
+                                1,
+                            )
+                            record((name, label), t, res, dict(meter.counts), label)
+                    client.close()
+                    cluster.close()
+    finally:
+        meter.close()
+    t_serial = best[("serial", "")][0]
+    rows = [(key[0], *val) for key, val in best.items()]
+
+    print(
+        f"\nbest of {args.repeat} rounds; speed-up = serial time / time; bytes of the best run, MiB "
+        f"(the 16 snapshots pickle to {len(pickle.dumps(snaps)) / 2**20:.1f} MiB)"
+    )
+    head = (
+        f"| {'backend':<18} | {'time (s)':>8} | {'speed-up':>8} | {'client->sched':>13} "
+        f"| {'sched->workers':>14} | {'sched->client':>13} | data |"
+    )
+    print(head)
+    print("|" + "|".join("-" * (len(c)) for c in head.split("|")[1:-1]) + "|")
+    for name, t, nbytes, note in rows:
+        b = nbytes or {}
+        cols = (
+            ("-", "-", "-")
+            if nbytes is None
+            else tuple(
+                mib(b.get(k, 0))
+                for k in ("client->scheduler", "scheduler->workers", "scheduler->client")
+            )
+        )
+        print(
+            f"| {name:<18} | {t:8.2f} | {t_serial / t:7.2f}x | {cols[0]:>13} | {cols[1]:>14} "
+            f"| {cols[2]:>13} | {note} |"
+        )
+
+
+if __name__ == "__main__":
+    main()
