@@ -33,11 +33,10 @@ import argparse
 import functools
 import os
 import pickle
+import resource
 import tempfile
 import time
 import warnings
-
-import numpy as np
 
 import contactnet as cn
 
@@ -93,13 +92,27 @@ def quiet_threads(timeout: float = 10.0) -> None:
         time.sleep(0.1)
 
 
-def timed(f, repeat):
-    best, out = np.inf, None
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = f()
-        best = min(best, time.perf_counter() - t)
-    return best, out
+def timed(f, client=None):
+    """``(wall s, CPU s, result)`` of one run. The CPU time is that of every process
+    of the run: this one (client, scheduler), the pool's children, the Dask workers."""
+
+    def worker_cpu():
+        return sum(client.run(time.process_time).values()) if client is not None else 0.0
+
+    w0, c0 = worker_cpu(), time.process_time()
+    k0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t = time.perf_counter()
+    out = f()
+    wall = time.perf_counter() - t
+    k1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (
+        time.process_time()
+        - c0
+        + (k1.ru_utime + k1.ru_stime - k0.ru_utime - k0.ru_stime)
+        + worker_cpu()
+        - w0
+    )
+    return wall, cpu, out
 
 
 def mib(n) -> str:
@@ -150,22 +163,22 @@ def main() -> None:
     best: dict = {}
     ref = None
 
-    def record(key, t, res, nbytes=None, note=""):
+    def record(key, t, cpu, res, nbytes=None, note=""):
         nonlocal ref
         if ref is None:
             ref = res
         assert res.per_config.equals(ref.per_config), key  # the same numbers everywhere
         if key not in best or t < best[key][0]:
-            best[key] = (t, nbytes, note)
+            best[key] = (t, cpu, nbytes, note)
 
     meter = WireBytes()
     try:
         for _ in range(args.repeat):
-            t, res = timed(run, 1)
-            record(("serial", ""), t, res)
+            t, cpu, res = timed(run)
+            record(("serial", ""), t, cpu, res)
             quiet_threads()  # a process pool forks only from a single-threaded process
-            t, res = timed(lambda: run(n_jobs=2), 1)
-            record(("n_jobs=2", ""), t, res, note="(path, frame id) descriptors")
+            t, cpu, res = timed(lambda: run(n_jobs=2))
+            record(("n_jobs=2", ""), t, cpu, res, note="(path, frame id) descriptors")
             for workers in (1, 2, 4):
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore")
@@ -186,10 +199,11 @@ def main() -> None:
                     )
                     name = f"dask, {workers} worker{'s' * (workers > 1)}"
                     meter.reset(cluster)
-                    t, res = timed(lambda c=client: run(client=c), 1)
+                    t, cpu, res = timed(lambda c=client: run(client=c), client)
                     record(
                         (name, "dataset path"),
                         t,
+                        cpu,
                         res,
                         dict(meter.counts),
                         f"dataset path (cluster start {start:.1f} s)",
@@ -197,13 +211,13 @@ def main() -> None:
                     if workers == 2:
                         for label, data in in_memory.items():
                             meter.reset(cluster)
-                            t, res = timed(
+                            t, cpu, res = timed(
                                 lambda c=client, d=data: cn.percolation(
                                     d, seed=0, progress=False, client=c
                                 ),
-                                1,
+                                client,
                             )
-                            record((name, label), t, res, dict(meter.counts), label)
+                            record((name, label), t, cpu, res, dict(meter.counts), label)
                     client.close()
                     cluster.close()
     finally:
@@ -212,16 +226,18 @@ def main() -> None:
     rows = [(key[0], *val) for key, val in best.items()]
 
     print(
-        f"\nbest of {args.repeat} rounds; speed-up = serial time / time; bytes of the best run, MiB "
-        f"(the 16 snapshots pickle to {len(pickle.dumps(snaps)) / 2**20:.1f} MiB)"
+        f"\nbest of {args.repeat} rounds; speed-up = serial time / time; CPU = the run's CPU "
+        "seconds in all its processes, cores = CPU / time (what the shared machine gave); "
+        f"bytes of the best run, MiB (the 16 snapshots pickle to "
+        f"{len(pickle.dumps(snaps)) / 2**20:.1f} MiB)"
     )
     head = (
-        f"| {'backend':<18} | {'time (s)':>8} | {'speed-up':>8} | {'client->sched':>13} "
-        f"| {'sched->workers':>14} | {'sched->client':>13} | data |"
+        f"| {'backend':<15} | {'time (s)':>8} | {'speed-up':>8} | {'CPU (s)':>7} | {'cores':>5} "
+        f"| {'client->sched':>13} | {'sched->workers':>14} | {'sched->client':>13} | data |"
     )
     print(head)
     print("|" + "|".join("-" * (len(c)) for c in head.split("|")[1:-1]) + "|")
-    for name, t, nbytes, note in rows:
+    for name, t, cpu, nbytes, note in rows:
         b = nbytes or {}
         cols = (
             ("-", "-", "-")
@@ -232,9 +248,12 @@ def main() -> None:
             )
         )
         print(
-            f"| {name:<18} | {t:8.2f} | {t_serial / t:7.2f}x | {cols[0]:>13} | {cols[1]:>14} "
-            f"| {cols[2]:>13} | {note} |"
+            f"| {name:<15} | {t:8.2f} | {t_serial / t:7.2f}x | {cpu:7.2f} | {cpu / t:5.2f} "
+            f"| {cols[0]:>13} | {cols[1]:>14} | {cols[2]:>13} | {note} |"
         )
+    print(
+        f"\nload average at the end: {os.getloadavg()[0]:.1f} (1 min), {os.getloadavg()[1]:.1f} (5 min)"
+    )
 
 
 if __name__ == "__main__":

@@ -112,6 +112,25 @@ def test_a_list_of_paths_is_read_lazily_in_order():
     _assert_same(_percolation([str(a), b], n_jobs=2), reference)
 
 
+def test_analyses_that_plan_from_the_first_frame_keep_files_on_disk():
+    """force_correlation and wall_profile look at the first frame before the run; dump
+    files stay DumpFiles (read by the workers), and the numbers are the in-memory ones."""
+    from contactnet.analysis._forces import _indexable
+
+    opts, path = cn.datasets.options(DUMPS), cn.datasets.path(DUMPS)
+    snaps = list(cn.read(path, **opts))
+    fc_ref = cn.force_correlation(snaps, 0.6, seed=2, progress=False)
+    wp_ref = cn.wall_profile(snaps, "y-low", vertical="x", r=0.6, progress=False)
+    fc = cn.force_correlation(_dump_files(), 0.6, seed=2, progress=False, n_jobs=2)
+    wp = cn.wall_profile(_dump_files(), "y-low", vertical="x", r=0.6, progress=False, n_jobs=2)
+    pd.testing.assert_frame_equal(fc.to_frame(), fc_ref.to_frame())
+    pd.testing.assert_frame_equal(wp.to_frame(), wp_ref.to_frame())
+    files = _dump_files()
+    assert _indexable(files) is files
+    # a dataset directory given as a path is opened lazily, indexable
+    assert isinstance(iter_configs(str(cn.datasets.path(DATASET))), cn.Dataset)
+
+
 def test_force_response_pairs_frames_on_disk():
     ds = cn.open(cn.datasets.path("dem-isotropic-2d"))
     before, after = ds[0:3], ds[3:6]

@@ -93,6 +93,10 @@ def iter_configs(data) -> Iterable:
     if isinstance(data, Snapshot) or (callable(data) and not hasattr(data, "__iter__")):
         return [data]
     if _is_path(data):
+        if os.path.isdir(data):  # a dataset directory: a lazy Dataset, indexable
+            from ..tables import open_dataset
+
+            return open_dataset(data)
         data = [data]
     if isinstance(data, list | tuple) and data and all(_is_path(x) for x in data):
         return DumpFiles(data)

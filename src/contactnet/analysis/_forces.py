@@ -33,7 +33,7 @@ from ._common import (
     sampled_clusters,
     selected_rows,
 )
-from ._ensemble import iter_configs, resolve_config, run_ensemble
+from ._ensemble import DumpFiles, iter_configs, resolve_config, run_ensemble
 from ._result import Result
 
 __all__ = [
@@ -853,10 +853,12 @@ def _check_null(who: str, null, null_seed) -> tuple[int, int]:
 
 
 def _indexable(configs):
-    """Configurations that can be iterated twice (a list unless they already can)."""
+    """Configurations that can be iterated twice (a list unless they already can; files
+    on disk stay there, to be read by the workers)."""
     return (
         configs
-        if hasattr(configs, "__len__") and hasattr(configs, "__getitem__")
+        if isinstance(configs, DumpFiles)
+        or (hasattr(configs, "__len__") and hasattr(configs, "__getitem__"))
         else list(configs)
     )
 

@@ -29,7 +29,7 @@ from ._common import (
     network,
     r_list,
 )
-from ._ensemble import iter_configs, resolve_config, run_ensemble
+from ._ensemble import DumpFiles, iter_configs, resolve_config, run_ensemble
 
 __all__ = [
     "ClusterOrientation",
@@ -468,9 +468,10 @@ def _height_edges(snap, w_rows, up_ax: int, bins, dz) -> np.ndarray:
 
 def _plan_wall(configs, wall, vertical, bins, dz, width) -> tuple[np.ndarray, float]:
     """Height edges and wall width ``L`` (eq. S15) from the first frame."""
-    if not len(configs):
+    first = next(iter(configs), None)
+    if first is None:
         raise bad("data", "wall_profile", "one configuration or more", [])
-    snap = resolve_config(configs[0])
+    snap = resolve_config(first)
     ax, _, up_ax, w_rows = _wall_setup(snap, wall, vertical)
     if width is not None:
         L = float(width)
@@ -690,7 +691,8 @@ def wall_profile(
     configs = iter_configs(data)
     configs = (
         configs
-        if hasattr(configs, "__getitem__") and hasattr(configs, "__len__")
+        if isinstance(configs, DumpFiles)  # on disk: left there for the workers
+        or (hasattr(configs, "__getitem__") and hasattr(configs, "__len__"))
         else list(configs)
     )
     edges, L = _plan_wall(configs, wall, vertical, bins, dz, width)
