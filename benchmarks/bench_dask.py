@@ -10,6 +10,8 @@ on one core) are written to a Parquet dataset on disk first. Then
   dask 1/2/4    a LocalCluster of 1, 2, 4 single-threaded worker processes,
                 each worker reading its own frames;
 
+and two unrelated processes started together, each analysing half of the
+frames (no pool, no scheduler: what this machine gives any two-way split),
 and, for comparison on 2 workers, the same 16 snapshots held in memory: once
 scattered (``client.scatter``, what in-memory data does now) and once inside
 the task graph (what every ensemble did before). Every run's result is
@@ -81,6 +83,49 @@ class WireBytes:
 
     def close(self):
         self.TCP.write = self.orig
+
+
+_CHILD = """
+import json, sys, time
+import contactnet as cn
+path, lo, hi = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+cn.percolation(cn.rgg(10, seed=0), progress=False)
+part = cn.open(path).take(range(lo, hi))
+print("ready", flush=True)
+sys.stdin.readline()
+t, c = time.perf_counter(), time.process_time()
+cn.percolation(part, seed=0, progress=False)
+print(json.dumps({"wall": time.perf_counter() - t, "cpu": time.process_time() - c}), flush=True)
+"""
+
+
+def independent_halves(path: str, n: int) -> tuple[float, float]:
+    """Wall and CPU time of two unrelated processes, each analysing half of the configurations,
+    started together: what this machine gives any two-way split, without any coordination."""
+    import json
+    import subprocess
+    import sys
+
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-c", _CHILD, path, str(lo), str(hi)],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+        for lo, hi in ((0, n // 2), (n // 2, n))
+    ]
+    for p in procs:
+        assert p.stdout.readline().strip() == "ready"
+    t = time.perf_counter()
+    for p in procs:
+        p.stdin.write("go\n")
+        p.stdin.flush()
+    outs = [json.loads(p.stdout.readline()) for p in procs]
+    wall = time.perf_counter() - t
+    for p in procs:
+        p.wait()
+    return wall, sum(o["cpu"] for o in outs)
 
 
 def quiet_threads(timeout: float = 10.0) -> None:
@@ -176,6 +221,14 @@ def main() -> None:
         for _ in range(args.repeat):
             t, cpu, res = timed(run)
             record(("serial", ""), t, cpu, res)
+            wall, cpu = independent_halves(path, n)
+            if ("2 processes", "") not in best or wall < best[("2 processes", "")][0]:
+                best[("2 processes", "")] = (
+                    wall,
+                    cpu,
+                    None,
+                    "the machine's limit: 2 unrelated processes, half the frames each",
+                )
             quiet_threads()  # a process pool forks only from a single-threaded process
             t, cpu, res = timed(lambda: run(n_jobs=2))
             record(("n_jobs=2", ""), t, cpu, res, note="(path, frame id) descriptors")

@@ -26,6 +26,7 @@ go to Dask once, with ``client.scatter``, not inside the task graph.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
 import threading
@@ -541,7 +542,10 @@ def _map_outcomes(func, items, *, n_jobs, client, progress, desc, resolve) -> li
                 func, items, client, token, progress=progress, desc=desc, resolve=resolve
             )
         finally:
-            client.run(_release, token)
+            # close the workers' readers of this run; a failed cleanup (a closed client)
+            # must not hide the run's own error
+            with contextlib.suppress(Exception):
+                client.run(_release, token)
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
 
