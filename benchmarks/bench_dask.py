@@ -32,10 +32,12 @@ Usage: python benchmarks/bench_dask.py [--quick] [--repeat N]
 from __future__ import annotations
 
 import argparse
+import atexit
 import functools
 import os
 import pickle
 import resource
+import shutil
 import tempfile
 import time
 import warnings
@@ -180,7 +182,8 @@ def main() -> None:
 
     L = 20 if args.quick else 62
     n = args.configs
-    tmp = tempfile.mkdtemp(prefix="bench-dask-")
+    tmp = tempfile.mkdtemp(prefix="bench-dask-")  # removed at exit (the benchmark's own files)
+    atexit.register(shutil.rmtree, tmp, True)
     path = os.path.join(tmp, "rgg.cn")
     t0 = time.perf_counter()
     ds = cn.Dataset.from_snapshots(
