@@ -24,6 +24,9 @@ the rule and the error text are the same everywhere:
     ``None`` (a bar when on a terminal or in a notebook), ``True`` or ``False``.
 ``n_jobs``
     ``None`` or 1 (this process), an int > 1 (local processes), -1 (one per CPU).
+``n_threads``
+    Threads sharing the seeds of one configuration: ``None`` or 1 (one
+    thread), an int > 1, -1 (one per CPU). The numbers do not depend on it.
 ``client``
     ``None`` or a ``dask.distributed.Client``.
 
@@ -48,6 +51,7 @@ __all__ = [
     "check_count",
     "check_fraction",
     "check_n_jobs",
+    "check_n_threads",
     "check_progress",
     "check_r",
     "check_r_grid",
@@ -210,6 +214,22 @@ def check_n_jobs(n_jobs, who: str) -> int:
     if int(n_jobs) < 1:
         raise bad("n_jobs", who, "None, -1 or an int >= 1", n_jobs)
     return int(n_jobs)
+
+
+def check_n_threads(n_threads, who: str) -> int:
+    """Threads over the seeds of one configuration: ``None``/1 -> 1, ``-1`` -> one per CPU, else an int >= 1."""
+    import os
+
+    expected = "None, -1 or an int >= 1"
+    if n_threads is None:
+        return 1
+    if isinstance(n_threads, bool) or not isinstance(n_threads, numbers.Integral):
+        raise bad("n_threads", who, expected, n_threads, cls=TypeError)
+    if int(n_threads) == -1:
+        return os.cpu_count() or 1
+    if int(n_threads) < 1:
+        raise bad("n_threads", who, expected, n_threads)
+    return int(n_threads)
 
 
 def check_client(client, who: str):

@@ -205,7 +205,7 @@ def reach(indptr, dst, weight, sources, r):
     return queue[:n]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)  # seed blocks run on threads (graph/_sweep.map_blocks)
 def cluster_levels(
     indptr,
     dst,

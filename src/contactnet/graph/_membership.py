@@ -23,36 +23,59 @@ from __future__ import annotations
 import numpy as np
 
 from ._kernels import permuted_sums
-from ._sweep import level_graph, suffix
+from ._sweep import level_graph, run_ordered, suffix
 
 __all__ = ["force_sums"]
 
+#: Seeds per call of the kernel. The float sums of a block start from zero and the blocks'
+#: sums are added in block order, so the numbers depend on this constant but not on the
+#: number of threads that run the blocks.
+FORCE_BLOCK = 1024
+
 
 def force_sums(
-    built, r_grid: np.ndarray, seed_pos: np.ndarray, use: np.ndarray, fnp: np.ndarray
+    built,
+    r_grid: np.ndarray,
+    seed_pos: np.ndarray,
+    use: np.ndarray,
+    fnp: np.ndarray,
+    *,
+    n_threads: int = 1,
 ) -> dict:
     """See :meth:`LinearityNetwork.force_sums` (seeds as positions in ``contact_rows``)."""
     K = r_grid.size
     J, m = fnp.shape
     lg = level_graph(built, r_grid)
+    dst = np.ascontiguousarray(lg.dst, dtype=np.int64)
+    lev = np.ascontiguousarray(lg.level)
     mean_sum, pooled_fn = np.zeros((J, K)), np.zeros((J, K))
     n_cl, pooled_size = np.zeros((J, K), np.int64), np.zeros((J, K), np.int64)
     union_level = np.zeros((J, m), np.int32)
-    if seed_pos.size and m:
+
+    def block(start: int, union: np.ndarray) -> tuple:
+        part = (np.zeros((J, K)), np.zeros((J, K), np.int64), np.zeros((J, K)))
+        part += (np.zeros((J, K), np.int64),)
+        stop = start + FORCE_BLOCK
         permuted_sums(
-            lg.indptr,
-            np.ascontiguousarray(lg.dst, dtype=np.int64),
-            np.ascontiguousarray(lg.level),
-            int(K),
-            seed_pos,
-            use,
-            fnp,
-            mean_sum,
-            n_cl,
-            pooled_fn,
-            pooled_size,
-            union_level,
+            lg.indptr, dst, lev, int(K), seed_pos[start:stop], use[start:stop], fnp, *part, union
         )
+        return part
+
+    def fold(part: tuple) -> None:
+        for total, p in zip((mean_sum, n_cl, pooled_fn, pooled_size), part, strict=True):
+            total += p
+
+    if seed_pos.size and m:
+        starts = list(range(0, seed_pos.size, FORCE_BLOCK))
+        n = min(int(n_threads), len(starts))
+        if n <= 1:
+            for s in starts:
+                fold(block(s, union_level))
+        else:
+            unions = [np.zeros((J, m), np.int32) for _ in range(n)]
+            run_ordered(block, starts, unions, fold)
+            for u in unions:
+                np.maximum(union_level, u, out=union_level)
     u_fn, u_n = np.zeros((J, K)), np.zeros((J, K), np.int64)
     for j in range(J):
         u_fn[j] = suffix(union_level[j], K, fnp[j])[1:]

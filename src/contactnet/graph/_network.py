@@ -9,7 +9,9 @@ from .._args import (
     AXES,
     axis_index,
     bad,
+    check_client,
     check_fraction,
+    check_n_threads,
     check_r,
     check_r_grid,
     check_seed,
@@ -503,7 +505,7 @@ class LinearityNetwork:
 
     # ------------------------------------------------------ cluster statistics
     def force_sums(
-        self, r, seeds, forces, *, use=None
+        self, r, seeds, forces, *, use=None, n_threads: int | None = None
     ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """Cluster force sums of J force assignments on the same clusters (docs/definitions.md §8, §12).
 
@@ -523,6 +525,14 @@ class LinearityNetwork:
             order) under each of J assignments, force units.
         use : array_like of bool, shape (n_seeds, J), optional
             Which seeds count for each assignment (default: all).
+        n_threads : int, optional
+            Threads sharing the seeds (``None`` or 1: one; -1: one per CPU).
+            The seeds are summed in fixed blocks of
+            ``contactnet.graph._membership.FORCE_BLOCK`` (1024) whose sums
+            are added in block order, whatever runs them, so the result is
+            the same bit for bit for every value (with more seeds than one
+            block, it may differ in the last bits from one running sum over
+            all the seeds).
 
         Returns
         -------
@@ -539,11 +549,13 @@ class LinearityNetwork:
         component sharing of :meth:`sweep`, plus O(cluster size) per seed and
         assignment for the sums.
         """
-        r_grid = check_r_grid(r, "LinearityNetwork.force_sums", negative=self.keep_nonpositive)
+        who = "LinearityNetwork.force_sums"
+        r_grid = check_r_grid(r, who, negative=self.keep_nonpositive)
+        n_threads = check_n_threads(n_threads, who)
         fnp = np.ascontiguousarray(np.atleast_2d(np.asarray(forces, dtype=np.float64)))
         if fnp.shape[1] != self.contact_rows.size:
             raise ParameterError(
-                f"The 'forces' parameter of LinearityNetwork.force_sums must have one column per network "
+                f"The 'forces' parameter of {who} must have one column per network "
                 f"contact ({self.contact_rows.size}). Got shape {fnp.shape} instead."
             )
         pos = np.array(
@@ -555,7 +567,9 @@ class LinearityNetwork:
             if use is None
             else np.asarray(use, dtype=bool).reshape(pos.size, J)
         )
-        return force_sums(self._built, r_grid, pos, np.ascontiguousarray(use), fnp)
+        return force_sums(
+            self._built, r_grid, pos, np.ascontiguousarray(use), fnp, n_threads=n_threads
+        )
 
     def sweep(
         self,
@@ -568,6 +582,8 @@ class LinearityNetwork:
         per_seed: bool = True,
         axes=None,
         seed_block: int | None = None,
+        n_threads: int | None = None,
+        client=None,
     ) -> ClusterSweep | SweepSums:
         """The cluster of every seed at every linearity of ``r``, in one pass.
 
@@ -595,6 +611,19 @@ class LinearityNetwork:
             :meth:`accumulate` (``axes`` and ``seed_block`` apply then).
         axes, seed_block
             See :meth:`accumulate`; only with ``per_seed=False``.
+        n_threads : int, optional
+            Threads sharing the seeds: ``None`` or 1 (default) one, -1 one
+            per CPU. Blocks of seeds run on a thread pool (the compiled
+            kernel releases the GIL) and are put back in seed order, so
+            the result is the same bit for bit for every value
+            (docs/performance.md, "Seeds in parallel").
+        client : dask.distributed.Client, optional
+            Run the seeds as tasks on this Dask cluster instead: the
+            prepared graph is scattered to every worker once and each task
+            sweeps a contiguous chunk of seeds (``n_threads`` threads inside
+            each task). Same numbers again, bit for bit. With
+            ``per_seed=True`` the per-seed arrays come back to this
+            process; with ``per_seed=False`` only the sums do.
 
         Returns
         -------
@@ -615,7 +644,16 @@ class LinearityNetwork:
         who = "LinearityNetwork.sweep"
         if not per_seed:
             return self._accumulate(
-                r, seeds, seed_fraction, seed, share_giant, axes, seed_block, who
+                r,
+                seeds,
+                seed_fraction,
+                seed,
+                share_giant,
+                axes,
+                seed_block,
+                who,
+                n_threads,
+                client,
             )
         if axes is not None or seed_block is not None:
             raise ParameterError(
@@ -623,6 +661,8 @@ class LinearityNetwork:
                 "per_seed=False (use LinearityNetwork.accumulate)."
             )
         r_grid = self._check_r(r, who, grid=True)
+        n_threads = check_n_threads(n_threads, who)
+        client = check_client(client, who)
         return run_sweep(
             self.snapshot,
             self._built,
@@ -630,6 +670,8 @@ class LinearityNetwork:
             r_grid,
             self._seed_positions(seeds, seed_fraction, seed, who),
             share_giant=bool(share_giant),
+            n_threads=n_threads,
+            client=client,
         )
 
     def accumulate(
@@ -642,6 +684,8 @@ class LinearityNetwork:
         axes=None,
         share_giant: bool = True,
         seed_block: int | None = None,
+        n_threads: int | None = None,
+        client=None,
     ) -> SweepSums:
         """The per-r sums of :meth:`sweep` over the seeds' clusters, without per-seed arrays.
 
@@ -661,7 +705,23 @@ class LinearityNetwork:
             (periodic axes never span).
         seed_block : int, optional
             Seeds per block (default ``contactnet.graph._sweep.SEED_BLOCK``,
-            2048); the result does not depend on it.
+            2048, and smaller blocks, about a quarter of each thread's share
+            and at least 64, with ``n_threads > 1`` or a ``client``); the
+            result does not depend on it.
+        n_threads : int, optional
+            Threads sharing the seeds (``None`` or 1: one; -1: one per
+            CPU): the blocks run on a thread pool, each thread with its own
+            union levels (merged by maximum), and are folded into the sums
+            in block order in this thread, so the result is the same bit
+            for bit for every value; memory grows by about ``2 x n_threads``
+            blocks (docs/performance.md, "Seeds in parallel").
+        client : dask.distributed.Client, optional
+            Run the seeds as tasks on this Dask cluster (one huge
+            configuration): the prepared graph is scattered to every worker
+            once, each task sweeps a contiguous chunk of seeds (``n_threads``
+            threads inside it), and a chain of small tasks folds the chunks
+            in seed order; only the sums travel back. Same numbers, bit for
+            bit.
 
         Returns
         -------
@@ -685,12 +745,26 @@ class LinearityNetwork:
             axes,
             seed_block,
             "LinearityNetwork.accumulate",
+            n_threads,
+            client,
         )
 
     def _accumulate(
-        self, r, seeds, seed_fraction, seed, share_giant, axes, seed_block, who
+        self,
+        r,
+        seeds,
+        seed_fraction,
+        seed,
+        share_giant,
+        axes,
+        seed_block,
+        who,
+        n_threads=None,
+        client=None,
     ) -> SweepSums:
         r_grid = self._check_r(r, who, grid=True)
+        n_threads = check_n_threads(n_threads, who)
+        client = check_client(client, who)
         if seed_block is not None and (
             isinstance(seed_block, bool)
             or not isinstance(seed_block, int | np.integer)
@@ -710,6 +784,8 @@ class LinearityNetwork:
             sel,
             share_giant=bool(share_giant),
             block=None if seed_block is None else int(seed_block),
+            n_threads=n_threads,
+            client=client,
         )
 
     def clusters(

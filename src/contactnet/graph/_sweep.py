@@ -46,6 +46,12 @@ GIANT_CLIMB = True
 #: Seeds per call of the kernel when accumulating (``LinearityNetwork.accumulate``):
 #: the per-block arrays are about SEED_BLOCK x 12.5 KB at K = 101.
 SEED_BLOCK = 2048
+#: With threads (``n_threads > 1``) and no block size given, blocks of about a quarter of
+#: a thread's share of the seeds (so a slow block does not leave a thread idle for long),
+#: at most SEED_BLOCK and at least MIN_BLOCK: every block's kernel call allocates and
+#: clears O(vertices) scratch. The numbers never depend on the block size.
+BLOCKS_PER_THREAD = 4
+MIN_BLOCK = 64
 
 
 # --------------------------------------------------------------- the result
@@ -484,6 +490,11 @@ class UnionLevels:
         self.contact = np.zeros(n_contacts, np.int32)
         self.particle = np.zeros(n_particles, np.int32)
 
+    def merge(self, other: UnionLevels) -> None:
+        """Take the best level of ``other`` too (the union of two sets of seeds; order-free)."""
+        np.maximum(self.contact, other.contact, out=self.contact)
+        np.maximum(self.particle, other.particle, out=self.particle)
+
     def totals(self, fn: np.ndarray, n_levels: int):
         """``(union_contacts, union_fn, union_particles)`` per level 1 .. n_levels."""
         return (
@@ -668,16 +679,120 @@ def _union_result(sw: Sweep, union: UnionLevels) -> dict:
     }
 
 
+def default_block(n_seeds: int, n_workers: int, block: int | None) -> int:
+    """Seeds per :func:`seed_block` call: ``block`` when given, else ``SEED_BLOCK`` for one
+    worker and smaller blocks (``BLOCKS_PER_THREAD`` per worker) to share among several."""
+    if block is not None:
+        return max(1, int(block))
+    if n_workers <= 1:
+        return SEED_BLOCK
+    share = -(-n_seeds // (BLOCKS_PER_THREAD * n_workers))
+    return max(MIN_BLOCK, min(SEED_BLOCK, share))
+
+
+def run_ordered(work, items: list, states: list, consume) -> None:
+    """``consume(work(item, state))`` for each item, in item order, on ``len(states)`` threads.
+
+    Each thread works with a state of its own from ``states`` (never two
+    threads the same one: at most ``len(states)`` calls run at once), and
+    ``consume`` runs here, in this thread, one result at a time in item
+    order. At most ``2 * len(states)`` results are computed ahead of it.
+    """
+    import queue
+    from collections import deque
+    from concurrent.futures import ThreadPoolExecutor
+
+    free: queue.SimpleQueue = queue.SimpleQueue()
+    for st in states:
+        free.put(st)
+
+    def call(item):
+        st = free.get()
+        try:
+            return work(item, st)
+        finally:
+            free.put(st)
+
+    todo = iter(items)
+    n = len(states)
+    with ThreadPoolExecutor(n, thread_name_prefix="contactnet-seeds") as pool:
+        pending = deque(pool.submit(call, it) for _, it in zip(range(2 * n), todo, strict=False))
+        try:
+            while pending:
+                result = pending.popleft().result()
+                nxt = next(todo, None)
+                if nxt is not None:
+                    pending.append(pool.submit(call, nxt))
+                consume(result)
+        finally:
+            for f in pending:
+                f.cancel()
+
+
+def map_blocks(
+    sw: Sweep, seed_q: np.ndarray, block: int, n_threads: int, union: UnionLevels, consume
+) -> None:
+    """``consume(seed_block(...))`` for each block of ``block`` seeds of ``seed_q``, in block order.
+
+    With ``n_threads > 1`` the blocks run on a pool of that many threads
+    (:func:`~contactnet.graph._kernels.cluster_levels` releases the GIL;
+    :func:`run_ordered`): each thread updates its own :class:`UnionLevels`,
+    merged into ``union`` at the end (a maximum, so in any order), and
+    ``consume`` still sees the blocks one at a time in block order, in this
+    thread. A block's arrays do not depend on the other seeds, so the
+    results are those of the serial loop, bit for bit. Memory: up to
+    ``2 * n_threads`` blocks ahead, and a union per thread.
+    """
+    starts = list(range(0, seed_q.size, block))
+    n = min(int(n_threads), len(starts))
+    if n <= 1:
+        for s in starts:
+            consume(seed_block(sw, seed_q[s : s + block], union))
+        return
+    unions = [UnionLevels(union.contact.size, union.particle.size) for _ in range(n)]
+    run_ordered(lambda s, u: seed_block(sw, seed_q[s : s + block], u), starts, unions, consume)
+    for u in unions:
+        union.merge(u)
+
+
 def run_sweep(
-    snapshot, built, wallbits, r_grid: np.ndarray, seed_q: np.ndarray, *, share_giant: bool = True
+    snapshot,
+    built,
+    wallbits,
+    r_grid: np.ndarray,
+    seed_q: np.ndarray,
+    *,
+    share_giant: bool = True,
+    n_threads: int = 1,
+    client=None,
 ) -> ClusterSweep:
-    """All three steps for the seeds at positions ``seed_q`` and the ascending, unique ``r_grid``."""
+    """All three steps for the seeds at positions ``seed_q`` and the ascending, unique ``r_grid``.
+
+    One :func:`seed_block` call for all the seeds; with ``n_threads > 1`` or a
+    Dask ``client``, blocks on threads (:func:`map_blocks`) or tasks
+    (:mod:`~contactnet.graph._distributed`), concatenated in seed order.
+    """
     seed_q = np.asarray(seed_q, dtype=np.int64)
     sw = prepare(
         snapshot, built, wallbits, r_grid, share_giant=share_giant, any_seeds=seed_q.size > 0
     )
     union = UnionLevels(built.rows.size, snapshot.n_particles)
-    arrays = seed_block(sw, seed_q, union)
+    if client is not None:
+        from ._distributed import dask_blocks
+
+        parts = dask_blocks(client, sw, seed_q, union, n_threads=n_threads)
+    elif n_threads > 1:
+        parts = []
+        block = default_block(seed_q.size, n_threads, None)
+        map_blocks(sw, seed_q, block, n_threads, union, parts.append)
+    else:
+        parts = [seed_block(sw, seed_q, union)]
+    if len(parts) == 1:
+        arrays = parts[0]
+    elif parts:
+        arrays = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    else:  # no seeds: the empty arrays of the right shapes
+        arrays = seed_block(sw, seed_q, union)
     return ClusterSweep(
         r=r_grid, seed_rows=built.rows[seed_q], **arrays, **_union_result(sw, union)
     )
@@ -693,15 +808,24 @@ def run_accumulate(
     *,
     share_giant: bool = True,
     block: int | None = None,
+    n_threads: int = 1,
+    client=None,
 ) -> SweepSums:
-    """:func:`run_sweep` folded into per-r sums block by block (``block`` seeds, default ``SEED_BLOCK``)."""
+    """:func:`run_sweep` folded into per-r sums block by block (``block`` seeds, default
+    :func:`default_block`), on ``n_threads`` threads (:func:`map_blocks`) or, with a Dask
+    ``client``, as tasks (:func:`~contactnet.graph._distributed.dask_accumulate`); the blocks
+    are folded in block order whatever runs them, so the numbers are the same bit for bit."""
     seed_q = np.asarray(seed_q, dtype=np.int64)
-    block = SEED_BLOCK if block is None else max(1, int(block))
     sw = prepare(
         snapshot, built, wallbits, r_grid, share_giant=share_giant, any_seeds=seed_q.size > 0
     )
     union = UnionLevels(built.rows.size, snapshot.n_particles)
     acc = SumsAccumulator(r_grid.size, axes)
-    for start in range(0, seed_q.size, block):
-        acc.add(seed_block(sw, seed_q[start : start + block], union))
+    if client is not None:
+        from ._distributed import dask_accumulate
+
+        dask_accumulate(client, sw, seed_q, acc, union, block=block, n_threads=n_threads)
+    else:
+        block = default_block(seed_q.size, n_threads, block)
+        map_blocks(sw, seed_q, block, n_threads, union, acc.add)
     return acc.result(r_grid, built.rows[seed_q], **_union_result(sw, union))
