@@ -187,7 +187,7 @@ def smoothed_maximum(r, y, *, window: int = 5) -> tuple[float, np.ndarray]:
 
 
 def _mean_force_frame(
-    index, snap, *, r, seeds, seed_fraction, seed, axis, average, null, null_seed
+    index, snap, *, r, seeds, seed_fraction, seed, axis, average, null, null_seed, n_threads=1
 ) -> dict | Skip:
     """One frame: the percolation sums of both sweeps, ``<fn>`` sums, and the null sums of ``null`` shuffles."""
     from ._null import network_permutation
@@ -202,6 +202,7 @@ def _mean_force_frame(
         seed=seed,
         axis=axis,
         strong=True,
+        n_threads=n_threads,
     )  # accumulated sums; the strong curve is always drawn
     if isinstance(got, Skip):
         return got
@@ -227,13 +228,15 @@ def _mean_force_frame(
     else:
         main_pos, main_use = pos, np.ones((pos.size, J), bool)
     spos = np.flatnonzero(strong_mask.any(axis=0))
-    sums_strong = net.force_sums(r, net.contact_rows[spos], fnp, use=strong_mask[:, spos].T)[
-        average
-    ]
+    sums_strong = net.force_sums(
+        r, net.contact_rows[spos], fnp, use=strong_mask[:, spos].T, n_threads=n_threads
+    )[average]
     if main_use is None:
         out["null"] = out["null_strong"] = sums_strong
     else:
-        out["null"] = net.force_sums(r, net.contact_rows[main_pos], fnp, use=main_use)[average]
+        out["null"] = net.force_sums(
+            r, net.contact_rows[main_pos], fnp, use=main_use, n_threads=n_threads
+        )[average]
         out["null_strong"] = sums_strong
     return out
 
@@ -546,6 +549,7 @@ def mean_force(
     progress=None,
     n_jobs=None,
     client=None,
+    n_threads=None,
 ) -> MeanForce:
     """Mean cluster force F̄n(r), its force-shuffled null band, and r_c from its peak.
 
@@ -579,9 +583,12 @@ def mean_force(
     seeds : str or array_like
         Seeds of the main curve (``LinearityNetwork.seed_rows`` options);
         the strong-seed curve is always computed too.
-    seed_fraction, seed, axis, progress, n_jobs, client
+    seed_fraction, seed, axis, progress, n_jobs, client, n_threads
         As in :func:`percolation` (configuration ``k`` draws its seeds from
-        ``numpy.random.SeedSequence([seed, k])``).
+        ``numpy.random.SeedSequence([seed, k])``; ``n_threads`` threads share
+        the seeds of each configuration, in the sweeps and in the null's
+        :meth:`LinearityNetwork.force_sums`, with the same numbers bit for
+        bit; with one configuration, ``n_jobs`` means threads).
     average : {"cluster", "pooled", "union"}
         Which mean cluster force (above).
     null : int
@@ -629,6 +636,9 @@ def mean_force(
     n_boot = check_count(n_boot, who, "n_boot")
     if not (isinstance(extent, int | float) and 0 < extent < 1):
         raise bad("extent", who, "a number in (0, 1)", extent)
+    from ._percolation import workers
+
+    n_jobs, n_threads = workers(data, n_jobs, n_threads, who)
     func = functools.partial(
         _mean_force_frame,
         r=rs,
@@ -639,6 +649,7 @@ def mean_force(
         average=average,
         null=int(null),
         null_seed=int(null_seed),
+        n_threads=n_threads,
     )
     reduce = functools.partial(
         _mean_force_result,

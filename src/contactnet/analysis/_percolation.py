@@ -8,7 +8,17 @@ import warnings
 import numpy as np
 import pandas as pd
 
-from .._args import AXES, axis_index, bad, check_fraction, check_r_grid, check_seed, check_seeds
+from .._args import (
+    AXES,
+    axis_index,
+    bad,
+    check_fraction,
+    check_n_jobs,
+    check_n_threads,
+    check_r_grid,
+    check_seed,
+    check_seeds,
+)
 from ..errors import NoWallsWarning
 from ..graph import LinearityNetwork
 from ._ensemble import Skip, run_ensemble, skip
@@ -65,17 +75,44 @@ def wants_strong(seeds, strong) -> bool:
     return bool(strong) if strong is not None else is_strong
 
 
-def config_sweeps(index: int, snap, net, *, r, seeds, seed_fraction, seed, axis, strong=None):
-    """The accumulated sweeps (:meth:`LinearityNetwork.accumulate`) of configuration ``index``: the seeds
-    asked for (drawn from ``SeedSequence([seed, index])``) and, when :func:`wants_strong`, the strong seeds
-    (the same sums when ``seeds="strong"``); the second is None without forces or when not wanted."""
+def workers(data, n_jobs, n_threads, who: str) -> tuple[int, int]:
+    """``(n_jobs, n_threads)`` of an ensemble analysis: processes over configurations and
+    threads over the seeds inside each one.
+
+    ``n_threads`` given: both as given. Not given (None) and ``data`` one
+    configuration (a Snapshot, a callable, or a collection of length 1):
+    the ``n_jobs`` workers become threads inside it (processes over one
+    configuration would leave all but one idle). Otherwise one thread.
+    """
+    from ..tables import Snapshot
+
+    n_jobs = check_n_jobs(n_jobs, who)
+    if n_threads is not None:
+        return n_jobs, check_n_threads(n_threads, who)
+    single = isinstance(data, Snapshot) or (callable(data) and not hasattr(data, "__iter__"))
+    if not single and hasattr(data, "__len__") and not isinstance(data, str | bytes):
+        single = len(data) == 1
+    return (1, n_jobs) if single else (n_jobs, 1)
+
+
+def config_sweeps(
+    index: int, snap, net, *, r, seeds, seed_fraction, seed, axis, strong=None, n_threads=1
+):
+    """The accumulated sweeps (:meth:`LinearityNetwork.accumulate`, ``n_threads`` threads) of configuration
+    ``index``: the seeds asked for (drawn from ``SeedSequence([seed, index])``) and, when :func:`wants_strong`,
+    the strong seeds (the same sums when ``seeds="strong"``); the second is None without forces or when not
+    wanted."""
     rs = np.random.default_rng(np.random.SeedSequence([int(seed), int(index)]))
     _, axes = _span_axes(snap, net, axis)
-    sums = net.accumulate(r, seeds, seed_fraction=seed_fraction, seed=rs, axes=axes)
+    sums = net.accumulate(
+        r, seeds, seed_fraction=seed_fraction, seed=rs, axes=axes, n_threads=n_threads
+    )
     strong_sums = None
     if snap.has_forces and wants_strong(seeds, strong):
         is_strong = isinstance(seeds, str) and seeds == "strong"
-        strong_sums = sums if is_strong else net.accumulate(r, "strong", axes=axes)
+        strong_sums = (
+            sums if is_strong else net.accumulate(r, "strong", axes=axes, n_threads=n_threads)
+        )
     return sums, strong_sums
 
 
@@ -107,7 +144,7 @@ def config_stats(snap, net, sums, strong, *, r, axis) -> dict:
     return out
 
 
-def config_frame(index: int, snap, *, r, seeds, seed_fraction, seed, axis, strong):
+def config_frame(index: int, snap, *, r, seeds, seed_fraction, seed, axis, strong, n_threads=1):
     """``(network, sums of the seeds asked for, percolation's stats)`` of one configuration.
 
     An empty frame (no network contacts) is skipped: a :class:`Skip` instead.
@@ -127,6 +164,7 @@ def config_frame(index: int, snap, *, r, seeds, seed_fraction, seed, axis, stron
         seed=seed,
         axis=axis,
         strong=strong,
+        n_threads=n_threads,
     )
     return net, sums, config_stats(snap, net, sums, strong_sums, r=r, axis=axis)
 
@@ -342,6 +380,7 @@ def percolation(
     progress=None,
     n_jobs: int | None = None,
     client=None,
+    n_threads: int | None = None,
 ) -> PercolationResult:
     """Linearity percolation probability and cluster statistics (docs/definitions.md §6, §7).
 
@@ -375,9 +414,20 @@ def percolation(
     progress : bool or None
         Progress bar over configurations.
     n_jobs : int, optional
-        Local worker processes (see :func:`map_configs`).
+        Local worker processes over the configurations (see
+        :func:`map_configs`); with a single configuration (a Snapshot, or
+        data of length 1) and no ``n_threads``, threads over its seeds
+        instead.
     client : dask.distributed.Client, optional
-        Run on a Dask cluster.
+        Run the configurations on a Dask cluster (for the seeds of one huge
+        configuration on Dask, :meth:`LinearityNetwork.accumulate` takes a
+        ``client``).
+    n_threads : int, optional
+        Threads over the seeds inside each configuration (``None``: 1, or
+        ``n_jobs`` for a single configuration; -1: one per CPU). Use
+        ``n_jobs x n_threads`` at most the cores. The numbers do not depend
+        on it, bit for bit (:meth:`LinearityNetwork.accumulate`;
+        docs/performance.md, "Seeds in parallel").
 
     Returns
     -------
@@ -426,6 +476,7 @@ def percolation(
         axis_index(axis, 3, who)  # early; each configuration checks it against its own dimension
     if strong is not None and not isinstance(strong, bool | np.bool_):
         raise bad("strong", who, "True, False or None", strong, cls=TypeError)
+    n_jobs, n_threads = workers(data, n_jobs, n_threads, who)
     func = functools.partial(
         _one_config,
         r=r,
@@ -434,6 +485,7 @@ def percolation(
         seed=seed,
         axis=axis,
         strong=strong,
+        n_threads=n_threads,
     )
     # frames without network contacts are left out (one SkippedFramesWarning); frames without walls
     # stay in (r* = -inf there, one NoWallsWarning)
