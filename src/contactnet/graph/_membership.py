@@ -53,13 +53,24 @@ def force_sums(
     union_level = np.zeros((J, m), np.int32)
 
     def block(start: int, union: np.ndarray) -> tuple:
-        part = (np.zeros((J, K)), np.zeros((J, K), np.int64), np.zeros((J, K)))
-        part += (np.zeros((J, K), np.int64),)
+        p_mean, p_fn = np.zeros((J, K)), np.zeros((J, K))
+        p_n, p_size = np.zeros((J, K), np.int64), np.zeros((J, K), np.int64)
         stop = start + FORCE_BLOCK
         permuted_sums(
-            lg.indptr, dst, lev, int(K), seed_pos[start:stop], use[start:stop], fnp, *part, union
+            lg.indptr,
+            dst,
+            lev,
+            int(K),
+            seed_pos[start:stop],
+            use[start:stop],
+            fnp,
+            p_mean,
+            p_n,
+            p_fn,
+            p_size,
+            union,
         )
-        return part
+        return p_mean, p_n, p_fn, p_size
 
     def fold(part: tuple) -> None:
         for total, p in zip((mean_sum, n_cl, pooled_fn, pooled_size), part, strict=True):
