@@ -16,6 +16,11 @@ seeds, in this process:
   processes (cluster start-up not timed, the Sweep's scatter timed);
 * ``percolation``: ``percolation(snap)`` with its defaults and
   ``n_threads=1`` / ``2`` (graph build, r*, the sweep);
+* ``spin``: before each repeat, the speed-up two threads of a compute-only
+  numba loop get over one, i.e. the parallelism the shared machine gives
+  right now (2.0 on two idle cores): the ceiling of every speed-up;
+* ``CPU vs 1 thread``: the CPU time (all threads) over the serial run's,
+  the work a variant adds whatever the load;
 * ``kernel share``: the fraction of the serial ``accumulate`` time spent
   inside ``cluster_levels`` (the part prange can run in parallel; threads
   also overlap the NumPy work between kernel calls and the fold).
@@ -68,6 +73,32 @@ def same_frames(a, b) -> bool:
     except AssertionError:
         return False
     return True
+
+
+def spin_ratio(n: int = 100_000_000) -> float:
+    """The parallelism the machine gives this process right now: the speed-up of two threads
+    running a compute-only, GIL-free numba loop over one thread running both (2.0 on two idle
+    cores; about 1.0 when other jobs take the second core). The ceiling of every variant."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    import numba as nb
+
+    @nb.njit(nogil=True, cache=False)
+    def spin(m):
+        s = 0.0
+        for i in range(m):
+            s += np.sqrt(i * 1.0)
+        return s
+
+    spin(10)
+    t = time.perf_counter()
+    spin(n)
+    spin(n)
+    serial = time.perf_counter() - t
+    t = time.perf_counter()
+    with ThreadPoolExecutor(2) as ex:
+        list(ex.map(spin, [n, n]))
+    return serial / (time.perf_counter() - t)
 
 
 def timed(f):
@@ -245,7 +276,7 @@ def dask_client(processes: bool):
             yield client
 
 
-def one_size(n: int, repeat: int, use_dask: bool) -> dict:
+def one_size(n: int, repeat: int, use_dask: bool, quiet: float, max_wait: float) -> dict:
     import numba as nb
 
     from contactnet import LinearityNetwork, percolation
@@ -267,47 +298,63 @@ def one_size(n: int, repeat: int, use_dask: bool) -> dict:
     base, _, _ = timed(lambda: net.accumulate(R, seeds))
     out["kernel_share"] = kernel_share(net, seeds)
 
-    variants = {
-        "accumulate 1 thread": lambda: net.accumulate(R, seeds),
-        "accumulate 2 threads": lambda: net.accumulate(R, seeds, n_threads=2),
-    }
+    variants = {"accumulate 2 threads": lambda: net.accumulate(R, seeds, n_threads=2)}
 
     def prange_acc():
         with patched(_sweep, "run_kernel", prange_run):
             return net.accumulate(R, seeds)
 
     variants["accumulate prange (2)"] = prange_acc
-    rows: dict = {k: {"wall": [], "cpu": [], "identical": True} for k in variants}
-    clients = {}
     stack = contextlib.ExitStack()
     if use_dask:
         for procs in (False, True):
             key = f"accumulate Dask 2 workers ({'processes' if procs else 'in-process'})"
-            clients[key] = stack.enter_context(dask_client(procs))
-            c = clients[key]
+            c = stack.enter_context(dask_client(procs))
             variants[key] = lambda c=c: net.accumulate(R, seeds, client=c)
-            rows[key] = {"wall": [], "cpu": [], "identical": True}
             net.accumulate(R, seeds[:50], client=c)  # workers load the kernels
+    pbase = percolation(snap, progress=False)
+    jobs = [
+        (name, lambda: net.accumulate(R, seeds), f, lambda v: identical(v, base))
+        for name, f in variants.items()
+    ]
+    jobs.append(
+        (
+            "percolation() 2 threads",
+            lambda: percolation(snap, progress=False),
+            lambda: percolation(snap, progress=False, n_threads=2),
+            lambda v: same_frames(v, pbase),
+        )
+    )
+    out["pairs"] = {name: [] for name, *_ in jobs}
     with stack:
         for _ in range(repeat):
-            for name, f in variants.items():
-                val, wall, cpu = timed(f)
-                rows[name]["wall"].append(wall)
-                rows[name]["cpu"].append(cpu)
-                rows[name]["identical"] &= identical(val, base)
-    pbase = percolation(snap, progress=False)
-    perc = {"percolation() 1 thread": {}, "percolation() 2 threads": {"n_threads": 2}}
-    for name in perc:
-        rows[name] = {"wall": [], "cpu": [], "identical": True}
-    for _ in range(repeat):
-        for name, kw in perc.items():
-            val, wall, cpu = timed(lambda kw=kw: percolation(snap, progress=False, **kw))
-            rows[name]["wall"].append(wall)
-            rows[name]["cpu"].append(cpu)
-            rows[name]["identical"] &= same_frames(val, pbase)
-    out["rows"] = rows
+            for name, f_base, f_var, check in jobs:
+                s0 = wait_quiet(quiet, max_wait)
+                _, b_wall, b_cpu = timed(f_base)
+                val, v_wall, v_cpu = timed(f_var)
+                s1 = spin_ratio()
+                out["pairs"][name].append(
+                    {
+                        "base_wall": b_wall,
+                        "base_cpu": b_cpu,
+                        "wall": v_wall,
+                        "cpu": v_cpu,
+                        "spin": (s0, s1),
+                        "identical": bool(check(val)),
+                    }
+                )
     out["load"] = os.getloadavg()
     return out
+
+
+def wait_quiet(threshold: float, max_wait: float) -> float:
+    """:func:`spin_ratio`, waiting (up to ``max_wait`` s) until it reaches ``threshold``."""
+    t0 = time.perf_counter()
+    while True:
+        s = spin_ratio()
+        if s >= threshold or time.perf_counter() - t0 >= max_wait:
+            return s
+        time.sleep(10)
 
 
 def report(results: list[dict]) -> None:
@@ -318,31 +365,31 @@ def report(results: list[dict]) -> None:
         f"load average at the end {os.getloadavg()[0]:.1f}"
     )
     print(
-        "| points | contacts | seeds | variant | best wall s | CPU s (this process, all threads) | vs 1 thread | identical |"
+        "Each row: the pair (serial baseline, then the variant, back to back) run with the most spare "
+        "parallelism (the lower spin ratio before / after it); CPU is this process's, all threads."
     )
-    print("|---:|---:|---:|---|---:|---:|---:|---|")
+    print(
+        "| points | seeds | variant | serial wall s | variant wall s | speed-up | CPU vs serial "
+        "| spin before / after | identical | speed-ups of every pair |"
+    )
+    print("|---:|---:|---|---:|---:|---:|---:|---|---|---|")
     for res in results:
-        rows = res["rows"]
-        for name, row in rows.items():
-            family = (
-                "percolation() 1 thread"
-                if name.startswith("percolation")
-                else "accumulate 1 thread"
+        for name, pairs in res["pairs"].items():
+            best = max(pairs, key=lambda p: min(p["spin"]))
+            every = ", ".join(
+                f"{p['base_wall'] / p['wall']:.2f} ({min(p['spin']):.1f})" for p in pairs
             )
-            best = min(row["wall"])
-            base = min(rows[family]["wall"])
-            cpu = row["cpu"][int(np.argmin(row["wall"]))]
             print(
-                f"| {res['n']:,} | {res['contacts']:,} | {res['seeds']:,} | {name} | {best:.2f} "
-                f"| {cpu:.2f} | {base / best:.2f}x | {'yes' if row['identical'] else 'NO'} |"
+                f"| {res['n']:,} | {res['seeds']:,} | {name} | {best['base_wall']:.2f} "
+                f"| {best['wall']:.2f} | {best['base_wall'] / best['wall']:.2f}x "
+                f"| {best['cpu'] / best['base_cpu']:.2f} "
+                f"| {best['spin'][0]:.2f} / {best['spin'][1]:.2f} "
+                f"| {'yes' if all(p['identical'] for p in pairs) else 'NO'} | {every} |"
             )
     for res in results:
         print(
-            f"{res['n']:,} points: {100 * res['kernel_share']:.0f} % of the serial accumulate's wall time "
-            f"is inside cluster_levels; wall times of every repeat: "
-            + "; ".join(
-                f"{k}: {', '.join(f'{w:.2f}' for w in r['wall'])}" for k, r in res["rows"].items()
-            )
+            f"{res['n']:,} points, {res['contacts']:,} contacts: {100 * res['kernel_share']:.0f} % of the "
+            "serial accumulate's wall time is inside cluster_levels"
         )
 
 
@@ -351,11 +398,19 @@ def main() -> None:
     ap.add_argument("--sizes", type=int, nargs="*", default=[12_500, 50_000])
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--no-dask", action="store_true")
+    ap.add_argument(
+        "--quiet",
+        type=float,
+        default=1.7,
+        help="before each pair, wait until two threads of a compute-only loop run this many "
+        "times as fast as one (the machine is shared) ...",
+    )
+    ap.add_argument("--max-wait", type=float, default=120.0, help="... for at most this many s")
     ap.add_argument("--json", help="also write the measurements here")
     args = ap.parse_args()
     results = []
     for n in args.sizes:
-        results.append(one_size(n, args.repeat, not args.no_dask))
+        results.append(one_size(n, args.repeat, not args.no_dask, args.quiet, args.max_wait))
         print(f"  done {n} points", file=sys.stderr, flush=True)
     if args.json:
         with open(args.json, "w") as fh:

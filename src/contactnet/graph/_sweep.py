@@ -23,6 +23,13 @@ the per-r sums of a :class:`SweepSums` (:class:`SumsAccumulator`), so it needs
 O(edges + contacts + particles + SEED_BLOCK x K) whatever the number of seeds.
 The fold adds the seeds in order (a running sum down the seed axis), so the
 sums equal those of :meth:`ClusterSweep.sums` on the whole sweep, bit for bit.
+
+Parallel seeds: a block's per-seed arrays do not depend on the other seeds,
+and the union levels are maxima. So :func:`map_blocks` runs the blocks on a
+thread pool (``n_threads``; the kernel releases the GIL), each thread with
+its own :class:`UnionLevels`, and hands the blocks to the fold in block
+order; :mod:`~contactnet.graph._distributed` does the same with Dask tasks.
+Either way the numbers are the serial ones, bit for bit.
 """
 
 from __future__ import annotations
