@@ -5,33 +5,37 @@ degree 6, exponential fn) of 12,500 and 50,000 points, 101 r, 10 % random
 seeds, in this process:
 
 * ``accumulate``: ``net.accumulate`` of the random seeds with
-  ``n_threads=1`` (the baseline) and ``n_threads=2`` (seed blocks on a
+  ``n_threads=1`` (the baseline) against ``n_threads=2`` (seed blocks on a
   Python thread pool, the kernel releasing the GIL);
 * ``prange``: the alternative, one kernel call per block of 2048 seeds
   whose seeds are cut into 8 chunks run by ``numba.prange`` (a parallel
   wrapper around the same compiled ``cluster_levels``; everything else
   serial), 2 numba threads;
-* ``dask-thr`` / ``dask-proc``: ``net.accumulate(..., client=)`` on a
+* ``Dask``: ``net.accumulate(..., client=)`` on a
   2-worker LocalCluster of one thread each, in-process workers or worker
   processes (cluster start-up not timed, the Sweep's scatter timed);
-* ``percolation``: ``percolation(snap)`` with its defaults and
-  ``n_threads=1`` / ``2`` (graph build, r*, the sweep);
-* ``spin``: before each repeat, the speed-up two threads of a compute-only
+* ``percolation``: ``percolation(snap)`` with its defaults, ``n_threads=1``
+  against ``2`` (network build, r*, the sweep);
+* ``spin``: before and after each pair, the speed-up two threads of a compute-only
   numba loop get over one, i.e. the parallelism the shared machine gives
   right now (2.0 on two idle cores): the ceiling of every speed-up;
-* ``CPU vs 1 thread``: the CPU time (all threads) over the serial run's,
+* ``CPU vs serial``: the CPU time (all threads) over the serial run's,
   the work a variant adds whatever the load;
 * ``kernel share``: the fraction of the serial ``accumulate`` time spent
   inside ``cluster_levels`` (the part prange can run in parallel; threads
   also overlap the NumPy work between kernel calls and the fold).
 
-Each variant runs ``--repeat`` times, interleaved with the baseline, and
-the table gives the best wall time and its ratio to the best baseline of
-the same run. Every parallel result is checked to be bit-identical to the
-serial one (``identical`` column). The machine is shared: compare within one
-run. Usage::
+Each variant runs ``--repeat`` times as a pair with its serial baseline
+(``n_threads=1``), back to back; before each pair the script waits (up to
+``--max-wait`` s) until the spin ratio reaches ``--quiet``, and the table
+shows, per variant, the pair with the most spare parallelism (the lower of
+the spin ratios before and after it) and the speed-ups of every pair. Every
+parallel result is checked to be bit-identical to the serial one
+(``identical`` column). The machine is shared: compare within one pair.
 
-    python benchmarks/bench_threads.py [--sizes 12500 50000] [--repeat 2] [--no-dask] [--json out.json]
+Usage::
+
+    python benchmarks/bench_threads.py [--sizes 12500 50000] [--repeat 2] [--max-wait 60] [--no-dask] [--json out.json]
 """
 
 from __future__ import annotations
