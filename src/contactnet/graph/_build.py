@@ -8,6 +8,7 @@ Vertex map (docs/definitions.md §1): the network keeps the contacts ``rows`` of
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -93,7 +94,9 @@ def build_arrays(snapshot, rows: np.ndarray, *, keep_nonpositive: bool = False) 
     out_ptr = np.zeros(n_part + 1, np.int64)
     np.cumsum(np.bincount(tail, minlength=n_part), out=out_ptr[1:])
 
-    cnt = out_ptr[head + 1] - out_ptr[head]  # candidates of each vertex: all out-contacts of its head
+    cnt = (
+        out_ptr[head + 1] - out_ptr[head]
+    )  # candidates of each vertex: all out-contacts of its head
     # In chunks of about BUILD_CHUNK candidates, so that the temporaries (a few
     # int64 and (candidates, dim) float arrays) stay bounded on million-contact
     # frames; each chunk's edges are those of the whole, in the same order.
@@ -101,7 +104,7 @@ def build_arrays(snapshot, rows: np.ndarray, *, keep_nonpositive: bool = False) 
     cuts = np.searchsorted(ends, np.arange(BUILD_CHUNK, int(ends[-1]) if nv else 0, BUILD_CHUNK))
     bounds = np.unique(np.concatenate([[0], cuts + 1, [nv]])) if nv else np.array([0])
     parts = []
-    for v0, v1 in zip(bounds[:-1], bounds[1:], strict=True):
+    for v0, v1 in itertools.pairwise(bounds.tolist()):
         c = cnt[v0:v1]
         total = int(c.sum())
         src = np.repeat(np.arange(v0, v1, dtype=np.int64), c)
