@@ -139,7 +139,8 @@ def prange_kernel(n_chunks: int):
         wallbits,
         n_axes,
         fz,
-        glevel,
+        hubg,
+        hubid,
         rc,
         pr,
         use_giant,
@@ -153,6 +154,7 @@ def prange_kernel(n_chunks: int):
         o_hit,
         o_hitv,
         o_hitpos,
+        o_hub,
         cmax2,
         pmax2,
         bounds,
@@ -173,7 +175,8 @@ def prange_kernel(n_chunks: int):
                 wallbits,
                 n_axes,
                 fz,
-                glevel,
+                hubg,
+                hubid,
                 rc,
                 pr,
                 use_giant,
@@ -187,6 +190,7 @@ def prange_kernel(n_chunks: int):
                 o_hit[a:b],
                 o_hitv[a:b],
                 o_hitpos[a:b],
+                o_hub[a:b],
                 cmax2[c],
                 pmax2[c],
             )
@@ -204,6 +208,7 @@ def prange_kernel(n_chunks: int):
             np.zeros(S, np.int32),
             np.zeros(S, np.int64),
             np.zeros((S, dim)),
+            np.zeros(S, np.int64),
         )
         if S:
             sh, bg = sw.shared, sw.built
@@ -222,7 +227,8 @@ def prange_kernel(n_chunks: int):
                 sw.wallbits,
                 dim,
                 sh.fz,
-                sh.glevel,
+                sh.hubg,
+                sh.hubid,
                 sh.rc,
                 sh.pr,
                 sh.used,

@@ -277,3 +277,25 @@ def test_hub_searches_above_the_giant_equal_full_searches(monkeypatch, periodic)
         assert np.array_equal(sh.hubg, np.max(comp, axis=0))
         n_truncated += sum(comp[0][z] > 0 for z in sh.roots[1:])
     assert n_truncated > 0
+
+
+def test_hub_searches_on_threads_equal_serial(monkeypatch):
+    low_hub_bars(monkeypatch)
+    monkeypatch.setattr(sweep_mod, "GIANT_MIN_FRACTION", 0.3)
+    monkeypatch.setattr(sweep_mod, "HUB_MIN_VERTICES", 2)
+    n_hubs = []
+    for periodic in (False, [True, False]):
+        snap = rgg_snapshot(1000, periodic=periodic, seed=41)
+        net = LinearityNetwork(snap)
+        r = np.linspace(0, 1, 41)
+        a, b = (
+            sweep_mod.prepare(
+                snap, net._built, net._wallbits, r, share_giant=True, any_seeds=True, n_threads=t
+            ).shared
+            for t in (1, 3)
+        )
+        n_hubs.append(a.roots.size)
+        for name in ("roots", "fz", "hubg", "hubid", "rc", "pr", "upz", "ppos"):
+            x, y = getattr(a, name), getattr(b, name)
+            assert (x is None and y is None) or np.array_equal(x, y), name
+    assert min(n_hubs) > 2, n_hubs  # the threaded path ran

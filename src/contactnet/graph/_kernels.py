@@ -92,7 +92,7 @@ def widest(indptr, dst, weight, sources):
     return b, parent
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def bucket_maximin(indptr, dst, level, n_levels, sources, floor):
     """Integer bottleneck levels from ``sources`` with a bucket queue (O(E + K)).
 
@@ -138,7 +138,7 @@ def bucket_maximin(indptr, dst, level, n_levels, sources, floor):
     return b
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def bucket_maximin_unwrap(indptr, dst, level, n_levels, source, head, disp, pos, floor):
     """:func:`bucket_maximin` from one ``source`` (above ``floor``), plus the head
     position of each reached vertex unwrapped along the widest-path tree

@@ -572,7 +572,14 @@ def no_shared_reach(nv: int, m: int, n_part: int, n_levels: int) -> SharedReach:
 
 
 def shared_reach(
-    built, lg: LevelGraph, roots: np.ndarray, pos: np.ndarray, unwrap: bool, n_part: int
+    built,
+    lg: LevelGraph,
+    roots: np.ndarray,
+    pos: np.ndarray,
+    unwrap: bool,
+    n_part: int,
+    *,
+    n_threads: int = 1,
 ) -> SharedReach:
     """The searches from each hub root ``z`` and ``rev(z)`` that the seeds entering its component share.
 
@@ -580,7 +587,9 @@ def shared_reach(
     ``a`` is in the giant's component up to a level ``g`` (0 if never);
     there the two components are one and reach the same vertices, so ``a``
     is searched only above ``g`` (a few thousand vertices instead of most of
-    the graph) and takes the giant's levels, capped at ``g``, below.
+    the graph) and takes the giant's levels, capped at ``g``, below. With
+    ``n_threads > 1`` the other roots' searches run on that many threads (the
+    kernels release the GIL); the arrays are the same.
     """
     indptr, dst, lev, K = lg
     nv = lg.n_vertices
@@ -594,27 +603,48 @@ def shared_reach(
     upz = np.zeros((M, nv, pos.shape[1])) if unwrap else None
     ppos = np.repeat(pos[None], M, axis=0) if unwrap else None
     rev = np.arange(nv) ^ 1
-    giant_comp = hubg  # replaced by the giant's component levels after the first root
-    for m, z in enumerate(roots):
+    giant_comp = hubg  # the giant's component levels, once its root is searched
+
+    def search(m: int):
+        z = int(roots[m])
         g = int(giant_comp[z]) if m else 0
+        up = None
         if unwrap:
-            f, up = bucket_maximin_unwrap(
-                indptr, dst, lev, K, int(z), built.head, built.disp, pos, g
-            )
+            f, up = bucket_maximin_unwrap(indptr, dst, lev, K, z, built.head, built.disp, pos, g)
+        else:
+            f = bucket_maximin(indptr, dst, lev, K, np.array([z], np.int64), g)
+        fr = bucket_maximin(indptr, dst, lev, K, np.array([z ^ 1], np.int64), g)
+        return g, f, up, fr
+
+    def searches():
+        # The giant first (the others need its component levels), then the
+        # others, at most n_threads at a time so that their O(vertices)
+        # results do not pile up.
+        nonlocal giant_comp
+        giant = search(0)
+        giant_comp = np.minimum(giant[1], giant[3][rev])
+        yield giant
+        rest = range(1, M)
+        if n_threads > 1 and M > 2:
+            from concurrent.futures import ThreadPoolExecutor
+
+            with ThreadPoolExecutor(min(n_threads, M - 1)) as pool:
+                for i in range(0, len(rest), n_threads):
+                    yield from pool.map(search, rest[i : i + n_threads])
+        else:
+            yield from map(search, rest)
+
+    for m, (z, (g, f, up, fr)) in enumerate(zip(roots, searches(), strict=True)):
+        if unwrap:
             if g:
                 # Below g the reach is the giant's, in the giant's frame shifted onto z's.
                 shift = up[z] - upz[0, z]  # type: ignore[index]
                 up = np.where((f > 0)[:, None], up, upz[0] + shift)  # type: ignore[index]
             upz[m] = up  # type: ignore[index]
-        else:
-            f = bucket_maximin(indptr, dst, lev, K, np.array([z], np.int64), g)
-        fr = bucket_maximin(indptr, dst, lev, K, np.array([z ^ 1], np.int64), g)
         in_comp = np.minimum(f, fr[rev])  # > g, or 0
         if g:
             f = np.maximum(f, np.minimum(fz[0], g))
         fz[m] = f
-        if m == 0:
-            giant_comp = in_comp
         better = in_comp > hubg  # strictly: on ties the earlier hub (the giant first) stays
         hubg[better] = in_comp[better]
         hubid[better] = m
@@ -629,8 +659,8 @@ def shared_reach(
             cl = np.concatenate([f[vz], f[vz]])
             cx = np.concatenate([up[vz], up[vz] - built.disp[vz]])
             order = np.lexsort((-cl, cp))
-            first = order[np.r_[True, cp[order][1:] != cp[order][:-1]]] if order.size else order
-            ppos[m, cp[first]] = cx[first]  # type: ignore[index]
+            best = order[np.r_[True, cp[order][1:] != cp[order][:-1]]] if order.size else order
+            ppos[m, cp[best]] = cx[best]  # type: ignore[index]
     return SharedReach(roots.astype(np.int64), fz, hubg, hubid, rc, pr, upz, ppos)
 
 
@@ -764,7 +794,9 @@ def localize(built, pos: np.ndarray):
     return new, pos[porder], corder, cinv
 
 
-def prepare(snapshot, built, wallbits, r_grid, *, share_giant: bool, any_seeds: bool) -> Sweep:
+def prepare(
+    snapshot, built, wallbits, r_grid, *, share_giant: bool, any_seeds: bool, n_threads: int = 1
+) -> Sweep:
     """Steps 1 and 2: the level graph and, when worth it, the shared reach of the hubs."""
     centre = snapshot.box.lo + snapshot.box.lengths / 2
     built, pos, corder, cinv = localize(built, snapshot.positions - centre)
@@ -783,7 +815,7 @@ def prepare(snapshot, built, wallbits, r_grid, *, share_giant: bool, any_seeds: 
     fn = snapshot.contacts["fn"].to_numpy(dtype=np.float64)[built.rows]
     fn_k = np.where(np.isnan(fn), 0.0, fn)
     if roots.size:
-        shared = shared_reach(built, lg, roots, pos, unwrap, n_part)
+        shared = shared_reach(built, lg, roots, pos, unwrap, n_part, n_threads=n_threads)
         hub_totals(shared, fn_k, pos, wallbits, lg.n_levels, snapshot.dim)
     else:
         shared = no_shared_reach(lg.n_vertices, built.rows.size, n_part, lg.n_levels)
@@ -1029,7 +1061,13 @@ def run_sweep(
     """
     seed_q = np.asarray(seed_q, dtype=np.int64)
     sw = prepare(
-        snapshot, built, wallbits, r_grid, share_giant=share_giant, any_seeds=seed_q.size > 0
+        snapshot,
+        built,
+        wallbits,
+        r_grid,
+        share_giant=share_giant,
+        any_seeds=seed_q.size > 0,
+        n_threads=n_threads,
     )
     union = UnionLevels(built.rows.size, snapshot.n_particles)
     if client is not None:
@@ -1072,7 +1110,13 @@ def run_accumulate(
     are folded in block order whatever runs them, so the numbers are the same bit for bit."""
     seed_q = np.asarray(seed_q, dtype=np.int64)
     sw = prepare(
-        snapshot, built, wallbits, r_grid, share_giant=share_giant, any_seeds=seed_q.size > 0
+        snapshot,
+        built,
+        wallbits,
+        r_grid,
+        share_giant=share_giant,
+        any_seeds=seed_q.size > 0,
+        n_threads=n_threads,
     )
     union = UnionLevels(built.rows.size, snapshot.n_particles)
     acc = SumsAccumulator(r_grid.size, axes)
