@@ -6,9 +6,9 @@ steps, each a function here:
 
 1. :func:`level_graph`: edge weights become levels on the r grid (an edge is
    kept at the ``k``-th r, 1-based, exactly when its level is ``>= k``).
-2. Shared hubs: :func:`giant_root` picks a root ``z`` in the largest
-   strongly connected component, :func:`hub_roots` adds one root in each of
-   the other large components at the levels just above the giant's, and
+2. Shared hubs: :func:`hub_roots` picks a root ``z`` in the largest
+   strongly connected component and one root in each of the other large
+   components at the levels just above the giant's, and
    :func:`shared_reach` searches from each root once; every seed whose
    search enters a hub's component shares that hub's reach instead of
    exploring it again (docs/performance.md, "Work shared between seeds").
@@ -414,7 +414,19 @@ class _Labels(dict):
 
 
 def _giant(lg: LevelGraph, labels: _Labels) -> tuple[int, int]:
-    """``(z, L)``: the giant's root and its level (see :func:`giant_root`); ``(-1, 0)`` if none."""
+    """``(z, L)``: the root vertex z of the shared giant reach and its level L; ``(-1, 0)`` if none.
+
+    First the highest grid level ``L`` where the largest strongly
+    connected component has at least
+    ``max(GIANT_MIN_VERTICES, GIANT_MIN_FRACTION * n_vertices)`` vertices
+    (largest-SCC size only grows as r decreases, so this is a bisection
+    over the levels). Then z climbs: at each level above ``L``, keep the
+    largest strongly connected component *inside* the current one, while
+    it has at least ``GIANT_MIN_VERTICES // 4`` vertices. Every candidate
+    stays in the same component at level ``L`` and below, so the giant
+    below ``L`` is unchanged while seeds also share the work at the
+    higher levels.
+    """
     K = lg.n_levels
     nv = lg.n_vertices
     need = max(GIANT_MIN_VERTICES, int(GIANT_MIN_FRACTION * nv))
@@ -454,23 +466,6 @@ def _giant(lg: LevelGraph, labels: _Labels) -> tuple[int, int]:
         members = np.zeros(nv, bool)
         members[idx[lab == best]] = True
     return int(np.flatnonzero(members)[0]), lo_k
-
-
-def giant_root(lg: LevelGraph) -> int:
-    """Root vertex z of the shared giant reach, or -1.
-
-    First the highest grid level ``L`` where the largest strongly
-    connected component has at least
-    ``max(GIANT_MIN_VERTICES, GIANT_MIN_FRACTION * n_vertices)`` vertices
-    (largest-SCC size only grows as r decreases, so this is a bisection
-    over the levels). Then z climbs: at each level above ``L``, keep the
-    largest strongly connected component *inside* the current one, while
-    it has at least ``GIANT_MIN_VERTICES // 4`` vertices. Every candidate
-    stays in the same component at level ``L`` and below, so the giant
-    below ``L`` is unchanged while seeds also share the work at the
-    higher levels.
-    """
-    return _giant(lg, _Labels(lg))[0]
 
 
 def hub_dtype(n_levels: int):
