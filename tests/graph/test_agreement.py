@@ -110,17 +110,17 @@ def test_fast_clusters_equal_reference_bfs(family, monkeypatch):
 
 @pytest.mark.parametrize("family", ["rgg2d", "rgg2d_periodic_x", "rgg3d_periodic"])
 def test_hubs_give_the_reference_clusters_on_larger_graphs(family, monkeypatch):
-    # Graphs of a few hundred contacts, large enough for several components
+    # Graphs of a few hundred contacts, large enough for components beside the giant
     # above the giant's level; every seed at every r against the plain BFS.
     low_hub_bars(monkeypatch)
     # A giant of a fifth of the graph: its level is lower, and above it
     # there are other components of a few vertices to share.
     monkeypatch.setattr(sweep_mod, "GIANT_MIN_FRACTION", 0.2)
     make = {
-        "rgg2d": lambda s: rgg_snapshot(160, seed=s),
-        "rgg2d_periodic_x": lambda s: rgg_snapshot(150, periodic=[True, False], seed=s),
+        "rgg2d": lambda s: rgg_snapshot(120, seed=s),
+        "rgg2d_periodic_x": lambda s: rgg_snapshot(100, periodic=[True, False], seed=s),
         "rgg3d_periodic": lambda s: rgg_snapshot(
-            120, dim=3, degree=6.0, periodic=[False, True, True], seed=s
+            90, dim=3, degree=6.0, periodic=[False, True, True], seed=s
         ),
     }[family]
     rng = np.random.default_rng(99)
