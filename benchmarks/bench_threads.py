@@ -197,19 +197,7 @@ def prange_kernel(n_chunks: int):
 
     def run_kernel(sw, seed_q, union):
         S, K, dim = seed_q.size, sw.lg.n_levels, sw.dim
-        out = _sweep.SeedSums(
-            np.zeros((S, K + 1), np.int64),
-            np.zeros((S, K + 1), np.int64),
-            np.zeros((S, K + 1)),
-            np.zeros((S, K + 1, dim)),
-            np.zeros((S, K + 1)),
-            np.zeros((S, 2 * dim), np.int32),
-            np.zeros(S, np.int32),
-            np.zeros(S, np.int32),
-            np.zeros(S, np.int64),
-            np.zeros((S, dim)),
-            np.zeros(S, np.int64),
-        )
+        out = _sweep.empty_sums(S, K, dim)
         if S:
             sh, bg = sw.shared, sw.built
             bounds = np.linspace(0, S, min(n_chunks, S) + 1).astype(np.int64)

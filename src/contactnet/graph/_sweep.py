@@ -833,10 +833,9 @@ class SeedSums(NamedTuple):
     hub: np.ndarray  #: (S,) that hub (0 when it never entered one)
 
 
-def run_kernel(sw: Sweep, seed_q: np.ndarray, union: UnionLevels) -> SeedSums:
-    """One bottleneck search per seed (:func:`~contactnet.graph._kernels.cluster_levels`)."""
-    S, K, dim = seed_q.size, sw.lg.n_levels, sw.dim
-    out = SeedSums(
+def empty_sums(S: int, K: int, dim: int) -> SeedSums:
+    """Zeroed kernel outputs for ``S`` seeds, ``K`` levels, ``dim`` axes."""
+    return SeedSums(
         np.zeros((S, K + 1), np.int64),
         np.zeros((S, K + 1), np.int64),
         np.zeros((S, K + 1)),
@@ -849,6 +848,12 @@ def run_kernel(sw: Sweep, seed_q: np.ndarray, union: UnionLevels) -> SeedSums:
         np.zeros((S, dim)),
         np.zeros(S, np.int64),
     )
+
+
+def run_kernel(sw: Sweep, seed_q: np.ndarray, union: UnionLevels) -> SeedSums:
+    """One bottleneck search per seed (:func:`~contactnet.graph._kernels.cluster_levels`)."""
+    S, dim = seed_q.size, sw.dim
+    out = empty_sums(S, sw.lg.n_levels, dim)
     if S:
         sh, bg = sw.shared, sw.built
         cluster_levels(
