@@ -52,6 +52,7 @@ def test_straight_chain_orientation_3d():
     assert p["count"].iloc[int(ph // (np.pi / 9))] == p["n"].iloc[0]
 
 
+@pytest.mark.slow  # 5 s of statistics; the analytic chains stay in the default suite
 def test_isotropic_rgg_is_flat_within_noise():
     per_config = []
     contacts = []

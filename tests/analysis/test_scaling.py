@@ -416,6 +416,7 @@ def test_nu_and_min_L_arguments():
         finite_size_scaling(df, min_L=80, n_boot=10)
 
 
+@pytest.mark.slow  # 7 s; by_min_L on synthetic data stays in the default suite
 def test_min_L_table_on_small_rgg_ensemble():
     # Thresholds only (no sampled statistics), 5 sizes: the estimates for each
     # smallest size kept rise towards the large-L value, or stay within errors.
