@@ -6,3 +6,14 @@ import sys
 _here = str(pathlib.Path(__file__).parent)
 if _here not in sys.path:
     sys.path.insert(0, _here)
+
+
+import pytest  # noqa: E402
+
+
+@pytest.fixture
+def small_giant(monkeypatch):
+    """Share the giant component on small graphs too (its totals are added per block, per thread)."""
+    from contactnet.graph import _sweep
+
+    monkeypatch.setattr(_sweep, "GIANT_MIN_VERTICES", 16)

@@ -8,16 +8,10 @@ from _cn_graph_helpers import rgg_snapshot
 
 import contactnet as cn
 from contactnet.errors import ParameterError
-from contactnet.graph import LinearityNetwork, SweepSums, _sweep
+from contactnet.graph import LinearityNetwork, SweepSums
 
 R = np.linspace(0, 1, 21)
 FIELDS = [f for f in SweepSums.__dataclass_fields__]
-
-
-@pytest.fixture
-def small_giant(monkeypatch):
-    """Share the giant component on small graphs too (the shortcut's totals are added per block)."""
-    monkeypatch.setattr(_sweep, "GIANT_MIN_VERTICES", 16)
 
 
 def samples():

@@ -32,12 +32,6 @@ from contactnet.graph import (
 R = np.linspace(0, 1, 21)
 
 
-@pytest.fixture
-def small_giant(monkeypatch):
-    """Share the giant component on small graphs too (its totals are added per block, per thread)."""
-    monkeypatch.setattr(_sweep, "GIANT_MIN_VERTICES", 16)
-
-
 def samples():
     out = [
         (name, cn.datasets.load(name)[k])
