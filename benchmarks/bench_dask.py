@@ -8,7 +8,9 @@ on one core) are written to a Parquet dataset on disk first. Then
   serial        in this process (the baseline of every ratio);
   n_jobs=2      two local processes, sent (path, frame id) descriptors;
   dask 1/2/4    a LocalCluster of 1, 2, 4 single-threaded worker processes,
-                each worker reading its own frames;
+                each worker reading its own frames, started as contactnet's CLI
+                and docs/dask.md do (without the MALLOC_TRIM_THRESHOLD_ Dask's
+                nanny sets), and 2 of them with Dask's default environment;
 
 and two unrelated processes started together, each analysing half of the
 frames (no pool, no scheduler: what this machine gives any two-way split),
@@ -23,7 +25,8 @@ client -> scheduler (the task graph, and scattered data), scheduler ->
 workers (tasks and scattered data forwarded), scheduler -> client (the
 gathered results). Cluster start-up and the
 workers' first import / kernel load are outside the timed region (a warm-up
-run), and so is writing the dataset.
+run on 2 configurations per worker of the benchmark's size), and so is writing
+the dataset.
 
 The machine is shared: timings are noisy, compare ratios within one run.
 Usage: python benchmarks/bench_dask.py [--quick] [--repeat N]
@@ -43,6 +46,11 @@ import time
 import warnings
 
 import contactnet as cn
+
+#: How the workers are started: as contactnet's CLI and docs/dask.md do (the nanny's
+#: MALLOC_TRIM_THRESHOLD_ removed), or with Dask's default environment (it sets 65536).
+TUNED, DEFAULT = "no MALLOC_TRIM_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_=65536 (Dask's default)"
+ENV = {TUNED: {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}, DEFAULT: {}}
 
 
 def _same(snap):
@@ -172,6 +180,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3, help="rounds (best of N per row)")
     ap.add_argument("--configs", type=int, default=16)
     args = ap.parse_args()
+    import dask
     import tqdm
     from dask.distributed import Client, LocalCluster
 
@@ -235,25 +244,30 @@ def main() -> None:
             quiet_threads()  # a process pool forks only from a single-threaded process
             t, cpu, res = timed(lambda: run(n_jobs=2))
             record(("n_jobs=2", ""), t, cpu, res, note="(path, frame id) descriptors")
-            for workers in (1, 2, 4):
+            for workers, env in ((1, TUNED), (2, TUNED), (2, DEFAULT), (4, TUNED)):
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore")
                     t0 = time.perf_counter()
-                    cluster = LocalCluster(
-                        n_workers=workers,
-                        threads_per_worker=1,
-                        processes=True,
-                        dashboard_address=None,
-                    )
+                    with dask.config.set(ENV[env]):
+                        cluster = LocalCluster(
+                            n_workers=workers,
+                            threads_per_worker=1,
+                            processes=True,
+                            dashboard_address=None,
+                        )
                     client = Client(cluster)
                     start = time.perf_counter() - t0
-                    # warm-up: import contactnet and load the kernels in every worker
+                    # warm-up: import contactnet, load the kernels and grow the heap of
+                    # every worker on configurations of the benchmark's size (the serial
+                    # baseline's process is warm from its earlier rounds)
                     cn.percolation(
-                        [functools.partial(cn.rgg, 10, seed=k) for k in range(2 * workers)],
+                        [functools.partial(cn.rgg, L, seed=1000 + k) for k in range(2 * workers)],
                         progress=False,
                         client=client,
                     )
-                    name = f"dask, {workers} worker{'s' * (workers > 1)}"
+                    name = f"dask, {workers} worker{'s' * (workers > 1)}" + (
+                        "" if env == TUNED else ", Dask's env"
+                    )
                     meter.reset(cluster)
                     t, cpu, res = timed(lambda c=client: run(client=c), client)
                     record(
@@ -262,9 +276,9 @@ def main() -> None:
                         cpu,
                         res,
                         dict(meter.counts),
-                        f"dataset path (cluster start {start:.1f} s)",
+                        f"dataset path, {env} (cluster start {start:.1f} s)",
                     )
-                    if workers == 2:
+                    if workers == 2 and env == TUNED:
                         for label, data in in_memory.items():
                             meter.reset(cluster)
                             t, cpu, res = timed(
@@ -288,7 +302,7 @@ def main() -> None:
         f"{len(pickle.dumps(snaps)) / 2**20:.1f} MiB)"
     )
     head = (
-        f"| {'backend':<15} | {'time (s)':>8} | {'speed-up':>8} | {'CPU (s)':>7} | {'cores':>5} "
+        f"| {'backend':<27} | {'time (s)':>8} | {'speed-up':>8} | {'CPU (s)':>7} | {'cores':>5} "
         f"| {'client->sched':>13} | {'sched->workers':>14} | {'sched->client':>13} | data |"
     )
     print(head)
@@ -304,7 +318,7 @@ def main() -> None:
             )
         )
         print(
-            f"| {name:<15} | {t:8.2f} | {t_serial / t:7.2f}x | {cpu:7.2f} | {cpu / t:5.2f} "
+            f"| {name:<27} | {t:8.2f} | {t_serial / t:7.2f}x | {cpu:7.2f} | {cpu / t:5.2f} "
             f"| {cols[0]:>13} | {cols[1]:>14} | {cols[2]:>13} | {note} |"
         )
     print(

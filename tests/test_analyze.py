@@ -2,6 +2,7 @@
 
 import json
 import math
+import os
 import warnings
 
 import numpy as np
@@ -219,7 +220,7 @@ def _tables(out):
 
 
 def test_scheduler_and_n_jobs_give_the_serial_report(tmp_path, monkeypatch):
-    """``--n-jobs 2`` and ``--scheduler ADDRESS`` (a cluster started here) write the serial
+    """``--n-jobs 2``, ``--n-threads 2`` and ``--scheduler ADDRESS`` (a cluster started here) write the serial
     run's numbers, and the Dask workers read the dataset's frames themselves: no Snapshot is
     pickled in this process (client, scheduler and workers all live here)."""
     distributed = pytest.importorskip("dask.distributed")
@@ -239,7 +240,7 @@ def test_scheduler_and_n_jobs_give_the_serial_report(tmp_path, monkeypatch):
         raise AssertionError("a Snapshot was pickled")
 
     monkeypatch.setattr(cn.Snapshot, "__reduce_ex__", refuse, raising=False)
-    runs = {"n_jobs": run("n_jobs", "--n-jobs", "2")}
+    runs = {"n_jobs": run("n_jobs", "--n-jobs", "2"), "n_threads": run("t", "--n-threads", "2")}
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", category=UserWarning, module="distributed")
         warnings.filterwarnings("ignore", category=ResourceWarning)
@@ -285,6 +286,10 @@ def test_scheduler_local_n_starts_and_stops_a_cluster_of_n_workers():
             workers = client.scheduler_info()["workers"]
             assert len(workers) == 2
             assert all(w["nthreads"] == 1 for w in workers.values())
+            # started without the nanny's MALLOC_TRIM_THRESHOLD_ (docs/dask.md), which the
+            # nanny sets by default: a ContactnetWarning below would fail the test
+            env = client.run(os.environ.get, "MALLOC_TRIM_THRESHOLD_")
+            assert len(env) == 2 and set(env.values()) == {None}
             # the workers run the analyses: the counts are those of the frames
             ds = cn.datasets.load("lattice-2d")
             got = cn.map_configs(_contacts, ds, client=client)

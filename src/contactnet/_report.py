@@ -172,6 +172,7 @@ def build_report(
     client=None,
     progress=None,
     n_boot: int = 200,
+    n_threads=None,
     free_surface="auto",
     frames=None,
     last=None,
@@ -192,6 +193,9 @@ def build_report(
         Fraction of contacts used as random seeds (paper: 0.1).
     n_jobs : int, optional
         Local worker processes for the mean-force step (the expensive one).
+    n_threads : int, optional
+        Threads over each configuration's seeds in the mean-force step
+        (:func:`contactnet.mean_force`); the numbers do not depend on it.
     client : dask.distributed.Client, optional
         Run every ensemble step on this Dask cluster instead (docs/dask.md).
     n_boot : int
@@ -247,6 +251,7 @@ def build_report(
         n_boot=n_boot,
         progress=progress,
         n_jobs=n_jobs,
+        n_threads=n_threads,
         client=client,
     )
     perc = mf.percolation

@@ -25,6 +25,7 @@ def jittered_lattice(seed=0):
 @contextlib.contextmanager
 def dask_client():
     """A two-worker local Dask cluster, its known-benign start-up noise silenced."""
+    import dask
     import dask.distributed as distributed
 
     with warnings.catch_warnings():
@@ -33,6 +34,8 @@ def dask_client():
         warnings.filterwarnings("ignore", category=ResourceWarning)
         warnings.filterwarnings("ignore", category=DeprecationWarning)
         with (
+            # started the way docs/dask.md recommends (no nanny MALLOC_TRIM_THRESHOLD_)
+            dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}),
             distributed.LocalCluster(
                 n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
             ) as cluster,

@@ -239,3 +239,26 @@ def test_in_memory_snapshots_are_scattered_not_put_in_the_graph():
 
 def _n_contacts(index, snap):
     return index, snap.n_contacts
+
+
+def test_workers_with_dask_s_malloc_trim_threshold_are_warned_about_once(monkeypatch):
+    """In-process workers share this process's environment: with the variable Dask's
+    nanny sets, the first analysis on the cluster warns (naming the variable and the
+    setting that removes it), the second on the same cluster does not; without it,
+    nothing is said."""
+    path = cn.datasets.path(DATASET)
+    monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_", "65536")
+    with _cluster() as client:
+        with pytest.warns(cn.ContactnetWarning, match="MALLOC_TRIM_THRESHOLD_=65536") as rec:
+            first = map_configs(_contacts, path, client=client)
+        assert "pre-spawn-environ.MALLOC_TRIM_THRESHOLD_" in str(rec[0].message)
+        assert len([w for w in rec if issubclass(w.category, cn.ContactnetWarning)]) == 1
+        again = map_configs(_contacts, path, client=client)  # no warning: error otherwise
+    monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_")
+    with _cluster() as client:
+        quiet = map_configs(_contacts, path, client=client)
+    assert first == again == quiet == [s.n_contacts for s in cn.open(path)]
+
+
+def _contacts(index, snap):
+    return snap.n_contacts

@@ -68,6 +68,7 @@ def assert_identical(a, b):
 
 @contextlib.contextmanager
 def local_dask(processes: bool):
+    import dask
     import dask.distributed as distributed
 
     with warnings.catch_warnings():
@@ -75,6 +76,9 @@ def local_dask(processes: bool):
         warnings.filterwarnings("ignore", category=ResourceWarning)
         warnings.filterwarnings("ignore", category=DeprecationWarning)
         with (
+            # worker processes started the way docs/dask.md recommends (contactnet warns
+            # about the nanny's MALLOC_TRIM_THRESHOLD_ otherwise)
+            dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}),
             distributed.LocalCluster(
                 n_workers=2, threads_per_worker=1, processes=processes, dashboard_address=None
             ) as cluster,

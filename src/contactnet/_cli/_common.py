@@ -114,6 +114,19 @@ def parse_scheduler(scheduler: str | None, n_jobs: int | None = None):
     return ("address", scheduler)
 
 
+def local_cluster(n_workers: int):
+    """A ``LocalCluster`` of ``n_workers`` single-threaded worker processes, started
+    without the ``MALLOC_TRIM_THRESHOLD_`` Dask's nanny sets by default (it costs
+    the analyses about a quarter more CPU: docs/dask.md, "Worker memory setting")."""
+    import dask
+    from dask.distributed import LocalCluster
+
+    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+        return LocalCluster(
+            n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=None
+        )
+
+
 @contextlib.contextmanager
 def dask_client(spec):
     """A ``dask.distributed.Client`` for :func:`parse_scheduler`'s ``spec`` (``None``: none).
@@ -129,7 +142,7 @@ def dask_client(spec):
         yield None
         return
     try:
-        from dask.distributed import Client, LocalCluster
+        from dask.distributed import Client
     except ImportError:
         raise ContactnetError(
             "--scheduler needs Dask's distributed scheduler: pip install 'contactnet[dask]'."
@@ -137,9 +150,7 @@ def dask_client(spec):
     kind, value = spec
     with contextlib.ExitStack() as stack:
         if kind == "local":
-            cluster = stack.enter_context(
-                LocalCluster(n_workers=value, threads_per_worker=1, dashboard_address=None)
-            )
+            cluster = stack.enter_context(local_cluster(value))
             address = cluster.scheduler_address
         else:
             address = value

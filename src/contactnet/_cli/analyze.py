@@ -86,7 +86,20 @@ def register(sub) -> None:
         help="fraction of contacts used as seeds (default: %(default)s)",
     )
     p.add_argument(
-        "--n-jobs", type=int, default=None, dest="n_jobs", help="local worker processes"
+        "--n-jobs",
+        type=int,
+        default=None,
+        dest="n_jobs",
+        help="local worker processes over the frames (one frame: threads over its seeds)",
+    )
+    p.add_argument(
+        "--n-threads",
+        type=int,
+        default=None,
+        dest="n_threads",
+        help="threads over the seeds of each frame in the percolation sweep, the expensive "
+        "step; with --n-jobs, n_jobs x n_threads should not exceed the cores (same numbers "
+        "as one thread)",
     )
     p.add_argument(
         "--scheduler",
@@ -157,6 +170,7 @@ def run(args) -> int:
             axis=args.axis,
             seed_fraction=args.seed_fraction,
             n_jobs=args.n_jobs,
+            n_threads=args.n_threads,
             client=client,
             progress=progress,
             free_surface=free_surface,
@@ -178,6 +192,7 @@ def run(args) -> int:
         "static_threshold",
         "axis",
         "n_jobs",
+        "n_threads",
         "scheduler",
         "formats",
     )

@@ -124,11 +124,11 @@ def register(sub) -> None:
 
 
 def _dask_client(n):
-    from dask.distributed import Client, LocalCluster
+    from dask.distributed import Client
 
-    cluster = LocalCluster(
-        n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None
-    )
+    from ._common import local_cluster
+
+    cluster = local_cluster(n)
     return Client(cluster), cluster
 
 

@@ -570,6 +570,9 @@ def _map_outcomes(func, items, *, n_jobs, client, progress, desc, resolve) -> li
 def _on_dask(func, items, client, token, *, progress, desc, resolve) -> list:
     """The Dask map: descriptors of frames on disk in the tasks, in-memory snapshots
     scattered once (never inside the task graph), small results gathered."""
+    from ..graph import check_worker_malloc
+
+    check_worker_malloc(client)
 
     def count(jobs):
         paths, options = zip(*jobs)

@@ -7,7 +7,8 @@
 or ``plot``).
 """
 
+from ._distributed import check_worker_malloc
 from ._network import LinearityNetwork
 from ._sweep import ClusterSweep, SweepSums
 
-__all__ = ["ClusterSweep", "LinearityNetwork", "SweepSums"]
+__all__ = ["ClusterSweep", "LinearityNetwork", "SweepSums", "check_worker_malloc"]

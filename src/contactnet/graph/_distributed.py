@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import copy
 import itertools
+import os
+import warnings
 
 import numpy as np
 
@@ -33,7 +35,67 @@ from ._sweep import (
     map_blocks,
 )
 
-__all__ = ["dask_accumulate", "dask_blocks"]
+__all__ = ["check_worker_malloc", "dask_accumulate", "dask_blocks"]
+
+#: The glibc variable Dask's nanny sets in every worker it spawns (``65536`` by default).
+TRIM_VARIABLE = "MALLOC_TRIM_THRESHOLD_"
+#: The Dask setting that removes it: ``None`` unsets the variable in the spawned workers.
+TRIM_CONFIG = "distributed.nanny.pre-spawn-environ." + TRIM_VARIABLE
+#: Schedulers whose workers were checked already (one warning per cluster and process).
+_checked: set[str] = set()
+
+
+def _trim_threshold() -> str | None:
+    return os.environ.get(TRIM_VARIABLE)
+
+
+def check_worker_malloc(client) -> None:
+    """Warn once per cluster when its workers run with ``MALLOC_TRIM_THRESHOLD_`` set.
+
+    Dask's nanny sets that glibc variable (to 64 KiB) in every worker it starts, so
+    that freed memory goes back to the system at once. Setting it also fixes glibc's
+    mmap threshold at 128 KiB, so every larger NumPy array of an analysis is mapped
+    and its pages faulted in anew: on the 2-D RGGs of ``benchmarks/bench_dask.py`` a
+    worker then spends ~6x the system time and ~25 % more CPU in all than the same
+    work in a plain process (docs/dask.md, "Worker memory setting"). Nothing is
+    changed in the user's workers; the warning says how to start them without it.
+
+    Every ensemble analysis and ``LinearityNetwork.accumulate(..., client=)``
+    call this before their first task; a user may call it on a new client too.
+
+    Parameters
+    ----------
+    client : dask.distributed.Client
+        The client of the cluster; asked once per scheduler address and process.
+
+    Warns
+    -----
+    ContactnetWarning
+        The workers have ``MALLOC_TRIM_THRESHOLD_`` in their environment.
+    """
+    try:
+        address = client.scheduler.address
+        if address in _checked:
+            return
+        values = sorted({v for v in client.run(_trim_threshold).values() if v is not None})
+    except Exception:  # a client that cannot answer (closed, no workers yet): no advice
+        return
+    _checked.add(address)
+    if values:
+        from ..errors import ContactnetWarning
+
+        warnings.warn(
+            f"The Dask workers of {address} run with {TRIM_VARIABLE}={'/'.join(values)} "
+            "(Dask's nanny sets it by default), which makes contactnet's analyses cost about "
+            "a quarter more CPU there: large arrays are mapped and unmapped anew each time. "
+            f"Start the workers without it: dask.config.set({{{TRIM_CONFIG!r}: None}}) "
+            "around the creation of a LocalCluster, or that key set to null in a Dask "
+            "config file the workers read (~/.config/dask/); docs/dask.md, 'Worker memory "
+            "setting'.",
+            ContactnetWarning,
+            stacklevel=4,
+        )
+
 
 #: The per-seed arrays SumsAccumulator.add reads (what a chunk of an accumulation ships).
 FOLD_KEYS = ("is_cluster", "span", "size", "fn_sum", "rg")
@@ -109,6 +171,7 @@ def dask_accumulate(
     ``n_threads`` threads inside each task (:func:`map_blocks`)."""
     if seed_q.size == 0:
         return
+    check_worker_malloc(client)
     chunks = _submit_chunks(client, sw, seed_q, union, block, n_threads, FOLD_KEYS)
     state = None
     for fut in chunks:
@@ -122,6 +185,7 @@ def dask_accumulate(
 def dask_blocks(client, sw, seed_q: np.ndarray, union: UnionLevels, *, n_threads: int = 1) -> list:
     """Every seed's arrays of :func:`~contactnet.graph._sweep.seed_block`, one dict per chunk in seed
     order, computed on ``client``'s workers; the chunks' union levels are merged into ``union``."""
+    check_worker_malloc(client)
     futures = _submit_chunks(client, sw, seed_q, union, None, n_threads, None)
     out = []
     for arrays, contact, particle in client.gather(futures):
