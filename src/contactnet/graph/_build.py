@@ -29,8 +29,6 @@ class BuiltGraph:
         Rows of ``snapshot.contacts`` that are vertices (two each).
     tail, head : int64 (n_vertices,)
         Particle-table rows of the tail and head of each directed contact.
-    direction : float64 (n_vertices, dim)
-        Unit vector ``n(tail -> head)`` (minimum image).
     disp : float64 (n_vertices, dim)
         Minimum-image separation ``x_head - x_tail``.
     indptr, dst, weight : CSR arrays
@@ -41,7 +39,6 @@ class BuiltGraph:
     rows: np.ndarray
     tail: np.ndarray
     head: np.ndarray
-    direction: np.ndarray
     disp: np.ndarray
     indptr: np.ndarray
     dst: np.ndarray
@@ -67,7 +64,8 @@ def build_arrays(snapshot, rows: np.ndarray, *, keep_nonpositive: bool = False) 
     inclusive rule ``r_t >= r`` (square lattices have exact right angles). Fully vectorised: the
     out-contacts of every particle are found through a CSR index by tail
     particle, and each directed contact is paired with every out-contact of
-    its head in one ``np.repeat``.
+    its head in one ``np.repeat``. The weights are computed from the unit
+    normals ``n(tail -> head)`` (minimum image), which are not kept.
     """
     dim = snapshot.dim
     rows = np.asarray(rows, dtype=np.int64)
@@ -87,6 +85,7 @@ def build_arrays(snapshot, rows: np.ndarray, *, keep_nonpositive: bool = False) 
     direction[0::2], direction[1::2] = n, -n
     disp = np.empty((nv, dim))
     disp[0::2], disp[1::2] = d, -d
+    del ci, cj, n, d
 
     n_part = snapshot.n_particles
     # Out-contacts grouped by tail particle.
@@ -99,29 +98,37 @@ def build_arrays(snapshot, rows: np.ndarray, *, keep_nonpositive: bool = False) 
     )  # candidates of each vertex: all out-contacts of its head
     # In chunks of about BUILD_CHUNK candidates, so that the temporaries (a few
     # int64 and (candidates, dim) float arrays) stay bounded on million-contact
-    # frames; each chunk's edges are those of the whole, in the same order.
+    # frames; each chunk's edges are those of the whole, in the same order. Only
+    # the kept edges' dst and weight are held (the source vertex is implied by the
+    # CSR order, its out-degree counted per chunk), and each is joined separately,
+    # so the peak is 24 bytes per edge rather than twice (src, dst, weight).
     ends = np.cumsum(cnt)
     cuts = np.searchsorted(ends, np.arange(BUILD_CHUNK, int(ends[-1]) if nv else 0, BUILD_CHUNK))
     bounds = np.unique(np.concatenate([[0], cuts + 1, [nv]])) if nv else np.array([0])
-    parts = []
+    del ends, cuts
+    degree = np.zeros(nv, np.int64)
+    dsts, weights = [], []
     for v0, v1 in itertools.pairwise(bounds.tolist()):
         c = cnt[v0:v1]
         total = int(c.sum())
         src = np.repeat(np.arange(v0, v1, dtype=np.int64), c)
         start = np.repeat(out_ptr[head[v0:v1]] - (np.cumsum(c) - c), c)
         dst = out_sorted[np.arange(total, dtype=np.int64) + start]
+        del start
         keep = dst != (src ^ 1)  # c != a: not straight back along the same contact
         src, dst = src[keep], dst[keep]
         w = np.einsum("ij,ij->i", direction[src], direction[dst])
         if not keep_nonpositive:
             pos = w >= 0
             src, dst, w = src[pos], dst[pos], w[pos]
-        parts.append((src, dst, w))
-    if parts:
-        src, dst, w = (np.concatenate(a) for a in zip(*parts, strict=True))
-    else:
-        src, dst, w = np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
-    del parts
+        degree[v0:v1] = np.bincount(src - v0, minlength=v1 - v0)
+        dsts.append(dst)
+        weights.append(w)
+    del direction, cnt, out_sorted, out_ptr
+    dst = np.concatenate(dsts) if dsts else np.zeros(0, np.int64)
+    del dsts
+    w = np.concatenate(weights) if weights else np.zeros(0)
+    del weights
     indptr = np.zeros(nv + 1, np.int64)
-    np.cumsum(np.bincount(src, minlength=nv), out=indptr[1:])
-    return BuiltGraph(rows, tail, head, direction, disp, indptr, dst, w)
+    np.cumsum(degree, out=indptr[1:])
+    return BuiltGraph(rows, tail, head, disp, indptr, dst, w)

@@ -101,8 +101,10 @@ class LinearityNetwork:
         self._init_walls()
         bg = self._built
         vmax = np.full(self.n_vertices, -np.inf)
-        if bg.weight.size:
-            np.maximum.at(vmax, bg.src, bg.weight)
+        # the best out-edge weight per vertex straight from the CSR rows (no src array)
+        has_out = np.flatnonzero(np.diff(bg.indptr) > 0)
+        if has_out.size:
+            vmax[has_out] = np.maximum.reduceat(bg.weight, bg.indptr[has_out])
         #: best out-edge weight of either direction of each kept contact: the
         #: seed is a cluster at r exactly when r <= this.
         self._contact_level = np.maximum(vmax[0::2], vmax[1::2]) if rows.size else np.zeros(0)

@@ -780,7 +780,6 @@ def localize(built, pos: np.ndarray):
         rows=built.rows[corder],
         tail=pinv[built.tail[vorder]],
         head=pinv[built.head[vorder]],
-        direction=built.direction[:0],  # the sweep does not use it
         disp=built.disp[vorder],
         indptr=indptr,
         dst=vinv[built.dst[old_e]],
