@@ -24,12 +24,22 @@ process so that its peak RSS is its own:
 * a plain baseline measured in the same run, at the smallest size only: a
   BFS per seed per r with igraph (``subcomponent(mode="out")`` from both
   directions of each seed on the subgraph of edges with ``r_t >= r``) for a
-  subset of seeds and 3 r, extrapolated to all seeds x 101 r.
+  subset of seeds and 3 r, extrapolated to all seeds x 101 r;
+* at sizes up to ``--reference-max`` (default 50,000; ``--no-reference``
+  turns it off), the independent reference of
+  ``benchmarks/reference_percolation.py`` (numba, a BFS per seed per r with
+  the giant-SCC shortcut, all seeds x 101 r) beside ``percolation()``, both
+  on the geometry-only RGG of the same points (no forces: the workload the
+  "Scale" issue compared on), in the same process, with the ratio of their
+  CPU times and whether the reference's per-r sums equal ``percolation``'s.
+  The reference's time starts from the built network (its build is timed
+  in ``percolation()`` only).
 
 The machine is shared (2 cores, other sessions running): compare within one
 run. Usage::
 
     python benchmarks/bench_scale.py [--sizes 12500 50000 200000] [--million] [--dim 3] [--json out.json]
+        [--no-reference] [--reference-max 50000]
 """
 
 from __future__ import annotations
@@ -111,7 +121,23 @@ def igraph_baseline(net, seed_rows, n_sub: int = 200, r_sub=(0.3, 0.6, 0.9)) -> 
     return {"wall": wall * scale, "cpu": cpu * scale, "from": f"{sub.size} seeds x {len(r_sub)} r"}
 
 
-def one_size(n: int, baseline: bool, lean: bool = False, dim: int = 2) -> dict:
+def reference_stages(out: dict, n: int, dim: int) -> None:
+    """``percolation()`` and the independent reference on the geometry-only RGG of the same points."""
+    from reference_percolation import compare, reference_percolation
+
+    from contactnet import LinearityNetwork, percolation
+
+    reference_percolation(LinearityNetwork(rgg_points(600, 2, 0.6363, 6.0, 2)))  # compile
+    geo = rgg_points(n, dim, 0.6363, 6.0, seed=1)
+    res = stage(out, "percolation_geometry", lambda: percolation(geo, r=R, seed=0, progress=False))
+    net = LinearityNetwork(geo)
+    ref = stage(out, "reference", lambda: reference_percolation(net, R, seed=0))
+    out["reference_differs"] = compare(ref, res.per_config)
+
+
+def one_size(
+    n: int, baseline: bool, lean: bool = False, dim: int = 2, reference: bool = False
+) -> dict:
     import contactnet
     from contactnet import LinearityNetwork, percolation
 
@@ -152,6 +178,8 @@ def one_size(n: int, baseline: bool, lean: bool = False, dim: int = 2) -> dict:
     if baseline:
         out["igraph_bfs"] = igraph_baseline(net, seed_rows)
     out["rss_peak_mib"] = rss_mib()
+    if reference:  # last, so that the RSS columns above are those of contactnet's stages
+        reference_stages(out, n, dim)
     return out
 
 
@@ -227,6 +255,23 @@ def report(rows: list[dict]) -> None:
                 f"[extrapolated from {b['from']}]: {b['wall']:.0f} s wall / {b['cpu']:.0f} s CPU; "
                 f"percolation() CPU is {b['cpu'] / d['percolation']['cpu']:,.0f}x less"
             )
+    ref_rows = [d for d in rows if "reference" in d]
+    if ref_rows:
+        print(
+            "against the independent reference (benchmarks/reference_percolation.py: numba, BFS per "
+            "seed per r, giant-SCC shortcut), geometry-only RGG of the same points, same process:"
+        )
+        print(
+            f"{'points':>9s} {'percolation()':>14s} {'reference':>12s} {'ratio CPU':>10s} "
+            f"{'ratio wall':>10s} {'equal sums':>10s}   (wall s / CPU s)"
+        )
+        for d in ref_rows:
+            p, rf = d["percolation_geometry"], d["reference"]
+            eq = "yes" if not d["reference_differs"] else "NO: " + ",".join(d["reference_differs"])
+            print(
+                f"{d['n']:9d} {p['wall']:6.2f}/{p['cpu']:6.2f} {rf['wall']:6.2f}/{rf['cpu']:6.2f} "
+                f"{p['cpu'] / rf['cpu']:10.3f} {p['wall'] / rf['wall']:10.3f} {eq:>10s}"
+            )
 
 
 def main() -> None:
@@ -244,16 +289,35 @@ def main() -> None:
         help="larger sizes only time build, r* and percolation() and trace accumulate "
         "(no per-seed sweep, no strong=True run)",
     )
+    ap.add_argument(
+        "--no-reference",
+        action="store_true",
+        help="no independent reference (benchmarks/reference_percolation.py) beside percolation()",
+    )
+    ap.add_argument(
+        "--reference-max",
+        type=int,
+        default=50_000,
+        help="the reference runs at sizes up to this (default 50,000)",
+    )
+    ap.add_argument("--reference", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.one:
         lean = args.one > args.full_max
-        print(json.dumps(one_size(args.one, args.baseline, lean=lean, dim=args.dim)))
+        print(
+            json.dumps(
+                one_size(
+                    args.one, args.baseline, lean=lean, dim=args.dim, reference=args.reference
+                )
+            )
+        )
         return
     sizes = sorted(set(args.sizes + ([1_000_000] if args.million else [])))
     rows = []
     for k, n in enumerate(sizes):
         cmd = [sys.executable, __file__, "--one", str(n), "--full-max", str(args.full_max)]
         cmd += ["--dim", str(args.dim)] + (["--baseline"] if k == 0 and n <= args.full_max else [])
+        cmd += ["--reference"] if not args.no_reference and n <= args.reference_max else []
         res = subprocess.run(cmd, capture_output=True, text=True, check=True)
         rows.append(json.loads(res.stdout.strip().splitlines()[-1]))
         print(f"  done {n} points", file=sys.stderr, flush=True)

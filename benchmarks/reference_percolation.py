@@ -460,7 +460,10 @@ def reference_percolation(net, r=R_GRID, seed: int = 0, *, shortcut: bool = True
                 k,
             )
         P[k] = float(
-            any(spans_from_low(a["indptr"], a["dst"], a["w"], float(rv), lo, hi) for lo, hi in a["lo_hi"])
+            any(
+                spans_from_low(a["indptr"], a["dst"], a["w"], float(rv), lo, hi)
+                for lo, hi in a["lo_hi"]
+            )
         )
     res = {c: out[:, i].copy() for i, c in enumerate(COLUMNS)}
     res["P"] = P
@@ -495,7 +498,9 @@ def compare(ref: dict, per_config, rtol: float = 1e-9) -> list[str]:
                 "union_fn": "fn_union_sum",
             }
         )
-    bad = [k for k, c in pairs_exact.items() if not np.array_equal(ref[k], pc[c].to_numpy(np.float64))]
+    bad = [
+        k for k, c in pairs_exact.items() if not np.array_equal(ref[k], pc[c].to_numpy(np.float64))
+    ]
     bad += [
         k
         for k, c in pairs_close.items()
@@ -508,8 +513,9 @@ def compare(ref: dict, per_config, rtol: float = 1e-9) -> list[str]:
 def _one(n: int, seed: int) -> dict:
     """Geometry-only RGG of ``n`` points: time ``percolation`` and the reference in this process."""
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-    import contactnet
     from bench_percolation import rgg
+
+    import contactnet
 
     def cpu(f):
         t, c = time.perf_counter(), time.process_time()
