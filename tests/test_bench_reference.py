@@ -59,7 +59,7 @@ def test_reference_equals_percolation(n, seed, forces):
     assert got["P"][0] == 1.0 and got["P"][-1] == 0.0
 
 
-def test_shortcut_is_exact_and_seeds_are_percolations():
+def test_shortcut_is_exact_and_seeds_match_seed_rows():
     snap = rgg(600, 2, 0.6363, 6.0, 4)
     net = cn.LinearityNetwork(snap)
     r = ref.R_GRID[::4]
