@@ -36,7 +36,7 @@ cluster's unwrapping). Usage as a benchmark (each code version in its own
 process, interleaved; the calibration of docs/performance.md)::
 
     python benchmarks/reference_percolation.py --sizes 12500 50000 --repeat 2 \
-        --src /work/main/src --src /tmp/old16/src
+        --src src --src /tmp/old16/src
 """
 
 from __future__ import annotations
