@@ -136,7 +136,12 @@ def reference_stages(out: dict, n: int, dim: int) -> None:
 
 
 def one_size(
-    n: int, baseline: bool, lean: bool = False, dim: int = 2, reference: bool = False
+    n: int,
+    baseline: bool,
+    lean: bool = False,
+    dim: int = 2,
+    reference: bool = False,
+    build_only: bool = False,
 ) -> dict:
     import contactnet
     from contactnet import LinearityNetwork, percolation
@@ -149,6 +154,13 @@ def one_size(
     }
     out["dim"] = dim
     snap = stage(out, "generate", lambda: rgg(n, dim, 0.6363, 6.0, seed=1))
+    if build_only:  # the peak RSS after r* is then that of the network's build and r*
+        net = stage(out, "build", lambda: LinearityNetwork(snap))
+        stage(out, "thresholds", lambda: net.thresholds())
+        out["contacts"], out["edges"] = int(net.contact_rows.size), int(net.n_edges)
+        out["rss_peak_mib"] = rss_mib()
+        out["seeds"] = out["strong_seeds"] = -1  # not drawn
+        return out
     if lean:
         # First, so that the peak RSS after it is what a user's percolation() call
         # needs (the high-water mark would otherwise hold the network built below too).
@@ -215,7 +227,7 @@ def report(rows: list[dict]) -> None:
             f"{d[s]['wall']:5.1f}/{d[s]['cpu']:5.1f}" if s in d else f"{'-':>11s}" for s in stages
         ]
         print(
-            f"{d['n']:9d} {d['contacts']:9d} {d['seeds']:7d} {d['strong_seeds']:7d} "
+            f"{d['n']:9d} {d['contacts']:9d} {d.get('seeds', -1):7d} {d.get('strong_seeds', -1):7d} "
             + " ".join(f"{c:>12s}" for c in cells)
         )
     print(
@@ -301,13 +313,23 @@ def main() -> None:
         help="the reference runs at sizes up to this (default 50,000)",
     )
     ap.add_argument("--reference", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument(
+        "--build-only",
+        action="store_true",
+        help="only generate, build and r* (their peak RSS is then their own; no percolation)",
+    )
     args = ap.parse_args()
     if args.one:
         lean = args.one > args.full_max
         print(
             json.dumps(
                 one_size(
-                    args.one, args.baseline, lean=lean, dim=args.dim, reference=args.reference
+                    args.one,
+                    args.baseline,
+                    lean=lean,
+                    dim=args.dim,
+                    reference=args.reference,
+                    build_only=args.build_only,
                 )
             )
         )
@@ -318,6 +340,7 @@ def main() -> None:
         cmd = [sys.executable, __file__, "--one", str(n), "--full-max", str(args.full_max)]
         cmd += ["--dim", str(args.dim)] + (["--baseline"] if k == 0 and n <= args.full_max else [])
         cmd += ["--reference"] if not args.no_reference and n <= args.reference_max else []
+        cmd += ["--build-only"] if args.build_only else []
         res = subprocess.run(cmd, capture_output=True, text=True, check=True)
         rows.append(json.loads(res.stdout.strip().splitlines()[-1]))
         print(f"  done {n} points", file=sys.stderr, flush=True)
