@@ -54,6 +54,7 @@ from ..errors import (
     SchemaVersionError,
     ValidationError,
 )
+from ._box import Box
 from ._schema import CONTACTS, FRAMES, PARTICLES, SCHEMA_VERSION
 from ._snapshot import Snapshot, _from_arrow
 
@@ -450,6 +451,74 @@ class _MemoryStore:
         return _MemoryStore([self.snapshots[k] for k in idx])
 
 
+def _rows(df: pd.DataFrame, start: int, stop: int) -> pd.DataFrame:
+    """Rows ``start .. stop - 1`` of a row group's table, indexed from 0: a view, not a copy.
+
+    pandas copies on write, so editing a frame never reaches another
+    (tests/tables/test_dataset_versions.py). The same table as
+    ``df.iloc[start:stop].reset_index(drop=True)`` at a third of its cost:
+    ``reset_index`` copies the block manager again.
+    """
+    if start == 0 and stop == len(df):
+        return df
+    out = df.iloc[start:stop]
+    out.index = pd.RangeIndex(stop - start)
+    return out
+
+
+class _Layout:
+    """The manifest as Python lists and NumPy arrays, built once per store.
+
+    A frame's row as a dict from these lists costs microseconds, where
+    ``manifest.to_dict("records")`` costs ~11 ms for 1,000 frames on every
+    open (docs/performance.md, "Reading all frames").
+
+    Attributes
+    ----------
+    columns : dict of str to list
+        Every manifest column.
+    frame : numpy.ndarray
+        Frame ids (int64).
+    loc : list of (numpy.ndarray, numpy.ndarray)
+        Per kind (particles, contacts): row offset and row count of each
+        frame in its row group (int64; count -1 for a version-1 frame).
+    groups : list of (str, int, int, int)
+        Runs of consecutive frames in one row group: part, row group, first
+        position and the position after the last.
+    box_same : numpy.ndarray
+        Whether frame ``k``'s box columns equal frame ``k - 1``'s (bool;
+        NaN equals NaN, as absent values; False for the first frame).
+    """
+
+    def __init__(self, manifest: pd.DataFrame):
+        self.names = list(manifest.columns)
+        self.columns = {c: manifest[c].tolist() for c in self.names}
+        self.frame = manifest["frame"].to_numpy(dtype=np.int64)
+        self.loc = [
+            tuple(manifest[c].to_numpy(dtype=np.int64) for c in _LOCATION[kind])
+            for kind, _ in _KINDS
+        ]
+        keys = list(zip(self.columns[_PART_COL], self.columns[_RG_COL]))
+        starts = [k for k in range(len(keys)) if k == 0 or keys[k] != keys[k - 1]]
+        self.groups = [
+            (keys[a][0], int(keys[a][1]), a, b) for a, b in zip(starts, [*starts[1:], len(keys)])
+        ]
+        same = np.ones(max(len(manifest) - 1, 0), dtype=bool)
+        for c in _BOX_COLS:
+            if c not in manifest.columns:
+                continue  # absent in every row: None in every key
+            v = manifest[c].to_numpy()
+            eq = v[1:] == v[:-1]
+            if v.dtype.kind == "f":
+                eq |= np.isnan(v[1:]) & np.isnan(v[:-1])
+            same &= np.asarray(eq, dtype=bool)
+        self.box_same = np.concatenate([[False], same]) if len(manifest) else same
+
+    def row(self, k: int) -> dict:
+        """Frame ``k``'s manifest row, as ``manifest.to_dict("records")[k]``."""
+        return {c: self.columns[c][k] for c in self.names}
+
+
 class _ParquetStore:
     def __init__(
         self,
@@ -464,7 +533,7 @@ class _ParquetStore:
         self._files = {} if files is None else files
         self.view = view
         self.parts = parts
-        self._records: list[dict] | None = None
+        self._layout: _Layout | None = None
         # (part, row group, (particles, contacts)): the row group read last, so that
         # consecutive frames of one row group decode it once
         self._last: tuple | None = None
@@ -477,7 +546,7 @@ class _ParquetStore:
         # open files and decoded row groups stay behind (they are not picklable, or large):
         # a copy sent to another process reopens what it reads
         state = self.__dict__.copy()
-        state.update(_files={}, _last=None, _records=None, _box=None)
+        state.update(_files={}, _last=None, _layout=None, _box=None)
         return state
 
     def _damaged(self, name: str, frame, what: str, exc=DatasetIntegrityError):
@@ -515,8 +584,13 @@ class _ParquetStore:
             self._files[part] = tuple(pair)
         return self._files[part]
 
+    def _index(self) -> _Layout:
+        if self._layout is None:
+            self._layout = _Layout(self.manifest)
+        return self._layout
+
     def _row_group(self, part: str, rg: int, frame: int) -> tuple:
-        """Row group ``rg`` of ``part``, both kinds: (canonical DataFrame, its frame ids) each.
+        """Row group ``rg`` of ``part``, both kinds: (canonical DataFrame, its frame ids, runs) each.
 
         Converted to pandas once per row group, so that each frame is a slice
         of it. A frame's tables are views of the row group's arrays: holding a
@@ -544,8 +618,60 @@ class _ParquetStore:
             except (OSError, ValueError, pa.ArrowException) as e:
                 raise self._damaged(name, frame, f"row group {rg} is damaged ({e})") from None
             df = _from_arrow(t, spec)
-            out.append((df, df["frame"].to_numpy()))
+            ids = df["frame"].to_numpy()
+            # where the frame id changes between consecutive rows: counted here (in the
+            # read-ahead thread when iterating) for _ranges' check of a whole row group
+            out.append((df, ids, int(np.count_nonzero(ids[1:] != ids[:-1]))))
         return tuple(out)
+
+    def _ranges(self, pair: tuple, k0: int, k1: int) -> list | None:
+        """Row ranges of the frames at positions ``k0 .. k1 - 1``, all in row group ``pair``.
+
+        Per kind, ``(starts, stops)`` as lists, when the checks :meth:`get`
+        makes frame by frame hold for all of them, checked at once: the
+        frames' ids are distinct and their ranges follow each other inside
+        the row group, every range that is not empty starts and ends with its
+        frame's id, the frame column changes value exactly between
+        consecutive ranges (so inside each range it is constant), and the
+        row just before and just after each range is another frame's.
+        ``None`` otherwise (a damaged manifest, or a view that repeats or
+        skips frames of a row group): the caller then reads each frame with
+        :meth:`get`, whose checks name the frame and what is wrong.
+        """
+        lay = self._index()
+        frames = lay.frame[k0:k1]
+        if len(np.unique(frames)) != len(frames):
+            return None
+        out = []
+        for (df, ids, changes), (offs, rows) in zip(pair, lay.loc):
+            n_rows = len(df)
+            off, n = offs[k0:k1], rows[k0:k1]
+            # a version-1 frame (-1 rows at offset 0) is the whole row group
+            n = np.where((n == -1) & (off == 0), n_rows, n)
+            end = off + n
+            lo, hi = int(off[0]), int(end[-1])
+            if not (
+                0 <= lo and hi <= n_rows and np.all(n >= 0) and np.array_equal(off[1:], end[:-1])
+            ):
+                return None
+            if lo > 0 or hi < n_rows:  # some of the row group's frames: count in their rows
+                span = ids[lo:hi]
+                changes = int(np.count_nonzero(span[1:] != span[:-1]))
+            full = n > 0
+            mine = frames[full]
+            if changes != max(len(mine) - 1, 0):
+                return None
+            if len(mine) and not (
+                np.array_equal(ids[off[full]], mine) and np.array_equal(ids[end[full] - 1], mine)
+            ):
+                return None
+            before, after = off > 0, end < n_rows
+            if np.any(ids[off[before] - 1] == frames[before]) or np.any(
+                ids[end[after]] == frames[after]
+            ):
+                return None
+            out.append((off.tolist(), end.tolist()))
+        return out
 
     def iterate(self) -> Iterator[Snapshot]:
         """Every frame in order, the next row group decoded in a thread meanwhile.
@@ -553,43 +679,60 @@ class _ParquetStore:
         Decoding row group ``g + 1`` (Parquet and Arrow, mostly outside the
         GIL) overlaps the slicing of row group ``g`` into frames and whatever
         the caller does with them; two row groups are held at a time. An error
-        in a row group is raised at its first frame, as by :meth:`get`.
+        in a row group is raised at its first frame, as by :meth:`get`. The
+        row ranges of a row group's frames are checked at once
+        (:meth:`_ranges`), so a frame costs two slices and a Snapshot
+        (docs/performance.md, "Reading all frames").
         """
         from concurrent.futures import ThreadPoolExecutor
 
-        if self._records is None:
-            self._records = self.manifest.to_dict("records")
-        groups: list[tuple[str, int, list[int]]] = []
-        for k, r in enumerate(self._records):
-            key = (r[_PART_COL], int(r[_RG_COL]))
-            if groups and groups[-1][:2] == key:
-                groups[-1][2].append(k)
-            else:
-                groups.append((*key, [k]))
+        lay = self._index()
+        groups = lay.groups
+        times = lay.columns.get("time")
+        sources = lay.columns.get("source")
+        frames = lay.frame.tolist()
+        box: Box | None = None
         with ThreadPoolExecutor(1, thread_name_prefix="contactnet-read-ahead") as pool:
             ahead = None
-            for g, (part, rg, ks) in enumerate(groups):
-                frame = int(self._records[ks[0]]["frame"])
+            for g, (part, rg, k0, k1) in enumerate(groups):
                 # the row group's error, if any, is raised here: at its first frame
-                pair = ahead.result() if ahead is not None else self._row_group(part, rg, frame)
+                pair = (
+                    ahead.result() if ahead is not None else self._row_group(part, rg, frames[k0])
+                )
                 self._last = (part, rg, pair)
                 ahead = None
                 if g + 1 < len(groups):
-                    p2, rg2, ks2 = groups[g + 1]
-                    f2 = int(self._records[ks2[0]]["frame"])
-                    ahead = pool.submit(self._decode, p2, rg2, f2)
-                for k in ks:
-                    yield self.get(k)
+                    p2, rg2, k2, _ = groups[g + 1]
+                    ahead = pool.submit(self._decode, p2, rg2, frames[k2])
+                ranges = self._ranges(pair, k0, k1)
+                if ranges is None:
+                    for k in range(k0, k1):
+                        yield self.get(k)
+                    box = None
+                    continue
+                (pdf, _, _), (cdf, _, _) = pair
+                (p_start, p_stop), (c_start, c_stop) = ranges
+                for j, k in enumerate(range(k0, k1)):
+                    if box is None or not lay.box_same[k]:
+                        row = lay.row(k)
+                        box = Box.from_dict(row, int(row["dim"]))
+                    time = times[k] if times is not None else None
+                    yield Snapshot(
+                        _rows(pdf, p_start[j], p_stop[j]),
+                        _rows(cdf, c_start[j], c_stop[j]),
+                        box,
+                        frames[k],
+                        time=time,
+                        source=(sources[k] if sources is not None else None) or "",
+                    )
 
     def get(self, k: int) -> Snapshot:
-        if self._records is None:
-            self._records = self.manifest.to_dict("records")
-        row = self._records[k]
+        row = self._index().row(k)
         frame = int(row["frame"])
         part = row[_PART_COL]
         rg = int(row[_RG_COL])
         tables = []
-        for (kind, _), (df, ids) in zip(_KINDS, self._row_group(part, rg, frame)):
+        for (kind, _), (df, ids, _) in zip(_KINDS, self._row_group(part, rg, frame)):
             name = _part_file(part, kind)
             off_col, n_col = _LOCATION[kind]
             off, n = int(row[off_col]), int(row[n_col])
@@ -620,11 +763,7 @@ class _ParquetStore:
                     f"row group {rg} holds rows of this frame outside the rows {off} to {end} "
                     "the manifest points at",
                 )
-            # a view of the row group's columns (pandas copies on write, so editing a frame
-            # never reaches another): a tenth of the cost of a copy or a conversion per frame
-            tables.append(
-                df if off == 0 and n == len(df) else df.iloc[off:end].reset_index(drop=True)
-            )
+            tables.append(_rows(df, off, end))
         # consecutive frames often have the same box (fixed walls): build it once
         key = tuple(None if v != v else v for v in (row.get(c) for c in _BOX_COLS))
         last_box = self._box
