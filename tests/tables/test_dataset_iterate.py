@@ -284,3 +284,39 @@ def test_iterating_a_damaged_manifest_raises_as_reading_the_frame_alone(
     assert len(got) == k
     for g, w in zip(got, snaps, strict=False):
         _assert_same(g, w)
+
+
+@pytest.mark.parametrize("internals", [True, False])
+def test_rows_is_the_reindexed_slice(monkeypatch, internals):
+    # without: as on a pandas lacking the block-manager calls, the iloc path
+    monkeypatch.setattr(_dataset, "_BLOCK_SLICE", internals)
+    snap = _frames(3)[2]
+    df = snap.particles
+    n = len(df)
+    for a, b in ((0, n), (0, 5), (3, 9), (n - 1, n), (4, 4), (n, n)):
+        got = _dataset._rows(df, a, b)
+        pd.testing.assert_frame_equal(got, df.iloc[a:b].reset_index(drop=True), check_exact=True)
+        assert isinstance(got.index, pd.RangeIndex)
+        if 0 < b - a < n:
+            got.loc[0, "x"] = -5.0  # copy on write: the row group's table is unchanged
+            assert df["x"].iloc[a] != -5.0
+
+
+def test_reading_frames_alone_while_iterating_and_stopping_early(multi):
+    import threading
+
+    path, snaps = multi
+    ds = cn.open(path)
+    n = len(snaps)
+    # ds[k] of another row group between the frames handed out (the read-ahead threads read
+    # with their own file handles, so both reads stay right)
+    for k, got in enumerate(ds):
+        _assert_same(got, snaps[k])
+        _assert_same(ds[n - 1 - k], snaps[n - 1 - k])
+    for k, _ in enumerate(ds):
+        if k == 2:
+            break
+    # the loop stopped: its threads are gone, and a new pass reads every frame again
+    assert not [t for t in threading.enumerate() if t.name.startswith("contactnet-read-ahead")]
+    for g, w in zip(ds, snaps, strict=True):
+        _assert_same(g, w)

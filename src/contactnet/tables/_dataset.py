@@ -82,6 +82,9 @@ _RG_FRAMES = 64
 # Row groups with more rows than this are decoded with Arrow's threads (fewer: one thread,
 # which is faster for small ones).
 _THREADED_ROWS = 1 << 15
+# Row groups decoded ahead while iterating (each in a thread of its own), beside the one being
+# sliced into frames.
+_READ_AHEAD = 2
 _KINDS = (("particles", PARTICLES), ("contacts", CONTACTS))
 _REINGEST = (
     "Re-create it from the engine's dumps: `contactnet ingest DUMP... -o DIR --overwrite` "
@@ -451,18 +454,32 @@ class _MemoryStore:
         return _MemoryStore([self.snapshots[k] for k in idx])
 
 
+# pandas (2.1 and later) has these block-manager calls; _rows takes iloc without them
+_BLOCK_SLICE = hasattr(pd.DataFrame, "_from_mgr")
+
+
 def _rows(df: pd.DataFrame, start: int, stop: int) -> pd.DataFrame:
     """Rows ``start .. stop - 1`` of a row group's table, indexed from 0: a view, not a copy.
 
     pandas copies on write, so editing a frame never reaches another
     (tests/tables/test_dataset_versions.py). The same table as
-    ``df.iloc[start:stop].reset_index(drop=True)`` at a third of its cost:
-    ``reset_index`` copies the block manager again.
+    ``df.iloc[start:stop].reset_index(drop=True)``, built from the sliced
+    block manager directly: 8 µs a table of 10 columns where ``iloc`` and a
+    new index take 15 and ``reset_index`` copies the manager again (35). A
+    pandas without these internals gets the ``iloc`` path.
     """
     if start == 0 and stop == len(df):
         return df
+    index = pd.RangeIndex(stop - start)
+    if _BLOCK_SLICE:
+        try:
+            mgr = df._mgr.get_slice(slice(start, stop), axis=1)
+            mgr.set_axis(1, index)
+            return pd.DataFrame._from_mgr(mgr, axes=mgr.axes)
+        except (AttributeError, TypeError):
+            pass
     out = df.iloc[start:stop]
-    out.index = pd.RangeIndex(stop - start)
+    out.index = index
     return out
 
 
@@ -556,33 +573,35 @@ class _ParquetStore:
 
     def _pair(self, part: str, frame=None):
         if part not in self._files:
-            pair = []
-            for kind, spec in _KINDS:
-                name = _part_file(part, kind)
-                try:
-                    rec = (self.parts or {}).get(name)
-                    if rec is not None and rec.get("footer_sha256") != _footer_sha256(
-                        self.path / name
-                    ):
-                        raise self._damaged(
-                            name, frame, "its metadata (footer) differs from what was written"
-                        )
-                    pf = _open_parquet(self.path / name)
-                except FileNotFoundError:
-                    raise self._damaged(name, frame, "missing", MissingPartError) from None
-                except DatasetIntegrityError:
-                    raise
-                except (OSError, ValueError, pa.ArrowException) as e:
-                    # ValueError: pyarrow's ArrowInvalid, or a damaged column name (UnicodeDecodeError)
-                    raise self._damaged(name, frame, f"cannot be read ({e})") from None
-                lacking = [c for c in spec.required if c not in pf.schema_arrow.names]
-                if lacking:
-                    raise self._damaged(
-                        name, frame, f"lacks the required {kind} columns {lacking}"
-                    )
-                pair.append(pf)
-            self._files[part] = tuple(pair)
+            self._files[part] = self._open_pair(part, frame)
         return self._files[part]
+
+    def _open_pair(self, part: str, frame=None) -> tuple:
+        """Both part files of ``part``, opened and checked (footer hash, required columns)."""
+        pair = []
+        for kind, spec in _KINDS:
+            name = _part_file(part, kind)
+            try:
+                rec = (self.parts or {}).get(name)
+                if rec is not None and rec.get("footer_sha256") != _footer_sha256(
+                    self.path / name
+                ):
+                    raise self._damaged(
+                        name, frame, "its metadata (footer) differs from what was written"
+                    )
+                pf = _open_parquet(self.path / name)
+            except FileNotFoundError:
+                raise self._damaged(name, frame, "missing", MissingPartError) from None
+            except DatasetIntegrityError:
+                raise
+            except (OSError, ValueError, pa.ArrowException) as e:
+                # ValueError: pyarrow's ArrowInvalid, or a damaged column name (UnicodeDecodeError)
+                raise self._damaged(name, frame, f"cannot be read ({e})") from None
+            lacking = [c for c in spec.required if c not in pf.schema_arrow.names]
+            if lacking:
+                raise self._damaged(name, frame, f"lacks the required {kind} columns {lacking}")
+            pair.append(pf)
+        return tuple(pair)
 
     def _index(self) -> _Layout:
         if self._layout is None:
@@ -604,9 +623,10 @@ class _ParquetStore:
         self._last = (part, rg, pair)
         return pair
 
-    def _decode(self, part: str, rg: int, frame: int) -> tuple:
+    def _decode(self, part: str, rg: int, frame: int, files: tuple | None = None) -> tuple:
+        """Row group ``rg`` of both kinds, from ``files`` (default: this store's open files)."""
         out = []
-        for (kind, spec), pf in zip(_KINDS, self._pair(part, frame)):
+        for (kind, spec), pf in zip(_KINDS, self._pair(part, frame) if files is None else files):
             name = _part_file(part, kind)
             if not 0 <= rg < pf.num_row_groups:
                 raise self._damaged(
@@ -674,17 +694,20 @@ class _ParquetStore:
         return out
 
     def iterate(self) -> Iterator[Snapshot]:
-        """Every frame in order, the next row group decoded in a thread meanwhile.
+        """Every frame in order, the next row groups decoded in threads meanwhile.
 
-        Decoding row group ``g + 1`` (Parquet and Arrow, mostly outside the
-        GIL) overlaps the slicing of row group ``g`` into frames and whatever
-        the caller does with them; two row groups are held at a time. An error
-        in a row group is raised at its first frame, as by :meth:`get`. The
-        row ranges of a row group's frames are checked at once
-        (:meth:`_ranges`), so a frame costs two slices and a Snapshot
-        (docs/performance.md, "Reading all frames").
+        Row groups ``g + 1 .. g + _READ_AHEAD`` are decoded (Parquet and
+        Arrow, mostly outside the GIL) by ``_READ_AHEAD`` threads, each with
+        its own handles of the part files (a ``ParquetFile`` is not safe to
+        read from two threads), while row group ``g`` is sliced into frames
+        and the caller works on them; at most ``_READ_AHEAD + 1`` row groups
+        are held at a time. An error in a row group is raised at its first
+        frame, as by :meth:`get`. The row ranges of a row group's frames are
+        checked at once (:meth:`_ranges`), so a frame costs two slices and a
+        Snapshot (docs/performance.md, "Reading all frames").
         """
-        from concurrent.futures import ThreadPoolExecutor
+        import threading
+        from concurrent.futures import Future, ThreadPoolExecutor
 
         lay = self._index()
         groups = lay.groups
@@ -692,18 +715,30 @@ class _ParquetStore:
         sources = lay.columns.get("source")
         frames = lay.frame.tolist()
         box: Box | None = None
-        with ThreadPoolExecutor(1, thread_name_prefix="contactnet-read-ahead") as pool:
-            ahead = None
+        ahead: dict[int, Future] = {}
+        local = threading.local()  # each thread's part files, closed with the thread
+
+        def decode(part: str, rg: int, frame: int) -> tuple:
+            files = local.__dict__.setdefault("files", {})
+            if part not in files:
+                files[part] = self._open_pair(part, frame)
+            return self._decode(part, rg, frame, files[part])
+
+        pool = ThreadPoolExecutor(_READ_AHEAD, thread_name_prefix="contactnet-read-ahead")
+        try:
             for g, (part, rg, k0, k1) in enumerate(groups):
+                fut = ahead.pop(g, None)
                 # the row group's error, if any, is raised here: at its first frame
-                pair = (
-                    ahead.result() if ahead is not None else self._row_group(part, rg, frames[k0])
-                )
+                pair = fut.result() if fut is not None else self._row_group(part, rg, frames[k0])
+                del fut
+                # Queued here, the next reads start while this thread waits or slices. Row
+                # groups g + 1 and g + 2 in two threads: a single read uses two cores badly
+                # (docs/performance.md, "Reading all frames").
+                for h in range(g + 1, min(g + 1 + _READ_AHEAD, len(groups))):
+                    if h not in ahead:
+                        p2, rg2, k2, _ = groups[h]
+                        ahead[h] = pool.submit(decode, p2, rg2, frames[k2])
                 self._last = (part, rg, pair)
-                ahead = None
-                if g + 1 < len(groups):
-                    p2, rg2, k2, _ = groups[g + 1]
-                    ahead = pool.submit(self._decode, p2, rg2, frames[k2])
                 ranges = self._ranges(pair, k0, k1)
                 if ranges is None:
                     for k in range(k0, k1):
@@ -725,6 +760,9 @@ class _ParquetStore:
                         time=time,
                         source=(sources[k] if sources is not None else None) or "",
                     )
+        finally:
+            # a loop stopped early: row groups queued and not started are not read
+            pool.shutdown(wait=True, cancel_futures=True)
 
     def get(self, k: int) -> Snapshot:
         row = self._index().row(k)
