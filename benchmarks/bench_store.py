@@ -16,8 +16,11 @@ writer's cap on rows per row group; 1 is one row group per frame, the layout
 of schema version 1) and prints size, write, read-one and read-all times for
 each, beside plain pyarrow: the measurement behind the default cap.
 
-Run: ``python benchmarks/bench_store.py [--frames 1000] [--columns] [--sweep]``. Timings
-on a shared machine are noisy; take the best of ``--repeat`` runs.
+``--memory`` also prints the peak RSS of one pass over all frames with
+contactnet, and of plain pyarrow's read-all, each in a fresh process.
+
+Run: ``python benchmarks/bench_store.py [--frames 1000] [--columns] [--sweep] [--memory]``.
+Timings on a shared machine are noisy; take the best of ``--repeat`` runs.
 """
 
 from __future__ import annotations
@@ -103,6 +106,33 @@ def column_bytes(files) -> dict:
     return out
 
 
+_PEAK = """
+import sys
+from pathlib import Path
+import contactnet as cn, pyarrow.parquet as pq
+tmp = Path(sys.argv[2])
+if sys.argv[1] == "store":
+    for s in cn.open(tmp / "ds"):
+        s.particles, s.contacts
+else:
+    pq.read_table(tmp / "plain_particles.parquet").to_pandas()
+    pq.read_table(tmp / "plain_contacts.parquet").to_pandas()
+# VmHWM, not ru_maxrss: a child's ru_maxrss starts at its parent's (Linux keeps it over exec)
+print(next(ln for ln in open("/proc/self/status") if ln.startswith("VmHWM")).split()[1])
+"""
+
+
+def peak_rss_mb(which: str, tmp: Path) -> float:
+    """Peak RSS (MB) of a fresh process reading all frames: ``which`` is "store" or "plain"."""
+    import subprocess
+    import sys
+
+    out = subprocess.run(
+        [sys.executable, "-c", _PEAK, which, str(tmp)], check=True, capture_output=True, text=True
+    )
+    return int(out.stdout.split()[-1]) / 1024  # kB
+
+
 def best(fn, repeat):
     times = []
     out = None
@@ -157,6 +187,7 @@ def main() -> None:
     ap.add_argument(
         "--sweep", action="store_true", help="compare row-group sizes instead (see above)"
     )
+    ap.add_argument("--memory", action="store_true", help="print the peak RSS of read-all")
     args = ap.parse_args()
     if args.sweep:
         sweep(args)
@@ -221,6 +252,7 @@ def main() -> None:
             alls_plain.append(best(read_plain_all, 1)[0])
         t_all, t_all_plain = min(alls), min(alls_plain)
         med, med_plain = float(np.median(alls)), float(np.median(alls_plain))
+        peaks = (peak_rss_mb("store", tmp), peak_rss_mb("plain", tmp)) if args.memory else None
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
@@ -235,6 +267,8 @@ def main() -> None:
         ("read all frames (s)", t_all, t_all_plain),
         ("read all, median (s)", med, med_plain),
     ]
+    if peaks is not None:
+        rows.append(("read all, peak RSS (MB)", *peaks))
     print(f"{'':28} {'contactnet':>12} {'pyarrow plain':>14} {'ratio':>8}")
     for name, a, b in rows:
         ratio = b / a if np.isfinite(b) and a > 0 else float("nan")
