@@ -609,7 +609,7 @@ class _ParquetStore:
         return self._layout
 
     def _row_group(self, part: str, rg: int, frame: int) -> tuple:
-        """Row group ``rg`` of ``part``, both kinds: (canonical DataFrame, its frame ids, runs) each.
+        """Row group ``rg`` of ``part``, both kinds: (DataFrame, its frame ids, id changes) each.
 
         Converted to pandas once per row group, so that each frame is a slice
         of it. A frame's tables are views of the row group's arrays: holding a
@@ -728,16 +728,17 @@ class _ParquetStore:
         try:
             for g, (part, rg, k0, k1) in enumerate(groups):
                 fut = ahead.pop(g, None)
-                # the row group's error, if any, is raised here: at its first frame
-                pair = fut.result() if fut is not None else self._row_group(part, rg, frames[k0])
-                del fut
-                # Queued here, the next reads start while this thread waits or slices. Row
-                # groups g + 1 and g + 2 in two threads: a single read uses two cores badly
-                # (docs/performance.md, "Reading all frames").
+                # Queued before waiting for g: the thread that ends g goes straight into the
+                # next read, without waiting for the GIL that the slicing of g would hold.
+                # Two threads: a single read uses two cores badly (docs/performance.md,
+                # "Reading all frames").
                 for h in range(g + 1, min(g + 1 + _READ_AHEAD, len(groups))):
                     if h not in ahead:
                         p2, rg2, k2, _ = groups[h]
                         ahead[h] = pool.submit(decode, p2, rg2, frames[k2])
+                # the row group's error, if any, is raised here: at its first frame
+                pair = fut.result() if fut is not None else self._row_group(part, rg, frames[k0])
+                del fut
                 self._last = (part, rg, pair)
                 ranges = self._ranges(pair, k0, k1)
                 if ranges is None:
