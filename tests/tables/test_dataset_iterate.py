@@ -97,7 +97,7 @@ def _count_gets(monkeypatch):
 
 @pytest.fixture
 def multi(tmp_path, monkeypatch):
-    """A dataset of 30 frames in several parts, 1 to 6 frames a row group."""
+    """A dataset of 30 frames in three parts, 1 to 8 frames a row group."""
     monkeypatch.setattr(_dataset, "_RG_ROWS", 200)
     snaps = _frames(30)
     cn.Dataset.from_snapshots(iter(snaps), path=tmp_path / "ds")
@@ -113,14 +113,15 @@ def test_iterating_gives_each_frame_as_read_alone(multi, monkeypatch):
     path, snaps = multi
     singles = _singles(path, range(len(snaps)))
     calls = _count_gets(monkeypatch)
-    got = list(cn.open(path))
+    ds = cn.open(path)
+    got = list(ds)
     assert calls == []  # every row group went through the checks at once, none frame by frame
     assert len(got) == len(snaps)
     for g, s, w in zip(got, singles, snaps, strict=True):
         _assert_same(g, s)
         _assert_same(g, w)
-    # a second pass over the same dataset (its layout kept) gives the same
-    for g, w in zip(cn.open(path), snaps, strict=True):
+    # a second pass over the same dataset (its layout and last row group kept) gives the same
+    for g, w in zip(ds, snaps, strict=True):
         _assert_same(g, w)
 
 
@@ -286,10 +287,7 @@ def test_iterating_a_damaged_manifest_raises_as_reading_the_frame_alone(
         _assert_same(g, w)
 
 
-@pytest.mark.parametrize("internals", [True, False])
-def test_rows_is_the_reindexed_slice(monkeypatch, internals):
-    # without: as on a pandas lacking the block-manager calls, the iloc path
-    monkeypatch.setattr(_dataset, "_BLOCK_SLICE", internals)
+def test_rows_is_the_reindexed_slice():
     snap = _frames(3)[2]
     df = snap.particles
     n = len(df)

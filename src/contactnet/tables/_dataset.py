@@ -454,32 +454,18 @@ class _MemoryStore:
         return _MemoryStore([self.snapshots[k] for k in idx])
 
 
-# pandas (2.1 and later) has these block-manager calls; _rows takes iloc without them
-_BLOCK_SLICE = hasattr(pd.DataFrame, "_from_mgr")
-
-
 def _rows(df: pd.DataFrame, start: int, stop: int) -> pd.DataFrame:
     """Rows ``start .. stop - 1`` of a row group's table, indexed from 0: a view, not a copy.
 
     pandas copies on write, so editing a frame never reaches another
     (tests/tables/test_dataset_versions.py). The same table as
-    ``df.iloc[start:stop].reset_index(drop=True)``, built from the sliced
-    block manager directly: 8 µs a table of 10 columns where ``iloc`` and a
-    new index take 15 and ``reset_index`` copies the manager again (35). A
-    pandas without these internals gets the ``iloc`` path.
+    ``df.iloc[start:stop].reset_index(drop=True)`` at ~15 µs a table of 10
+    columns instead of 35: ``reset_index`` copies the block manager again.
     """
     if start == 0 and stop == len(df):
         return df
-    index = pd.RangeIndex(stop - start)
-    if _BLOCK_SLICE:
-        try:
-            mgr = df._mgr.get_slice(slice(start, stop), axis=1)
-            mgr.set_axis(1, index)
-            return pd.DataFrame._from_mgr(mgr, axes=mgr.axes)
-        except (AttributeError, TypeError):
-            pass
     out = df.iloc[start:stop]
-    out.index = index
+    out.index = pd.RangeIndex(stop - start)
     return out
 
 
