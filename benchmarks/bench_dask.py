@@ -24,9 +24,9 @@ and the scheduler, which a LocalCluster runs here) is summed by route:
 client -> scheduler (the task graph, and scattered data), scheduler ->
 workers (tasks and scattered data forwarded), scheduler -> client (the
 gathered results). Cluster start-up and the
-workers' first import / kernel load are outside the timed region (a warm-up
-run on 2 configurations per worker of the benchmark's size), and so is writing
-the dataset.
+workers' first import / kernel load are outside the timed region (a warm-up:
+two runs over another dataset on disk of 8 configurations of the benchmark's
+size), and so is writing the datasets.
 
 The machine is shared: timings are noisy, compare ratios within one run.
 Usage: python benchmarks/bench_dask.py [--quick] [--repeat N]
@@ -199,6 +199,10 @@ def main() -> None:
         (cn.rgg(L, seed=k, frame=k) for k in range(n)), path, progress=False
     )
     t_write = time.perf_counter() - t0
+    warm = os.path.join(tmp, "warm-up.cn")  # 8 other configurations, for the workers' warm-up
+    cn.Dataset.from_snapshots(
+        (cn.rgg(L, seed=1000 + k, frame=k) for k in range(8)), warm, progress=False
+    )
     first = ds[0]
     size = sum(os.path.getsize(os.path.join(path, f)) for f in os.listdir(path))
     print(
@@ -257,14 +261,13 @@ def main() -> None:
                         )
                     client = Client(cluster)
                     start = time.perf_counter() - t0
-                    # warm-up: import contactnet, load the kernels and grow the heap of
-                    # every worker on configurations of the benchmark's size (the serial
-                    # baseline's process is warm from its earlier rounds)
-                    cn.percolation(
-                        [functools.partial(cn.rgg, L, seed=1000 + k) for k in range(2 * workers)],
-                        progress=False,
-                        client=client,
-                    )
+                    # warm-up: import contactnet and pyarrow, load the kernels and grow the
+                    # heaps of every worker on other configurations of the benchmark's size,
+                    # read from another dataset on disk (the serial baseline's process is
+                    # warm from its earlier rounds); run twice, the first run of a new
+                    # worker reading a dataset costs up to 1 s more (system time)
+                    for _ in range(2):
+                        cn.percolation(warm, seed=0, progress=False, client=client)
                     name = f"dask, {workers} worker{'s' * (workers > 1)}" + (
                         "" if env == TUNED else ", Dask's env"
                     )
