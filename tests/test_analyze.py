@@ -128,9 +128,31 @@ def test_r_c_falls_back_to_the_median_threshold_without_a_peak():
     )
     rc = choose_r_c(no_peak, perc)
     med = float(np.median(perc.thresholds[np.isfinite(perc.thresholds)]))
-    assert math.isnan(rc["r_c"]) and rc["r_analysis"] == pytest.approx(round(med, 4))
+    assert math.isnan(rc["r_c"]) and med - 1e-4 < rc["r_analysis"] <= med
     assert "median threshold" in rc["r_c_method"] and "no local maximum" in rc["r_c_method"]
     assert rc["P_at_r_analysis"] >= 0.5
+
+
+@pytest.mark.parametrize("r_star", [0.8682982376816323, 0.12345678, 0.5, 0.99999])
+def test_the_median_threshold_is_rounded_down_so_that_half_the_frames_still_percolate(r_star):
+    """Two identical static frames (a relaxed packing dumped twice, as a fresh LAMMPS run
+    gave: r* = 0.8682982376816323 in both): rounding the median r* to 4 decimals up put the
+    force statistics at 0.8683, above every r*, where P = 0."""
+    from types import SimpleNamespace
+
+    from contactnet._report import choose_r_c
+
+    no_peak = SimpleNamespace(
+        r_c=float("nan"), r_c_reason="no peak", r_c_interval=(float("nan"), float("nan"))
+    )
+    thr = np.array([r_star, r_star, -np.inf])
+    perc = SimpleNamespace(
+        thresholds=thr, threshold_table=pd.DataFrame({"n_particles": [280, 280, 280]})
+    )
+    rc = choose_r_c(no_peak, perc)
+    assert r_star - 1e-4 < rc["r_analysis"] <= r_star
+    assert rc["P_at_r_analysis"] == np.mean(thr >= rc["r_analysis"]) == pytest.approx(2 / 3)
+    assert "no frame percolates" not in rc["r_c_method"]
 
 
 def test_settled_bed_gets_a_free_surface():

@@ -106,7 +106,13 @@ def choose_r_c(mf, perc, *, seed: int = 0) -> dict:
         )
     else:
         r_use, how = 0.6, "r = 0.6 (no r_c and no frame spans)"
-    r_use = float(np.clip(np.round(r_use, 4), 0.01, 1.0))
+    if how == "r_c":
+        r_use = float(np.round(r_use, 4))
+    else:
+        # 4 decimals, rounded down: rounding the median r* up could pass every frame's r*
+        # (identical static frames) and leave the force statistics where nothing percolates
+        r_use = float(np.floor(r_use * 1e4) / 1e4)
+    r_use = float(np.clip(r_use, 0.01, 1.0))
     P = float(np.mean(thr >= r_use))
     note = f"force statistics at r = {r_use:.4g} ({how}), where P = {P:.3g}"
     if P == 0:
