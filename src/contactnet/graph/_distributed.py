@@ -77,8 +77,11 @@ def check_worker_malloc(client) -> None:
         address = client.scheduler.address
         if address in _checked:
             return
-        values = sorted({v for v in client.run(_trim_threshold).values() if v is not None})
-    except Exception:  # a client that cannot answer (closed, no workers yet): no advice
+        answers = client.run(_trim_threshold)
+        values = sorted({v for v in answers.values() if v is not None})
+    except Exception:  # a client that cannot answer (closed, asynchronous): no advice
+        return
+    if not answers:  # no worker yet: ask again next time
         return
     _checked.add(address)
     if values:
