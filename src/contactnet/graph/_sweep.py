@@ -1059,16 +1059,7 @@ def run_sweep(
     (:mod:`~contactnet.graph._distributed`), concatenated in seed order.
     """
     seed_q = np.asarray(seed_q, dtype=np.int64)
-    sw = prepare(
-        snapshot,
-        built,
-        wallbits,
-        r_grid,
-        share_giant=share_giant,
-        any_seeds=seed_q.size > 0,
-        n_threads=n_threads,
-    )
-    union = UnionLevels(built.rows.size, snapshot.n_particles)
+    sw, union = _prepared(snapshot, built, wallbits, r_grid, seed_q, share_giant, n_threads)
     if client is not None:
         from ._distributed import dask_blocks
 
@@ -1090,6 +1081,20 @@ def run_sweep(
     )
 
 
+def _prepared(snapshot, built, wallbits, r_grid, seed_q, share_giant: bool, n_threads: int):
+    """The prepared :class:`Sweep` of :func:`prepare` and an empty :class:`UnionLevels`."""
+    sw = prepare(
+        snapshot,
+        built,
+        wallbits,
+        r_grid,
+        share_giant=share_giant,
+        any_seeds=seed_q.size > 0,
+        n_threads=n_threads,
+    )
+    return sw, UnionLevels(built.rows.size, snapshot.n_particles)
+
+
 def run_accumulate(
     snapshot,
     built,
@@ -1108,16 +1113,7 @@ def run_accumulate(
     ``client``, as tasks (:func:`~contactnet.graph._distributed.dask_accumulate`); the blocks
     are folded in block order whatever runs them, so the numbers are the same bit for bit."""
     seed_q = np.asarray(seed_q, dtype=np.int64)
-    sw = prepare(
-        snapshot,
-        built,
-        wallbits,
-        r_grid,
-        share_giant=share_giant,
-        any_seeds=seed_q.size > 0,
-        n_threads=n_threads,
-    )
-    union = UnionLevels(built.rows.size, snapshot.n_particles)
+    sw, union = _prepared(snapshot, built, wallbits, r_grid, seed_q, share_giant, n_threads)
     acc = SumsAccumulator(r_grid.size, axes)
     if client is not None:
         from ._distributed import dask_accumulate
