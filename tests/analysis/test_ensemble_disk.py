@@ -252,6 +252,7 @@ def test_workers_with_dask_s_malloc_trim_threshold_are_warned_about_once(monkeyp
         with pytest.warns(cn.ContactnetWarning, match="MALLOC_TRIM_THRESHOLD_=65536") as rec:
             first = map_configs(_contacts, path, client=client)
         assert "pre-spawn-environ.MALLOC_TRIM_THRESHOLD_" in str(rec[0].message)
+        assert rec[0].filename == __file__  # it points at the caller's line, not contactnet's
         assert len([w for w in rec if issubclass(w.category, cn.ContactnetWarning)]) == 1
         again = map_configs(_contacts, path, client=client)  # no warning: error otherwise
     monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_")

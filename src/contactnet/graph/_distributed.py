@@ -96,8 +96,22 @@ def check_worker_malloc(client) -> None:
             "config file the workers read (~/.config/dask/); docs/dask.md, 'Worker memory "
             "setting'.",
             ContactnetWarning,
-            stacklevel=4,
+            stacklevel=_caller_level(),
         )
+
+
+def _caller_level() -> int:
+    """The ``stacklevel`` of the first frame outside contactnet: the user's call, however
+    deep the analysis that checked the workers."""
+    import sys
+    import types
+
+    package = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    frame: types.FrameType | None = sys._getframe(1)  # the frame that calls warnings.warn
+    level = 1
+    while frame is not None and frame.f_code.co_filename.startswith(package + os.sep):
+        frame, level = frame.f_back, level + 1
+    return level
 
 
 #: The per-seed arrays SumsAccumulator.add reads (what a chunk of an accumulation ships).
