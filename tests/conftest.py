@@ -1,6 +1,13 @@
 import os
+import pathlib
+import sys
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+# importlib import mode puts no test directory on sys.path: the shared helpers of the whole
+# suite (dask_helpers.py) are imported from here
+_here = str(pathlib.Path(__file__).parent)
+if _here not in sys.path:
+    sys.path.insert(0, _here)
 
 
 def pytest_terminal_summary(terminalreporter, exitstatus, config):

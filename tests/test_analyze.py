@@ -245,7 +245,8 @@ def test_scheduler_and_n_jobs_give_the_serial_report(tmp_path, monkeypatch):
     """``--n-jobs 2``, ``--n-threads 2`` and ``--scheduler ADDRESS`` (a cluster started here) write the serial
     run's numbers, and the Dask workers read the dataset's frames themselves: no Snapshot is
     pickled in this process (client, scheduler and workers all live here)."""
-    distributed = pytest.importorskip("dask.distributed")
+    from dask_helpers import local_dask
+
     data = cn.datasets.load("lammps-settle-3d").to_parquet(tmp_path / "settle.cn", progress=False)
     base = [str(data.path), "--formats", "none", "--no-progress"]
 
@@ -263,18 +264,8 @@ def test_scheduler_and_n_jobs_give_the_serial_report(tmp_path, monkeypatch):
 
     monkeypatch.setattr(cn.Snapshot, "__reduce_ex__", refuse, raising=False)
     runs = {"n_jobs": run("n_jobs", "--n-jobs", "2"), "n_threads": run("t", "--n-threads", "2")}
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", category=UserWarning, module="distributed")
-        warnings.filterwarnings("ignore", category=ResourceWarning)
-        warnings.filterwarnings("ignore", category=DeprecationWarning)
-        with distributed.LocalCluster(
-            n_workers=2,
-            threads_per_worker=1,
-            processes=False,
-            protocol="tcp",
-            dashboard_address=None,
-        ) as cluster:
-            runs["dask"] = run("dask", "--scheduler", cluster.scheduler_address)
+    with local_dask(processes=False, protocol="tcp") as client:
+        runs["dask"] = run("dask", "--scheduler", client.scheduler.address)
     for name, (summary, tables) in runs.items():
         assert summary == serial, name
         assert tables.keys() == serial_tables.keys()

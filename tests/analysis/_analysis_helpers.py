@@ -1,8 +1,5 @@
 """Shared test inputs of the analysis tests (imported through sys.path, as tests/graph's helpers)."""
 
-import contextlib
-import warnings
-
 import numpy as np
 
 import contactnet as cn
@@ -22,23 +19,8 @@ def jittered_lattice(seed=0):
     return Snapshot.from_pandas(p, c, base.box)
 
 
-@contextlib.contextmanager
 def dask_client():
-    """A two-worker local Dask cluster, its known-benign start-up noise silenced."""
-    import dask
-    import dask.distributed as distributed
+    """A client of two single-threaded local worker processes (tests/dask_helpers.py)."""
+    from dask_helpers import local_dask
 
-    with warnings.catch_warnings():
-        # Port in use -> random port, and the event loop's resource warnings at shutdown.
-        warnings.filterwarnings("ignore", category=UserWarning, module="distributed")
-        warnings.filterwarnings("ignore", category=ResourceWarning)
-        warnings.filterwarnings("ignore", category=DeprecationWarning)
-        with (
-            # started the way docs/dask.md recommends (no nanny MALLOC_TRIM_THRESHOLD_)
-            dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}),
-            distributed.LocalCluster(
-                n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
-            ) as cluster,
-            distributed.Client(cluster) as client,
-        ):
-            yield client
+    return local_dask(processes=True)

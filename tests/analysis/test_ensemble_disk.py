@@ -5,11 +5,9 @@ run on the snapshots read into memory (the way every ensemble ran before),
 and no Snapshot is ever pickled in this process: only descriptors travel.
 """
 
-import contextlib
 import pathlib
 import pickle
 import sys
-import warnings
 
 import numpy as np
 import pandas as pd
@@ -26,27 +24,12 @@ DATASET = "dem-shear-2d"  # 3 frames with forces, a dataset directory in data_sa
 DUMPS = "lammps-compress-2d"  # 2 frames of a LAMMPS dump local + dump custom
 
 
-@contextlib.contextmanager
 def _cluster(protocol=None):
     """Two single-threaded Dask workers in this process (fast to start); ``protocol="tcp"``
     makes every message between client, scheduler and workers go through serialization."""
-    distributed = pytest.importorskip("dask.distributed")
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", category=UserWarning, module="distributed")
-        warnings.filterwarnings("ignore", category=ResourceWarning)
-        warnings.filterwarnings("ignore", category=DeprecationWarning)
-        kw = {} if protocol is None else {"protocol": protocol}
-        with (
-            distributed.LocalCluster(
-                n_workers=2,
-                threads_per_worker=1,
-                processes=False,
-                dashboard_address=None,
-                **kw,
-            ) as cluster,
-            distributed.Client(cluster) as client,
-        ):
-            yield client
+    from dask_helpers import local_dask
+
+    return local_dask(processes=False, **({} if protocol is None else {"protocol": protocol}))
 
 
 def _dump_files():

@@ -257,22 +257,13 @@ def test_threshold_only_configurations_match_percolation():
 def test_serial_processes_and_dask_identical():
     # One size, both paths (configurations with and without sampled
     # statistics); every pool start costs worker imports, so keep it small.
-    from dask import config as dask_config
-    from dask.distributed import Client, LocalCluster
+    from dask_helpers import local_dask
 
     kw = dict(n_stats=3, r=R_SMALL, seed=5, progress=False)
     serial = rgg_ensemble([12], 6, **kw).to_frame()
     procs = rgg_ensemble([12], 6, n_jobs=2, **kw).to_frame()
     pd.testing.assert_frame_equal(serial, procs)
-    with (
-        dask_config.set(
-            {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
-        ),  # as docs/dask.md recommends
-        LocalCluster(
-            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
-        ) as cluster,
-        Client(cluster) as client,
-    ):
+    with local_dask(processes=True) as client:
         dask = rgg_ensemble([12], 6, client=client, **kw).to_frame()
     pd.testing.assert_frame_equal(serial, dask)
     assert serial["r_star"].notna().all() and (serial["r"].notna().sum() == 3 * len(R_SMALL))

@@ -7,10 +7,8 @@ sizes (one seed per block, blocks smaller than the number of threads, fewer
 blocks than threads, the default).
 """
 
-import contextlib
 import threading
 import time
-import warnings
 
 import numpy as np
 import pandas as pd
@@ -28,6 +26,7 @@ from contactnet.graph import (
     _membership,
     _sweep,
 )
+from dask_helpers import local_dask
 
 R = np.linspace(0, 1, 21)
 
@@ -64,27 +63,6 @@ def assert_identical(a, b):
             assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), name
         else:
             assert x == y, name
-
-
-@contextlib.contextmanager
-def local_dask(processes: bool):
-    import dask
-    import dask.distributed as distributed
-
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", category=UserWarning, module="distributed")
-        warnings.filterwarnings("ignore", category=ResourceWarning)
-        warnings.filterwarnings("ignore", category=DeprecationWarning)
-        with (
-            # worker processes started the way docs/dask.md recommends (contactnet warns
-            # about the nanny's MALLOC_TRIM_THRESHOLD_ otherwise)
-            dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}),
-            distributed.LocalCluster(
-                n_workers=2, threads_per_worker=1, processes=processes, dashboard_address=None
-            ) as cluster,
-            distributed.Client(cluster) as client,
-        ):
-            yield client
 
 
 @pytest.fixture(scope="module")
