@@ -199,27 +199,12 @@ def prange_kernel(n_chunks: int):
         S, K, dim = seed_q.size, sw.lg.n_levels, sw.dim
         out = _sweep.empty_sums(S, K, dim)
         if S:
-            sh, bg = sw.shared, sw.built
             bounds = np.linspace(0, S, min(n_chunks, S) + 1).astype(np.int64)
             nc = bounds.size - 1
             cmax2 = np.zeros((nc, union.contact.size), np.int32)
             pmax2 = np.zeros((nc, union.particle.size), np.int32)
             par(
-                *sw.lg,
-                seed_q,
-                bg.head,
-                bg.disp,
-                sw.pos,
-                sw.unwrap,
-                sw.fn_k,
-                sw.wallbits,
-                dim,
-                sh.fz,
-                sh.hubg,
-                sh.hubid,
-                sh.rc,
-                sh.pr,
-                sh.used,
+                *_sweep.kernel_inputs(sw, seed_q),
                 *out,
                 cmax2,
                 pmax2,

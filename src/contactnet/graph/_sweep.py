@@ -849,42 +849,38 @@ def empty_sums(S: int, K: int, dim: int) -> SeedSums:
     )
 
 
+def kernel_inputs(sw: Sweep, seed_q: np.ndarray) -> tuple:
+    """The input arguments of :func:`~contactnet.graph._kernels.cluster_levels` for the seeds
+    at positions ``seed_q``, in its order (the outputs follow: :func:`empty_sums`, then the
+    union levels)."""
+    sh, bg = sw.shared, sw.built
+    return (
+        *sw.lg,
+        seed_q,
+        bg.head,
+        bg.disp,
+        sw.pos,
+        sw.unwrap,
+        sw.fn_k,
+        sw.wallbits,
+        sw.dim,
+        sh.fz,
+        sh.hubg,
+        sh.hubid,
+        sh.rc,
+        sh.pr,
+        sh.used,
+    )
+
+
 def run_kernel(sw: Sweep, seed_q: np.ndarray, union: UnionLevels) -> SeedSums:
     """One bottleneck search per seed (:func:`~contactnet.graph._kernels.cluster_levels`)."""
     S, dim = seed_q.size, sw.dim
     out = empty_sums(S, sw.lg.n_levels, dim)
     if S:
-        sh, bg = sw.shared, sw.built
-        cluster_levels(
-            *sw.lg,
-            seed_q,
-            bg.head,
-            bg.disp,
-            sw.pos,
-            sw.unwrap,
-            sw.fn_k,
-            sw.wallbits,
-            dim,
-            sh.fz,
-            sh.hubg,
-            sh.hubid,
-            sh.rc,
-            sh.pr,
-            sh.used,
-            out.size,
-            out.n_particles,
-            out.fn,
-            out.sx,
-            out.sxx,
-            out.wall_levels,
-            out.seed_level,
-            out.hit,
-            out.hit_vertex,
-            out.hit_pos,
-            out.hub,
-            union.contact,
-            union.particle,
-        )
+        # the outputs in the kernel's order: SeedSums' fields, then the union levels
+        args = (*kernel_inputs(sw, seed_q), *out, union.contact, union.particle)
+        cluster_levels(*args)
     return out
 
 
