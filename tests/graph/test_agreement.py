@@ -130,16 +130,11 @@ def test_hubs_give_the_reference_clusters_on_larger_graphs(family, monkeypatch):
         _, _, h = check_instance(snap, rng, share_giant=True)
         hubs.append(h)
         net = LinearityNetwork(snap)
-        sw = sweep_mod.prepare(
-            snap,
-            net._built,
-            net._wallbits,
-            np.linspace(0, 1, 11),
-            share_giant=True,
-            any_seeds=True,
+        seed_q = np.arange(net.contact_rows.size)
+        sw, union = sweep_mod._prepared(
+            snap, net._built, net._wallbits, np.linspace(0, 1, 11), seed_q, True, 1
         )
-        union = sweep_mod.UnionLevels(net.contact_rows.size, snap.n_particles)
-        sums = sweep_mod.run_kernel(sw, np.arange(net.contact_rows.size), union)
+        sums = sweep_mod.run_kernel(sw, seed_q, union)
         seeds_on_other_hubs += int(((sums.hub > 0) & (sums.hit > 0)).sum())
     assert max(hubs) >= 2, hubs
     assert seeds_on_other_hubs > 0  # some seeds shared a hub other than the giant
@@ -258,13 +253,9 @@ def test_hub_searches_above_the_giant_equal_full_searches(monkeypatch, periodic)
     for s in range(500, 506):
         snap = rgg_snapshot(160, periodic=periodic, seed=s)
         net = LinearityNetwork(snap)
-        sw = sweep_mod.prepare(
-            snap,
-            net._built,
-            net._wallbits,
-            np.linspace(0, 1, 11),
-            share_giant=True,
-            any_seeds=True,
+        seed_q = np.arange(net.contact_rows.size)
+        sw, _ = sweep_mod._prepared(
+            snap, net._built, net._wallbits, np.linspace(0, 1, 11), seed_q, True, 1
         )
         sh, lg = sw.shared, sw.lg
         nv = lg.n_vertices
