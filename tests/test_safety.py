@@ -3,6 +3,7 @@
 docs/safety.md describes the rules these tests hold the package to.
 """
 
+import glob
 import json
 import logging
 import os
@@ -19,7 +20,7 @@ import pytest
 
 import contactnet as cn
 from contactnet import _report
-from contactnet._atomic import MARKER, atomic_directory, clean_stale
+from contactnet._atomic import MARKER, atomic_directory, check_output, clean_stale
 from contactnet.cli import main
 from contactnet.errors import OutputError, OutputLockedError
 
@@ -497,3 +498,59 @@ def test_input_names_are_escaped_in_summary_md(tmp_path, monkeypatch):
     assert line.count("|") == line.count("\\|")  # no table cell opened by the name
     page = (out / "report.html").read_text(encoding="utf-8")
     assert "<img" not in page and "run_&lt;img src=x onerror=alert(1)&gt;`|*.dump" in page
+
+
+def _yade_exports(d):
+    """The bundled YADE sample's per-frame exports (two frames), copied into ``d``: the
+    layout YADE writes, every frame's files side by side in one folder."""
+    opts = cn.datasets.options("yade-compress-2d")
+    for pattern in (str(cn.datasets.path("yade-compress-2d")), opts["particles"]):
+        for f in glob.glob(pattern):
+            shutil.copy(f, d)
+    return ["yade2d.*.intrs.csv", "--particles", "yade2d.*.spheres.txt"]
+
+
+def test_glob_inputs_are_their_files_so_an_output_beside_them_is_written(
+    tmp_path, monkeypatch, capsys
+):
+    """`contactnet ingest 'yade2d.*.intrs.csv' --particles 'yade2d.*.spheres.txt' -o run.cnet`
+    in the export folder: the patterns name files, so a new folder beside them is safe
+    (it was refused as "inside the input directory"); the frames are those of cn.read."""
+    monkeypatch.chdir(tmp_path)
+    args = _yade_exports(tmp_path)
+    before = _snapshot(tmp_path)
+    assert main(["ingest", *args, "-o", "run.cnet", "--no-progress"]) == 0
+    capsys.readouterr()
+    assert {p for p in _snapshot(tmp_path) if p.parts[0] != "run.cnet"} == set(before)
+    assert all(_snapshot(tmp_path)[p] == b for p, b in before.items())  # inputs untouched
+    got, want = list(cn.open("run.cnet")), list(cn.read(args[0], particles=args[2]))
+    assert [s.frame for s in got] == [s.frame for s in want] and len(got) == 2
+    for a, b in zip(got, want):
+        pd.testing.assert_frame_equal(a.contacts, b.contacts)
+
+
+@pytest.mark.parametrize(
+    "out, message",
+    [
+        (".", "current directory"),  # the folder of the matched files
+        ("yade2d.1.intrs.csv", "matches it"),  # the next run's glob would read it
+    ],
+)
+def test_glob_inputs_still_refuse_their_folder_and_what_they_match(
+    tmp_path, monkeypatch, capsys, out, message
+):
+    monkeypatch.chdir(tmp_path)
+    args = _yade_exports(tmp_path)
+    before = _snapshot(tmp_path)
+    assert main(["ingest", *args, "-o", out, "--no-progress"]) == 1
+    assert message in capsys.readouterr().err
+    assert _snapshot(tmp_path) == before
+
+
+def test_a_recursive_glob_input_is_its_whole_folder(tmp_path):
+    (tmp_path / "runs").mkdir()
+    with pytest.raises(OutputError, match="inside the input directory"):
+        check_output(
+            tmp_path / "runs" / "out", kind="dataset", inputs=[f"{tmp_path}/runs/**/*.csv"]
+        )
+    assert check_output(tmp_path / "out", kind="dataset", inputs=[f"{tmp_path}/runs/**/*.csv"])

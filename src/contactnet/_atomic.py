@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import contextlib
 import datetime as _dt
+import fnmatch
 import glob
 import json
 import logging
@@ -90,12 +91,22 @@ def output_kind(directory) -> str | None:
     return None
 
 
-def _input_dir(text) -> Path:
-    """The path an input names, resolved; for a glob pattern, the folder it lists."""
-    p = Path(text)
-    if glob.has_magic(str(p)):
-        p = p.parent
-    return p.resolve()
+def _input_paths(text) -> list[Path]:
+    """The paths an input names, resolved: the path itself, or the files a glob pattern
+    matches (a recursive ``**`` pattern: the folder it starts from, read as a whole)."""
+    pattern = str(text)
+    if not glob.has_magic(pattern):
+        return [Path(text).resolve()]
+    if "**" in pattern:
+        root = Path(pattern.split("**", 1)[0] or ".")
+        return [root.resolve()]
+    return [Path(p).resolve() for p in glob.glob(pattern)]
+
+
+def _matches(where: Path, text) -> bool:
+    """Whether the output path ``where`` is one a glob input would match (next time)."""
+    pattern = str(text)
+    return glob.has_magic(pattern) and fnmatch.fnmatch(str(where), os.path.abspath(pattern))
 
 
 def check_output(out, *, kind: str, overwrite: bool = False, inputs=()) -> Path:
@@ -113,17 +124,24 @@ def check_output(out, *, kind: str, overwrite: bool = False, inputs=()) -> Path:
             "parents. Name a new directory for the output."
         )
     for text in inputs:
-        inp = _input_dir(text)
-        if inp == where or where in inp.parents:
+        # A glob input is the files it matches, like files named one by one: an output
+        # beside them is fine, one that would be matched itself is not.
+        if _matches(where, text):
             raise OutputError(
-                f"Cannot write a {kind} to '{out}': it holds the input '{text}'. "
+                f"Cannot write a {kind} to '{out}': the input pattern '{text}' matches it. "
                 "Name a directory apart from the inputs."
             )
-        if inp.is_dir() and inp in where.parents:
-            raise OutputError(
-                f"Cannot write a {kind} to '{out}': it lies inside the input directory "
-                f"'{text}'. Name a directory apart from the inputs."
-            )
+        for inp in _input_paths(text):
+            if inp == where or where in inp.parents:
+                raise OutputError(
+                    f"Cannot write a {kind} to '{out}': it holds the input '{text}'. "
+                    "Name a directory apart from the inputs."
+                )
+            if inp.is_dir() and inp in where.parents:
+                raise OutputError(
+                    f"Cannot write a {kind} to '{out}': it lies inside the input directory "
+                    f"'{text}'. Name a directory apart from the inputs."
+                )
     if out.is_symlink():
         raise OutputError(
             f"Cannot write a {kind} to '{out}': it is a symbolic link. Name a directory."
