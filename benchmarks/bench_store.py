@@ -16,6 +16,12 @@ writer's cap on rows per row group; 1 is one row group per frame, the layout
 of schema version 1) and prints size, write, read-one and read-all times for
 each, beside plain pyarrow: the measurement behind the default cap.
 
+Reading all frames is timed three ways: streaming Snapshots (``for snap in
+ds``), all frames as two tables (``ds.particles_table()``,
+``ds.contacts_table()``: what the baseline does, every frame in memory at
+once), and one column of all frames (``ds.contacts_table(["fn"])`` against
+pyarrow reading the ``frame`` and ``fn`` columns).
+
 ``--memory`` also prints the peak RSS of one pass over all frames with
 contactnet, and of plain pyarrow's read-all, each in a fresh process.
 
@@ -114,6 +120,9 @@ tmp = Path(sys.argv[2])
 if sys.argv[1] == "store":
     for s in cn.open(tmp / "ds"):
         s.particles, s.contacts
+elif sys.argv[1] == "tables":
+    ds = cn.open(tmp / "ds")
+    ds.particles_table(), ds.contacts_table()
 else:
     pq.read_table(tmp / "plain_particles.parquet").to_pandas()
     pq.read_table(tmp / "plain_contacts.parquet").to_pandas()
@@ -123,7 +132,7 @@ print(next(ln for ln in open("/proc/self/status") if ln.startswith("VmHWM")).spl
 
 
 def peak_rss_mb(which: str, tmp: Path) -> float:
-    """Peak RSS (MB) of a fresh process reading all frames: ``which`` is "store" or "plain"."""
+    """Peak RSS (MB) of a fresh process reading all frames: ``which`` is "store", "tables" or "plain"."""
     import subprocess
     import sys
 
@@ -245,14 +254,40 @@ def main() -> None:
 
         # read-all timed alternately, contactnet then plain, so that a change of the machine's
         # load falls on both (best and median of --repeat pairs)
+        def read_tables():
+            a = ds.particles_table()
+            b = ds.contacts_table()
+            return len(a) + len(b)
+
+        def read_fn():
+            return len(ds.contacts_table(["fn"]))
+
+        def read_plain_fn():
+            return len(
+                pq.read_table(tmp / "plain_contacts.parquet", columns=["frame", "fn"]).to_pandas()
+            )
+
+        assert read_tables() == read_plain_all() and read_fn() == read_plain_fn()
         alls: list[float] = []
         alls_plain: list[float] = []
+        tables: list[float] = []
+        fns: list[float] = []
+        fns_plain: list[float] = []
         for _ in range(args.repeat):
             alls.append(best(lambda: sum(1 for _ in ds), 1)[0])
             alls_plain.append(best(read_plain_all, 1)[0])
+            tables.append(best(read_tables, 1)[0])
+            fns.append(best(read_fn, 1)[0])
+            fns_plain.append(best(read_plain_fn, 1)[0])
         t_all, t_all_plain = min(alls), min(alls_plain)
         med, med_plain = float(np.median(alls)), float(np.median(alls_plain))
-        peaks = (peak_rss_mb("store", tmp), peak_rss_mb("plain", tmp)) if args.memory else None
+        t_tables, med_tables = min(tables), float(np.median(tables))
+        t_fn, t_fn_plain = min(fns), min(fns_plain)
+        peaks = (
+            (peak_rss_mb("store", tmp), peak_rss_mb("tables", tmp), peak_rss_mb("plain", tmp))
+            if args.memory
+            else None
+        )
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
@@ -266,9 +301,13 @@ def main() -> None:
         ("read one frame by id (ms)", 1e3 * t_one, 1e3 * t_one_plain),
         ("read all frames (s)", t_all, t_all_plain),
         ("read all, median (s)", med, med_plain),
+        ("all frames as tables (s)", t_tables, t_all_plain),
+        ("as tables, median (s)", med_tables, med_plain),
+        ("all frames' fn (ms)", 1e3 * t_fn, 1e3 * t_fn_plain),
     ]
     if peaks is not None:
-        rows.append(("read all, peak RSS (MB)", *peaks))
+        rows.append(("read all, peak RSS (MB)", peaks[0], peaks[2]))
+        rows.append(("as tables, peak RSS (MB)", peaks[1], peaks[2]))
     print(f"{'':28} {'contactnet':>12} {'pyarrow plain':>14} {'ratio':>8}")
     for name, a, b in rows:
         ratio = b / a if np.isfinite(b) and a > 0 else float("nan")
@@ -276,7 +315,11 @@ def main() -> None:
     print(
         "ratio = baseline / contactnet (> 1: contactnet faster or smaller). The baseline reads all frames"
     )
-    print("into memory at once; contactnet streams Snapshots one frame at a time.")
+    print(
+        "into memory at once; 'read all' streams Snapshots one frame at a time, 'as tables' reads\n"
+        "Dataset.particles_table() and contacts_table() (all frames at once, as the baseline);\n"
+        "'fn' is contacts_table(['fn']) against pyarrow's read of the frame and fn columns."
+    )
     print(f"store: {n_rg} row groups per part file, {nf / n_rg:.1f} frames per row group")
     if args.columns:
         print(f"\n{'column (kB)':28} {'contactnet':>12} {'pyarrow plain':>14} {'ratio':>8}")

@@ -148,6 +148,37 @@ def test_editing_an_iterated_frame_changes_no_other(multi):
     _assert_same(ds[0], snaps[0])
 
 
+def test_frames_and_whole_tables_can_be_edited_and_edits_reach_no_later_read(multi, tmp_path):
+    # pyarrow's zero-copy arrays are read-only, and pandas refuses `.loc` edits of them once no
+    # other view is alive (it did for a frame read alone, and for the bundled samples)
+    import gc
+
+    path, snaps = multi
+    snap = cn.open(path)[17]  # its dataset, and the row group it kept, are gone
+    gc.collect()
+    snap.particles.loc[0, "x"] = -1.0
+    snap.contacts.loc[snap.contacts.index[:3], "fn"] = 0.0
+    assert snap.particles["x"].iloc[0] == -1.0 and (snap.contacts["fn"].iloc[:3] == 0).all()
+    _assert_same(cn.open(path)[17], snaps[17])
+    # a frame that is a whole row group, the store keeping that row group: a read after the edit
+    # gives the frame as written
+    shutil.copytree(DATA / "dataset-v1", tmp_path / "v1")
+    v1 = cn.open(tmp_path / "v1")
+    want = list(cn.open(tmp_path / "v1"))
+    first = v1[0]
+    first.contacts.loc[0, "fn"] = -3.0
+    _assert_same(v1[0], want[0])
+    ds = cn.open(path)
+    for kind in ("particles", "contacts"):
+        table = getattr(ds, f"{kind}_table")()
+        col = "x" if kind == "particles" else "ft"
+        table.loc[table.index[:5], col] = 99.0
+        assert (table[col].iloc[:5] == 99.0).all()
+        _assert_table(getattr(ds, f"{kind}_table")(), _concat(snaps, kind))
+        for g, w in zip(ds, snaps, strict=True):
+            _assert_same(g, w)
+
+
 def test_subsets_and_take_iterate_as_frames_read_alone(multi, monkeypatch):
     path, snaps = multi
     ds = cn.open(path)
@@ -318,3 +349,138 @@ def test_reading_frames_alone_while_iterating_and_stopping_early(multi):
     assert not [t for t in threading.enumerate() if t.name.startswith("contactnet-read-ahead")]
     for g, w in zip(ds, snaps, strict=True):
         _assert_same(g, w)
+
+
+# ------------------------------------------------------- all frames at once, as one table
+# ``ds.particles_table()`` / ``ds.contacts_table()`` read every frame's rows at once (Arrow's
+# threads, zero-copy slices of each row group). The reference is the brute force: each frame's
+# table, as written, concatenated in the dataset's order.
+def _concat(snaps, kind, columns=None):
+    tables = [getattr(s, kind) for s in snaps]
+    if columns is None:
+        cols = [c for c in tables[0].columns if all(c in t.columns for t in tables)]
+    else:
+        cols = [c for c in tables[0].columns if c in {"frame", *columns}]
+    return pd.concat([t[cols] for t in tables], ignore_index=True)
+
+
+def _assert_table(got, want):
+    pd.testing.assert_frame_equal(got, want, check_exact=True)
+    assert isinstance(got.index, pd.RangeIndex)
+
+
+@pytest.mark.parametrize("kind", ["particles", "contacts"])
+def test_whole_tables_are_every_frame_concatenated(multi, monkeypatch, kind):
+    path, snaps = multi
+    calls = _count_gets(monkeypatch)
+    ds = cn.open(path)
+    read = getattr(ds, f"{kind}_table")
+    got = read()
+    assert calls == []  # row groups checked at once, none frame by frame
+    _assert_table(got, _concat(snaps, kind))
+    assert got.groupby("frame", sort=False).size().tolist() == [
+        len(getattr(s, kind)) for s in snaps if len(getattr(s, kind))
+    ]
+    some = ["radius", "x"] if kind == "particles" else ["fn", "j"]
+    _assert_table(read(some), _concat(snaps, kind, some))
+    # the same frames in memory give the same table
+    _assert_table(getattr(cn.Dataset(snaps), f"{kind}_table")(some), _concat(snaps, kind, some))
+    # velocities only in the frames that have them: left out by default, refused when asked for
+    # from all frames, read from the frames that have them
+    if kind == "particles":
+        assert "vx" not in got.columns
+        with pytest.raises(cn.errors.DataError, match="no column 'vx'"):
+            ds.particles_table(["vx"])
+        with pytest.raises(cn.errors.DataError, match="no column 'vx'"):
+            cn.Dataset(snaps).particles_table(["vx"])
+        _assert_table(ds[8:14].particles_table(["vx"]), _concat(snaps[8:14], kind, ["vx"]))
+        _assert_table(ds[8:14].particles_table(), _concat(snaps[8:14], kind))
+        assert "vy" in ds[8:14].particles_table().columns
+
+
+def test_whole_tables_of_views_are_their_frames_concatenated(multi):
+    path, snaps = multi
+    ds = cn.open(path)
+    perm = np.random.default_rng(3).permutation(len(snaps)).tolist()
+    cases = {
+        "slice": (ds[5:23], list(range(5, 23))),
+        "step": (ds[0:30:4], list(range(0, 30, 4))),
+        "permutation": (ds.take(perm), perm),
+        "repeats": (ds.take([3, 3, 4, 2, 2, 2, 29]), [3, 3, 4, 2, 2, 2, 29]),
+        "no rows": (ds.take([4, 14]), [4, 14]),  # frame 4 has no particles, 14 no contacts
+    }
+    for sub, ks in cases.values():
+        want = [snaps[k] for k in ks]
+        for kind in ("particles", "contacts"):
+            got = getattr(sub, f"{kind}_table")(["x"] if kind == "particles" else ["fn"])
+            _assert_table(got, _concat(want, kind, ["x"] if kind == "particles" else ["fn"]))
+
+
+def test_whole_tables_of_empty_datasets_and_bad_columns(multi):
+    path, _ = multi
+    for ds in (cn.Dataset(), cn.open(path).take([])):
+        got = ds.contacts_table(["fn"])
+        assert len(got) == 0 and list(got.columns) == ["frame", "fn"]
+        assert got.dtypes.tolist() == [np.dtype("int64"), np.dtype("float64")]
+    ds = cn.open(path)
+    with pytest.raises(cn.errors.ParameterError, match=r"'columns'.*contacts_table.*'radius'"):
+        ds.contacts_table(["fn", "radius"])
+    with pytest.raises(cn.errors.ParameterError, match="a list of column names"):
+        ds.particles_table("x")
+
+
+def test_whole_tables_of_a_version_1_dataset(tmp_path):
+    path = tmp_path / "v1"
+    shutil.copytree(DATA / "dataset-v1", path)
+    snaps = list(cn.open(path))
+    ds = cn.open(path)
+    for kind in ("particles", "contacts"):
+        _assert_table(getattr(ds, f"{kind}_table")(), _concat(snaps, kind))
+        _assert_table(
+            getattr(ds.take([2, 0, 1, 1]), f"{kind}_table")(),
+            _concat([snaps[k] for k in (2, 0, 1, 1)], kind),
+        )
+
+
+@pytest.mark.parametrize(
+    "damage, match",
+    [
+        ("swap", "hold frame"),
+        ("short", "outside the rows"),
+        ("long", "hold frame"),
+        ("past", "not the rows"),
+        ("whole", "hold frame"),
+        ("pointer", "hold frame"),
+    ],
+)
+def test_whole_table_of_a_damaged_manifest_raises_as_reading_the_frame_alone(
+    tmp_path, monkeypatch, damage, match
+):
+    path, snaps = _two_per_group(tmp_path, monkeypatch)
+    off, n = _ranges(snaps, "contacts")
+    damaged_frame = {
+        "swap": ({"_contacts_offset": [off[1], 0, 0, off[3]]}, 0),
+        "short": ({"_contacts_rows": [n[0] - 1, n[1], n[2], n[3]]}, 0),
+        "long": ({"_contacts_rows": [n[0] + 1, n[1], n[2], n[3]]}, 0),
+        "past": ({"_contacts_offset": [0, off[1], 0, off[3] + 1]}, 3),
+        "whole": ({"_contacts_rows": [-1, n[1], n[2], n[3]]}, 0),
+        "pointer": ({"_row_group": [0, 0, 0, 1]}, 2),
+    }
+    cols, k = damaged_frame[damage]
+    _set_columns(path, **cols)
+    with pytest.raises(DatasetIntegrityError, match=match) as alone:
+        cn.open(path)[k]
+    with pytest.raises(DatasetIntegrityError, match=match) as whole:
+        cn.open(path).contacts_table()
+    assert whole.value.frame == alone.value.frame
+    if damage == "pointer":
+        # the row group of both kinds is wrong: the frame alone names its particles part first
+        assert whole.value.path.endswith(".contacts.parquet")
+        assert alone.value.path.endswith(".particles.parquet")
+        with pytest.raises(DatasetIntegrityError, match=match) as particles:
+            cn.open(path).particles_table()
+        assert str(particles.value) == str(alone.value)
+    else:
+        assert str(whole.value) == str(alone.value)
+        # the particles' rows are where the manifest says
+        _assert_table(cn.open(path).particles_table(), _concat(snaps, "particles"))

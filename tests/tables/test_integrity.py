@@ -119,6 +119,24 @@ def test_flipped_byte_in_a_page_is_an_error_on_read_and_in_validate(ds_path_2rg,
     assert e.value.path == str(f)
 
 
+@pytest.mark.parametrize("rg", [0, 1])
+def test_flipped_byte_in_a_page_is_an_error_in_the_whole_table(ds_path_2rg, rg):
+    f = _part(ds_path_2rg, "contacts")
+    _flip_in_data(f, rg=rg)
+    ds = cn.open(ds_path_2rg)
+    with pytest.raises(DatasetIntegrityError, match=f"frame {20 * rg}: row group {rg}") as e:
+        ds.contacts_table()
+    assert e.value.path == str(f) and e.value.frame == 20 * rg
+    # another column of the row group, and the particles, are read; fn is damaged in both
+    want = [_snap(k) for k in range(4)]
+    got = ds.contacts_table(["ft"])
+    assert got["ft"].tolist() == [v for s in want for v in s.contacts["ft"]]
+    assert got["frame"].tolist() == [s.frame for s in want for _ in range(s.n_contacts)]
+    assert ds.particles_table(["x"])["x"].tolist() == [v for s in want for v in s.particles["x"]]
+    with pytest.raises(DatasetIntegrityError, match=f"row group {rg}"):
+        ds.contacts_table(["fn"])
+
+
 def test_flipped_byte_anywhere_is_never_read_as_other_values(ds_path):
     # bytes of the contacts part flipped one at a time (a sample of the pages, more densely the
     # footer, where a changed offset once returned another frame's rows): an error, or exactly

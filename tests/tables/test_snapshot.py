@@ -263,3 +263,17 @@ def test_contact_points_midway_through_overlap():
     s = Snapshot.from_pandas(p, c, box)
     # overlap 0.1 between centres 0.9 apart: point at x_i + (0.5 - 0.05)
     np.testing.assert_allclose(s.contact_points()[:, 0], p.x[:-1].to_numpy() + 0.45)
+
+
+def test_from_arrow_tables_are_editable_copies_of_the_arrow_tables():
+    p, c, box = chain()
+    s = Snapshot.from_pandas(p, c, box, frame=3)
+    pt, ct = s.to_arrow()
+    back = Snapshot.from_arrow(s.frame_row(), pt, ct)
+    pd.testing.assert_frame_equal(back.contacts, s.contacts, check_exact=True)
+    pd.testing.assert_frame_equal(back.particles, s.particles, check_exact=True)
+    back.contacts.loc[0, "fn"] = -5.0  # read-only zero-copy arrays refused this
+    back.particles.loc[1, "x"] = -7.0
+    # the Arrow tables, which belong to the caller, are unchanged
+    assert ct.column("fn").to_pylist() == s.contacts["fn"].tolist()
+    assert pt.column("x").to_pylist() == s.particles["x"].tolist()

@@ -44,10 +44,12 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
+from .._args import bad
 from .._atomic import atomic_directory, check_output, output_lock
 from .._version import __version__
 from ..errors import (
     ContactnetError,
+    DataError,
     DatasetIntegrityError,
     FormatError,
     MissingPartError,
@@ -56,7 +58,7 @@ from ..errors import (
 )
 from ._box import Box
 from ._schema import CONTACTS, FRAMES, PARTICLES, SCHEMA_VERSION
-from ._snapshot import Snapshot, _from_arrow
+from ._snapshot import Snapshot, _empty_frame, _from_arrow
 
 __all__ = ["Dataset", "open_dataset"]
 
@@ -86,6 +88,7 @@ _THREADED_ROWS = 1 << 15
 # sliced into frames.
 _READ_AHEAD = 2
 _KINDS = (("particles", PARTICLES), ("contacts", CONTACTS))
+_KIND_NAMES = tuple(kind for kind, _ in _KINDS)
 _REINGEST = (
     "Re-create it from the engine's dumps: `contactnet ingest DUMP... -o DIR --overwrite` "
     "(or Dataset.to_parquet(..., overwrite=True))."
@@ -453,6 +456,17 @@ class _MemoryStore:
     def subset(self, idx) -> _MemoryStore:
         return _MemoryStore([self.snapshots[k] for k in idx])
 
+    def table(self, kind: str, columns: list[str] | None) -> pd.DataFrame:
+        spec = _SPECS[kind]
+        tables = [getattr(s, kind) for s in self.snapshots]
+        cols = _table_columns(
+            spec, columns, [(list(t.columns), s.frame) for t, s in zip(tables, self.snapshots)]
+        )
+        if not tables:
+            return _empty_frame(spec)[[c for c in spec.columns if c in cols]]
+        parts = [t[cols].assign(frame=np.int64(s.frame)) for t, s in zip(tables, self.snapshots)]
+        return pd.concat(parts, ignore_index=True)[cols]
+
 
 def _rows(df: pd.DataFrame, start: int, stop: int) -> pd.DataFrame:
     """Rows ``start .. stop - 1`` of a row group's table, indexed from 0: a view, not a copy.
@@ -462,11 +476,49 @@ def _rows(df: pd.DataFrame, start: int, stop: int) -> pd.DataFrame:
     ``df.iloc[start:stop].reset_index(drop=True)`` at ~15 µs a table of 10
     columns instead of 35: ``reset_index`` copies the block manager again.
     """
-    if start == 0 and stop == len(df):
-        return df
+    # always a view, even of the whole row group: the row group is kept (the store's last one),
+    # and a view makes pandas copy it before an edit of the frame, which then reaches no other
     out = df.iloc[start:stop]
     out.index = pd.RangeIndex(stop - start)
     return out
+
+
+_SPECS = dict(_KINDS)
+
+
+def _table_columns(spec, columns, present: list[tuple[list, int]]) -> list[str]:
+    """The columns of ``Dataset.particles_table`` / ``contacts_table``: canonical order, ``frame`` first.
+
+    ``present`` holds the column names of each source (a part file or a
+    frame) with a frame of it, named when a requested column is absent.
+    Default: the canonical columns every source has (an optional column
+    that some frames lack is left out rather than filled).
+    """
+    if columns is None:
+        have = [c for c in spec.columns if all(c in names for names, _ in present)]
+        return have if "frame" in have else ["frame", *have]
+    if not isinstance(columns, str):
+        columns = list(columns)
+    if isinstance(columns, str) or not all(isinstance(c, str) for c in columns):
+        raise bad("columns", f"Dataset.{spec.name}_table", "a list of column names", columns)
+    unknown = [c for c in columns if c not in spec.columns]
+    if unknown:
+        raise bad(
+            "columns",
+            f"Dataset.{spec.name}_table",
+            f"names of {spec.name} columns ({', '.join(spec.columns)})",
+            unknown,
+        )
+    wanted = {"frame", *columns}
+    for names, frame in present:
+        lacking = [c for c in spec.columns if c in wanted and c not in names]
+        if lacking:
+            raise DataError(
+                f"The {spec.name} of frame {frame} have no column {', '.join(map(repr, lacking))}: "
+                f"it can be asked for only from frames that all have it "
+                f"(columns=None gives those all frames have)."
+            )
+    return [c for c in spec.columns if c in wanted]
 
 
 class _Layout:
@@ -623,17 +675,18 @@ class _ParquetStore:
                 t = pf.read_row_group(rg, use_threads=threads)
             except (OSError, ValueError, pa.ArrowException) as e:
                 raise self._damaged(name, frame, f"row group {rg} is damaged ({e})") from None
-            df = _from_arrow(t, spec)
+            df = _from_arrow(t, spec, owned=True)
             ids = df["frame"].to_numpy()
             # where the frame id changes between consecutive rows: counted here (in the
             # read-ahead thread when iterating) for _ranges' check of a whole row group
             out.append((df, ids, int(np.count_nonzero(ids[1:] != ids[:-1]))))
         return tuple(out)
 
-    def _ranges(self, pair: tuple, k0: int, k1: int) -> list | None:
+    def _ranges(self, pair: tuple, k0: int, k1: int, kinds=_KIND_NAMES) -> list | None:
         """Row ranges of the frames at positions ``k0 .. k1 - 1``, all in row group ``pair``.
 
-        Per kind, ``(starts, stops)`` as lists, when the checks :meth:`get`
+        ``pair`` holds ``(table, frame ids, id changes)`` of each of ``kinds``
+        (default both) in that row group. Per kind, ``(starts, stops)`` as lists, when the checks :meth:`get`
         makes frame by frame hold for all of them, checked at once: the
         frames' ids are distinct and their ranges follow each other inside
         the row group, every range that is not empty starts and ends with its
@@ -649,8 +702,9 @@ class _ParquetStore:
         if len(np.unique(frames)) != len(frames):
             return None
         out = []
-        for (df, ids, changes), (offs, rows) in zip(pair, lay.loc):
-            n_rows = len(df)
+        locs = [lay.loc[_KIND_NAMES.index(kind)] for kind in kinds]
+        for (_, ids, changes), (offs, rows) in zip(pair, locs, strict=True):
+            n_rows = len(ids)
             off, n = offs[k0:k1], rows[k0:k1]
             # a version-1 frame (-1 rows at offset 0) is the whole row group
             n = np.where((n == -1) & (off == 0), n_rows, n)
@@ -751,43 +805,56 @@ class _ParquetStore:
             # a loop stopped early: row groups queued and not started are not read
             pool.shutdown(wait=True, cancel_futures=True)
 
+    def _checked_range(self, kind: str, row: dict, ids: np.ndarray) -> tuple[int, int]:
+        """Rows ``off .. end - 1`` of the frame ``row`` in its row group of ``kind``, checked.
+
+        ``ids`` is that row group's frame column. The range must lie inside
+        the row group, hold only this frame, and be all of it (the rows just
+        outside it are other frames'); otherwise DatasetIntegrityError names
+        the part file, the frame and what is wrong.
+        """
+        frame = int(row["frame"])
+        rg = int(row[_RG_COL])
+        name = _part_file(row[_PART_COL], kind)
+        off_col, n_col = _LOCATION[kind]
+        off, n = int(row[off_col]), int(row[n_col])
+        if n == -1 and off == 0:
+            n = len(ids)  # a version-1 frame: the whole row group
+        end = off + n
+        if off < 0 or n < 0 or end > len(ids):
+            raise self._damaged(
+                name,
+                frame,
+                f"row group {rg} has {len(ids)} rows, not the rows {off} to {end} "
+                "the manifest points at",
+            )
+        mine = ids[off:end]
+        if n and not (mine.min() == frame == mine.max()):
+            raise self._damaged(
+                name,
+                frame,
+                f"rows {off} to {end} of row group {rg} hold frame {mine.min()}, "
+                "not the frame the manifest points at",
+            )
+        # a frame's rows are consecutive: the rows just outside the range are other frames',
+        # so a range cut short is refused rather than read
+        if (off > 0 and ids[off - 1] == frame) or (end < len(ids) and ids[end] == frame):
+            raise self._damaged(
+                name,
+                frame,
+                f"row group {rg} holds rows of this frame outside the rows {off} to {end} "
+                "the manifest points at",
+            )
+        return off, end
+
     def get(self, k: int) -> Snapshot:
         row = self._index().row(k)
         frame = int(row["frame"])
         part = row[_PART_COL]
         rg = int(row[_RG_COL])
         tables = []
-        for (kind, _), (df, ids, _) in zip(_KINDS, self._row_group(part, rg, frame)):
-            name = _part_file(part, kind)
-            off_col, n_col = _LOCATION[kind]
-            off, n = int(row[off_col]), int(row[n_col])
-            if n == -1 and off == 0:
-                n = len(df)  # a version-1 frame: the whole row group
-            end = off + n
-            if off < 0 or n < 0 or end > len(df):
-                raise self._damaged(
-                    name,
-                    frame,
-                    f"row group {rg} has {len(df)} rows, not the rows {off} to {end} "
-                    "the manifest points at",
-                )
-            mine = ids[off:end]
-            if n and not (mine.min() == frame == mine.max()):
-                raise self._damaged(
-                    name,
-                    frame,
-                    f"rows {off} to {end} of row group {rg} hold frame {mine.min()}, "
-                    "not the frame the manifest points at",
-                )
-            # a frame's rows are consecutive: the rows just outside the range are other frames',
-            # so a range cut short is refused rather than read
-            if (off > 0 and ids[off - 1] == frame) or (end < len(ids) and ids[end] == frame):
-                raise self._damaged(
-                    name,
-                    frame,
-                    f"row group {rg} holds rows of this frame outside the rows {off} to {end} "
-                    "the manifest points at",
-                )
+        for kind, (df, ids, _) in zip(_KIND_NAMES, self._row_group(part, rg, frame)):
+            off, end = self._checked_range(kind, row, ids)
             tables.append(_rows(df, off, end))
         # consecutive frames often have the same box (fixed walls): build it once
         key = tuple(None if v != v else v for v in (row.get(c) for c in _BOX_COLS))
@@ -835,6 +902,90 @@ class _ParquetStore:
         return _ParquetStore(
             self.path, self.manifest.iloc[list(idx)], self._files, view=True, parts=self.parts
         )
+
+    def table(self, kind: str, columns: list[str] | None) -> pd.DataFrame:
+        """All frames' rows of ``kind`` in this store's order, as one DataFrame.
+
+        Each part file's row groups that hold frames of this store are
+        decoded at once, by Arrow's threads, only ``columns`` and ``frame``;
+        every frame's rows are checked as by :meth:`get` (a whole row
+        group's run of frames at once, by :meth:`_ranges`), and the frames'
+        row ranges, zero-copy slices, are converted to pandas once.
+        """
+        spec = _SPECS[kind]
+        ki = _KIND_NAMES.index(kind)
+        lay = self._index()
+        frames = lay.frame.tolist()
+        # the row groups each part file must give, and the first frame wanting each (named
+        # in an error)
+        wanted: dict[str, dict[int, int]] = {}
+        for part, rg, k0, _ in lay.groups:
+            wanted.setdefault(part, {}).setdefault(rg, frames[k0])
+        files = {
+            part: self._pair(part, next(iter(rgs.values())))[ki] for part, rgs in wanted.items()
+        }
+        cols = _table_columns(
+            spec,
+            columns,
+            [
+                (f.schema_arrow.names, next(iter(wanted[part].values())))
+                for part, f in files.items()
+            ],
+        )
+        if not frames:
+            return _empty_frame(spec)[[c for c in spec.columns if c in cols]]
+        # part -> (table of its wanted row groups, first row of each in it, frame ids)
+        decoded: dict[str, tuple] = {}
+        for part, rgs in wanted.items():
+            pf, name = files[part], _part_file(part, kind)
+            order = sorted(rgs)
+            for rg in order:
+                if not 0 <= rg < pf.num_row_groups:
+                    raise self._damaged(
+                        name, rgs[rg], f"has no row group {rg} (it has {pf.num_row_groups})"
+                    )
+            try:
+                t = pf.read_row_groups(order, columns=cols, use_threads=True)
+            except (OSError, ValueError, pa.ArrowException):
+                # name the first damaged row group, as a frame-by-frame read would
+                for rg in order:
+                    try:
+                        pf.read_row_group(rg, columns=cols, use_threads=False)
+                    except (OSError, ValueError, pa.ArrowException) as e:
+                        raise self._damaged(
+                            name, rgs[rg], f"row group {rg} is damaged ({e})"
+                        ) from None
+                raise
+            sizes = [pf.metadata.row_group(rg).num_rows for rg in order]
+            starts = dict(zip(order, np.cumsum([0, *sizes[:-1]]).tolist()))
+            decoded[part] = (t, starts, t.column("frame").to_numpy())
+        pieces: list[tuple[str, int, int]] = []
+        for part, rg, k0, k1 in lay.groups:
+            t, starts, ids_all = decoded[part]
+            base = starts[rg]
+            ids = ids_all[base : base + files[part].metadata.row_group(rg).num_rows]
+            changes = int(np.count_nonzero(ids[1:] != ids[:-1]))
+            ranges = self._ranges(((None, ids, changes),), k0, k1, kinds=(kind,))
+            if ranges is None:
+                # each frame's own checks raise, naming the frame and what is wrong; a view
+                # that repeats frames passes them and gets each frame's rows in its order
+                spans = [self._checked_range(kind, lay.row(k), ids) for k in range(k0, k1)]
+            else:
+                ((lo, hi),) = ((a[0], b[-1]) for a, b in ranges)
+                spans = [(lo, hi)]  # the run's ranges follow each other: one slice
+            for a, b in spans:
+                last = pieces[-1] if pieces else None
+                if last is not None and last[0] == part and last[2] == base + a:
+                    pieces[-1] = (part, last[1], base + b)  # the next rows: one slice
+                else:
+                    pieces.append((part, base + a, base + b))
+        # a whole store in order is one slice of each part file's table; a single slice
+        # becomes pandas without a copy
+        tables = [decoded[part][0].slice(a, b - a) for part, a, b in pieces]
+        del decoded, pieces
+        table = tables[0] if len(tables) == 1 else pa.concat_tables(tables)
+        del tables
+        return _from_arrow(table, spec, owned=True)
 
 
 class Dataset:
@@ -972,6 +1123,73 @@ class Dataset:
     def frames_table(self) -> pd.DataFrame:
         """The canonical frames table: one row per frame with box, dimension and source."""
         return self._store.frames_table()
+
+    def particles_table(self, columns=None) -> pd.DataFrame:
+        """Every frame's particles in one DataFrame: the canonical particles table.
+
+        One row per particle per frame, the frames in this dataset's order
+        (a view from :meth:`take` or a slice gives its own frames), the
+        ``frame`` column saying whose row it is. For whole-run statistics
+        (all positions or velocities at once) this is much faster than
+        concatenating ``snap.particles`` over the frames: a disk-backed
+        dataset decodes only the columns asked for, with Arrow's threads,
+        and checks every frame's rows as reading that frame would
+        (docs/performance.md, "Ingest and store").
+
+        Parameters
+        ----------
+        columns : list of str, optional
+            Particle columns to read (``frame`` is always included). Default:
+            every canonical column that all frames have; an optional column
+            (say ``vx``) that some frames lack is left out, never filled.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns in the canonical order, ``frame`` first; a fresh
+            ``RangeIndex``. Memory: all the rows at once (about 8 bytes per
+            float column per particle per frame), so for data that do not
+            fit, iterate over the frames instead.
+
+        Raises
+        ------
+        ParameterError
+            A name in ``columns`` is not a particles column.
+        DataError
+            A column asked for is absent from some frames (the message names
+            one).
+        DatasetIntegrityError
+            A part file is damaged or the manifest points at the wrong rows.
+
+        Examples
+        --------
+        >>> import contactnet as cn
+        >>> ds = cn.datasets.load("lattice-2d")
+        >>> p = ds.particles_table(["x", "y"])
+        >>> list(p.columns), len(p) == sum(s.n_particles for s in ds)
+        (['frame', 'x', 'y'], True)
+        """
+        return self._store.table("particles", columns)
+
+    def contacts_table(self, columns=None) -> pd.DataFrame:
+        """Every frame's contacts in one DataFrame: the canonical contacts table.
+
+        One row per contact per frame, the frames in this dataset's order,
+        the ``frame`` column saying whose row it is: for force statistics
+        over a whole run (``ds.contacts_table(["fn"])``) without a loop over
+        the frames. Like :meth:`particles_table`, which describes the
+        parameters, the memory held and the errors; ``columns`` names
+        contact columns (``i j nx ny nz fn ft`` and the optional ones).
+
+        Examples
+        --------
+        >>> import contactnet as cn
+        >>> ds = cn.datasets.load("lattice-2d")
+        >>> c = ds.contacts_table(["fn"])
+        >>> list(c.columns), c.groupby("frame").size().tolist() == [s.n_contacts for s in ds]
+        (['frame', 'fn'], True)
+        """
+        return self._store.table("contacts", columns)
 
     @property
     def path(self) -> Path | None:

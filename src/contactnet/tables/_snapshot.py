@@ -576,23 +576,40 @@ def _to_arrow(df: pd.DataFrame, spec) -> pa.Table:
     return pa.Table.from_arrays(arrays, schema=schema)
 
 
-def _from_arrow(table: pa.Table, spec) -> pd.DataFrame:
+def _from_arrow(table: pa.Table, spec, *, owned: bool = False) -> pd.DataFrame:
+    """A canonical table of ``spec`` from Arrow: one pandas block per column, all writable.
+
+    pyarrow's zero-copy conversion gives read-only arrays, and pandas then
+    refuses ``df.loc[k, "fn"] = v`` once no other view of them is alive
+    (pandas-dev/pandas#62144). ``owned``: ``table`` was just decoded here and
+    nothing else holds it, so a column of numbers without nulls in one chunk
+    becomes a writable view of its Arrow buffer, without a copy (the buffer
+    outlives the table as long as the array does). Other columns, and every
+    column of a table someone else holds (``Snapshot.from_arrow``), are
+    copied.
+    """
     names = table.column_names
     cols = [c for c in spec.columns if c in names]
-    if cols != names:
-        table = table.select(cols)
-    # One thread and one block per column (as from_pandas builds them): for a frame of a few
-    # thousand rows, Arrow's threads and pandas' block consolidation cost more than the copy
-    # (1.9x faster; benchmarks/bench_store.py, read all frames).
-    df = table.to_pandas(use_threads=False, split_blocks=True)
-    # Arrow nulls in an all-null float column, or an empty table, can come back with
-    # other dtypes; cast only the columns that differ (checking dtypes in one pass).
-    wrong = {
-        c: spec.types[c].to_pandas_dtype()
-        for c, d in df.dtypes.items()
-        if d != spec.types[c].to_pandas_dtype()
-    }
-    return df.astype(wrong) if wrong else df
+    out = {}
+    for c in cols:
+        col = table.column(c)
+        arr = None
+        if owned and col.num_chunks == 1 and col.null_count == 0 and len(col):
+            chunk = col.chunk(0)
+            t = chunk.type
+            data = chunk.buffers()[1]
+            if (pa.types.is_integer(t) or pa.types.is_floating(t)) and data.is_mutable:
+                arr = np.frombuffer(data, dtype=t.to_pandas_dtype())
+                arr = arr[chunk.offset : chunk.offset + len(chunk)]
+        if arr is None:
+            arr = col.to_numpy()
+            if not arr.flags.writeable:
+                arr = arr.copy()
+        want = spec.types[c].to_pandas_dtype()
+        # Arrow nulls in an all-null float column, or an empty table, can come back with
+        # other dtypes
+        out[c] = arr if arr.dtype == want else arr.astype(want)
+    return pd.DataFrame(out, copy=False)
 
 
 def _empty_frame(spec, present=()) -> pd.DataFrame:
