@@ -26,7 +26,10 @@ workers (tasks and scattered data forwarded), scheduler -> client (the
 gathered results). Cluster start-up and the
 workers' first import / kernel load are outside the timed region (a warm-up:
 two runs over another dataset on disk of 8 configurations of the benchmark's
-size), and so is writing the datasets.
+size), and so is writing the datasets. Each cluster then analyses the dataset
+twice: the first run is its first on these frames, the second is as warm as
+the serial baseline's process (which analysed them in earlier rounds); both
+are printed.
 
 The machine is shared: timings are noisy, compare ratios within one run.
 Usage: python benchmarks/bench_dask.py [--quick] [--repeat N]
@@ -271,16 +274,25 @@ def main() -> None:
                     name = f"dask, {workers} worker{'s' * (workers > 1)}" + (
                         "" if env == TUNED else ", Dask's env"
                     )
-                    meter.reset(cluster)
-                    t, cpu, res = timed(lambda c=client: run(client=c), client)
-                    record(
-                        (name, "dataset path"),
-                        t,
-                        cpu,
-                        res,
-                        dict(meter.counts),
-                        f"dataset path, {env} (cluster start {start:.1f} s)",
-                    )
+                    # the first run on this dataset, and a second one: the serial baseline's
+                    # process has analysed it in earlier rounds, a new cluster's workers not
+                    for again in (False, True):
+                        meter.reset(cluster)
+                        t, cpu, res = timed(lambda c=client: run(client=c), client)
+                        key = (name, "dataset path, again" if again else "dataset path")
+                        record(
+                            key,
+                            t,
+                            cpu,
+                            res,
+                            dict(meter.counts),
+                            f"dataset path, {env}"
+                            + (
+                                ", its second run on the cluster"
+                                if again
+                                else f" (cluster start {start:.1f} s)"
+                            ),
+                        )
                     if workers == 2 and env == TUNED:
                         for label, data in in_memory.items():
                             meter.reset(cluster)
