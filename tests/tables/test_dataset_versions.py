@@ -217,6 +217,85 @@ def test_frame_ranges_read_back_in_any_order(tmp_path, monkeypatch, rows):
         assert "RLE_DICTIONARY" in col.encodings  # the case is exercised
 
 
+def test_a_column_is_lz4_only_where_it_is_at_most_4_percent_larger_than_zstd(tmp_path):
+    # full-precision positions (LZ4 about as small as zstd), and forces as an engine writes them
+    # to text (six significant digits, %g), 30 % of them changing from frame to frame over 40
+    # frames (too many distinct values for a dictionary): zstd is much smaller there
+    rng = np.random.default_rng(11)
+
+    def text(v):
+        return np.array([float(f"{x:g}") for x in v])
+
+    forces = text(rng.exponential(1.0, 399))
+    snaps = []
+    for f in range(40):
+        changed = rng.random(399) < 0.3
+        forces[changed] = text(rng.exponential(1.0, changed.sum()))
+        n = 400
+        p = pd.DataFrame(
+            {
+                "id": np.arange(1, n + 1),
+                "x": rng.uniform(0, 20, n),
+                "y": rng.uniform(0, 20, n),
+                "radius": rng.uniform(0.4, 0.6, n),
+            }
+        )
+        c = pd.DataFrame(
+            {
+                "i": np.arange(1, n),
+                "j": np.arange(2, n + 1),
+                "fn": forces.copy(),
+                "ft": 0.1 * forces,
+            }
+        )
+        snaps.append(cn.Snapshot.from_pandas(p, c, cn.Box([0, 0], [20, 20]), frame=f))
+    cn.Dataset.from_snapshots(iter(snaps), path=tmp_path / "ds")
+    codecs = {}
+    for f in (tmp_path / "ds").glob("part-*.parquet"):
+        pf = pq.ParquetFile(f)
+        md = pf.metadata.row_group(0)
+        first = pf.read_row_group(0)
+        # the same rows by plain pyarrow with the file's encodings, statistics and checksums,
+        # once with each codec
+        enc = {}
+        for k in range(md.num_columns):
+            col = md.column(k)
+            if "RLE_DICTIONARY" not in col.encodings:
+                enc[col.path_in_schema] = next(
+                    e
+                    for e in ("BYTE_STREAM_SPLIT", "DELTA_BINARY_PACKED", "RLE")
+                    if e in col.encodings
+                )
+        sizes = {}
+        for codec in ("zstd", "lz4"):
+            out = tmp_path / f"{f.name}.{codec}"
+            pq.write_table(
+                first,
+                out,
+                row_group_size=first.num_rows,
+                compression=codec,
+                compression_level=3 if codec == "zstd" else None,
+                use_dictionary=[c for c in first.column_names if c not in enc],
+                column_encoding=enc,
+                write_statistics=["frame"],
+                write_page_checksum=True,
+            )
+            m = pq.ParquetFile(out).metadata.row_group(0)
+            sizes[codec] = {
+                m.column(k).path_in_schema: m.column(k).total_compressed_size
+                for k in range(m.num_columns)
+            }
+        for k in range(md.num_columns):
+            col = md.column(k)
+            name, zstd, lz4 = col.path_in_schema, sizes["zstd"], sizes["lz4"]
+            codecs[name] = col.compression
+            assert col.compression == ("LZ4" if lz4[name] <= 1.04 * zstd[name] else "ZSTD"), name
+            assert col.total_compressed_size == (zstd if col.compression == "ZSTD" else lz4)[name]
+    assert codecs["x"] == "LZ4" and codecs["fn"] == "ZSTD"  # both cases are exercised
+    for got, want in zip(cn.open(tmp_path / "ds"), snaps, strict=True):
+        assert got.equals(want)
+
+
 def test_part_files_align_row_groups_of_both_kinds(tmp_path, monkeypatch):
     monkeypatch.setattr(_dataset, "_RG_ROWS", 300)
     ds = cn.Dataset.from_snapshots(iter(_varied(30)), path=tmp_path / "ds")

@@ -121,7 +121,7 @@ def _default_provenance(provenance) -> dict:
     return prov
 
 
-def _writer_options(schema: pa.Schema, dictionary=()) -> dict:
+def _writer_options(schema: pa.Schema, dictionary=(), fast=()) -> dict:
     """Parquet writer settings of part files (docs/performance.md, "Ingest and store").
 
     Row groups hold several frames, so columns that repeat from frame to
@@ -130,9 +130,11 @@ def _writer_options(schema: pa.Schema, dictionary=()) -> dict:
     :func:`_dictionary_columns`) are dictionary-encoded. Other floats are
     byte-stream-split (zstd then sees the exponent bytes together), integers
     delta-binary-packed (sorted ids and the ``frame`` column shrink to a few
-    bits a row), booleans run-length encoded; zstd level 3. Statistics only
-    for ``frame`` (min and max per row group, so other Parquet readers can
-    skip row groups by frame).
+    bits a row), booleans run-length encoded. Compression zstd level 3, or
+    LZ4 for the columns in ``fast`` (chosen by :func:`_fast_columns`: those
+    LZ4 leaves hardly larger, and decodes faster). Statistics only for
+    ``frame`` (min and max per row group, so other Parquet readers can skip
+    row groups by frame).
     """
 
     def encoding(f: pa.Field) -> str:
@@ -146,8 +148,8 @@ def _writer_options(schema: pa.Schema, dictionary=()) -> dict:
 
     dictionary = sorted(dictionary)
     return {
-        "compression": "zstd",
-        "compression_level": 3,
+        "compression": {f.name: "lz4" if f.name in fast else "zstd" for f in schema},
+        "compression_level": {f.name: 3 for f in schema if f.name not in fast},
         "use_dictionary": dictionary or False,
         "column_encoding": {f.name: encoding(f) for f in schema if f.name not in dictionary},
         "write_statistics": ["frame"],
@@ -172,6 +174,42 @@ def _dictionary_columns(table: pa.Table) -> list[str]:
             if 4 * distinct <= table.num_rows:
                 out.append(f.name)
     return out
+
+
+#: LZ4 for a column whose first row group it leaves at most this much larger than zstd
+_LZ4_SLACK = 1.04
+
+
+def _fast_columns(table: pa.Table, dictionary=()) -> list[str]:
+    """Columns of the first row group that LZ4 compresses to at most ``_LZ4_SLACK`` × zstd's bytes.
+
+    LZ4 decodes several times faster than zstd, and on values with few
+    repeats (full-precision positions and forces, byte-stream-split: their
+    mantissa bytes are noise either codec stores nearly as they are) it is
+    about as small; on values written as text by an engine (six significant
+    digits, so most values recur) zstd is 10–25 % smaller, and stays. Each
+    column is encoded once with each codec, with the file's encodings, and
+    the choice holds for the file (docs/performance.md, "Encodings of part
+    files").
+    """
+    if not table.num_rows:
+        return []
+    sizes = []
+    for codec in ("zstd", "lz4"):
+        opts = _writer_options(
+            table.schema, dictionary, fast=table.schema.names if codec == "lz4" else ()
+        )
+        buf = pa.BufferOutputStream()
+        pq.write_table(table, buf, row_group_size=table.num_rows, **opts)
+        md = pq.ParquetFile(pa.BufferReader(buf.getvalue())).metadata.row_group(0)
+        sizes.append(
+            {
+                md.column(i).path_in_schema: md.column(i).total_compressed_size
+                for i in range(md.num_columns)
+            }
+        )
+    zstd, lz4 = sizes
+    return [c for c in table.schema.names if lz4[c] <= _LZ4_SLACK * zstd[c]]
 
 
 def _footer_sha256(path: Path) -> str:
@@ -259,8 +297,9 @@ class _PartWriter:
         ]
         if not self._w:
             self._w = [
-                pq.ParquetWriter(path, sc, **_writer_options(sc, _dictionary_columns(t)))
+                pq.ParquetWriter(path, sc, **_writer_options(sc, d, _fast_columns(t, d)))
                 for path, sc, t in zip(self.paths, schemas, tables)
+                for d in [_dictionary_columns(t)]
             ]
         for w, t in zip(self._w, tables):
             # a row-group size of at least the rows makes one write_table call one row group
