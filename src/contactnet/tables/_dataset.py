@@ -178,22 +178,26 @@ def _dictionary_columns(table: pa.Table) -> list[str]:
 
 #: LZ4 for a column whose first row group it leaves at most this much larger than zstd
 _LZ4_SLACK = 1.04
+#: rows of the first row group encoded with both codecs to choose (a frame of millions of
+#: contacts is a row group of its own: the choice then costs a fraction of encoding it)
+_LZ4_TRIAL_ROWS = 1 << 16
 
 
 def _fast_columns(table: pa.Table, dictionary=()) -> list[str]:
-    """Columns of the first row group that LZ4 compresses to at most ``_LZ4_SLACK`` × zstd's bytes.
+    """Columns that LZ4 compresses to at most ``_LZ4_SLACK`` × zstd's bytes, in a first row group.
 
     LZ4 decodes several times faster than zstd, and on values with few
     repeats (full-precision positions and forces, byte-stream-split: their
     mantissa bytes are noise either codec stores nearly as they are) it is
     about as small; on values written as text by an engine (six significant
     digits, so most values recur) zstd is 10–25 % smaller, and stays. Each
-    column is encoded once with each codec, with the file's encodings, and
-    the choice holds for the file (docs/performance.md, "Encodings of part
-    files").
+    column of the first ``_LZ4_TRIAL_ROWS`` rows is encoded once with each
+    codec, with the file's encodings, and the choice holds for the file
+    (docs/performance.md, "Encodings of part files").
     """
     if not table.num_rows:
         return []
+    table = table.slice(0, _LZ4_TRIAL_ROWS)
     sizes = []
     for codec in ("zstd", "lz4"):
         opts = _writer_options(
