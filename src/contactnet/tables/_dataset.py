@@ -507,7 +507,8 @@ class _MemoryStore:
         )
         if not tables:
             return _empty_frame(spec)[[c for c in spec.columns if c in cols]]
-        parts = [t[cols].assign(frame=np.int64(s.frame)) for t, s in zip(tables, self.snapshots)]
+        rest = [c for c in cols if c != "frame"]
+        parts = [t[rest].assign(frame=np.int64(s.frame)) for t, s in zip(tables, self.snapshots)]
         return pd.concat(parts, ignore_index=True)[cols]
 
 
@@ -540,10 +541,10 @@ def _table_columns(spec, columns, present: list[tuple[list, int]]) -> list[str]:
     if columns is None:
         have = [c for c in spec.columns if all(c in names for names, _ in present)]
         return have if "frame" in have else ["frame", *have]
-    if not isinstance(columns, str):
-        columns = list(columns)
-    if isinstance(columns, str) or not all(isinstance(c, str) for c in columns):
+    names = None if isinstance(columns, str) else list(columns)
+    if names is None or not all(isinstance(c, str) for c in names):
         raise bad("columns", f"Dataset.{spec.name}_table", "a list of column names", columns)
+    columns = names
     unknown = [c for c in columns if c not in spec.columns]
     if unknown:
         raise bad(
@@ -729,8 +730,9 @@ class _ParquetStore:
         """Row ranges of the frames at positions ``k0 .. k1 - 1``, all in row group ``pair``.
 
         ``pair`` holds ``(table, frame ids, id changes)`` of each of ``kinds``
-        (default both) in that row group. Per kind, ``(starts, stops)`` as lists, when the checks :meth:`get`
-        makes frame by frame hold for all of them, checked at once: the
+        (default both) in that row group. Per kind, ``(starts, stops)`` as
+        lists, when the checks :meth:`get` makes frame by frame hold for all
+        of them, checked at once: the
         frames' ids are distinct and their ranges follow each other inside
         the row group, every range that is not empty starts and ends with its
         frame's id, the frame column changes value exactly between
