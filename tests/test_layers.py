@@ -295,3 +295,30 @@ def test_the_private_name_check_sees_violations(tmp_path):
         "contactnet.analysis._a uses contactnet.graph._net.N",
         "contactnet.cli uses contactnet.graph._net.N",
     ]
+
+
+# ------------------------------------------------------------ exception classes
+# errors.py: every error contactnet raises about its inputs (arguments, files, data) is a
+# ContactnetError that is also the builtin that fits it, so that `except cn.ContactnetError`
+# catches them all and `except ValueError` keeps working. A bare `raise ValueError(...)`
+# in the package breaks the first.
+def _bare_value_errors(tree):
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Raise) and node.exc is not None:
+            exc = node.exc.func if isinstance(node.exc, ast.Call) else node.exc
+            if isinstance(exc, ast.Name) and exc.id == "ValueError":
+                yield node.lineno
+
+
+def test_the_package_raises_no_bare_value_error():
+    bad = [
+        f"{path.relative_to(PKG.parent)}:{line}"
+        for path, _ in _modules()
+        for line in _bare_value_errors(ast.parse(path.read_text()))
+    ]
+    assert not bad, "raise a class of contactnet.errors instead:\n" + "\n".join(bad)
+
+
+def test_the_bare_value_error_check_sees_one():
+    src = "def f(x):\n    if x:\n        raise ValueError('no')\n    raise KeyError(x)\n"
+    assert list(_bare_value_errors(ast.parse(src))) == [3]

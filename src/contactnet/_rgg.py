@@ -22,6 +22,7 @@ import pandas as pd
 from scipy.spatial import cKDTree
 
 from ._args import AXES
+from .errors import ParameterError
 from .tables import Box, Snapshot
 
 __all__ = ["RGGEnsemble", "connection_distance", "expected_mean_degree", "rgg", "rgg_ensemble"]
@@ -111,12 +112,12 @@ def expected_mean_degree(
         p = _unit_ball_volume(dim) / L**dim
     elif not per.any():
         if L < 1:
-            raise ValueError(
+            raise ParameterError(
                 f"The 'L' parameter of expected_mean_degree must be >= 1 without periodic axes. Got {L} instead."
             )
         p = _pair_probability(1.0 / L, dim)
     else:
-        raise ValueError(
+        raise ParameterError(
             "expected_mean_degree covers fully periodic or fully non-periodic boxes only."
         )
     return (n - 1) * p
@@ -211,7 +212,7 @@ def rgg(
     [0, 1]
     """
     if dim not in (2, 3):
-        raise ValueError(f"The 'dim' parameter of rgg must be 2 or 3. Got {dim!r} instead.")
+        raise ParameterError(f"The 'dim' parameter of rgg must be 2 or 3. Got {dim!r} instead.")
     for name, v in (
         ("L", L),
         ("density", density),
@@ -219,11 +220,11 @@ def rgg(
         ("boundary", boundary),
     ):
         if not (np.isfinite(v) and v > 0):
-            raise ValueError(
+            raise ParameterError(
                 f"The '{name}' parameter of rgg must be a positive number. Got {v!r} instead."
             )
     if n_points not in ("fixed", "poisson"):
-        raise ValueError(
+        raise ParameterError(
             f"The 'n_points' parameter of rgg must be 'fixed' or 'poisson'. Got {n_points!r} instead."
         )
     per = np.broadcast_to(np.asarray(periodic, dtype=bool), (dim,)).copy()
@@ -436,7 +437,7 @@ def rgg_ensemble(
     n_st = {L: min(per_size(n_stats, L, counts[L]), counts[L]) for L in sizes}
     for L in sizes:
         if n_st[L] < 1:
-            raise ValueError(
+            raise ParameterError(
                 f"rgg_ensemble needs at least one configuration with statistics per size. Got {n_st[L]} for L={L:g}."
             )
     R = connection_distance(density, mean_degree, dim)

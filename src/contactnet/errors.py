@@ -1,8 +1,13 @@
 """Exceptions raised and warnings issued by contactnet.
 
-Every exception subclasses both :class:`ContactnetError` and the builtin that
-fits it, so ``except ValueError`` keeps working for users who do not know the
-package's classes.
+Every error about what contactnet was given (an argument, a file, the data)
+is one of these classes, each a :class:`ContactnetError` and the builtin that
+fits it, so ``except cn.ContactnetError`` catches them all and ``except
+ValueError`` keeps working for users who do not know the package's classes.
+The container protocol keeps Python's own: a position out of range is an
+``IndexError``, an unknown frame id or sample name a ``KeyError``, an argument
+of the wrong type a ``TypeError``, a missing input file a
+``FileNotFoundError``.
 """
 
 from __future__ import annotations

@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 
 from .._args import bad
+from ..errors import ParameterError
 from ..tables import Dataset, Snapshot
 from ._common import (
     TableResult,
@@ -305,7 +306,7 @@ def _pair_frames(before, after):
     if isinstance(before, Snapshot) or isinstance(after, Snapshot):
         raise TypeError("force_response needs two Snapshots or two Datasets of equal length.")
     if hasattr(before, "__len__") and hasattr(after, "__len__") and len(before) != len(after):
-        raise ValueError(
+        raise ParameterError(
             f"force_response pairs frames by position: got {len(before)} 'before' and {len(after)} 'after' frames."
         )
     if isinstance(before, Dataset) and isinstance(after, Dataset):

@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 
 from .._args import bad, check_count
-from ..errors import DataError
+from ..errors import DataError, ParameterError
 from ..tables import Snapshot
 from ._common import (
     check_seed_args,
@@ -109,7 +109,7 @@ def weighted_pair_sums(
 def _check_edges(edges) -> np.ndarray:
     edges = np.asarray(edges, dtype=np.float64)
     if edges.ndim != 1 or edges.size < 2 or np.any(np.diff(edges) <= 0) or edges[0] < 0:
-        raise ValueError(
+        raise ParameterError(
             "The 'bins' edges must be a 1-D increasing array of at least 2 non-negative distances. "
             f"Got {edges.tolist()[:6]} instead."
         )
@@ -486,7 +486,7 @@ class ForceCorrelation(Result):
         if r is not None:
             f = f[np.isclose(f["r"].to_numpy(dtype=float), r)]
         elif f["r"].nunique(dropna=False) > 1:
-            raise ValueError("Several r in this result; pass r=.")
+            raise ParameterError("Several r in this result; pass r=.")
         return dict(zip(f["parameter"], f["value"], strict=True))
 
     def summary(self) -> dict:

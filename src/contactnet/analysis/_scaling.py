@@ -33,6 +33,7 @@ import numpy as np
 import pandas as pd
 from scipy import optimize
 
+from ..errors import DataError, ParameterError
 from ._result import Result
 
 __all__ = ["ScalingResult", "finite_size_scaling"]
@@ -67,14 +68,14 @@ def _size_from_frame(L, df: pd.DataFrame, dim, N) -> _Size:
     need = {"config", "r_star"}
     missing = need - set(df.columns)
     if missing:
-        raise ValueError(
+        raise ParameterError(
             f"The tidy frame given to finite_size_scaling is missing column(s) {sorted(missing)}."
         )
     first = df.drop_duplicates("config").sort_values("config")
     t = first["r_star"].to_numpy(dtype=np.float64)
     if N is None:
         if "n_particles" not in df.columns:
-            raise ValueError(
+            raise ParameterError(
                 "finite_size_scaling needs the number of particles per configuration: "
                 "an 'n_particles' column or the 'n_particles' parameter."
             )
@@ -148,10 +149,10 @@ def _size_from_result(L, res, dim, N) -> _Size:
     if dim is None and "dim" in pc.columns:
         dims = np.unique(pc["dim"].to_numpy())
         if dims.size > 1:
-            raise ValueError(f"The configurations of L={L} mix dimensions {dims.tolist()}.")
+            raise DataError(f"The configurations of L={L} mix dimensions {dims.tolist()}.")
         dim = int(dims[0])
     if dim is None:
-        raise ValueError(
+        raise ParameterError(
             "finite_size_scaling needs the dimension of PercolationResult inputs: "
             "pass 'dim' (rgg_ensemble results carry it)."
         )
@@ -175,7 +176,7 @@ def _collect(results_by_size, dim, n_particles) -> list[_Size]:
             dim = getattr(results_by_size, "dim", None)
     if isinstance(results_by_size, pd.DataFrame):
         if "L" not in results_by_size.columns:
-            raise ValueError("A tidy frame given to finite_size_scaling needs an 'L' column.")
+            raise ParameterError("A tidy frame given to finite_size_scaling needs an 'L' column.")
         groups = list(results_by_size.groupby("L", sort=True))
     elif isinstance(results_by_size, Mapping):
         groups = sorted(results_by_size.items(), key=lambda kv: float(kv[0]))
@@ -185,7 +186,7 @@ def _collect(results_by_size, dim, n_particles) -> list[_Size]:
             f"DataFrame with an 'L' column. Got {type(results_by_size).__name__} instead."
         )
     if len(groups) < 3:
-        raise ValueError(
+        raise DataError(
             f"finite_size_scaling needs at least 3 system sizes. Got {len(groups)} instead."
         )
     sizes = []
@@ -202,7 +203,7 @@ def _collect(results_by_size, dim, n_particles) -> list[_Size]:
                 else (int(item["dim"].iloc[0]) if "dim" in item.columns else None)
             )
             if d is None:
-                raise ValueError(
+                raise ParameterError(
                     "finite_size_scaling needs the dimension: a 'dim' column or the 'dim' parameter."
                 )
             sizes.append(_size_from_frame(L, item, d, N))
@@ -210,9 +211,9 @@ def _collect(results_by_size, dim, n_particles) -> list[_Size]:
             sizes.append(_size_from_result(L, item, dim, N))
     for s in sizes:
         if s.dim not in (2, 3):
-            raise ValueError(f"finite_size_scaling needs dim 2 or 3. Got {s.dim!r} for L={s.L:g}.")
+            raise DataError(f"finite_size_scaling needs dim 2 or 3. Got {s.dim!r} for L={s.L:g}.")
         if np.isfinite(s.thresholds).sum() < 2:
-            raise ValueError(
+            raise DataError(
                 f"Size L={s.L:g} has fewer than 2 configurations with a spanning path."
             )
     return sizes
@@ -667,11 +668,11 @@ def finite_size_scaling(
     particles.
     """
     if not (0 < level < 1):
-        raise ValueError(
+        raise ParameterError(
             f"The 'level' parameter of finite_size_scaling must be in (0, 1). Got {level!r} instead."
         )
     if int(n_boot) < 10:
-        raise ValueError(
+        raise ParameterError(
             f"The 'n_boot' parameter of finite_size_scaling must be >= 10. Got {n_boot!r} instead."
         )
     from .._args import check_progress, check_seed
@@ -685,7 +686,7 @@ def finite_size_scaling(
             or not isinstance(nu, (int, float, np.integer, np.floating))
             or not (math.isfinite(float(nu)) and float(nu) > 0)
         ):
-            raise ValueError(
+            raise ParameterError(
                 f"The 'nu' parameter of finite_size_scaling must be None or a number > 0. "
                 f"Got {nu!r} instead."
             )
@@ -694,7 +695,7 @@ def finite_size_scaling(
     if min_L is not None:
         kept = [s for s in sizes if s.L >= float(min_L)]
         if len(kept) < 3:
-            raise ValueError(
+            raise ParameterError(
                 f"The 'min_L' parameter of finite_size_scaling must keep at least 3 system sizes. "
                 f"Got {min_L!r} instead (sizes {[s.L for s in sizes]})."
             )

@@ -18,7 +18,7 @@ from .._args import (
     check_seeds,
 )
 from .._messages import no_walls_message
-from ..errors import NoWallsWarning, ParameterError
+from ..errors import DataError, NoWallsWarning, ParameterError
 from ._build import build_arrays
 from ._kernels import reach, widest
 from ._membership import force_sums
@@ -168,7 +168,7 @@ class LinearityNetwork:
     def _position_of_row(self, row) -> int:
         row = int(row)
         if not 0 <= row < self._row_pos.size or self._row_pos[row] < 0:
-            raise ValueError(
+            raise ParameterError(
                 f"Contact row {row} is not in this network (wall-wall contacts and rows outside the 'contacts' selection are not vertices)."
             )
         return int(self._row_pos[row])
@@ -480,7 +480,7 @@ class LinearityNetwork:
         if name == "strong":
             fn = self.snapshot.contacts["fn"].to_numpy()[self.contact_rows]
             if fn.size and np.isnan(fn).all():
-                raise ValueError(
+                raise DataError(
                     "The 'strong' seeds need normal forces, but this snapshot's contacts have none (fn is NaN)."
                 )
             if fn.size == 0:
@@ -502,7 +502,7 @@ class LinearityNetwork:
             missing = [
                 (int(x), int(y)) for x, y in zip(a[idx < 0][:5], b[idx < 0][:5], strict=True)
             ]
-            raise ValueError(f"Seed pairs {missing} are not contacts of this snapshot.")
+            raise ParameterError(f"Seed pairs {missing} are not contacts of this snapshot.")
         return idx.astype(np.int64)
 
     # ------------------------------------------------------ cluster statistics

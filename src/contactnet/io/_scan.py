@@ -480,12 +480,12 @@ def _is_pre_item(line: bytes) -> bool:
 
 
 def _parse_time(v: bytes | None, where: Where, at, off: int) -> float:
-    try:
-        if v is None:  # the file ends after ITEM: TIME
-            raise ValueError
-        return float(v.strip())
-    except (ValueError, AttributeError):
-        raise where.error(f"expected a number after ITEM: TIME, found {v!r}", at(off)) from None
+    if v is not None:  # None: the file ends after ITEM: TIME
+        try:
+            return float(v.strip())
+        except ValueError:
+            pass
+    raise where.error(f"expected a number after ITEM: TIME, found {v!r}", at(off))
 
 
 def index_frames(path: str, *, fmt: str = "dump") -> list[tuple[int, int, int]]:

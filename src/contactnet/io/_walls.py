@@ -38,6 +38,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from ..errors import ParameterError
+
 __all__ = ["DEFAULT_WALLS", "check_walls_spec", "static_ids", "wall_mask"]
 
 
@@ -69,11 +71,11 @@ def check_walls_spec(walls) -> None:
             try:
                 np.asarray(list(v), dtype=np.int64)
             except (TypeError, ValueError):
-                raise ValueError(
+                raise ParameterError(
                     f"The 'walls' parameter's '{k}' must be a list of integers. Got {v!r} instead."
                 ) from None
         return
-    raise ValueError(
+    raise ParameterError(
         "The 'walls' parameter must be None, False, 'auto', or a dict with 'types' and/or 'ids' lists "
         f"(e.g. walls={{'types': [2]}}). Got {walls!r} instead."
     )

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import ParameterError
 from ._core import Where, check_finite, printed_eps
 
 __all__ = ["BODY_NAMES", "INTERACTION_NAMES", "body_columns", "interaction_columns", "read_table"]
@@ -177,7 +178,7 @@ def _recognised(names: dict, vectors: dict) -> str:
 def _map_header(where: Where, t: Table, columns, names: dict, vectors: dict, what: str):
     """``{quantity: column index}`` (scalars, whole vectors) and ``{(quantity, k): index}``."""
     if columns is not None and not isinstance(columns, Mapping):
-        raise ValueError(
+        raise ParameterError(
             "The yade reader's 'columns' parameter must be a mapping {header name: YADE name}, "
             f"e.g. {{'Fn': 'normalForce', 'a': 'id1'}}; got {type(columns).__name__}."
         )
@@ -191,7 +192,7 @@ def _map_header(where: Where, t: Table, columns, names: dict, vectors: dict, wha
             continue
         r = _resolve(str(target), names, vectors)
         if r is None and columns and name in columns:
-            raise ValueError(
+            raise ParameterError(
                 f"The 'columns' parameter maps {name!r} to {target!r}, which is not a name the yade "
                 f"reader knows. Recognised: {_recognised(names, vectors)}."
             )
@@ -260,15 +261,16 @@ def _vector_cells(where: Where, t: Table, k: int, name: str) -> np.ndarray:
         m = _VEC_CELL.match(row[k])
         parts = [p for p in re.split(r"[,\s;]+", m.group(1) if m else "") if p]
         try:
-            if len(parts) != 3:
-                raise ValueError
-            out[r] = [float(p) for p in parts]
+            values = [float(p) for p in parts] if len(parts) == 3 else None
         except ValueError:
+            values = None
+        if values is None:
             raise where.error(
                 f"expected a vector of 3 numbers (e.g. 'Vector3(1,2,3)' or '1 2 3'), found {row[k][:60]!r}",
                 int(q),
                 name,
-            ) from None
+            )
+        out[r] = values
     if len(out):
         check_finite(out, where, int(t.lines[0]), [name] * 3)
     return out

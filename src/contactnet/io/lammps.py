@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import ParameterError
 from ..tables import Box, IdLookup, Snapshot
 from ._atoms import (
     int_column,
@@ -104,7 +105,7 @@ def resolve_local_columns(
         else:
             columns = list(columns)
             if len(columns) != len(header):
-                raise ValueError(
+                raise ParameterError(
                     f"The 'columns' parameter lists {len(columns)} names but the dump has "
                     f"{len(header)} columns ({' '.join(header)})."
                 )
@@ -334,7 +335,7 @@ def iter_read_lammps(
     """
     check_walls_spec(walls)
     if particles is None:
-        raise ValueError(
+        raise ParameterError(
             "The 'particles' parameter of the lammps reader is required: the dump custom file "
             "with id, positions and radius (the dump local has no positions). Got None instead."
         )

@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import FormatError, ParameterError
 from ..tables import WALL_SIDE_RULE, Snapshot, id_rows
 from ._atoms import (
     int_column,
@@ -281,7 +282,7 @@ def expand_keywords(
     present = set(kws)
     unknown = [k for k in keywords if k not in names and k not in ("history", "ms_id")]
     if unknown:
-        raise ValueError(
+        raise FormatError(
             f"{pre}unknown pair/gran/local keyword(s) {unknown}; known: {[b for b, _ in _BLOCKS]}."
         )
     fixed = sum(n for b, n in _BLOCKS if b in present and n is not None)
@@ -292,7 +293,7 @@ def expand_keywords(
         if b == "history":
             nh = ncols - fixed
             if nh < 0:
-                raise ValueError(
+                raise FormatError(
                     f"{pre}the keywords {kws} need at least {fixed} columns, the dump has {ncols}."
                 )
             out += [f"h{k + 1}" for k in range(nh)]
@@ -583,7 +584,7 @@ def iter_read_liggghts(
     """
     check_walls_spec(walls)
     if particles is None:
-        raise ValueError(
+        raise ParameterError(
             "The 'particles' parameter of the liggghts reader is required: the dump custom file "
             "with id, positions and radius. Got None instead."
         )

@@ -47,6 +47,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import ParameterError
 from ..tables import WALL_SIDE_RULE, Box, Snapshot
 from ._core import (
     NO_TYPE,
@@ -524,23 +525,23 @@ def iter_read_yade(
     """
     check_walls_spec(walls)
     if input_script is not None:
-        raise ValueError(
+        raise ParameterError(
             "The yade reader takes no input_script=: exports name their columns (a user's CSV "
             "through its header and columns=)."
         )
     if columns is not None and not isinstance(columns, dict):
-        raise ValueError(
+        raise ParameterError(
             "The yade reader's 'columns' parameter must be a mapping {header name: YADE name}, "
             f"e.g. {{'Fn': 'normalForce', 'a': 'id1'}}; got {type(columns).__name__}."
         )
     if particles is None:
-        raise ValueError(
+        raise ParameterError(
             "The 'particles' parameter of the yade reader is required: the spheres export "
             "(textExt or VTK). Got None instead."
         )
     ipaths, ppaths = expand_paths(path), expand_paths(particles, "particles")
     if len(ipaths) != len(ppaths):
-        raise ValueError(
+        raise ParameterError(
             f"{len(ipaths)} interactions files but {len(ppaths)} spheres files; expected one "
             "spheres export per interactions export."
         )
@@ -624,7 +625,7 @@ def _cell_paths(cell, ipaths) -> list:
         if len(cp) == 1:
             return cp * len(ipaths)
         if len(cp) != len(ipaths):
-            raise ValueError(
+            raise ParameterError(
                 f"{len(ipaths)} interactions files but {len(cp)} cell files; expected one "
                 "exportPeriodicCell file, or one per interactions export."
             )
@@ -668,7 +669,7 @@ def _ids_from_end_points(where, c, parts, meta, box_opt) -> None:
         lo[: b.dim], hi[: b.dim] = b.lo, b.hi
         if any(b.periodic):
             if not all(b.periodic) or b.dim != 3:
-                raise ValueError(
+                raise ParameterError(
                     "Matching the end points of an interactions export without ids needs a box= "
                     "periodic along all three axes (YADE's cell), or a non-periodic one."
                 )

@@ -12,6 +12,7 @@ from collections.abc import Mapping
 import numpy as np
 import pandas as pd
 
+from ..errors import ParameterError
 from ._style import new_axes, styled
 
 __all__ = [
@@ -421,7 +422,7 @@ def scaling(result, kind: str = "collapse", ax=None, *, legend: bool = True):
         ax.set_xlabel(r"$L^{-1/\nu}$")
         ax.set_ylabel(r"$r_c^{\mathrm{eff}}(L)$")
     else:
-        raise ValueError(
+        raise ParameterError(
             f"The 'kind' parameter of scaling must be 'P', 'collapse', 'S' or 'r_eff'. Got {kind!r} instead."
         )
     if legend:

@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 
-from ..errors import ValidationError
+from ..errors import ParameterError, ValidationError
 from ._box import Box
 from ._ids import IdLookup
 from ._schema import CONTACTS, PARTICLES
@@ -61,7 +61,7 @@ def free_surface_spec(free_surface, dim: int):
             out[_AXES[_axis_index(k)]] = v
         else:
             return out
-    raise ValueError(
+    raise ParameterError(
         "The 'free_surface' parameter must be None, False, 'auto', 'top', 'bottom' or a mapping of axes "
         f"to 'low'/'high' such as {{'{_AXES[dim - 1]}': 'high'}}. Got {free_surface!r} instead."
     )
@@ -451,7 +451,7 @@ class Snapshot:
             return {}
         for a in spec:
             if self.box.periodic[_AXES.index(a)]:
-                raise ValueError(
+                raise ParameterError(
                     f"The 'free_surface' parameter names axis {a!r}, which is periodic "
                     "(a periodic axis has no sides)."
                 )
