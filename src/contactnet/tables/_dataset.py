@@ -122,7 +122,7 @@ def _default_provenance(provenance) -> dict:
 
 
 def _writer_options(schema: pa.Schema, dictionary=(), fast=()) -> dict:
-    """Parquet writer settings of part files (docs/performance.md, "Ingest and store").
+    """Parquet writer settings of part files (docs/performance.md, "Encodings of part files").
 
     Row groups hold several frames, so columns that repeat from frame to
     frame (radii, and in some data normals or a constant ``z``) have few
@@ -1175,11 +1175,11 @@ class Dataset:
         One row per particle per frame, the frames in this dataset's order
         (a view from :meth:`take` or a slice gives its own frames), the
         ``frame`` column saying whose row it is. For whole-run statistics
-        (all positions or velocities at once) this is much faster than
-        concatenating ``snap.particles`` over the frames: a disk-backed
-        dataset decodes only the columns asked for, with Arrow's threads,
-        and checks every frame's rows as reading that frame would
-        (docs/performance.md, "Ingest and store").
+        (all positions or velocities at once) this is about three times
+        faster than concatenating ``snap.particles`` over the frames: a
+        disk-backed dataset decodes only the columns asked for, with Arrow's
+        threads, and checks every frame's rows as reading that frame would
+        (docs/performance.md, "All frames as one table").
 
         Parameters
         ----------
