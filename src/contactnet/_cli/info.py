@@ -90,6 +90,8 @@ def _print_walls(ds, args) -> None:
 
 
 def run(args) -> int:
+    import pandas as pd
+
     from .. import datasets
     from ..io import read
     from ._common import reader_options, require_files
@@ -119,11 +121,12 @@ def run(args) -> int:
         print(f"periodic: {', '.join(per) if per else 'none'}")
         if box.triclinic:
             print(f"tilt: {box.tilt.tolist()}")
-        n_p, n_c, n_w = [], [], []
-        for snap in ds:
-            n_p.append(snap.n_particles)
-            n_c.append(snap.n_contacts)
-            n_w.append(int(snap.particles["wall"].sum()))
+        # two columns of all frames at once: a stored run is not decoded frame by frame
+        frames = pd.Index(ds.frames)
+        walls = ds.particles_table(["wall"]).groupby("frame")["wall"]
+        n_p = walls.size().reindex(frames, fill_value=0).tolist()
+        n_w = walls.sum().reindex(frames, fill_value=0).astype(int).tolist()
+        n_c = ds.contacts_table([]).groupby("frame").size().reindex(frames, fill_value=0).tolist()
         print(f"particles per frame: {_range(n_p)} (wall particles {_range(n_w)})")
         print(f"contacts per frame: {_range(n_c)}")
         print(f"forces: {'yes' if first.has_forces else 'no'}")
