@@ -12,10 +12,17 @@ if _here not in sys.path:
 
 def pytest_terminal_summary(terminalreporter, exitstatus, config):
     # the default run deselects the slow validation tests (pyproject.toml addopts): say how to run them
+    if "not slow" not in (config.getoption("markexpr") or ""):
+        return
     deselected = terminalreporter.stats.get("deselected", [])
     slow = [item for item in deselected if item.get_closest_marker("slow") is not None]
-    if slow and "slow" in (config.getoption("markexpr") or ""):
+    if slow:
         terminalreporter.write_line(
             f"{len(slow)} slow validation tests deselected; "
             "run them with benchmarks/run_slow_tests.sh"
+        )
+    elif getattr(config.option, "numprocesses", None):
+        # with pytest-xdist the workers collect, so this process saw no deselection to count
+        terminalreporter.write_line(
+            "slow validation tests deselected; run them with benchmarks/run_slow_tests.sh"
         )
