@@ -276,21 +276,19 @@ def _ranges(snaps, kind):
     return [0, n[0], 0, n[2]], n
 
 
-@pytest.mark.parametrize(
-    "damage, match",
-    [
-        ("swap", "hold frame"),
-        ("short", "outside the rows"),
-        ("long", "hold frame"),
-        ("past", "not the rows"),
-        ("whole", "hold frame"),
-        ("pointer", "hold frame"),
-    ],
-)
-def test_iterating_a_damaged_manifest_raises_as_reading_the_frame_alone(
-    tmp_path, monkeypatch, damage, match
-):
-    path, snaps = _two_per_group(tmp_path, monkeypatch)
+# each kind of damage to the manifest, the message that names it
+_DAMAGES = [
+    ("swap", "hold frame"),
+    ("short", "outside the rows"),
+    ("long", "hold frame"),
+    ("past", "not the rows"),
+    ("whole", "hold frame"),
+    ("pointer", "hold frame"),
+]
+
+
+def _damage(path, snaps, damage) -> int:
+    """Damage the manifest of ``_two_per_group``'s dataset; return the damaged frame's position."""
     off, n = _ranges(snaps, "contacts")
     assert pq.read_table(path / "frames.parquet").column("_contacts_offset").to_pylist() == off
     assert min(n) > 0
@@ -304,6 +302,15 @@ def test_iterating_a_damaged_manifest_raises_as_reading_the_frame_alone(
     }
     cols, k = damaged_frame[damage]
     _set_columns(path, **cols)
+    return k
+
+
+@pytest.mark.parametrize("damage, match", _DAMAGES)
+def test_iterating_a_damaged_manifest_raises_as_reading_the_frame_alone(
+    tmp_path, monkeypatch, damage, match
+):
+    path, snaps = _two_per_group(tmp_path, monkeypatch)
+    k = _damage(path, snaps, damage)
     with pytest.raises(DatasetIntegrityError, match=match) as alone:
         cn.open(path)[k]
     got = []
@@ -442,32 +449,12 @@ def test_whole_tables_of_a_version_1_dataset(tmp_path):
         )
 
 
-@pytest.mark.parametrize(
-    "damage, match",
-    [
-        ("swap", "hold frame"),
-        ("short", "outside the rows"),
-        ("long", "hold frame"),
-        ("past", "not the rows"),
-        ("whole", "hold frame"),
-        ("pointer", "hold frame"),
-    ],
-)
+@pytest.mark.parametrize("damage, match", _DAMAGES)
 def test_whole_table_of_a_damaged_manifest_raises_as_reading_the_frame_alone(
     tmp_path, monkeypatch, damage, match
 ):
     path, snaps = _two_per_group(tmp_path, monkeypatch)
-    off, n = _ranges(snaps, "contacts")
-    damaged_frame = {
-        "swap": ({"_contacts_offset": [off[1], 0, 0, off[3]]}, 0),
-        "short": ({"_contacts_rows": [n[0] - 1, n[1], n[2], n[3]]}, 0),
-        "long": ({"_contacts_rows": [n[0] + 1, n[1], n[2], n[3]]}, 0),
-        "past": ({"_contacts_offset": [0, off[1], 0, off[3] + 1]}, 3),
-        "whole": ({"_contacts_rows": [-1, n[1], n[2], n[3]]}, 0),
-        "pointer": ({"_row_group": [0, 0, 0, 1]}, 2),
-    }
-    cols, k = damaged_frame[damage]
-    _set_columns(path, **cols)
+    k = _damage(path, snaps, damage)
     with pytest.raises(DatasetIntegrityError, match=match) as alone:
         cn.open(path)[k]
     with pytest.raises(DatasetIntegrityError, match=match) as whole:
