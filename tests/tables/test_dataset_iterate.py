@@ -306,23 +306,38 @@ def _damage(path, snaps, damage) -> int:
 
 
 @pytest.mark.parametrize("damage, match", _DAMAGES)
-def test_iterating_a_damaged_manifest_raises_as_reading_the_frame_alone(
+def test_a_damaged_manifest_raises_in_iteration_and_whole_tables_as_reading_the_frame_alone(
     tmp_path, monkeypatch, damage, match
 ):
     path, snaps = _two_per_group(tmp_path, monkeypatch)
     k = _damage(path, snaps, damage)
     with pytest.raises(DatasetIntegrityError, match=match) as alone:
         cn.open(path)[k]
+    # iterating: the same error at the same frame, after the frames before it
     got = []
     with pytest.raises(DatasetIntegrityError, match=match) as iterating:
         for snap in cn.open(path):
             got.append(snap)
     assert str(iterating.value) == str(alone.value)
     assert iterating.value.frame == alone.value.frame
-    # the frames before the damaged one are handed out, equal to what was written
     assert len(got) == k
     for g, w in zip(got, snaps, strict=False):
-        _assert_same(g, w)
+        _assert_same(g, w)  # handed out equal to what was written
+    # all frames as one table: the same frame named
+    with pytest.raises(DatasetIntegrityError, match=match) as whole:
+        cn.open(path).contacts_table()
+    assert whole.value.frame == alone.value.frame
+    if damage == "pointer":
+        # the row group of both kinds is wrong: the frame alone names its particles part first
+        assert whole.value.path.endswith(".contacts.parquet")
+        assert alone.value.path.endswith(".particles.parquet")
+        with pytest.raises(DatasetIntegrityError, match=match) as particles:
+            cn.open(path).particles_table()
+        assert str(particles.value) == str(alone.value)
+    else:
+        assert str(whole.value) == str(alone.value)
+        # the particles' rows are where the manifest says
+        _assert_table(cn.open(path).particles_table(), _concat(snaps, "particles"))
 
 
 def test_rows_is_the_reindexed_slice():
@@ -447,27 +462,3 @@ def test_whole_tables_of_a_version_1_dataset(tmp_path):
             getattr(ds.take([2, 0, 1, 1]), f"{kind}_table")(),
             _concat([snaps[k] for k in (2, 0, 1, 1)], kind),
         )
-
-
-@pytest.mark.parametrize("damage, match", _DAMAGES)
-def test_whole_table_of_a_damaged_manifest_raises_as_reading_the_frame_alone(
-    tmp_path, monkeypatch, damage, match
-):
-    path, snaps = _two_per_group(tmp_path, monkeypatch)
-    k = _damage(path, snaps, damage)
-    with pytest.raises(DatasetIntegrityError, match=match) as alone:
-        cn.open(path)[k]
-    with pytest.raises(DatasetIntegrityError, match=match) as whole:
-        cn.open(path).contacts_table()
-    assert whole.value.frame == alone.value.frame
-    if damage == "pointer":
-        # the row group of both kinds is wrong: the frame alone names its particles part first
-        assert whole.value.path.endswith(".contacts.parquet")
-        assert alone.value.path.endswith(".particles.parquet")
-        with pytest.raises(DatasetIntegrityError, match=match) as particles:
-            cn.open(path).particles_table()
-        assert str(particles.value) == str(alone.value)
-    else:
-        assert str(whole.value) == str(alone.value)
-        # the particles' rows are where the manifest says
-        _assert_table(cn.open(path).particles_table(), _concat(snaps, "particles"))

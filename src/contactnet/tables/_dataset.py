@@ -979,7 +979,7 @@ class _ParquetStore:
         )
         if not frames:
             return _empty_frame(spec)[[c for c in spec.columns if c in cols]]
-        # part -> (table of its wanted row groups, first row of each in it, frame ids)
+        # part -> (table of its wanted row groups, {row group: (first row in it, rows)}, frame ids)
         decoded: dict[str, tuple] = {}
         for part, rgs in wanted.items():
             pf, name = files[part], _part_file(part, kind)
@@ -1002,13 +1002,13 @@ class _ParquetStore:
                         ) from None
                 raise
             sizes = [pf.metadata.row_group(rg).num_rows for rg in order]
-            starts = dict(zip(order, np.cumsum([0, *sizes[:-1]]).tolist()))
-            decoded[part] = (t, starts, t.column("frame").to_numpy())
+            starts = np.cumsum([0, *sizes[:-1]]).tolist()
+            decoded[part] = (t, dict(zip(order, zip(starts, sizes))), t.column("frame").to_numpy())
         pieces: list[tuple[str, int, int]] = []
         for part, rg, k0, k1 in lay.groups:
-            t, starts, ids_all = decoded[part]
-            base = starts[rg]
-            ids = ids_all[base : base + files[part].metadata.row_group(rg).num_rows]
+            t, where, ids_all = decoded[part]
+            base, n_rows = where[rg]
+            ids = ids_all[base : base + n_rows]
             changes = int(np.count_nonzero(ids[1:] != ids[:-1]))
             ranges = self._ranges(((None, ids, changes),), k0, k1, kinds=(kind,))
             if ranges is None:
